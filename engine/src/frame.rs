@@ -1,0 +1,146 @@
+//! The frame description the renderer reads: what to draw this frame, as immutable data.
+//!
+//! Meshes, materials and textures live in [`SceneAssets`], uploaded once; a [`FrameScene`]
+//! refers to them by index and carries everything that changes per frame.
+
+use crate::camera::Camera;
+use crate::material::Material;
+use crate::math::Aabb;
+use crate::mesh::MeshData;
+use crate::texture::TextureData;
+use glam::{Mat4, Vec3};
+
+/// Index of a mesh in [`SceneAssets::meshes`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct MeshId(pub u32);
+
+/// Index of a material in [`SceneAssets::materials`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct MaterialId(pub u32);
+
+/// A material with its textures resolved to indices into [`SceneAssets::textures`].
+#[derive(Clone, Debug, Default)]
+pub struct MaterialAsset {
+    /// The material's parameters.
+    pub material: Material,
+    /// Base colour texture, or none for plain white.
+    pub base_color_texture: Option<usize>,
+}
+
+/// Everything the GPU must hold for a scene: uploaded once, referenced by index.
+#[derive(Clone, Debug, Default)]
+pub struct SceneAssets {
+    /// Triangle meshes.
+    pub meshes: Vec<MeshData>,
+    /// Materials.
+    pub materials: Vec<MaterialAsset>,
+    /// Decoded textures with mips.
+    pub textures: Vec<TextureData>,
+}
+
+/// One mesh drawn with one material at one place.
+#[derive(Clone, Copy, Debug)]
+pub struct DrawItem {
+    /// The mesh.
+    pub mesh: MeshId,
+    /// Its material.
+    pub material: MaterialId,
+    /// Object to world.
+    pub world: Mat4,
+    /// The mesh's bounds in world space.
+    pub world_aabb: Aabb,
+}
+
+/// A directional light (the sun): parallel rays.
+#[derive(Clone, Copy, Debug)]
+pub struct DirectionalLight {
+    /// Direction the light travels, from the light toward the scene (need not be normalised).
+    pub direction: Vec3,
+    /// Linear RGB colour.
+    pub color: Vec3,
+    /// Multiplier of `color` (illuminance in arbitrary units).
+    pub intensity: f32,
+}
+
+/// The immutable snapshot of one frame.
+#[derive(Clone, Debug)]
+pub struct FrameScene {
+    /// The viewpoint.
+    pub camera: Camera,
+    /// The sun.
+    pub light: DirectionalLight,
+    /// Ambient radiance from above.
+    pub sky_ambient: Vec3,
+    /// Ambient radiance from below.
+    pub ground_ambient: Vec3,
+    /// Clear colour (linear RGB).
+    pub background: Vec3,
+    /// What to draw.
+    pub draws: Vec<DrawItem>,
+}
+
+impl FrameScene {
+    /// The union of every draw's world bounds.
+    pub fn bounds(&self) -> Aabb {
+        self.draws.iter().fold(Aabb::EMPTY, |acc, d| acc.union(&d.world_aabb))
+    }
+}
+
+impl DrawItem {
+    /// The matrix that maps object normals to world normals: the cofactor of the upper 3x3
+    /// (det * inverse-transpose), signed so a mirrored object keeps outward normals.
+    ///
+    /// Unlike the inverse transpose it exists for zero scale: a flattened axis gives the
+    /// flattened surface's normal instead of a division by zero.
+    pub fn normal_matrix(&self) -> glam::Mat3 {
+        let m = glam::Mat3::from_mat4(self.world);
+        let (c0, c1, c2) = (m.x_axis, m.y_axis, m.z_axis);
+        let cofactor = glam::Mat3::from_cols(c1.cross(c2), c2.cross(c0), c0.cross(c1));
+        if self.mirrored() {
+            -cofactor
+        } else {
+            cofactor
+        }
+    }
+
+    /// Whether the transform flips handedness, which flips the triangles' winding on screen.
+    pub fn mirrored(&self) -> bool {
+        glam::Mat3::from_mat4(self.world).determinant() < 0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn item(world: Mat4) -> DrawItem {
+        DrawItem { mesh: MeshId(0), material: MaterialId(0), world, world_aabb: Aabb::EMPTY }
+    }
+
+    #[test]
+    fn normal_matrix_of_flattened_axis_keeps_the_surface_normal() {
+        let n = item(Mat4::from_scale(Vec3::new(1.0, 0.0, 1.0))).normal_matrix() * Vec3::Y;
+        assert!(n.is_finite());
+        assert!(n.normalize().abs_diff_eq(Vec3::Y, 1e-6));
+    }
+
+    #[test]
+    fn mirrored_transform_keeps_outward_normals() {
+        let d = item(Mat4::from_scale(Vec3::new(-1.0, 1.0, 1.0)));
+        assert!(d.mirrored());
+        // The +X face of a mirrored cube ends up facing -X, and its normal must follow.
+        let n = d.normal_matrix() * Vec3::X;
+        assert!(n.normalize().abs_diff_eq(-Vec3::X, 1e-6));
+    }
+
+    #[test]
+    fn non_uniform_scale_keeps_normals_perpendicular() {
+        let d = item(Mat4::from_scale(Vec3::new(4.0, 1.0, 1.0)));
+        // A surface along the (1,1,0) diagonal has normal (1,-1,0).
+        let tangent = Mat3::from_mat4(d.world) * Vec3::new(1.0, 1.0, 0.0);
+        let n = d.normal_matrix() * Vec3::new(1.0, -1.0, 0.0);
+        assert!(tangent.dot(n).abs() < 1e-5);
+    }
+
+    use glam::Mat3;
+}

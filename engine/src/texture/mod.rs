@@ -1,0 +1,132 @@
+//! Decoded RGBA8 textures with their full mip chain.
+
+mod mips;
+
+use crate::error::AssetError;
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+
+/// How texel values are to be interpreted by the sampler.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ColorSpace {
+    /// sRGB-encoded colour (base colour, emissive); sampled with decoding.
+    Srgb,
+    /// Plain data (normals, roughness, metallic).
+    Linear,
+}
+
+/// An RGBA8 image and its mips, ready to upload.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TextureData {
+    /// File name or a descriptive label.
+    pub name: String,
+    /// Width of mip 0 in texels, at least 1.
+    pub width: u32,
+    /// Height of mip 0 in texels, at least 1.
+    pub height: u32,
+    /// How the bytes are encoded.
+    pub color_space: ColorSpace,
+    /// RGBA8 rows, tightly packed; `mips[0]` is full size, each next level
+    /// halves both sides (rounding down, at least 1) down to 1x1.
+    pub mips: Vec<Vec<u8>>,
+}
+
+impl TextureData {
+    /// A texture from tightly packed RGBA8 pixels; builds the mip chain.
+    /// `None` when a side is zero or `pixels` has the wrong length.
+    pub fn from_rgba8(
+        name: impl Into<String>,
+        width: u32,
+        height: u32,
+        color_space: ColorSpace,
+        pixels: Vec<u8>,
+    ) -> Option<TextureData> {
+        let expected = (width as usize).checked_mul(height as usize)?.checked_mul(4)?;
+        if width == 0 || height == 0 || pixels.len() != expected {
+            return None;
+        }
+        Some(TextureData {
+            name: name.into(),
+            width,
+            height,
+            color_space,
+            mips: mips::build_chain(pixels, width, height, color_space),
+        })
+    }
+
+    /// A 1x1 texture of one colour. It is [`ColorSpace::Linear`] so values
+    /// such as the flat normal (128, 128, 255) pass through unchanged; for
+    /// 0 and 255 both spaces agree.
+    pub fn solid(rgba: [u8; 4]) -> TextureData {
+        TextureData {
+            name: format!("solid #{:02x}{:02x}{:02x}{:02x}", rgba[0], rgba[1], rgba[2], rgba[3]),
+            width: 1,
+            height: 1,
+            color_space: ColorSpace::Linear,
+            mips: vec![rgba.to_vec()],
+        }
+    }
+
+    /// Size in texels of mip `level` (1x1 past the end of the chain).
+    pub fn mip_extent(&self, level: usize) -> (u32, u32) {
+        let shift = level.min(31) as u32;
+        ((self.width >> shift).max(1), (self.height >> shift).max(1))
+    }
+}
+
+/// Decodes an image file (PNG, JPEG, HDR, TGA, BMP; format sniffed from the
+/// content) to RGBA8 and builds its mips.
+pub fn load_texture(path: &Path, color_space: ColorSpace) -> Result<TextureData, AssetError> {
+    let image_error = |e: image::ImageError| match e {
+        image::ImageError::IoError(source) => AssetError::Io { path: path.to_path_buf(), source },
+        other => AssetError::Image { path: path.to_path_buf(), message: other.to_string() },
+    };
+    let image = image::ImageReader::open(path)
+        .map_err(|source| AssetError::Io { path: path.to_path_buf(), source })?
+        .with_guessed_format()
+        .map_err(|source| AssetError::Io { path: path.to_path_buf(), source })?
+        .decode()
+        .map_err(image_error)?
+        .into_rgba8();
+    let (width, height) = image.dimensions();
+    let name =
+        path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
+    TextureData::from_rgba8(name, width, height, color_space, image.into_raw()).ok_or_else(|| {
+        AssetError::Image {
+            path: path.to_path_buf(),
+            message: format!("decoded to an unusable {width}x{height} image"),
+        }
+    })
+}
+
+/// Loads many textures on rayon's pool; results are in request order.
+pub fn load_textures_parallel(requests: &[(PathBuf, ColorSpace)]) -> Vec<Result<TextureData, AssetError>> {
+    requests.par_iter().map(|(path, color_space)| load_texture(path, *color_space)).collect()
+}
+
+/// The texture to show when one fails to load: a 64x64 magenta/black
+/// checker with 8x8-texel cells, impossible to mistake for real content.
+pub fn fallback_texture() -> TextureData {
+    const SIZE: u32 = 64;
+    const CELL: u32 = 8;
+    let pixels = (0..SIZE * SIZE)
+        .flat_map(|i| {
+            let (x, y) = (i % SIZE, i / SIZE);
+            if (x / CELL + y / CELL) % 2 == 0 {
+                [255, 0, 255, 255]
+            } else {
+                [0, 0, 0, 255]
+            }
+        })
+        .collect();
+    TextureData {
+        name: "fallback checker".to_owned(),
+        width: SIZE,
+        height: SIZE,
+        color_space: ColorSpace::Srgb,
+        mips: mips::build_chain(pixels, SIZE, SIZE, ColorSpace::Srgb),
+    }
+}
+
+#[cfg(test)]
+mod tests;

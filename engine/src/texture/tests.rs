@@ -1,0 +1,94 @@
+use super::*;
+
+fn temp_dir(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("coal-engine-{}-{test}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir is writable");
+    dir
+}
+
+fn assert_chain_complete(t: &TextureData) {
+    let expected_levels = 32 - t.width.max(t.height).leading_zeros();
+    assert_eq!(t.mips.len(), expected_levels as usize, "{}", t.name);
+    for (level, data) in t.mips.iter().enumerate() {
+        let (w, h) = t.mip_extent(level);
+        assert_eq!(data.len(), (w * h * 4) as usize, "{} level {level}", t.name);
+    }
+    assert_eq!(t.mip_extent(t.mips.len() - 1), (1, 1));
+}
+
+#[test]
+fn loaded_png_has_full_mip_chain() {
+    let dir = temp_dir("png");
+    let path = dir.join("gradient.png");
+    let img = image::RgbaImage::from_fn(12, 5, |x, y| image::Rgba([x as u8 * 20, y as u8 * 50, 0, 255]));
+    img.save(&path).expect("png encodes");
+    let t = load_texture(&path, ColorSpace::Srgb).expect("png loads");
+    assert_eq!((t.width, t.height), (12, 5));
+    assert_eq!(&t.mips[0][..4], &[0, 0, 0, 255]);
+    assert_chain_complete(&t);
+    assert_eq!(t.name, "gradient.png");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn missing_file_is_io_error_naming_the_path() {
+    let e = load_texture(Path::new("no/such/texture.png"), ColorSpace::Linear).expect_err("missing");
+    assert!(matches!(e, AssetError::Io { .. }), "{e:?}");
+    assert!(e.to_string().starts_with("no/such/texture.png: "), "{e}");
+}
+
+#[test]
+fn garbage_file_is_image_error_naming_the_path() {
+    let dir = temp_dir("garbage");
+    let path = dir.join("broken.png");
+    std::fs::write(&path, b"\x89PNG\r\n\x1a\nthis is not a png").expect("writable");
+    let e = load_texture(&path, ColorSpace::Srgb).expect_err("corrupt");
+    assert!(matches!(e, AssetError::Image { .. }), "{e:?}");
+    assert!(e.to_string().contains("broken.png"), "{e}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn parallel_loading_keeps_request_order() {
+    let dir = temp_dir("parallel");
+    let a = dir.join("a.png");
+    image::RgbaImage::from_pixel(4, 4, image::Rgba([1, 2, 3, 4])).save(&a).expect("png encodes");
+    let requests = vec![
+        (a.clone(), ColorSpace::Linear),
+        (dir.join("missing.png"), ColorSpace::Srgb),
+        (a, ColorSpace::Srgb),
+    ];
+    let results = load_textures_parallel(&requests);
+    assert_eq!(results.len(), 3);
+    assert_eq!(results[0].as_ref().map(|t| t.color_space).ok(), Some(ColorSpace::Linear));
+    assert!(results[1].as_ref().is_err_and(|e| e.to_string().contains("missing.png")));
+    assert_eq!(results[2].as_ref().map(|t| t.color_space).ok(), Some(ColorSpace::Srgb));
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn fallback_is_a_64px_magenta_black_checker_with_mips() {
+    let t = fallback_texture();
+    assert_eq!((t.width, t.height), (64, 64));
+    assert_chain_complete(&t);
+    let texel = |x: usize, y: usize| &t.mips[0][(y * 64 + x) * 4..][..4];
+    assert_eq!(texel(0, 0), &[255, 0, 255, 255]);
+    assert_eq!(texel(7, 7), &[255, 0, 255, 255]);
+    assert_eq!(texel(8, 0), &[0, 0, 0, 255]);
+    assert_eq!(texel(8, 8), &[255, 0, 255, 255]);
+}
+
+#[test]
+fn solid_is_one_texel() {
+    let t = TextureData::solid([128, 128, 255, 255]);
+    assert_eq!((t.width, t.height), (1, 1));
+    assert_eq!(t.mips, vec![vec![128, 128, 255, 255]]);
+    assert_chain_complete(&t);
+}
+
+#[test]
+fn from_rgba8_rejects_mismatched_sizes() {
+    assert!(TextureData::from_rgba8("x", 2, 2, ColorSpace::Linear, vec![0; 15]).is_none());
+    assert!(TextureData::from_rgba8("x", 0, 2, ColorSpace::Linear, vec![]).is_none());
+    assert!(TextureData::from_rgba8("x", u32::MAX, u32::MAX, ColorSpace::Linear, vec![]).is_none());
+}

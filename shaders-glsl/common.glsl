@@ -1,0 +1,33 @@
+// Shared declarations of the forward pass: the per-frame uniforms, the material set and the
+// per-draw push constants. Must match vk-backend/src/passes/forward.rs.
+#ifndef COAL_COMMON_GLSL
+#define COAL_COMMON_GLSL
+
+layout(set = 0, binding = 0) uniform FrameUniforms {
+    mat4 view_proj;
+    vec4 camera_pos;
+    // xyz: direction the light travels (from the light toward the scene), normalised on the CPU.
+    vec4 light_dir;
+    // rgb: colour times intensity.
+    vec4 light_color;
+    vec4 sky_ambient;
+    vec4 ground_ambient;
+} frame;
+
+layout(set = 1, binding = 0) uniform sampler2D base_color_map;
+layout(set = 1, binding = 1) uniform MaterialUniforms {
+    vec4 base_color;
+    // x: metallic, y: roughness, z: light model (0 PBR, 1 Blinn-Phong)
+    vec4 params;
+} material;
+
+layout(push_constant) uniform DrawConstants {
+    mat4 model;
+    // Columns of the cofactor of the model's upper 3x3: correct for non-uniform, zero and
+    // negative scale, unlike the inverse transpose, which does not exist for zero scale.
+    vec4 normal_col0;
+    vec4 normal_col1;
+    vec4 normal_col2;
+} draw;
+
+#endif

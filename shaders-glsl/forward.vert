@@ -1,0 +1,20 @@
+#version 450
+#include "common.glsl"
+
+layout(location = 0) in vec3 in_position;
+layout(location = 1) in vec3 in_normal;
+layout(location = 2) in vec2 in_uv;
+layout(location = 3) in vec4 in_tangent;
+
+layout(location = 0) out vec3 out_world_pos;
+layout(location = 1) out vec3 out_normal;
+layout(location = 2) out vec2 out_uv;
+
+void main() {
+    vec4 world = draw.model * vec4(in_position, 1.0);
+    mat3 normal_matrix = mat3(draw.normal_col0.xyz, draw.normal_col1.xyz, draw.normal_col2.xyz);
+    out_world_pos = world.xyz;
+    out_normal = normal_matrix * in_normal;
+    out_uv = in_uv;
+    gl_Position = frame.view_proj * world;
+}

@@ -1,0 +1,53 @@
+//! coal: the command line of the Coal engine (`coal render`, `coal view`) as a library, so the
+//! integration tests drive the same code paths as the binary.
+#![warn(missing_docs)]
+
+pub mod headless;
+pub mod scenes;
+pub mod view;
+
+use coal_vk::VkError;
+
+/// Why a command failed, and the exit status it maps to.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// Bad input: a missing or malformed file, an unwritable output, a bad argument (status 2).
+    #[error("{0}")]
+    Input(String),
+    /// The validation layer reported errors (status 3).
+    #[error("the validation layer reported {0} error(s)")]
+    Validation(usize),
+    /// The device or the window system failed (status 1).
+    #[error(transparent)]
+    Gpu(#[from] VkError),
+}
+
+impl CliError {
+    /// The process exit status for this error.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            CliError::Input(_) => 2,
+            CliError::Validation(_) => 3,
+            CliError::Gpu(_) => 1,
+        }
+    }
+}
+
+impl From<coal_engine::AssetError> for CliError {
+    fn from(e: coal_engine::AssetError) -> Self {
+        CliError::Input(e.to_string())
+    }
+}
+
+/// Parses `WxH` (e.g. `256x256`); both sides 1..=16384.
+pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("size '{s}' is not WIDTHxHEIGHT"))?;
+    let parse = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .ok()
+            .filter(|n| (1..=16384).contains(n))
+            .ok_or_else(|| format!("size '{s}': each side must be 1 to 16384"))
+    };
+    Ok((parse(w)?, parse(h)?))
+}

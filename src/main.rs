@@ -1,0 +1,130 @@
+//! The `coal` command line.
+
+use clap::{Parser, Subcommand};
+use coal::{headless, parse_size, view, CliError};
+use coal_vk::{vk, Validation};
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(name = "coal", version, about = "Coal: a real-time 3D engine on raw Vulkan")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render headless and write a PNG (the demo scene unless --obj is given).
+    Render {
+        /// Render this OBJ alone, auto-framed, with default lighting.
+        #[arg(long)]
+        obj: Option<PathBuf>,
+        /// Where to write the PNG.
+        #[arg(long, default_value = "coal.png")]
+        out: PathBuf,
+        /// Image size, WIDTHxHEIGHT.
+        #[arg(long, default_value = "256x256", value_parser = parse_size)]
+        size: (u32, u32),
+        /// Number of frames to render (the last is written).
+        #[arg(long, default_value_t = 1)]
+        frames: u32,
+        /// Colour format of the target: rgba8, rgba16f or rgba32f.
+        #[arg(long, default_value = "rgba8")]
+        format: String,
+        /// Turn the validation layer on; exit with status 3 if it reports an error.
+        #[arg(long)]
+        validate: bool,
+    },
+    /// Open a window on the scene with an orbit camera (the demo scene unless a file is given).
+    View {
+        /// An OBJ to view alone.
+        obj: Option<PathBuf>,
+        /// Initial window size, WIDTHxHEIGHT.
+        #[arg(long, default_value = "1280x720", value_parser = parse_size)]
+        size: (u32, u32),
+        /// Exit after this many presented frames.
+        #[arg(long)]
+        frames: Option<u32>,
+        /// Present without vsync (mailbox or immediate when the surface has them).
+        #[arg(long)]
+        no_vsync: bool,
+        /// Turn the validation layer on; exit with status 3 if it reports an error.
+        #[arg(long)]
+        validate: bool,
+        /// Resize the window three times and minimise it while running (swapchain test).
+        #[arg(long, hide = true)]
+        exercise: bool,
+    },
+}
+
+fn validation(validate: bool) -> Validation {
+    if validate {
+        Validation::Required
+    } else {
+        Validation::from_env()
+    }
+}
+
+fn run(cli: Cli) -> Result<(), CliError> {
+    match cli.command {
+        Command::Render { obj, out, size, frames, format, validate } => {
+            let format = match format.as_str() {
+                "rgba8" => vk::Format::R8G8B8A8_SRGB,
+                "rgba16f" => vk::Format::R16G16B16A16_SFLOAT,
+                "rgba32f" => vk::Format::R32G32B32A32_SFLOAT,
+                other => {
+                    return Err(CliError::Input(format!(
+                        "unknown --format '{other}' (rgba8, rgba16f, rgba32f)"
+                    )))
+                }
+            };
+            let output = headless::run(&headless::RenderOptions {
+                obj,
+                out: Some(out.clone()),
+                size,
+                frames,
+                format,
+                validation: validation(validate),
+            })?;
+            println!(
+                "wrote {} ({}x{}, validation {})",
+                out.display(),
+                output.image.width,
+                output.image.height,
+                if output.validated { "on, 0 errors" } else { "off" }
+            );
+            Ok(())
+        }
+        Command::View { obj, size, frames, no_vsync, validate, exercise } => {
+            let report = view::run(&view::ViewOptions {
+                obj,
+                size,
+                frames,
+                vsync: !no_vsync,
+                exercise,
+                validation: validation(validate),
+            })?;
+            println!(
+                "presented {} frames, skipped {} with no window area, {} swapchain rebuilds, {} validation errors, {} warnings",
+                report.presented, report.skipped, report.recreations, report.validation_errors, report.validation_warnings
+            );
+            Ok(())
+        }
+    }
+}
+
+fn main() {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_env("COAL_LOG")
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    // Clap exits with status 2 on bad arguments, like bad input files.
+    let cli = Cli::parse();
+    if let Err(e) = run(cli) {
+        eprintln!("error: {e}");
+        std::process::exit(e.exit_code());
+    }
+}

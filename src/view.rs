@@ -1,0 +1,325 @@
+//! `coal view`: the scene in a window with an orbit camera, through the swapchain target.
+//!
+//! Drag with the left button to orbit, wheel to zoom, middle (or shift + left) drag to pan,
+//! Esc to quit. `--frames N` exits after N presented frames, for automation.
+
+use crate::headless::load_scene;
+use crate::scenes::LoadedScene;
+use crate::CliError;
+use coal_engine::OrbitController;
+use coal_vk::context::{Device, DeviceDesc, Instance, InstanceDesc, MessageLog, Validation};
+use coal_vk::pipelines::PipelineCache;
+use coal_vk::renderer::{FrameTarget, Renderer};
+use coal_vk::sync::ImageAccess;
+use coal_vk::targets::{Surface, Swapchain, SwapchainDesc};
+use coal_vk::{ShaderLibrary, VkError};
+use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
+use std::path::PathBuf;
+use std::sync::Arc;
+use winit::application::ApplicationHandler;
+use winit::dpi::PhysicalSize;
+use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
+use winit::keyboard::{Key, NamedKey};
+use winit::window::{Window, WindowId};
+
+/// What `coal view` was asked to do.
+#[derive(Clone, Debug)]
+pub struct ViewOptions {
+    /// A model to view alone; the demo scene when `None`.
+    pub obj: Option<PathBuf>,
+    /// Initial window size.
+    pub size: (u32, u32),
+    /// Exit after this many presented frames.
+    pub frames: Option<u32>,
+    /// Present with vsync (FIFO).
+    pub vsync: bool,
+    /// Resize the window three times and minimise it while running (the swapchain test).
+    pub exercise: bool,
+    /// Validation layer policy.
+    pub validation: Validation,
+}
+
+/// What a viewer session did, printed on exit.
+#[derive(Clone, Debug, Default)]
+pub struct ViewReport {
+    /// Frames presented.
+    pub presented: u32,
+    /// Frames skipped because the window had no area.
+    pub skipped: u32,
+    /// Swapchain rebuilds after the first creation.
+    pub recreations: u32,
+    /// Validation errors.
+    pub validation_errors: usize,
+    /// Validation warnings.
+    pub validation_warnings: usize,
+}
+
+/// Whether a window system is reachable, judged from the environment as winit does.
+pub fn display_available() -> bool {
+    ["DISPLAY", "WAYLAND_DISPLAY"].iter().any(|v| std::env::var_os(v).is_some_and(|s| !s.is_empty()))
+}
+
+/// Runs the viewer until the window closes (or `frames` are presented).
+pub fn run(options: &ViewOptions) -> Result<ViewReport, CliError> {
+    if !display_available() {
+        return Err(CliError::Input(
+            "coal view: no display (DISPLAY and WAYLAND_DISPLAY are unset); render headless with `coal render --out image.png`".into(),
+        ));
+    }
+    let scene = load_scene(options.obj.as_deref())?;
+    for w in &scene.warnings {
+        eprintln!("warning: {w}");
+    }
+    let event_loop = EventLoop::new().map_err(|e| {
+        CliError::Input(format!(
+            "coal view: cannot open the display ({e}); render headless with `coal render --out image.png`"
+        ))
+    })?;
+    let mut app = Viewer {
+        options: options.clone(),
+        orbit: OrbitController::from_camera(&scene.frame.camera),
+        scene,
+        state: None,
+        error: None,
+        report: ViewReport::default(),
+        messages: None,
+        mouse: MouseState::default(),
+        exercise_step: 0,
+    };
+    event_loop
+        .run_app(&mut app)
+        .map_err(|e| CliError::Input(format!("coal view: event loop failed: {e}")))?;
+    // The device is gone by now (dropped in `exiting`), so leak reports are in the log.
+    app.state = None;
+    if let Some(messages) = &app.messages {
+        app.report.validation_errors = messages.error_count();
+        app.report.validation_warnings = messages.warning_count();
+    }
+    if let Some(e) = app.error {
+        return Err(e);
+    }
+    if app.report.validation_errors > 0 {
+        if let Some(messages) = &app.messages {
+            for m in messages.errors().iter().take(5) {
+                eprintln!("validation: [{}] {}", m.id, m.text);
+            }
+        }
+        return Err(CliError::Validation(app.report.validation_errors));
+    }
+    Ok(app.report)
+}
+
+#[derive(Default)]
+struct MouseState {
+    position: Option<(f64, f64)>,
+    orbiting: bool,
+    panning: bool,
+    shift: bool,
+}
+
+/// The device-side state, created once the window exists. Field order is drop order: the
+/// swapchain (and its surface) go before the window they present to.
+struct GpuState {
+    swapchain: Swapchain,
+    renderer: Renderer,
+    window: Arc<Window>,
+}
+
+struct Viewer {
+    options: ViewOptions,
+    scene: LoadedScene,
+    orbit: OrbitController,
+    state: Option<GpuState>,
+    error: Option<CliError>,
+    report: ViewReport,
+    messages: Option<Arc<MessageLog>>,
+    mouse: MouseState,
+    exercise_step: u32,
+}
+
+impl Viewer {
+    fn create(&mut self, event_loop: &ActiveEventLoop) -> Result<GpuState, CliError> {
+        let (w, h) = self.options.size;
+        let attributes =
+            Window::default_attributes().with_title("Coal").with_inner_size(PhysicalSize::new(w, h));
+        let window = Arc::new(
+            event_loop
+                .create_window(attributes)
+                .map_err(|e| CliError::Input(format!("coal view: cannot create a window: {e}")))?,
+        );
+        let display = window.display_handle().map_err(|e| VkError::Surface(e.to_string()))?.as_raw();
+        let handle = window.window_handle().map_err(|e| VkError::Surface(e.to_string()))?.as_raw();
+        let instance = Instance::new(&InstanceDesc {
+            validation: self.options.validation,
+            surface_extensions: Surface::required_extensions(display)?,
+        })?;
+        self.messages = Some(instance.messages());
+        // SAFETY: the window is kept in `GpuState` and dropped after the swapchain and surface.
+        let surface = unsafe { Surface::new(&instance, display, handle)? };
+        let device = Device::new(instance, &DeviceDesc::from_env())?;
+        let mut renderer = Renderer::new(
+            &device,
+            ShaderLibrary::builtin(),
+            PipelineCache::new(&device, PipelineCache::default_path())?,
+        )?;
+        renderer.upload(&self.scene.assets)?;
+        let size = window.inner_size();
+        let swapchain = Swapchain::new(
+            &device,
+            surface,
+            SwapchainDesc { width: size.width, height: size.height, vsync: self.options.vsync },
+            coal_vk::renderer::FRAMES_IN_FLIGHT,
+        )?;
+        Ok(GpuState { swapchain, renderer, window })
+    }
+
+    fn draw(&mut self) -> Result<(), CliError> {
+        let Some(state) = &mut self.state else { return Ok(()) };
+        let slot = state.renderer.begin_frame()?;
+        let Some(image) = state.swapchain.acquire(slot)? else {
+            self.report.skipped += 1;
+            return Ok(());
+        };
+        self.scene.frame.camera =
+            self.orbit.camera(self.scene.frame.camera.fov_y, self.scene.frame.camera.near);
+        state.renderer.render(
+            &self.scene.frame,
+            &FrameTarget {
+                color: image.target,
+                before: ImageAccess::Acquired,
+                after: ImageAccess::Present,
+                wait: Some(image.acquired),
+                signal: Some(image.rendered),
+            },
+        )?;
+        state.swapchain.present(&image)?;
+        self.report.presented += 1;
+        self.report.recreations = state.swapchain.recreations();
+        Ok(())
+    }
+
+    /// The `--exercise` script: three resizes, then a minimise and a restore, at fixed frames.
+    fn exercise(&mut self) {
+        let Some(state) = &mut self.state else { return };
+        let frame = self.report.presented + self.report.skipped;
+        let steps: [(u32, Option<(u32, u32)>); 5] = [
+            (8, Some((320, 200))),
+            (16, Some((200, 300))),
+            (24, Some((288, 256))),
+            (32, None),
+            (40, Some((256, 256))),
+        ];
+        let Some(&(at, size)) = steps.get(self.exercise_step as usize) else { return };
+        if frame < at {
+            return;
+        }
+        self.exercise_step += 1;
+        match size {
+            Some((w, h)) => {
+                state.window.set_minimized(false);
+                let _ = state.window.request_inner_size(PhysicalSize::new(w, h));
+                // Restoring from a minimise gives the window its area back.
+                state.swapchain.resize(w, h);
+            }
+            None => {
+                state.window.set_minimized(true);
+                // X11 without a window manager ignores iconify requests and never reports a
+                // zero size; feed the viewer the 0x0 resize that Windows and Wayland deliver
+                // on minimise, so the zero-extent path runs the same code it runs there.
+                state.swapchain.resize(0, 0);
+            }
+        }
+    }
+}
+
+impl ApplicationHandler for Viewer {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.state.is_some() {
+            return;
+        }
+        match self.create(event_loop) {
+            Ok(state) => self.state = Some(state),
+            Err(e) => {
+                self.error = Some(e);
+                event_loop.exit();
+            }
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        match event {
+            WindowEvent::CloseRequested => event_loop.exit(),
+            WindowEvent::KeyboardInput { event, .. }
+                if event.state == ElementState::Pressed
+                    && event.logical_key == Key::Named(NamedKey::Escape) =>
+            {
+                event_loop.exit()
+            }
+            WindowEvent::ModifiersChanged(m) => self.mouse.shift = m.state().shift_key(),
+            WindowEvent::Resized(size) => {
+                if let Some(state) = &mut self.state {
+                    state.swapchain.resize(size.width, size.height);
+                }
+            }
+            WindowEvent::MouseInput { state, button, .. } => {
+                let down = state == ElementState::Pressed;
+                match button {
+                    MouseButton::Left if self.mouse.shift => self.mouse.panning = down,
+                    MouseButton::Left => self.mouse.orbiting = down,
+                    MouseButton::Middle => self.mouse.panning = down,
+                    _ => {}
+                }
+                if !down {
+                    self.mouse.orbiting = false;
+                    self.mouse.panning = false;
+                }
+            }
+            WindowEvent::CursorMoved { position, .. } => {
+                if let Some((x, y)) = self.mouse.position {
+                    let (dx, dy) = ((position.x - x) as f32, (position.y - y) as f32);
+                    if self.mouse.orbiting {
+                        self.orbit.orbit(dx, dy);
+                    } else if self.mouse.panning {
+                        let height = self.state.as_ref().map_or(1.0, |s| s.window.inner_size().height as f32);
+                        self.orbit.pan(dx, dy, height);
+                    }
+                }
+                self.mouse.position = Some((position.x, position.y));
+            }
+            WindowEvent::MouseWheel { delta, .. } => {
+                let steps = match delta {
+                    MouseScrollDelta::LineDelta(_, y) => y,
+                    MouseScrollDelta::PixelDelta(p) => (p.y / 40.0) as f32,
+                };
+                self.orbit.zoom(steps);
+            }
+            WindowEvent::RedrawRequested => {
+                if self.options.exercise {
+                    self.exercise();
+                }
+                if let Err(e) = self.draw() {
+                    self.error = Some(e);
+                    event_loop.exit();
+                    return;
+                }
+                if self.options.frames.is_some_and(|n| self.report.presented >= n) {
+                    event_loop.exit();
+                }
+            }
+            _ => {}
+        }
+    }
+
+    fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
+        event_loop.set_control_flow(ControlFlow::Poll);
+        if let Some(state) = &self.state {
+            state.window.request_redraw();
+        }
+    }
+
+    fn exiting(&mut self, _event_loop: &ActiveEventLoop) {
+        // Tear down while the window still exists: swapchain, renderer, then the device.
+        self.state = None;
+    }
+}

@@ -1,0 +1,17 @@
+//! Instance, debug messenger and device.
+
+mod debug;
+mod device;
+mod instance;
+
+pub use debug::{DebugMessage, MessageLog, Severity};
+pub use device::{Device, DeviceDesc};
+pub use instance::{Instance, InstanceDesc, Validation};
+
+use crate::error::VkResult;
+use std::sync::Arc;
+
+/// Creates an instance and a device in one step: the usual start of a program.
+pub fn create_device(instance: &InstanceDesc, device: &DeviceDesc) -> VkResult<Arc<Device>> {
+    Device::new(Instance::new(instance)?, device)
+}

@@ -1,0 +1,5 @@
+//! The passes that record draws.
+
+pub mod forward;
+
+pub use forward::ForwardPass;

@@ -1,0 +1,165 @@
+//! A scene's meshes, textures and materials on the device.
+
+use crate::context::Device;
+use crate::error::VkResult;
+use crate::pipelines::DescriptorPool;
+use crate::resources::{Buffer, BufferDesc, Image, ImageDesc, Sampler, SamplerDesc};
+use ash::vk;
+use coal_engine::frame::SceneAssets;
+use coal_engine::texture::{ColorSpace, TextureData};
+use std::sync::Arc;
+
+/// A mesh's vertex and index buffers.
+pub struct GpuMesh {
+    /// Interleaved `coal_engine::mesh::Vertex` data.
+    pub vertices: Buffer,
+    /// `u32` indices.
+    pub indices: Buffer,
+    /// Number of indices.
+    pub index_count: u32,
+}
+
+/// The material parameters as the shaders see them (std140).
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct MaterialUniforms {
+    pub base_color: [f32; 4],
+    pub params: [f32; 4],
+}
+
+/// Everything of a [`SceneAssets`] uploaded: meshes, textures, one descriptor set per material.
+pub struct GpuScene {
+    /// Meshes, indexed like `SceneAssets::meshes`.
+    pub meshes: Vec<GpuMesh>,
+    /// Descriptor sets (set 1 of the forward pass), indexed like `SceneAssets::materials`.
+    pub material_sets: Vec<vk::DescriptorSet>,
+    _textures: Vec<Image>,
+    _material_buffer: Buffer,
+    _sampler: Sampler,
+    _pool: DescriptorPool,
+}
+
+impl GpuScene {
+    /// Uploads `assets`; materials get sets of `material_layout`.
+    pub fn upload(
+        device: &Arc<Device>,
+        assets: &SceneAssets,
+        material_layout: vk::DescriptorSetLayout,
+    ) -> VkResult<GpuScene> {
+        let mut meshes = Vec::with_capacity(assets.meshes.len());
+        for mesh in &assets.meshes {
+            // An empty buffer is invalid: a mesh with no triangles gets one dummy vertex and
+            // index, and draws nothing (index_count 0).
+            let vertices: &[u8] = bytemuck::cast_slice(&mesh.vertices);
+            let indices: &[u8] = bytemuck::cast_slice(&mesh.indices);
+            let zeros = [0u8; 64];
+            meshes.push(GpuMesh {
+                vertices: Buffer::with_data(
+                    device,
+                    BufferDesc::gpu(0, vk::BufferUsageFlags::VERTEX_BUFFER)
+                        .name(format!("{} vertices", mesh.name)),
+                    if vertices.is_empty() { &zeros } else { vertices },
+                )?,
+                indices: Buffer::with_data(
+                    device,
+                    BufferDesc::gpu(0, vk::BufferUsageFlags::INDEX_BUFFER)
+                        .name(format!("{} indices", mesh.name)),
+                    if indices.is_empty() { &zeros[..4] } else { indices },
+                )?,
+                index_count: mesh.indices.len() as u32,
+            });
+        }
+
+        let mut textures = Vec::with_capacity(assets.textures.len() + 1);
+        for texture in assets.textures.iter().chain(std::iter::once(&TextureData::solid([255; 4]))) {
+            let format = match texture.color_space {
+                ColorSpace::Srgb => vk::Format::R8G8B8A8_SRGB,
+                ColorSpace::Linear => vk::Format::R8G8B8A8_UNORM,
+            };
+            textures.push(Image::with_mips(
+                device,
+                ImageDesc::texture(texture.width, texture.height, format, texture.mips.len() as u32)
+                    .name(texture.name.clone()),
+                &texture.mips,
+            )?);
+        }
+        let white = textures.len() - 1;
+        let sampler = Sampler::new(device, SamplerDesc::MATERIAL, "material sampler")?;
+
+        let align = device.properties.limits.min_uniform_buffer_offset_alignment.max(16) as usize;
+        let stride = std::mem::size_of::<MaterialUniforms>().next_multiple_of(align);
+        let count = assets.materials.len().max(1);
+        let mut bytes = vec![0u8; stride * count];
+        for (i, m) in assets.materials.iter().enumerate() {
+            let light_model = match m.material.light_model {
+                coal_engine::material::LightModel::Pbr => 0.0,
+                coal_engine::material::LightModel::BlinnPhong => 1.0,
+            };
+            let uniforms = MaterialUniforms {
+                base_color: m.material.base_color,
+                params: [m.material.metallic, m.material.roughness, light_model, 0.0],
+            };
+            bytes[i * stride..i * stride + std::mem::size_of::<MaterialUniforms>()]
+                .copy_from_slice(bytemuck::bytes_of(&uniforms));
+        }
+        let material_buffer = Buffer::with_data(
+            device,
+            BufferDesc::gpu(0, vk::BufferUsageFlags::UNIFORM_BUFFER).name("material uniforms"),
+            &bytes,
+        )?;
+
+        let pool = DescriptorPool::new(
+            device,
+            count as u32,
+            &[
+                vk::DescriptorPoolSize {
+                    ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                    descriptor_count: count as u32,
+                },
+                vk::DescriptorPoolSize {
+                    ty: vk::DescriptorType::UNIFORM_BUFFER,
+                    descriptor_count: count as u32,
+                },
+            ],
+            "material descriptor pool",
+        )?;
+        let mut material_sets = Vec::with_capacity(assets.materials.len());
+        for (i, m) in assets.materials.iter().enumerate() {
+            let set = pool.allocate(material_layout, &format!("material {}", m.material.name))?;
+            let texture = m.base_color_texture.filter(|&t| t < white).unwrap_or(white);
+            let image_info = [vk::DescriptorImageInfo {
+                sampler: sampler.raw,
+                image_view: textures[texture].view,
+                image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            }];
+            let buffer_info = [vk::DescriptorBufferInfo {
+                buffer: material_buffer.raw,
+                offset: (i * stride) as u64,
+                range: std::mem::size_of::<MaterialUniforms>() as u64,
+            }];
+            let writes = [
+                vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(0)
+                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                    .image_info(&image_info),
+                vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(1)
+                    .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                    .buffer_info(&buffer_info),
+            ];
+            // SAFETY: the set is freshly allocated and not in use by any command buffer.
+            unsafe { device.raw.update_descriptor_sets(&writes, &[]) };
+            material_sets.push(set);
+        }
+        Ok(GpuScene {
+            meshes,
+            material_sets,
+            _textures: textures,
+            _material_buffer: material_buffer,
+            _sampler: sampler,
+            _pool: pool,
+        })
+    }
+}

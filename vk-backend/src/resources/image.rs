@@ -1,0 +1,245 @@
+//! Images and their views, described by hashable values; texture upload.
+
+use super::buffer::{Buffer, BufferDesc};
+use crate::context::Device;
+use crate::error::{VkError, VkResult};
+use crate::sync::{image_barrier, ImageAccess};
+use ash::vk;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::MemoryLocation;
+use std::sync::Arc;
+
+/// What an image is. Hashable so transient images can be reused by description.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct ImageDesc {
+    /// Width in texels.
+    pub width: u32,
+    /// Height in texels.
+    pub height: u32,
+    /// Texel format.
+    pub format: vk::Format,
+    /// Vulkan usage flags.
+    pub usage: vk::ImageUsageFlags,
+    /// Number of mip levels.
+    pub mip_levels: u32,
+    /// Number of array layers (6 for a cube).
+    pub layers: u32,
+    /// A cube map (views as `CUBE`).
+    pub cube: bool,
+    /// Debug name.
+    pub name: String,
+}
+
+impl ImageDesc {
+    /// A colour render target that can also be sampled and copied out.
+    pub fn color_target(width: u32, height: u32, format: vk::Format) -> Self {
+        ImageDesc {
+            width,
+            height,
+            format,
+            usage: vk::ImageUsageFlags::COLOR_ATTACHMENT
+                | vk::ImageUsageFlags::SAMPLED
+                | vk::ImageUsageFlags::TRANSFER_SRC,
+            mip_levels: 1,
+            layers: 1,
+            cube: false,
+            name: String::from("color target"),
+        }
+    }
+
+    /// A depth buffer.
+    pub fn depth(width: u32, height: u32, format: vk::Format) -> Self {
+        ImageDesc {
+            width,
+            height,
+            format,
+            usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
+            mip_levels: 1,
+            layers: 1,
+            cube: false,
+            name: String::from("depth"),
+        }
+    }
+
+    /// A sampled texture with `mip_levels` levels filled by transfers.
+    pub fn texture(width: u32, height: u32, format: vk::Format, mip_levels: u32) -> Self {
+        ImageDesc {
+            width,
+            height,
+            format,
+            usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+            mip_levels,
+            layers: 1,
+            cube: false,
+            name: String::from("texture"),
+        }
+    }
+
+    /// Sets the debug name.
+    pub fn name(mut self, name: impl Into<String>) -> Self {
+        self.name = name.into();
+        self
+    }
+
+    /// The aspect a view of this format covers.
+    pub fn aspect(&self) -> vk::ImageAspectFlags {
+        format_aspect(self.format)
+    }
+}
+
+/// The aspect of a format: depth for depth formats, colour otherwise.
+pub fn format_aspect(format: vk::Format) -> vk::ImageAspectFlags {
+    match format {
+        vk::Format::D16_UNORM | vk::Format::D32_SFLOAT | vk::Format::X8_D24_UNORM_PACK32 => {
+            vk::ImageAspectFlags::DEPTH
+        }
+        vk::Format::D24_UNORM_S8_UINT | vk::Format::D32_SFLOAT_S8_UINT | vk::Format::D16_UNORM_S8_UINT => {
+            vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL
+        }
+        _ => vk::ImageAspectFlags::COLOR,
+    }
+}
+
+/// A Vulkan image, its memory and a view of the whole resource.
+pub struct Image {
+    /// The Vulkan handle.
+    pub raw: vk::Image,
+    /// A view of every mip and layer.
+    pub view: vk::ImageView,
+    /// What it was created from.
+    pub desc: ImageDesc,
+    allocation: Option<Allocation>,
+    device: Arc<Device>,
+}
+
+impl Image {
+    /// Creates an image in the `UNDEFINED` layout.
+    pub fn new(device: &Arc<Device>, desc: ImageDesc) -> VkResult<Image> {
+        let info = vk::ImageCreateInfo::default()
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(desc.format)
+            .extent(vk::Extent3D { width: desc.width.max(1), height: desc.height.max(1), depth: 1 })
+            .mip_levels(desc.mip_levels.max(1))
+            .array_layers(desc.layers.max(1))
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .usage(desc.usage)
+            .flags(if desc.cube {
+                vk::ImageCreateFlags::CUBE_COMPATIBLE
+            } else {
+                vk::ImageCreateFlags::empty()
+            })
+            .initial_layout(vk::ImageLayout::UNDEFINED);
+        // SAFETY: valid create info on a live device.
+        let raw = unsafe { device.raw.create_image(&info, None) }.map_err(VkError::call("vkCreateImage"))?;
+        let requirements = unsafe { device.raw.get_image_memory_requirements(raw) };
+        let allocation = device
+            .allocator()
+            .allocate(&AllocationCreateDesc {
+                name: &desc.name,
+                requirements,
+                location: MemoryLocation::GpuOnly,
+                linear: false,
+                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+            })
+            .map_err(|e| {
+                // SAFETY: never bound or used.
+                unsafe { device.raw.destroy_image(raw, None) };
+                VkError::Allocation { name: desc.name.clone(), message: e.to_string() }
+            })?;
+        // SAFETY: the allocation satisfies the image's requirements.
+        unsafe { device.raw.bind_image_memory(raw, allocation.memory(), allocation.offset()) }
+            .map_err(VkError::call("vkBindImageMemory"))?;
+        let view_info = vk::ImageViewCreateInfo::default()
+            .image(raw)
+            .view_type(if desc.cube { vk::ImageViewType::CUBE } else { vk::ImageViewType::TYPE_2D })
+            .format(desc.format)
+            .subresource_range(full_range(&desc));
+        let view = unsafe { device.raw.create_image_view(&view_info, None) }
+            .map_err(VkError::call("vkCreateImageView"))?;
+        device.set_name(raw, &desc.name);
+        device.set_name(view, &format!("{} view", desc.name));
+        Ok(Image { raw, view, desc, allocation: Some(allocation), device: device.clone() })
+    }
+
+    /// Creates a sampled texture and uploads `mips` (tightly packed texels, level 0 first), leaving
+    /// it in `SHADER_READ_ONLY_OPTIMAL`.
+    pub fn with_mips(device: &Arc<Device>, desc: ImageDesc, mips: &[Vec<u8>]) -> VkResult<Image> {
+        let desc = ImageDesc { mip_levels: mips.len().max(1) as u32, ..desc };
+        let image = Image::new(device, desc)?;
+        let total: usize = mips.iter().map(Vec::len).sum();
+        let mut staging = Buffer::new(
+            device,
+            BufferDesc::upload(total as u64, vk::BufferUsageFlags::TRANSFER_SRC)
+                .name(format!("{} (staging)", image.desc.name)),
+        )?;
+        let mut regions = Vec::with_capacity(mips.len());
+        let mut offset = 0usize;
+        for (level, data) in mips.iter().enumerate() {
+            staging.write(offset, data);
+            regions.push(
+                vk::BufferImageCopy::default()
+                    .buffer_offset(offset as u64)
+                    .image_subresource(vk::ImageSubresourceLayers {
+                        aspect_mask: vk::ImageAspectFlags::COLOR,
+                        mip_level: level as u32,
+                        base_array_layer: 0,
+                        layer_count: 1,
+                    })
+                    .image_extent(vk::Extent3D {
+                        width: (image.desc.width >> level).max(1),
+                        height: (image.desc.height >> level).max(1),
+                        depth: 1,
+                    }),
+            );
+            offset += data.len();
+        }
+        device.one_shot(&format!("upload {}", image.desc.name), |cmd| {
+            image_barrier(device, cmd, &image, ImageAccess::Undefined, ImageAccess::TransferDst);
+            // SAFETY: the image is in TRANSFER_DST_OPTIMAL and every region lies inside it.
+            unsafe {
+                device.raw.cmd_copy_buffer_to_image(
+                    cmd,
+                    staging.raw,
+                    image.raw,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    &regions,
+                )
+            };
+            image_barrier(device, cmd, &image, ImageAccess::TransferDst, ImageAccess::SampledFragment);
+        })?;
+        Ok(image)
+    }
+
+    /// Width and height as an extent.
+    pub fn extent(&self) -> vk::Extent2D {
+        vk::Extent2D { width: self.desc.width, height: self.desc.height }
+    }
+}
+
+/// Every mip and layer of an image.
+pub fn full_range(desc: &ImageDesc) -> vk::ImageSubresourceRange {
+    vk::ImageSubresourceRange {
+        aspect_mask: desc.aspect(),
+        base_mip_level: 0,
+        level_count: desc.mip_levels.max(1),
+        base_array_layer: 0,
+        layer_count: desc.layers.max(1),
+    }
+}
+
+impl Drop for Image {
+    fn drop(&mut self) {
+        let (raw, view, allocation) = (self.raw, self.view, self.allocation.take());
+        self.device.retire(move |device| {
+            // SAFETY: retire runs once no submission can use the image or its view.
+            unsafe {
+                device.raw.destroy_image_view(view, None);
+                device.raw.destroy_image(raw, None);
+            }
+            if let Some(allocation) = allocation {
+                let _ = device.allocator().free(allocation);
+            }
+        });
+    }
+}

@@ -1,0 +1,290 @@
+//! GLSL compiled at run time with shaderc: `#include` of shared files, errors located by file
+//! and line, SPIR-V cached on disk keyed by a hash of every source that can reach the compiler.
+
+use crate::context::Device;
+use crate::error::{ShaderError, VkError, VkResult};
+use ash::vk;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+
+/// The GLSL files of `shaders-glsl/`, embedded so the binary runs from anywhere.
+const EMBEDDED: &[(&str, &str)] = &[
+    ("common.glsl", include_str!("../../shaders-glsl/common.glsl")),
+    ("lighting.glsl", include_str!("../../shaders-glsl/lighting.glsl")),
+    ("forward.vert", include_str!("../../shaders-glsl/forward.vert")),
+    ("forward.frag", include_str!("../../shaders-glsl/forward.frag")),
+];
+
+/// Bumped when anything that changes the SPIR-V for the same source changes (compiler options).
+const CACHE_VERSION: &str = "coal-spirv-1 shaderc-0.10 vulkan1.3 O-perf g";
+
+/// A set of GLSL sources, the compiler, and the on-disk SPIR-V cache.
+pub struct ShaderLibrary {
+    sources: BTreeMap<String, String>,
+    cache_dir: Option<PathBuf>,
+    compiler: Mutex<Option<shaderc::Compiler>>,
+    hits: AtomicUsize,
+    misses: AtomicUsize,
+}
+
+impl ShaderLibrary {
+    /// The shaders built into the binary, or those under `COAL_SHADER_DIR` when it is set (for
+    /// editing shaders without rebuilding); cached in [`default_cache_dir`].
+    pub fn builtin() -> ShaderLibrary {
+        let library = match std::env::var_os("COAL_SHADER_DIR") {
+            Some(dir) => ShaderLibrary::from_dir(Path::new(&dir)).unwrap_or_else(|e| {
+                tracing::warn!("COAL_SHADER_DIR={}: {e}; using the built-in shaders", dir.to_string_lossy());
+                Self::embedded()
+            }),
+            None => Self::embedded(),
+        };
+        library.with_cache_dir(default_cache_dir().map(|d| d.join("spirv")))
+    }
+
+    fn embedded() -> ShaderLibrary {
+        ShaderLibrary::from_sources(EMBEDDED.iter().map(|(n, s)| (n.to_string(), s.to_string())))
+    }
+
+    /// Every `.glsl`, `.vert`, `.frag` and `.comp` file directly under `dir`.
+    pub fn from_dir(dir: &Path) -> std::io::Result<ShaderLibrary> {
+        let mut sources = Vec::new();
+        for entry in std::fs::read_dir(dir)? {
+            let path = entry?.path();
+            let ext = path.extension().and_then(|e| e.to_str()).unwrap_or_default();
+            if matches!(ext, "glsl" | "vert" | "frag" | "comp") {
+                let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+                sources.push((name, std::fs::read_to_string(&path)?));
+            }
+        }
+        Ok(ShaderLibrary::from_sources(sources))
+    }
+
+    /// A library of in-memory sources (name, text), with no disk cache.
+    pub fn from_sources(sources: impl IntoIterator<Item = (String, String)>) -> ShaderLibrary {
+        ShaderLibrary {
+            sources: sources.into_iter().collect(),
+            cache_dir: None,
+            compiler: Mutex::new(None),
+            hits: AtomicUsize::new(0),
+            misses: AtomicUsize::new(0),
+        }
+    }
+
+    /// Caches SPIR-V in `dir` (created on demand); `None` disables the cache.
+    pub fn with_cache_dir(mut self, dir: Option<PathBuf>) -> ShaderLibrary {
+        self.cache_dir = dir;
+        self
+    }
+
+    /// (cache hits, compilations) so far.
+    pub fn cache_stats(&self) -> (usize, usize) {
+        (self.hits.load(Ordering::Relaxed), self.misses.load(Ordering::Relaxed))
+    }
+
+    /// Compiles `name` (stage from its extension) with `defines`, through the disk cache.
+    pub fn compile(&self, name: &str, defines: &[(&str, &str)]) -> Result<Vec<u32>, ShaderError> {
+        let error = |message: String| ShaderError { file: PathBuf::from(name), line: None, message };
+        let source = self.sources.get(name).ok_or_else(|| error("no such shader in the library".into()))?;
+        let kind = match Path::new(name).extension().and_then(|e| e.to_str()) {
+            Some("vert") => shaderc::ShaderKind::Vertex,
+            Some("frag") => shaderc::ShaderKind::Fragment,
+            Some("comp") => shaderc::ShaderKind::Compute,
+            _ => return Err(error("unknown shader stage (expected .vert, .frag or .comp)".into())),
+        };
+
+        let key = self.cache_key(name, defines);
+        let cached = self.cache_dir.as_ref().map(|d| d.join(format!("{key:032x}.spv")));
+        if let Some(words) = cached.as_deref().and_then(read_spirv) {
+            self.hits.fetch_add(1, Ordering::Relaxed);
+            return Ok(words);
+        }
+        self.misses.fetch_add(1, Ordering::Relaxed);
+
+        let mut options = shaderc::CompileOptions::new().map_err(|e| error(e.to_string()))?;
+        options.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_3 as u32);
+        options.set_optimization_level(shaderc::OptimizationLevel::Performance);
+        options.set_generate_debug_info();
+        for (k, v) in defines {
+            options.add_macro_definition(k, Some(v));
+        }
+        options.set_include_callback(|requested, _kind, requesting, _depth| {
+            let relative =
+                Path::new(requesting).parent().map(|p| p.join(requested).to_string_lossy().into_owned());
+            let found = self
+                .sources
+                .get_key_value(requested)
+                .or_else(|| relative.as_deref().and_then(|r| self.sources.get_key_value(r)));
+            match found {
+                Some((file, text)) => {
+                    Ok(shaderc::ResolvedInclude { resolved_name: file.clone(), content: text.clone() })
+                }
+                None => Err(format!("cannot find include \"{requested}\"")),
+            }
+        });
+        let mut compiler = self.compiler.lock().unwrap_or_else(|e| e.into_inner());
+        if compiler.is_none() {
+            *compiler = Some(shaderc::Compiler::new().map_err(|e| error(e.to_string()))?);
+        }
+        let compiler = compiler.as_ref().ok_or_else(|| error("no compiler".into()))?;
+        let artifact =
+            compiler.compile_into_spirv(source, kind, name, "main", Some(&options)).map_err(|e| match e {
+                shaderc::Error::CompilationError(_, log) => locate_error(name, &log),
+                other => error(other.to_string()),
+            })?;
+        let words = artifact.as_binary().to_vec();
+        if let Some(path) = cached {
+            write_spirv(&path, &words);
+        }
+        Ok(words)
+    }
+
+    /// Compiles `name` and wraps it in a shader module.
+    pub fn module(
+        &self,
+        device: &Arc<Device>,
+        name: &str,
+        defines: &[(&str, &str)],
+    ) -> VkResult<ShaderModule> {
+        let words = self.compile(name, defines)?;
+        let info = vk::ShaderModuleCreateInfo::default().code(&words);
+        // SAFETY: `words` is SPIR-V produced by shaderc for Vulkan 1.3.
+        let raw = unsafe { device.raw.create_shader_module(&info, None) }
+            .map_err(VkError::call("vkCreateShaderModule"))?;
+        device.set_name(raw, name);
+        Ok(ShaderModule { raw, device: device.clone() })
+    }
+
+    /// Hash of the compiler configuration, the shader's name, its defines and every source in
+    /// the library: hashing all includable files is simpler than tracking which ones a shader
+    /// includes, and the library is small.
+    fn cache_key(&self, name: &str, defines: &[(&str, &str)]) -> u128 {
+        let mut hasher = Fnv128::default();
+        hasher.write(CACHE_VERSION.as_bytes());
+        hasher.write(name.as_bytes());
+        for (k, v) in defines {
+            hasher.write(k.as_bytes());
+            hasher.write(v.as_bytes());
+        }
+        for (file, text) in &self.sources {
+            hasher.write(file.as_bytes());
+            hasher.write(text.as_bytes());
+        }
+        hasher.0
+    }
+}
+
+/// Turns shaderc's log ("file:line: error: text", possibly in an included file) into a
+/// [`ShaderError`] pointing at the first error.
+fn locate_error(name: &str, log: &str) -> ShaderError {
+    let first = log.lines().find(|l| l.contains(": error:")).unwrap_or(log);
+    let located = first
+        .split_once(": error:")
+        .and_then(|(place, _)| place.rsplit_once(':'))
+        .and_then(|(file, line)| line.trim().parse::<u32>().ok().map(|l| (file.to_string(), l)));
+    match located {
+        Some((file, line)) => {
+            ShaderError { file: PathBuf::from(file), line: Some(line), message: log.trim().to_string() }
+        }
+        None => ShaderError { file: PathBuf::from(name), line: None, message: log.trim().to_string() },
+    }
+}
+
+/// FNV-1a, 128-bit: stable across runs and Rust versions, unlike `DefaultHasher`.
+struct Fnv128(u128);
+
+impl Default for Fnv128 {
+    fn default() -> Self {
+        Fnv128(0x6c62272e07bb014262b821756295c58d)
+    }
+}
+
+impl Fnv128 {
+    fn write(&mut self, bytes: &[u8]) {
+        const PRIME: u128 = 0x0000000001000000000000000000013B;
+        for &b in bytes.iter().chain(&[0xff]) {
+            self.0 ^= b as u128;
+            self.0 = self.0.wrapping_mul(PRIME);
+        }
+    }
+}
+
+fn read_spirv(path: &Path) -> Option<Vec<u32>> {
+    let bytes = std::fs::read(path).ok()?;
+    if bytes.len() < 20 || bytes.len() % 4 != 0 {
+        return None;
+    }
+    let words: Vec<u32> =
+        bytes.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+    // A truncated or foreign file must not reach the driver.
+    (words[0] == 0x0723_0203).then_some(words)
+}
+
+/// Writes atomically (temporary file, then rename) so a crash never leaves half a module.
+fn write_spirv(path: &Path, words: &[u32]) {
+    let Some(dir) = path.parent() else { return };
+    let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
+    let tmp = path.with_extension(format!("tmp{}", std::process::id()));
+    let result = std::fs::create_dir_all(dir)
+        .and_then(|_| std::fs::write(&tmp, &bytes))
+        .and_then(|_| std::fs::rename(&tmp, path));
+    if let Err(e) = result {
+        tracing::debug!("cannot cache SPIR-V in {}: {e}", path.display());
+        let _ = std::fs::remove_file(&tmp);
+    }
+}
+
+/// Where Coal caches compiled shaders and the pipeline cache: `COAL_CACHE_DIR`, else
+/// `$XDG_CACHE_HOME/coal`, else `~/.cache/coal`. `COAL_CACHE_DIR=off` disables caching.
+pub fn default_cache_dir() -> Option<PathBuf> {
+    if let Some(dir) = std::env::var_os("COAL_CACHE_DIR") {
+        return (dir != "off").then(|| PathBuf::from(dir));
+    }
+    std::env::var_os("XDG_CACHE_HOME")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))
+        .map(|d| d.join("coal"))
+}
+
+/// A compiled shader module.
+pub struct ShaderModule {
+    /// The Vulkan handle.
+    pub raw: vk::ShaderModule,
+    device: Arc<Device>,
+}
+
+impl Drop for ShaderModule {
+    fn drop(&mut self) {
+        // SAFETY: a module is only needed while pipelines are created from it; those calls
+        // have returned by the time the module is dropped.
+        unsafe { self.device.raw.destroy_shader_module(self.raw, None) };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn error_in_main_file_names_file_and_line() {
+        let err = locate_error("a.frag", "a.frag:7: error: 'x' : undeclared identifier\n1 error generated.");
+        assert_eq!(err.file, PathBuf::from("a.frag"));
+        assert_eq!(err.line, Some(7));
+    }
+
+    #[test]
+    fn error_in_include_names_the_included_file() {
+        let err = locate_error("a.frag", "inc.glsl:3: error: syntax error\n");
+        assert_eq!(err.file, PathBuf::from("inc.glsl"));
+        assert_eq!(err.line, Some(3));
+    }
+
+    #[test]
+    fn cache_key_changes_with_any_source() {
+        let a = ShaderLibrary::from_sources([("a.frag".into(), "x".into()), ("i.glsl".into(), "1".into())]);
+        let b = ShaderLibrary::from_sources([("a.frag".into(), "x".into()), ("i.glsl".into(), "2".into())]);
+        assert_ne!(a.cache_key("a.frag", &[]), b.cache_key("a.frag", &[]));
+        assert_ne!(a.cache_key("a.frag", &[]), a.cache_key("a.frag", &[("K", "1")]));
+    }
+}

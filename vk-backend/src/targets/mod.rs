@@ -1,0 +1,35 @@
+//! Where frames go: an offscreen image (headless) or a window's swapchain.
+
+mod headless;
+mod swapchain;
+
+pub use headless::HeadlessTarget;
+pub use swapchain::{AcquiredImage, Surface, Swapchain, SwapchainDesc};
+
+use ash::vk;
+
+/// The colour image a frame renders into, whatever owns it.
+#[derive(Clone, Copy, Debug)]
+pub struct ColorTarget {
+    /// The image.
+    pub image: vk::Image,
+    /// A view of its single mip and layer.
+    pub view: vk::ImageView,
+    /// Its format.
+    pub format: vk::Format,
+    /// Its size.
+    pub extent: vk::Extent2D,
+}
+
+/// The depth format of every target: universally supported, and reversed Z needs float depth
+/// for its precision to be spread evenly.
+pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+
+/// The single-mip, single-layer colour range.
+pub(crate) const COLOR_RANGE: vk::ImageSubresourceRange = vk::ImageSubresourceRange {
+    aspect_mask: vk::ImageAspectFlags::COLOR,
+    base_mip_level: 0,
+    level_count: 1,
+    base_array_layer: 0,
+    layer_count: 1,
+};

@@ -1,0 +1,394 @@
+//! A window surface and its swapchain: resize, minimise (zero extent), out-of-date and
+//! suboptimal handling, vsync on or off.
+
+use super::ColorTarget;
+use crate::context::{Device, Instance};
+use crate::error::{VkError, VkResult};
+use ash::vk;
+use raw_window_handle::{RawDisplayHandle, RawWindowHandle};
+use std::ffi::CStr;
+use std::sync::Arc;
+
+/// A `VkSurfaceKHR` for one window.
+pub struct Surface {
+    /// The Vulkan handle.
+    pub raw: vk::SurfaceKHR,
+    loader: ash::khr::surface::Instance,
+    instance: Arc<Instance>,
+}
+
+impl Surface {
+    /// The instance extensions a surface on this display needs.
+    pub fn required_extensions(display: RawDisplayHandle) -> VkResult<Vec<&'static CStr>> {
+        let names = ash_window::enumerate_required_extensions(display)
+            .map_err(|e| VkError::Surface(format!("unsupported window system: {e}")))?;
+        // SAFETY: ash-window returns pointers to static NUL-terminated extension names.
+        Ok(names.iter().map(|&p| unsafe { CStr::from_ptr(p) }).collect())
+    }
+
+    /// Creates a surface for a window.
+    ///
+    /// # Safety
+    /// The window behind the handles must outlive the surface.
+    pub unsafe fn new(
+        instance: &Arc<Instance>,
+        display: RawDisplayHandle,
+        window: RawWindowHandle,
+    ) -> VkResult<Surface> {
+        // SAFETY: the caller guarantees the handles stay valid; the instance has the surface
+        // extensions (checked by `Instance::new`).
+        let raw =
+            unsafe { ash_window::create_surface(&instance.entry, &instance.raw, display, window, None) }
+                .map_err(|e| VkError::Surface(e.to_string()))?;
+        Ok(Surface {
+            raw,
+            loader: ash::khr::surface::Instance::new(&instance.entry, &instance.raw),
+            instance: instance.clone(),
+        })
+    }
+}
+
+impl Drop for Surface {
+    fn drop(&mut self) {
+        // SAFETY: the swapchain that used it has been destroyed (it holds an Arc to nothing
+        // here, but `Swapchain` owns the surface and drops it last).
+        unsafe { self.loader.destroy_surface(self.raw, None) };
+        let _ = &self.instance;
+    }
+}
+
+/// What the swapchain should look like.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SwapchainDesc {
+    /// The window's size in pixels (the surface's own extent wins where it has one).
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// FIFO when on; mailbox, then immediate, when off.
+    pub vsync: bool,
+}
+
+/// A swapchain image acquired for one frame.
+#[derive(Clone, Copy, Debug)]
+pub struct AcquiredImage {
+    /// Index to present.
+    pub index: u32,
+    /// The image as a render target.
+    pub target: ColorTarget,
+    /// Signalled when the image may be written: the frame's submission waits on it.
+    pub acquired: vk::Semaphore,
+    /// The frame's submission signals it; presentation waits on it.
+    pub rendered: vk::Semaphore,
+}
+
+/// A swapchain over a surface. Recreated on resize and when out of date or suboptimal; a zero
+/// extent (a minimised window) leaves it without images until the window is restored.
+pub struct Swapchain {
+    device: Arc<Device>,
+    surface: Surface,
+    raw: vk::SwapchainKHR,
+    images: Vec<vk::Image>,
+    views: Vec<vk::ImageView>,
+    /// One "rendered" semaphore per image: presentation of image i may still be waiting on it
+    /// when another image is acquired, so they cannot be shared per frame slot.
+    rendered: Vec<vk::Semaphore>,
+    /// One "acquired" semaphore per frame slot, reused when that slot's previous frame retired.
+    acquired: Vec<vk::Semaphore>,
+    format: vk::SurfaceFormatKHR,
+    extent: vk::Extent2D,
+    desc: SwapchainDesc,
+    stale: bool,
+    created: bool,
+    recreations: u32,
+}
+
+impl Swapchain {
+    /// Creates the swapchain; `frame_slots` is the number of frames in flight.
+    pub fn new(
+        device: &Arc<Device>,
+        surface: Surface,
+        desc: SwapchainDesc,
+        frame_slots: usize,
+    ) -> VkResult<Swapchain> {
+        // SAFETY: surface and physical device belong to the same instance.
+        let supported = unsafe {
+            surface.loader.get_physical_device_surface_support(
+                device.physical,
+                device.queue_family,
+                surface.raw,
+            )
+        }
+        .map_err(VkError::call("vkGetPhysicalDeviceSurfaceSupportKHR"))?;
+        if !supported {
+            return Err(VkError::Surface("the graphics queue cannot present to this window".into()));
+        }
+        let formats =
+            unsafe { surface.loader.get_physical_device_surface_formats(device.physical, surface.raw) }
+                .map_err(VkError::call("vkGetPhysicalDeviceSurfaceFormatsKHR"))?;
+        // The passes write linear colour: an sRGB swapchain encodes it for free.
+        let format = formats
+            .iter()
+            .copied()
+            .find(|f| {
+                matches!(f.format, vk::Format::B8G8R8A8_SRGB | vk::Format::R8G8B8A8_SRGB)
+                    && f.color_space == vk::ColorSpaceKHR::SRGB_NONLINEAR
+            })
+            .or_else(|| formats.first().copied())
+            .ok_or_else(|| VkError::Surface("the surface offers no formats".into()))?;
+        let mut acquired = Vec::with_capacity(frame_slots);
+        for i in 0..frame_slots {
+            let semaphore = create_semaphore(device)?;
+            device.set_name(semaphore, &format!("swapchain acquired (slot {i})"));
+            acquired.push(semaphore);
+        }
+        let mut swapchain = Swapchain {
+            device: device.clone(),
+            surface,
+            raw: vk::SwapchainKHR::null(),
+            images: Vec::new(),
+            views: Vec::new(),
+            rendered: Vec::new(),
+            acquired,
+            format,
+            extent: vk::Extent2D::default(),
+            desc,
+            stale: true,
+            created: false,
+            recreations: 0,
+        };
+        swapchain.rebuild()?;
+        Ok(swapchain)
+    }
+
+    /// The colour format of the images.
+    pub fn format(&self) -> vk::Format {
+        self.format.format
+    }
+
+    /// The current extent (zero while minimised).
+    pub fn extent(&self) -> vk::Extent2D {
+        self.extent
+    }
+
+    /// How many times the swapchain was rebuilt after creation.
+    pub fn recreations(&self) -> u32 {
+        self.recreations
+    }
+
+    /// Asks for a new size (a window resize); rebuilt before the next acquire.
+    pub fn resize(&mut self, width: u32, height: u32) {
+        if (width, height) != (self.desc.width, self.desc.height) {
+            self.desc.width = width;
+            self.desc.height = height;
+            self.stale = true;
+        }
+    }
+
+    /// Switches vsync; rebuilt before the next acquire.
+    pub fn set_vsync(&mut self, vsync: bool) {
+        if vsync != self.desc.vsync {
+            self.desc.vsync = vsync;
+            self.stale = true;
+        }
+    }
+
+    /// Acquires the next image for frame slot `slot`. `Ok(None)`: nothing to draw this frame
+    /// (minimised, or the swapchain went out of date and is rebuilt next time).
+    ///
+    /// The caller must have waited for the previous frame of `slot` to retire.
+    pub fn acquire(&mut self, slot: usize) -> VkResult<Option<AcquiredImage>> {
+        if self.stale {
+            self.rebuild()?;
+        }
+        if self.raw == vk::SwapchainKHR::null() {
+            return Ok(None);
+        }
+        let acquired = self.acquired[slot % self.acquired.len()];
+        let loader = self.swapchain_fn();
+        // SAFETY: the semaphore is unsignalled: its last wait (slot's previous frame) retired.
+        let result = unsafe { loader.acquire_next_image(self.raw, u64::MAX, acquired, vk::Fence::null()) };
+        let index = match result {
+            // Suboptimal still acquired an image and signals the semaphore: draw this frame,
+            // rebuild before the next one.
+            Ok((index, suboptimal)) => {
+                self.stale |= suboptimal;
+                index
+            }
+            Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => {
+                self.stale = true;
+                return Ok(None);
+            }
+            Err(e) => return Err(VkError::Call { call: "vkAcquireNextImageKHR", result: e }),
+        };
+        let i = index as usize;
+        Ok(Some(AcquiredImage {
+            index,
+            target: ColorTarget {
+                image: self.images[i],
+                view: self.views[i],
+                format: self.format.format,
+                extent: self.extent,
+            },
+            acquired,
+            rendered: self.rendered[i],
+        }))
+    }
+
+    /// Presents an image acquired by [`Swapchain::acquire`] once its `rendered` semaphore fires.
+    pub fn present(&mut self, image: &AcquiredImage) -> VkResult<()> {
+        let swapchains = [self.raw];
+        let indices = [image.index];
+        let waits = [image.rendered];
+        let info = vk::PresentInfoKHR::default()
+            .wait_semaphores(&waits)
+            .swapchains(&swapchains)
+            .image_indices(&indices);
+        match self.device.present(&info) {
+            Ok(suboptimal) => self.stale |= suboptimal,
+            Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => self.stale = true,
+            Err(e) => return Err(VkError::Call { call: "vkQueuePresentKHR", result: e }),
+        }
+        Ok(())
+    }
+
+    fn swapchain_fn(&self) -> &ash::khr::swapchain::Device {
+        self.device.swapchain_fn.as_ref().expect("a swapchain needs a device created with surface extensions")
+    }
+
+    /// Rebuilds for the current surface extent: after the device is idle, so no frame still
+    /// uses the old images or semaphores.
+    fn rebuild(&mut self) -> VkResult<()> {
+        self.device.wait_idle()?;
+        // SAFETY: surface and physical device belong to the same instance.
+        let caps = unsafe {
+            self.surface
+                .loader
+                .get_physical_device_surface_capabilities(self.device.physical, self.surface.raw)
+        }
+        .map_err(VkError::call("vkGetPhysicalDeviceSurfaceCapabilitiesKHR"))?;
+        // u32::MAX means the surface takes the size of the swapchain.
+        let extent = if caps.current_extent.width != u32::MAX {
+            caps.current_extent
+        } else {
+            vk::Extent2D {
+                width: self.desc.width.clamp(caps.min_image_extent.width, caps.max_image_extent.width),
+                height: self.desc.height.clamp(caps.min_image_extent.height, caps.max_image_extent.height),
+            }
+        };
+        let old = std::mem::replace(&mut self.raw, vk::SwapchainKHR::null());
+        // A window reported at 0x0 (minimised) has nothing to present to, whatever the surface
+        // still says about its last size.
+        if extent.width == 0 || extent.height == 0 || self.desc.width == 0 || self.desc.height == 0 {
+            self.destroy_images(old);
+            self.extent = vk::Extent2D::default();
+            // Stay stale: poll the surface again on every acquire until it has an area.
+            self.stale = true;
+            return Ok(());
+        }
+        let modes = unsafe {
+            self.surface
+                .loader
+                .get_physical_device_surface_present_modes(self.device.physical, self.surface.raw)
+        }
+        .map_err(VkError::call("vkGetPhysicalDeviceSurfacePresentModesKHR"))?;
+        let present_mode = if self.desc.vsync {
+            vk::PresentModeKHR::FIFO
+        } else {
+            [vk::PresentModeKHR::MAILBOX, vk::PresentModeKHR::IMMEDIATE]
+                .into_iter()
+                .find(|m| modes.contains(m))
+                .unwrap_or(vk::PresentModeKHR::FIFO)
+        };
+        let mut image_count = caps.min_image_count + 1;
+        if caps.max_image_count > 0 {
+            image_count = image_count.min(caps.max_image_count);
+        }
+        let info = vk::SwapchainCreateInfoKHR::default()
+            .surface(self.surface.raw)
+            .min_image_count(image_count)
+            .image_format(self.format.format)
+            .image_color_space(self.format.color_space)
+            .image_extent(extent)
+            .image_array_layers(1)
+            .image_usage(vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC)
+            .image_sharing_mode(vk::SharingMode::EXCLUSIVE)
+            .pre_transform(caps.current_transform)
+            .composite_alpha(vk::CompositeAlphaFlagsKHR::OPAQUE)
+            .present_mode(present_mode)
+            .clipped(true)
+            .old_swapchain(old);
+        let loader = self.swapchain_fn().clone();
+        // SAFETY: valid create info; `old` is retired by this call and destroyed just below.
+        let created = unsafe { loader.create_swapchain(&info, None) };
+        self.destroy_images(old);
+        self.raw = created.map_err(VkError::call("vkCreateSwapchainKHR"))?;
+        self.device.set_name(self.raw, "swapchain");
+        self.images = unsafe { loader.get_swapchain_images(self.raw) }
+            .map_err(VkError::call("vkGetSwapchainImagesKHR"))?;
+        for (i, &image) in self.images.iter().enumerate() {
+            self.device.set_name(image, &format!("swapchain image {i}"));
+            let view_info = vk::ImageViewCreateInfo::default()
+                .image(image)
+                .view_type(vk::ImageViewType::TYPE_2D)
+                .format(self.format.format)
+                .subresource_range(super::COLOR_RANGE);
+            let view = unsafe { self.device.raw.create_image_view(&view_info, None) }
+                .map_err(VkError::call("vkCreateImageView"))?;
+            self.device.set_name(view, &format!("swapchain image {i} view"));
+            self.views.push(view);
+            let semaphore = create_semaphore(&self.device)?;
+            self.device.set_name(semaphore, &format!("swapchain rendered (image {i})"));
+            self.rendered.push(semaphore);
+        }
+        if self.created {
+            self.recreations += 1;
+        }
+        self.created = true;
+        self.extent = extent;
+        self.stale = false;
+        tracing::debug!(
+            "swapchain {}x{} {:?} {:?}",
+            extent.width,
+            extent.height,
+            self.format.format,
+            present_mode
+        );
+        Ok(())
+    }
+
+    /// Destroys the views and semaphores of the current images, and `old` if not null. The
+    /// device is idle (see `rebuild` and `drop`).
+    fn destroy_images(&mut self, old: vk::SwapchainKHR) {
+        // SAFETY: the device is idle, so nothing uses these objects.
+        unsafe {
+            for view in self.views.drain(..) {
+                self.device.raw.destroy_image_view(view, None);
+            }
+            for semaphore in self.rendered.drain(..) {
+                self.device.raw.destroy_semaphore(semaphore, None);
+            }
+            if old != vk::SwapchainKHR::null() {
+                self.swapchain_fn().destroy_swapchain(old, None);
+            }
+        }
+        self.images.clear();
+    }
+}
+
+fn create_semaphore(device: &Device) -> VkResult<vk::Semaphore> {
+    // SAFETY: plain object creation.
+    unsafe { device.raw.create_semaphore(&vk::SemaphoreCreateInfo::default(), None) }
+        .map_err(VkError::call("vkCreateSemaphore"))
+}
+
+impl Drop for Swapchain {
+    fn drop(&mut self) {
+        let _ = self.device.wait_idle();
+        let raw = std::mem::replace(&mut self.raw, vk::SwapchainKHR::null());
+        self.destroy_images(raw);
+        // SAFETY: idle device; the acquire semaphores have no pending operations.
+        for semaphore in self.acquired.drain(..) {
+            unsafe { self.device.raw.destroy_semaphore(semaphore, None) };
+        }
+    }
+}
