@@ -2,6 +2,7 @@
 //! integration tests drive the same code paths as the binary.
 #![warn(missing_docs)]
 
+pub mod bench;
 pub mod headless;
 pub mod scenes;
 pub mod view;

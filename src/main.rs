@@ -1,7 +1,7 @@
 //! The `coal` command line.
 
 use clap::{Parser, Subcommand};
-use coal::{headless, parse_size, view, CliError};
+use coal::{bench, headless, parse_size, view, CliError};
 use coal_vk::{vk, Validation};
 use std::path::PathBuf;
 
@@ -54,6 +54,21 @@ enum Command {
         /// Resize the window three times and minimise it while running (swapchain test).
         #[arg(long, hide = true)]
         exercise: bool,
+    },
+    /// Benchmarks that print their figures (build with --release for meaningful numbers).
+    Bench {
+        #[command(subcommand)]
+        which: Bench,
+    },
+}
+
+#[derive(Subcommand)]
+enum Bench {
+    /// Renderer start-up with cold against warm SPIR-V and pipeline caches.
+    Pipelines {
+        /// Rounds to take the median of.
+        #[arg(long, default_value_t = 5)]
+        rounds: usize,
     },
 }
 
@@ -108,6 +123,10 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 "presented {} frames, skipped {} with no window area, {} swapchain rebuilds, {} validation errors, {} warnings",
                 report.presented, report.skipped, report.recreations, report.validation_errors, report.validation_warnings
             );
+            Ok(())
+        }
+        Command::Bench { which: Bench::Pipelines { rounds } } => {
+            print!("{}", bench::pipelines(rounds)?);
             Ok(())
         }
     }

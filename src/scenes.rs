@@ -30,10 +30,13 @@ pub fn assets_dir() -> PathBuf {
 
 const FOV_Y: f32 = 0.8;
 
-/// The sun of both scenes: from the upper left, in front of the model.
-fn default_light() -> DirectionalLight {
+/// The sun: from above, over the viewer's left shoulder, whichever way the camera `view_dir`
+/// looks.
+fn key_light(view_dir: Vec3) -> DirectionalLight {
+    let forward = Vec3::new(view_dir.x, 0.0, view_dir.z).normalize_or(Vec3::NEG_Z);
+    let right = forward.cross(Vec3::Y);
     DirectionalLight {
-        direction: Vec3::new(-0.6, -1.0, 0.5),
+        direction: (forward * 0.5 + right * 0.6 - Vec3::Y).normalize(),
         color: Vec3::new(1.0, 0.96, 0.9),
         intensity: 3.0,
     }
@@ -41,8 +44,8 @@ fn default_light() -> DirectionalLight {
 
 fn frame(camera: Camera, draws: Vec<DrawItem>) -> FrameScene {
     FrameScene {
+        light: key_light(camera.target - camera.eye),
         camera,
-        light: default_light(),
         sky_ambient: Vec3::new(0.16, 0.18, 0.22),
         ground_ambient: Vec3::new(0.06, 0.05, 0.04),
         background: Vec3::new(0.02, 0.025, 0.035),
@@ -104,13 +107,13 @@ fn load_model(
     Ok(draws)
 }
 
-/// One OBJ, framed from the front-right and above, lit by the default sun.
+/// One OBJ, seen from the front (+Z, the usual facing of OBJ models), right and above.
 pub fn model_scene(path: &Path) -> Result<LoadedScene, AssetError> {
     let mut assets = SceneAssets::default();
     let mut warnings = Vec::new();
     let draws = load_model(path, &mut assets, &mut warnings)?;
     let bounds = draws.iter().fold(coal_engine::Aabb::EMPTY, |a, d| a.union(&d.world_aabb));
-    let camera = Camera::framing(&bounds, FOV_Y, Vec3::new(0.5, -0.35, 1.0));
+    let camera = Camera::framing(&bounds, FOV_Y, Vec3::new(-0.5, -0.35, -1.0));
     Ok(LoadedScene { assets, frame: frame(camera, draws), warnings })
 }
 
@@ -161,6 +164,35 @@ pub fn demo_scene() -> Result<LoadedScene, AssetError> {
         world,
         world_aabb: assets.meshes[ground_mesh].aabb.transformed(&world),
     });
+    // Spot faces -Z: look at her from that side.
     let camera = Camera::framing(&spot_bounds, FOV_Y, Vec3::new(0.55, -0.3, 1.0));
     Ok(LoadedScene { assets, frame: frame(camera, draws), warnings })
+}
+
+/// One mesh with the default white material at the origin, framed along `view_dir`, lit by a
+/// sun travelling along `light_dir` over a dim ambient and a black background: the scene of
+/// lighting tests and start-up benchmarks.
+pub fn single_mesh_scene(mesh: MeshData, view_dir: Vec3, light_dir: Vec3) -> LoadedScene {
+    let aabb = mesh.aabb;
+    LoadedScene {
+        assets: SceneAssets {
+            meshes: vec![mesh],
+            materials: vec![MaterialAsset::default()],
+            textures: Vec::new(),
+        },
+        frame: FrameScene {
+            camera: Camera::framing(&aabb, FOV_Y, view_dir),
+            light: DirectionalLight { direction: light_dir, color: Vec3::ONE, intensity: 3.0 },
+            sky_ambient: Vec3::splat(0.05),
+            ground_ambient: Vec3::splat(0.05),
+            background: Vec3::ZERO,
+            draws: vec![DrawItem {
+                mesh: MeshId(0),
+                material: MaterialId(0),
+                world: Mat4::IDENTITY,
+                world_aabb: aabb,
+            }],
+        },
+        warnings: Vec::new(),
+    }
 }

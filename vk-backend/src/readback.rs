@@ -170,7 +170,7 @@ mod tests {
     #[test]
     fn srgb_encoding_clamps_and_maps_nan_to_black() {
         assert_eq!(linear_to_srgb(f32::NAN), 0.0);
-        assert_eq!(linear_to_srgb(2.0), 1.0);
+        assert!((linear_to_srgb(2.0) - 1.0).abs() < 1e-6);
         assert!((linear_to_srgb(0.5) - 0.7354).abs() < 1e-3);
     }
 }

@@ -368,11 +368,11 @@ impl Device {
 
     /// Test-only: makes an invalid API call so a test can prove the messenger catches violations.
     ///
-    /// Creates a sampler with anisotropy on while the `samplerAnisotropy` feature was never
-    /// enabled on purpose here: the driver accepts it, the layer must flag
-    /// VUID-VkSamplerCreateInfo-anisotropyEnable-01070.
-    #[doc(hidden)]
-    pub fn debug_make_invalid_call(self: &Arc<Self>) {
+    /// Creates a sampler whose `maxAnisotropy` exceeds the device limit (or, on a device without
+    /// `samplerAnisotropy`, enables anisotropy at all): drivers accept it, the layer must report
+    /// VUID-VkSamplerCreateInfo-anisotropyEnable-01071 (or -01070).
+    #[cfg(feature = "test-hooks")]
+    pub fn debug_make_invalid_call(&self) {
         let info = vk::SamplerCreateInfo::default()
             .anisotropy_enable(true)
             .max_anisotropy(self.properties.limits.max_sampler_anisotropy * 4.0 + 64.0)

@@ -1,0 +1,149 @@
+//! The `coal` command line as a user runs it: exit statuses, one-line errors, never a panic.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn coal(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_coal"))
+        .args(args)
+        .env("COAL_VALIDATION", "1")
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .expect("run coal")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("coal-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// The lines a user sees, without the tracing log lines of libraries.
+fn error_lines(o: &Output) -> Vec<String> {
+    stderr(o).lines().filter(|l| l.starts_with("error:")).map(str::to_owned).collect()
+}
+
+#[test]
+fn render_validate_writes_the_demo_image() {
+    let dir = temp_dir("demo");
+    let out = dir.join("x.png");
+    let o = coal(&["render", "--validate", "--size", "256x256", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let img = image::open(&out).expect("a PNG").to_rgba8();
+    assert_eq!(img.dimensions(), (256, 256));
+}
+
+#[test]
+fn missing_obj_exits_2_with_one_line_naming_it() {
+    let o = coal(&["render", "--obj", "no/such/model.obj", "--out", "/dev/null"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let lines = error_lines(&o);
+    assert_eq!(lines.len(), 1, "{}", stderr(&o));
+    assert!(lines[0].contains("no/such/model.obj"), "{}", lines[0]);
+}
+
+#[test]
+fn malformed_obj_exits_2_naming_file_and_line() {
+    let dir = temp_dir("malformed");
+    let obj = dir.join("bad.obj");
+    std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n").unwrap();
+    let o = coal(&["render", "--obj", obj.to_str().unwrap(), "--out", dir.join("o.png").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let lines = error_lines(&o);
+    assert_eq!(lines.len(), 1, "{}", stderr(&o));
+    assert!(lines[0].contains("bad.obj:4"), "{}", lines[0]);
+}
+
+#[test]
+fn missing_texture_renders_the_fallback_with_a_warning() {
+    let dir = temp_dir("missing-texture");
+    std::fs::write(dir.join("quad.mtl"), "newmtl m\nKd 1 1 1\nmap_Kd nonexistent.png\n").unwrap();
+    std::fs::write(
+        dir.join("quad.obj"),
+        "mtllib quad.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\nusemtl m\nf 1/1/1 2/2/1 3/3/1 4/4/1\n",
+    )
+    .unwrap();
+    let out = dir.join("o.png");
+    let o =
+        coal(&["render", "--obj", dir.join("quad.obj").to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        stderr(&o).lines().any(|l| l.starts_with("warning:") && l.contains("nonexistent.png")),
+        "{}",
+        stderr(&o)
+    );
+    // The checker fallback is magenta and black: magenta pixels must be visible.
+    let img = image::open(&out).unwrap().to_rgba8();
+    let magenta = img.pixels().filter(|p| p[0] > 120 && p[1] < 60 && p[2] > 120).count();
+    assert!(magenta > 500, "only {magenta} magenta pixels");
+}
+
+#[test]
+fn unwritable_output_exits_2() {
+    let o = coal(&["render", "--out", "/nonexistent-dir/x.png"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(error_lines(&o)[0].contains("/nonexistent-dir/x.png"));
+}
+
+#[test]
+fn view_without_a_display_says_so_and_names_the_headless_command() {
+    let o = coal(&["view", "--frames", "1"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let lines = error_lines(&o);
+    assert_eq!(lines.len(), 1);
+    assert!(lines[0].contains("no display") && lines[0].contains("coal render"), "{}", lines[0]);
+}
+
+/// Every file of the tinyobjloader corpus either renders (0) or fails cleanly (2) with a
+/// message naming it: never a panic, a crash or a validation error.
+#[test]
+fn every_corpus_obj_renders_or_fails_cleanly() {
+    let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/assets/tinyobjloader-models");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&corpus)
+        .unwrap_or_else(|e| panic!("{}: {e}", corpus.display()))
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "obj"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 40, "corpus looks incomplete: {} files", files.len());
+    let dir = temp_dir("corpus");
+    let failures: Vec<String> = std::thread::scope(|s| {
+        let chunks: Vec<_> = files.chunks(files.len().div_ceil(2)).collect();
+        let handles: Vec<_> = chunks
+            .into_iter()
+            .map(|chunk| {
+                let dir = &dir;
+                s.spawn(move || {
+                    let mut failures = Vec::new();
+                    for file in chunk {
+                        let name = file.file_name().unwrap().to_string_lossy().into_owned();
+                        let out = dir.join(format!("{name}.png"));
+                        let o = coal(&[
+                            "render",
+                            "--obj",
+                            file.to_str().unwrap(),
+                            "--size",
+                            "64x64",
+                            "--out",
+                            out.to_str().unwrap(),
+                        ]);
+                        match o.status.code() {
+                            Some(0) => {}
+                            Some(2) if error_lines(&o).len() == 1 && error_lines(&o)[0].contains(&name) => {}
+                            code => failures.push(format!("{name}: exit {code:?}\n{}", stderr(&o))),
+                        }
+                    }
+                    failures
+                })
+            })
+            .collect();
+        handles.into_iter().flat_map(|h| h.join().unwrap()).collect()
+    });
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

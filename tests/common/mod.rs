@@ -1,0 +1,65 @@
+//! Helpers shared by the integration tests: validated rendering and image comparison.
+#![allow(dead_code)]
+
+use coal::headless::{render_scene, RenderOptions, RenderOutput};
+use coal::scenes::LoadedScene;
+use coal_vk::context::MessageLog;
+use coal_vk::{vk, Validation};
+
+/// Renders `scene` at `size` into `format` with the validation layer required, and asserts
+/// the layer reported nothing (errors, hazards, warnings or leaks).
+pub fn render_validated(scene: &LoadedScene, size: (u32, u32), format: vk::Format) -> RenderOutput {
+    let output = render_scene(
+        scene,
+        &RenderOptions { size, format, validation: Validation::Required, ..RenderOptions::default() },
+    )
+    .expect("render failed");
+    assert!(output.validated, "the validation layer must be on in tests");
+    assert_clean(&output.messages);
+    output
+}
+
+/// Fails with every message if the layer reported any warning or error.
+pub fn assert_clean(log: &MessageLog) {
+    let messages = log.messages();
+    assert!(
+        messages.is_empty(),
+        "validation reported {} message(s):\n{}",
+        messages.len(),
+        messages
+            .iter()
+            .map(|m| format!("[{:?}] {}: {}", m.severity, m.id, m.text))
+            .collect::<Vec<_>>()
+            .join("\n")
+    );
+}
+
+/// Peak signal-to-noise ratio of two RGBA8 images over RGB, in dB (infinite when equal).
+pub fn psnr(a: &[u8], b: &[u8]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    let (mut sum, mut n) = (0f64, 0usize);
+    for (pa, pb) in a.chunks_exact(4).zip(b.chunks_exact(4)) {
+        for c in 0..3 {
+            let d = pa[c] as f64 - pb[c] as f64;
+            sum += d * d;
+            n += 1;
+        }
+    }
+    let mse = sum / n as f64;
+    if mse == 0.0 {
+        f64::INFINITY
+    } else {
+        10.0 * (255.0f64 * 255.0 / mse).log10()
+    }
+}
+
+/// Fraction of pixels where some RGB channel differs by more than `tolerance`.
+pub fn fraction_differing(a: &[u8], b: &[u8], tolerance: u8) -> f64 {
+    let total = a.len() / 4;
+    let differing = a
+        .chunks_exact(4)
+        .zip(b.chunks_exact(4))
+        .filter(|(pa, pb)| (0..3).any(|c| pa[c].abs_diff(pb[c]) > tolerance))
+        .count();
+    differing as f64 / total as f64
+}

@@ -1,0 +1,115 @@
+//! The forward pass end to end under validation: the golden demo image, lighting direction,
+//! and readback of every target format.
+
+mod common;
+
+use coal::scenes::{demo_scene, single_mesh_scene, LoadedScene};
+use coal_engine::glam::Vec3;
+use coal_engine::MeshData;
+use coal_vk::vk;
+use common::{fraction_differing, psnr, render_validated};
+use std::path::Path;
+
+/// Golden-image thresholds: lavapipe is deterministic for a given Mesa build, so a correct
+/// render matches almost exactly; the margin absorbs rounding differences between CPUs
+/// (LLVM picks different vector code per host), not visible changes.
+const GOLDEN_MIN_PSNR_DB: f64 = 40.0;
+const GOLDEN_MAX_DIFFERING: f64 = 0.005;
+const GOLDEN_CHANNEL_TOLERANCE: u8 = 16;
+
+#[test]
+fn demo_scene_matches_the_golden_image() {
+    let scene = demo_scene().expect("demo scene loads");
+    let output = render_validated(&scene, (256, 256), vk::Format::R8G8B8A8_SRGB);
+    let rendered = output.image.to_rgba8();
+    let golden_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/demo_256.png");
+    if std::env::var_os("COAL_BLESS").is_some() {
+        image::save_buffer(&golden_path, &rendered, 256, 256, image::ColorType::Rgba8).expect("write golden");
+        eprintln!("blessed {}", golden_path.display());
+        return;
+    }
+    let golden = image::open(&golden_path)
+        .unwrap_or_else(|e| panic!("{}: {e} (run with COAL_BLESS=1 to create it)", golden_path.display()))
+        .to_rgba8();
+    assert_eq!(golden.dimensions(), (256, 256));
+    let psnr = psnr(&rendered, golden.as_raw());
+    let differing = fraction_differing(&rendered, golden.as_raw(), GOLDEN_CHANNEL_TOLERANCE);
+    if psnr < GOLDEN_MIN_PSNR_DB || differing > GOLDEN_MAX_DIFFERING {
+        let failed = std::env::temp_dir().join("coal_demo_256_actual.png");
+        let _ = image::save_buffer(&failed, &rendered, 256, 256, image::ColorType::Rgba8);
+        panic!(
+            "demo render differs from {}: PSNR {psnr:.1} dB (min {GOLDEN_MIN_PSNR_DB}), {:.3}% pixels off by \
+             more than {GOLDEN_CHANNEL_TOLERANCE} (max {:.3}%); actual image in {}",
+            golden_path.display(),
+            differing * 100.0,
+            GOLDEN_MAX_DIFFERING * 100.0,
+            failed.display()
+        );
+    }
+}
+
+/// A white sphere seen along -Z, lit by a sun travelling along `light_dir`.
+fn sphere_scene(light_dir: Vec3) -> LoadedScene {
+    single_mesh_scene(MeshData::uv_sphere(1.0, 48, 24), Vec3::NEG_Z, light_dir)
+}
+
+/// Mean luminance of the object's pixels (non-background) in the left and right halves.
+fn half_brightness(pixels: &[[f32; 4]], width: usize) -> (f32, f32) {
+    let (mut left, mut right, mut nl, mut nr) = (0.0, 0.0, 0, 0);
+    for (i, p) in pixels.iter().enumerate() {
+        let lum = 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
+        if lum <= 0.0 {
+            continue;
+        }
+        if i % width < width / 2 {
+            left += lum;
+            nl += 1;
+        } else {
+            right += lum;
+            nr += 1;
+        }
+    }
+    assert!(nl > 100 && nr > 100, "the sphere must cover both halves ({nl}, {nr} pixels)");
+    (left / nl as f32, right / nr as f32)
+}
+
+#[test]
+fn object_is_lit_from_the_lights_side() {
+    // The camera looks along -Z, so +X is on the right of the image.
+    for (light_dir, lit_on_right) in [(Vec3::NEG_X, true), (Vec3::X, false)] {
+        let output = render_validated(&sphere_scene(light_dir), (128, 128), vk::Format::R32G32B32A32_SFLOAT);
+        let (left, right) = half_brightness(&output.image.to_f32(), 128);
+        let (lit, unlit) = if lit_on_right { (right, left) } else { (left, right) };
+        assert!(
+            lit > 4.0 * unlit,
+            "light along {light_dir}: lit half {lit:.3} should be far brighter than the other {unlit:.3}"
+        );
+    }
+}
+
+#[test]
+fn every_target_format_reads_back_the_same_image() {
+    let scene = demo_scene().expect("demo scene loads");
+    let formats =
+        [vk::Format::R8G8B8A8_SRGB, vk::Format::R16G16B16A16_SFLOAT, vk::Format::R32G32B32A32_SFLOAT];
+    let images: Vec<_> = formats.iter().map(|&f| render_validated(&scene, (96, 96), f).image).collect();
+    let bg = scene.frame.background;
+
+    // The top-left corner is background: the clear colour, exact in float formats.
+    let f32_corner = images[2].to_f32()[0];
+    assert_eq!(f32_corner, [bg.x, bg.y, bg.z, 1.0]);
+    let f16_corner = images[1].to_f32()[0];
+    for c in 0..3 {
+        assert!((f16_corner[c] - f32_corner[c]).abs() < 1e-3, "half readback {f16_corner:?}");
+    }
+    let srgb_corner = &images[0].data[0..4];
+    let expected = coal_vk::readback::linear_to_srgb(bg.x) * 255.0;
+    assert!((srgb_corner[0] as f32 - expected).abs() <= 1.0, "sRGB readback {srgb_corner:?} vs {expected}");
+
+    // Whole images agree once encoded the same way.
+    let reference = images[0].to_rgba8();
+    for (format, image) in formats.iter().zip(&images).skip(1) {
+        let p = psnr(&reference, &image.to_rgba8());
+        assert!(p > 40.0, "{format:?} readback differs from RGBA8: PSNR {p:.1} dB");
+    }
+}
