@@ -3,15 +3,30 @@
 #ifndef COAL_COMMON_GLSL
 #define COAL_COMMON_GLSL
 
+#define MAX_LIGHTS 16
+#define LIGHT_DIRECTIONAL 0u
+#define LIGHT_POINT 1u
+#define LIGHT_SPOT 2u
+
+struct Light {
+    // xyz: world position, w: range (distance where the light fades to zero).
+    vec4 position_range;
+    // xyz: unit direction the light travels, w: kind (LIGHT_*) as a float.
+    vec4 direction_kind;
+    // rgb: colour times intensity.
+    vec4 radiance;
+    // x: cos(inner cone), y: cos(outer cone).
+    vec4 cone;
+};
+
 layout(set = 0, binding = 0) uniform FrameUniforms {
     mat4 view_proj;
     vec4 camera_pos;
-    // xyz: direction the light travels (from the light toward the scene), normalised on the CPU.
-    vec4 light_dir;
-    // rgb: colour times intensity.
-    vec4 light_color;
     vec4 sky_ambient;
     vec4 ground_ambient;
+    // x: number of lights in use.
+    uvec4 light_count;
+    Light lights[MAX_LIGHTS];
 } frame;
 
 layout(set = 1, binding = 0) uniform sampler2D base_color_map;

@@ -16,8 +16,13 @@ void main() {
         n = -n;
     }
     vec3 v = safe_normalize(frame.camera_pos.xyz - in_world_pos, n);
-    vec3 l = -frame.light_dir.xyz;
-    vec3 color = shade_directional(base.rgb, material.params.y, n, v, l, frame.light_color.rgb);
+    vec3 color = vec3(0.0);
+    uint count = min(frame.light_count.x, uint(MAX_LIGHTS));
+    for (uint i = 0u; i < count; ++i) {
+        vec3 l;
+        vec3 radiance = incoming_light(frame.lights[i], in_world_pos, l);
+        color += blinn_phong(base.rgb, material.params.y, n, v, l, radiance);
+    }
     color += hemisphere_ambient(base.rgb, n, frame.sky_ambient.rgb, frame.ground_ambient.rgb);
     out_color = vec4(color, base.a);
 }

@@ -39,12 +39,12 @@ fn startup(device: &Arc<Device>, cache_dir: &Path) -> Result<StartupTimes, CliEr
         Vec3::new(-1.0, -0.7, -1.0),
         Vec3::new(0.3, -1.0, -0.4),
     );
-    renderer.upload(&scene.assets)?;
+    renderer.upload(&scene.scene.assets)?;
     let mut target = HeadlessTarget::new(device, 64, 64, vk::Format::R8G8B8A8_SRGB)?;
     let t3 = Instant::now();
     renderer.begin_frame()?;
     let value = renderer.render(
-        &scene.frame,
+        &scene.frame(1.0),
         &FrameTarget {
             color: target.target(),
             before: target.access,
@@ -93,5 +93,96 @@ pub fn pipelines(rounds: usize) -> Result<String, CliError> {
     out += &row("pipelines (create | cache)", |t| t.pipelines);
     out += &row("first frame (64x64 cube)", |t| t.first_frame);
     out += &row("total", |t| t.shaders + t.pipelines + t.first_frame);
+    Ok(out)
+}
+
+/// One file the asset benchmark loads.
+enum AssetJob {
+    Obj(std::path::PathBuf),
+    Texture(std::path::PathBuf),
+}
+
+/// Writes `count` procedural `size` x `size` PNGs (noise over gradients, so they do not
+/// compress to nothing) into `dir`.
+fn generate_textures(dir: &Path, count: usize, size: u32) -> Result<Vec<std::path::PathBuf>, CliError> {
+    std::fs::create_dir_all(dir).map_err(|e| CliError::Input(format!("{}: {e}", dir.display())))?;
+    let mut paths = Vec::with_capacity(count);
+    for i in 0..count {
+        let path = dir.join(format!("generated_{i}_{size}.png"));
+        if !path.exists() {
+            let mut state = 0x9e37_79b9_u32.wrapping_mul(i as u32 + 1);
+            let image = image::RgbaImage::from_fn(size, size, |x, y| {
+                // xorshift noise on top of a gradient: realistic PNG compression ratios.
+                state ^= state << 13;
+                state ^= state >> 17;
+                state ^= state << 5;
+                let n = (state & 31) as u8;
+                image::Rgba([
+                    (x * 255 / size) as u8 ^ n,
+                    (y * 255 / size) as u8,
+                    ((x + y + i as u32 * 40) & 255) as u8 ^ n,
+                    255,
+                ])
+            });
+            image.save(&path).map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?;
+        }
+        paths.push(path);
+    }
+    Ok(paths)
+}
+
+/// `coal bench assets`: decode the demo's OBJ and texture plus `count` generated `size`-square
+/// PNGs (decode, mip chain) on rayon pools of 1 and 2 threads; median of `rounds`.
+pub fn assets(count: usize, size: u32, rounds: usize) -> Result<String, CliError> {
+    use coal_engine::texture::{load_texture, ColorSpace};
+    use rayon::prelude::*;
+    let spot = crate::scenes::assets_dir().join("spot");
+    let generated = generate_textures(&std::env::temp_dir().join("coal-bench-assets"), count, size)?;
+    let mut jobs = vec![
+        AssetJob::Obj(spot.join("spot_triangulated.obj")),
+        AssetJob::Texture(spot.join("spot_texture.png")),
+    ];
+    jobs.extend(generated.into_iter().map(AssetJob::Texture));
+    let bytes: u64 = jobs
+        .iter()
+        .map(|j| match j {
+            AssetJob::Obj(p) | AssetJob::Texture(p) => std::fs::metadata(p).map_or(0, |m| m.len()),
+        })
+        .sum();
+    let load_all = || -> Result<(), CliError> {
+        jobs.par_iter().try_for_each(|job| match job {
+            AssetJob::Obj(p) => coal_engine::load_obj(p).map(|_| ()),
+            AssetJob::Texture(p) => load_texture(p, ColorSpace::Srgb).map(|_| ()),
+        })?;
+        Ok(())
+    };
+    let mut out = format!(
+        "asset loading: Spot OBJ + texture and {count} generated {size}x{size} PNGs ({:.1} MB on disk), \
+         decode + mip chain, median of {} rounds\n",
+        bytes as f64 / 1e6,
+        rounds.max(1)
+    );
+    out += &format!("{:>8} {:>10} {:>10} {:>8}\n", "threads", "ms", "MB/s", "speedup");
+    let mut one_thread = None;
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| CliError::Input(format!("cannot start {threads} threads: {e}")))?;
+        let mut times = Vec::new();
+        for _ in 0..rounds.max(1) {
+            let t = Instant::now();
+            pool.install(load_all)?;
+            times.push(t.elapsed());
+        }
+        let t = median(times);
+        let base = *one_thread.get_or_insert(t);
+        out += &format!(
+            "{threads:>8} {:>10.1} {:>10.1} {:>7.2}x\n",
+            t.as_secs_f64() * 1e3,
+            bytes as f64 / 1e6 / t.as_secs_f64(),
+            base.as_secs_f64() / t.as_secs_f64()
+        );
+    }
     Ok(out)
 }

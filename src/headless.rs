@@ -1,6 +1,6 @@
 //! `coal render`: a scene rendered with no window, read back and written as a PNG.
 
-use crate::scenes::{demo_scene, model_scene, LoadedScene};
+use crate::scenes::{demo_scene, model_scene, scene_file, LoadedScene};
 use crate::CliError;
 use coal_vk::context::{Device, DeviceDesc, Instance, InstanceDesc, MessageLog, Validation};
 use coal_vk::pipelines::PipelineCache;
@@ -9,14 +9,16 @@ use coal_vk::renderer::{FrameTarget, Renderer};
 use coal_vk::sync::ImageAccess;
 use coal_vk::targets::HeadlessTarget;
 use coal_vk::{vk, ShaderLibrary};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 /// What `coal render` was asked to do.
 #[derive(Clone, Debug)]
 pub struct RenderOptions {
-    /// A model to render alone; the demo scene when `None`.
+    /// A model to render alone.
     pub obj: Option<PathBuf>,
+    /// A scene file to render; the demo scene when neither this nor `obj` is given.
+    pub scene: Option<PathBuf>,
     /// Where to write the PNG; nothing is written when `None`.
     pub out: Option<PathBuf>,
     /// Image size in pixels.
@@ -33,6 +35,7 @@ impl Default for RenderOptions {
     fn default() -> Self {
         RenderOptions {
             obj: None,
+            scene: None,
             out: None,
             size: (256, 256),
             frames: 1,
@@ -54,17 +57,19 @@ pub struct RenderOutput {
     pub validated: bool,
 }
 
-/// Loads the scene `options` names.
-pub fn load_scene(obj: Option<&std::path::Path>) -> Result<LoadedScene, CliError> {
-    match obj {
-        Some(path) => Ok(model_scene(path)?),
-        None => Ok(demo_scene()?),
+/// Loads what the options name: a model, a scene file, or the demo scene.
+pub fn load_scene(obj: Option<&Path>, scene: Option<&Path>) -> Result<LoadedScene, CliError> {
+    match (obj, scene) {
+        (Some(_), Some(_)) => Err(CliError::Input("give either --obj or --scene, not both".into())),
+        (Some(path), None) => model_scene(path),
+        (None, Some(path)) => scene_file(path, &|_| {}),
+        (None, None) => demo_scene(),
     }
 }
 
 /// Renders a loaded scene headless and reads the last frame back. The device is destroyed
 /// before this returns, so the message log includes leak reports.
-pub fn render_scene(scene: &LoadedScene, options: &RenderOptions) -> Result<RenderOutput, CliError> {
+pub fn render_scene(scene: &mut LoadedScene, options: &RenderOptions) -> Result<RenderOutput, CliError> {
     let instance =
         Instance::new(&InstanceDesc { validation: options.validation, surface_extensions: Vec::new() })?;
     let messages = instance.messages();
@@ -76,13 +81,18 @@ pub fn render_scene(scene: &LoadedScene, options: &RenderOptions) -> Result<Rend
             ShaderLibrary::builtin(),
             PipelineCache::new(&device, PipelineCache::default_path())?,
         )?;
-        renderer.upload(&scene.assets)?;
+        renderer.upload(&scene.scene.assets)?;
         let (width, height) = options.size;
         let mut target = HeadlessTarget::new(&device, width, height, options.format)?;
-        for _ in 0..options.frames.max(1) {
+        for frame in 0..options.frames.max(1) {
+            // Headless frames advance time at a fixed 60 Hz, so renders are reproducible.
+            if frame > 0 {
+                scene.update(1.0 / 60.0);
+            }
+            let frame = scene.frame(width as f32 / height as f32);
             renderer.begin_frame()?;
             renderer.render(
-                &scene.frame,
+                &frame,
                 &FrameTarget {
                     color: target.target(),
                     before: target.access,
@@ -101,11 +111,11 @@ pub fn render_scene(scene: &LoadedScene, options: &RenderOptions) -> Result<Rend
 
 /// The whole `coal render` command: load, render, write the PNG, check validation.
 pub fn run(options: &RenderOptions) -> Result<RenderOutput, CliError> {
-    let scene = load_scene(options.obj.as_deref())?;
+    let mut scene = load_scene(options.obj.as_deref(), options.scene.as_deref())?;
     for w in &scene.warnings {
         eprintln!("warning: {w}");
     }
-    let output = render_scene(&scene, options)?;
+    let output = render_scene(&mut scene, options)?;
     if let Some(path) = &options.out {
         let rgba = output.image.to_rgba8();
         image::save_buffer(path, &rgba, output.image.width, output.image.height, image::ColorType::Rgba8)

@@ -19,6 +19,9 @@ enum Command {
         /// Render this OBJ alone, auto-framed, with default lighting.
         #[arg(long)]
         obj: Option<PathBuf>,
+        /// Render this scene file (RON) instead of the built-in demo.
+        #[arg(long)]
+        scene: Option<PathBuf>,
         /// Where to write the PNG.
         #[arg(long, default_value = "coal.png")]
         out: PathBuf,
@@ -39,6 +42,9 @@ enum Command {
     View {
         /// An OBJ to view alone.
         obj: Option<PathBuf>,
+        /// View this scene file (RON) instead of the built-in demo.
+        #[arg(long)]
+        scene: Option<PathBuf>,
         /// Initial window size, WIDTHxHEIGHT.
         #[arg(long, default_value = "1280x720", value_parser = parse_size)]
         size: (u32, u32),
@@ -70,6 +76,27 @@ enum Bench {
         #[arg(long, default_value_t = 5)]
         rounds: usize,
     },
+    /// OBJ and texture loading (decode + mips) on 1 and 2 threads.
+    Assets {
+        /// Generated textures to load besides the demo's.
+        #[arg(long, default_value_t = 8)]
+        count: usize,
+        /// Their width and height.
+        #[arg(long, default_value_t = 2048)]
+        size: u32,
+        /// Rounds to take the median of.
+        #[arg(long, default_value_t = 3)]
+        rounds: usize,
+    },
+    /// Transform propagation of a large hierarchy on 1 and 2 threads, and memory per entity.
+    Transforms {
+        /// Entities in the scene.
+        #[arg(long, default_value_t = 100_000)]
+        entities: usize,
+        /// Depth of each hierarchy.
+        #[arg(long, default_value_t = 8)]
+        depth: usize,
+    },
 }
 
 fn validation(validate: bool) -> Validation {
@@ -82,7 +109,7 @@ fn validation(validate: bool) -> Validation {
 
 fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
-        Command::Render { obj, out, size, frames, format, validate } => {
+        Command::Render { obj, scene, out, size, frames, format, validate } => {
             let format = match format.as_str() {
                 "rgba8" => vk::Format::R8G8B8A8_SRGB,
                 "rgba16f" => vk::Format::R16G16B16A16_SFLOAT,
@@ -95,6 +122,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             };
             let output = headless::run(&headless::RenderOptions {
                 obj,
+                scene,
                 out: Some(out.clone()),
                 size,
                 frames,
@@ -110,9 +138,10 @@ fn run(cli: Cli) -> Result<(), CliError> {
             );
             Ok(())
         }
-        Command::View { obj, size, frames, no_vsync, validate, exercise } => {
+        Command::View { obj, scene, size, frames, no_vsync, validate, exercise } => {
             let report = view::run(&view::ViewOptions {
                 obj,
+                scene,
                 size,
                 frames,
                 vsync: !no_vsync,
@@ -125,8 +154,15 @@ fn run(cli: Cli) -> Result<(), CliError> {
             );
             Ok(())
         }
-        Command::Bench { which: Bench::Pipelines { rounds } } => {
-            print!("{}", bench::pipelines(rounds)?);
+        Command::Bench { which } => {
+            let report = match which {
+                Bench::Pipelines { rounds } => bench::pipelines(rounds)?,
+                Bench::Assets { count, size, rounds } => bench::assets(count, size, rounds)?,
+                Bench::Transforms { entities, depth } => {
+                    coal_engine::scene::bench::bench_transforms(entities, depth, &[1, 2]).to_string()
+                }
+            };
+            print!("{report}");
             Ok(())
         }
     }

@@ -26,8 +26,10 @@ use winit::window::{Window, WindowId};
 /// What `coal view` was asked to do.
 #[derive(Clone, Debug)]
 pub struct ViewOptions {
-    /// A model to view alone; the demo scene when `None`.
+    /// A model to view alone.
     pub obj: Option<PathBuf>,
+    /// A scene file to view; the demo scene when neither this nor `obj` is given.
+    pub scene: Option<PathBuf>,
     /// Initial window size.
     pub size: (u32, u32),
     /// Exit after this many presented frames.
@@ -67,7 +69,7 @@ pub fn run(options: &ViewOptions) -> Result<ViewReport, CliError> {
             "coal view: no display (DISPLAY and WAYLAND_DISPLAY are unset); render headless with `coal render --out image.png`".into(),
         ));
     }
-    let scene = load_scene(options.obj.as_deref())?;
+    let scene = load_scene(options.obj.as_deref(), options.scene.as_deref())?;
     for w in &scene.warnings {
         eprintln!("warning: {w}");
     }
@@ -78,7 +80,11 @@ pub fn run(options: &ViewOptions) -> Result<ViewReport, CliError> {
     })?;
     let mut app = Viewer {
         options: options.clone(),
-        orbit: OrbitController::from_camera(&scene.frame.camera),
+        orbit: OrbitController::from_camera(
+            &scene.frame(options.size.0 as f32 / options.size.1 as f32).camera,
+        ),
+        fov_near: None,
+        last_frame: None,
         scene,
         state: None,
         error: None,
@@ -136,6 +142,9 @@ struct Viewer {
     messages: Option<Arc<MessageLog>>,
     mouse: MouseState,
     exercise_step: u32,
+    /// The scene camera's field of view and near plane, kept while the orbit camera moves.
+    fov_near: Option<(f32, f32)>,
+    last_frame: Option<std::time::Instant>,
 }
 
 impl Viewer {
@@ -163,7 +172,7 @@ impl Viewer {
             ShaderLibrary::builtin(),
             PipelineCache::new(&device, PipelineCache::default_path())?,
         )?;
-        renderer.upload(&self.scene.assets)?;
+        renderer.upload(&self.scene.scene.assets)?;
         let size = window.inner_size();
         let swapchain = Swapchain::new(
             &device,
@@ -181,10 +190,16 @@ impl Viewer {
             self.report.skipped += 1;
             return Ok(());
         };
-        self.scene.frame.camera =
-            self.orbit.camera(self.scene.frame.camera.fov_y, self.scene.frame.camera.near);
+        let now = std::time::Instant::now();
+        let dt = self.last_frame.map_or(0.0, |t| (now - t).as_secs_f32().min(0.25));
+        self.last_frame = Some(now);
+        self.scene.update(dt);
+        let extent = image.target.extent;
+        let mut frame = self.scene.frame(extent.width as f32 / extent.height.max(1) as f32);
+        let (fov, near) = *self.fov_near.get_or_insert((frame.camera.fov_y, frame.camera.near));
+        frame.camera = self.orbit.camera(fov, near);
         state.renderer.render(
-            &self.scene.frame,
+            &frame,
             &FrameTarget {
                 color: image.target,
                 before: ImageAccess::Acquired,

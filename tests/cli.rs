@@ -66,7 +66,8 @@ fn missing_texture_renders_the_fallback_with_a_warning() {
     std::fs::write(dir.join("quad.mtl"), "newmtl m\nKd 1 1 1\nmap_Kd nonexistent.png\n").unwrap();
     std::fs::write(
         dir.join("quad.obj"),
-        "mtllib quad.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\nusemtl m\nf 1/1/1 2/2/1 3/3/1 4/4/1\n",
+        // Faces -Z, toward the auto-framing camera (which looks from -Z, like Spot faces).
+        "mtllib quad.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 -1\nusemtl m\nf 4/4/1 3/3/1 2/2/1 1/1/1\n",
     )
     .unwrap();
     let out = dir.join("o.png");

@@ -19,8 +19,8 @@ const GOLDEN_CHANNEL_TOLERANCE: u8 = 16;
 
 #[test]
 fn demo_scene_matches_the_golden_image() {
-    let scene = demo_scene().expect("demo scene loads");
-    let output = render_validated(&scene, (256, 256), vk::Format::R8G8B8A8_SRGB);
+    let mut scene = demo_scene().expect("demo scene loads");
+    let output = render_validated(&mut scene, (256, 256), vk::Format::R8G8B8A8_SRGB);
     let rendered = output.image.to_rgba8();
     let golden_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/demo_256.png");
     if std::env::var_os("COAL_BLESS").is_some() {
@@ -77,7 +77,8 @@ fn half_brightness(pixels: &[[f32; 4]], width: usize) -> (f32, f32) {
 fn object_is_lit_from_the_lights_side() {
     // The camera looks along -Z, so +X is on the right of the image.
     for (light_dir, lit_on_right) in [(Vec3::NEG_X, true), (Vec3::X, false)] {
-        let output = render_validated(&sphere_scene(light_dir), (128, 128), vk::Format::R32G32B32A32_SFLOAT);
+        let output =
+            render_validated(&mut sphere_scene(light_dir), (128, 128), vk::Format::R32G32B32A32_SFLOAT);
         let (left, right) = half_brightness(&output.image.to_f32(), 128);
         let (lit, unlit) = if lit_on_right { (right, left) } else { (left, right) };
         assert!(
@@ -89,11 +90,11 @@ fn object_is_lit_from_the_lights_side() {
 
 #[test]
 fn every_target_format_reads_back_the_same_image() {
-    let scene = demo_scene().expect("demo scene loads");
+    let mut scene = demo_scene().expect("demo scene loads");
     let formats =
         [vk::Format::R8G8B8A8_SRGB, vk::Format::R16G16B16A16_SFLOAT, vk::Format::R32G32B32A32_SFLOAT];
-    let images: Vec<_> = formats.iter().map(|&f| render_validated(&scene, (96, 96), f).image).collect();
-    let bg = scene.frame.background;
+    let images: Vec<_> = formats.iter().map(|&f| render_validated(&mut scene, (96, 96), f).image).collect();
+    let bg = scene.scene.environment.background;
 
     // The top-left corner is background: the clear colour, exact in float formats.
     let f32_corner = images[2].to_f32()[0];

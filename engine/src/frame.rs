@@ -7,6 +7,7 @@ use crate::camera::Camera;
 use crate::material::Material;
 use crate::math::Aabb;
 use crate::mesh::MeshData;
+use crate::scene::components::{LightKind, ShadowSettings};
 use crate::texture::TextureData;
 use glam::{Mat4, Vec3};
 
@@ -17,6 +18,40 @@ pub struct MeshId(pub u32);
 /// Index of a material in [`SceneAssets::materials`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct MaterialId(pub u32);
+
+/// Index of a model in [`SceneAssets::models`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct ModelId(pub u32);
+
+/// What a render component draws: one or more meshes, each with its material (an OBJ with
+/// several objects or materials is one model of several parts).
+#[derive(Clone, Debug, Default)]
+pub struct Model {
+    /// Display name (the file name for loaded models).
+    pub name: String,
+    /// (mesh, material) pairs.
+    pub parts: Vec<(MeshId, MaterialId)>,
+    /// Union of the parts' object-space bounds.
+    pub aabb: Aabb,
+    /// Where it came from, so a scene file can refer to it again.
+    pub source: ModelSource,
+}
+
+/// The origin of a model.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub enum ModelSource {
+    /// Built in code (not saved by reference).
+    #[default]
+    Generated,
+    /// A unit plane (XZ, facing +Y).
+    Plane,
+    /// A unit cube.
+    Cube,
+    /// A unit-radius sphere.
+    Sphere,
+    /// An OBJ file, by path.
+    File(std::path::PathBuf),
+}
 
 /// A material with its textures resolved to indices into [`SceneAssets::textures`].
 #[derive(Clone, Debug, Default)]
@@ -36,6 +71,25 @@ pub struct SceneAssets {
     pub materials: Vec<MaterialAsset>,
     /// Decoded textures with mips.
     pub textures: Vec<TextureData>,
+    /// Models: what render components refer to.
+    pub models: Vec<Model>,
+}
+
+impl SceneAssets {
+    /// Adds a model made of `parts` and returns its id; bounds come from the meshes.
+    pub fn add_model(
+        &mut self,
+        name: impl Into<String>,
+        parts: Vec<(MeshId, MaterialId)>,
+        source: ModelSource,
+    ) -> ModelId {
+        let aabb = parts
+            .iter()
+            .filter_map(|(m, _)| self.meshes.get(m.0 as usize))
+            .fold(Aabb::EMPTY, |acc, m| acc.union(&m.aabb));
+        self.models.push(Model { name: name.into(), parts, aabb, source });
+        ModelId(self.models.len() as u32 - 1)
+    }
 }
 
 /// One mesh drawn with one material at one place.
@@ -49,17 +103,52 @@ pub struct DrawItem {
     pub world: Mat4,
     /// The mesh's bounds in world space.
     pub world_aabb: Aabb,
+    /// Drawn into shadow maps.
+    pub casts_shadows: bool,
+    /// Darkened by shadow maps.
+    pub receives_shadows: bool,
+    /// The entity this draw belongs to, for picking and outlines.
+    pub entity: Option<hecs::Entity>,
 }
 
-/// A directional light (the sun): parallel rays.
-#[derive(Clone, Copy, Debug)]
-pub struct DirectionalLight {
-    /// Direction the light travels, from the light toward the scene (need not be normalised).
+/// A light as the renderer sees it: placed in world space, colour already times intensity.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameLight {
+    /// Directional, point or spot.
+    pub kind: LightKind,
+    /// World position (unused by directional lights).
+    pub position: Vec3,
+    /// Unit direction the light travels (unused by point lights).
     pub direction: Vec3,
-    /// Linear RGB colour.
-    pub color: Vec3,
-    /// Multiplier of `color` (illuminance in arbitrary units).
-    pub intensity: f32,
+    /// Linear RGB radiance scale: colour times intensity.
+    pub radiance: Vec3,
+    /// Distance where point and spot lights fade to zero.
+    pub range: f32,
+    /// Spot: cosine of the inner half-angle.
+    pub cos_inner: f32,
+    /// Spot: cosine of the outer half-angle.
+    pub cos_outer: f32,
+    /// Renders a shadow map.
+    pub casts_shadows: bool,
+    /// Its shadow settings.
+    pub shadow: ShadowSettings,
+}
+
+impl FrameLight {
+    /// A sun travelling along `direction` (normalised here; a zero vector points straight down).
+    pub fn directional(direction: Vec3, color: Vec3, intensity: f32) -> FrameLight {
+        FrameLight {
+            kind: LightKind::Directional,
+            position: Vec3::ZERO,
+            direction: direction.normalize_or(Vec3::NEG_Y),
+            radiance: color * intensity,
+            range: f32::INFINITY,
+            cos_inner: -1.0,
+            cos_outer: -1.0,
+            casts_shadows: false,
+            shadow: ShadowSettings::default(),
+        }
+    }
 }
 
 /// The immutable snapshot of one frame.
@@ -67,8 +156,8 @@ pub struct DirectionalLight {
 pub struct FrameScene {
     /// The viewpoint.
     pub camera: Camera,
-    /// The sun.
-    pub light: DirectionalLight,
+    /// Every light, in entity order.
+    pub lights: Vec<FrameLight>,
     /// Ambient radiance from above.
     pub sky_ambient: Vec3,
     /// Ambient radiance from below.
@@ -114,7 +203,15 @@ mod tests {
     use super::*;
 
     fn item(world: Mat4) -> DrawItem {
-        DrawItem { mesh: MeshId(0), material: MaterialId(0), world, world_aabb: Aabb::EMPTY }
+        DrawItem {
+            mesh: MeshId(0),
+            material: MaterialId(0),
+            world,
+            world_aabb: Aabb::EMPTY,
+            casts_shadows: true,
+            receives_shadows: true,
+            entity: None,
+        }
     }
 
     #[test]

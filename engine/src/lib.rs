@@ -28,7 +28,11 @@ pub mod frame;
 pub mod material;
 pub mod math;
 pub mod mesh;
+pub mod numerics;
 pub mod obj;
+pub mod picking;
+pub mod scene;
+pub mod scene_file;
 pub mod texture;
 
 pub use glam;

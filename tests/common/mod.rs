@@ -8,7 +8,7 @@ use coal_vk::{vk, Validation};
 
 /// Renders `scene` at `size` into `format` with the validation layer required, and asserts
 /// the layer reported nothing (errors, hazards, warnings or leaks).
-pub fn render_validated(scene: &LoadedScene, size: (u32, u32), format: vk::Format) -> RenderOutput {
+pub fn render_validated(scene: &mut LoadedScene, size: (u32, u32), format: vk::Format) -> RenderOutput {
     let output = render_scene(
         scene,
         &RenderOptions { size, format, validation: Validation::Required, ..RenderOptions::default() },

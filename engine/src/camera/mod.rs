@@ -52,6 +52,21 @@ impl Camera {
         (self.target - self.eye).try_normalize().unwrap_or(Vec3::NEG_Z)
     }
 
+    /// Moves the camera to `eye`, looking at `target`, and returns true; when the two
+    /// coincide (no view direction) or either is non-finite, returns false and keeps the
+    /// previous view.
+    ///
+    /// Use this rather than writing the fields when the points come from user input or
+    /// animation: [`Camera::view`] of a camera with `eye == target` silently looks down -Z.
+    pub fn look_at(&mut self, eye: Vec3, target: Vec3) -> bool {
+        if crate::numerics::look_at_safe(eye, target, Vec3::Y).is_none() {
+            return false;
+        }
+        self.eye = eye;
+        self.target = target;
+        true
+    }
+
     /// World-to-view matrix (right-handed look-at, camera looks down -Z).
     ///
     /// When `up` is parallel to the view direction (looking straight down,

@@ -102,6 +102,13 @@ impl OrbitController {
         }
     }
 
+    /// Moves `camera` to this orbit's eye and target through [`Camera::look_at`], leaving its
+    /// other settings alone; returns false and keeps the previous view when the eye collapses
+    /// onto the target (a zero `distance`, or one below the target's float spacing).
+    pub fn update_camera(&self, camera: &mut Camera) -> bool {
+        camera.look_at(self.target + self.offset_dir() * self.distance, self.target)
+    }
+
     /// The controller reproducing `camera`'s eye and target (pitch clamped).
     pub fn from_camera(camera: &Camera) -> OrbitController {
         let offset = camera.eye - camera.target;

@@ -161,3 +161,32 @@ fn from_camera_round_trips_the_orbit_state() {
     assert!((back.pitch - o.pitch).abs() < 1e-5);
     assert!((back.distance - o.distance).abs() < 1e-4);
 }
+
+#[test]
+fn look_at_with_eye_equal_to_target_is_rejected_and_keeps_the_previous_view() {
+    let mut cam = Camera::default();
+    let before = cam;
+    assert!(!cam.look_at(Vec3::ONE, Vec3::ONE));
+    assert!(!cam.look_at(Vec3::NAN, Vec3::ZERO));
+    assert!(!cam.look_at(Vec3::ZERO, Vec3::splat(f32::INFINITY)));
+    assert_eq!(cam, before);
+    assert!(cam.look_at(Vec3::new(0.0, 3.0, 4.0), Vec3::ZERO));
+    assert_eq!(cam.eye, Vec3::new(0.0, 3.0, 4.0));
+    assert!(cam.view().is_finite());
+}
+
+#[test]
+fn orbit_collapsed_onto_its_target_keeps_the_previous_view() {
+    let mut cam = Camera::default();
+    let before = cam;
+    let zero = OrbitController { distance: 0.0, ..OrbitController::default() };
+    assert!(!zero.update_camera(&mut cam));
+    // The minimum zoom distance is below the float spacing at this target, so eye == target.
+    let mut far_away = OrbitController { target: Vec3::splat(1e6), ..OrbitController::default() };
+    far_away.zoom(1e6);
+    assert!(!far_away.update_camera(&mut cam));
+    assert_eq!(cam, before);
+    let ordinary = OrbitController { yaw: 0.5, ..OrbitController::default() };
+    assert!(ordinary.update_camera(&mut cam));
+    assert!((cam.eye - cam.target).length() > 4.9);
+}

@@ -7,11 +7,48 @@ use crate::renderer::GpuScene;
 use crate::shaders::{ShaderLibrary, ShaderModule};
 use crate::targets::DEPTH_FORMAT;
 use ash::vk;
-use coal_engine::frame::FrameScene;
+use coal_engine::frame::{FrameLight, FrameScene};
 use coal_engine::mesh::Vertex;
+use coal_engine::scene::LightKind;
 use std::collections::HashMap;
 use std::mem::offset_of;
 use std::sync::Arc;
+
+/// Lights the forward pass shades with at once (`MAX_LIGHTS` in common.glsl).
+pub const MAX_LIGHTS: usize = 16;
+
+/// One light as the shaders see it: `Light` in shaders-glsl/common.glsl.
+#[repr(C)]
+#[derive(Clone, Copy, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct GpuLight {
+    /// World position, range.
+    pub position_range: [f32; 4],
+    /// Unit travel direction, kind (0 directional, 1 point, 2 spot).
+    pub direction_kind: [f32; 4],
+    /// Colour times intensity.
+    pub radiance: [f32; 4],
+    /// cos(inner), cos(outer).
+    pub cone: [f32; 4],
+}
+
+impl GpuLight {
+    /// Packs a frame light.
+    pub fn new(light: &FrameLight) -> GpuLight {
+        let kind = match light.kind {
+            LightKind::Directional => 0.0,
+            LightKind::Point => 1.0,
+            LightKind::Spot => 2.0,
+        };
+        // An infinite range (the sun) is stored as the largest float: the shader squares it.
+        let range = if light.range.is_finite() { light.range.max(1e-3) } else { 1e18 };
+        GpuLight {
+            position_range: light.position.extend(range).into(),
+            direction_kind: light.direction.normalize_or(glam::Vec3::NEG_Y).extend(kind).into(),
+            radiance: light.radiance.extend(0.0).into(),
+            cone: [light.cos_inner, light.cos_outer, 0.0, 0.0],
+        }
+    }
+}
 
 /// Per-frame uniforms (set 0, binding 0): `FrameUniforms` in shaders-glsl/common.glsl.
 #[repr(C)]
@@ -21,14 +58,14 @@ pub struct FrameUniforms {
     pub view_proj: [[f32; 4]; 4],
     /// Camera position (w unused).
     pub camera_pos: [f32; 4],
-    /// Direction the sun's light travels, normalised.
-    pub light_dir: [f32; 4],
-    /// Sun colour times intensity.
-    pub light_color: [f32; 4],
     /// Ambient from above.
     pub sky_ambient: [f32; 4],
     /// Ambient from below.
     pub ground_ambient: [f32; 4],
+    /// x: lights in use.
+    pub light_count: [u32; 4],
+    /// The lights; entries past `light_count` are ignored.
+    pub lights: [GpuLight; MAX_LIGHTS],
 }
 
 /// Per-draw push constants: `DrawConstants` in common.glsl (112 of the 128 bytes every

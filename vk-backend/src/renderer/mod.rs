@@ -7,7 +7,7 @@ pub use gpu_scene::{GpuMesh, GpuScene};
 
 use crate::context::Device;
 use crate::error::{VkError, VkResult};
-use crate::passes::forward::{ForwardPass, FrameUniforms};
+use crate::passes::forward::{ForwardPass, FrameUniforms, GpuLight, MAX_LIGHTS};
 use crate::pipelines::{DescriptorPool, PipelineCache};
 use crate::resources::{full_range, Buffer, BufferDesc, Image, ImageDesc};
 use crate::shaders::ShaderLibrary;
@@ -164,14 +164,26 @@ impl Renderer {
         let extent = target.color.extent;
         let aspect = extent.width as f32 / extent.height.max(1) as f32;
         let camera = &scene.camera;
-        let light_dir = scene.light.direction.normalize_or(glam::Vec3::NEG_Y);
+        let mut lights = [GpuLight::default(); MAX_LIGHTS];
+        let mut light_count = 0;
+        for light in scene.lights.iter().filter(|l| l.radiance.is_finite() && l.direction.is_finite()) {
+            if light_count == MAX_LIGHTS {
+                tracing::warn!(
+                    "{} lights in the scene; the forward pass shades the first {MAX_LIGHTS}",
+                    scene.lights.len()
+                );
+                break;
+            }
+            lights[light_count] = GpuLight::new(light);
+            light_count += 1;
+        }
         let uniforms = FrameUniforms {
             view_proj: camera.view_projection(aspect).to_cols_array_2d(),
             camera_pos: camera.eye.extend(1.0).into(),
-            light_dir: light_dir.extend(0.0).into(),
-            light_color: (scene.light.color * scene.light.intensity).extend(1.0).into(),
             sky_ambient: scene.sky_ambient.extend(1.0).into(),
             ground_ambient: scene.ground_ambient.extend(1.0).into(),
+            light_count: [light_count as u32, 0, 0, 0],
+            lights,
         };
         let pipeline = self.forward.pipeline(&self.pipeline_cache, target.color.format)?;
         let device = self.device.clone();

@@ -1,0 +1,374 @@
+//! Scene file -> [`Scene`]: parse, resolve and load every asset once (in parallel), then spawn.
+
+use super::{EntityDoc, MaterialDoc, ModelDoc, SceneDoc, SceneFileError, SCENE_VERSION};
+use crate::frame::{MaterialAsset, MaterialId, MeshId, ModelId, ModelSource, SceneAssets};
+use crate::material::Material;
+use crate::mesh::MeshData;
+use crate::obj::{load_obj, ObjModel};
+use crate::scene::{
+    CameraComponent, Environment, Light, Name, Parent, Render, Scene, ShadowSettings, Transform,
+    TrsAnimation, WorldTransform,
+};
+use crate::texture::{fallback_texture, load_texture, ColorSpace, TextureData};
+use crate::AssetError;
+use glam::{Quat, Vec3};
+use rayon::prelude::*;
+use std::collections::{BTreeMap, HashMap, HashSet};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+
+/// How far loading has got, reported after each asset file.
+#[derive(Clone, Debug)]
+pub struct LoadProgress {
+    /// Asset files finished (loaded or failed).
+    pub files_done: usize,
+    /// Asset files the scene refers to.
+    pub files_total: usize,
+    /// Bytes of the finished files.
+    pub bytes_done: u64,
+    /// Bytes of all files.
+    pub bytes_total: u64,
+    /// The file just finished.
+    pub file: PathBuf,
+}
+
+/// Loads a scene file; `progress` is called (from loader threads) after each asset file.
+/// Returns the scene and the warnings of assets that loaded with problems (missing textures).
+pub fn load_scene(
+    path: &Path,
+    progress: &(dyn Fn(&LoadProgress) + Sync),
+) -> Result<(Scene, Vec<String>), SceneFileError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|source| SceneFileError::Io { path: path.to_owned(), source })?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    load_scene_str(&text, path, base, progress)
+}
+
+/// Parses `text` (named `path` in errors) with asset paths relative to `base`.
+pub fn load_scene_str(
+    text: &str,
+    path: &Path,
+    base: &Path,
+    progress: &(dyn Fn(&LoadProgress) + Sync),
+) -> Result<(Scene, Vec<String>), SceneFileError> {
+    let doc: SceneDoc = ron::from_str(text).map_err(|e| SceneFileError::Syntax {
+        path: path.to_owned(),
+        line: e.position.line,
+        column: e.position.col,
+        message: e.code.to_string(),
+    })?;
+    let invalid = |message: String| SceneFileError::Invalid { path: path.to_owned(), message };
+    if doc.version != SCENE_VERSION {
+        return Err(invalid(format!(
+            "version {} is not supported (this build reads {SCENE_VERSION})",
+            doc.version
+        )));
+    }
+    check_hierarchy(&doc.entities).map_err(invalid)?;
+
+    let mut warnings = Vec::new();
+    let files = AssetFiles::collect(&doc, base);
+    let loaded = files.load(progress);
+
+    let mut assets = SceneAssets::default();
+    let mut textures: HashMap<PathBuf, usize> = HashMap::new();
+    for (file, texture) in loaded.textures {
+        let texture = texture.unwrap_or_else(|e| {
+            warnings.push(format!("{e} (using the fallback texture)"));
+            fallback_texture()
+        });
+        assets.textures.push(texture);
+        textures.insert(file, assets.textures.len() - 1);
+    }
+    let mut models: HashMap<ModelDoc, ModelId> = HashMap::new();
+    for (file, model) in loaded.objs {
+        let model = model?;
+        warnings.extend(model.warnings.iter().cloned());
+        let id = add_obj(&mut assets, &file, model, &textures);
+        models.insert(ModelDoc::Obj(file.to_string_lossy().into_owned()), id);
+    }
+
+    let mut scene = Scene {
+        world: hecs::World::new(),
+        assets,
+        environment: Environment {
+            sky_ambient: finite_vec(doc.environment.sky_ambient),
+            ground_ambient: finite_vec(doc.environment.ground_ambient),
+            background: finite_vec(doc.environment.background),
+        },
+    };
+    let mut entities = BTreeMap::new();
+    for e in &doc.entities {
+        let entity = scene.world.spawn((Transform::IDENTITY, WorldTransform::default()));
+        entities.insert(e.id, entity);
+        let t = &e.transform;
+        let rotation = Quat::from_array(t.rotation);
+        let rotation = if rotation.length_squared() > 1e-12 && rotation.is_finite() {
+            rotation.normalize()
+        } else {
+            warnings.push(format!(
+                "{}: entity {}: rotation {:?} is not a rotation; using none",
+                path.display(),
+                e.id,
+                t.rotation
+            ));
+            Quat::IDENTITY
+        };
+        let transform =
+            Transform { translation: Vec3::from(t.translation), rotation, scale: Vec3::from(t.scale) };
+        let _ = scene.world.insert_one(entity, transform);
+        if let Some(name) = &e.name {
+            let _ = scene.world.insert_one(entity, Name(name.clone()));
+        }
+        if let Some(a) = &e.animation {
+            let _ = scene.world.insert_one(
+                entity,
+                TrsAnimation {
+                    translation_rate: a.translation_rate.into(),
+                    rotation_rate: a.rotation_rate.into(),
+                    scale_rate: a.scale_rate.into(),
+                },
+            );
+        }
+        if let Some(r) = &e.render {
+            let model = match &r.model {
+                ModelDoc::Obj(rel) => models[&ModelDoc::Obj(base.join(rel).to_string_lossy().into_owned())],
+                builtin => {
+                    *models.entry(builtin.clone()).or_insert_with(|| add_builtin(&mut scene.assets, builtin))
+                }
+            };
+            let material_override =
+                r.material.as_ref().map(|m| add_material(&mut scene.assets, m, base, &textures));
+            let _ = scene.world.insert_one(
+                entity,
+                Render {
+                    model,
+                    material_override,
+                    casts_shadows: r.casts_shadows,
+                    receives_shadows: r.receives_shadows,
+                    visible: r.visible,
+                },
+            );
+        }
+        if let Some(l) = &e.light {
+            let (inner, outer) = (l.inner_cone_degrees.to_radians(), l.outer_cone_degrees.to_radians());
+            let _ = scene.world.insert_one(
+                entity,
+                Light {
+                    kind: l.kind.into(),
+                    color: finite_vec(l.color),
+                    intensity: l.intensity,
+                    range: l.range,
+                    inner_cone: inner.min(outer),
+                    outer_cone: outer.max(inner),
+                    casts_shadows: l.casts_shadows,
+                    shadow: l.shadow.as_ref().map_or_else(ShadowSettings::default, |s| ShadowSettings {
+                        resolution: s.resolution,
+                        constant_bias: s.constant_bias,
+                        slope_bias: s.slope_bias,
+                        normal_offset: s.normal_offset,
+                        filter: s.filter.into(),
+                    }),
+                },
+            );
+        }
+        if let Some(c) = &e.camera {
+            let _ = scene.world.insert_one(
+                entity,
+                CameraComponent { fov_y: c.fov_y_degrees.to_radians(), near: c.near, active: c.active },
+            );
+        }
+    }
+    for e in &doc.entities {
+        if let Some(parent) = e.parent {
+            let _ = scene.world.insert_one(entities[&e.id], Parent(entities[&parent]));
+        }
+    }
+    Ok((scene, warnings))
+}
+
+fn finite_vec(v: [f32; 3]) -> Vec3 {
+    let v = Vec3::from(v);
+    if v.is_finite() {
+        v
+    } else {
+        Vec3::ZERO
+    }
+}
+
+/// Ids unique, parents exist, no cycles: checked before anything is spawned.
+fn check_hierarchy(entities: &[EntityDoc]) -> Result<(), String> {
+    let mut parents = HashMap::new();
+    for e in entities {
+        if parents.insert(e.id, e.parent).is_some() {
+            return Err(format!("entity id {} is used twice", e.id));
+        }
+    }
+    for e in entities {
+        if let Some(p) = e.parent {
+            if !parents.contains_key(&p) {
+                return Err(format!("entity {} names parent {p}, which does not exist", e.id));
+            }
+        }
+        // Walk up: more steps than entities means a cycle.
+        let mut at = e.parent;
+        for _ in 0..=entities.len() {
+            match at {
+                Some(p) if p == e.id => return Err(format!("entity {} is its own ancestor", e.id)),
+                Some(p) => at = parents[&p],
+                None => break,
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Every distinct OBJ and texture file a scene refers to, resolved against the scene's folder.
+struct AssetFiles {
+    objs: Vec<PathBuf>,
+    textures: Vec<PathBuf>,
+}
+
+struct LoadedFiles {
+    objs: Vec<(PathBuf, Result<ObjModel, AssetError>)>,
+    textures: Vec<(PathBuf, Result<TextureData, AssetError>)>,
+}
+
+impl AssetFiles {
+    fn collect(doc: &SceneDoc, base: &Path) -> AssetFiles {
+        let (mut objs, mut textures) = (Vec::new(), Vec::new());
+        let (mut seen_objs, mut seen_textures) = (HashSet::new(), HashSet::new());
+        for r in doc.entities.iter().filter_map(|e| e.render.as_ref()) {
+            if let ModelDoc::Obj(rel) = &r.model {
+                let p = base.join(rel);
+                if seen_objs.insert(p.clone()) {
+                    objs.push(p);
+                }
+            }
+            for rel in r.material.iter().flat_map(|m| m.base_color_texture.iter().chain(&m.normal_texture)) {
+                let p = base.join(rel);
+                if seen_textures.insert(p.clone()) {
+                    textures.push(p);
+                }
+            }
+        }
+        AssetFiles { objs, textures }
+    }
+
+    /// Loads OBJs, then their textures and the scene's, each file once, on the rayon pool.
+    fn load(&self, progress: &(dyn Fn(&LoadProgress) + Sync)) -> LoadedFiles {
+        let size = |p: &PathBuf| std::fs::metadata(p).map_or(0, |m| m.len());
+        let done = AtomicUsize::new(0);
+        let bytes_done = AtomicU64::new(0);
+        let bytes_total = AtomicU64::new(self.objs.iter().chain(&self.textures).map(size).sum());
+        let total = AtomicUsize::new(self.objs.len() + self.textures.len());
+        let report = |file: &PathBuf| {
+            let bytes = size(file);
+            progress(&LoadProgress {
+                files_done: done.fetch_add(1, Ordering::AcqRel) + 1,
+                files_total: total.load(Ordering::Acquire),
+                bytes_done: bytes_done.fetch_add(bytes, Ordering::AcqRel) + bytes,
+                bytes_total: bytes_total.load(Ordering::Acquire),
+                file: file.clone(),
+            });
+        };
+        let objs: Vec<_> = self
+            .objs
+            .par_iter()
+            .map(|p| {
+                let model = load_obj(p);
+                report(p);
+                (p.clone(), model)
+            })
+            .collect();
+        // OBJ materials name textures of their own: they join the same once-per-file set.
+        let mut textures = self.textures.clone();
+        for (_, model) in &objs {
+            for m in model.iter().flat_map(|m| &m.materials) {
+                for t in [&m.base_color_texture, &m.normal_texture].into_iter().flatten() {
+                    if !textures.contains(t) {
+                        bytes_total.fetch_add(size(t), Ordering::AcqRel);
+                        total.fetch_add(1, Ordering::AcqRel);
+                        textures.push(t.clone());
+                    }
+                }
+            }
+        }
+        let normal_maps: HashSet<PathBuf> = objs
+            .iter()
+            .flat_map(|(_, m)| m.iter().flat_map(|m| &m.materials))
+            .filter_map(|m| m.normal_texture.clone())
+            .collect();
+        let textures = textures
+            .par_iter()
+            .map(|p| {
+                let space = if normal_maps.contains(p) { ColorSpace::Linear } else { ColorSpace::Srgb };
+                let texture = load_texture(p, space);
+                report(p);
+                (p.clone(), texture)
+            })
+            .collect();
+        LoadedFiles { objs, textures }
+    }
+}
+
+fn add_obj(
+    assets: &mut SceneAssets,
+    file: &Path,
+    model: ObjModel,
+    textures: &HashMap<PathBuf, usize>,
+) -> ModelId {
+    let material_base = assets.materials.len() as u32;
+    let count = model.materials.len() as u32;
+    for m in model.materials {
+        let base_color_texture = m.base_color_texture.as_ref().and_then(|t| textures.get(t).copied());
+        assets.materials.push(MaterialAsset { material: m, base_color_texture });
+    }
+    assets.materials.push(MaterialAsset::default());
+    let default = material_base + count;
+    let mut parts = Vec::new();
+    for mesh in model.meshes {
+        let material =
+            mesh.material.filter(|&m| (m as u32) < count).map_or(default, |m| material_base + m as u32);
+        assets.meshes.push(mesh);
+        parts.push((MeshId(assets.meshes.len() as u32 - 1), MaterialId(material)));
+    }
+    let name =
+        file.file_name().map_or_else(|| file.display().to_string(), |n| n.to_string_lossy().into_owned());
+    assets.add_model(name, parts, ModelSource::File(file.to_owned()))
+}
+
+fn add_builtin(assets: &mut SceneAssets, model: &ModelDoc) -> ModelId {
+    let (mesh, name, source) = match model {
+        ModelDoc::Plane => (MeshData::plane(1.0, 1.0), "plane", ModelSource::Plane),
+        ModelDoc::Cube => (MeshData::cuboid(Vec3::splat(0.5)), "cube", ModelSource::Cube),
+        _ => (MeshData::uv_sphere(1.0, 48, 24), "sphere", ModelSource::Sphere),
+    };
+    assets.meshes.push(mesh);
+    assets.materials.push(MaterialAsset::default());
+    let parts = vec![(MeshId(assets.meshes.len() as u32 - 1), MaterialId(assets.materials.len() as u32 - 1))];
+    assets.add_model(name, parts, source)
+}
+
+fn add_material(
+    assets: &mut SceneAssets,
+    doc: &MaterialDoc,
+    base: &Path,
+    textures: &HashMap<PathBuf, usize>,
+) -> MaterialId {
+    let base_color_path = doc.base_color_texture.as_ref().map(|t| base.join(t));
+    let material = Material {
+        name: String::from("scene material"),
+        base_color: doc.base_color,
+        metallic: doc.metallic.clamp(0.0, 1.0),
+        roughness: doc.roughness.clamp(0.0, 1.0),
+        emissive: doc.emissive,
+        light_model: doc.light_model.into(),
+        base_color_texture: base_color_path.clone(),
+        normal_texture: doc.normal_texture.as_ref().map(|t| base.join(t)),
+        ..Material::default()
+    };
+    let base_color_texture = base_color_path.as_ref().and_then(|p| textures.get(p).copied());
+    assets.materials.push(MaterialAsset { material, base_color_texture });
+    MaterialId(assets.materials.len() as u32 - 1)
+}

@@ -1,0 +1,412 @@
+//! Scene files: RON documents (serde) with a version, the environment, and entities with their
+//! components; assets are referred to by paths relative to the file.
+//!
+//! Loading resolves every asset first (OBJ files and textures, each once, in parallel) into a
+//! fresh [`Scene`]: a broken file or a missing model gives an error naming the file (with line
+//! and column for syntax errors) and never a half-loaded scene. Saving writes a temporary file
+//! and renames it over the target, so a crash mid-save never destroys the previous file.
+
+mod load;
+mod save;
+
+pub use load::{load_scene, load_scene_str, LoadProgress};
+pub use save::{save_scene, scene_to_doc, scene_to_string};
+
+use crate::material::LightModel;
+use crate::scene::{LightKind, ShadowFilter};
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// The version this build writes and reads.
+pub const SCENE_VERSION: u32 = 1;
+
+/// Why a scene file could not be loaded or saved.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneFileError {
+    /// The file could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The scene file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// The file is not valid RON for a scene.
+    #[error("{}:{line}:{column}: {message}", path.display())]
+    Syntax {
+        /// The scene file.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What the parser expected.
+        message: String,
+    },
+    /// Valid RON with contents that make no scene (bad version, a parent id that doesn't exist).
+    #[error("{}: {message}", path.display())]
+    Invalid {
+        /// The scene file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// A model the scene refers to failed to load.
+    #[error(transparent)]
+    Asset(#[from] crate::AssetError),
+}
+
+/// A whole scene file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneDoc {
+    /// Format version ([`SCENE_VERSION`]).
+    pub version: u32,
+    /// Ambient light and background.
+    #[serde(default)]
+    pub environment: EnvironmentDoc,
+    /// Every entity; parents are referred to by `id`.
+    pub entities: Vec<EntityDoc>,
+}
+
+/// [`crate::scene::Environment`] in a file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvironmentDoc {
+    /// Ambient from above (linear RGB).
+    pub sky_ambient: [f32; 3],
+    /// Ambient from below.
+    pub ground_ambient: [f32; 3],
+    /// Clear colour.
+    pub background: [f32; 3],
+}
+
+impl Default for EnvironmentDoc {
+    fn default() -> Self {
+        let e = crate::scene::Environment::default();
+        EnvironmentDoc {
+            sky_ambient: e.sky_ambient.into(),
+            ground_ambient: e.ground_ambient.into(),
+            background: e.background.into(),
+        }
+    }
+}
+
+/// One entity and its components.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EntityDoc {
+    /// File-local id that children name as their `parent`.
+    pub id: u32,
+    /// Display name.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// Id of the parent entity; the transform is relative to it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parent: Option<u32>,
+    /// Local transform.
+    #[serde(default)]
+    pub transform: TransformDoc,
+    /// TRS animation rates.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub animation: Option<AnimationDoc>,
+    /// Drawn geometry.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub render: Option<RenderDoc>,
+    /// A light.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub light: Option<LightDoc>,
+    /// A camera.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub camera: Option<CameraDoc>,
+}
+
+/// A local transform: translation, rotation quaternion (x, y, z, w), scale.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TransformDoc {
+    /// Position.
+    #[serde(default)]
+    pub translation: [f32; 3],
+    /// Unit quaternion (x, y, z, w); normalised on load.
+    #[serde(default = "identity_rotation")]
+    pub rotation: [f32; 4],
+    /// Scale.
+    #[serde(default = "unit_scale")]
+    pub scale: [f32; 3],
+}
+
+fn identity_rotation() -> [f32; 4] {
+    [0.0, 0.0, 0.0, 1.0]
+}
+
+fn unit_scale() -> [f32; 3] {
+    [1.0; 3]
+}
+
+impl Default for TransformDoc {
+    fn default() -> Self {
+        TransformDoc { translation: [0.0; 3], rotation: identity_rotation(), scale: unit_scale() }
+    }
+}
+
+/// TRS animation rates per second.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnimationDoc {
+    /// Units per second.
+    #[serde(default)]
+    pub translation_rate: [f32; 3],
+    /// Radians per second about the local axes.
+    #[serde(default)]
+    pub rotation_rate: [f32; 3],
+    /// Scale change per second.
+    #[serde(default)]
+    pub scale_rate: [f32; 3],
+}
+
+/// What a render component draws.
+#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum ModelDoc {
+    /// A unit plane in XZ facing +Y.
+    Plane,
+    /// A unit cube.
+    Cube,
+    /// A sphere of radius 1.
+    Sphere,
+    /// An OBJ file, relative to the scene file.
+    Obj(String),
+}
+
+/// A render component.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RenderDoc {
+    /// The geometry.
+    pub model: ModelDoc,
+    /// Replaces the model's own materials when given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub material: Option<MaterialDoc>,
+    /// Drawn into shadow maps.
+    #[serde(default = "yes")]
+    pub casts_shadows: bool,
+    /// Darkened by shadows.
+    #[serde(default = "yes")]
+    pub receives_shadows: bool,
+    /// Drawn at all.
+    #[serde(default = "yes")]
+    pub visible: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// Material parameters, with textures relative to the scene file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialDoc {
+    /// Linear RGBA base colour (multiplies the texture).
+    #[serde(default = "white")]
+    pub base_color: [f32; 4],
+    /// 0 dielectric, 1 metal.
+    #[serde(default)]
+    pub metallic: f32,
+    /// Perceptual roughness.
+    #[serde(default = "half")]
+    pub roughness: f32,
+    /// Emitted radiance (linear RGB).
+    #[serde(default)]
+    pub emissive: [f32; 3],
+    /// PBR or Blinn-Phong.
+    #[serde(default)]
+    pub light_model: LightModelDoc,
+    /// Base colour texture (sRGB).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base_color_texture: Option<String>,
+    /// Tangent-space normal map (linear).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normal_texture: Option<String>,
+}
+
+fn white() -> [f32; 4] {
+    [1.0; 4]
+}
+
+fn half() -> f32 {
+    0.5
+}
+
+/// [`LightModel`] in a file.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum LightModelDoc {
+    /// Cook-Torrance GGX.
+    #[default]
+    Pbr,
+    /// Blinn-Phong.
+    BlinnPhong,
+}
+
+impl From<LightModelDoc> for LightModel {
+    fn from(m: LightModelDoc) -> Self {
+        match m {
+            LightModelDoc::Pbr => LightModel::Pbr,
+            LightModelDoc::BlinnPhong => LightModel::BlinnPhong,
+        }
+    }
+}
+
+impl From<LightModel> for LightModelDoc {
+    fn from(m: LightModel) -> Self {
+        match m {
+            LightModel::Pbr => LightModelDoc::Pbr,
+            LightModel::BlinnPhong => LightModelDoc::BlinnPhong,
+        }
+    }
+}
+
+/// A light component; cones in degrees.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LightDoc {
+    /// Directional, Point or Spot.
+    pub kind: LightKindDoc,
+    /// Linear RGB colour.
+    #[serde(default = "white3")]
+    pub color: [f32; 3],
+    /// Multiplier of the colour.
+    #[serde(default = "one")]
+    pub intensity: f32,
+    /// Fade-out distance of point and spot lights.
+    #[serde(default = "ten")]
+    pub range: f32,
+    /// Spot: half-angle of full intensity, degrees.
+    #[serde(default = "inner_default")]
+    pub inner_cone_degrees: f32,
+    /// Spot: half-angle where the light reaches zero, degrees.
+    #[serde(default = "outer_default")]
+    pub outer_cone_degrees: f32,
+    /// Renders a shadow map.
+    #[serde(default)]
+    pub casts_shadows: bool,
+    /// Shadow map settings (defaults when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shadow: Option<ShadowDoc>,
+}
+
+fn white3() -> [f32; 3] {
+    [1.0; 3]
+}
+fn one() -> f32 {
+    1.0
+}
+fn ten() -> f32 {
+    10.0
+}
+fn inner_default() -> f32 {
+    20.0
+}
+fn outer_default() -> f32 {
+    30.0
+}
+
+/// [`LightKind`] in a file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum LightKindDoc {
+    /// Parallel rays along the entity's -Z.
+    Directional,
+    /// From the entity's position.
+    Point,
+    /// A cone along the entity's -Z.
+    Spot,
+}
+
+impl From<LightKindDoc> for LightKind {
+    fn from(k: LightKindDoc) -> Self {
+        match k {
+            LightKindDoc::Directional => LightKind::Directional,
+            LightKindDoc::Point => LightKind::Point,
+            LightKindDoc::Spot => LightKind::Spot,
+        }
+    }
+}
+
+impl From<LightKind> for LightKindDoc {
+    fn from(k: LightKind) -> Self {
+        match k {
+            LightKind::Directional => LightKindDoc::Directional,
+            LightKind::Point => LightKindDoc::Point,
+            LightKind::Spot => LightKindDoc::Spot,
+        }
+    }
+}
+
+/// Shadow map settings in a file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShadowDoc {
+    /// Texels per side.
+    pub resolution: u32,
+    /// Constant depth bias.
+    pub constant_bias: f32,
+    /// Slope-scaled depth bias.
+    pub slope_bias: f32,
+    /// Normal offset in texels.
+    pub normal_offset: f32,
+    /// Filter.
+    pub filter: ShadowFilterDoc,
+}
+
+/// [`ShadowFilter`] in a file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub enum ShadowFilterDoc {
+    Off,
+    Hardware2x2,
+    Pcf3x3,
+    Pcf5x5,
+    Poisson16,
+    Pcss,
+}
+
+impl From<ShadowFilterDoc> for ShadowFilter {
+    fn from(f: ShadowFilterDoc) -> Self {
+        match f {
+            ShadowFilterDoc::Off => ShadowFilter::Off,
+            ShadowFilterDoc::Hardware2x2 => ShadowFilter::Hardware2x2,
+            ShadowFilterDoc::Pcf3x3 => ShadowFilter::Pcf3x3,
+            ShadowFilterDoc::Pcf5x5 => ShadowFilter::Pcf5x5,
+            ShadowFilterDoc::Poisson16 => ShadowFilter::Poisson16,
+            ShadowFilterDoc::Pcss => ShadowFilter::Pcss,
+        }
+    }
+}
+
+impl From<ShadowFilter> for ShadowFilterDoc {
+    fn from(f: ShadowFilter) -> Self {
+        match f {
+            ShadowFilter::Off => ShadowFilterDoc::Off,
+            ShadowFilter::Hardware2x2 => ShadowFilterDoc::Hardware2x2,
+            ShadowFilter::Pcf3x3 => ShadowFilterDoc::Pcf3x3,
+            ShadowFilter::Pcf5x5 => ShadowFilterDoc::Pcf5x5,
+            ShadowFilter::Poisson16 => ShadowFilterDoc::Poisson16,
+            ShadowFilter::Pcss => ShadowFilterDoc::Pcss,
+        }
+    }
+}
+
+/// A camera component.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraDoc {
+    /// Vertical field of view, degrees.
+    pub fov_y_degrees: f32,
+    /// Near plane distance.
+    pub near: f32,
+    /// Frames render from the first active camera.
+    #[serde(default = "yes")]
+    pub active: bool,
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,143 @@
+use super::*;
+use crate::scene::{Light, Name, Parent, Render, Transform};
+use std::path::Path;
+
+fn assets_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets")
+}
+
+fn no_progress(_: &LoadProgress) {}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("coal-scene-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+#[test]
+fn demo_scene_loads_with_every_component_kind() {
+    let (scene, warnings) =
+        load_scene(&assets_dir().join("demo.scene.ron"), &no_progress).expect("demo loads");
+    assert!(warnings.is_empty(), "{warnings:?}");
+    let names: Vec<String> = scene.world.query::<&Name>().iter().map(|(_, n)| n.0.clone()).collect();
+    assert!(names.iter().any(|n| n == "Spot"), "{names:?}");
+    let lights: Vec<Light> = scene.world.query::<&Light>().iter().map(|(_, l)| *l).collect();
+    assert_eq!(lights.len(), 4);
+    assert!(lights.iter().all(|l| l.casts_shadows));
+    assert_eq!(scene.world.query::<&Parent>().iter().count(), 1);
+    assert!(scene.world.query::<&Render>().iter().count() >= 5);
+    assert!(scene.assets.textures.len() == 1, "Spot's texture is loaded once");
+}
+
+#[test]
+fn save_then_load_gives_an_equal_scene() {
+    let (scene, _) = load_scene(&assets_dir().join("demo.scene.ron"), &no_progress).expect("demo loads");
+    // Saved elsewhere, asset paths are rewritten relative to the new folder.
+    let dir = temp_dir("roundtrip");
+    let path = dir.join("copy.scene.ron");
+    save_scene(&scene, &path).expect("save");
+    let (again, warnings) = load_scene(&path, &no_progress).expect("reload");
+    assert!(warnings.is_empty(), "{warnings:?}");
+    let a = scene_to_doc(&scene, &dir).expect("doc");
+    let b = scene_to_doc(&again, &dir).expect("doc");
+    assert_eq!(a, b);
+    assert_eq!(scene.world.len(), again.world.len());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn save_is_atomic_and_leaves_no_temporary_file() {
+    let (scene, _) = load_scene(&assets_dir().join("demo.scene.ron"), &no_progress).expect("demo loads");
+    let dir = temp_dir("atomic");
+    let path = dir.join("s.scene.ron");
+    std::fs::write(&path, "old contents").unwrap();
+    save_scene(&scene, &path).expect("save");
+    let files: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(files.len(), 1, "{files:?}");
+    assert!(std::fs::read_to_string(&path).unwrap().contains("version: 1"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn syntax_error_names_line_and_column() {
+    let text = "(\n    version: 1,\n    entities: [\n        (id: 0, transform: (translation: (1.0, 2.0)),\n    ],\n)\n";
+    let err = load_scene_str(text, Path::new("broken.scene.ron"), Path::new("."), &no_progress)
+        .err()
+        .expect("must fail");
+    let SceneFileError::Syntax { line, column, .. } = &err else { panic!("{err}") };
+    assert_eq!(*line, 4, "{err}");
+    assert!(*column > 1);
+    assert!(err.to_string().starts_with("broken.scene.ron:4:"), "{err}");
+}
+
+#[test]
+fn unknown_field_is_an_error_not_ignored() {
+    let text = "(version: 1, entities: [(id: 0, colour: (1.0, 0.0, 0.0))])";
+    let err =
+        load_scene_str(text, Path::new("s.ron"), Path::new("."), &no_progress).err().expect("must fail");
+    assert!(err.to_string().contains("colour"), "{err}");
+}
+
+#[test]
+fn missing_model_fails_the_whole_load_naming_the_file() {
+    let text = "(version: 1, entities: [(id: 0, render: Some((model: Cube))), (id: 1, render: Some((model: Obj(\"nope/missing.obj\"))))])";
+    let err =
+        load_scene_str(text, Path::new("s.ron"), Path::new("/tmp"), &no_progress).err().expect("must fail");
+    assert!(err.to_string().contains("missing.obj"), "{err}");
+}
+
+#[test]
+fn missing_texture_loads_with_a_fallback_and_a_warning() {
+    let text = "(version: 1, entities: [(id: 0, render: Some((model: Cube, material: Some((base_color_texture: Some(\"gone.png\"))))))])";
+    let (scene, warnings) =
+        load_scene_str(text, Path::new("s.ron"), Path::new("/tmp"), &no_progress).expect("loads");
+    assert_eq!(warnings.len(), 1);
+    assert!(warnings[0].contains("gone.png"), "{warnings:?}");
+    assert_eq!(scene.assets.textures[0].name, crate::texture::fallback_texture().name);
+}
+
+#[test]
+fn parent_cycles_and_dangling_parents_are_refused() {
+    for (text, expect) in [
+        ("(version: 1, entities: [(id: 0, parent: Some(1)), (id: 1, parent: Some(0))])", "ancestor"),
+        ("(version: 1, entities: [(id: 0, parent: Some(7))])", "does not exist"),
+        ("(version: 1, entities: [(id: 0), (id: 0)])", "twice"),
+        ("(version: 9, entities: [])", "version"),
+    ] {
+        let err = load_scene_str(text, Path::new("s.ron"), Path::new("."), &no_progress).err().expect(text);
+        assert!(err.to_string().contains(expect), "{text}: {err}");
+    }
+}
+
+#[test]
+fn progress_reports_every_asset_file_with_bytes() {
+    let calls = std::sync::Mutex::new(Vec::new());
+    let record = |p: &LoadProgress| calls.lock().unwrap().push(p.clone());
+    load_scene(&assets_dir().join("demo.scene.ron"), &record).expect("loads");
+    let calls = calls.into_inner().unwrap();
+    // Spot's OBJ and its texture.
+    assert_eq!(calls.len(), 2, "{calls:?}");
+    let last = calls.iter().max_by_key(|p| p.files_done).unwrap();
+    assert_eq!((last.files_done, last.files_total), (2, 2));
+    assert_eq!(last.bytes_done, last.bytes_total);
+    assert!(last.bytes_total > 300_000);
+}
+
+#[test]
+fn rotation_that_is_not_a_rotation_becomes_identity_with_a_warning() {
+    let text = "(version: 1, entities: [(id: 0, transform: (rotation: (0.0, 0.0, 0.0, 0.0)))])";
+    let (scene, warnings) =
+        load_scene_str(text, Path::new("s.ron"), Path::new("."), &no_progress).expect("loads");
+    assert_eq!(warnings.len(), 1);
+    let (_, t) = scene.world.query::<&Transform>().iter().map(|(e, t)| (e, *t)).next().unwrap();
+    assert_eq!(t.rotation, glam::Quat::IDENTITY);
+}
+
+#[test]
+fn relative_paths_walk_up_and_down() {
+    use super::save::relative_path;
+    assert_eq!(relative_path(Path::new("/a/b/c.obj"), Path::new("/a/d")), "../b/c.obj");
+    assert_eq!(relative_path(Path::new("/a/b/c.obj"), Path::new("/a/b")), "c.obj");
+    assert_eq!(relative_path(Path::new("assets/x/../spot/s.obj"), Path::new("assets")), "spot/s.obj");
+}
