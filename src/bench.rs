@@ -143,14 +143,14 @@ pub fn assets(count: usize, size: u32, rounds: usize) -> Result<String, CliError
         AssetJob::Texture(spot.join("spot_texture.png")),
     ];
     jobs.extend(generated.into_iter().map(AssetJob::Texture));
-    let bytes: u64 = jobs
-        .iter()
-        .map(|j| match j {
-            AssetJob::Obj(p) | AssetJob::Texture(p) => std::fs::metadata(p).map_or(0, |m| m.len()),
-        })
-        .sum();
+    let file_size = |j: &AssetJob| match j {
+        AssetJob::Obj(p) | AssetJob::Texture(p) => std::fs::metadata(p).map_or(0, |m| m.len()),
+    };
+    // Largest first, one file per task: the greedy schedule that keeps both threads busy.
+    jobs.sort_by_key(|j| std::cmp::Reverse(file_size(j)));
+    let bytes: u64 = jobs.iter().map(file_size).sum();
     let load_all = || -> Result<(), CliError> {
-        jobs.par_iter().try_for_each(|job| match job {
+        jobs.par_iter().with_max_len(1).try_for_each(|job| match job {
             AssetJob::Obj(p) => coal_engine::load_obj(p).map(|_| ()),
             AssetJob::Texture(p) => load_texture(p, ColorSpace::Srgb).map(|_| ()),
         })?;

@@ -148,3 +148,32 @@ fn every_corpus_obj_renders_or_fails_cleanly() {
     });
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// The shipped demo scene renders from its file, and editing a light's colour in the file
+/// changes the image where that light falls.
+#[test]
+fn editing_a_light_colour_in_the_scene_file_changes_the_render() {
+    let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+    let text = std::fs::read_to_string(assets.join("demo.scene.ron")).expect("demo scene");
+    // Copies outside assets/ must still find Spot: make its paths absolute.
+    let text = text.replace("\"spot/", &format!("\"{}/spot/", assets.display()));
+    let warm = "color: (1.0, 0.6, 0.3)";
+    assert_eq!(text.matches(warm).count(), 1, "the demo's warm lamp colour moved; update this test");
+    let dir = temp_dir("light-colour");
+    let mut means = Vec::new();
+    for (name, scene) in [("original", text.clone()), ("green", text.replace(warm, "color: (0.0, 1.0, 0.0)"))]
+    {
+        let path = dir.join(format!("{name}.scene.ron"));
+        std::fs::write(&path, scene).unwrap();
+        let out = dir.join(format!("{name}.png"));
+        let o = coal(&["render", "--scene", path.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let img = image::open(&out).unwrap().to_rgba8();
+        let n = img.pixels().count() as f64;
+        let mean = |c: usize| img.pixels().map(|p| p[c] as f64).sum::<f64>() / n;
+        means.push([mean(0), mean(1), mean(2)]);
+    }
+    let (before, after) = (means[0], means[1]);
+    assert!(after[0] < before[0] - 1.0, "red should drop: {before:?} -> {after:?}");
+    assert!(after[1] > before[1] + 1.0, "green should rise: {before:?} -> {after:?}");
+}

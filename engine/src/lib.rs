@@ -37,7 +37,7 @@ pub mod texture;
 
 pub use glam;
 
-pub use camera::{Camera, OrbitController};
+pub use camera::{Camera, FlyController, FlyInput, OrbitController};
 pub use error::AssetError;
 pub use material::{LightModel, Material};
 pub use math::Aabb;

@@ -6,8 +6,10 @@
 //! pointing down the screen. The y flip keeps counter-clockwise front faces
 //! counter-clockwise in framebuffer terms.
 
+mod fly;
 mod orbit;
 
+pub use fly::{FlyController, FlyInput};
 pub use orbit::OrbitController;
 
 use crate::math::Aabb;

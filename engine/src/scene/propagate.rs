@@ -2,12 +2,13 @@
 //! before children, and [`WorldBounds`] for every entity with a [`Render`].
 //!
 //! Each propagation rebuilds the hierarchy as flat arrays (no cache to invalidate: commands,
-//! scene loading and scripts may all insert `Parent` directly), sorts the entities by depth with
-//! a counting sort, and then computes one depth level at a time, each level in parallel: a level
-//! only reads the level above, which is finished. The collection of local matrices and the
-//! write-back into the world are parallel over hecs archetype batches. Everything runs on the
-//! current rayon pool, so [`Scene::propagate_transforms_in`] (or `pool.install`) picks the
-//! thread count.
+//! scene loading and scripts may all insert `Parent` directly): a sequential copy of each
+//! entity's transform and parent, an O(n) depth walk and a counting sort by depth. Then one
+//! depth level at a time is computed, each level in parallel (a level only reads the finished
+//! level above; local matrices are built there too), and the results are written back in
+//! parallel over hecs archetype batches, with the bounds and the [`Degenerate`] check. All of
+//! it runs on the current rayon pool, so [`Scene::propagate_transforms_in`] (or
+//! `pool.install`) picks the thread count.
 
 use super::components::{Degenerate, Name, Parent, Render, Transform, WorldBounds, WorldTransform};
 use super::Scene;
@@ -45,6 +46,9 @@ pub struct PropagationReport {
 impl Scene {
     /// Computes every [`WorldTransform`] and [`WorldBounds`] on the current rayon pool, adding
     /// the components where missing, and flags or clears [`Degenerate`].
+    ///
+    /// The flat arrays are kept per calling thread for the next call (about 100 bytes per
+    /// entity of the largest scene propagated on that thread).
     pub fn propagate_transforms(&mut self) -> PropagationReport {
         insert_missing_outputs(&mut self.world);
         let (mut report, flips) = propagate_world(&self.world, &self.assets);
@@ -78,32 +82,177 @@ pub fn world_matrix_is_usable(m: &Mat4) -> bool {
 }
 
 /// One entity with a transform, as gathered from the world.
+#[derive(Clone, Copy)]
 struct Node {
-    local: Mat4,
+    local: Transform,
     entity: Entity,
     parent: Option<Entity>,
 }
 
-/// The hierarchy flattened and sorted by depth.
+/// The hierarchy flattened and sorted by depth. Kept between propagations (per thread, see
+/// [`SCRATCH`]) so a frame reuses last frame's arrays instead of faulting in and zeroing
+/// megabytes of fresh memory.
+#[derive(Default)]
 struct Levels {
+    /// Entities with a transform, in query order.
     nodes: Vec<Node>,
     /// Entity id -> index into `nodes` (the generation is checked against `nodes`).
     slot: Vec<u32>,
-    /// Node indices sorted by depth.
+    /// Node index -> parent node index, or [`NONE`].
+    parent: Vec<u32>,
+    /// Node index -> depth (roots 0).
+    depth: Vec<u32>,
+    /// Node indices sorted by depth (stable, so a level keeps query order).
     order: Vec<u32>,
     /// Node index -> position in `order`.
     pos_of: Vec<u32>,
-    /// Node index -> parent node index, or [`NONE`].
-    parent: Vec<u32>,
     /// Where each level starts in `order`, plus the end.
     level_starts: Vec<usize>,
+    /// World matrices, one vector per level, in `order`.
+    worlds: Vec<Vec<Mat4>>,
+    /// Walk stack of the depth computation.
+    path: Vec<usize>,
     cycles_broken: usize,
+}
+
+thread_local! {
+    /// The calling thread's propagation arrays; a nested propagation on the same thread (none
+    /// in the engine) falls back to fresh ones.
+    static SCRATCH: std::cell::RefCell<Levels> = std::cell::RefCell::default();
 }
 
 impl Levels {
     fn node_of(&self, entity: Entity) -> Option<usize> {
         let i = *self.slot.get(entity.id() as usize)? as usize;
         (self.nodes.get(i)?.entity == entity).then_some(i)
+    }
+
+    /// The world matrix of node `node`.
+    fn world(&self, node: usize) -> Mat4 {
+        let pos = self.pos_of[node] as usize;
+        let level = self.depth[node] as usize;
+        self.worlds[level][pos - self.level_starts[level]]
+    }
+
+    fn gather(&mut self, world: &World) {
+        // Sequential: a plain copy of 64 bytes per entity; the matrix work, which threads can
+        // share, happens per level below.
+        let mut query = world.query::<(&Transform, Option<&Parent>)>();
+        self.nodes.clear();
+        self.nodes.extend(query.iter().map(|(entity, (t, p))| Node {
+            local: *t,
+            entity,
+            parent: p.map(|p| p.0),
+        }));
+        let nodes = &self.nodes;
+        let n = nodes.len();
+
+        let max_id = nodes.iter().map(|n| n.entity.id() as usize).max().map_or(0, |m| m + 1);
+        self.slot.clear();
+        self.slot.resize(max_id, NONE);
+        for (i, node) in nodes.iter().enumerate() {
+            self.slot[node.entity.id() as usize] = i as u32;
+        }
+        let slot = &self.slot;
+        let lookup = |e: Entity| -> u32 {
+            match slot.get(e.id() as usize) {
+                Some(&i) if i != NONE && nodes[i as usize].entity == e => i,
+                // Despawned, or without a Transform: the child is a root.
+                _ => NONE,
+            }
+        };
+        self.parent.clear();
+        self.parent
+            .par_extend(nodes.par_iter().with_min_len(MIN_LEN).map(|node| node.parent.map_or(NONE, lookup)));
+        self.compute_depths();
+
+        // Counting sort by depth.
+        let depth = &self.depth;
+        let levels = depth.iter().copied().max().map_or(0, |d| d as usize + 1);
+        self.level_starts.clear();
+        self.level_starts.resize(levels + 1, 0);
+        for &d in depth {
+            self.level_starts[d as usize + 1] += 1;
+        }
+        for l in 0..levels {
+            self.level_starts[l + 1] += self.level_starts[l];
+        }
+        let mut cursor = self.level_starts.clone();
+        self.order.clear();
+        self.order.resize(n, 0);
+        self.pos_of.clear();
+        self.pos_of.resize(n, 0);
+        for (i, &d) in depth.iter().enumerate() {
+            let pos = cursor[d as usize];
+            cursor[d as usize] += 1;
+            self.order[pos] = i as u32;
+            self.pos_of[i] = pos as u32;
+        }
+    }
+
+    /// Depth by walking up to the first ancestor of known depth, then assigning on the way
+    /// back: every node is visited a bounded number of times, so this is O(n) for any shape.
+    fn compute_depths(&mut self) {
+        const UNKNOWN: u32 = u32::MAX;
+        const VISITING: u32 = u32::MAX - 1;
+        let (depth, parent, path) = (&mut self.depth, &mut self.parent, &mut self.path);
+        depth.clear();
+        depth.resize(parent.len(), UNKNOWN);
+        self.cycles_broken = 0;
+        for start in 0..parent.len() {
+            if depth[start] != UNKNOWN {
+                continue;
+            }
+            let mut at = start;
+            loop {
+                depth[at] = VISITING;
+                path.push(at);
+                let p = parent[at];
+                if p == NONE {
+                    break;
+                }
+                match depth[p as usize] {
+                    VISITING => {
+                        // A loop through `at`: cut it here rather than spin forever.
+                        parent[at] = NONE;
+                        self.cycles_broken += 1;
+                        break;
+                    }
+                    UNKNOWN => at = p as usize,
+                    _ => break,
+                }
+            }
+            while let Some(node) = path.pop() {
+                let p = parent[node];
+                depth[node] = if p == NONE { 0 } else { depth[p as usize] + 1 };
+            }
+        }
+    }
+
+    /// Fills `worlds`, one level at a time; a level only reads the finished one above it.
+    fn compute_worlds(&mut self) {
+        let levels = self.level_starts.len().saturating_sub(1);
+        self.worlds.resize_with(levels, Vec::new);
+        for level in 0..levels {
+            let (start, end) = (self.level_starts[level], self.level_starts[level + 1]);
+            let (done, rest) = self.worlds.split_at_mut(level);
+            let out = &mut rest[0];
+            out.clear();
+            let above = done.last().map_or(&[][..], |v| v.as_slice());
+            let above_start = if level == 0 { 0 } else { self.level_starts[level - 1] };
+            let (order, nodes, parent, pos_of) = (&self.order, &self.nodes, &self.parent, &self.pos_of);
+            // An indexed parallel iterator writes straight into the vector's spare capacity.
+            out.par_extend((start..end).into_par_iter().with_min_len(MIN_LEN).map(|pos| {
+                let node = order[pos] as usize;
+                let local = nodes[node].local.matrix();
+                match parent[node] {
+                    NONE => local,
+                    p => above[pos_of[p as usize] as usize - above_start] * local,
+                }
+            }));
+        }
+        // Drop levels deeper than this frame's hierarchy so their memory goes back.
+        self.worlds.truncate(levels);
     }
 }
 
@@ -128,114 +277,23 @@ fn insert_missing_outputs(world: &mut World) {
     }
 }
 
-fn gather(world: &World) -> Levels {
-    let mut query = world.query::<(&Transform, Option<&Parent>)>();
-    let batches: Vec<_> = query.iter_batched(BATCH).collect();
-    let nodes: Vec<Node> = batches
-        .into_par_iter()
-        .flat_map_iter(|batch| {
-            batch.map(|(entity, (t, p))| Node { local: t.matrix(), entity, parent: p.map(|p| p.0) })
-        })
-        .collect();
-    let n = nodes.len();
-
-    let max_id = nodes.iter().map(|n| n.entity.id() as usize).max().unwrap_or(0);
-    let mut slot = vec![NONE; if n == 0 { 0 } else { max_id + 1 }];
-    for (i, node) in nodes.iter().enumerate() {
-        slot[node.entity.id() as usize] = i as u32;
-    }
-    let lookup = |e: Entity| -> u32 {
-        match slot.get(e.id() as usize) {
-            Some(&i) if i != NONE && nodes[i as usize].entity == e => i,
-            // Despawned, or without a Transform: the child is a root.
-            _ => NONE,
-        }
-    };
-    let mut parent: Vec<u32> =
-        nodes.par_iter().with_min_len(MIN_LEN).map(|node| node.parent.map_or(NONE, lookup)).collect();
-
-    // Depth by walking up to the first ancestor of known depth, then assigning on the way
-    // back: every node is visited a bounded number of times, so this is O(n) for any shape.
-    const UNKNOWN: u32 = u32::MAX;
-    const VISITING: u32 = u32::MAX - 1;
-    let mut depth = vec![UNKNOWN; n];
-    let mut path = Vec::new();
-    let mut cycles_broken = 0;
-    for start in 0..n {
-        if depth[start] != UNKNOWN {
-            continue;
-        }
-        let mut at = start;
-        loop {
-            depth[at] = VISITING;
-            path.push(at);
-            let p = parent[at];
-            if p == NONE {
-                break;
-            }
-            match depth[p as usize] {
-                VISITING => {
-                    // A loop through `at`: cut it here rather than spin forever.
-                    parent[at] = NONE;
-                    cycles_broken += 1;
-                    break;
-                }
-                UNKNOWN => at = p as usize,
-                _ => break,
-            }
-        }
-        while let Some(node) = path.pop() {
-            let p = parent[node];
-            depth[node] = if p == NONE { 0 } else { depth[p as usize] + 1 };
-        }
-    }
-
-    // Counting sort by depth.
-    let levels = depth.iter().copied().max().map_or(0, |d| d as usize + 1);
-    let mut level_starts = vec![0usize; levels + 1];
-    for &d in &depth {
-        level_starts[d as usize + 1] += 1;
-    }
-    for l in 0..levels {
-        level_starts[l + 1] += level_starts[l];
-    }
-    let mut cursor = level_starts.clone();
-    let mut order = vec![0u32; n];
-    let mut pos_of = vec![0u32; n];
-    for (i, &d) in depth.iter().enumerate() {
-        let pos = cursor[d as usize];
-        cursor[d as usize] += 1;
-        order[pos] = i as u32;
-        pos_of[i] = pos as u32;
-    }
-    Levels { nodes, slot, order, pos_of, parent, level_starts, cycles_broken }
-}
-
-/// World matrices in depth order (`levels.order`).
-fn compute_worlds(levels: &Levels) -> Vec<Mat4> {
-    let n = levels.nodes.len();
-    let mut worlds = vec![Mat4::IDENTITY; n];
-    for level in levels.level_starts.windows(2) {
-        let (start, end) = (level[0], level[1]);
-        // Everything before `start` is a finished shallower level.
-        let (done, rest) = worlds.split_at_mut(start);
-        rest[..end - start].par_iter_mut().with_min_len(MIN_LEN).enumerate().for_each(|(k, world)| {
-            let node = levels.order[start + k] as usize;
-            let local = levels.nodes[node].local;
-            *world = match levels.parent[node] {
-                NONE => local,
-                p => done[levels.pos_of[p as usize] as usize] * local,
-            };
-        });
-    }
-    worlds
-}
-
 /// Computes the world transforms and bounds and writes them into the components; returns the
 /// entities whose [`Degenerate`] flag must flip (`true`: now degenerate), which needs `&mut`.
 fn propagate_world(world: &World, assets: &SceneAssets) -> (PropagationReport, Vec<(Entity, bool)>) {
-    let levels = gather(world);
-    let worlds = compute_worlds(&levels);
+    SCRATCH.with(|scratch| match scratch.try_borrow_mut() {
+        Ok(mut levels) => propagate_with(world, assets, &mut levels),
+        Err(_) => propagate_with(world, assets, &mut Levels::default()),
+    })
+}
+
+fn propagate_with(
+    world: &World,
+    assets: &SceneAssets,
+    levels: &mut Levels,
+) -> (PropagationReport, Vec<(Entity, bool)>) {
+    levels.gather(world);
+    levels.compute_worlds();
+    let levels = &*levels;
 
     let mut query = world
         .query::<(&mut WorldTransform, Option<&mut WorldBounds>, Option<&Render>, Option<&Degenerate>)>()
@@ -245,8 +303,7 @@ fn propagate_world(world: &World, assets: &SceneAssets) -> (PropagationReport, V
         .into_par_iter()
         .flat_map_iter(|batch| {
             batch.filter_map(|(entity, (world_transform, bounds, render, flagged))| {
-                let node = levels.node_of(entity)?;
-                let m = worlds[levels.pos_of[node] as usize];
+                let m = levels.world(levels.node_of(entity)?);
                 world_transform.0 = m;
                 let usable = world_matrix_is_usable(&m);
                 if let (Some(bounds), Some(render)) = (bounds, render) {
@@ -264,7 +321,7 @@ fn propagate_world(world: &World, assets: &SceneAssets) -> (PropagationReport, V
         .collect();
     let report = PropagationReport {
         updated: levels.nodes.len(),
-        levels: levels.level_starts.len() - 1,
+        levels: levels.worlds.len(),
         cycles_broken: levels.cycles_broken,
         ..PropagationReport::default()
     };

@@ -275,6 +275,8 @@ impl AssetFiles {
         let objs: Vec<_> = self
             .objs
             .par_iter()
+            // One file per task, so a big file does not leave the other threads idle.
+            .with_max_len(1)
             .map(|p| {
                 let model = load_obj(p);
                 report(p);
@@ -301,6 +303,7 @@ impl AssetFiles {
             .collect();
         let textures = textures
             .par_iter()
+            .with_max_len(1)
             .map(|p| {
                 let space = if normal_maps.contains(p) { ColorSpace::Linear } else { ColorSpace::Srgb };
                 let texture = load_texture(p, space);

@@ -101,7 +101,9 @@ pub fn load_texture(path: &Path, color_space: ColorSpace) -> Result<TextureData,
 
 /// Loads many textures on rayon's pool; results are in request order.
 pub fn load_textures_parallel(requests: &[(PathBuf, ColorSpace)]) -> Vec<Result<TextureData, AssetError>> {
-    requests.par_iter().map(|(path, color_space)| load_texture(path, *color_space)).collect()
+    // One file per task: files differ in size, and rayon's default halving would leave one
+    // thread with the big ones.
+    requests.par_iter().with_max_len(1).map(|(path, color_space)| load_texture(path, *color_space)).collect()
 }
 
 /// The texture to show when one fails to load: a 64x64 magenta/black
