@@ -35,7 +35,7 @@ pub struct Device {
     last_pass: Mutex<String>,
     retired: Mutex<Vec<(u64, Retirement)>>,
     one_shot_pool: Mutex<vk::CommandPool>,
-    sampler_anisotropy: bool,
+    max_anisotropy: f32,
 }
 
 /// How the physical device is chosen.
@@ -173,7 +173,7 @@ impl Device {
             last_pass: Mutex::new(String::from("(none)")),
             retired: Mutex::new(Vec::new()),
             one_shot_pool: Mutex::new(pool),
-            sampler_anisotropy: supported.sampler_anisotropy == vk::TRUE,
+            max_anisotropy: max_anisotropy(&properties, supported.sampler_anisotropy == vk::TRUE),
         });
         device.set_name(device.timeline, "frame timeline");
         device.set_name(pool, "one-shot command pool");
@@ -187,9 +187,9 @@ impl Device {
         self.properties.device_name_as_c_str().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
     }
 
-    /// Whether anisotropic filtering was enabled (lavapipe has it, not every device does).
-    pub fn sampler_anisotropy(&self) -> bool {
-        self.sampler_anisotropy
+    /// The anisotropy material samplers use; 1 means off. See [`max_anisotropy`].
+    pub fn max_anisotropy(&self) -> f32 {
+        self.max_anisotropy
     }
 
     /// Gives `handle` a debug name that validation messages and capture tools show.
@@ -381,6 +381,23 @@ impl Device {
         if let Ok(sampler) = unsafe { self.raw.create_sampler(&info, None) } {
             unsafe { self.raw.destroy_sampler(sampler, None) };
         }
+    }
+}
+
+/// The anisotropy for material textures: `COAL_ANISOTROPY` (1 to the device limit) if set, else
+/// 8 on GPUs and 1 (off) on CPU devices. lavapipe supports anisotropic filtering but pays for
+/// it dearly: the demo scene at 256x256 takes about 160 ms a frame with 8x and 4 ms without
+/// (release build, `coal render --frames 11` against `--frames 1`).
+fn max_anisotropy(props: &vk::PhysicalDeviceProperties, supported: bool) -> f32 {
+    if !supported {
+        return 1.0;
+    }
+    let limit = props.limits.max_sampler_anisotropy.max(1.0);
+    let requested = std::env::var("COAL_ANISOTROPY").ok().and_then(|v| v.parse::<f32>().ok());
+    match requested {
+        Some(v) if v.is_finite() => v.clamp(1.0, limit),
+        _ if props.device_type == vk::PhysicalDeviceType::CPU => 1.0,
+        _ => limit.min(8.0),
     }
 }
 

@@ -51,7 +51,7 @@ pub struct Sampler {
 impl Sampler {
     /// Creates a sampler; `name` becomes its debug name.
     pub fn new(device: &Arc<Device>, desc: SamplerDesc, name: &str) -> VkResult<Sampler> {
-        let anisotropy = desc.anisotropy && device.sampler_anisotropy();
+        let anisotropy = desc.anisotropy && device.max_anisotropy() > 1.0;
         let info = vk::SamplerCreateInfo::default()
             .mag_filter(desc.filter)
             .min_filter(desc.filter)
@@ -60,11 +60,7 @@ impl Sampler {
             .address_mode_v(desc.address)
             .address_mode_w(desc.address)
             .anisotropy_enable(anisotropy)
-            .max_anisotropy(if anisotropy {
-                device.properties.limits.max_sampler_anisotropy.min(8.0)
-            } else {
-                1.0
-            })
+            .max_anisotropy(if anisotropy { device.max_anisotropy() } else { 1.0 })
             .compare_enable(desc.compare.is_some())
             .compare_op(desc.compare.unwrap_or(vk::CompareOp::ALWAYS))
             .max_lod(vk::LOD_CLAMP_NONE);
