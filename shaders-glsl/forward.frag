@@ -1,6 +1,7 @@
 #version 450
 #include "common.glsl"
 #include "lighting.glsl"
+#include "shadow.glsl"
 
 layout(location = 0) in vec3 in_world_pos;
 layout(location = 1) in vec3 in_normal;
@@ -21,6 +22,10 @@ void main() {
     for (uint i = 0u; i < count; ++i) {
         vec3 l;
         vec3 radiance = incoming_light(frame.lights[i], in_world_pos, l);
+        int shadow = int(frame.lights[i].cone.z);
+        if (shadow >= 0 && draw.normal_col0.w > 0.5) {
+            radiance *= shadow_visibility(shadow, in_world_pos, n, l);
+        }
         color += blinn_phong(base.rgb, material.params.y, n, v, l, radiance);
     }
     color += hemisphere_ambient(base.rgb, n, frame.sky_ambient.rgb, frame.ground_ambient.rgb);

@@ -2,6 +2,7 @@
 
 use crate::scenes::{demo_scene, model_scene, scene_file, LoadedScene};
 use crate::CliError;
+use coal_engine::settings::RenderSettings;
 use coal_vk::context::{Device, DeviceDesc, Instance, InstanceDesc, MessageLog, Validation};
 use coal_vk::pipelines::PipelineCache;
 use coal_vk::readback::ReadbackImage;
@@ -29,6 +30,8 @@ pub struct RenderOptions {
     pub format: vk::Format,
     /// Validation layer policy.
     pub validation: Validation,
+    /// Render settings (`--set`).
+    pub settings: RenderSettings,
 }
 
 impl Default for RenderOptions {
@@ -41,6 +44,7 @@ impl Default for RenderOptions {
             frames: 1,
             format: vk::Format::R8G8B8A8_SRGB,
             validation: Validation::from_env(),
+            settings: RenderSettings::default(),
         }
     }
 }
@@ -82,6 +86,7 @@ pub fn render_scene(scene: &mut LoadedScene, options: &RenderOptions) -> Result<
             PipelineCache::new(&device, PipelineCache::default_path())?,
         )?;
         renderer.upload(&scene.scene.assets)?;
+        renderer.settings = options.settings.clone();
         let (width, height) = options.size;
         let mut target = HeadlessTarget::new(&device, width, height, options.format)?;
         for frame in 0..options.frames.max(1) {

@@ -27,7 +27,7 @@ impl CliError {
     /// The process exit status for this error.
     pub fn exit_code(&self) -> i32 {
         match self {
-            CliError::Input(_) => 2,
+            CliError::Input(_) | CliError::Gpu(VkError::Unsupported(_)) => 2,
             CliError::Validation(_) => 3,
             CliError::Gpu(_) => 1,
         }
@@ -51,4 +51,37 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
             .ok_or_else(|| format!("size '{s}': each side must be 1 to 16384"))
     };
     Ok((parse(w)?, parse(h)?))
+}
+
+/// `coal graph`: plans the scene's first frame (headless output of `size`) and prints the
+/// compiled render graph as text or JSON, with each pass's display-list size.
+pub fn graph_command(
+    scene: Option<&std::path::Path>,
+    size: (u32, u32),
+    settings: &coal_engine::settings::RenderSettings,
+    json: bool,
+) -> Result<String, CliError> {
+    use coal_engine::plan::{plan_frame, OutputDesc, OutputKind};
+    let loaded = headless::load_scene(None, scene)?;
+    let frame = loaded.frame(size.0 as f32 / size.1 as f32);
+    let output = OutputDesc {
+        width: size.0,
+        height: size.1,
+        format: coal_engine::graph::Format::Rgba8Srgb,
+        kind: OutputKind::Readback,
+    };
+    let plan =
+        plan_frame(&frame, settings, output).map_err(|e| CliError::Input(format!("render graph: {e}")))?;
+    if json {
+        return Ok(plan.graph.to_json() + "\n");
+    }
+    let mut out = plan.graph.to_string();
+    out += "display lists:\n";
+    for list in &plan.lists {
+        out += &format!(
+            "  {:<16} {:>6} draws, {:>6} culled by the pass's frustum\n",
+            list.pass, list.draws, list.culled
+        );
+    }
+    Ok(out)
 }

@@ -2,6 +2,7 @@
 
 use clap::{Parser, Subcommand};
 use coal::{bench, headless, parse_size, view, CliError};
+use coal_engine::settings::RenderSettings;
 use coal_vk::{vk, Validation};
 use std::path::PathBuf;
 
@@ -37,6 +38,25 @@ enum Command {
         /// Turn the validation layer on; exit with status 3 if it reports an error.
         #[arg(long)]
         validate: bool,
+        /// Override a render setting, KEY=VALUE (repeatable): path, shadows, bloom, exposure, ...
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// Print the compiled render graph of a scene: passes in order, their inputs, outputs and
+    /// barriers, and the passes culled for this scene.
+    Graph {
+        /// The scene file (the demo scene by default).
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        /// Plan for this output size, WIDTHxHEIGHT.
+        #[arg(long, default_value = "1280x720", value_parser = parse_size)]
+        size: (u32, u32),
+        /// Override a render setting, KEY=VALUE (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
     },
     /// Open a window on the scene with an orbit camera (the demo scene unless a file is given).
     View {
@@ -60,6 +80,9 @@ enum Command {
         /// Resize the window three times and minimise it while running (swapchain test).
         #[arg(long, hide = true)]
         exercise: bool,
+        /// Override a render setting, KEY=VALUE (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
     },
     /// Benchmarks that print their figures (build with --release for meaningful numbers).
     Bench {
@@ -107,9 +130,18 @@ fn validation(validate: bool) -> Validation {
     }
 }
 
+fn settings(assignments: &[String]) -> Result<RenderSettings, CliError> {
+    RenderSettings::from_assignments(assignments).map_err(|e| CliError::Input(e.to_string()))
+}
+
 fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
-        Command::Render { obj, scene, out, size, frames, format, validate } => {
+        Command::Graph { scene, size, set, json } => {
+            let settings = settings(&set)?;
+            print!("{}", coal::graph_command(scene.as_deref(), size, &settings, json)?);
+            Ok(())
+        }
+        Command::Render { obj, scene, out, size, frames, format, validate, set } => {
             let format = match format.as_str() {
                 "rgba8" => vk::Format::R8G8B8A8_SRGB,
                 "rgba16f" => vk::Format::R16G16B16A16_SFLOAT,
@@ -128,6 +160,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 frames,
                 format,
                 validation: validation(validate),
+                settings: settings(&set)?,
             })?;
             println!(
                 "wrote {} ({}x{}, validation {})",
@@ -138,7 +171,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             );
             Ok(())
         }
-        Command::View { obj, scene, size, frames, no_vsync, validate, exercise } => {
+        Command::View { obj, scene, size, frames, no_vsync, validate, exercise, set } => {
             let report = view::run(&view::ViewOptions {
                 obj,
                 scene,
@@ -147,6 +180,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 vsync: !no_vsync,
                 exercise,
                 validation: validation(validate),
+                settings: settings(&set)?,
             })?;
             println!(
                 "presented {} frames, skipped {} with no window area, {} swapchain rebuilds, {} validation errors, {} warnings",

@@ -40,6 +40,8 @@ pub struct ViewOptions {
     pub exercise: bool,
     /// Validation layer policy.
     pub validation: Validation,
+    /// Render settings (`--set`).
+    pub settings: coal_engine::settings::RenderSettings,
 }
 
 /// What a viewer session did, printed on exit.
@@ -173,6 +175,7 @@ impl Viewer {
             PipelineCache::new(&device, PipelineCache::default_path())?,
         )?;
         renderer.upload(&self.scene.scene.assets)?;
+        renderer.settings = self.options.settings.clone();
         let size = window.inner_size();
         let swapchain = Swapchain::new(
             &device,

@@ -7,7 +7,7 @@ use coal::scenes::{demo_scene, single_mesh_scene, LoadedScene};
 use coal_engine::glam::Vec3;
 use coal_engine::MeshData;
 use coal_vk::vk;
-use common::{fraction_differing, psnr, render_validated};
+use common::{aces, fraction_differing, psnr, render_validated, render_validated_with};
 use std::path::Path;
 
 /// Golden-image thresholds: lavapipe is deterministic for a given Mesa build, so a correct
@@ -93,12 +93,20 @@ fn every_target_format_reads_back_the_same_image() {
     let mut scene = demo_scene().expect("demo scene loads");
     let formats =
         [vk::Format::R8G8B8A8_SRGB, vk::Format::R16G16B16A16_SFLOAT, vk::Format::R32G32B32A32_SFLOAT];
-    let images: Vec<_> = formats.iter().map(|&f| render_validated(&mut scene, (96, 96), f).image).collect();
+    // Without bloom, the background is exactly the tonemapped clear colour.
+    let images: Vec<_> = formats
+        .iter()
+        .map(|&f| render_validated_with(&mut scene, (96, 96), f, &["bloom=off"]).image)
+        .collect();
     let bg = scene.scene.environment.background;
+    let bg = coal_engine::glam::Vec3::new(aces(bg.x), aces(bg.y), aces(bg.z));
 
-    // The top-left corner is background: the clear colour, exact in float formats.
+    // The top-left corner is background. The clear colour goes through the RGBA16F HDR image
+    // before tonemapping: half floats near 0.03 are 1.5e-5 apart, hence the tolerance.
     let f32_corner = images[2].to_f32()[0];
-    assert_eq!(f32_corner, [bg.x, bg.y, bg.z, 1.0]);
+    for c in 0..3 {
+        assert!((f32_corner[c] - bg[c]).abs() < 1e-4, "float readback {f32_corner:?} vs {bg}");
+    }
     let f16_corner = images[1].to_f32()[0];
     for c in 0..3 {
         assert!((f16_corner[c] - f32_corner[c]).abs() < 1e-3, "half readback {f16_corner:?}");

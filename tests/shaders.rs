@@ -34,7 +34,16 @@ fn error_inside_an_include_names_the_included_file() {
 #[test]
 fn every_builtin_shader_compiles() {
     let lib = ShaderLibrary::builtin().with_cache_dir(None);
-    for name in ["forward.vert", "forward.frag"] {
+    for name in [
+        "forward.vert",
+        "forward.frag",
+        "shadow.vert",
+        "fullscreen.vert",
+        "tonemap.frag",
+        "bloom_bright.frag",
+        "bloom_down.frag",
+        "bloom_up.frag",
+    ] {
         let words = lib.compile(name, &[]).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(words[0], 0x0723_0203, "{name} is not SPIR-V");
     }

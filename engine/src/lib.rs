@@ -23,16 +23,22 @@
 #![warn(unsafe_op_in_unsafe_fn)]
 
 pub mod camera;
+pub mod display_list;
 pub mod error;
 pub mod frame;
+pub mod frustum;
+pub mod graph;
 pub mod material;
 pub mod math;
 pub mod mesh;
 pub mod numerics;
 pub mod obj;
 pub mod picking;
+pub mod plan;
+pub mod profile;
 pub mod scene;
 pub mod scene_file;
+pub mod settings;
 pub mod texture;
 
 pub use glam;

@@ -9,9 +9,26 @@ use coal_vk::{vk, Validation};
 /// Renders `scene` at `size` into `format` with the validation layer required, and asserts
 /// the layer reported nothing (errors, hazards, warnings or leaks).
 pub fn render_validated(scene: &mut LoadedScene, size: (u32, u32), format: vk::Format) -> RenderOutput {
+    render_validated_with(scene, size, format, &[])
+}
+
+/// [`render_validated`] with `--set` style settings.
+pub fn render_validated_with(
+    scene: &mut LoadedScene,
+    size: (u32, u32),
+    format: vk::Format,
+    set: &[&str],
+) -> RenderOutput {
+    let settings = coal_engine::settings::RenderSettings::from_assignments(set).expect("settings");
     let output = render_scene(
         scene,
-        &RenderOptions { size, format, validation: Validation::Required, ..RenderOptions::default() },
+        &RenderOptions {
+            size,
+            format,
+            validation: Validation::Required,
+            settings,
+            ..RenderOptions::default()
+        },
     )
     .expect("render failed");
     assert!(output.validated, "the validation layer must be on in tests");
@@ -62,4 +79,9 @@ pub fn fraction_differing(a: &[u8], b: &[u8], tolerance: u8) -> f64 {
         .filter(|(pa, pb)| (0..3).any(|c| pa[c].abs_diff(pb[c]) > tolerance))
         .count();
     differing as f64 / total as f64
+}
+
+/// Narkowicz's ACES fit, as tonemap.frag applies it (exposure 1).
+pub fn aces(x: f32) -> f32 {
+    ((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14)).clamp(0.0, 1.0)
 }

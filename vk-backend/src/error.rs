@@ -40,6 +40,12 @@ pub enum VkError {
     /// A shader failed to compile.
     #[error(transparent)]
     Shader(#[from] ShaderError),
+    /// The render graph of a frame is invalid (a bug in how the frame was planned).
+    #[error("render graph: {0}")]
+    Graph(String),
+    /// The frame asks for something this build cannot do yet.
+    #[error("not supported: {0}")]
+    Unsupported(String),
     /// The window system could not give a surface.
     #[error("cannot create a window surface: {0}")]
     Surface(String),

@@ -14,6 +14,7 @@
 
 pub mod context;
 pub mod error;
+pub mod graph;
 pub mod passes;
 pub mod pipelines;
 pub mod readback;

@@ -197,8 +197,8 @@ impl Drop for DescriptorPool {
 pub struct GraphicsPipelineDesc<'a> {
     /// Vertex shader module.
     pub vertex: vk::ShaderModule,
-    /// Fragment shader module.
-    pub fragment: vk::ShaderModule,
+    /// Fragment shader module; none for depth-only pipelines.
+    pub fragment: Option<vk::ShaderModule>,
     /// Vertex buffer bindings.
     pub vertex_bindings: &'a [vk::VertexInputBindingDescription],
     /// Vertex attributes.
@@ -211,6 +211,8 @@ pub struct GraphicsPipelineDesc<'a> {
     pub depth_compare: vk::CompareOp,
     /// Write depth.
     pub depth_write: bool,
+    /// Depth bias set per draw as dynamic state (shadow maps).
+    pub depth_bias: bool,
     /// Debug name.
     pub name: &'a str,
 }
@@ -230,16 +232,18 @@ impl Pipeline {
         layout: &PipelineLayout,
         desc: &GraphicsPipelineDesc<'_>,
     ) -> VkResult<Pipeline> {
-        let stages = [
-            vk::PipelineShaderStageCreateInfo::default()
-                .stage(vk::ShaderStageFlags::VERTEX)
-                .module(desc.vertex)
-                .name(c"main"),
-            vk::PipelineShaderStageCreateInfo::default()
-                .stage(vk::ShaderStageFlags::FRAGMENT)
-                .module(desc.fragment)
-                .name(c"main"),
-        ];
+        let mut stages = vec![vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::VERTEX)
+            .module(desc.vertex)
+            .name(c"main")];
+        if let Some(fragment) = desc.fragment {
+            stages.push(
+                vk::PipelineShaderStageCreateInfo::default()
+                    .stage(vk::ShaderStageFlags::FRAGMENT)
+                    .module(fragment)
+                    .name(c"main"),
+            );
+        }
         let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
             .vertex_binding_descriptions(desc.vertex_bindings)
             .vertex_attribute_descriptions(desc.vertex_attributes);
@@ -248,6 +252,7 @@ impl Pipeline {
         let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
         let raster = vk::PipelineRasterizationStateCreateInfo::default()
             .polygon_mode(vk::PolygonMode::FILL)
+            .depth_bias_enable(desc.depth_bias)
             .line_width(1.0);
         let multisample = vk::PipelineMultisampleStateCreateInfo::default()
             .rasterization_samples(vk::SampleCountFlags::TYPE_1);
@@ -265,12 +270,15 @@ impl Pipeline {
             })
             .collect();
         let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
-        let dynamic_states = [
+        let mut dynamic_states = vec![
             vk::DynamicState::VIEWPORT,
             vk::DynamicState::SCISSOR,
             vk::DynamicState::CULL_MODE,
             vk::DynamicState::FRONT_FACE,
         ];
+        if desc.depth_bias {
+            dynamic_states.push(vk::DynamicState::DEPTH_BIAS);
+        }
         let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
         let mut rendering = vk::PipelineRenderingCreateInfo::default()
             .color_attachment_formats(desc.color_formats)

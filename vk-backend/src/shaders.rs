@@ -15,6 +15,15 @@ const EMBEDDED: &[(&str, &str)] = &[
     ("lighting.glsl", include_str!("../../shaders-glsl/lighting.glsl")),
     ("forward.vert", include_str!("../../shaders-glsl/forward.vert")),
     ("forward.frag", include_str!("../../shaders-glsl/forward.frag")),
+    ("shadow.glsl", include_str!("../../shaders-glsl/shadow.glsl")),
+    ("shadow.vert", include_str!("../../shaders-glsl/shadow.vert")),
+    ("color.glsl", include_str!("../../shaders-glsl/color.glsl")),
+    ("post.glsl", include_str!("../../shaders-glsl/post.glsl")),
+    ("fullscreen.vert", include_str!("../../shaders-glsl/fullscreen.vert")),
+    ("tonemap.frag", include_str!("../../shaders-glsl/tonemap.frag")),
+    ("bloom_bright.frag", include_str!("../../shaders-glsl/bloom_bright.frag")),
+    ("bloom_down.frag", include_str!("../../shaders-glsl/bloom_down.frag")),
+    ("bloom_up.frag", include_str!("../../shaders-glsl/bloom_up.frag")),
 ];
 
 /// Bumped when anything that changes the SPIR-V for the same source changes (compiler options).

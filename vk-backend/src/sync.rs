@@ -19,6 +19,8 @@ pub enum ImageAccess {
     DepthAttachment,
     /// Sampled by fragment shaders.
     SampledFragment,
+    /// A depth image (shadow map) sampled with compare by fragment shaders.
+    DepthSampledFragment,
     /// Copied from.
     TransferSrc,
     /// Copied into.
@@ -47,8 +49,12 @@ impl ImageAccess {
             ImageAccess::SampledFragment => {
                 (L::SHADER_READ_ONLY_OPTIMAL, S::FRAGMENT_SHADER, A::SHADER_SAMPLED_READ)
             }
-            ImageAccess::TransferSrc => (L::TRANSFER_SRC_OPTIMAL, S::COPY, A::TRANSFER_READ),
-            ImageAccess::TransferDst => (L::TRANSFER_DST_OPTIMAL, S::COPY, A::TRANSFER_WRITE),
+            ImageAccess::DepthSampledFragment => {
+                (L::DEPTH_READ_ONLY_OPTIMAL, S::FRAGMENT_SHADER, A::SHADER_SAMPLED_READ)
+            }
+            // ALL_TRANSFER, not COPY: clears and blits are transfer commands in other stages.
+            ImageAccess::TransferSrc => (L::TRANSFER_SRC_OPTIMAL, S::ALL_TRANSFER, A::TRANSFER_READ),
+            ImageAccess::TransferDst => (L::TRANSFER_DST_OPTIMAL, S::ALL_TRANSFER, A::TRANSFER_WRITE),
             // Presentation has no stage: the acquire semaphore and queue-present order it.
             ImageAccess::Present => (L::PRESENT_SRC_KHR, S::NONE, A::NONE),
         }

@@ -1,14 +1,18 @@
-//! The forward pass: every draw lit by the sun and a hemisphere ambient, into colour + depth.
+//! The forward pass: every draw lit by every light (with shadow maps) and a hemisphere ambient,
+//! into HDR colour + depth.
 
 use crate::context::Device;
 use crate::error::VkResult;
+use crate::passes::set_viewport;
 use crate::pipelines::{DescriptorSetLayout, GraphicsPipelineDesc, Pipeline, PipelineCache, PipelineLayout};
 use crate::renderer::GpuScene;
 use crate::shaders::{ShaderLibrary, ShaderModule};
 use crate::targets::DEPTH_FORMAT;
 use ash::vk;
+use coal_engine::display_list::{Chunk, DisplayList, DrawCommand};
 use coal_engine::frame::{FrameLight, FrameScene};
 use coal_engine::mesh::Vertex;
+use coal_engine::plan::MAX_SHADOW_MAPS;
 use coal_engine::scene::LightKind;
 use std::collections::HashMap;
 use std::mem::offset_of;
@@ -32,8 +36,8 @@ pub struct GpuLight {
 }
 
 impl GpuLight {
-    /// Packs a frame light.
-    pub fn new(light: &FrameLight) -> GpuLight {
+    /// Packs a frame light; `shadow` is its shadow map's index, if it has one.
+    pub fn new(light: &FrameLight, shadow: Option<usize>) -> GpuLight {
         let kind = match light.kind {
             LightKind::Directional => 0.0,
             LightKind::Point => 1.0,
@@ -45,7 +49,7 @@ impl GpuLight {
             position_range: light.position.extend(range).into(),
             direction_kind: light.direction.normalize_or(glam::Vec3::NEG_Y).extend(kind).into(),
             radiance: light.radiance.extend(0.0).into(),
-            cone: [light.cos_inner, light.cos_outer, 0.0, 0.0],
+            cone: [light.cos_inner, light.cos_outer, shadow.map_or(-1.0, |s| s as f32), 0.0],
         }
     }
 }
@@ -66,6 +70,10 @@ pub struct FrameUniforms {
     pub light_count: [u32; 4],
     /// The lights; entries past `light_count` are ignored.
     pub lights: [GpuLight; MAX_LIGHTS],
+    /// Clip-from-world of each shadow map.
+    pub shadow_matrices: [[[f32; 4]; 4]; MAX_SHADOW_MAPS],
+    /// Per shadow map: texel size, normal offset, perspective flag, filter.
+    pub shadow_params: [[f32; 4]; MAX_SHADOW_MAPS],
 }
 
 /// Per-draw push constants: `DrawConstants` in common.glsl (112 of the 128 bytes every
@@ -94,15 +102,21 @@ impl ForwardPass {
     /// Compiles the shaders and creates the layouts; pipelines are made per target format on
     /// first use.
     pub fn new(device: &Arc<Device>, shaders: &ShaderLibrary) -> VkResult<ForwardPass> {
-        let frame_layout = DescriptorSetLayout::new(
-            device,
-            &[vk::DescriptorSetLayoutBinding::default()
-                .binding(0)
-                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-                .descriptor_count(1)
-                .stage_flags(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT)],
-            "forward frame set layout",
-        )?;
+        let mut bindings = vec![vk::DescriptorSetLayoutBinding::default()
+            .binding(0)
+            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+            .descriptor_count(1)
+            .stage_flags(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT)];
+        for i in 0..MAX_SHADOW_MAPS as u32 {
+            bindings.push(
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(1 + i)
+                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                    .descriptor_count(1)
+                    .stage_flags(vk::ShaderStageFlags::FRAGMENT),
+            );
+        }
+        let frame_layout = DescriptorSetLayout::new(device, &bindings, "forward frame set layout")?;
         let material_layout = DescriptorSetLayout::new(
             device,
             &[
@@ -120,7 +134,7 @@ impl ForwardPass {
             "forward material set layout",
         )?;
         let push = [vk::PushConstantRange {
-            stage_flags: vk::ShaderStageFlags::VERTEX,
+            stage_flags: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
             offset: 0,
             size: std::mem::size_of::<DrawConstants>() as u32,
         }];
@@ -171,7 +185,7 @@ impl ForwardPass {
             &self.layout,
             &GraphicsPipelineDesc {
                 vertex: self.vertex.raw,
-                fragment: self.fragment.raw,
+                fragment: Some(self.fragment.raw),
                 vertex_bindings: &bindings,
                 vertex_attributes: &attributes,
                 color_formats: &formats,
@@ -179,6 +193,7 @@ impl ForwardPass {
                 // Reversed Z: nearer is larger.
                 depth_compare: vk::CompareOp::GREATER_OR_EQUAL,
                 depth_write: true,
+                depth_bias: false,
                 name: &name,
             },
         )?;
@@ -187,37 +202,54 @@ impl ForwardPass {
         Ok(raw)
     }
 
-    /// Records the draws of `scene`, sorted by material then mesh so each is bound once, inside
-    /// a render pass instance begun by the caller.
-    pub fn record(
+    /// Records one chunk of the forward pass's display list into `cmd` (a secondary command
+    /// buffer inside the pass's rendering), restoring the state the chunk starts from.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record_chunk(
         &self,
         cmd: vk::CommandBuffer,
         pipeline: vk::Pipeline,
         frame_set: vk::DescriptorSet,
         gpu: &GpuScene,
-        scene: &FrameScene,
+        frame: &FrameScene,
+        list: &DisplayList,
+        chunk: &Chunk,
         extent: vk::Extent2D,
     ) {
         let d = &self.device.raw;
-        let mut order: Vec<usize> = (0..scene.draws.len()).collect();
-        order.sort_by_key(|&i| (scene.draws[i].material, scene.draws[i].mesh));
-        // SAFETY: `cmd` is recording inside dynamic rendering with a colour format matching
-        // `pipeline`; every buffer and set referenced belongs to `gpu`, which outlives the frame.
+        let bind_material = |material: coal_engine::frame::MaterialId| {
+            if let Some(&set) = gpu.material_sets.get(material.0 as usize) {
+                // SAFETY: `set` belongs to `gpu`, which outlives the frame.
+                unsafe {
+                    d.cmd_bind_descriptor_sets(
+                        cmd,
+                        vk::PipelineBindPoint::GRAPHICS,
+                        self.layout.raw,
+                        1,
+                        &[set],
+                        &[],
+                    )
+                };
+            }
+        };
+        let bind_mesh = |mesh: coal_engine::frame::MeshId| {
+            if let Some(m) = gpu.meshes.get(mesh.0 as usize) {
+                // SAFETY: the buffers belong to `gpu`.
+                unsafe {
+                    d.cmd_bind_vertex_buffers(cmd, 0, &[m.vertices.raw], &[0]);
+                    d.cmd_bind_index_buffer(cmd, m.indices.raw, 0, vk::IndexType::UINT32);
+                }
+            }
+        };
+        let set_winding = |mirrored: bool| {
+            // A mirrored transform reverses the on-screen winding of every triangle.
+            let face = if mirrored { vk::FrontFace::CLOCKWISE } else { vk::FrontFace::COUNTER_CLOCKWISE };
+            // SAFETY: dynamic state of the bound pipeline.
+            unsafe { d.cmd_set_front_face(cmd, face) };
+        };
+        // SAFETY: `cmd` is a secondary command buffer begun with this pass's attachment formats.
         unsafe {
             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
-            d.cmd_set_viewport(
-                cmd,
-                0,
-                &[vk::Viewport {
-                    x: 0.0,
-                    y: 0.0,
-                    width: extent.width as f32,
-                    height: extent.height as f32,
-                    min_depth: 0.0,
-                    max_depth: 1.0,
-                }],
-            );
-            d.cmd_set_scissor(cmd, 0, &[vk::Rect2D { offset: vk::Offset2D::default(), extent }]);
             d.cmd_set_cull_mode(cmd, vk::CullModeFlags::BACK);
             d.cmd_bind_descriptor_sets(
                 cmd,
@@ -227,59 +259,56 @@ impl ForwardPass {
                 &[frame_set],
                 &[],
             );
-            let (mut material, mut mesh, mut mirrored) = (None, None, None);
-            for i in order {
-                let draw = &scene.draws[i];
-                let (Some(gpu_mesh), Some(&set)) =
-                    (gpu.meshes.get(draw.mesh.0 as usize), gpu.material_sets.get(draw.material.0 as usize))
-                else {
-                    continue;
-                };
-                if gpu_mesh.index_count == 0 || !draw.world.is_finite() {
-                    continue;
+        }
+        set_viewport(d, cmd, extent);
+        set_winding(chunk.initial.mirrored.unwrap_or(false));
+        let mut mesh = chunk.initial.mesh;
+        if let Some(m) = chunk.initial.material {
+            bind_material(m);
+        }
+        if let Some(m) = mesh {
+            bind_mesh(m);
+        }
+        for command in &list.commands[chunk.commands.clone()] {
+            match *command {
+                DrawCommand::BindMaterial(m) => bind_material(m),
+                DrawCommand::BindMesh(m) => {
+                    bind_mesh(m);
+                    mesh = Some(m);
                 }
-                if material != Some(draw.material) {
-                    d.cmd_bind_descriptor_sets(
-                        cmd,
-                        vk::PipelineBindPoint::GRAPHICS,
-                        self.layout.raw,
-                        1,
-                        &[set],
-                        &[],
-                    );
-                    material = Some(draw.material);
+                DrawCommand::SetMirrored(m) => set_winding(m),
+                DrawCommand::DrawMesh { draw } => {
+                    let (Some(item), Some(gpu_mesh)) =
+                        (frame.draws.get(draw as usize), mesh.and_then(|m| gpu.meshes.get(m.0 as usize)))
+                    else {
+                        continue;
+                    };
+                    if gpu_mesh.index_count == 0 {
+                        continue;
+                    }
+                    let n = item.normal_matrix();
+                    let receives = if item.receives_shadows { 1.0 } else { 0.0 };
+                    let constants = DrawConstants {
+                        model: item.world.to_cols_array_2d(),
+                        normal: [
+                            n.x_axis.extend(receives).into(),
+                            n.y_axis.extend(0.0).into(),
+                            n.z_axis.extend(0.0).into(),
+                        ],
+                    };
+                    // SAFETY: push-constant range declared in the layout for both stages.
+                    unsafe {
+                        d.cmd_push_constants(
+                            cmd,
+                            self.layout.raw,
+                            vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                            0,
+                            bytemuck::bytes_of(&constants),
+                        );
+                        d.cmd_draw_indexed(cmd, gpu_mesh.index_count, 1, 0, 0, 0);
+                    }
                 }
-                if mesh != Some(draw.mesh) {
-                    d.cmd_bind_vertex_buffers(cmd, 0, &[gpu_mesh.vertices.raw], &[0]);
-                    d.cmd_bind_index_buffer(cmd, gpu_mesh.indices.raw, 0, vk::IndexType::UINT32);
-                    mesh = Some(draw.mesh);
-                }
-                // A mirrored transform reverses the on-screen winding of every triangle.
-                let flip = draw.mirrored();
-                if mirrored != Some(flip) {
-                    d.cmd_set_front_face(
-                        cmd,
-                        if flip { vk::FrontFace::CLOCKWISE } else { vk::FrontFace::COUNTER_CLOCKWISE },
-                    );
-                    mirrored = Some(flip);
-                }
-                let n = draw.normal_matrix();
-                let constants = DrawConstants {
-                    model: draw.world.to_cols_array_2d(),
-                    normal: [
-                        n.x_axis.extend(0.0).into(),
-                        n.y_axis.extend(0.0).into(),
-                        n.z_axis.extend(0.0).into(),
-                    ],
-                };
-                d.cmd_push_constants(
-                    cmd,
-                    self.layout.raw,
-                    vk::ShaderStageFlags::VERTEX,
-                    0,
-                    bytemuck::bytes_of(&constants),
-                );
-                d.cmd_draw_indexed(cmd, gpu_mesh.index_count, 1, 0, 0, 0);
+                DrawCommand::BindPipeline(_) | DrawCommand::DrawFullscreen => {}
             }
         }
     }

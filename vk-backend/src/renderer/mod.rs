@@ -1,20 +1,34 @@
-//! The frame loop on the device: per-slot command buffers and uniforms, depth buffers, and the
-//! forward pass recorded into a target with the barriers around it.
+//! The frame loop on the device: a frame is planned by coal-engine (render graph + display
+//! lists), then executed here. Display lists are cut into chunks recorded into secondary command
+//! buffers on a pool of worker threads (one command pool per worker and frame slot); the primary
+//! command buffer records the graph's barriers, begins and ends each pass's rendering, executes
+//! the secondaries, and is submitted with a timeline semaphore.
 
 mod gpu_scene;
+mod slots;
 
 pub use gpu_scene::{GpuMesh, GpuScene};
 
 use crate::context::Device;
 use crate::error::{VkError, VkResult};
-use crate::passes::forward::{ForwardPass, FrameUniforms, GpuLight, MAX_LIGHTS};
-use crate::pipelines::{DescriptorPool, PipelineCache};
-use crate::resources::{full_range, Buffer, BufferDesc, Image, ImageDesc};
+use crate::graph::{map_access, map_format, unmap_format};
+use crate::passes::forward::{FrameUniforms, GpuLight, MAX_LIGHTS};
+use crate::passes::post::PostConstants;
+use crate::passes::{ForwardPass, PostPass, PostShader, ShadowPass};
+use crate::pipelines::PipelineCache;
+use crate::resources::{Image, ImageDesc, Sampler, SamplerDesc};
 use crate::shaders::ShaderLibrary;
 use crate::sync::{image_barrier, image_barrier_raw, ImageAccess};
-use crate::targets::{ColorTarget, COLOR_RANGE, DEPTH_FORMAT};
+use crate::targets::ColorTarget;
 use ash::vk;
+use coal_engine::display_list::Chunk;
 use coal_engine::frame::{FrameScene, SceneAssets};
+use coal_engine::graph::{Access, PassKind, ResourceId};
+use coal_engine::plan::{plan_frame, FramePlan, OutputDesc, OutputKind, MAX_SHADOW_MAPS};
+use coal_engine::settings::{RenderPath, RenderSettings};
+use rayon::prelude::*;
+use slots::{FrameSlot, WorkerPools};
+use std::collections::HashMap;
 use std::sync::Arc;
 
 /// Frames that may be in flight at once: the CPU records frame N+1 while the device runs N.
@@ -27,7 +41,7 @@ pub struct FrameTarget {
     pub color: ColorTarget,
     /// How the image was used before this frame.
     pub before: ImageAccess,
-    /// How it is used after (readback, presentation, sampling).
+    /// How it is used after: `TransferSrc` (readback) or `Present`.
     pub after: ImageAccess,
     /// A binary semaphore to wait on before writing colour (a swapchain acquire).
     pub wait: Option<vk::Semaphore>,
@@ -35,14 +49,27 @@ pub struct FrameTarget {
     pub signal: Option<vk::Semaphore>,
 }
 
-/// Resources of one frame in flight, reused once that frame's submission retired.
-struct FrameSlot {
-    pool: vk::CommandPool,
-    cmd: vk::CommandBuffer,
-    uniforms: Buffer,
-    frame_set: vk::DescriptorSet,
-    depth: Option<Image>,
-    submitted: u64,
+/// What the last frame did, for tests, `coal graph` and benchmarks.
+#[derive(Clone, Debug, Default)]
+pub struct FrameStats {
+    /// Executed passes in order.
+    pub passes: Vec<String>,
+    /// Secondary command buffers recorded, per pass.
+    pub secondaries: Vec<usize>,
+    /// Draws recorded, per pass.
+    pub draws: Vec<usize>,
+    /// Worker threads that recorded at least one secondary.
+    pub workers_used: usize,
+}
+
+/// A resolved graph image of this frame.
+#[derive(Clone, Copy)]
+struct FrameImage {
+    image: vk::Image,
+    view: vk::ImageView,
+    extent: vk::Extent2D,
+    format: vk::Format,
+    imported: bool,
 }
 
 /// Renders [`FrameScene`]s of one uploaded [`SceneAssets`] into colour targets.
@@ -52,89 +79,145 @@ pub struct Renderer {
     pub shaders: ShaderLibrary,
     /// The pipeline cache (saved to disk when dropped).
     pub pipeline_cache: PipelineCache,
+    /// The knobs of every frame.
+    pub settings: RenderSettings,
     forward: ForwardPass,
+    shadow: ShadowPass,
+    post: PostPass,
     scene: Option<GpuScene>,
     slots: Vec<FrameSlot>,
-    _frame_pool: DescriptorPool,
+    workers: rayon::ThreadPool,
+    worker_pools: Vec<Vec<std::sync::Mutex<WorkerPools>>>,
+    linear_clamp: Sampler,
+    shadow_sampler: Sampler,
+    dummy_depth: Image,
+    dummy_color: Image,
     frame: u64,
+    stats: FrameStats,
 }
 
 impl Renderer {
     /// Compiles the passes (through the shader and pipeline caches) and creates the per-slot
-    /// resources.
+    /// resources and the recording workers (one per core).
     pub fn new(
         device: &Arc<Device>,
         shaders: ShaderLibrary,
         pipeline_cache: PipelineCache,
     ) -> VkResult<Renderer> {
+        let threads = std::thread::available_parallelism().map_or(2, |n| n.get()).clamp(1, 16);
+        Renderer::with_workers(device, shaders, pipeline_cache, threads)
+    }
+
+    /// As [`Renderer::new`] with `workers` recording threads.
+    pub fn with_workers(
+        device: &Arc<Device>,
+        shaders: ShaderLibrary,
+        pipeline_cache: PipelineCache,
+        workers: usize,
+    ) -> VkResult<Renderer> {
         let forward = ForwardPass::new(device, &shaders)?;
-        let frame_pool = DescriptorPool::new(
-            device,
-            FRAMES_IN_FLIGHT as u32,
-            &[vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::UNIFORM_BUFFER,
-                descriptor_count: FRAMES_IN_FLIGHT as u32,
-            }],
-            "frame descriptor pool",
-        )?;
+        let shadow = ShadowPass::new(device, &shaders, &pipeline_cache)?;
+        let post = PostPass::new(device, &shaders)?;
+        let workers = workers.max(1);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(workers)
+            .thread_name(|i| format!("record worker {i}"))
+            .build()
+            .map_err(|e| VkError::NoDevice(format!("cannot start recording threads: {e}")))?;
         let mut slots = Vec::with_capacity(FRAMES_IN_FLIGHT);
+        let mut worker_pools = Vec::with_capacity(FRAMES_IN_FLIGHT);
         for i in 0..FRAMES_IN_FLIGHT {
-            // SAFETY: plain object creation; the pool is used only by the thread recording slot i.
-            let pool = unsafe {
-                device.raw.create_command_pool(
-                    &vk::CommandPoolCreateInfo::default()
-                        .queue_family_index(device.queue_family)
-                        .flags(vk::CommandPoolCreateFlags::TRANSIENT),
-                    None,
-                )
+            slots.push(FrameSlot::new(device, i)?);
+            let mut per_worker = Vec::with_capacity(workers);
+            for w in 0..workers {
+                per_worker.push(std::sync::Mutex::new(WorkerPools::new(device, i, w)?));
             }
-            .map_err(VkError::call("vkCreateCommandPool"))?;
-            device.set_name(pool, &format!("frame slot {i} command pool"));
-            let cmd = unsafe {
-                device.raw.allocate_command_buffers(
-                    &vk::CommandBufferAllocateInfo::default()
-                        .command_pool(pool)
-                        .level(vk::CommandBufferLevel::PRIMARY)
-                        .command_buffer_count(1),
-                )
-            }
-            .map_err(VkError::call("vkAllocateCommandBuffers"))?[0];
-            device.set_name(cmd, &format!("frame slot {i} commands"));
-            let uniforms = Buffer::new(
-                device,
-                BufferDesc::upload(
-                    std::mem::size_of::<FrameUniforms>() as u64,
-                    vk::BufferUsageFlags::UNIFORM_BUFFER,
-                )
-                .name(format!("frame uniforms (slot {i})")),
-            )?;
-            let frame_set =
-                frame_pool.allocate(forward.frame_layout.raw, &format!("frame set (slot {i})"))?;
-            let info = [vk::DescriptorBufferInfo { buffer: uniforms.raw, offset: 0, range: vk::WHOLE_SIZE }];
-            let write = vk::WriteDescriptorSet::default()
-                .dst_set(frame_set)
-                .dst_binding(0)
-                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-                .buffer_info(&info);
-            // SAFETY: the set is new and unused.
-            unsafe { device.raw.update_descriptor_sets(&[write], &[]) };
-            slots.push(FrameSlot { pool, cmd, uniforms, frame_set, depth: None, submitted: 0 });
+            worker_pools.push(per_worker);
         }
+        let mut depth_desc = ImageDesc::depth(1, 1, vk::Format::D32_SFLOAT).name("no shadow map");
+        depth_desc.usage |= vk::ImageUsageFlags::TRANSFER_DST;
+        let dummy_depth = Image::new(device, depth_desc)?;
+        let mut color_desc = ImageDesc::color_target(1, 1, vk::Format::R16G16B16A16_SFLOAT).name("black");
+        color_desc.usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST;
+        let dummy_color = Image::new(device, color_desc)?;
+        // Dummies: a shadow map that is "far" everywhere (1.0 = lit) and a black texture.
+        device.one_shot("dummy images", |cmd| {
+            image_barrier(device, cmd, &dummy_depth, ImageAccess::Undefined, ImageAccess::TransferDst);
+            image_barrier(device, cmd, &dummy_color, ImageAccess::Undefined, ImageAccess::TransferDst);
+            let depth_range = crate::resources::full_range(&dummy_depth.desc);
+            let color_range = crate::resources::full_range(&dummy_color.desc);
+            // SAFETY: both images are in TRANSFER_DST_OPTIMAL.
+            unsafe {
+                device.raw.cmd_clear_depth_stencil_image(
+                    cmd,
+                    dummy_depth.raw,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    &vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 },
+                    &[depth_range],
+                );
+                device.raw.cmd_clear_color_image(
+                    cmd,
+                    dummy_color.raw,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    &vk::ClearColorValue { float32: [0.0; 4] },
+                    &[color_range],
+                );
+            }
+            image_barrier(
+                device,
+                cmd,
+                &dummy_depth,
+                ImageAccess::TransferDst,
+                ImageAccess::DepthSampledFragment,
+            );
+            image_barrier(device, cmd, &dummy_color, ImageAccess::TransferDst, ImageAccess::SampledFragment);
+        })?;
+        let shadow_desc = SamplerDesc {
+            filter: vk::Filter::LINEAR,
+            mipmap: vk::SamplerMipmapMode::NEAREST,
+            address: vk::SamplerAddressMode::CLAMP_TO_EDGE,
+            anisotropy: false,
+            compare: Some(vk::CompareOp::LESS_OR_EQUAL),
+        };
         Ok(Renderer {
             device: device.clone(),
             shaders,
-            pipeline_cache,
+            settings: RenderSettings::default(),
             forward,
+            shadow,
+            post,
             scene: None,
             slots,
-            _frame_pool: frame_pool,
+            workers: pool,
+            worker_pools,
+            linear_clamp: Sampler::new(device, SamplerDesc::LINEAR_CLAMP, "post sampler")?,
+            shadow_sampler: Sampler::new(device, shadow_desc, "shadow compare sampler")?,
+            dummy_depth,
+            dummy_color,
+            pipeline_cache,
             frame: 0,
+            stats: FrameStats::default(),
         })
     }
 
     /// The device.
     pub fn device(&self) -> &Arc<Device> {
         &self.device
+    }
+
+    /// What the last frame recorded.
+    pub fn stats(&self) -> &FrameStats {
+        &self.stats
+    }
+
+    /// Recording threads.
+    pub fn worker_count(&self) -> usize {
+        self.workers.current_num_threads()
+    }
+
+    /// Bytes held by the transient images of every frame slot.
+    pub fn transient_bytes(&self) -> u64 {
+        self.slots.iter().map(|s| s.transients.bytes()).sum()
     }
 
     /// Uploads the meshes, textures and materials frames will refer to, replacing any previous
@@ -144,9 +227,15 @@ impl Renderer {
         Ok(())
     }
 
-    /// Creates the pipeline for a colour format ahead of the first frame (start-up timing).
+    /// Creates the pipelines for an output format ahead of the first frame (start-up timing).
     pub fn prepare(&mut self, format: vk::Format) -> VkResult<()> {
-        self.forward.pipeline(&self.pipeline_cache, format).map(|_| ())
+        let hdr = map_format(coal_engine::graph::Format::Rgba16Float);
+        self.forward.pipeline(&self.pipeline_cache, hdr)?;
+        for shader in [PostShader::BloomBright, PostShader::BloomDown, PostShader::BloomUp] {
+            self.post.pipeline(&self.pipeline_cache, shader, hdr)?;
+        }
+        self.post.pipeline(&self.pipeline_cache, PostShader::Tonemap, format)?;
+        Ok(())
     }
 
     /// Waits until the next frame slot's previous frame has retired and returns the slot index
@@ -157,121 +246,251 @@ impl Renderer {
         Ok(slot)
     }
 
-    /// Records and submits one frame of `scene` into `target`; returns the submission's
+    /// Plans `frame` for `target` (the graph and display lists of the passes this scene needs).
+    pub fn plan(&self, frame: &FrameScene, target: &FrameTarget) -> VkResult<FramePlan> {
+        let output = OutputDesc {
+            width: target.color.extent.width,
+            height: target.color.extent.height,
+            format: unmap_format(target.color.format),
+            kind: if target.after == ImageAccess::Present {
+                OutputKind::Present
+            } else {
+                OutputKind::Readback
+            },
+        };
+        plan_frame(frame, &self.settings, output).map_err(|e| VkError::Graph(e.to_string()))
+    }
+
+    /// Plans, records and submits one frame of `scene` into `target`; returns the submission's
     /// timeline value. Call [`Renderer::begin_frame`] first.
     pub fn render(&mut self, scene: &FrameScene, target: &FrameTarget) -> VkResult<u64> {
+        let plan = self.plan(scene, target)?;
+        self.execute(scene, &plan, target)
+    }
+
+    /// Records and submits a planned frame.
+    pub fn execute(&mut self, frame: &FrameScene, plan: &FramePlan, target: &FrameTarget) -> VkResult<u64> {
+        if plan.settings.path == RenderPath::Deferred {
+            return Err(VkError::Unsupported(
+                "path=deferred: the G-buffer and lighting passes are not implemented yet".into(),
+            ));
+        }
         let slot_index = (self.frame % FRAMES_IN_FLIGHT as u64) as usize;
-        let extent = target.color.extent;
-        let aspect = extent.width as f32 / extent.height.max(1) as f32;
-        let camera = &scene.camera;
+        let device = self.device.clone();
+        let output = (target.color.extent.width, target.color.extent.height);
+        self.prepare(target.color.format)?;
+
+        // Resolve every graph image: the target for the imported output, transients otherwise.
+        let slot = &mut self.slots[slot_index];
+        slot.transients.begin();
+        let mut images: HashMap<ResourceId, FrameImage> = HashMap::new();
+        for (id, desc, imported) in &plan.graph.images {
+            let image = if *imported {
+                FrameImage {
+                    image: target.color.image,
+                    view: target.color.view,
+                    extent: target.color.extent,
+                    format: target.color.format,
+                    imported: true,
+                }
+            } else {
+                let (image, view, extent) = slot.transients.get(&device, desc, output, slot_index)?;
+                FrameImage { image, view, extent, format: map_format(desc.format), imported: false }
+            };
+            images.insert(*id, image);
+        }
+        slot.transients.end();
+
+        // Frame uniforms: lights, with the index of their shadow map.
+        let aspect = output.0 as f32 / output.1.max(1) as f32;
         let mut lights = [GpuLight::default(); MAX_LIGHTS];
         let mut light_count = 0;
-        for light in scene.lights.iter().filter(|l| l.radiance.is_finite() && l.direction.is_finite()) {
+        for (i, light) in frame.lights.iter().enumerate() {
+            if !(light.radiance.is_finite() && light.direction.is_finite() && light.position.is_finite()) {
+                continue;
+            }
             if light_count == MAX_LIGHTS {
                 tracing::warn!(
                     "{} lights in the scene; the forward pass shades the first {MAX_LIGHTS}",
-                    scene.lights.len()
+                    frame.lights.len()
                 );
                 break;
             }
-            lights[light_count] = GpuLight::new(light);
+            let shadow = plan.shadow_views.iter().position(|v| v.light == i);
+            lights[light_count] = GpuLight::new(light, shadow);
             light_count += 1;
         }
+        let mut shadow_matrices = [[[0.0; 4]; 4]; MAX_SHADOW_MAPS];
+        let mut shadow_params = [[0.0; 4]; MAX_SHADOW_MAPS];
+        for (k, view) in plan.shadow_views.iter().enumerate() {
+            shadow_matrices[k] = view.clip_from_world.to_cols_array_2d();
+            shadow_params[k] = view.params.to_array();
+        }
         let uniforms = FrameUniforms {
-            view_proj: camera.view_projection(aspect).to_cols_array_2d(),
-            camera_pos: camera.eye.extend(1.0).into(),
-            sky_ambient: scene.sky_ambient.extend(1.0).into(),
-            ground_ambient: scene.ground_ambient.extend(1.0).into(),
+            view_proj: frame.camera.view_projection(aspect).to_cols_array_2d(),
+            camera_pos: frame.camera.eye.extend(1.0).into(),
+            sky_ambient: frame.sky_ambient.extend(1.0).into(),
+            ground_ambient: frame.ground_ambient.extend(1.0).into(),
             light_count: [light_count as u32, 0, 0, 0],
             lights,
+            shadow_matrices,
+            shadow_params,
         };
-        let pipeline = self.forward.pipeline(&self.pipeline_cache, target.color.format)?;
-        let device = self.device.clone();
-        let slot = &mut self.slots[slot_index];
-        if slot.depth.as_ref().map(|d| d.extent()) != Some(extent) {
-            // The old depth image is retired, not destroyed: its last frame may still run.
-            slot.depth = Some(Image::new(
-                &device,
-                ImageDesc::depth(extent.width, extent.height, DEPTH_FORMAT)
-                    .name(format!("depth (slot {slot_index})")),
-            )?);
-        }
         slot.uniforms.write(0, bytemuck::bytes_of(&uniforms));
-        let depth = slot.depth.as_ref().map(|d| (d.raw, d.view, full_range(&d.desc)));
-        let Some((depth_image, depth_view, depth_range)) = depth else {
-            unreachable!("depth image created above")
+
+        // Descriptor sets of this frame, from the slot's pool (its previous frame retired).
+        slot.reset_descriptors()?;
+        let shadow_views: Vec<vk::ImageView> = plan
+            .graph
+            .passes
+            .iter()
+            .filter(|p| matches!(p.kind, PassKind::Shadow { .. }))
+            .filter_map(|p| p.writes.first().and_then(|(id, _)| images.get(id)).map(|i| i.view))
+            .collect();
+        let frame_set = slot.frame_set(
+            &device,
+            self.forward.frame_layout.raw,
+            &shadow_views,
+            self.dummy_depth.view,
+            self.shadow_sampler.raw,
+        )?;
+        let mut post_sets: HashMap<usize, (vk::DescriptorSet, PostConstants)> = HashMap::new();
+        for (i, pass) in plan.graph.passes.iter().enumerate() {
+            let Some(shader) = post_shader(&pass.kind) else { continue };
+            let inputs: Vec<&FrameImage> = pass.reads.iter().filter_map(|(id, _)| images.get(id)).collect();
+            let a = inputs.first().map_or(self.dummy_color.view, |i| i.view);
+            let b = inputs.get(1).map_or(self.dummy_color.view, |i| i.view);
+            let set = slot.post_set(&device, self.post.set_layout.raw, a, b, self.linear_clamp.raw)?;
+            let extent = inputs.first().map_or(vk::Extent2D { width: 1, height: 1 }, |i| i.extent);
+            let texel = [1.0 / extent.width as f32, 1.0 / extent.height as f32, 0.0, 0.0];
+            let s = &plan.settings;
+            let params = match shader {
+                PostShader::Tonemap => [
+                    s.exposure,
+                    tonemapper_code(s.tonemapper),
+                    if inputs.len() > 1 { s.bloom_intensity } else { 0.0 },
+                    0.0,
+                ],
+                PostShader::BloomBright => [s.bloom_threshold, 0.0, 0.0, 0.0],
+                _ => [0.0; 4],
+            };
+            post_sets.insert(i, (set, PostConstants { params, texel }));
+        }
+
+        // Pipelines per pass (created before recording: recording threads only read them).
+        let mut pipelines: HashMap<usize, vk::Pipeline> = HashMap::new();
+        for (i, pass) in plan.graph.passes.iter().enumerate() {
+            let format = pass
+                .writes
+                .iter()
+                .filter_map(|(id, _)| images.get(id))
+                .map(|i| i.format)
+                .find(|f| *f != vk::Format::D32_SFLOAT);
+            let pipeline = match (&pass.kind, post_shader(&pass.kind), format) {
+                (PassKind::Forward, _, Some(f)) => Some(self.forward.pipeline(&self.pipeline_cache, f)?),
+                (_, Some(shader), Some(f)) => Some(self.post.pipeline(&self.pipeline_cache, shader, f)?),
+                _ => None,
+            };
+            if let Some(p) = pipeline {
+                pipelines.insert(i, p);
+            }
+        }
+
+        // Record every pass's chunks into secondaries on the workers, passes concurrently.
+        let workers = self.workers.current_num_threads();
+        let mut jobs: Vec<(usize, Chunk)> = Vec::new();
+        for (i, (pass, list)) in plan.graph.passes.iter().zip(&plan.lists).enumerate() {
+            if !has_attachments(pass) {
+                continue;
+            }
+            match pass.kind {
+                PassKind::Forward | PassKind::Shadow { .. } => {
+                    jobs.extend(list.chunks(list.chunk_count(workers)).into_iter().map(|c| (i, c)))
+                }
+                _ => jobs.push((i, Chunk { commands: 0..list.commands.len(), initial: Default::default() })),
+            }
+        }
+        for pools in &self.worker_pools[slot_index] {
+            pools.lock().unwrap_or_else(|e| e.into_inner()).reset(&device)?;
+        }
+        let recorder = Recorder {
+            device: &device,
+            plan,
+            frame,
+            images: &images,
+            pipelines: &pipelines,
+            post_sets: &post_sets,
+            frame_set,
+            forward: &self.forward,
+            shadow: &self.shadow,
+            post: &self.post,
+            gpu: self.scene.as_ref(),
+            pools: &self.worker_pools[slot_index],
         };
-        let cmd = slot.cmd;
-        // SAFETY: the slot's previous submission retired (begin_frame), so its pool is idle.
-        unsafe {
-            device
-                .raw
-                .reset_command_pool(slot.pool, vk::CommandPoolResetFlags::empty())
-                .map_err(VkError::call("vkResetCommandPool"))?;
-            device
-                .raw
-                .begin_command_buffer(
-                    cmd,
-                    &vk::CommandBufferBeginInfo::default()
-                        .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
-                )
-                .map_err(VkError::call("vkBeginCommandBuffer"))?;
+        let recorded: Vec<(usize, vk::CommandBuffer, usize)> = self.workers.install(|| {
+            jobs.par_iter().map(|(pass, chunk)| recorder.record(*pass, chunk)).collect::<VkResult<Vec<_>>>()
+        })?;
+
+        // The primary: barriers, rendering scopes, secondaries.
+        let slot = &mut self.slots[slot_index];
+        let cmd = slot.begin(&device)?;
+        let mut stats = FrameStats::default();
+        let mut worker_ids: Vec<usize> = recorded.iter().map(|r| r.2).collect();
+        worker_ids.sort_unstable();
+        worker_ids.dedup();
+        stats.workers_used = worker_ids.len();
+        let mut imported_access: HashMap<ResourceId, ImageAccess> = HashMap::new();
+        for (i, pass) in plan.graph.passes.iter().enumerate() {
+            device.begin_label(cmd, &pass.name);
+            for barrier in &pass.barriers {
+                let Some(image) = images.get(&barrier.resource) else { continue };
+                let from = if image.imported {
+                    *imported_access.get(&barrier.resource).unwrap_or(&target.before)
+                } else {
+                    barrier.from.map_or(ImageAccess::Undefined, map_access)
+                };
+                let to = map_access(barrier.to);
+                let range = crate::resources::full_range(&ImageDesc {
+                    format: image.format,
+                    ..ImageDesc::color_target(1, 1, image.format)
+                });
+                image_barrier_raw(&device, cmd, image.image, range, from, to);
+                if image.imported {
+                    imported_access.insert(barrier.resource, to);
+                }
+            }
+            let secondaries: Vec<vk::CommandBuffer> =
+                recorded.iter().filter(|r| r.0 == i).map(|r| r.1).collect();
+            if has_attachments(pass) {
+                begin_rendering(&device, cmd, pass, &images, frame);
+                // SAFETY: the secondaries were recorded for this pass's attachment formats and
+                // are executed inside its rendering scope, begun with SECONDARY contents.
+                unsafe {
+                    if !secondaries.is_empty() {
+                        device.raw.cmd_execute_commands(cmd, &secondaries);
+                    }
+                    device.raw.cmd_end_rendering(cmd);
+                }
+            }
+            device.end_label(cmd);
+            stats.passes.push(pass.name.clone());
+            stats.secondaries.push(secondaries.len());
+            stats.draws.push(plan.lists.get(i).map_or(0, |l| l.draws));
         }
-        device.begin_label(cmd, "forward");
-        image_barrier_raw(
-            &device,
-            cmd,
-            target.color.image,
-            COLOR_RANGE,
-            target.before,
-            ImageAccess::ColorAttachment,
-        );
-        // Depth is cleared every frame, so its previous contents are discarded (UNDEFINED);
-        // each slot has its own depth image, so no earlier frame can still be writing it.
-        image_barrier_raw(
-            &device,
-            cmd,
-            depth_image,
-            depth_range,
-            ImageAccess::Undefined,
-            ImageAccess::DepthAttachment,
-        );
-        let bg = scene.background;
-        let color_attachments = [vk::RenderingAttachmentInfo::default()
-            .image_view(target.color.view)
-            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::STORE)
-            .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: [bg.x, bg.y, bg.z, 1.0] } })];
-        let depth_attachment = vk::RenderingAttachmentInfo::default()
-            .image_view(depth_view)
-            .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::DONT_CARE)
-            // Reversed Z: the far plane is 0.
-            .clear_value(vk::ClearValue {
-                depth_stencil: vk::ClearDepthStencilValue { depth: 0.0, stencil: 0 },
-            });
-        let rendering = vk::RenderingInfo::default()
-            .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent })
-            .layer_count(1)
-            .color_attachments(&color_attachments)
-            .depth_attachment(&depth_attachment);
-        // SAFETY: both attachments were transitioned above.
-        unsafe { device.raw.cmd_begin_rendering(cmd, &rendering) };
-        if let Some(gpu) = &self.scene {
-            self.forward.record(cmd, pipeline, slot.frame_set, gpu, scene, extent);
+        let ended = imported_access.values().next().copied().unwrap_or(target.before);
+        if ended != target.after {
+            // The graph leaves the output in its final access; a caller expecting another one
+            // (e.g. sampling it in an editor viewport) gets one more transition.
+            image_barrier_raw(
+                &device,
+                cmd,
+                target.color.image,
+                crate::targets::COLOR_RANGE,
+                ended,
+                target.after,
+            );
         }
-        unsafe { device.raw.cmd_end_rendering(cmd) };
-        image_barrier_raw(
-            &device,
-            cmd,
-            target.color.image,
-            COLOR_RANGE,
-            ImageAccess::ColorAttachment,
-            target.after,
-        );
-        device.end_label(cmd);
+        // SAFETY: recording state; every scope opened above was closed.
         unsafe { device.raw.end_command_buffer(cmd) }.map_err(VkError::call("vkEndCommandBuffer"))?;
 
         let waits: Vec<_> = target
@@ -292,30 +511,203 @@ impl Renderer {
                     .stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)
             })
             .collect();
-        let value = device.submit(&[cmd], &waits, &signals, "forward")?;
+        let last_pass = plan.graph.passes.last().map_or("frame", |p| p.name.as_str());
+        let value = device.submit(&[cmd], &waits, &signals, last_pass)?;
         self.slots[slot_index].submitted = value;
         self.frame += 1;
+        self.stats = stats;
         Ok(value)
+    }
+}
+
+fn tonemapper_code(t: coal_engine::settings::Tonemapper) -> f32 {
+    use coal_engine::settings::Tonemapper;
+    match t {
+        Tonemapper::Aces => 0.0,
+        Tonemapper::Agx => 1.0,
+        Tonemapper::Reinhard => 2.0,
+        Tonemapper::None => 3.0,
+    }
+}
+
+fn post_shader(kind: &PassKind) -> Option<PostShader> {
+    match kind {
+        PassKind::Tonemap => Some(PostShader::Tonemap),
+        PassKind::BloomBright => Some(PostShader::BloomBright),
+        PassKind::BloomDown { .. } => Some(PostShader::BloomDown),
+        PassKind::BloomUp { .. } => Some(PostShader::BloomUp),
+        _ => None,
+    }
+}
+
+fn has_attachments(pass: &coal_engine::graph::CompiledPass) -> bool {
+    pass.writes.iter().any(|(_, a)| matches!(a, Access::ColorAttachment | Access::DepthAttachment))
+}
+
+/// The colour and depth formats a pass renders to, in declaration order.
+fn attachment_formats(
+    pass: &coal_engine::graph::CompiledPass,
+    images: &HashMap<ResourceId, FrameImage>,
+) -> (Vec<vk::Format>, vk::Format) {
+    let mut colors = Vec::new();
+    let mut depth = vk::Format::UNDEFINED;
+    for (id, access) in &pass.writes {
+        let Some(image) = images.get(id) else { continue };
+        match access {
+            Access::ColorAttachment => colors.push(image.format),
+            Access::DepthAttachment => depth = image.format,
+            _ => {}
+        }
+    }
+    (colors, depth)
+}
+
+/// Begins the rendering scope of `pass` with its attachments cleared: shadow maps to 1 (far,
+/// standard Z), the main depth to 0 (far, reversed Z), colour to the background.
+fn begin_rendering(
+    device: &Device,
+    cmd: vk::CommandBuffer,
+    pass: &coal_engine::graph::CompiledPass,
+    images: &HashMap<ResourceId, FrameImage>,
+    frame: &FrameScene,
+) {
+    let bg = frame.background;
+    let mut colors = Vec::new();
+    let mut depth = None;
+    let mut extent = vk::Extent2D { width: 1, height: 1 };
+    for (id, access) in &pass.writes {
+        let Some(image) = images.get(id) else { continue };
+        extent = image.extent;
+        match access {
+            Access::ColorAttachment => colors.push(
+                vk::RenderingAttachmentInfo::default()
+                    .image_view(image.view)
+                    .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+                    .load_op(vk::AttachmentLoadOp::CLEAR)
+                    .store_op(vk::AttachmentStoreOp::STORE)
+                    .clear_value(vk::ClearValue {
+                        color: vk::ClearColorValue { float32: [bg.x, bg.y, bg.z, 1.0] },
+                    }),
+            ),
+            Access::DepthAttachment => {
+                let far = if matches!(pass.kind, PassKind::Shadow { .. }) { 1.0 } else { 0.0 };
+                // The main depth buffer is not needed after the frame; shadow maps are sampled.
+                let store = if matches!(pass.kind, PassKind::Shadow { .. }) {
+                    vk::AttachmentStoreOp::STORE
+                } else {
+                    vk::AttachmentStoreOp::DONT_CARE
+                };
+                depth = Some(
+                    vk::RenderingAttachmentInfo::default()
+                        .image_view(image.view)
+                        .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+                        .load_op(vk::AttachmentLoadOp::CLEAR)
+                        .store_op(store)
+                        .clear_value(vk::ClearValue {
+                            depth_stencil: vk::ClearDepthStencilValue { depth: far, stencil: 0 },
+                        }),
+                );
+            }
+            _ => {}
+        }
+    }
+    let mut info = vk::RenderingInfo::default()
+        .flags(vk::RenderingFlags::CONTENTS_SECONDARY_COMMAND_BUFFERS)
+        .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent })
+        .layer_count(1)
+        .color_attachments(&colors);
+    if let Some(depth) = depth.as_ref() {
+        info = info.depth_attachment(depth);
+    }
+    // SAFETY: the attachments were transitioned by the pass's barriers.
+    unsafe { device.raw.cmd_begin_rendering(cmd, &info) };
+}
+
+/// Everything a worker needs to record a chunk; shared read-only by all workers.
+struct Recorder<'a> {
+    device: &'a Arc<Device>,
+    plan: &'a FramePlan,
+    frame: &'a FrameScene,
+    images: &'a HashMap<ResourceId, FrameImage>,
+    pipelines: &'a HashMap<usize, vk::Pipeline>,
+    post_sets: &'a HashMap<usize, (vk::DescriptorSet, PostConstants)>,
+    frame_set: vk::DescriptorSet,
+    forward: &'a ForwardPass,
+    shadow: &'a ShadowPass,
+    post: &'a PostPass,
+    gpu: Option<&'a GpuScene>,
+    pools: &'a [std::sync::Mutex<WorkerPools>],
+}
+
+impl Recorder<'_> {
+    /// Records one chunk of pass `index` into a secondary from this worker's pool; returns the
+    /// pass, the command buffer and the worker.
+    fn record(&self, index: usize, chunk: &Chunk) -> VkResult<(usize, vk::CommandBuffer, usize)> {
+        let pass = &self.plan.graph.passes[index];
+        let list = &self.plan.lists[index];
+        let worker = rayon::current_thread_index().unwrap_or(0) % self.pools.len();
+        // Each worker only ever locks its own pools: the lock is uncontended, and it is what
+        // makes the command pool externally synchronised as Vulkan requires.
+        let mut pools = self.pools[worker].lock().unwrap_or_else(|e| e.into_inner());
+        let (colors, depth) = attachment_formats(pass, self.images);
+        let extent = pass
+            .writes
+            .iter()
+            .filter_map(|(id, _)| self.images.get(id))
+            .map(|i| i.extent)
+            .next()
+            .unwrap_or_default();
+        let cmd = pools.secondary(self.device, &pass.name)?;
+        let mut inheritance_rendering = vk::CommandBufferInheritanceRenderingInfo::default()
+            .color_attachment_formats(&colors)
+            .depth_attachment_format(depth)
+            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+        let inheritance = vk::CommandBufferInheritanceInfo::default().push_next(&mut inheritance_rendering);
+        let begin = vk::CommandBufferBeginInfo::default()
+            .flags(
+                vk::CommandBufferUsageFlags::RENDER_PASS_CONTINUE
+                    | vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT,
+            )
+            .inheritance_info(&inheritance);
+        let d = &self.device.raw;
+        // SAFETY: the buffer comes from this worker's pool, reset for this frame.
+        unsafe { d.begin_command_buffer(cmd, &begin) }.map_err(VkError::call("vkBeginCommandBuffer"))?;
+        match (&pass.kind, self.gpu) {
+            (PassKind::Forward, Some(gpu)) => {
+                if let Some(&pipeline) = self.pipelines.get(&index) {
+                    self.forward.record_chunk(
+                        cmd,
+                        pipeline,
+                        self.frame_set,
+                        gpu,
+                        self.frame,
+                        list,
+                        chunk,
+                        extent,
+                    );
+                }
+            }
+            (PassKind::Shadow { light }, Some(gpu)) => {
+                if let Some(view) = self.plan.shadow_views.iter().find(|v| v.light == *light) {
+                    self.shadow.record_chunk(cmd, gpu, self.frame, view, list, chunk, extent);
+                }
+            }
+            _ => {
+                if let (Some(&pipeline), Some((set, constants))) =
+                    (self.pipelines.get(&index), self.post_sets.get(&index))
+                {
+                    self.post.record(cmd, pipeline, *set, constants, extent);
+                }
+            }
+        }
+        // SAFETY: recording state.
+        unsafe { d.end_command_buffer(cmd) }.map_err(VkError::call("vkEndCommandBuffer"))?;
+        Ok((index, cmd, worker))
     }
 }
 
 impl Drop for Renderer {
     fn drop(&mut self) {
         let _ = self.device.wait_idle();
-        for slot in &self.slots {
-            // SAFETY: the device is idle; command buffers are freed with their pools.
-            unsafe { self.device.raw.destroy_command_pool(slot.pool, None) };
-        }
     }
-}
-
-/// Transitions an image the renderer does not own (e.g. before a readback).
-pub fn transition(
-    device: &Device,
-    cmd: vk::CommandBuffer,
-    image: &Image,
-    from: ImageAccess,
-    to: ImageAccess,
-) {
-    image_barrier(device, cmd, image, from, to);
 }

@@ -1,0 +1,338 @@
+//! Building a frame's graph: resources are created or imported, passes declare what they touch.
+//!
+//! Misuse found while declaring (a read of nothing, a stale handle, an attachment of the wrong
+//! format) is recorded, not panicked on, and returned by [`RenderGraph::compile`], because the
+//! builder methods chain and return `&mut Self`.
+
+use super::error::GraphError;
+use super::resources::{Access, BufferDesc, Handle, ImageDesc, ResourceId};
+use serde::Serialize;
+use std::fmt;
+use std::sync::atomic::{AtomicU32, Ordering};
+
+/// What a pass does, so tests and tools can assert the pass list per scene.
+#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize)]
+pub enum PassKind {
+    /// Depth-only shadow map of one shadow-casting light (index into the frame's lights).
+    Shadow {
+        /// Index of the light in the frame's light list.
+        light: usize,
+    },
+    /// Deferred geometry pass: albedo, normal, material, emissive and depth.
+    GBuffer,
+    /// Deferred lighting from the G-buffer.
+    Lighting,
+    /// Forward shading of the opaque scene.
+    Forward,
+    /// Forward shading of transparent draws.
+    Transparent,
+    /// Sky drawn behind the scene.
+    Skybox,
+    /// Extracts bright texels for bloom.
+    BloomBright,
+    /// One downsampling step of the bloom chain.
+    BloomDown {
+        /// Level written (1 = half the output size).
+        level: u32,
+    },
+    /// One upsampling step of the bloom chain.
+    BloomUp {
+        /// Level written.
+        level: u32,
+    },
+    /// Blur post effect.
+    Blur,
+    /// Grayscale post effect.
+    Grayscale,
+    /// HDR to display tonemapping and output transfer.
+    Tonemap,
+    /// The editor or overlay UI.
+    Ui,
+    /// Hands the final image to the swapchain.
+    Present,
+    /// Copies an image back to the CPU.
+    Readback,
+}
+
+impl fmt::Display for PassKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            PassKind::Shadow { light } => write!(f, "Shadow(light {light})"),
+            PassKind::BloomDown { level } => write!(f, "BloomDown(level {level})"),
+            PassKind::BloomUp { level } => write!(f, "BloomUp(level {level})"),
+            other => fmt::Debug::fmt(other, f),
+        }
+    }
+}
+
+/// Index of a pass in declaration order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+pub struct PassId(pub u32);
+
+/// An image or a buffer, as the graph stores it.
+#[derive(Clone, Debug)]
+pub(super) enum ResourceDesc {
+    Image(ImageDesc),
+    Buffer(BufferDesc),
+}
+
+impl ResourceDesc {
+    pub(super) fn name(&self) -> &str {
+        match self {
+            ResourceDesc::Image(d) => &d.name,
+            ResourceDesc::Buffer(d) => &d.name,
+        }
+    }
+}
+
+/// A resource and its version history.
+#[derive(Debug)]
+pub(super) struct ResourceEntry {
+    pub(super) desc: ResourceDesc,
+    /// `Some(initial access)` for imported resources, whose version 0 comes from outside.
+    pub(super) imported: Option<Access>,
+    /// `producers[v - 1]` is the pass that produced version `v`.
+    pub(super) producers: Vec<usize>,
+}
+
+/// One pass's use of one resource; a read and a write with the same access merge into one use
+/// (a blend or a depth test reads and writes the same attachment).
+#[derive(Clone, Debug)]
+pub(super) struct Use {
+    pub(super) resource: ResourceId,
+    pub(super) access: Access,
+    /// The version read, if the pass reads.
+    pub(super) read: Option<u32>,
+    /// The version first written over and the version produced, if the pass writes.
+    pub(super) write: Option<(u32, u32)>,
+}
+
+/// A declared pass.
+#[derive(Debug)]
+pub(super) struct PassDecl {
+    pub(super) name: String,
+    pub(super) kind: PassKind,
+    pub(super) side_effect: bool,
+    pub(super) uses: Vec<Use>,
+}
+
+/// Gives each graph an identity so a handle from another graph is caught, not aliased.
+static NEXT_GRAPH_ID: AtomicU32 = AtomicU32::new(0);
+
+/// One frame's passes and resources, built declaratively and then [compiled](Self::compile).
+///
+/// # Panics
+/// Declaring more than `u32::MAX` resources or passes panics: that is a runaway loop in the
+/// caller, not a frame.
+#[derive(Debug)]
+pub struct RenderGraph {
+    pub(super) id: u32,
+    pub(super) resources: Vec<ResourceEntry>,
+    pub(super) passes: Vec<PassDecl>,
+    /// Misuse found while declaring, in declaration order; `compile` reports the first.
+    pub(super) errors: Vec<GraphError>,
+}
+
+impl Default for RenderGraph {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl RenderGraph {
+    /// An empty graph.
+    pub fn new() -> Self {
+        Self {
+            id: NEXT_GRAPH_ID.fetch_add(1, Ordering::Relaxed),
+            resources: Vec::new(),
+            passes: Vec::new(),
+            errors: Vec::new(),
+        }
+    }
+
+    fn add_resource<T>(&mut self, desc: ResourceDesc, imported: Option<Access>) -> Handle<T> {
+        let id = ResourceId(u32::try_from(self.resources.len()).unwrap_or_else(|_| too_many("resources")));
+        self.resources.push(ResourceEntry { desc, imported, producers: Vec::new() });
+        Handle::new(id, self.id)
+    }
+
+    /// A transient image: the graph owns it for this frame and its contents are undefined until a
+    /// pass writes it.
+    pub fn create_image(&mut self, desc: ImageDesc) -> Handle<super::Image> {
+        self.add_resource(ResourceDesc::Image(normalized(desc)), None)
+    }
+
+    /// An external image (swapchain image, readback target) whose contents and layout come in
+    /// from outside, last used as `initial`; reading it before any write is allowed.
+    pub fn import_image(&mut self, desc: ImageDesc, initial: Access) -> Handle<super::Image> {
+        self.add_resource(ResourceDesc::Image(normalized(desc)), Some(initial))
+    }
+
+    /// A transient buffer, undefined until written.
+    pub fn create_buffer(&mut self, desc: BufferDesc) -> Handle<super::Buffer> {
+        self.add_resource(ResourceDesc::Buffer(desc), None)
+    }
+
+    /// An external buffer (e.g. a host-visible readback buffer) last used as `initial`.
+    pub fn import_buffer(&mut self, desc: BufferDesc, initial: Access) -> Handle<super::Buffer> {
+        self.add_resource(ResourceDesc::Buffer(desc), Some(initial))
+    }
+
+    /// Declares a pass; its reads and writes are given through the returned builder.
+    pub fn add_pass(&mut self, name: impl Into<String>, kind: PassKind) -> PassBuilder<'_> {
+        let pass = self.passes.len();
+        if u32::try_from(pass).is_err() {
+            too_many("passes");
+        }
+        self.passes.push(PassDecl { name: name.into(), kind, side_effect: false, uses: Vec::new() });
+        PassBuilder { graph: self, pass }
+    }
+}
+
+/// More than `u32::MAX` resources or passes in one frame is a bug in the caller, not a state.
+#[cold]
+#[inline(never)]
+fn too_many(what: &str) -> ! {
+    panic!("render graph: more than u32::MAX {what} in one frame")
+}
+
+/// Layers and mips of 0 would be rejected by Vulkan; one is what such a description means.
+fn normalized(desc: ImageDesc) -> ImageDesc {
+    ImageDesc { layers: desc.layers.max(1), mips: desc.mips.max(1), ..desc }
+}
+
+/// Declares one pass's resource uses; obtained from [`RenderGraph::add_pass`].
+#[derive(Debug)]
+pub struct PassBuilder<'a> {
+    graph: &'a mut RenderGraph,
+    pass: usize,
+}
+
+impl PassBuilder<'_> {
+    /// This pass's id (its declaration index).
+    pub fn id(&self) -> PassId {
+        // add_pass checked that the index fits.
+        PassId(self.pass as u32)
+    }
+
+    /// Reads the version `handle` currently names with `access`. The pass will run after the
+    /// pass that produced that version, and keeps it alive through culling.
+    pub fn read<T>(&mut self, handle: &Handle<T>, access: Access) -> &mut Self {
+        let Some(found) = self.check(handle, access) else { return self };
+        if handle.version == 0 && !found.imported {
+            self.fail(|pass| GraphError::ReadBeforeWrite { pass, resource: found.name });
+            return self;
+        }
+        self.merge(handle, access, |u| {
+            u.read = Some(u.read.map_or(handle.version, |v| v.min(handle.version)))
+        });
+        self
+    }
+
+    /// Writes `handle`'s resource with `access` and bumps the handle's version, so later reads
+    /// through it see this pass's output. The write keeps the previous contents (load, blend), so
+    /// the pass that produced them is kept and ordered before this one.
+    pub fn write<T>(&mut self, handle: &mut Handle<T>, access: Access) -> &mut Self {
+        let Some(found) = self.check(handle, access) else { return self };
+        if !access.is_write() {
+            let reason =
+                "write() needs a write access (ColorAttachment, DepthAttachment, TransferDst)".into();
+            self.fail(|pass| GraphError::InvalidAccess { pass, resource: found.name, access, reason });
+            return self;
+        }
+        if handle.version != found.current {
+            self.fail(|pass| GraphError::StaleWrite { pass, resource: found.name });
+            return self;
+        }
+        let produced = found.current + 1;
+        if !self.merge(handle, access, |u| u.write = Some((u.write.map_or(found.current, |w| w.0), produced)))
+        {
+            return self;
+        }
+        self.graph.resources[handle.id.0 as usize].producers.push(self.pass);
+        handle.version = produced;
+        self
+    }
+
+    /// Keeps this pass even if nothing reads its outputs (present, readback, timestamps): culling
+    /// walks back from these passes, as Granite walks back from the final output.
+    pub fn side_effect(&mut self) -> &mut Self {
+        self.graph.passes[self.pass].side_effect = true;
+        self
+    }
+
+    fn pass_name(&self) -> String {
+        self.graph.passes[self.pass].name.clone()
+    }
+
+    fn fail(&mut self, error: impl FnOnce(String) -> GraphError) {
+        let error = error(self.pass_name());
+        self.graph.errors.push(error);
+    }
+
+    /// The handle's resource if it is this graph's and `access` fits it; records the error if not.
+    fn check<T>(&mut self, handle: &Handle<T>, access: Access) -> Option<Found> {
+        let Some(entry) =
+            self.graph.resources.get(handle.id.0 as usize).filter(|_| handle.graph == self.graph.id)
+        else {
+            let resource = handle.id;
+            self.fail(|pass| GraphError::ForeignHandle { pass, resource });
+            return None;
+        };
+        let found = Found {
+            name: entry.desc.name().to_owned(),
+            imported: entry.imported.is_some(),
+            current: entry.producers.len() as u32,
+        };
+        let mismatch = match &entry.desc {
+            ResourceDesc::Buffer(_) => access.is_image_only().then_some(None),
+            ResourceDesc::Image(desc) => {
+                let wants_depth = matches!(access, Access::DepthAttachment | Access::DepthSampled);
+                let wants_colour = access == Access::ColorAttachment;
+                ((wants_depth && !desc.format.is_depth()) || (wants_colour && desc.format.is_depth()))
+                    .then_some(Some(desc.format))
+            }
+        };
+        match mismatch {
+            None => Some(found),
+            Some(Some(format)) => {
+                self.fail(|pass| GraphError::FormatMismatch { pass, resource: found.name, access, format });
+                None
+            }
+            Some(None) => {
+                let reason = "buffers have no attachments or layouts".into();
+                self.fail(|pass| GraphError::InvalidAccess { pass, resource: found.name, access, reason });
+                None
+            }
+        }
+    }
+
+    /// Adds to this pass's use of the handle's resource; false (and an error) if the pass already
+    /// uses it with another access, since one image cannot be in two layouts within one pass.
+    fn merge<T>(&mut self, handle: &Handle<T>, access: Access, update: impl FnOnce(&mut Use)) -> bool {
+        let uses = &mut self.graph.passes[self.pass].uses;
+        match uses.iter().position(|u| u.resource == handle.id) {
+            Some(i) if uses[i].access != access => {
+                let reason = format!("this pass already uses it as {}", uses[i].access);
+                let resource = self.graph.resources[handle.id.0 as usize].desc.name().to_owned();
+                self.fail(|pass| GraphError::InvalidAccess { pass, resource, access, reason });
+                return false;
+            }
+            Some(i) => update(&mut uses[i]),
+            None => {
+                let mut u = Use { resource: handle.id, access, read: None, write: None };
+                update(&mut u);
+                uses.push(u);
+            }
+        }
+        true
+    }
+}
+
+/// What the builder needs to know of a checked handle's resource.
+struct Found {
+    name: String,
+    imported: bool,
+    /// Writes so far: the version a fresh handle names.
+    current: u32,
+}

@@ -1,0 +1,40 @@
+//! The render graph: a frame's passes and the resources they read and write, as data.
+//!
+//! A frame is built (resources created or imported, passes declaring accesses), then compiled:
+//! validated, culled by walking back from the passes with side effects (Granite bakes its graph
+//! from the final output the same way), ordered, and given the barriers each pass needs. A Vulkan
+//! executor in `coal-vk` records the result; nothing here names a graphics API.
+//!
+//! Handles are typed and a write takes `&mut Handle` (as in kajiya-rg), so the dataflow is
+//! visible to the borrow checker and each read sees the latest write through its handle.
+//!
+//! ```
+//! use coal_engine::graph::{Access, Format, ImageDesc, PassKind, RenderGraph};
+//!
+//! let mut graph = RenderGraph::new();
+//! let mut hdr = graph.create_image(ImageDesc::hdr("hdr"));
+//! let mut bloom = graph.create_image(ImageDesc::hdr("bloom").scaled(1, 2));
+//! let mut swapchain = graph.import_image(ImageDesc::output("swapchain", Format::Bgra8Srgb), Access::Present);
+//! graph.add_pass("forward", PassKind::Forward).write(&mut hdr, Access::ColorAttachment);
+//! // Nothing reads the bloom image, so this pass is culled.
+//! graph.add_pass("bloom", PassKind::BloomBright).read(&hdr, Access::Sampled).write(&mut bloom, Access::ColorAttachment);
+//! graph.add_pass("tonemap", PassKind::Tonemap).read(&hdr, Access::Sampled).write(&mut swapchain, Access::ColorAttachment);
+//! graph.add_pass("present", PassKind::Present).read(&swapchain, Access::Present).side_effect();
+//!
+//! let frame = graph.compile().unwrap();
+//! assert_eq!(frame.pass_names(), ["forward", "tonemap", "present"]);
+//! assert_eq!(frame.culled[0].reason, "nothing reads its outputs");
+//! ```
+
+mod builder;
+mod compile;
+mod error;
+mod print;
+mod resources;
+#[cfg(test)]
+mod tests;
+
+pub use builder::{PassBuilder, PassId, PassKind, RenderGraph};
+pub use compile::{Barrier, CompiledGraph, CompiledPass, CulledPass};
+pub use error::GraphError;
+pub use resources::{Access, Buffer, BufferDesc, Format, Handle, Image, ImageDesc, ImageSize, ResourceId};

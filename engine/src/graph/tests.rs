@@ -1,0 +1,400 @@
+use super::*;
+
+fn colour(name: &str) -> ImageDesc {
+    ImageDesc::output(name, Format::Rgba8Unorm)
+}
+
+fn swapchain(graph: &mut RenderGraph) -> Handle<Image> {
+    graph.import_image(ImageDesc::output("swapchain", Format::Bgra8Srgb), Access::Present)
+}
+
+fn present(graph: &mut RenderGraph, image: &Handle<Image>) {
+    graph.add_pass("present", PassKind::Present).read(image, Access::Present).side_effect();
+}
+
+fn pass<'a>(frame: &'a CompiledGraph, name: &str) -> &'a CompiledPass {
+    frame.passes.iter().find(|p| p.name == name).unwrap_or_else(|| panic!("no pass {name}"))
+}
+
+#[test]
+fn pass_whose_output_nobody_reads_is_culled() {
+    let mut graph = RenderGraph::new();
+    let mut out = swapchain(&mut graph);
+    let mut unused = graph.create_image(colour("unused"));
+    graph.add_pass("grayscale", PassKind::Grayscale).write(&mut unused, Access::ColorAttachment);
+    graph.add_pass("ui", PassKind::Ui).write(&mut out, Access::ColorAttachment);
+    present(&mut graph, &out);
+    let frame = graph.compile().unwrap();
+    assert_eq!(frame.pass_names(), ["ui", "present"]);
+    assert_eq!(frame.culled.len(), 1);
+    assert_eq!(
+        (frame.culled[0].name.as_str(), frame.culled[0].reason.as_str()),
+        ("grayscale", "nothing reads its outputs")
+    );
+    assert!(frame.images.iter().all(|(_, d, _)| d.name != "unused"), "a culled pass's image is not created");
+}
+
+#[test]
+fn culling_propagates_through_chains() {
+    let mut graph = RenderGraph::new();
+    let mut out = swapchain(&mut graph);
+    let (mut bright, mut down, mut up) = (
+        graph.create_image(colour("bright")),
+        graph.create_image(colour("down")),
+        graph.create_image(colour("up")),
+    );
+    graph.add_pass("bright", PassKind::BloomBright).write(&mut bright, Access::ColorAttachment);
+    graph
+        .add_pass("down", PassKind::BloomDown { level: 1 })
+        .read(&bright, Access::Sampled)
+        .write(&mut down, Access::ColorAttachment);
+    graph
+        .add_pass("up", PassKind::BloomUp { level: 1 })
+        .read(&down, Access::Sampled)
+        .write(&mut up, Access::ColorAttachment);
+    graph.add_pass("ui", PassKind::Ui).write(&mut out, Access::ColorAttachment);
+    present(&mut graph, &out);
+    let frame = graph.compile().unwrap();
+    assert_eq!(frame.pass_names(), ["ui", "present"]);
+    let culled: Vec<_> = frame.culled.iter().map(|c| (c.name.as_str(), c.reason.as_str())).collect();
+    assert_eq!(
+        culled,
+        [
+            ("bright", "its outputs are read only by culled passes: down"),
+            ("down", "its outputs are read only by culled passes: up"),
+            ("up", "nothing reads its outputs"),
+        ]
+    );
+}
+
+#[test]
+fn side_effect_pass_is_kept() {
+    let mut graph = RenderGraph::new();
+    let mut scratch = graph.create_image(colour("timestamps"));
+    graph.add_pass("timestamps", PassKind::Readback).write(&mut scratch, Access::TransferDst).side_effect();
+    assert_eq!(graph.compile().unwrap().pass_names(), ["timestamps"]);
+}
+
+#[test]
+fn graph_without_side_effects_has_no_output() {
+    let mut graph = RenderGraph::new();
+    let mut image = graph.create_image(colour("hdr"));
+    graph.add_pass("forward", PassKind::Forward).write(&mut image, Access::ColorAttachment);
+    assert_eq!(graph.compile(), Err(GraphError::NoOutput));
+}
+
+#[test]
+fn read_of_a_resource_nobody_wrote_names_the_pass() {
+    let mut graph = RenderGraph::new();
+    let gbuffer = graph.create_image(colour("albedo"));
+    graph.add_pass("lighting", PassKind::Lighting).read(&gbuffer, Access::Sampled).side_effect();
+    let error = graph.compile().unwrap_err();
+    assert_eq!(error, GraphError::ReadBeforeWrite { pass: "lighting".into(), resource: "albedo".into() });
+    let text = error.to_string();
+    assert!(text.contains("lighting") && text.contains("albedo"), "{text}");
+}
+
+#[test]
+fn depth_attachment_on_colour_format_is_rejected() {
+    let mut graph = RenderGraph::new();
+    let mut image = graph.create_image(colour("albedo"));
+    graph
+        .add_pass("shadow", PassKind::Shadow { light: 0 })
+        .write(&mut image, Access::DepthAttachment)
+        .side_effect();
+    let error = graph.compile().unwrap_err();
+    assert!(
+        matches!(&error, GraphError::FormatMismatch { pass, access: Access::DepthAttachment, format: Format::Rgba8Unorm, .. } if pass == "shadow")
+    );
+    assert!(error.to_string().contains("albedo"));
+}
+
+#[test]
+fn colour_attachment_on_depth_format_is_rejected() {
+    let mut graph = RenderGraph::new();
+    let mut depth = graph.create_image(ImageDesc::depth("depth"));
+    graph.add_pass("forward", PassKind::Forward).write(&mut depth, Access::ColorAttachment).side_effect();
+    assert!(matches!(
+        graph.compile(),
+        Err(GraphError::FormatMismatch { access: Access::ColorAttachment, .. })
+    ));
+}
+
+/// The shadow map rendered once, then sampled by lighting and by the transparent pass.
+fn shadowed_frame() -> CompiledGraph {
+    let mut graph = RenderGraph::new();
+    let mut out = swapchain(&mut graph);
+    let mut shadow = graph.create_image(ImageDesc::shadow_map("shadow0", 2048));
+    let mut hdr = graph.create_image(ImageDesc::hdr("hdr"));
+    graph.add_pass("shadow", PassKind::Shadow { light: 0 }).write(&mut shadow, Access::DepthAttachment);
+    graph
+        .add_pass("lighting", PassKind::Lighting)
+        .read(&shadow, Access::DepthSampled)
+        .write(&mut hdr, Access::ColorAttachment);
+    graph
+        .add_pass("transparent", PassKind::Transparent)
+        .read(&shadow, Access::DepthSampled)
+        .write(&mut hdr, Access::ColorAttachment);
+    graph
+        .add_pass("tonemap", PassKind::Tonemap)
+        .read(&hdr, Access::Sampled)
+        .write(&mut out, Access::ColorAttachment);
+    present(&mut graph, &out);
+    graph.compile().unwrap()
+}
+
+#[test]
+fn two_samplers_of_one_image_need_one_barrier() {
+    let frame = shadowed_frame();
+    let shadow = frame.images.iter().find(|(_, d, _)| d.name == "shadow0").unwrap().0;
+    let on_shadow = |name| {
+        pass(&frame, name).barriers.iter().filter(|b| b.resource == shadow).cloned().collect::<Vec<_>>()
+    };
+    assert_eq!(on_shadow("shadow"), [Barrier { resource: shadow, from: None, to: Access::DepthAttachment }]);
+    assert_eq!(
+        on_shadow("lighting"),
+        [Barrier { resource: shadow, from: Some(Access::DepthAttachment), to: Access::DepthSampled }]
+    );
+    assert_eq!(on_shadow("transparent"), []);
+}
+
+#[test]
+fn write_after_write_gets_a_barrier_and_keeps_the_first_writer() {
+    let frame = shadowed_frame();
+    assert_eq!(frame.pass_names(), ["shadow", "lighting", "transparent", "tonemap", "present"]);
+    let hdr = pass(&frame, "lighting").writes[0].0;
+    assert_eq!(
+        pass(&frame, "transparent").barriers,
+        [Barrier { resource: hdr, from: Some(Access::ColorAttachment), to: Access::ColorAttachment }]
+    );
+}
+
+#[test]
+fn write_after_read_gets_a_barrier() {
+    let mut graph = RenderGraph::new();
+    let mut out = swapchain(&mut graph);
+    let mut image = graph.create_image(colour("blurred"));
+    graph.add_pass("blur", PassKind::Blur).write(&mut image, Access::ColorAttachment);
+    graph
+        .add_pass("copy", PassKind::Tonemap)
+        .read(&image, Access::TransferSrc)
+        .write(&mut out, Access::TransferDst);
+    graph.add_pass("clear", PassKind::Grayscale).write(&mut image, Access::TransferDst).side_effect();
+    present(&mut graph, &out);
+    let frame = graph.compile().unwrap();
+    let id = image.id();
+    assert!(pass(&frame, "clear").barriers.contains(&Barrier {
+        resource: id,
+        from: Some(Access::TransferSrc),
+        to: Access::TransferDst
+    }));
+    assert_eq!(frame.pass_names(), ["blur", "copy", "clear", "present"]);
+}
+
+#[test]
+fn order_respects_dependencies_and_declaration_order() {
+    let mut graph = RenderGraph::new();
+    let mut image = graph.create_image(colour("image"));
+    let (mut early, mut last) = (graph.create_image(colour("early")), graph.create_image(colour("last")));
+    graph.add_pass("draw", PassKind::Forward).write(&mut image, Access::ColorAttachment);
+    let first_version = image.duplicate();
+    graph.add_pass("overwrite", PassKind::Ui).write(&mut image, Access::ColorAttachment).side_effect();
+    // Reads the version `overwrite` replaces, so it must run before `overwrite`.
+    graph
+        .add_pass("early_read", PassKind::Blur)
+        .read(&first_version, Access::Sampled)
+        .write(&mut early, Access::ColorAttachment)
+        .side_effect();
+    graph
+        .add_pass("independent", PassKind::Grayscale)
+        .write(&mut last, Access::ColorAttachment)
+        .side_effect();
+    let frame = graph.compile().unwrap();
+    assert_eq!(frame.pass_names(), ["draw", "early_read", "overwrite", "independent"]);
+    let on_image = |name| pass(&frame, name).barriers.iter().find(|b| b.resource == image.id()).cloned();
+    assert_eq!(on_image("early_read").map(|b| b.from), Some(Some(Access::ColorAttachment)));
+    assert_eq!(on_image("overwrite").map(|b| b.from), Some(Some(Access::Sampled)));
+}
+
+#[test]
+fn imported_image_starts_from_its_initial_access() {
+    let mut graph = RenderGraph::new();
+    let mut out = swapchain(&mut graph);
+    graph.add_pass("ui", PassKind::Ui).write(&mut out, Access::ColorAttachment);
+    present(&mut graph, &out);
+    let frame = graph.compile().unwrap();
+    let id = out.id();
+    assert_eq!(
+        pass(&frame, "ui").barriers,
+        [Barrier { resource: id, from: Some(Access::Present), to: Access::ColorAttachment }]
+    );
+    assert_eq!(frame.final_access(id), Some(Access::Present));
+    assert_eq!(frame.images, [(id, ImageDesc::output("swapchain", Format::Bgra8Srgb), true)]);
+}
+
+#[test]
+fn imported_image_may_be_read_before_any_write() {
+    let mut graph = RenderGraph::new();
+    let environment = graph.import_image(ImageDesc::hdr("environment"), Access::Sampled);
+    let mut readback = graph.import_buffer(BufferDesc::new("readback", 4096), Access::HostRead);
+    graph
+        .add_pass("readback", PassKind::Readback)
+        .read(&environment, Access::Sampled)
+        .write(&mut readback, Access::TransferDst)
+        .side_effect();
+    let frame = graph.compile().unwrap();
+    // Already in the sampled layout and visible: a read after a read needs nothing.
+    assert_eq!(
+        pass(&frame, "readback").barriers,
+        [Barrier { resource: readback.id(), from: Some(Access::HostRead), to: Access::TransferDst }]
+    );
+    assert_eq!(frame.final_access(readback.id()), Some(Access::TransferDst));
+    assert_eq!(frame.final_access(environment.id()), Some(Access::Sampled));
+}
+
+#[test]
+fn stale_write_is_rejected() {
+    let mut graph = RenderGraph::new();
+    let mut image = graph.create_image(colour("hdr"));
+    let mut stale = image.duplicate();
+    graph.add_pass("forward", PassKind::Forward).write(&mut image, Access::ColorAttachment).side_effect();
+    graph.add_pass("skybox", PassKind::Skybox).write(&mut stale, Access::ColorAttachment);
+    assert_eq!(
+        graph.compile(),
+        Err(GraphError::StaleWrite { pass: "skybox".into(), resource: "hdr".into() })
+    );
+}
+
+#[test]
+fn cycle_is_reported_with_its_passes() {
+    let mut graph = RenderGraph::new();
+    let (mut x, mut y) = (graph.create_image(colour("x")), graph.create_image(colour("y")));
+    graph.add_pass("a", PassKind::Forward).write(&mut x, Access::ColorAttachment);
+    let old_x = x.duplicate();
+    graph
+        .add_pass("b", PassKind::Blur)
+        .write(&mut x, Access::ColorAttachment)
+        .write(&mut y, Access::ColorAttachment);
+    // Needs b's y but also the x that b overwrites.
+    graph
+        .add_pass("c", PassKind::Tonemap)
+        .read(&old_x, Access::Sampled)
+        .read(&y, Access::Sampled)
+        .side_effect();
+    match graph.compile() {
+        Err(GraphError::Cycle { mut passes }) => {
+            passes.sort();
+            assert_eq!(passes, ["b", "c"]);
+        }
+        other => panic!("expected a cycle, got {other:?}"),
+    }
+}
+
+#[test]
+fn misused_accesses_are_rejected_naming_the_pass() {
+    let mut other = RenderGraph::new();
+    let foreign = other.create_image(colour("elsewhere"));
+    let mut graph = RenderGraph::new();
+    graph.add_pass("p", PassKind::Ui).read(&foreign, Access::Sampled).side_effect();
+    assert!(matches!(graph.compile(), Err(GraphError::ForeignHandle { pass, .. }) if pass == "p"));
+
+    let mut graph = RenderGraph::new();
+    let mut image = graph.create_image(colour("img"));
+    graph.add_pass("p", PassKind::Ui).write(&mut image, Access::Sampled).side_effect();
+    assert!(matches!(graph.compile(), Err(GraphError::InvalidAccess { access: Access::Sampled, .. })));
+
+    let mut graph = RenderGraph::new();
+    let mut buffer = graph.create_buffer(BufferDesc::new("buf", 16));
+    graph.add_pass("p", PassKind::Ui).write(&mut buffer, Access::ColorAttachment).side_effect();
+    assert!(matches!(
+        graph.compile(),
+        Err(GraphError::InvalidAccess { access: Access::ColorAttachment, .. })
+    ));
+
+    let mut graph = RenderGraph::new();
+    let mut image = graph.create_image(colour("img"));
+    graph.add_pass("draw", PassKind::Forward).write(&mut image, Access::ColorAttachment);
+    graph
+        .add_pass("feedback", PassKind::Blur)
+        .read(&image, Access::Sampled)
+        .write(&mut image, Access::ColorAttachment)
+        .side_effect();
+    let error = graph.compile().unwrap_err();
+    assert!(matches!(&error, GraphError::InvalidAccess { pass, .. } if pass == "feedback"), "{error}");
+}
+
+#[test]
+fn blending_reads_and_writes_one_attachment_in_one_pass() {
+    let mut graph = RenderGraph::new();
+    let mut hdr = graph.create_image(ImageDesc::hdr("hdr"));
+    graph.add_pass("forward", PassKind::Forward).write(&mut hdr, Access::ColorAttachment);
+    graph
+        .add_pass("transparent", PassKind::Transparent)
+        .read(&hdr, Access::ColorAttachment)
+        .write(&mut hdr, Access::ColorAttachment)
+        .side_effect();
+    let frame = graph.compile().unwrap();
+    let blend = pass(&frame, "transparent");
+    assert_eq!((blend.reads.len(), blend.writes.len(), blend.barriers.len()), (1, 1, 1));
+}
+
+#[test]
+fn display_lists_passes_in_order_then_culled() {
+    let mut graph = RenderGraph::new();
+    let mut out = swapchain(&mut graph);
+    let mut unused = graph.create_image(colour("bloom"));
+    graph.add_pass("bloom", PassKind::BloomBright).write(&mut unused, Access::ColorAttachment);
+    graph.add_pass("ui", PassKind::Ui).write(&mut out, Access::ColorAttachment);
+    present(&mut graph, &out);
+    let text = graph.compile().unwrap().to_string();
+    assert_eq!(
+        text,
+        "ui [Ui] reads: - writes: swapchain(ColorAttachment) barriers: swapchain: Present->ColorAttachment\n\
+         present [Present] reads: swapchain(Present) writes: - barriers: swapchain: ColorAttachment->Present\n\
+         bloom [BloomBright] culled: nothing reads its outputs\n"
+    );
+}
+
+#[test]
+fn json_round_trips_with_the_documented_keys() {
+    let frame = shadowed_frame();
+    let json: serde_json::Value = serde_json::from_str(&frame.to_json()).unwrap();
+    let keys = |v: &serde_json::Value| {
+        let mut k: Vec<String> = v.as_object().unwrap().keys().cloned().collect();
+        k.sort();
+        k
+    };
+    assert_eq!(keys(&json), ["buffers", "culled", "images", "passes"]);
+    let shadow = &json["passes"][0];
+    assert_eq!(keys(shadow), ["barriers", "id", "kind", "name", "reads", "writes"]);
+    assert_eq!(shadow["kind"], serde_json::json!({ "Shadow": { "light": 0 } }));
+    assert_eq!(
+        shadow["writes"][0],
+        serde_json::json!({ "resource": "shadow0", "id": 1, "access": "DepthAttachment" })
+    );
+    assert_eq!(
+        shadow["barriers"][0],
+        serde_json::json!({ "resource": "shadow0", "id": 1, "from": null, "to": "DepthAttachment" })
+    );
+    assert_eq!(json["passes"][1]["reads"][0]["access"], "DepthSampled");
+    let names: Vec<&str> =
+        json["passes"].as_array().unwrap().iter().map(|p| p["name"].as_str().unwrap()).collect();
+    assert_eq!(names, frame.pass_names());
+    let image = &json["images"][0];
+    assert_eq!(keys(image), ["final_access", "format", "id", "imported", "layers", "mips", "name", "size"]);
+    assert_eq!((image["name"].as_str(), image["imported"].as_bool()), (Some("swapchain"), Some(true)));
+    assert_eq!(image["final_access"], "Present");
+    assert_eq!(json["images"][1]["size"], serde_json::json!({ "Fixed": { "width": 2048, "height": 2048 } }));
+    assert_eq!(json["culled"], serde_json::json!([]));
+}
+
+#[test]
+fn image_sizes_follow_the_output_and_are_never_zero() {
+    assert_eq!(ImageSize::Output.resolve((1920, 1080)), (1920, 1080));
+    assert_eq!(ImageSize::OutputScaled { num: 1, den: 2 }.resolve((1920, 1080)), (960, 540));
+    assert_eq!(ImageSize::OutputScaled { num: 1, den: 64 }.resolve((40, 20)), (1, 1));
+    assert_eq!(ImageSize::OutputScaled { num: 3, den: 0 }.resolve((10, 10)), (30, 30));
+    assert_eq!(ImageSize::Output.resolve((0, 0)), (1, 1));
+    assert_eq!(ImageSize::Fixed { width: 0, height: 512 }.resolve((1, 1)), (1, 512));
+    assert_eq!(ImageDesc::shadow_map("s", 1024).with_mips(0).with_layers(6).mips, 1);
+}

@@ -1,0 +1,495 @@
+//! Frame planning: from a [`FrameScene`] and the [`RenderSettings`], the render graph of the
+//! passes this scene calls for, and one display list per pass, built in parallel.
+//!
+//! Passes exist only when needed: a light gets a shadow pass only if it casts shadows, shadows
+//! are on, and some caster lies inside its frustum; bloom only when it has a visible effect;
+//! the output pass is a readback for headless frames and a present for windows.
+
+use crate::display_list::{DisplayList, PipelineKey};
+use crate::frame::{FrameLight, FrameScene};
+use crate::frustum::Frustum;
+use crate::graph::{
+    Access, CompiledGraph, Format, GraphError, Handle, Image, ImageDesc, PassKind, RenderGraph,
+};
+use crate::math::Aabb;
+use crate::scene::{LightKind, ShadowFilter};
+use crate::settings::{RenderPath, RenderSettings};
+use glam::{Mat4, Vec3, Vec4};
+use rayon::prelude::*;
+
+/// Shadow maps a frame can have: the forward shader binds this many (lavapipe cannot index
+/// sampler arrays dynamically, so each is its own binding).
+pub const MAX_SHADOW_MAPS: usize = 4;
+
+/// Where the frame's final image goes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OutputKind {
+    /// Copied back to the CPU (headless rendering).
+    Readback,
+    /// Presented to a window.
+    Present,
+}
+
+/// The frame's output image.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct OutputDesc {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Its format.
+    pub format: Format,
+    /// Readback or present.
+    pub kind: OutputKind,
+}
+
+/// One light's shadow map for this frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadowView {
+    /// Index into `FrameScene::lights`.
+    pub light: usize,
+    /// Clip-from-world of the map (standard depth 0..1).
+    pub clip_from_world: Mat4,
+    /// Width and height in texels.
+    pub resolution: u32,
+    /// Constant depth bias (depth units).
+    pub constant_bias: f32,
+    /// Slope-scaled depth bias.
+    pub slope_bias: f32,
+    /// For the shader: texel world size (or per unit distance), normal offset in texels,
+    /// 1 if perspective, filter.
+    pub params: Vec4,
+}
+
+/// A frame ready to record: the compiled graph, a display list per kept pass (same order), and
+/// the shadow views the shadow passes render.
+#[derive(Clone, Debug)]
+pub struct FramePlan {
+    /// Kept passes in order, their resources and barriers.
+    pub graph: CompiledGraph,
+    /// `lists[i]` belongs to `graph.passes[i]`.
+    pub lists: Vec<DisplayList>,
+    /// Shadow views, `shadow_views[k]` is shadow map k of the forward shader.
+    pub shadow_views: Vec<ShadowView>,
+    /// The settings the plan was made with.
+    pub settings: RenderSettings,
+}
+
+fn filter_code(filter: ShadowFilter) -> f32 {
+    match filter {
+        ShadowFilter::Off => 0.0,
+        ShadowFilter::Hardware2x2 => 1.0,
+        // Wider filters come with the renderer's filter work; until then they use PCF 3x3.
+        _ => 2.0,
+    }
+}
+
+/// The shadow view of `light`, fitted to `bounds` (the scene's draws) for directional lights.
+/// None for lights that cannot have a 2D shadow map yet (point lights need a cube map).
+pub fn shadow_view(
+    index: usize,
+    light: &FrameLight,
+    bounds: &Aabb,
+    settings: &RenderSettings,
+) -> Option<ShadowView> {
+    let resolution = settings.shadow_size.unwrap_or(light.shadow.resolution).clamp(16, 16384);
+    let filter = settings.shadow_filter.unwrap_or(light.shadow.filter);
+    let dir = light.direction.try_normalize()?;
+    let up = if dir.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
+    let (clip, texel, perspective) = match light.kind {
+        LightKind::Directional => {
+            if bounds.is_empty() || !bounds.min.is_finite() || !bounds.max.is_finite() {
+                return None;
+            }
+            let (center, radius) = (bounds.center(), bounds.bounding_radius().max(1e-3));
+            let view = Mat4::look_at_rh(center - dir * radius * 2.0, center, up);
+            let proj = Mat4::orthographic_rh(-radius, radius, -radius, radius, radius * 0.5, radius * 3.5);
+            (proj * view, 2.0 * radius / resolution as f32, 0.0)
+        }
+        LightKind::Spot => {
+            let half = light.cos_outer.clamp(-1.0, 1.0).acos();
+            // A little wider than the cone, so PCF taps at the rim stay inside the map.
+            let fov = (2.0 * half * 1.05).clamp(0.05, 3.0);
+            let far = if light.range.is_finite() { light.range.max(0.2) } else { 1e3 };
+            let view = Mat4::look_at_rh(light.position, light.position + dir, up);
+            let proj = Mat4::perspective_rh(fov, 1.0, (far * 1e-3).max(0.02), far);
+            (proj * view, 2.0 * (fov * 0.5).tan() / resolution as f32, 1.0)
+        }
+        LightKind::Point => return None,
+    };
+    clip.is_finite().then_some(ShadowView {
+        light: index,
+        clip_from_world: clip,
+        resolution,
+        constant_bias: light.shadow.constant_bias,
+        slope_bias: light.shadow.slope_bias,
+        params: Vec4::new(texel, light.shadow.normal_offset, perspective, filter_code(filter)),
+    })
+}
+
+/// A pass about to be declared: its display list is built later, in parallel.
+enum ListSpec {
+    Geometry { pipeline: PipelineKey, clip: Mat4, materials: bool, casters_only: bool },
+    Fullscreen(PipelineKey),
+    None,
+}
+
+/// Plans `frame`: declares the passes the scene calls for, compiles (culling what nothing needs),
+/// and builds the kept passes' display lists in parallel.
+pub fn plan_frame(
+    frame: &FrameScene,
+    settings: &RenderSettings,
+    output: OutputDesc,
+) -> Result<FramePlan, GraphError> {
+    let aspect = output.width as f32 / output.height.max(1) as f32;
+    let camera_clip = frame.camera.view_projection(aspect);
+    let bounds = frame.bounds();
+    let mut graph = RenderGraph::new();
+    let mut specs: Vec<(String, ListSpec)> = Vec::new();
+
+    // Shadow maps: one per shadow-casting light that sees a caster, up to MAX_SHADOW_MAPS.
+    let mut shadow_views = Vec::new();
+    let mut shadow_maps: Vec<Handle<Image>> = Vec::new();
+    if settings.shadows {
+        for (i, light) in frame.lights.iter().enumerate().filter(|(_, l)| l.casts_shadows) {
+            if shadow_views.len() == MAX_SHADOW_MAPS {
+                tracing::warn!("more than {MAX_SHADOW_MAPS} shadow-casting lights; light {i} casts none");
+                break;
+            }
+            let Some(view) = shadow_view(i, light, &bounds, settings) else { continue };
+            let frustum = Frustum::from_clip(&view.clip_from_world);
+            if !frame.draws.iter().any(|d| d.casts_shadows && frustum.intersects(&d.world_aabb)) {
+                continue;
+            }
+            let name = format!("shadow {}", shadow_views.len());
+            let mut map = graph.create_image(ImageDesc::shadow_map(
+                format!("shadow map {}", shadow_views.len()),
+                view.resolution,
+            ));
+            graph
+                .add_pass(name.clone(), PassKind::Shadow { light: i })
+                .write(&mut map, Access::DepthAttachment);
+            specs.push((
+                name,
+                ListSpec::Geometry {
+                    pipeline: PipelineKey::ShadowDepth,
+                    clip: view.clip_from_world,
+                    materials: false,
+                    casters_only: true,
+                },
+            ));
+            shadow_maps.push(map);
+            shadow_views.push(view);
+        }
+    }
+
+    let mut hdr = graph.create_image(ImageDesc::hdr("hdr colour"));
+    let mut depth = graph.create_image(ImageDesc::depth("depth"));
+    match settings.path {
+        RenderPath::Forward => {
+            let mut pass = graph.add_pass("forward", PassKind::Forward);
+            for map in &shadow_maps {
+                pass.read(map, Access::DepthSampled);
+            }
+            pass.write(&mut hdr, Access::ColorAttachment).write(&mut depth, Access::DepthAttachment);
+            specs.push((
+                "forward".into(),
+                ListSpec::Geometry {
+                    pipeline: PipelineKey::Forward,
+                    clip: camera_clip,
+                    materials: true,
+                    casters_only: false,
+                },
+            ));
+        }
+        RenderPath::Deferred => {
+            let mut albedo = graph.create_image(ImageDesc::output("gbuffer albedo", Format::Rgba8Srgb));
+            let mut normal = graph.create_image(ImageDesc::output("gbuffer normal", Format::Rgba16Float));
+            graph
+                .add_pass("gbuffer", PassKind::GBuffer)
+                .write(&mut albedo, Access::ColorAttachment)
+                .write(&mut normal, Access::ColorAttachment)
+                .write(&mut depth, Access::DepthAttachment);
+            specs.push((
+                "gbuffer".into(),
+                ListSpec::Geometry {
+                    pipeline: PipelineKey::Forward,
+                    clip: camera_clip,
+                    materials: true,
+                    casters_only: false,
+                },
+            ));
+            let mut pass = graph.add_pass("lighting", PassKind::Lighting);
+            pass.read(&albedo, Access::Sampled).read(&normal, Access::Sampled).read(&depth, Access::Sampled);
+            for map in &shadow_maps {
+                pass.read(map, Access::DepthSampled);
+            }
+            pass.write(&mut hdr, Access::ColorAttachment);
+            specs.push(("lighting".into(), ListSpec::Fullscreen(PipelineKey::Forward)));
+        }
+    }
+
+    // Bloom: bright pass at half size, a down chain, then an up chain that adds each level back.
+    let mut bloom = None;
+    if settings.bloom_active() {
+        let levels = settings.bloom_levels;
+        let mut down = Vec::with_capacity(levels as usize);
+        let mut bright = graph.create_image(ImageDesc::hdr("bloom 0").scaled(1, 2));
+        graph
+            .add_pass("bloom bright", PassKind::BloomBright)
+            .read(&hdr, Access::Sampled)
+            .write(&mut bright, Access::ColorAttachment);
+        specs.push(("bloom bright".into(), ListSpec::Fullscreen(PipelineKey::Forward)));
+        down.push(bright);
+        for level in 1..levels {
+            let mut next = graph.create_image(ImageDesc::hdr(format!("bloom {level}")).scaled(1, 2 << level));
+            let name = format!("bloom down {level}");
+            graph
+                .add_pass(name.clone(), PassKind::BloomDown { level })
+                .read(&down[level as usize - 1], Access::Sampled)
+                .write(&mut next, Access::ColorAttachment);
+            specs.push((name, ListSpec::Fullscreen(PipelineKey::Forward)));
+            down.push(next);
+        }
+        let mut up = down.pop().expect("at least one bloom level");
+        for level in (0..levels - 1).rev() {
+            let mut sum =
+                graph.create_image(ImageDesc::hdr(format!("bloom up {level}")).scaled(1, 2 << level));
+            let name = format!("bloom up {level}");
+            graph
+                .add_pass(name.clone(), PassKind::BloomUp { level })
+                .read(&up, Access::Sampled)
+                .read(&down[level as usize], Access::Sampled)
+                .write(&mut sum, Access::ColorAttachment);
+            specs.push((name, ListSpec::Fullscreen(PipelineKey::Forward)));
+            up = sum;
+        }
+        bloom = Some(up);
+    }
+
+    let initial = match output.kind {
+        OutputKind::Readback => Access::HostRead,
+        OutputKind::Present => Access::Present,
+    };
+    let mut out = graph.import_image(ImageDesc::output("output", output.format), initial);
+    let mut tonemap = graph.add_pass("tonemap", PassKind::Tonemap);
+    tonemap.read(&hdr, Access::Sampled);
+    if let Some(bloom) = &bloom {
+        tonemap.read(bloom, Access::Sampled);
+    }
+    tonemap.write(&mut out, Access::ColorAttachment);
+    specs.push(("tonemap".into(), ListSpec::Fullscreen(PipelineKey::Forward)));
+    match output.kind {
+        OutputKind::Readback => {
+            graph.add_pass("readback", PassKind::Readback).read(&out, Access::TransferSrc).side_effect();
+            specs.push(("readback".into(), ListSpec::None));
+        }
+        OutputKind::Present => {
+            graph.add_pass("present", PassKind::Present).read(&out, Access::Present).side_effect();
+            specs.push(("present".into(), ListSpec::None));
+        }
+    }
+
+    let compiled = graph.compile()?;
+    // Display lists of the kept passes, built in parallel (the shadow and camera lists are the
+    // ones with real work: culling and sorting every draw).
+    let lists = compiled
+        .passes
+        .par_iter()
+        .map(|pass| {
+            let spec = specs.iter().find(|(name, _)| *name == pass.name).map(|(_, s)| s);
+            match spec {
+                Some(&ListSpec::Geometry { pipeline, clip, materials, casters_only }) => {
+                    DisplayList::geometry(
+                        pass.name.clone(),
+                        pipeline,
+                        frame,
+                        &Frustum::from_clip(&clip),
+                        materials,
+                        |d| !casters_only || d.casts_shadows,
+                    )
+                }
+                Some(&ListSpec::Fullscreen(pipeline)) => DisplayList::fullscreen(pass.name.clone(), pipeline),
+                _ => DisplayList { pass: pass.name.clone(), ..DisplayList::default() },
+            }
+        })
+        .collect();
+    Ok(FramePlan { graph: compiled, lists, shadow_views, settings: settings.clone() })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::Camera;
+    use crate::frame::{DrawItem, MaterialId, MeshId};
+
+    fn draw(at: Vec3, casts: bool) -> DrawItem {
+        DrawItem {
+            mesh: MeshId(0),
+            material: MaterialId(0),
+            world: Mat4::from_translation(at),
+            world_aabb: Aabb::new(at - Vec3::splat(0.5), at + Vec3::splat(0.5)),
+            casts_shadows: casts,
+            receives_shadows: true,
+            entity: None,
+        }
+    }
+
+    fn sun(casts: bool) -> FrameLight {
+        FrameLight {
+            casts_shadows: casts,
+            ..FrameLight::directional(Vec3::new(0.3, -1.0, 0.2), Vec3::ONE, 2.0)
+        }
+    }
+
+    fn spot_at(position: Vec3, direction: Vec3) -> FrameLight {
+        FrameLight {
+            kind: LightKind::Spot,
+            position,
+            direction: direction.normalize(),
+            range: 10.0,
+            cos_inner: 0.3f32.cos(),
+            cos_outer: 0.4f32.cos(),
+            casts_shadows: true,
+            ..FrameLight::directional(Vec3::NEG_Y, Vec3::ONE, 5.0)
+        }
+    }
+
+    fn scene(lights: Vec<FrameLight>, draws: Vec<DrawItem>) -> FrameScene {
+        FrameScene {
+            camera: Camera {
+                eye: Vec3::new(0.0, 2.0, 8.0),
+                target: Vec3::ZERO,
+                up: Vec3::Y,
+                fov_y: 0.8,
+                near: 0.1,
+            },
+            lights,
+            sky_ambient: Vec3::splat(0.1),
+            ground_ambient: Vec3::splat(0.05),
+            background: Vec3::ZERO,
+            draws,
+        }
+    }
+
+    const HEADLESS: OutputDesc =
+        OutputDesc { width: 256, height: 256, format: Format::Rgba8Srgb, kind: OutputKind::Readback };
+
+    fn passes(frame: &FrameScene, settings: &[&str], output: OutputDesc) -> Vec<String> {
+        let settings = RenderSettings::from_assignments(settings).unwrap();
+        plan_frame(frame, &settings, output)
+            .unwrap()
+            .graph
+            .pass_names()
+            .into_iter()
+            .map(String::from)
+            .collect()
+    }
+
+    #[test]
+    fn shadowed_scene_with_bloom_has_every_pass_in_order() {
+        let frame = scene(vec![sun(true)], vec![draw(Vec3::ZERO, true), draw(Vec3::X * 2.0, true)]);
+        assert_eq!(
+            passes(&frame, &["bloom_levels=3"], HEADLESS),
+            [
+                "shadow 0",
+                "forward",
+                "bloom bright",
+                "bloom down 1",
+                "bloom down 2",
+                "bloom up 1",
+                "bloom up 0",
+                "tonemap",
+                "readback"
+            ]
+        );
+    }
+
+    #[test]
+    fn shadows_off_means_no_shadow_pass() {
+        let frame = scene(vec![sun(true)], vec![draw(Vec3::ZERO, true)]);
+        assert_eq!(
+            passes(&frame, &["shadows=off", "bloom=off"], HEADLESS),
+            ["forward", "tonemap", "readback"]
+        );
+    }
+
+    #[test]
+    fn light_that_casts_no_shadows_gets_no_shadow_pass() {
+        let frame =
+            scene(vec![sun(false), spot_at(Vec3::Y * 4.0, Vec3::NEG_Y)], vec![draw(Vec3::ZERO, true)]);
+        let mut spot_off = frame.clone();
+        spot_off.lights[1].casts_shadows = false;
+        assert_eq!(passes(&spot_off, &["bloom=off"], HEADLESS), ["forward", "tonemap", "readback"]);
+        assert_eq!(passes(&frame, &["bloom=off"], HEADLESS), ["shadow 0", "forward", "tonemap", "readback"]);
+    }
+
+    #[test]
+    fn spot_light_without_casters_in_its_cone_has_no_shadow_pass() {
+        // Aimed away from the only object, and the object casts anyway.
+        let away = scene(vec![spot_at(Vec3::Y * 4.0, Vec3::Y)], vec![draw(Vec3::ZERO, true)]);
+        assert_eq!(passes(&away, &["bloom=off"], HEADLESS), ["forward", "tonemap", "readback"]);
+        // Aimed at an object that does not cast.
+        let non_caster = scene(vec![spot_at(Vec3::Y * 4.0, Vec3::NEG_Y)], vec![draw(Vec3::ZERO, false)]);
+        assert_eq!(passes(&non_caster, &["bloom=off"], HEADLESS), ["forward", "tonemap", "readback"]);
+    }
+
+    #[test]
+    fn bloom_off_or_zero_strength_has_no_bloom_pass() {
+        let frame = scene(vec![sun(false)], vec![draw(Vec3::ZERO, true)]);
+        assert_eq!(passes(&frame, &["bloom=off"], HEADLESS), ["forward", "tonemap", "readback"]);
+        assert_eq!(passes(&frame, &["bloom_intensity=0"], HEADLESS), ["forward", "tonemap", "readback"]);
+    }
+
+    #[test]
+    fn window_output_presents_instead_of_reading_back() {
+        let frame = scene(vec![sun(false)], vec![draw(Vec3::ZERO, true)]);
+        let window = OutputDesc { format: Format::Bgra8Srgb, kind: OutputKind::Present, ..HEADLESS };
+        assert_eq!(passes(&frame, &["bloom=off"], window), ["forward", "tonemap", "present"]);
+    }
+
+    #[test]
+    fn deferred_path_has_gbuffer_and_lighting_instead_of_forward() {
+        let frame = scene(vec![sun(true)], vec![draw(Vec3::ZERO, true)]);
+        assert_eq!(
+            passes(&frame, &["path=deferred", "bloom=off"], HEADLESS),
+            ["shadow 0", "gbuffer", "lighting", "tonemap", "readback"]
+        );
+    }
+
+    #[test]
+    fn at_most_four_shadow_maps() {
+        let lights = (0..6).map(|_| sun(true)).collect();
+        let frame = scene(lights, vec![draw(Vec3::ZERO, true)]);
+        let plan = plan_frame(&frame, &RenderSettings::default(), HEADLESS).unwrap();
+        assert_eq!(plan.shadow_views.len(), MAX_SHADOW_MAPS);
+    }
+
+    #[test]
+    fn display_lists_match_their_passes_and_cull_per_frustum() {
+        // One object far outside the camera's view but inside the sun's map.
+        let frame =
+            scene(vec![sun(true)], vec![draw(Vec3::ZERO, true), draw(Vec3::new(0.0, 0.0, 30.0), true)]);
+        let plan =
+            plan_frame(&frame, &RenderSettings::from_assignments(&["bloom=off"]).unwrap(), HEADLESS).unwrap();
+        assert_eq!(plan.lists.len(), plan.graph.passes.len());
+        for (list, pass) in plan.lists.iter().zip(&plan.graph.passes) {
+            assert_eq!(list.pass, pass.name);
+        }
+        assert_eq!((plan.lists[0].draws, plan.lists[0].culled), (2, 0), "the sun's map covers the scene");
+        assert_eq!((plan.lists[1].draws, plan.lists[1].culled), (1, 1), "the camera culls the far object");
+    }
+
+    #[test]
+    fn shadow_views_are_finite_for_lights_looking_straight_down() {
+        let down = FrameLight { casts_shadows: true, ..FrameLight::directional(Vec3::NEG_Y, Vec3::ONE, 1.0) };
+        let bounds = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
+        let view = shadow_view(0, &down, &bounds, &RenderSettings::default()).unwrap();
+        assert!(view.clip_from_world.is_finite());
+        let spot = spot_at(Vec3::Y * 3.0, Vec3::NEG_Y);
+        assert!(shadow_view(0, &spot, &bounds, &RenderSettings::default())
+            .unwrap()
+            .clip_from_world
+            .is_finite());
+    }
+}

@@ -1,0 +1,195 @@
+//! Render settings: every quality knob of a frame, set from the command line (`--set KEY=VALUE`)
+//! and, later, the editor.
+
+use crate::scene::ShadowFilter;
+
+/// Forward shading of everything, or a G-buffer then a lighting pass.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum RenderPath {
+    /// One pass shades every draw with every light.
+    #[default]
+    Forward,
+    /// G-buffer, then deferred lighting; transparent draws still go forward.
+    Deferred,
+}
+
+/// How HDR colour is mapped to the display.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Tonemapper {
+    /// Narkowicz's fit of the ACES filmic curve.
+    #[default]
+    Aces,
+    /// Troy Sobotka's AgX (polynomial fit).
+    Agx,
+    /// x / (1 + x).
+    Reinhard,
+    /// Clamp.
+    None,
+}
+
+/// Every quality knob of a frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RenderSettings {
+    /// Forward or deferred.
+    pub path: RenderPath,
+    /// Shadow maps at all (each light still chooses whether it casts).
+    pub shadows: bool,
+    /// Overrides every light's shadow-map size when set.
+    pub shadow_size: Option<u32>,
+    /// Overrides every light's shadow filter when set.
+    pub shadow_filter: Option<ShadowFilter>,
+    /// Bloom on or off.
+    pub bloom: bool,
+    /// Luminance above which pixels bloom.
+    pub bloom_threshold: f32,
+    /// Strength of the bloom added back.
+    pub bloom_intensity: f32,
+    /// Levels of the down/up chain.
+    pub bloom_levels: u32,
+    /// Exposure multiplier before tonemapping.
+    pub exposure: f32,
+    /// The tonemapping curve.
+    pub tonemapper: Tonemapper,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        RenderSettings {
+            path: RenderPath::Forward,
+            shadows: true,
+            shadow_size: None,
+            shadow_filter: None,
+            bloom: true,
+            bloom_threshold: 1.0,
+            bloom_intensity: 0.05,
+            bloom_levels: 5,
+            exposure: 1.0,
+            tonemapper: Tonemapper::Aces,
+        }
+    }
+}
+
+/// A `--set` that could not be applied.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("--set {assignment}: {message}")]
+pub struct SettingError {
+    /// The `KEY=VALUE` as given.
+    pub assignment: String,
+    /// What is wrong with it.
+    pub message: String,
+}
+
+/// The keys `--set` accepts, with their values, for error messages and `--help`.
+pub const SETTING_KEYS: &str = "path=forward|deferred, shadows=on|off, shadow_size=N, \
+    shadow_filter=off|hw2x2|pcf3x3|pcf5x5|poisson16|pcss, bloom=on|off, bloom_threshold=X, \
+    bloom_intensity=X, bloom_levels=N, exposure=X, tonemapper=aces|agx|reinhard|none";
+
+fn parse_bool(v: &str) -> Option<bool> {
+    match v {
+        "on" | "true" | "1" | "yes" => Some(true),
+        "off" | "false" | "0" | "no" => Some(false),
+        _ => None,
+    }
+}
+
+impl RenderSettings {
+    /// Applies one `KEY=VALUE`.
+    pub fn set(&mut self, assignment: &str) -> Result<(), SettingError> {
+        let fail = |message: String| SettingError { assignment: assignment.to_string(), message };
+        let (key, value) = assignment
+            .split_once('=')
+            .map(|(k, v)| (k.trim(), v.trim()))
+            .ok_or_else(|| fail(format!("expected KEY=VALUE; keys: {SETTING_KEYS}")))?;
+        let bad = || fail(format!("'{value}' is not a valid value for {key}; keys: {SETTING_KEYS}"));
+        let positive = |v: &str| v.parse::<f32>().ok().filter(|x| x.is_finite() && *x >= 0.0);
+        match key {
+            "path" => {
+                self.path = match value {
+                    "forward" => RenderPath::Forward,
+                    "deferred" => RenderPath::Deferred,
+                    _ => return Err(bad()),
+                }
+            }
+            "shadows" => self.shadows = parse_bool(value).ok_or_else(bad)?,
+            "shadow_size" => {
+                let n = value.parse::<u32>().ok().filter(|n| (16..=16384).contains(n)).ok_or_else(bad)?;
+                self.shadow_size = Some(n);
+            }
+            "shadow_filter" => {
+                self.shadow_filter = Some(match value {
+                    "off" => ShadowFilter::Off,
+                    "hw2x2" => ShadowFilter::Hardware2x2,
+                    "pcf3x3" => ShadowFilter::Pcf3x3,
+                    "pcf5x5" => ShadowFilter::Pcf5x5,
+                    "poisson16" => ShadowFilter::Poisson16,
+                    "pcss" => ShadowFilter::Pcss,
+                    _ => return Err(bad()),
+                })
+            }
+            "bloom" => self.bloom = parse_bool(value).ok_or_else(bad)?,
+            "bloom_threshold" => self.bloom_threshold = positive(value).ok_or_else(bad)?,
+            "bloom_intensity" => self.bloom_intensity = positive(value).ok_or_else(bad)?,
+            "bloom_levels" => {
+                self.bloom_levels = value.parse::<u32>().ok().filter(|n| *n <= 12).ok_or_else(bad)?
+            }
+            "exposure" => self.exposure = positive(value).ok_or_else(bad)?,
+            "tonemapper" => {
+                self.tonemapper = match value {
+                    "aces" => Tonemapper::Aces,
+                    "agx" => Tonemapper::Agx,
+                    "reinhard" => Tonemapper::Reinhard,
+                    "none" => Tonemapper::None,
+                    _ => return Err(bad()),
+                }
+            }
+            _ => return Err(fail(format!("unknown key '{key}'; keys: {SETTING_KEYS}"))),
+        }
+        Ok(())
+    }
+
+    /// Settings from a list of `KEY=VALUE`, applied in order over the defaults.
+    pub fn from_assignments<S: AsRef<str>>(assignments: &[S]) -> Result<RenderSettings, SettingError> {
+        let mut settings = RenderSettings::default();
+        for a in assignments {
+            settings.set(a.as_ref())?;
+        }
+        Ok(settings)
+    }
+
+    /// Whether bloom has any visible effect: on, with levels and strength.
+    pub fn bloom_active(&self) -> bool {
+        self.bloom && self.bloom_levels > 0 && self.bloom_intensity > 0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn assignments_apply_in_order() {
+        let s = RenderSettings::from_assignments(&["shadows=off", "path=deferred", "bloom=off", "bloom=on"])
+            .unwrap();
+        assert!(!s.shadows && s.bloom);
+        assert_eq!(s.path, RenderPath::Deferred);
+    }
+
+    #[test]
+    fn unknown_key_and_bad_value_name_the_assignment() {
+        let e = RenderSettings::from_assignments(&["shadow=off"]).unwrap_err();
+        assert!(e.to_string().contains("shadow=off") && e.to_string().contains("unknown key"));
+        let e = RenderSettings::from_assignments(&["exposure=-1"]).unwrap_err();
+        assert!(e.to_string().contains("exposure=-1"));
+        assert!(RenderSettings::from_assignments(&["exposure=NaN"]).is_err());
+        assert!(RenderSettings::from_assignments(&["novalue"]).is_err());
+    }
+
+    #[test]
+    fn zero_strength_bloom_is_not_active() {
+        let s = RenderSettings::from_assignments(&["bloom_intensity=0"]).unwrap();
+        assert!(!s.bloom_active());
+        let s = RenderSettings::from_assignments(&["bloom_levels=0"]).unwrap();
+        assert!(!s.bloom_active());
+        assert!(RenderSettings::default().bloom_active());
+    }
+}

@@ -1,0 +1,153 @@
+//! Full-screen post-processing passes (bloom chain, tonemapping) sharing one layout: two input
+//! textures and a few constants.
+
+use crate::context::Device;
+use crate::error::VkResult;
+use crate::passes::set_viewport;
+use crate::pipelines::{DescriptorSetLayout, GraphicsPipelineDesc, Pipeline, PipelineCache, PipelineLayout};
+use crate::shaders::{ShaderLibrary, ShaderModule};
+use ash::vk;
+use std::collections::HashMap;
+use std::sync::Arc;
+
+/// The fragment shader of a post pass.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum PostShader {
+    /// HDR (+ bloom) to the output.
+    Tonemap,
+    /// Threshold and halve.
+    BloomBright,
+    /// 13-tap downsample.
+    BloomDown,
+    /// Tent upsample plus the level's downsample.
+    BloomUp,
+}
+
+impl PostShader {
+    fn file(self) -> &'static str {
+        match self {
+            PostShader::Tonemap => "tonemap.frag",
+            PostShader::BloomBright => "bloom_bright.frag",
+            PostShader::BloomDown => "bloom_down.frag",
+            PostShader::BloomUp => "bloom_up.frag",
+        }
+    }
+}
+
+/// `PostConstants` of post.glsl.
+#[repr(C)]
+#[derive(Clone, Copy, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct PostConstants {
+    /// Per-shader parameters (see post.glsl).
+    pub params: [f32; 4],
+    /// Texel size of the first input.
+    pub texel: [f32; 4],
+}
+
+/// Layout, shaders and pipelines (per shader and output format) of the post passes.
+pub struct PostPass {
+    device: Arc<Device>,
+    /// Set 0: two combined image samplers.
+    pub set_layout: DescriptorSetLayout,
+    layout: PipelineLayout,
+    vertex: ShaderModule,
+    fragments: HashMap<PostShader, ShaderModule>,
+    pipelines: HashMap<(PostShader, vk::Format), Pipeline>,
+}
+
+impl PostPass {
+    /// Compiles every post shader.
+    pub fn new(device: &Arc<Device>, shaders: &ShaderLibrary) -> VkResult<PostPass> {
+        let binding = |b| {
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(b)
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                .descriptor_count(1)
+                .stage_flags(vk::ShaderStageFlags::FRAGMENT)
+        };
+        let set_layout = DescriptorSetLayout::new(device, &[binding(0), binding(1)], "post set layout")?;
+        let push = [vk::PushConstantRange {
+            stage_flags: vk::ShaderStageFlags::FRAGMENT,
+            offset: 0,
+            size: std::mem::size_of::<PostConstants>() as u32,
+        }];
+        let layout = PipelineLayout::new(device, &[set_layout.raw], &push, "post pipeline layout")?;
+        let mut fragments = HashMap::new();
+        for shader in
+            [PostShader::Tonemap, PostShader::BloomBright, PostShader::BloomDown, PostShader::BloomUp]
+        {
+            fragments.insert(shader, shaders.module(device, shader.file(), &[])?);
+        }
+        Ok(PostPass {
+            device: device.clone(),
+            set_layout,
+            layout,
+            vertex: shaders.module(device, "fullscreen.vert", &[])?,
+            fragments,
+            pipelines: HashMap::new(),
+        })
+    }
+
+    /// The pipeline of `shader` writing `format`, created on first use.
+    pub fn pipeline(
+        &mut self,
+        cache: &PipelineCache,
+        shader: PostShader,
+        format: vk::Format,
+    ) -> VkResult<vk::Pipeline> {
+        if let Some(p) = self.pipelines.get(&(shader, format)) {
+            return Ok(p.raw);
+        }
+        let formats = [format];
+        let name = format!("{shader:?} pipeline {format:?}");
+        let pipeline = Pipeline::graphics(
+            &self.device,
+            cache,
+            &self.layout,
+            &GraphicsPipelineDesc {
+                vertex: self.vertex.raw,
+                fragment: Some(self.fragments[&shader].raw),
+                vertex_bindings: &[],
+                vertex_attributes: &[],
+                color_formats: &formats,
+                depth_format: vk::Format::UNDEFINED,
+                depth_compare: vk::CompareOp::ALWAYS,
+                depth_write: false,
+                depth_bias: false,
+                name: &name,
+            },
+        )?;
+        let raw = pipeline.raw;
+        self.pipelines.insert((shader, format), pipeline);
+        Ok(raw)
+    }
+
+    /// Records the full-screen triangle of one post pass.
+    pub fn record(
+        &self,
+        cmd: vk::CommandBuffer,
+        pipeline: vk::Pipeline,
+        set: vk::DescriptorSet,
+        constants: &PostConstants,
+        extent: vk::Extent2D,
+    ) {
+        let d = &self.device.raw;
+        // SAFETY: `cmd` is a secondary command buffer begun for this pass's colour format.
+        unsafe {
+            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
+            d.cmd_set_cull_mode(cmd, vk::CullModeFlags::NONE);
+            d.cmd_set_front_face(cmd, vk::FrontFace::COUNTER_CLOCKWISE);
+            d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, self.layout.raw, 0, &[set], &[]);
+            d.cmd_push_constants(
+                cmd,
+                self.layout.raw,
+                vk::ShaderStageFlags::FRAGMENT,
+                0,
+                bytemuck::bytes_of(constants),
+            );
+        }
+        set_viewport(d, cmd, extent);
+        // SAFETY: three vertices of the full-screen triangle generated in the vertex shader.
+        unsafe { d.cmd_draw(cmd, 3, 1, 0, 0) };
+    }
+}

@@ -1,0 +1,131 @@
+//! Shadow passes: depth only, from a light, with constant and slope-scaled depth bias.
+
+use crate::context::Device;
+use crate::error::VkResult;
+use crate::passes::set_viewport;
+use crate::pipelines::{GraphicsPipelineDesc, Pipeline, PipelineCache, PipelineLayout};
+use crate::renderer::GpuScene;
+use crate::shaders::{ShaderLibrary, ShaderModule};
+use crate::targets::DEPTH_FORMAT;
+use ash::vk;
+use coal_engine::display_list::{Chunk, DisplayList, DrawCommand};
+use coal_engine::frame::FrameScene;
+use coal_engine::mesh::Vertex;
+use coal_engine::plan::ShadowView;
+use std::mem::offset_of;
+use std::sync::Arc;
+
+/// The depth-only pipeline of every shadow map.
+pub struct ShadowPass {
+    device: Arc<Device>,
+    layout: PipelineLayout,
+    _vertex: ShaderModule,
+    pipeline: Pipeline,
+}
+
+impl ShadowPass {
+    /// Compiles the shader and creates the pipeline (standard depth: cleared to 1, LESS).
+    pub fn new(device: &Arc<Device>, shaders: &ShaderLibrary, cache: &PipelineCache) -> VkResult<ShadowPass> {
+        let push = [vk::PushConstantRange { stage_flags: vk::ShaderStageFlags::VERTEX, offset: 0, size: 64 }];
+        let layout = PipelineLayout::new(device, &[], &push, "shadow pipeline layout")?;
+        let vertex = shaders.module(device, "shadow.vert", &[])?;
+        let bindings = [vk::VertexInputBindingDescription {
+            binding: 0,
+            stride: std::mem::size_of::<Vertex>() as u32,
+            input_rate: vk::VertexInputRate::VERTEX,
+        }];
+        let attributes = [vk::VertexInputAttributeDescription {
+            location: 0,
+            binding: 0,
+            format: vk::Format::R32G32B32_SFLOAT,
+            offset: offset_of!(Vertex, position) as u32,
+        }];
+        let pipeline = Pipeline::graphics(
+            device,
+            cache,
+            &layout,
+            &GraphicsPipelineDesc {
+                vertex: vertex.raw,
+                fragment: None,
+                vertex_bindings: &bindings,
+                vertex_attributes: &attributes,
+                color_formats: &[],
+                depth_format: DEPTH_FORMAT,
+                depth_compare: vk::CompareOp::LESS_OR_EQUAL,
+                depth_write: true,
+                depth_bias: true,
+                name: "shadow pipeline",
+            },
+        )?;
+        Ok(ShadowPass { device: device.clone(), layout, _vertex: vertex, pipeline })
+    }
+
+    /// Records one chunk of a shadow map's display list.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record_chunk(
+        &self,
+        cmd: vk::CommandBuffer,
+        gpu: &GpuScene,
+        frame: &FrameScene,
+        view: &ShadowView,
+        list: &DisplayList,
+        chunk: &Chunk,
+        extent: vk::Extent2D,
+    ) {
+        let d = &self.device.raw;
+        // SAFETY: `cmd` is a secondary command buffer begun for a depth-only rendering.
+        unsafe {
+            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline.raw);
+            // Both faces: thin geometry (the ground, a leaf) must cast, and the bias below keeps
+            // lit faces free of acne. Front-face culling is a per-light option to come.
+            d.cmd_set_cull_mode(cmd, vk::CullModeFlags::NONE);
+            d.cmd_set_front_face(cmd, vk::FrontFace::COUNTER_CLOCKWISE);
+            // Slope-scaled bias grows as the surface turns edge-on to the light, which is where
+            // acne appears; the clamp keeps grazing surfaces from detaching their shadows.
+            d.cmd_set_depth_bias(cmd, view.constant_bias, 0.01, view.slope_bias);
+        }
+        set_viewport(d, cmd, extent);
+        let bind_mesh = |mesh: coal_engine::frame::MeshId| {
+            if let Some(m) = gpu.meshes.get(mesh.0 as usize) {
+                // SAFETY: the buffers belong to `gpu`.
+                unsafe { d.cmd_bind_vertex_buffers(cmd, 0, &[m.vertices.raw], &[0]) };
+                unsafe { d.cmd_bind_index_buffer(cmd, m.indices.raw, 0, vk::IndexType::UINT32) };
+            }
+        };
+        let mut mesh = chunk.initial.mesh;
+        if let Some(m) = mesh {
+            bind_mesh(m);
+        }
+        for command in &list.commands[chunk.commands.clone()] {
+            match *command {
+                DrawCommand::BindMesh(m) => {
+                    bind_mesh(m);
+                    mesh = Some(m);
+                }
+                DrawCommand::DrawMesh { draw } => {
+                    let (Some(item), Some(gpu_mesh)) =
+                        (frame.draws.get(draw as usize), mesh.and_then(|m| gpu.meshes.get(m.0 as usize)))
+                    else {
+                        continue;
+                    };
+                    if gpu_mesh.index_count == 0 {
+                        continue;
+                    }
+                    let clip = view.clip_from_world * item.world;
+                    // SAFETY: 64 bytes of vertex push constants, as declared.
+                    unsafe {
+                        d.cmd_push_constants(
+                            cmd,
+                            self.layout.raw,
+                            vk::ShaderStageFlags::VERTEX,
+                            0,
+                            bytemuck::bytes_of(&clip),
+                        );
+                        d.cmd_draw_indexed(cmd, gpu_mesh.index_count, 1, 0, 0, 0);
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+}

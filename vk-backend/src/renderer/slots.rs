@@ -1,0 +1,262 @@
+//! Per-frame-slot resources: the primary command buffer, the frame's uniforms and descriptor
+//! sets, the transient images, and each worker's command pool for secondaries.
+
+use crate::context::Device;
+use crate::error::{VkError, VkResult};
+use crate::graph::TransientImages;
+use crate::passes::forward::FrameUniforms;
+use crate::pipelines::DescriptorPool;
+use crate::resources::{Buffer, BufferDesc};
+use ash::vk;
+use coal_engine::plan::MAX_SHADOW_MAPS;
+use std::sync::Arc;
+
+/// Descriptor sets one frame may allocate: the frame set plus one per post pass.
+const SETS_PER_FRAME: u32 = 64;
+
+fn create_pool(device: &Device, name: &str) -> VkResult<vk::CommandPool> {
+    // SAFETY: plain object creation; each pool is used by one thread at a time (see owners).
+    let pool = unsafe {
+        device.raw.create_command_pool(
+            &vk::CommandPoolCreateInfo::default()
+                .queue_family_index(device.queue_family)
+                .flags(vk::CommandPoolCreateFlags::TRANSIENT),
+            None,
+        )
+    }
+    .map_err(VkError::call("vkCreateCommandPool"))?;
+    device.set_name(pool, name);
+    Ok(pool)
+}
+
+/// Resources of one frame in flight, reused once that frame's submission retired.
+pub(super) struct FrameSlot {
+    index: usize,
+    pool: vk::CommandPool,
+    cmd: vk::CommandBuffer,
+    pub uniforms: Buffer,
+    descriptors: DescriptorPool,
+    pub transients: TransientImages,
+    pub submitted: u64,
+    device: Arc<Device>,
+}
+
+impl FrameSlot {
+    pub fn new(device: &Arc<Device>, index: usize) -> VkResult<FrameSlot> {
+        let pool = create_pool(device, &format!("frame slot {index} primary pool"))?;
+        // SAFETY: allocation from the pool just created.
+        let cmd = unsafe {
+            device.raw.allocate_command_buffers(
+                &vk::CommandBufferAllocateInfo::default()
+                    .command_pool(pool)
+                    .level(vk::CommandBufferLevel::PRIMARY)
+                    .command_buffer_count(1),
+            )
+        }
+        .map_err(VkError::call("vkAllocateCommandBuffers"))?[0];
+        device.set_name(cmd, &format!("frame slot {index} primary"));
+        let uniforms = Buffer::new(
+            device,
+            BufferDesc::upload(
+                std::mem::size_of::<FrameUniforms>() as u64,
+                vk::BufferUsageFlags::UNIFORM_BUFFER,
+            )
+            .name(format!("frame uniforms (slot {index})")),
+        )?;
+        let descriptors = DescriptorPool::new(
+            device,
+            SETS_PER_FRAME,
+            &[
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 4 },
+                vk::DescriptorPoolSize {
+                    ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                    descriptor_count: SETS_PER_FRAME * 2,
+                },
+            ],
+            &format!("frame slot {index} descriptor pool"),
+        )?;
+        Ok(FrameSlot {
+            index,
+            pool,
+            cmd,
+            uniforms,
+            descriptors,
+            transients: TransientImages::default(),
+            submitted: 0,
+            device: device.clone(),
+        })
+    }
+
+    /// Frees last use's sets: the slot's previous frame has retired (`Renderer::begin_frame`).
+    pub fn reset_descriptors(&mut self) -> VkResult<()> {
+        // SAFETY: no submission still uses sets from this pool.
+        unsafe {
+            self.device.raw.reset_descriptor_pool(self.descriptors.raw, vk::DescriptorPoolResetFlags::empty())
+        }
+        .map_err(VkError::call("vkResetDescriptorPool"))
+    }
+
+    /// The forward pass's set 0: uniforms and up to four shadow maps (`fallback` fills the rest).
+    pub fn frame_set(
+        &self,
+        device: &Device,
+        layout: vk::DescriptorSetLayout,
+        shadow_maps: &[vk::ImageView],
+        fallback: vk::ImageView,
+        sampler: vk::Sampler,
+    ) -> VkResult<vk::DescriptorSet> {
+        let set = self.descriptors.allocate(layout, &format!("frame set (slot {})", self.index))?;
+        let buffer =
+            [vk::DescriptorBufferInfo { buffer: self.uniforms.raw, offset: 0, range: vk::WHOLE_SIZE }];
+        let images: Vec<[vk::DescriptorImageInfo; 1]> = (0..MAX_SHADOW_MAPS)
+            .map(|k| {
+                [vk::DescriptorImageInfo {
+                    sampler,
+                    image_view: shadow_maps.get(k).copied().unwrap_or(fallback),
+                    image_layout: vk::ImageLayout::DEPTH_READ_ONLY_OPTIMAL,
+                }]
+            })
+            .collect();
+        let mut writes = vec![vk::WriteDescriptorSet::default()
+            .dst_set(set)
+            .dst_binding(0)
+            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+            .buffer_info(&buffer)];
+        for (k, info) in images.iter().enumerate() {
+            writes.push(
+                vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(1 + k as u32)
+                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                    .image_info(info),
+            );
+        }
+        // SAFETY: the set is new; the views and sampler are alive for the frame.
+        unsafe { device.raw.update_descriptor_sets(&writes, &[]) };
+        Ok(set)
+    }
+
+    /// A post pass's set: two sampled colour inputs.
+    pub fn post_set(
+        &self,
+        device: &Device,
+        layout: vk::DescriptorSetLayout,
+        a: vk::ImageView,
+        b: vk::ImageView,
+        sampler: vk::Sampler,
+    ) -> VkResult<vk::DescriptorSet> {
+        let set = self.descriptors.allocate(layout, &format!("post set (slot {})", self.index))?;
+        let info = |view| {
+            [vk::DescriptorImageInfo {
+                sampler,
+                image_view: view,
+                image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            }]
+        };
+        let (ia, ib) = (info(a), info(b));
+        let writes = [
+            vk::WriteDescriptorSet::default()
+                .dst_set(set)
+                .dst_binding(0)
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                .image_info(&ia),
+            vk::WriteDescriptorSet::default()
+                .dst_set(set)
+                .dst_binding(1)
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                .image_info(&ib),
+        ];
+        // SAFETY: as above.
+        unsafe { device.raw.update_descriptor_sets(&writes, &[]) };
+        Ok(set)
+    }
+
+    /// Resets the primary's pool and begins the primary.
+    pub fn begin(&mut self, device: &Device) -> VkResult<vk::CommandBuffer> {
+        // SAFETY: the slot's previous submission retired, so the pool is idle.
+        unsafe {
+            device
+                .raw
+                .reset_command_pool(self.pool, vk::CommandPoolResetFlags::empty())
+                .map_err(VkError::call("vkResetCommandPool"))?;
+            device
+                .raw
+                .begin_command_buffer(
+                    self.cmd,
+                    &vk::CommandBufferBeginInfo::default()
+                        .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+                )
+                .map_err(VkError::call("vkBeginCommandBuffer"))?;
+        }
+        Ok(self.cmd)
+    }
+}
+
+impl Drop for FrameSlot {
+    fn drop(&mut self) {
+        let _ = self.device.wait_idle();
+        // SAFETY: idle device; the command buffer is freed with its pool.
+        unsafe { self.device.raw.destroy_command_pool(self.pool, None) };
+    }
+}
+
+/// One worker's command pool for one frame slot, with the secondaries it handed out, reused
+/// every time the slot comes round.
+pub(super) struct WorkerPools {
+    pool: vk::CommandPool,
+    buffers: Vec<vk::CommandBuffer>,
+    used: usize,
+    name: String,
+    device: Arc<Device>,
+}
+
+impl WorkerPools {
+    pub fn new(device: &Arc<Device>, slot: usize, worker: usize) -> VkResult<WorkerPools> {
+        let name = format!("worker {worker} slot {slot}");
+        Ok(WorkerPools {
+            pool: create_pool(device, &format!("{name} secondary pool"))?,
+            buffers: Vec::new(),
+            used: 0,
+            name,
+            device: device.clone(),
+        })
+    }
+
+    /// Resets the pool for a new frame of its slot (whose previous frame retired).
+    pub fn reset(&mut self, device: &Device) -> VkResult<()> {
+        // SAFETY: no secondary from this pool is pending execution.
+        unsafe { device.raw.reset_command_pool(self.pool, vk::CommandPoolResetFlags::empty()) }
+            .map_err(VkError::call("vkResetCommandPool"))?;
+        self.used = 0;
+        Ok(())
+    }
+
+    /// The next free secondary command buffer, allocated on first need.
+    pub fn secondary(&mut self, device: &Device, pass: &str) -> VkResult<vk::CommandBuffer> {
+        if self.used == self.buffers.len() {
+            // SAFETY: the pool is only touched by the worker that owns it.
+            let cmd = unsafe {
+                device.raw.allocate_command_buffers(
+                    &vk::CommandBufferAllocateInfo::default()
+                        .command_pool(self.pool)
+                        .level(vk::CommandBufferLevel::SECONDARY)
+                        .command_buffer_count(1),
+                )
+            }
+            .map_err(VkError::call("vkAllocateCommandBuffers"))?[0];
+            self.buffers.push(cmd);
+        }
+        let cmd = self.buffers[self.used];
+        self.used += 1;
+        device.set_name(cmd, &format!("{} {pass} #{}", self.name, self.used));
+        Ok(cmd)
+    }
+}
+
+impl Drop for WorkerPools {
+    fn drop(&mut self) {
+        let _ = self.device.wait_idle();
+        // SAFETY: idle device; secondaries are freed with their pool.
+        unsafe { self.device.raw.destroy_command_pool(self.pool, None) };
+    }
+}
