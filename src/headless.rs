@@ -1,7 +1,9 @@
 //! `coal render`: a scene rendered with no window, read back and written as a PNG.
 
+use crate::pipelining::UpdateThread;
 use crate::scenes::{demo_scene, model_scene, scene_file, LoadedScene};
 use crate::CliError;
+use coal_engine::profile::Profiler;
 use coal_engine::settings::RenderSettings;
 use coal_vk::context::{Device, DeviceDesc, Instance, InstanceDesc, MessageLog, Validation};
 use coal_vk::pipelines::PipelineCache;
@@ -32,6 +34,10 @@ pub struct RenderOptions {
     pub validation: Validation,
     /// Render settings (`--set`).
     pub settings: RenderSettings,
+    /// Write a Chrome trace of the frames here.
+    pub trace: Option<PathBuf>,
+    /// Threads recording secondary command buffers.
+    pub workers: usize,
 }
 
 impl Default for RenderOptions {
@@ -45,6 +51,8 @@ impl Default for RenderOptions {
             format: vk::Format::R8G8B8A8_SRGB,
             validation: Validation::from_env(),
             settings: RenderSettings::default(),
+            trace: None,
+            workers: std::thread::available_parallelism().map_or(2, |n| n.get()),
         }
     }
 }
@@ -59,6 +67,8 @@ pub struct RenderOutput {
     pub messages: Arc<MessageLog>,
     /// Whether the validation layer was on.
     pub validated: bool,
+    /// What the last frame recorded (passes, secondaries, draws).
+    pub stats: coal_vk::renderer::FrameStats,
 }
 
 /// Loads what the options name: a model, a scene file, or the demo scene.
@@ -74,44 +84,74 @@ pub fn load_scene(obj: Option<&Path>, scene: Option<&Path>) -> Result<LoadedScen
 /// Renders a loaded scene headless and reads the last frame back. The device is destroyed
 /// before this returns, so the message log includes leak reports.
 pub fn render_scene(scene: &mut LoadedScene, options: &RenderOptions) -> Result<RenderOutput, CliError> {
+    let profiler = Profiler::new();
+    if options.trace.is_some() {
+        profiler.start();
+    }
+    profiler.name_thread("main (plan, record, submit)");
     let instance =
         Instance::new(&InstanceDesc { validation: options.validation, surface_extensions: Vec::new() })?;
     let messages = instance.messages();
     let validated = instance.validation_enabled();
     let device = Device::new(instance, &DeviceDesc::from_env())?;
-    let image = {
-        let mut renderer = Renderer::new(
+    let (image, stats) = {
+        let mut renderer = Renderer::with_workers(
             &device,
             ShaderLibrary::builtin(),
             PipelineCache::new(&device, PipelineCache::default_path())?,
+            options.workers,
         )?;
         renderer.upload(&scene.scene.assets)?;
         renderer.settings = options.settings.clone();
+        renderer.profiler = profiler.clone();
         let (width, height) = options.size;
+        let aspect = width as f32 / height as f32;
         let mut target = HeadlessTarget::new(&device, width, height, options.format)?;
-        for frame in 0..options.frames.max(1) {
-            // Headless frames advance time at a fixed 60 Hz, so renders are reproducible.
-            if frame > 0 {
-                scene.update(1.0 / 60.0);
+        let frames = options.frames.max(1);
+        // The scene moves to the update thread for the loop and comes back after it.
+        let owned = std::mem::replace(scene, LoadedScene::empty());
+        let updates = UpdateThread::spawn(owned, profiler.clone());
+        updates.request(0.0, aspect);
+        let result = (|| -> Result<coal_vk::renderer::FrameStats, CliError> {
+            for index in 0..frames {
+                let frame =
+                    updates.receive().ok_or_else(|| CliError::Input("the update thread stopped".into()))?;
+                profiler.frame_marker(index as u64);
+                renderer.begin_frame()?;
+                // Headless frames advance time at a fixed 60 Hz, so renders are reproducible;
+                // the next frame's update runs while this one is planned and recorded.
+                if index + 1 < frames {
+                    updates.request(1.0 / 60.0, aspect);
+                }
+                renderer.render(
+                    &frame,
+                    &FrameTarget {
+                        color: target.target(),
+                        before: target.access,
+                        after: ImageAccess::TransferSrc,
+                        wait: None,
+                        signal: None,
+                    },
+                )?;
+                target.access = ImageAccess::TransferSrc;
             }
-            let frame = scene.frame(width as f32 / height as f32);
-            renderer.begin_frame()?;
-            renderer.render(
-                &frame,
-                &FrameTarget {
-                    color: target.target(),
-                    before: target.access,
-                    after: ImageAccess::TransferSrc,
-                    wait: None,
-                    signal: None,
-                },
-            )?;
-            target.access = ImageAccess::TransferSrc;
+            renderer.finish()?;
+            Ok(renderer.stats().clone())
+        })();
+        if let Some(back) = updates.join() {
+            *scene = back;
         }
-        target.read(&device)?
+        let stats = result?;
+        (target.read(&device)?, stats)
     };
     drop(device);
-    Ok(RenderOutput { image, warnings: scene.warnings.clone(), messages, validated })
+    if let Some(path) = &options.trace {
+        profiler.stop();
+        profiler
+            .write_chrome_trace(path)
+            .map_err(|e| CliError::Input(format!("{}: cannot write the trace: {e}", path.display())))?;
+    }
+    Ok(RenderOutput { image, warnings: scene.warnings.clone(), messages, validated, stats })
 }
 
 /// The whole `coal render` command: load, render, write the PNG, check validation.

@@ -4,6 +4,7 @@
 
 pub mod bench;
 pub mod headless;
+pub mod pipelining;
 pub mod scenes;
 pub mod view;
 

@@ -41,6 +41,9 @@ enum Command {
         /// Override a render setting, KEY=VALUE (repeatable): path, shadows, bloom, exposure, ...
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// Write a Chrome trace (Perfetto, chrome://tracing) of the frames to this file.
+        #[arg(long)]
+        trace: Option<PathBuf>,
     },
     /// Print the compiled render graph of a scene: passes in order, their inputs, outputs and
     /// barriers, and the passes culled for this scene.
@@ -83,6 +86,9 @@ enum Command {
         /// Override a render setting, KEY=VALUE (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// Write a Chrome trace (Perfetto, chrome://tracing) of the session to this file.
+        #[arg(long)]
+        trace: Option<PathBuf>,
     },
     /// Benchmarks that print their figures (build with --release for meaningful numbers).
     Bench {
@@ -141,7 +147,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             print!("{}", coal::graph_command(scene.as_deref(), size, &settings, json)?);
             Ok(())
         }
-        Command::Render { obj, scene, out, size, frames, format, validate, set } => {
+        Command::Render { obj, scene, out, size, frames, format, validate, set, trace } => {
             let format = match format.as_str() {
                 "rgba8" => vk::Format::R8G8B8A8_SRGB,
                 "rgba16f" => vk::Format::R16G16B16A16_SFLOAT,
@@ -161,6 +167,8 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 format,
                 validation: validation(validate),
                 settings: settings(&set)?,
+                trace,
+                ..headless::RenderOptions::default()
             })?;
             println!(
                 "wrote {} ({}x{}, validation {})",
@@ -171,7 +179,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             );
             Ok(())
         }
-        Command::View { obj, scene, size, frames, no_vsync, validate, exercise, set } => {
+        Command::View { obj, scene, size, frames, no_vsync, validate, exercise, set, trace } => {
             let report = view::run(&view::ViewOptions {
                 obj,
                 scene,
@@ -181,6 +189,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 exercise,
                 validation: validation(validate),
                 settings: settings(&set)?,
+                trace,
             })?;
             println!(
                 "presented {} frames, skipped {} with no window area, {} swapchain rebuilds, {} validation errors, {} warnings",

@@ -20,6 +20,11 @@ pub struct LoadedScene {
 }
 
 impl LoadedScene {
+    /// A scene with nothing in it (a placeholder while the real one is on another thread).
+    pub fn empty() -> LoadedScene {
+        LoadedScene { scene: Scene::default(), camera: None, warnings: Vec::new() }
+    }
+
     /// Advances animations by `dt` seconds and propagates transforms.
     pub fn update(&mut self, dt: f32) {
         self.scene.update(dt);

@@ -4,8 +4,10 @@
 //! Esc to quit. `--frames N` exits after N presented frames, for automation.
 
 use crate::headless::load_scene;
+use crate::pipelining::UpdateThread;
 use crate::scenes::LoadedScene;
 use crate::CliError;
+use coal_engine::profile::Profiler;
 use coal_engine::OrbitController;
 use coal_vk::context::{Device, DeviceDesc, Instance, InstanceDesc, MessageLog, Validation};
 use coal_vk::pipelines::PipelineCache;
@@ -42,6 +44,8 @@ pub struct ViewOptions {
     pub validation: Validation,
     /// Render settings (`--set`).
     pub settings: coal_engine::settings::RenderSettings,
+    /// Write a Chrome trace of the session here on exit.
+    pub trace: Option<PathBuf>,
 }
 
 /// What a viewer session did, printed on exit.
@@ -87,7 +91,9 @@ pub fn run(options: &ViewOptions) -> Result<ViewReport, CliError> {
         ),
         fov_near: None,
         last_frame: None,
-        scene,
+        scene: Some(scene),
+        updates: None,
+        profiler: Profiler::new(),
         state: None,
         error: None,
         report: ViewReport::default(),
@@ -95,11 +101,24 @@ pub fn run(options: &ViewOptions) -> Result<ViewReport, CliError> {
         mouse: MouseState::default(),
         exercise_step: 0,
     };
+    if options.trace.is_some() {
+        app.profiler.start();
+    }
+    app.profiler.name_thread("main (events, plan, record, submit, present)");
     event_loop
         .run_app(&mut app)
         .map_err(|e| CliError::Input(format!("coal view: event loop failed: {e}")))?;
     // The device is gone by now (dropped in `exiting`), so leak reports are in the log.
     app.state = None;
+    if let Some(updates) = app.updates.take() {
+        updates.join();
+    }
+    if let Some(path) = &options.trace {
+        app.profiler.stop();
+        app.profiler
+            .write_chrome_trace(path)
+            .map_err(|e| CliError::Input(format!("{}: cannot write the trace: {e}", path.display())))?;
+    }
     if let Some(messages) = &app.messages {
         app.report.validation_errors = messages.error_count();
         app.report.validation_warnings = messages.warning_count();
@@ -136,7 +155,10 @@ struct GpuState {
 
 struct Viewer {
     options: ViewOptions,
-    scene: LoadedScene,
+    /// The scene until the device is up; then it lives on the update thread.
+    scene: Option<LoadedScene>,
+    updates: Option<UpdateThread>,
+    profiler: Profiler,
     orbit: OrbitController,
     state: Option<GpuState>,
     error: Option<CliError>,
@@ -174,8 +196,16 @@ impl Viewer {
             ShaderLibrary::builtin(),
             PipelineCache::new(&device, PipelineCache::default_path())?,
         )?;
-        renderer.upload(&self.scene.scene.assets)?;
+        let Some(scene) = self.scene.take() else {
+            return Err(CliError::Input("coal view: the scene was already handed over".into()));
+        };
+        renderer.upload(&scene.scene.assets)?;
         renderer.settings = self.options.settings.clone();
+        renderer.profiler = self.profiler.clone();
+        let updates = UpdateThread::spawn(scene, self.profiler.clone());
+        let size = window.inner_size();
+        updates.request(0.0, size.width.max(1) as f32 / size.height.max(1) as f32);
+        self.updates = Some(updates);
         let size = window.inner_size();
         let swapchain = Swapchain::new(
             &device,
@@ -193,12 +223,17 @@ impl Viewer {
             self.report.skipped += 1;
             return Ok(());
         };
+        let Some(updates) = &self.updates else { return Ok(()) };
+        let Some(mut frame) = updates.receive() else {
+            return Err(CliError::Input("coal view: the update thread stopped".into()));
+        };
+        // The next frame's update and extraction run while this one is recorded and presented.
         let now = std::time::Instant::now();
         let dt = self.last_frame.map_or(0.0, |t| (now - t).as_secs_f32().min(0.25));
         self.last_frame = Some(now);
-        self.scene.update(dt);
         let extent = image.target.extent;
-        let mut frame = self.scene.frame(extent.width as f32 / extent.height.max(1) as f32);
+        updates.request(dt, extent.width as f32 / extent.height.max(1) as f32);
+        self.profiler.frame_marker(self.report.presented as u64);
         let (fov, near) = *self.fov_near.get_or_insert((frame.camera.fov_y, frame.camera.near));
         frame.camera = self.orbit.camera(fov, near);
         state.renderer.render(
@@ -211,7 +246,10 @@ impl Viewer {
                 signal: Some(image.rendered),
             },
         )?;
-        state.swapchain.present(&image)?;
+        {
+            let _span = self.profiler.span("present");
+            state.swapchain.present(&image)?;
+        }
         self.report.presented += 1;
         self.report.recreations = state.swapchain.recreations();
         Ok(())

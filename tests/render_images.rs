@@ -122,3 +122,46 @@ fn every_target_format_reads_back_the_same_image() {
         assert!(p > 40.0, "{format:?} readback differs from RGBA8: PSNR {p:.1} dB");
     }
 }
+
+/// A list long enough to be cut into chunks is recorded into one secondary per chunk, on
+/// several workers, and gives exactly the image one worker records.
+#[test]
+fn long_display_lists_are_split_across_workers_without_changing_the_image() {
+    use coal::headless::{render_scene, RenderOptions};
+    use coal_engine::frame::{MaterialAsset, MaterialId, MeshId, ModelSource};
+    use coal_engine::scene::{Render, Transform};
+    let mut scene = single_mesh_scene(
+        MeshData::cuboid(Vec3::splat(0.05)),
+        Vec3::new(0.3, -0.5, -1.0),
+        Vec3::new(0.2, -1.0, -0.3),
+    );
+    scene.scene.assets.materials.push(MaterialAsset::default());
+    let model =
+        scene.scene.assets.add_model("small", vec![(MeshId(0), MaterialId(1))], ModelSource::Generated);
+    for i in 0..900 {
+        let at = Vec3::new((i % 30) as f32 * 0.12 - 1.8, 0.0, (i / 30) as f32 * 0.12 - 1.8);
+        scene.scene.world.spawn((Transform::from_translation(at), Render::new(model)));
+    }
+    scene.update(0.0);
+    // Frame the whole grid so every box survives the camera's frustum.
+    let grid = coal_engine::Aabb::new(Vec3::new(-1.9, -0.1, -1.9), Vec3::new(1.9, 0.1, 1.9));
+    scene.camera = Some(coal_engine::Camera::framing(&grid, 0.8, Vec3::new(0.3, -0.8, -1.0)));
+    let mut images = Vec::new();
+    for workers in [1, 2] {
+        let options = RenderOptions {
+            size: (96, 96),
+            validation: coal_vk::Validation::Required,
+            workers,
+            settings: coal_engine::settings::RenderSettings::from_assignments(&["shadows=off", "bloom=off"])
+                .unwrap(),
+            ..RenderOptions::default()
+        };
+        let output = render_scene(&mut scene, &options).expect("render");
+        common::assert_clean(&output.messages);
+        let forward = output.stats.passes.iter().position(|p| p == "forward").unwrap();
+        assert!(output.stats.draws[forward] > 512, "{} draws", output.stats.draws[forward]);
+        assert_eq!(output.stats.secondaries[forward], workers, "one chunk per worker");
+        images.push(output.image.to_rgba8());
+    }
+    assert_eq!(images[0], images[1], "chunked recording must not change the image");
+}

@@ -25,6 +25,7 @@ use coal_engine::display_list::Chunk;
 use coal_engine::frame::{FrameScene, SceneAssets};
 use coal_engine::graph::{Access, PassKind, ResourceId};
 use coal_engine::plan::{plan_frame, FramePlan, OutputDesc, OutputKind, MAX_SHADOW_MAPS};
+use coal_engine::profile::Profiler;
 use coal_engine::settings::{RenderPath, RenderSettings};
 use rayon::prelude::*;
 use slots::{FrameSlot, WorkerPools};
@@ -94,6 +95,62 @@ pub struct Renderer {
     dummy_color: Image,
     frame: u64,
     stats: FrameStats,
+    /// Where CPU spans of planning, recording and submission and the GPU time of every pass
+    /// go; idle (and nearly free) until started.
+    pub profiler: Profiler,
+    clock: GpuClock,
+}
+
+/// Maps GPU timestamp ticks onto the CPU clock: one timestamp taken at start-up between two CPU
+/// readings (the device offers no calibrated-timestamp path here yet), good to about the
+/// submission latency.
+#[derive(Clone, Copy, Debug)]
+struct GpuClock {
+    cpu: std::time::Instant,
+    gpu_ns: f64,
+    period_ns: f64,
+    valid: bool,
+}
+
+impl GpuClock {
+    fn measure(device: &Arc<Device>) -> VkResult<GpuClock> {
+        let period_ns = device.properties.limits.timestamp_period as f64;
+        // SAFETY: plain object creation, destroyed below.
+        let pool = unsafe {
+            device.raw.create_query_pool(
+                &vk::QueryPoolCreateInfo::default().query_type(vk::QueryType::TIMESTAMP).query_count(1),
+                None,
+            )
+        }
+        .map_err(VkError::call("vkCreateQueryPool"))?;
+        let before = std::time::Instant::now();
+        let result = device.one_shot("clock calibration", |cmd| unsafe {
+            // SAFETY: `cmd` is recording; the query is reset before it is written.
+            device.raw.cmd_reset_query_pool(cmd, pool, 0, 1);
+            device.raw.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, pool, 0);
+        });
+        let after = std::time::Instant::now();
+        let mut ticks = [0u64; 1];
+        // SAFETY: the submission finished in one_shot.
+        let read =
+            unsafe { device.raw.get_query_pool_results(pool, 0, &mut ticks, vk::QueryResultFlags::TYPE_64) };
+        unsafe { device.raw.destroy_query_pool(pool, None) };
+        result?;
+        Ok(GpuClock {
+            cpu: before + (after - before) / 2,
+            gpu_ns: ticks[0] as f64 * period_ns,
+            period_ns,
+            valid: read.is_ok() && period_ns > 0.0,
+        })
+    }
+
+    /// A GPU tick count as nanoseconds on `profiler`'s axis.
+    fn profiler_ns(&self, profiler: &Profiler, ticks: u64) -> u64 {
+        let now_profiler = profiler.now_ns() as f64;
+        let since_calibration = self.cpu.elapsed().as_nanos() as f64;
+        let gpu_since_calibration = ticks as f64 * self.period_ns - self.gpu_ns;
+        (now_profiler - since_calibration + gpu_since_calibration).max(0.0) as u64
+    }
 }
 
 impl Renderer {
@@ -197,6 +254,8 @@ impl Renderer {
             pipeline_cache,
             frame: 0,
             stats: FrameStats::default(),
+            profiler: Profiler::new(),
+            clock: GpuClock::measure(device)?,
         })
     }
 
@@ -242,8 +301,31 @@ impl Renderer {
     /// (used to pick the swapchain's acquire semaphore).
     pub fn begin_frame(&mut self) -> VkResult<usize> {
         let slot = (self.frame % FRAMES_IN_FLIGHT as u64) as usize;
-        self.device.wait_for(self.slots[slot].submitted)?;
+        {
+            let _wait = self.profiler.span("wait for frame slot");
+            self.device.wait_for(self.slots[slot].submitted)?;
+        }
+        // The slot's last frame has finished: its pass timings are ready.
+        let timings = self.slots[slot].read_timestamps(&self.device);
+        if self.clock.valid && self.profiler.is_recording() {
+            for (pass, frame, begin, end) in timings {
+                let (b, e) = (
+                    self.clock.profiler_ns(&self.profiler, begin),
+                    self.clock.profiler_ns(&self.profiler, end),
+                );
+                self.profiler.gpu_span(&pass, frame, b, e);
+            }
+        }
         Ok(slot)
+    }
+
+    /// Waits for every frame in flight and hands their GPU pass timings to the profiler.
+    pub fn finish(&mut self) -> VkResult<()> {
+        for _ in 0..FRAMES_IN_FLIGHT {
+            self.begin_frame()?;
+            self.frame += 1;
+        }
+        Ok(())
     }
 
     /// Plans `frame` for `target` (the graph and display lists of the passes this scene needs).
@@ -264,7 +346,10 @@ impl Renderer {
     /// Plans, records and submits one frame of `scene` into `target`; returns the submission's
     /// timeline value. Call [`Renderer::begin_frame`] first.
     pub fn render(&mut self, scene: &FrameScene, target: &FrameTarget) -> VkResult<u64> {
-        let plan = self.plan(scene, target)?;
+        let plan = {
+            let _span = self.profiler.span("plan");
+            self.plan(scene, target)?
+        };
         self.execute(scene, &plan, target)
     }
 
@@ -426,6 +511,7 @@ impl Renderer {
             post: &self.post,
             gpu: self.scene.as_ref(),
             pools: &self.worker_pools[slot_index],
+            profiler: &self.profiler,
         };
         let recorded: Vec<(usize, vk::CommandBuffer, usize)> = self.workers.install(|| {
             jobs.par_iter().map(|(pass, chunk)| recorder.record(*pass, chunk)).collect::<VkResult<Vec<_>>>()
@@ -440,8 +526,23 @@ impl Renderer {
         worker_ids.dedup();
         stats.workers_used = worker_ids.len();
         let mut imported_access: HashMap<ResourceId, ImageAccess> = HashMap::new();
+        let timed = plan.graph.passes.len().min(slots::MAX_TIMED_PASSES as usize);
+        slot.timed_passes = plan.graph.passes[..timed].iter().map(|p| (p.name.clone(), self.frame)).collect();
+        // SAFETY: the slot's previous frame (the last user of these queries) has retired.
+        unsafe { device.raw.cmd_reset_query_pool(cmd, slot.timestamps, 0, slots::MAX_TIMED_PASSES * 2) };
         for (i, pass) in plan.graph.passes.iter().enumerate() {
             device.begin_label(cmd, &pass.name);
+            if i < timed {
+                // SAFETY: query 2i was reset above.
+                unsafe {
+                    device.raw.cmd_write_timestamp2(
+                        cmd,
+                        vk::PipelineStageFlags2::TOP_OF_PIPE,
+                        slot.timestamps,
+                        2 * i as u32,
+                    )
+                };
+            }
             for barrier in &pass.barriers {
                 let Some(image) = images.get(&barrier.resource) else { continue };
                 let from = if image.imported {
@@ -471,6 +572,17 @@ impl Renderer {
                     }
                     device.raw.cmd_end_rendering(cmd);
                 }
+            }
+            if i < timed {
+                // SAFETY: query 2i+1 was reset above; ALL_COMMANDS waits for the pass's work.
+                unsafe {
+                    device.raw.cmd_write_timestamp2(
+                        cmd,
+                        vk::PipelineStageFlags2::ALL_COMMANDS,
+                        slot.timestamps,
+                        2 * i as u32 + 1,
+                    )
+                };
             }
             device.end_label(cmd);
             stats.passes.push(pass.name.clone());
@@ -512,7 +624,10 @@ impl Renderer {
             })
             .collect();
         let last_pass = plan.graph.passes.last().map_or("frame", |p| p.name.as_str());
-        let value = device.submit(&[cmd], &waits, &signals, last_pass)?;
+        let value = {
+            let _span = self.profiler.span("submit");
+            device.submit(&[cmd], &waits, &signals, last_pass)?
+        };
         self.slots[slot_index].submitted = value;
         self.frame += 1;
         self.stats = stats;
@@ -637,6 +752,7 @@ struct Recorder<'a> {
     post: &'a PostPass,
     gpu: Option<&'a GpuScene>,
     pools: &'a [std::sync::Mutex<WorkerPools>],
+    profiler: &'a Profiler,
 }
 
 impl Recorder<'_> {
@@ -646,6 +762,11 @@ impl Recorder<'_> {
         let pass = &self.plan.graph.passes[index];
         let list = &self.plan.lists[index];
         let worker = rayon::current_thread_index().unwrap_or(0) % self.pools.len();
+        let draws = list.commands[chunk.commands.clone()]
+            .iter()
+            .filter(|c| matches!(c, coal_engine::display_list::DrawCommand::DrawMesh { .. }))
+            .count();
+        let _span = self.profiler.span_with(&format!("record {}", pass.name), &[("draws", &draws)]);
         // Each worker only ever locks its own pools: the lock is uncontended, and it is what
         // makes the command pool externally synchronised as Vulkan requires.
         let mut pools = self.pools[worker].lock().unwrap_or_else(|e| e.into_inner());

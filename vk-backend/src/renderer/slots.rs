@@ -38,8 +38,15 @@ pub(super) struct FrameSlot {
     descriptors: DescriptorPool,
     pub transients: TransientImages,
     pub submitted: u64,
+    /// Two timestamps per pass (begin, end) of the slot's last frame.
+    pub timestamps: vk::QueryPool,
+    /// (pass name, frame) of each timestamp pair written by the slot's last frame.
+    pub timed_passes: Vec<(String, u64)>,
     device: Arc<Device>,
 }
+
+/// Passes a frame can time (two queries each).
+pub(super) const MAX_TIMED_PASSES: u32 = 64;
 
 impl FrameSlot {
     pub fn new(device: &Arc<Device>, index: usize) -> VkResult<FrameSlot> {
@@ -75,6 +82,17 @@ impl FrameSlot {
             ],
             &format!("frame slot {index} descriptor pool"),
         )?;
+        // SAFETY: plain object creation.
+        let timestamps = unsafe {
+            device.raw.create_query_pool(
+                &vk::QueryPoolCreateInfo::default()
+                    .query_type(vk::QueryType::TIMESTAMP)
+                    .query_count(MAX_TIMED_PASSES * 2),
+                None,
+            )
+        }
+        .map_err(VkError::call("vkCreateQueryPool"))?;
+        device.set_name(timestamps, &format!("frame slot {index} timestamps"));
         Ok(FrameSlot {
             index,
             pool,
@@ -83,6 +101,8 @@ impl FrameSlot {
             descriptors,
             transients: TransientImages::default(),
             submitted: 0,
+            timestamps,
+            timed_passes: Vec::new(),
             device: device.clone(),
         })
     }
@@ -171,6 +191,29 @@ impl FrameSlot {
         Ok(set)
     }
 
+    /// Reads the pass timestamps of the slot's last frame (it has retired) as
+    /// (pass, frame, begin ticks, end ticks).
+    pub fn read_timestamps(&mut self, device: &Device) -> Vec<(String, u64, u64, u64)> {
+        let count = self.timed_passes.len();
+        if count == 0 {
+            return Vec::new();
+        }
+        let mut ticks = vec![0u64; count * 2];
+        // SAFETY: the frame that wrote these queries has finished (its slot was waited for).
+        let ok = unsafe {
+            device.raw.get_query_pool_results(self.timestamps, 0, &mut ticks, vk::QueryResultFlags::TYPE_64)
+        };
+        let passes = std::mem::take(&mut self.timed_passes);
+        if ok.is_err() {
+            return Vec::new();
+        }
+        passes
+            .into_iter()
+            .zip(ticks.chunks_exact(2))
+            .map(|((name, frame), t)| (name, frame, t[0], t[1]))
+            .collect()
+    }
+
     /// Resets the primary's pool and begins the primary.
     pub fn begin(&mut self, device: &Device) -> VkResult<vk::CommandBuffer> {
         // SAFETY: the slot's previous submission retired, so the pool is idle.
@@ -196,7 +239,10 @@ impl Drop for FrameSlot {
     fn drop(&mut self) {
         let _ = self.device.wait_idle();
         // SAFETY: idle device; the command buffer is freed with its pool.
-        unsafe { self.device.raw.destroy_command_pool(self.pool, None) };
+        unsafe {
+            self.device.raw.destroy_command_pool(self.pool, None);
+            self.device.raw.destroy_query_pool(self.timestamps, None);
+        }
     }
 }
 

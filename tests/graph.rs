@@ -1,0 +1,88 @@
+//! `coal graph` and the executed pass list: passes exist only when the scene calls for them.
+
+use std::process::{Command, Output};
+
+fn coal(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_coal"))
+        .args(args)
+        .env("COAL_VALIDATION", "1")
+        .output()
+        .expect("run coal")
+}
+
+fn pass_names(args: &[&str]) -> Vec<String> {
+    let mut full = vec!["graph", "--json"];
+    full.extend_from_slice(args);
+    let o = coal(&full);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).expect("coal graph --json prints JSON");
+    json["passes"]
+        .as_array()
+        .expect("passes")
+        .iter()
+        .map(|p| p["name"].as_str().unwrap().to_string())
+        .collect()
+}
+
+#[test]
+fn demo_graph_has_shadow_forward_post_and_output_passes() {
+    let passes = pass_names(&[]);
+    assert_eq!(
+        passes.iter().filter(|p| p.starts_with("shadow")).count(),
+        2,
+        "sun and spot light: {passes:?}"
+    );
+    for expected in ["forward", "bloom bright", "tonemap", "readback"] {
+        assert!(passes.iter().any(|p| p == expected), "{expected} missing from {passes:?}");
+    }
+    let forward = passes.iter().position(|p| p == "forward").unwrap();
+    assert!(passes.iter().take(forward).all(|p| p.starts_with("shadow")), "shadows come first: {passes:?}");
+    assert_eq!(passes.last().map(String::as_str), Some("readback"));
+}
+
+#[test]
+fn shadows_off_removes_every_shadow_pass() {
+    let passes = pass_names(&["--set", "shadows=off"]);
+    assert!(!passes.iter().any(|p| p.starts_with("shadow")), "{passes:?}");
+    assert!(passes.iter().any(|p| p == "forward"));
+}
+
+#[test]
+fn bloom_off_removes_the_bloom_chain() {
+    let passes = pass_names(&["--set", "bloom=off"]);
+    assert!(!passes.iter().any(|p| p.starts_with("bloom")), "{passes:?}");
+    assert_eq!(
+        pass_names(&["--set", "bloom=off", "--set", "shadows=off"]),
+        ["forward", "tonemap", "readback"]
+    );
+}
+
+#[test]
+fn text_output_lists_barriers_and_display_lists() {
+    let o = coal(&["graph"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("barriers:"), "{text}");
+    assert!(
+        text.contains("DepthAttachment->DepthSampled"),
+        "shadow maps are transitioned for sampling:\n{text}"
+    );
+    assert!(text.contains("display lists:"), "{text}");
+}
+
+#[test]
+fn unknown_setting_is_a_clear_error() {
+    let o = coal(&["graph", "--set", "shadow=off"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("unknown key 'shadow'"));
+}
+
+#[test]
+fn culled_settings_render_under_validation() {
+    for set in [["--set", "shadows=off"], ["--set", "bloom=off"], ["--set", "tonemapper=agx"]] {
+        let out = std::env::temp_dir().join(format!("coal-graph-{}-{}.png", std::process::id(), set[1]));
+        let mut args = vec!["render", "--validate", "--size", "128x128", "--out", out.to_str().unwrap()];
+        args.extend_from_slice(&set);
+        let o = coal(&args);
+        assert_eq!(o.status.code(), Some(0), "{set:?}: {}", String::from_utf8_lossy(&o.stderr));
+    }
+}
