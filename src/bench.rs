@@ -6,8 +6,7 @@ use coal_engine::glam::Vec3;
 use coal_engine::MeshData;
 use coal_vk::context::{Device, DeviceDesc, Instance, InstanceDesc, Validation};
 use coal_vk::pipelines::PipelineCache;
-use coal_vk::renderer::{FrameTarget, Renderer};
-use coal_vk::sync::ImageAccess;
+use coal_vk::renderer::Renderer;
 use coal_vk::targets::HeadlessTarget;
 use coal_vk::{vk, ShaderLibrary};
 use std::path::Path;
@@ -43,19 +42,10 @@ fn startup(device: &Arc<Device>, cache_dir: &Path) -> Result<StartupTimes, CliEr
     let mut target = HeadlessTarget::new(device, 64, 64, vk::Format::R8G8B8A8_SRGB)?;
     let t3 = Instant::now();
     renderer.begin_frame()?;
-    let value = renderer.render(
-        &scene.frame(1.0),
-        &FrameTarget {
-            color: target.target(),
-            before: target.access,
-            after: ImageAccess::TransferSrc,
-            wait: None,
-            signal: None,
-        },
-    )?;
+    let value = renderer.render(&scene.frame(1.0), &target.frame_target())?;
     device.wait_for(value)?;
     let t4 = Instant::now();
-    target.access = ImageAccess::TransferSrc;
+    target.rendered();
     // Dropping the renderer saves the pipeline cache for the warm start.
     drop(renderer);
     Ok(StartupTimes { shaders: t1 - t0, pipelines: t2 - t1, first_frame: t4 - t3 })

@@ -8,8 +8,7 @@ use coal_engine::settings::RenderSettings;
 use coal_vk::context::{Device, DeviceDesc, Instance, InstanceDesc, MessageLog, Validation};
 use coal_vk::pipelines::PipelineCache;
 use coal_vk::readback::ReadbackImage;
-use coal_vk::renderer::{FrameTarget, Renderer};
-use coal_vk::sync::ImageAccess;
+use coal_vk::renderer::Renderer;
 use coal_vk::targets::HeadlessTarget;
 use coal_vk::{vk, ShaderLibrary};
 use std::path::{Path, PathBuf};
@@ -123,17 +122,8 @@ pub fn render_scene(scene: &mut LoadedScene, options: &RenderOptions) -> Result<
                 if index + 1 < frames {
                     updates.request(1.0 / 60.0, aspect);
                 }
-                renderer.render(
-                    &frame,
-                    &FrameTarget {
-                        color: target.target(),
-                        before: target.access,
-                        after: ImageAccess::TransferSrc,
-                        wait: None,
-                        signal: None,
-                    },
-                )?;
-                target.access = ImageAccess::TransferSrc;
+                renderer.render(&frame, &target.frame_target())?;
+                target.rendered();
             }
             renderer.finish()?;
             Ok(renderer.stats().clone())

@@ -232,15 +232,7 @@ impl ForwardPass {
                 };
             }
         };
-        let bind_mesh = |mesh: coal_engine::frame::MeshId| {
-            if let Some(m) = gpu.meshes.get(mesh.0 as usize) {
-                // SAFETY: the buffers belong to `gpu`.
-                unsafe {
-                    d.cmd_bind_vertex_buffers(cmd, 0, &[m.vertices.raw], &[0]);
-                    d.cmd_bind_index_buffer(cmd, m.indices.raw, 0, vk::IndexType::UINT32);
-                }
-            }
-        };
+        let bind_mesh = |mesh| gpu.bind_mesh(d, cmd, mesh);
         let set_winding = |mirrored: bool| {
             // A mirrored transform reverses the on-screen winding of every triangle.
             let face = if mirrored { vk::FrontFace::CLOCKWISE } else { vk::FrontFace::COUNTER_CLOCKWISE };
@@ -278,14 +270,7 @@ impl ForwardPass {
                 }
                 DrawCommand::SetMirrored(m) => set_winding(m),
                 DrawCommand::DrawMesh { draw } => {
-                    let (Some(item), Some(gpu_mesh)) =
-                        (frame.draws.get(draw as usize), mesh.and_then(|m| gpu.meshes.get(m.0 as usize)))
-                    else {
-                        continue;
-                    };
-                    if gpu_mesh.index_count == 0 {
-                        continue;
-                    }
+                    let Some((item, gpu_mesh)) = gpu.drawable(frame, draw, mesh) else { continue };
                     let n = item.normal_matrix();
                     let receives = if item.receives_shadows { 1.0 } else { 0.0 };
                     let constants = DrawConstants {

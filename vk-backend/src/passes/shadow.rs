@@ -85,13 +85,7 @@ impl ShadowPass {
             d.cmd_set_depth_bias(cmd, view.constant_bias, 0.01, view.slope_bias);
         }
         set_viewport(d, cmd, extent);
-        let bind_mesh = |mesh: coal_engine::frame::MeshId| {
-            if let Some(m) = gpu.meshes.get(mesh.0 as usize) {
-                // SAFETY: the buffers belong to `gpu`.
-                unsafe { d.cmd_bind_vertex_buffers(cmd, 0, &[m.vertices.raw], &[0]) };
-                unsafe { d.cmd_bind_index_buffer(cmd, m.indices.raw, 0, vk::IndexType::UINT32) };
-            }
-        };
+        let bind_mesh = |mesh| gpu.bind_mesh(d, cmd, mesh);
         let mut mesh = chunk.initial.mesh;
         if let Some(m) = mesh {
             bind_mesh(m);
@@ -103,14 +97,7 @@ impl ShadowPass {
                     mesh = Some(m);
                 }
                 DrawCommand::DrawMesh { draw } => {
-                    let (Some(item), Some(gpu_mesh)) =
-                        (frame.draws.get(draw as usize), mesh.and_then(|m| gpu.meshes.get(m.0 as usize)))
-                    else {
-                        continue;
-                    };
-                    if gpu_mesh.index_count == 0 {
-                        continue;
-                    }
+                    let Some((item, gpu_mesh)) = gpu.drawable(frame, draw, mesh) else { continue };
                     let clip = view.clip_from_world * item.world;
                     // SAFETY: 64 bytes of vertex push constants, as declared.
                     unsafe {

@@ -40,6 +40,30 @@ pub struct GpuScene {
 }
 
 impl GpuScene {
+    /// Binds `mesh`'s vertex and index buffers (nothing for an unknown mesh).
+    pub fn bind_mesh(&self, device: &ash::Device, cmd: vk::CommandBuffer, mesh: coal_engine::frame::MeshId) {
+        if let Some(m) = self.meshes.get(mesh.0 as usize) {
+            // SAFETY: `cmd` is recording; the buffers live as long as `self`.
+            unsafe {
+                device.cmd_bind_vertex_buffers(cmd, 0, &[m.vertices.raw], &[0]);
+                device.cmd_bind_index_buffer(cmd, m.indices.raw, 0, vk::IndexType::UINT32);
+            }
+        }
+    }
+
+    /// The draw `index` of `frame` with the bound `mesh`, when both exist and the mesh has
+    /// triangles: what a `DrawMesh` command draws.
+    pub fn drawable<'a>(
+        &'a self,
+        frame: &'a coal_engine::frame::FrameScene,
+        index: u32,
+        mesh: Option<coal_engine::frame::MeshId>,
+    ) -> Option<(&'a coal_engine::frame::DrawItem, &'a GpuMesh)> {
+        let item = frame.draws.get(index as usize)?;
+        let gpu_mesh = self.meshes.get(mesh?.0 as usize)?;
+        (gpu_mesh.index_count > 0).then_some((item, gpu_mesh))
+    }
+
     /// Uploads `assets`; materials get sets of `material_layout`.
     pub fn upload(
         device: &Arc<Device>,

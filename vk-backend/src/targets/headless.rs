@@ -42,6 +42,23 @@ impl HeadlessTarget {
         }
     }
 
+    /// This frame's target for [`crate::renderer::Renderer::render`]: from the image's last
+    /// use, left ready for readback. Call [`HeadlessTarget::rendered`] after rendering.
+    pub fn frame_target(&self) -> crate::renderer::FrameTarget {
+        crate::renderer::FrameTarget {
+            color: self.target(),
+            before: self.access,
+            after: ImageAccess::TransferSrc,
+            wait: None,
+            signal: None,
+        }
+    }
+
+    /// Records that a frame rendered into the image (it is now ready for readback).
+    pub fn rendered(&mut self) {
+        self.access = ImageAccess::TransferSrc;
+    }
+
     /// Copies the image to the CPU once all submitted work is done.
     pub fn read(&mut self, device: &Arc<Device>) -> VkResult<ReadbackImage> {
         device.wait_idle()?;
