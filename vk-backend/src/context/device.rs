@@ -29,6 +29,7 @@ pub struct Device {
     allocator: ManuallyDrop<Mutex<Allocator>>,
     debug_utils: Option<ash::ext::debug_utils::Device>,
     pub(crate) swapchain_fn: Option<ash::khr::swapchain::Device>,
+    calibrated: Option<ash::ext::calibrated_timestamps::Device>,
     /// Signalled with value N when submission N has finished on the device.
     timeline: vk::Semaphore,
     submitted: AtomicU64,
@@ -115,6 +116,10 @@ impl Device {
         if instance.surface_enabled() {
             extensions.push(ash::khr::swapchain::NAME.as_ptr());
         }
+        let calibration = supports_calibration(&instance, physical);
+        if calibration {
+            extensions.push(ash::ext::calibrated_timestamps::NAME.as_ptr());
+        }
         let info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_infos)
             .enabled_extension_names(&extensions)
@@ -158,6 +163,7 @@ impl Device {
         let debug_utils =
             instance.debug_utils.as_ref().map(|_| ash::ext::debug_utils::Device::new(vki, &raw));
         let swapchain_fn = instance.surface_enabled().then(|| ash::khr::swapchain::Device::new(vki, &raw));
+        let calibrated = calibration.then(|| ash::ext::calibrated_timestamps::Device::new(vki, &raw));
         let device = Arc::new(Device {
             instance,
             physical,
@@ -168,6 +174,7 @@ impl Device {
             allocator: ManuallyDrop::new(Mutex::new(allocator)),
             debug_utils,
             swapchain_fn,
+            calibrated,
             timeline,
             submitted: AtomicU64::new(0),
             last_pass: Mutex::new(String::from("(none)")),
@@ -185,6 +192,19 @@ impl Device {
     /// The device's name as the driver reports it.
     pub fn name(&self) -> String {
         self.properties.device_name_as_c_str().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
+    }
+
+    /// A device timestamp and `CLOCK_MONOTONIC` (ns) taken together, with the maximum deviation
+    /// between them in ns, when the device has VK_EXT_calibrated_timestamps.
+    pub fn calibrated_timestamps(&self) -> Option<(u64, u64, u64)> {
+        let loader = self.calibrated.as_ref()?;
+        let infos = [
+            vk::CalibratedTimestampInfoEXT::default().time_domain(vk::TimeDomainEXT::DEVICE),
+            vk::CalibratedTimestampInfoEXT::default().time_domain(vk::TimeDomainEXT::CLOCK_MONOTONIC),
+        ];
+        // SAFETY: both domains were reported by the device (see `supports_calibration`).
+        let (stamps, deviation) = unsafe { loader.get_calibrated_timestamps(&infos) }.ok()?;
+        Some((stamps[0], stamps[1], deviation))
     }
 
     /// The anisotropy material samplers use; 1 means off. See [`max_anisotropy`].
@@ -399,6 +419,25 @@ fn max_anisotropy(props: &vk::PhysicalDeviceProperties, supported: bool) -> f32 
         _ if props.device_type == vk::PhysicalDeviceType::CPU => 1.0,
         _ => limit.min(8.0),
     }
+}
+
+/// Whether the device offers VK_EXT_calibrated_timestamps with both the device and the
+/// CLOCK_MONOTONIC time domains (so GPU spans can be placed exactly on the CPU's clock).
+fn supports_calibration(instance: &Instance, physical: vk::PhysicalDevice) -> bool {
+    // SAFETY: enumeration on a valid physical device of this instance.
+    let extensions =
+        unsafe { instance.raw.enumerate_device_extension_properties(physical) }.unwrap_or_default();
+    let has = extensions
+        .iter()
+        .any(|e| e.extension_name_as_c_str().is_ok_and(|n| n == ash::ext::calibrated_timestamps::NAME));
+    if !has || !cfg!(target_os = "linux") {
+        return false;
+    }
+    let loader = ash::ext::calibrated_timestamps::Instance::new(&instance.entry, &instance.raw);
+    // SAFETY: as above.
+    let domains =
+        unsafe { loader.get_physical_device_calibrateable_time_domains(physical) }.unwrap_or_default();
+    domains.contains(&vk::TimeDomainEXT::DEVICE) && domains.contains(&vk::TimeDomainEXT::CLOCK_MONOTONIC)
 }
 
 /// Checks Vulkan 1.3 with the needed features and finds a graphics+compute queue family.

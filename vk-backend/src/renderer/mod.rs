@@ -61,6 +61,9 @@ pub struct FrameStats {
     pub draws: Vec<usize>,
     /// Worker threads that recorded at least one secondary.
     pub workers_used: usize,
+    /// Wall time of the recording phase: every pass's secondaries recorded on the workers
+    /// (from the first chunk started to the last one ended; not the primary or submission).
+    pub record_time: std::time::Duration,
 }
 
 /// A resolved graph image of this frame.
@@ -101,9 +104,9 @@ pub struct Renderer {
     clock: GpuClock,
 }
 
-/// Maps GPU timestamp ticks onto the CPU clock: one timestamp taken at start-up between two CPU
-/// readings (the device offers no calibrated-timestamp path here yet), good to about the
-/// submission latency.
+/// Maps GPU timestamp ticks onto the CPU clock: through VK_EXT_calibrated_timestamps where the
+/// device has it (exact to its reported deviation), otherwise by one timestamp taken at start-up
+/// between two CPU readings (good to about the submission latency).
 #[derive(Clone, Copy, Debug)]
 struct GpuClock {
     cpu: std::time::Instant,
@@ -115,6 +118,9 @@ struct GpuClock {
 impl GpuClock {
     fn measure(device: &Arc<Device>) -> VkResult<GpuClock> {
         let period_ns = device.properties.limits.timestamp_period as f64;
+        if let Some(clock) = GpuClock::calibrated(device, period_ns) {
+            return Ok(clock);
+        }
         // SAFETY: plain object creation, destroyed below.
         let pool = unsafe {
             device.raw.create_query_pool(
@@ -123,6 +129,7 @@ impl GpuClock {
             )
         }
         .map_err(VkError::call("vkCreateQueryPool"))?;
+        tracing::debug!("GPU clock from a timestamp between two CPU readings");
         let before = std::time::Instant::now();
         let result = device.one_shot("clock calibration", |cmd| unsafe {
             // SAFETY: `cmd` is recording; the query is reset before it is written.
@@ -142,6 +149,24 @@ impl GpuClock {
             period_ns,
             valid: read.is_ok() && period_ns > 0.0,
         })
+    }
+
+    /// From calibrated timestamps: the device tick and CLOCK_MONOTONIC of one instant, and
+    /// CLOCK_MONOTONIC read again next to an `Instant` (Rust's `Instant` is CLOCK_MONOTONIC on
+    /// Linux, but it exposes no raw value) to turn the pair into an `Instant`.
+    fn calibrated(device: &Device, period_ns: f64) -> Option<GpuClock> {
+        let (ticks, monotonic_ns, deviation) = device.calibrated_timestamps()?;
+        tracing::debug!("GPU clock from calibrated timestamps (max deviation {deviation} ns)");
+        let mut now = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+        let instant = std::time::Instant::now();
+        // SAFETY: clock_gettime writes the timespec it is given.
+        if unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut now) } != 0 {
+            return None;
+        }
+        let now_ns = now.tv_sec as u64 * 1_000_000_000 + now.tv_nsec as u64;
+        let cpu =
+            instant.checked_sub(std::time::Duration::from_nanos(now_ns.saturating_sub(monotonic_ns)))?;
+        Some(GpuClock { cpu, gpu_ns: ticks as f64 * period_ns, period_ns, valid: period_ns > 0.0 })
     }
 
     /// A GPU tick count as nanoseconds on `profiler`'s axis.
@@ -513,14 +538,16 @@ impl Renderer {
             pools: &self.worker_pools[slot_index],
             profiler: &self.profiler,
         };
+        let recording = std::time::Instant::now();
         let recorded: Vec<(usize, vk::CommandBuffer, usize)> = self.workers.install(|| {
             jobs.par_iter().map(|(pass, chunk)| recorder.record(*pass, chunk)).collect::<VkResult<Vec<_>>>()
         })?;
+        let record_time = recording.elapsed();
 
         // The primary: barriers, rendering scopes, secondaries.
         let slot = &mut self.slots[slot_index];
         let cmd = slot.begin(&device)?;
-        let mut stats = FrameStats::default();
+        let mut stats = FrameStats { record_time, ..FrameStats::default() };
         let mut worker_ids: Vec<usize> = recorded.iter().map(|r| r.2).collect();
         worker_ids.sort_unstable();
         worker_ids.dedup();
