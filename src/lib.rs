@@ -3,6 +3,7 @@
 #![warn(missing_docs)]
 
 pub mod bench;
+pub mod bench_record;
 pub mod headless;
 pub mod pipelining;
 pub mod scenes;

@@ -117,6 +117,14 @@ enum Bench {
         #[arg(long, default_value_t = 3)]
         rounds: usize,
     },
+    /// Command recording: the floor of raw ash calls against the display-list path, 1 vs 2
+    /// worker threads, secondary-buffer granularity, wgpu's renderpass workload, and memory.
+    Record {
+        /// Rounds to take the median of (wgpu's workload, which lavapipe executes slowly,
+        /// takes at most 5).
+        #[arg(long, default_value_t = 15)]
+        rounds: usize,
+    },
     /// Transform propagation of a large hierarchy on 1 and 2 threads, and memory per entity.
     Transforms {
         /// Entities in the scene.
@@ -201,6 +209,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             let report = match which {
                 Bench::Pipelines { rounds } => bench::pipelines(rounds)?,
                 Bench::Assets { count, size, rounds } => bench::assets(count, size, rounds)?,
+                Bench::Record { rounds } => coal::bench_record::record(rounds)?,
                 Bench::Transforms { entities, depth } => {
                     coal_engine::scene::bench::bench_transforms(entities, depth, &[1, 2]).to_string()
                 }

@@ -202,6 +202,13 @@ impl ForwardPass {
         Ok(raw)
     }
 
+    /// The pipeline layout of every forward pipeline (sets 0-1 and the per-draw push
+    /// constants), for code that records forward draws without a display list (the recording
+    /// floor of `coal bench record`).
+    pub fn layout(&self) -> vk::PipelineLayout {
+        self.layout.raw
+    }
+
     /// Records one chunk of the forward pass's display list into `cmd` (a secondary command
     /// buffer inside the pass's rendering), restoring the state the chunk starts from.
     #[allow(clippy::too_many_arguments)]

@@ -540,7 +540,13 @@ impl Renderer {
         };
         let recording = std::time::Instant::now();
         let recorded: Vec<(usize, vk::CommandBuffer, usize)> = self.workers.install(|| {
-            jobs.par_iter().map(|(pass, chunk)| recorder.record(*pass, chunk)).collect::<VkResult<Vec<_>>>()
+            // One job per task: rayon otherwise runs a few adjacent jobs as one sequential
+            // piece, and the forward pass's chunks, which sit next to each other, ended up
+            // recorded one after the other on the same worker.
+            jobs.par_iter()
+                .with_max_len(1)
+                .map(|(pass, chunk)| recorder.record(*pass, chunk))
+                .collect::<VkResult<Vec<_>>>()
         })?;
         let record_time = recording.elapsed();
 
