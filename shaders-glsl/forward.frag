@@ -1,7 +1,6 @@
 #version 450
 #include "common.glsl"
-#include "lighting.glsl"
-#include "shadow.glsl"
+#include "shading.glsl"
 
 layout(location = 0) in vec3 in_world_pos;
 layout(location = 1) in vec3 in_normal;
@@ -16,18 +15,6 @@ void main() {
     if (!gl_FrontFacing) {
         n = -n;
     }
-    vec3 v = safe_normalize(frame.camera_pos.xyz - in_world_pos, n);
-    vec3 color = vec3(0.0);
-    uint count = min(frame.light_count.x, uint(MAX_LIGHTS));
-    for (uint i = 0u; i < count; ++i) {
-        vec3 l;
-        vec3 radiance = incoming_light(frame.lights[i], in_world_pos, l);
-        int shadow = int(frame.lights[i].cone.z);
-        if (shadow >= 0 && draw.normal_col0.w > 0.5) {
-            radiance *= shadow_visibility(shadow, in_world_pos, n, l);
-        }
-        color += blinn_phong(base.rgb, material.params.y, n, v, l, radiance);
-    }
-    color += hemisphere_ambient(base.rgb, n, frame.sky_ambient.rgb, frame.ground_ambient.rgb);
+    vec3 color = shade_surface(base.rgb, material.params.y, n, in_world_pos, draw.normal_col0.w > 0.5);
     out_color = vec4(color, base.a);
 }

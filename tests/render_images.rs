@@ -165,3 +165,26 @@ fn long_display_lists_are_split_across_workers_without_changing_the_image() {
     }
     assert_eq!(images[0], images[1], "chunked recording must not change the image");
 }
+
+/// Forward and deferred shading of the opaque demo scene give the same image: both run the
+/// same lighting code (shaders-glsl/shading.glsl); the deferred path only loses precision in
+/// the G-buffer (8-bit sRGB albedo, half-float normals).
+#[test]
+fn forward_and_deferred_agree() {
+    const MIN_PSNR_DB: f64 = 45.0;
+    const CHANNEL_TOLERANCE: u8 = 8;
+    let mut scene = demo_scene().expect("demo scene loads");
+    let forward = render_validated_with(&mut scene, (192, 192), vk::Format::R8G8B8A8_SRGB, &["path=forward"]);
+    let deferred =
+        render_validated_with(&mut scene, (192, 192), vk::Format::R8G8B8A8_SRGB, &["path=deferred"]);
+    assert!(
+        deferred.stats.passes.iter().any(|p| p == "gbuffer")
+            && deferred.stats.passes.iter().any(|p| p == "lighting")
+    );
+    assert!(!deferred.stats.passes.iter().any(|p| p == "forward"));
+    let (a, b) = (forward.image.to_rgba8(), deferred.image.to_rgba8());
+    let psnr = psnr(&a, &b);
+    let off = fraction_differing(&a, &b, CHANNEL_TOLERANCE);
+    assert!(psnr >= MIN_PSNR_DB, "forward vs deferred PSNR {psnr:.1} dB < {MIN_PSNR_DB}");
+    assert!(off < 0.001, "{:.3}% of pixels differ by more than {CHANNEL_TOLERANCE}", off * 100.0);
+}

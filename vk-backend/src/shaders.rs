@@ -12,6 +12,11 @@ use std::sync::{Arc, Mutex};
 /// The GLSL files of `shaders-glsl/`, embedded so the binary runs from anywhere.
 const EMBEDDED: &[(&str, &str)] = &[
     ("common.glsl", include_str!("../../shaders-glsl/common.glsl")),
+    ("frame.glsl", include_str!("../../shaders-glsl/frame.glsl")),
+    ("material.glsl", include_str!("../../shaders-glsl/material.glsl")),
+    ("shading.glsl", include_str!("../../shaders-glsl/shading.glsl")),
+    ("gbuffer.frag", include_str!("../../shaders-glsl/gbuffer.frag")),
+    ("deferred_lighting.frag", include_str!("../../shaders-glsl/deferred_lighting.frag")),
     ("lighting.glsl", include_str!("../../shaders-glsl/lighting.glsl")),
     ("forward.vert", include_str!("../../shaders-glsl/forward.vert")),
     ("forward.frag", include_str!("../../shaders-glsl/forward.frag")),

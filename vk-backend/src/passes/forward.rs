@@ -66,6 +66,8 @@ pub struct FrameUniforms {
     pub sky_ambient: [f32; 4],
     /// Ambient from below.
     pub ground_ambient: [f32; 4],
+    /// The clear colour (where nothing was drawn).
+    pub background: [f32; 4],
     /// x: lights in use.
     pub light_count: [u32; 4],
     /// The lights; entries past `light_count` are ignored.
@@ -95,7 +97,8 @@ pub struct ForwardPass {
     layout: PipelineLayout,
     vertex: ShaderModule,
     fragment: ShaderModule,
-    pipelines: HashMap<vk::Format, Pipeline>,
+    gbuffer_fragment: ShaderModule,
+    pipelines: HashMap<(bool, Vec<vk::Format>), Pipeline>,
 }
 
 impl ForwardPass {
@@ -151,13 +154,34 @@ impl ForwardPass {
             layout,
             vertex: shaders.module(device, "forward.vert", &[])?,
             fragment: shaders.module(device, "forward.frag", &[])?,
+            gbuffer_fragment: shaders.module(device, "gbuffer.frag", &[])?,
             pipelines: HashMap::new(),
         })
     }
 
-    /// The pipeline for colour `format`, created through `cache` the first time.
+    /// The lit forward pipeline for colour `format`, created through `cache` the first time.
     pub fn pipeline(&mut self, cache: &PipelineCache, format: vk::Format) -> VkResult<vk::Pipeline> {
-        if let Some(p) = self.pipelines.get(&format) {
+        self.pipeline_for(cache, false, &[format])
+    }
+
+    /// The G-buffer pipeline (same vertex stage, layout and state; writes surface attributes
+    /// instead of shading) for the G-buffer's colour formats.
+    pub fn gbuffer_pipeline(
+        &mut self,
+        cache: &PipelineCache,
+        formats: &[vk::Format],
+    ) -> VkResult<vk::Pipeline> {
+        self.pipeline_for(cache, true, formats)
+    }
+
+    fn pipeline_for(
+        &mut self,
+        cache: &PipelineCache,
+        gbuffer: bool,
+        formats: &[vk::Format],
+    ) -> VkResult<vk::Pipeline> {
+        let key = (gbuffer, formats.to_vec());
+        if let Some(p) = self.pipelines.get(&key) {
             return Ok(p.raw);
         }
         let bindings = [vk::VertexInputBindingDescription {
@@ -177,18 +201,18 @@ impl ForwardPass {
             attribute(2, vk::Format::R32G32_SFLOAT, offset_of!(Vertex, uv)),
             attribute(3, vk::Format::R32G32B32A32_SFLOAT, offset_of!(Vertex, tangent)),
         ];
-        let formats = [format];
-        let name = format!("forward pipeline {format:?}");
+        let name = format!("{} pipeline {formats:?}", if gbuffer { "gbuffer" } else { "forward" });
+        let fragment = if gbuffer { self.gbuffer_fragment.raw } else { self.fragment.raw };
         let pipeline = Pipeline::graphics(
             &self.device,
             cache,
             &self.layout,
             &GraphicsPipelineDesc {
                 vertex: self.vertex.raw,
-                fragment: Some(self.fragment.raw),
+                fragment: Some(fragment),
                 vertex_bindings: &bindings,
                 vertex_attributes: &attributes,
-                color_formats: &formats,
+                color_formats: formats,
                 depth_format: DEPTH_FORMAT,
                 // Reversed Z: nearer is larger.
                 depth_compare: vk::CompareOp::GREATER_OR_EQUAL,
@@ -198,7 +222,7 @@ impl ForwardPass {
             },
         )?;
         let raw = pipeline.raw;
-        self.pipelines.insert(format, pipeline);
+        self.pipelines.insert(key, pipeline);
         Ok(raw)
     }
 

@@ -14,7 +14,7 @@ use crate::error::{VkError, VkResult};
 use crate::graph::{map_access, map_format, unmap_format};
 use crate::passes::forward::{FrameUniforms, GpuLight, MAX_LIGHTS};
 use crate::passes::post::PostConstants;
-use crate::passes::{ForwardPass, PostPass, PostShader, ShadowPass};
+use crate::passes::{DeferredLighting, ForwardPass, PostPass, PostShader, ShadowPass};
 use crate::pipelines::PipelineCache;
 use crate::resources::{Image, ImageDesc, Sampler, SamplerDesc};
 use crate::shaders::ShaderLibrary;
@@ -26,7 +26,7 @@ use coal_engine::frame::{FrameScene, SceneAssets};
 use coal_engine::graph::{Access, PassKind, ResourceId};
 use coal_engine::plan::{plan_frame, FramePlan, OutputDesc, OutputKind, MAX_SHADOW_MAPS};
 use coal_engine::profile::Profiler;
-use coal_engine::settings::{RenderPath, RenderSettings};
+use coal_engine::settings::RenderSettings;
 use rayon::prelude::*;
 use slots::{FrameSlot, WorkerPools};
 use std::collections::HashMap;
@@ -88,11 +88,13 @@ pub struct Renderer {
     forward: ForwardPass,
     shadow: ShadowPass,
     post: PostPass,
+    deferred: DeferredLighting,
     scene: Option<GpuScene>,
     slots: Vec<FrameSlot>,
     workers: rayon::ThreadPool,
     worker_pools: Vec<Vec<std::sync::Mutex<WorkerPools>>>,
     linear_clamp: Sampler,
+    nearest_clamp: Sampler,
     shadow_sampler: Sampler,
     dummy_depth: Image,
     dummy_color: Image,
@@ -200,6 +202,7 @@ impl Renderer {
         let forward = ForwardPass::new(device, &shaders)?;
         let shadow = ShadowPass::new(device, &shaders, &pipeline_cache)?;
         let post = PostPass::new(device, &shaders)?;
+        let deferred = DeferredLighting::new(device, &shaders, forward.frame_layout.raw)?;
         let workers = workers.max(1);
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(workers)
@@ -268,11 +271,17 @@ impl Renderer {
             forward,
             shadow,
             post,
+            deferred,
             scene: None,
             slots,
             workers: pool,
             worker_pools,
             linear_clamp: Sampler::new(device, SamplerDesc::LINEAR_CLAMP, "post sampler")?,
+            nearest_clamp: Sampler::new(
+                device,
+                SamplerDesc { filter: vk::Filter::NEAREST, ..SamplerDesc::LINEAR_CLAMP },
+                "gbuffer sampler",
+            )?,
             shadow_sampler: Sampler::new(device, shadow_desc, "shadow compare sampler")?,
             dummy_depth,
             dummy_color,
@@ -380,11 +389,6 @@ impl Renderer {
 
     /// Records and submits a planned frame.
     pub fn execute(&mut self, frame: &FrameScene, plan: &FramePlan, target: &FrameTarget) -> VkResult<u64> {
-        if plan.settings.path == RenderPath::Deferred {
-            return Err(VkError::Unsupported(
-                "path=deferred: the G-buffer and lighting passes are not implemented yet".into(),
-            ));
-        }
         let slot_index = (self.frame % FRAMES_IN_FLIGHT as u64) as usize;
         let device = self.device.clone();
         let output = (target.color.extent.width, target.color.extent.height);
@@ -441,6 +445,7 @@ impl Renderer {
             camera_pos: frame.camera.eye.extend(1.0).into(),
             sky_ambient: frame.sky_ambient.extend(1.0).into(),
             ground_ambient: frame.ground_ambient.extend(1.0).into(),
+            background: frame.background.extend(1.0).into(),
             light_count: [light_count as u32, 0, 0, 0],
             lights,
             shadow_matrices,
@@ -470,7 +475,7 @@ impl Renderer {
             let inputs: Vec<&FrameImage> = pass.reads.iter().filter_map(|(id, _)| images.get(id)).collect();
             let a = inputs.first().map_or(self.dummy_color.view, |i| i.view);
             let b = inputs.get(1).map_or(self.dummy_color.view, |i| i.view);
-            let set = slot.post_set(&device, self.post.set_layout.raw, a, b, self.linear_clamp.raw)?;
+            let set = slot.image_set(&device, self.post.set_layout.raw, &[a, b], self.linear_clamp.raw)?;
             let extent = inputs.first().map_or(vk::Extent2D { width: 1, height: 1 }, |i| i.extent);
             let texel = [1.0 / extent.width as f32, 1.0 / extent.height as f32, 0.0, 0.0];
             let s = &plan.settings;
@@ -487,6 +492,23 @@ impl Renderer {
             post_sets.insert(i, (set, PostConstants { params, texel }));
         }
 
+        let mut gbuffer_sets: HashMap<usize, vk::DescriptorSet> = HashMap::new();
+        for (i, pass) in plan.graph.passes.iter().enumerate().filter(|(_, p)| p.kind == PassKind::Lighting) {
+            let views: Vec<vk::ImageView> = pass
+                .reads
+                .iter()
+                .filter(|(_, a)| *a == Access::Sampled)
+                .filter_map(|(id, _)| images.get(id))
+                .map(|i| i.view)
+                .collect();
+            // Nearest: the lighting pass reads texels exactly, and D32 depth cannot be filtered.
+            gbuffer_sets.insert(
+                i,
+                slot.image_set(&device, self.deferred.gbuffer_layout.raw, &views, self.nearest_clamp.raw)?,
+            );
+        }
+        let world_from_clip = frame.camera.view_projection(aspect).inverse();
+
         // Pipelines per pass (created before recording: recording threads only read them).
         let mut pipelines: HashMap<usize, vk::Pipeline> = HashMap::new();
         for (i, pass) in plan.graph.passes.iter().enumerate() {
@@ -498,6 +520,11 @@ impl Renderer {
                 .find(|f| *f != vk::Format::D32_SFLOAT);
             let pipeline = match (&pass.kind, post_shader(&pass.kind), format) {
                 (PassKind::Forward, _, Some(f)) => Some(self.forward.pipeline(&self.pipeline_cache, f)?),
+                (PassKind::GBuffer, _, _) => {
+                    let (colors, _) = attachment_formats(pass, &images);
+                    Some(self.forward.gbuffer_pipeline(&self.pipeline_cache, &colors)?)
+                }
+                (PassKind::Lighting, _, Some(f)) => Some(self.deferred.pipeline(&self.pipeline_cache, f)?),
                 (_, Some(shader), Some(f)) => Some(self.post.pipeline(&self.pipeline_cache, shader, f)?),
                 _ => None,
             };
@@ -514,7 +541,7 @@ impl Renderer {
                 continue;
             }
             match pass.kind {
-                PassKind::Forward | PassKind::Shadow { .. } => {
+                PassKind::Forward | PassKind::GBuffer | PassKind::Shadow { .. } => {
                     jobs.extend(list.chunks(list.chunk_count(workers)).into_iter().map(|c| (i, c)))
                 }
                 _ => jobs.push((i, Chunk { commands: 0..list.commands.len(), initial: Default::default() })),
@@ -534,6 +561,9 @@ impl Renderer {
             forward: &self.forward,
             shadow: &self.shadow,
             post: &self.post,
+            deferred: &self.deferred,
+            gbuffer_sets: &gbuffer_sets,
+            world_from_clip,
             gpu: self.scene.as_ref(),
             pools: &self.worker_pools[slot_index],
             profiler: &self.profiler,
@@ -783,6 +813,9 @@ struct Recorder<'a> {
     forward: &'a ForwardPass,
     shadow: &'a ShadowPass,
     post: &'a PostPass,
+    deferred: &'a DeferredLighting,
+    gbuffer_sets: &'a HashMap<usize, vk::DescriptorSet>,
+    world_from_clip: glam::Mat4,
     gpu: Option<&'a GpuScene>,
     pools: &'a [std::sync::Mutex<WorkerPools>],
     profiler: &'a Profiler,
@@ -827,7 +860,7 @@ impl Recorder<'_> {
         // SAFETY: the buffer comes from this worker's pool, reset for this frame.
         unsafe { d.begin_command_buffer(cmd, &begin) }.map_err(VkError::call("vkBeginCommandBuffer"))?;
         match (&pass.kind, self.gpu) {
-            (PassKind::Forward, Some(gpu)) => {
+            (PassKind::Forward | PassKind::GBuffer, Some(gpu)) => {
                 if let Some(&pipeline) = self.pipelines.get(&index) {
                     self.forward.record_chunk(
                         cmd,
@@ -839,6 +872,13 @@ impl Recorder<'_> {
                         chunk,
                         extent,
                     );
+                }
+            }
+            (PassKind::Lighting, _) => {
+                if let (Some(&pipeline), Some(&set)) =
+                    (self.pipelines.get(&index), self.gbuffer_sets.get(&index))
+                {
+                    self.deferred.record(cmd, pipeline, [self.frame_set, set], &self.world_from_clip, extent);
                 }
             }
             (PassKind::Shadow { light }, Some(gpu)) => {

@@ -156,37 +156,38 @@ impl FrameSlot {
         Ok(set)
     }
 
-    /// A post pass's set: two sampled colour inputs.
-    pub fn post_set(
+    /// A set of combined image samplers, binding i = `views[i]`, all in SHADER_READ_ONLY_OPTIMAL
+    /// (post passes' inputs, the G-buffer).
+    pub fn image_set(
         &self,
         device: &Device,
         layout: vk::DescriptorSetLayout,
-        a: vk::ImageView,
-        b: vk::ImageView,
+        views: &[vk::ImageView],
         sampler: vk::Sampler,
     ) -> VkResult<vk::DescriptorSet> {
-        let set = self.descriptors.allocate(layout, &format!("post set (slot {})", self.index))?;
-        let info = |view| {
-            [vk::DescriptorImageInfo {
-                sampler,
-                image_view: view,
-                image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-            }]
-        };
-        let (ia, ib) = (info(a), info(b));
-        let writes = [
-            vk::WriteDescriptorSet::default()
-                .dst_set(set)
-                .dst_binding(0)
-                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                .image_info(&ia),
-            vk::WriteDescriptorSet::default()
-                .dst_set(set)
-                .dst_binding(1)
-                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                .image_info(&ib),
-        ];
-        // SAFETY: as above.
+        let set = self.descriptors.allocate(layout, &format!("image set (slot {})", self.index))?;
+        let infos: Vec<[vk::DescriptorImageInfo; 1]> = views
+            .iter()
+            .map(|&view| {
+                [vk::DescriptorImageInfo {
+                    sampler,
+                    image_view: view,
+                    image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                }]
+            })
+            .collect();
+        let writes: Vec<_> = infos
+            .iter()
+            .enumerate()
+            .map(|(i, info)| {
+                vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(i as u32)
+                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                    .image_info(info)
+            })
+            .collect();
+        // SAFETY: the set is new; the views and sampler are alive for the frame.
         unsafe { device.raw.update_descriptor_sets(&writes, &[]) };
         Ok(set)
     }

@@ -1,0 +1,35 @@
+#version 450
+#include "frame.glsl"
+#include "shading.glsl"
+
+layout(location = 0) in vec2 in_uv;
+layout(location = 0) out vec4 out_color;
+
+layout(set = 1, binding = 0) uniform sampler2D gbuffer_albedo;
+layout(set = 1, binding = 1) uniform sampler2D gbuffer_normal;
+layout(set = 1, binding = 2) uniform sampler2D gbuffer_depth;
+
+layout(push_constant) uniform LightingConstants {
+    // Inverse of the camera's clip-from-world: reconstructs positions from depth.
+    mat4 world_from_clip;
+} pc;
+
+void main() {
+    // Texel-exact reads: the G-buffer and this pass have the same size.
+    ivec2 texel = ivec2(gl_FragCoord.xy);
+    float depth = texelFetch(gbuffer_depth, texel, 0).r;
+    // Reversed Z: depth 0 is the far plane at infinity, where nothing was drawn.
+    if (depth <= 0.0) {
+        out_color = vec4(frame.background.rgb, 1.0);
+        return;
+    }
+    vec3 albedo = texelFetch(gbuffer_albedo, texel, 0).rgb;
+    vec4 packed_normal = texelFetch(gbuffer_normal, texel, 0);
+    bool receives_shadows = packed_normal.w < 1.5;
+    float roughness = receives_shadows ? packed_normal.w : packed_normal.w - 2.0;
+    vec3 n = safe_normalize(packed_normal.xyz, vec3(0.0, 1.0, 0.0));
+    vec2 ndc = (gl_FragCoord.xy / vec2(textureSize(gbuffer_depth, 0))) * 2.0 - 1.0;
+    vec4 world = pc.world_from_clip * vec4(ndc, depth, 1.0);
+    vec3 world_pos = world.xyz / world.w;
+    out_color = vec4(shade_surface(albedo, roughness, n, world_pos, receives_shadows), 1.0);
+}

@@ -1,0 +1,22 @@
+#version 450
+#include "common.glsl"
+#include "lighting.glsl"
+
+layout(location = 0) in vec3 in_world_pos;
+layout(location = 1) in vec3 in_normal;
+layout(location = 2) in vec2 in_uv;
+
+// rgb: base colour (sRGB-encoded by the attachment), a: unused.
+layout(location = 0) out vec4 out_albedo;
+// xyz: world normal, w: roughness, plus 2 when the surface receives no shadows.
+layout(location = 1) out vec4 out_normal;
+
+void main() {
+    vec4 base = texture(base_color_map, in_uv) * material.base_color;
+    vec3 n = safe_normalize(in_normal, vec3(0.0, 1.0, 0.0));
+    if (!gl_FrontFacing) {
+        n = -n;
+    }
+    out_albedo = vec4(base.rgb, 1.0);
+    out_normal = vec4(n, clamp(material.params.y, 0.0, 1.0) + (draw.normal_col0.w > 0.5 ? 0.0 : 2.0));
+}

@@ -1,0 +1,115 @@
+//! The deferred lighting pass: one full-screen triangle that shades every pixel of the G-buffer
+//! with the forward pass's lighting code (shaders-glsl/shading.glsl).
+
+use crate::context::Device;
+use crate::error::VkResult;
+use crate::passes::set_viewport;
+use crate::pipelines::{DescriptorSetLayout, GraphicsPipelineDesc, Pipeline, PipelineCache, PipelineLayout};
+use crate::shaders::{ShaderLibrary, ShaderModule};
+use ash::vk;
+use std::collections::HashMap;
+use std::sync::Arc;
+
+/// Layouts, shaders and pipelines of deferred lighting.
+pub struct DeferredLighting {
+    device: Arc<Device>,
+    /// Set 1: albedo, normal and depth of the G-buffer.
+    pub gbuffer_layout: DescriptorSetLayout,
+    layout: PipelineLayout,
+    vertex: ShaderModule,
+    fragment: ShaderModule,
+    pipelines: HashMap<vk::Format, Pipeline>,
+}
+
+impl DeferredLighting {
+    /// Compiles the shaders; set 0 is the forward pass's frame set (`frame_layout`).
+    pub fn new(
+        device: &Arc<Device>,
+        shaders: &ShaderLibrary,
+        frame_layout: vk::DescriptorSetLayout,
+    ) -> VkResult<Self> {
+        let binding = |b| {
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(b)
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                .descriptor_count(1)
+                .stage_flags(vk::ShaderStageFlags::FRAGMENT)
+        };
+        let gbuffer_layout =
+            DescriptorSetLayout::new(device, &[binding(0), binding(1), binding(2)], "gbuffer set layout")?;
+        let push =
+            [vk::PushConstantRange { stage_flags: vk::ShaderStageFlags::FRAGMENT, offset: 0, size: 64 }];
+        let layout = PipelineLayout::new(
+            device,
+            &[frame_layout, gbuffer_layout.raw],
+            &push,
+            "deferred lighting layout",
+        )?;
+        Ok(DeferredLighting {
+            device: device.clone(),
+            gbuffer_layout,
+            layout,
+            vertex: shaders.module(device, "fullscreen.vert", &[])?,
+            fragment: shaders.module(device, "deferred_lighting.frag", &[])?,
+            pipelines: HashMap::new(),
+        })
+    }
+
+    /// The pipeline writing `format`, created on first use.
+    pub fn pipeline(&mut self, cache: &PipelineCache, format: vk::Format) -> VkResult<vk::Pipeline> {
+        if let Some(p) = self.pipelines.get(&format) {
+            return Ok(p.raw);
+        }
+        let formats = [format];
+        let pipeline = Pipeline::graphics(
+            &self.device,
+            cache,
+            &self.layout,
+            &GraphicsPipelineDesc {
+                vertex: self.vertex.raw,
+                fragment: Some(self.fragment.raw),
+                vertex_bindings: &[],
+                vertex_attributes: &[],
+                color_formats: &formats,
+                depth_format: vk::Format::UNDEFINED,
+                depth_compare: vk::CompareOp::ALWAYS,
+                depth_write: false,
+                depth_bias: false,
+                name: &format!("deferred lighting pipeline {format:?}"),
+            },
+        )?;
+        let raw = pipeline.raw;
+        self.pipelines.insert(format, pipeline);
+        Ok(raw)
+    }
+
+    /// Records the lighting of the whole target.
+    pub fn record(
+        &self,
+        cmd: vk::CommandBuffer,
+        pipeline: vk::Pipeline,
+        sets: [vk::DescriptorSet; 2],
+        world_from_clip: &glam::Mat4,
+        extent: vk::Extent2D,
+    ) {
+        let d = &self.device.raw;
+        // SAFETY: `cmd` is a secondary begun for this pass's colour format; the sets match the
+        // layout and live for the frame.
+        unsafe {
+            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
+            d.cmd_set_cull_mode(cmd, vk::CullModeFlags::NONE);
+            d.cmd_set_front_face(cmd, vk::FrontFace::COUNTER_CLOCKWISE);
+            d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, self.layout.raw, 0, &sets, &[]);
+            d.cmd_push_constants(
+                cmd,
+                self.layout.raw,
+                vk::ShaderStageFlags::FRAGMENT,
+                0,
+                bytemuck::bytes_of(&world_from_clip.to_cols_array()),
+            );
+        }
+        set_viewport(d, cmd, extent);
+        // SAFETY: the full-screen triangle from fullscreen.vert.
+        unsafe { d.cmd_draw(cmd, 3, 1, 0, 0) };
+    }
+}
