@@ -6,6 +6,17 @@
 #define SHADOW_FILTER_OFF 0
 #define SHADOW_FILTER_HW2X2 1
 #define SHADOW_FILTER_PCF3X3 2
+#define SHADOW_FILTER_PCF5X5 3
+#define SHADOW_FILTER_POISSON16 4
+
+// 16 points of a Poisson disk in the unit circle (minimum distance about 0.3).
+const vec2 POISSON16[16] = vec2[](
+    vec2(-0.94201624, -0.39906216), vec2(0.94558609, -0.76890725), vec2(-0.09418410, -0.92938870),
+    vec2(0.34495938, 0.29387760), vec2(-0.91588581, 0.45771432), vec2(-0.81544232, -0.87912464),
+    vec2(-0.38277543, 0.27676845), vec2(0.97484398, 0.75648379), vec2(0.44323325, -0.97511554),
+    vec2(0.53742981, -0.47373420), vec2(-0.26496911, -0.41893023), vec2(0.79197514, 0.19090188),
+    vec2(-0.24188840, 0.99706507), vec2(-0.81409955, 0.91437590), vec2(0.19984126, 0.78641367),
+    vec2(0.14383161, -0.14100790));
 
 float shadow_tap(int index, vec3 coord) {
     // Constant indices only (no dynamic sampler indexing on lavapipe).
@@ -50,6 +61,24 @@ float shadow_visibility(int index, vec3 world_pos, vec3 n, vec3 l) {
     }
     vec2 texel = shadow_texel(index);
     float sum = 0.0;
+    if (filter_mode == SHADOW_FILTER_PCF5X5) {
+        // 4x4 bilinear-compare taps at half-texel offsets: each tap filters 2x2 texels, so the
+        // 16 taps cover a 5x5 texel footprint with tent-like weights.
+        for (int y = 0; y < 4; ++y) {
+            for (int x = 0; x < 4; ++x) {
+                sum += shadow_tap(index, vec3(uv + (vec2(x, y) - 1.5) * texel, ndc.z));
+            }
+        }
+        return sum / 16.0;
+    }
+    if (filter_mode == SHADOW_FILTER_POISSON16) {
+        // A fixed (not per-pixel rotated) disk of 2.5 texels: soft edges without noise, so
+        // images stay deterministic for golden tests.
+        for (int i = 0; i < 16; ++i) {
+            sum += shadow_tap(index, vec3(uv + POISSON16[i] * 2.5 * texel, ndc.z));
+        }
+        return sum / 16.0;
+    }
     for (int y = -1; y <= 1; ++y) {
         for (int x = -1; x <= 1; ++x) {
             sum += shadow_tap(index, vec3(uv + vec2(x, y) * texel, ndc.z));

@@ -75,12 +75,17 @@ pub struct FramePlan {
     pub settings: RenderSettings,
 }
 
+/// The filter's code in shaders-glsl/shadow.glsl.
 fn filter_code(filter: ShadowFilter) -> f32 {
     match filter {
         ShadowFilter::Off => 0.0,
         ShadowFilter::Hardware2x2 => 1.0,
-        // Wider filters come with the renderer's filter work; until then they use PCF 3x3.
-        _ => 2.0,
+        ShadowFilter::Pcf3x3 => 2.0,
+        ShadowFilter::Pcf5x5 => 3.0,
+        ShadowFilter::Poisson16 => 4.0,
+        // PCSS needs a blocker search on raw depth (a second, non-compare view of each map);
+        // until it exists it filters like Poisson 16.
+        ShadowFilter::Pcss => 4.0,
     }
 }
 
