@@ -78,7 +78,14 @@ fn unknown_setting_is_a_clear_error() {
 
 #[test]
 fn culled_settings_render_under_validation() {
-    for set in [["--set", "shadows=off"], ["--set", "bloom=off"], ["--set", "tonemapper=agx"]] {
+    for set in [
+        ["--set", "shadows=off"],
+        ["--set", "bloom=off"],
+        ["--set", "tonemapper=agx"],
+        ["--set", "blur=2"],
+        ["--set", "grayscale=on"],
+        ["--set", "path=deferred"],
+    ] {
         let out = std::env::temp_dir().join(format!("coal-graph-{}-{}.png", std::process::id(), set[1]));
         let mut args = vec!["render", "--validate", "--size", "128x128", "--out", out.to_str().unwrap()];
         args.extend_from_slice(&set);

@@ -43,6 +43,10 @@ fn every_builtin_shader_compiles() {
         "bloom_bright.frag",
         "bloom_down.frag",
         "bloom_up.frag",
+        "blur.frag",
+        "grayscale.frag",
+        "gbuffer.frag",
+        "deferred_lighting.frag",
     ] {
         let words = lib.compile(name, &[]).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(words[0], 0x0723_0203, "{name} is not SPIR-V");

@@ -74,7 +74,7 @@ pub struct Chunk {
 pub const MIN_DRAWS_PER_CHUNK: usize = 256;
 
 /// The commands of one pass.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct DisplayList {
     /// The pass this list belongs to.
     pub pass: String,
@@ -84,6 +84,8 @@ pub struct DisplayList {
     pub draws: usize,
     /// Draws of the frame the pass's frustum culled.
     pub culled: usize,
+    /// Parameters of a post-processing step (e.g. a blur's direction and width).
+    pub params: [f32; 4],
 }
 
 impl DisplayList {
@@ -131,7 +133,7 @@ impl DisplayList {
             }
             commands.push(DrawCommand::DrawMesh { draw: *i });
         }
-        DisplayList { pass: pass.into(), commands, draws: order.len(), culled }
+        DisplayList { pass: pass.into(), commands, draws: order.len(), culled, params: [0.0; 4] }
     }
 
     /// A single full-screen triangle with `pipeline` (post-processing steps).
@@ -141,6 +143,7 @@ impl DisplayList {
             commands: vec![DrawCommand::BindPipeline(pipeline), DrawCommand::DrawFullscreen],
             draws: 1,
             culled: 0,
+            params: [0.0; 4],
         }
     }
 

@@ -134,8 +134,15 @@ pub fn shadow_view(
 
 /// A pass about to be declared: its display list is built later, in parallel.
 enum ListSpec {
-    Geometry { pipeline: PipelineKey, clip: Mat4, materials: bool, casters_only: bool },
+    Geometry {
+        pipeline: PipelineKey,
+        clip: Mat4,
+        materials: bool,
+        casters_only: bool,
+    },
     Fullscreen(PipelineKey),
+    /// A post step with its parameters.
+    Post([f32; 4]),
     None,
 }
 
@@ -272,6 +279,28 @@ pub fn plan_frame(
         bloom = Some(up);
     }
 
+    // Blur (two separable passes) and grayscale work on the HDR image, before tonemapping.
+    if settings.blur > 0.0 {
+        for (name, dir) in [("blur horizontal", [1.0, 0.0]), ("blur vertical", [0.0, 1.0])] {
+            let mut blurred = graph.create_image(ImageDesc::hdr(name));
+            graph
+                .add_pass(name, PassKind::Blur)
+                .read(&hdr, Access::Sampled)
+                .write(&mut blurred, Access::ColorAttachment);
+            specs.push((name.into(), ListSpec::Post([dir[0], dir[1], settings.blur, 0.0])));
+            hdr = blurred;
+        }
+    }
+    if settings.grayscale {
+        let mut grey = graph.create_image(ImageDesc::hdr("grayscale"));
+        graph
+            .add_pass("grayscale", PassKind::Grayscale)
+            .read(&hdr, Access::Sampled)
+            .write(&mut grey, Access::ColorAttachment);
+        specs.push(("grayscale".into(), ListSpec::Post([0.0; 4])));
+        hdr = grey;
+    }
+
     let initial = match output.kind {
         OutputKind::Readback => Access::HostRead,
         OutputKind::Present => Access::Present,
@@ -315,6 +344,9 @@ pub fn plan_frame(
                     )
                 }
                 Some(&ListSpec::Fullscreen(pipeline)) => DisplayList::fullscreen(pass.name.clone(), pipeline),
+                Some(&ListSpec::Post(params)) => {
+                    DisplayList { params, ..DisplayList::fullscreen(pass.name.clone(), PipelineKey::Forward) }
+                }
                 _ => DisplayList { pass: pass.name.clone(), ..DisplayList::default() },
             }
         })
@@ -444,6 +476,16 @@ mod tests {
         let frame = scene(vec![sun(false)], vec![draw(Vec3::ZERO, true)]);
         assert_eq!(passes(&frame, &["bloom=off"], HEADLESS), ["forward", "tonemap", "readback"]);
         assert_eq!(passes(&frame, &["bloom_intensity=0"], HEADLESS), ["forward", "tonemap", "readback"]);
+    }
+
+    #[test]
+    fn blur_and_grayscale_exist_only_when_asked_for() {
+        let frame = scene(vec![sun(false)], vec![draw(Vec3::ZERO, true)]);
+        assert_eq!(passes(&frame, &["bloom=off"], HEADLESS), ["forward", "tonemap", "readback"]);
+        assert_eq!(
+            passes(&frame, &["bloom=off", "blur=2", "grayscale=on"], HEADLESS),
+            ["forward", "blur horizontal", "blur vertical", "grayscale", "tonemap", "readback"]
+        );
     }
 
     #[test]

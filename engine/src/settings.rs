@@ -50,6 +50,10 @@ pub struct RenderSettings {
     pub exposure: f32,
     /// The tonemapping curve.
     pub tonemapper: Tonemapper,
+    /// Standard deviation in pixels of a separable Gaussian blur of the HDR image; 0 is off.
+    pub blur: f32,
+    /// Convert the image to grey (Rec. 709 luminance).
+    pub grayscale: bool,
 }
 
 impl Default for RenderSettings {
@@ -65,6 +69,8 @@ impl Default for RenderSettings {
             bloom_levels: 5,
             exposure: 1.0,
             tonemapper: Tonemapper::Aces,
+            blur: 0.0,
+            grayscale: false,
         }
     }
 }
@@ -82,7 +88,8 @@ pub struct SettingError {
 /// The keys `--set` accepts, with their values, for error messages and `--help`.
 pub const SETTING_KEYS: &str = "path=forward|deferred, shadows=on|off, shadow_size=N, \
     shadow_filter=off|hw2x2|pcf3x3|pcf5x5|poisson16|pcss, bloom=on|off, bloom_threshold=X, \
-    bloom_intensity=X, bloom_levels=N, exposure=X, tonemapper=aces|agx|reinhard|none";
+    bloom_intensity=X, bloom_levels=N, exposure=X, tonemapper=aces|agx|reinhard|none, blur=SIGMA, \
+    grayscale=on|off";
 
 fn parse_bool(v: &str) -> Option<bool> {
     match v {
@@ -133,6 +140,8 @@ impl RenderSettings {
                 self.bloom_levels = value.parse::<u32>().ok().filter(|n| *n <= 12).ok_or_else(bad)?
             }
             "exposure" => self.exposure = positive(value).ok_or_else(bad)?,
+            "blur" => self.blur = positive(value).filter(|b| *b <= 64.0).ok_or_else(bad)?,
+            "grayscale" => self.grayscale = parse_bool(value).ok_or_else(bad)?,
             "tonemapper" => {
                 self.tonemapper = match value {
                     "aces" => Tonemapper::Aces,

@@ -29,6 +29,8 @@ const EMBEDDED: &[(&str, &str)] = &[
     ("bloom_bright.frag", include_str!("../../shaders-glsl/bloom_bright.frag")),
     ("bloom_down.frag", include_str!("../../shaders-glsl/bloom_down.frag")),
     ("bloom_up.frag", include_str!("../../shaders-glsl/bloom_up.frag")),
+    ("blur.frag", include_str!("../../shaders-glsl/blur.frag")),
+    ("grayscale.frag", include_str!("../../shaders-glsl/grayscale.frag")),
 ];
 
 /// Bumped when anything that changes the SPIR-V for the same source changes (compiler options).

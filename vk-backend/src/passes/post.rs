@@ -21,6 +21,10 @@ pub enum PostShader {
     BloomDown,
     /// Tent upsample plus the level's downsample.
     BloomUp,
+    /// One direction of a separable Gaussian.
+    Blur,
+    /// Rec. 709 luminance.
+    Grayscale,
 }
 
 impl PostShader {
@@ -30,6 +34,8 @@ impl PostShader {
             PostShader::BloomBright => "bloom_bright.frag",
             PostShader::BloomDown => "bloom_down.frag",
             PostShader::BloomUp => "bloom_up.frag",
+            PostShader::Blur => "blur.frag",
+            PostShader::Grayscale => "grayscale.frag",
         }
     }
 }
@@ -73,9 +79,14 @@ impl PostPass {
         }];
         let layout = PipelineLayout::new(device, &[set_layout.raw], &push, "post pipeline layout")?;
         let mut fragments = HashMap::new();
-        for shader in
-            [PostShader::Tonemap, PostShader::BloomBright, PostShader::BloomDown, PostShader::BloomUp]
-        {
+        for shader in [
+            PostShader::Tonemap,
+            PostShader::BloomBright,
+            PostShader::BloomDown,
+            PostShader::BloomUp,
+            PostShader::Blur,
+            PostShader::Grayscale,
+        ] {
             fragments.insert(shader, shaders.module(device, shader.file(), &[])?);
         }
         Ok(PostPass {

@@ -487,7 +487,8 @@ impl Renderer {
                     0.0,
                 ],
                 PostShader::BloomBright => [s.bloom_threshold, 0.0, 0.0, 0.0],
-                _ => [0.0; 4],
+                // The plan carries the step's own parameters (a blur's direction and width).
+                _ => plan.lists.get(i).map_or([0.0; 4], |l| l.params),
             };
             post_sets.insert(i, (set, PostConstants { params, texel }));
         }
@@ -714,6 +715,8 @@ fn post_shader(kind: &PassKind) -> Option<PostShader> {
         PassKind::BloomBright => Some(PostShader::BloomBright),
         PassKind::BloomDown { .. } => Some(PostShader::BloomDown),
         PassKind::BloomUp { .. } => Some(PostShader::BloomUp),
+        PassKind::Blur => Some(PostShader::Blur),
+        PassKind::Grayscale => Some(PostShader::Grayscale),
         _ => None,
     }
 }
