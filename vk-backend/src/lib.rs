@@ -15,6 +15,7 @@
 pub mod context;
 pub mod error;
 pub mod graph;
+pub mod harness;
 pub mod passes;
 pub mod pipelines;
 pub mod readback;

@@ -217,7 +217,7 @@ pub struct GraphicsPipelineDesc<'a> {
     pub name: &'a str,
 }
 
-/// A graphics pipeline.
+/// A graphics or compute pipeline.
 pub struct Pipeline {
     /// The Vulkan handle.
     pub raw: vk::Pipeline,
@@ -299,6 +299,27 @@ impl Pipeline {
         let raw = unsafe { device.raw.create_graphics_pipelines(cache.raw, &[info], None) }
             .map_err(|(_, result)| VkError::Call { call: "vkCreateGraphicsPipelines", result })?[0];
         device.set_name(raw, desc.name);
+        Ok(Pipeline { raw, device: device.clone() })
+    }
+
+    /// Creates a compute pipeline running `module`'s `main` with `layout`, through `cache`, and
+    /// names it `name`.
+    pub fn compute(
+        device: &Arc<Device>,
+        cache: &PipelineCache,
+        layout: &PipelineLayout,
+        module: vk::ShaderModule,
+        name: &str,
+    ) -> VkResult<Pipeline> {
+        let stage = vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::COMPUTE)
+            .module(module)
+            .name(c"main");
+        let info = vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout.raw);
+        // SAFETY: the module and layout are live; `info` lives until the call returns.
+        let raw = unsafe { device.raw.create_compute_pipelines(cache.raw, &[info], None) }
+            .map_err(|(_, result)| VkError::Call { call: "vkCreateComputePipelines", result })?[0];
+        device.set_name(raw, name);
         Ok(Pipeline { raw, device: device.clone() })
     }
 }

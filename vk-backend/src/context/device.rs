@@ -107,7 +107,13 @@ impl Device {
             .fill_mode_non_solid(supported.fill_mode_non_solid == vk::TRUE);
         let mut f12 = vk::PhysicalDeviceVulkan12Features::default().timeline_semaphore(true);
         let mut f13 =
-            vk::PhysicalDeviceVulkan13Features::default().dynamic_rendering(true).synchronization2(true);
+            // maintenance4 is required by Vulkan 1.3; glslang's SPIR-V 1.6 compute shaders declare
+            // their workgroup size with LocalSizeId, which needs it
+            // (VUID-RuntimeSpirv-LocalSizeId-06434).
+            vk::PhysicalDeviceVulkan13Features::default()
+                .dynamic_rendering(true)
+                .synchronization2(true)
+                .maintenance4(true);
         let priorities = [1.0f32];
         let queue_infos = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(queue_family)
@@ -460,9 +466,10 @@ fn check_support(
     unsafe { vki.get_physical_device_features2(pd, &mut features) };
     if f13.dynamic_rendering != vk::TRUE
         || f13.synchronization2 != vk::TRUE
+        || f13.maintenance4 != vk::TRUE
         || f12.timeline_semaphore != vk::TRUE
     {
-        return Err("lacks dynamicRendering, synchronization2 or timelineSemaphore".into());
+        return Err("lacks dynamicRendering, synchronization2, maintenance4 or timelineSemaphore".into());
     }
     // SAFETY: as above.
     let families = unsafe { vki.get_physical_device_queue_family_properties(pd) };
