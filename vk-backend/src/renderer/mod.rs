@@ -4,7 +4,9 @@
 //! command buffer records the graph's barriers, begins and ends each pass's rendering, executes
 //! the secondaries, and is submitted with a timeline semaphore.
 
+mod clock;
 mod gpu_scene;
+mod record;
 mod slots;
 
 pub use gpu_scene::{GpuMesh, GpuScene};
@@ -21,6 +23,7 @@ use crate::shaders::ShaderLibrary;
 use crate::sync::{image_barrier, image_barrier_raw, ImageAccess};
 use crate::targets::ColorTarget;
 use ash::vk;
+use clock::GpuClock;
 use coal_engine::display_list::Chunk;
 use coal_engine::frame::{FrameScene, SceneAssets};
 use coal_engine::graph::{Access, PassKind, ResourceId};
@@ -28,6 +31,9 @@ use coal_engine::plan::{plan_frame, FramePlan, OutputDesc, OutputKind, MAX_SHADO
 use coal_engine::profile::Profiler;
 use coal_engine::settings::RenderSettings;
 use rayon::prelude::*;
+use record::{
+    attachment_formats, begin_rendering, has_attachments, post_shader, tonemapper_code, FrameImage, Recorder,
+};
 use slots::{FrameSlot, WorkerPools};
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -66,16 +72,6 @@ pub struct FrameStats {
     pub record_time: std::time::Duration,
 }
 
-/// A resolved graph image of this frame.
-#[derive(Clone, Copy)]
-struct FrameImage {
-    image: vk::Image,
-    view: vk::ImageView,
-    extent: vk::Extent2D,
-    format: vk::Format,
-    imported: bool,
-}
-
 /// Renders [`FrameScene`]s of one uploaded [`SceneAssets`] into colour targets.
 pub struct Renderer {
     device: Arc<Device>,
@@ -104,80 +100,6 @@ pub struct Renderer {
     /// go; idle (and nearly free) until started.
     pub profiler: Profiler,
     clock: GpuClock,
-}
-
-/// Maps GPU timestamp ticks onto the CPU clock: through VK_EXT_calibrated_timestamps where the
-/// device has it (exact to its reported deviation), otherwise by one timestamp taken at start-up
-/// between two CPU readings (good to about the submission latency).
-#[derive(Clone, Copy, Debug)]
-struct GpuClock {
-    cpu: std::time::Instant,
-    gpu_ns: f64,
-    period_ns: f64,
-    valid: bool,
-}
-
-impl GpuClock {
-    fn measure(device: &Arc<Device>) -> VkResult<GpuClock> {
-        let period_ns = device.properties.limits.timestamp_period as f64;
-        if let Some(clock) = GpuClock::calibrated(device, period_ns) {
-            return Ok(clock);
-        }
-        // SAFETY: plain object creation, destroyed below.
-        let pool = unsafe {
-            device.raw.create_query_pool(
-                &vk::QueryPoolCreateInfo::default().query_type(vk::QueryType::TIMESTAMP).query_count(1),
-                None,
-            )
-        }
-        .map_err(VkError::call("vkCreateQueryPool"))?;
-        tracing::debug!("GPU clock from a timestamp between two CPU readings");
-        let before = std::time::Instant::now();
-        let result = device.one_shot("clock calibration", |cmd| unsafe {
-            // SAFETY: `cmd` is recording; the query is reset before it is written.
-            device.raw.cmd_reset_query_pool(cmd, pool, 0, 1);
-            device.raw.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, pool, 0);
-        });
-        let after = std::time::Instant::now();
-        let mut ticks = [0u64; 1];
-        // SAFETY: the submission finished in one_shot.
-        let read =
-            unsafe { device.raw.get_query_pool_results(pool, 0, &mut ticks, vk::QueryResultFlags::TYPE_64) };
-        unsafe { device.raw.destroy_query_pool(pool, None) };
-        result?;
-        Ok(GpuClock {
-            cpu: before + (after - before) / 2,
-            gpu_ns: ticks[0] as f64 * period_ns,
-            period_ns,
-            valid: read.is_ok() && period_ns > 0.0,
-        })
-    }
-
-    /// From calibrated timestamps: the device tick and CLOCK_MONOTONIC of one instant, and
-    /// CLOCK_MONOTONIC read again next to an `Instant` (Rust's `Instant` is CLOCK_MONOTONIC on
-    /// Linux, but it exposes no raw value) to turn the pair into an `Instant`.
-    fn calibrated(device: &Device, period_ns: f64) -> Option<GpuClock> {
-        let (ticks, monotonic_ns, deviation) = device.calibrated_timestamps()?;
-        tracing::debug!("GPU clock from calibrated timestamps (max deviation {deviation} ns)");
-        let mut now = libc::timespec { tv_sec: 0, tv_nsec: 0 };
-        let instant = std::time::Instant::now();
-        // SAFETY: clock_gettime writes the timespec it is given.
-        if unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut now) } != 0 {
-            return None;
-        }
-        let now_ns = now.tv_sec as u64 * 1_000_000_000 + now.tv_nsec as u64;
-        let cpu =
-            instant.checked_sub(std::time::Duration::from_nanos(now_ns.saturating_sub(monotonic_ns)))?;
-        Some(GpuClock { cpu, gpu_ns: ticks as f64 * period_ns, period_ns, valid: period_ns > 0.0 })
-    }
-
-    /// A GPU tick count as nanoseconds on `profiler`'s axis.
-    fn profiler_ns(&self, profiler: &Profiler, ticks: u64) -> u64 {
-        let now_profiler = profiler.now_ns() as f64;
-        let since_calibration = self.cpu.elapsed().as_nanos() as f64;
-        let gpu_since_calibration = ticks as f64 * self.period_ns - self.gpu_ns;
-        (now_profiler - since_calibration + gpu_since_calibration).max(0.0) as u64
-    }
 }
 
 impl Renderer {
@@ -696,210 +618,6 @@ impl Renderer {
         self.frame += 1;
         self.stats = stats;
         Ok(value)
-    }
-}
-
-fn tonemapper_code(t: coal_engine::settings::Tonemapper) -> f32 {
-    use coal_engine::settings::Tonemapper;
-    match t {
-        Tonemapper::Aces => 0.0,
-        Tonemapper::Agx => 1.0,
-        Tonemapper::Reinhard => 2.0,
-        Tonemapper::None => 3.0,
-    }
-}
-
-fn post_shader(kind: &PassKind) -> Option<PostShader> {
-    match kind {
-        PassKind::Tonemap => Some(PostShader::Tonemap),
-        PassKind::BloomBright => Some(PostShader::BloomBright),
-        PassKind::BloomDown { .. } => Some(PostShader::BloomDown),
-        PassKind::BloomUp { .. } => Some(PostShader::BloomUp),
-        PassKind::Blur => Some(PostShader::Blur),
-        PassKind::Grayscale => Some(PostShader::Grayscale),
-        _ => None,
-    }
-}
-
-fn has_attachments(pass: &coal_engine::graph::CompiledPass) -> bool {
-    pass.writes.iter().any(|(_, a)| matches!(a, Access::ColorAttachment | Access::DepthAttachment))
-}
-
-/// The colour and depth formats a pass renders to, in declaration order.
-fn attachment_formats(
-    pass: &coal_engine::graph::CompiledPass,
-    images: &HashMap<ResourceId, FrameImage>,
-) -> (Vec<vk::Format>, vk::Format) {
-    let mut colors = Vec::new();
-    let mut depth = vk::Format::UNDEFINED;
-    for (id, access) in &pass.writes {
-        let Some(image) = images.get(id) else { continue };
-        match access {
-            Access::ColorAttachment => colors.push(image.format),
-            Access::DepthAttachment => depth = image.format,
-            _ => {}
-        }
-    }
-    (colors, depth)
-}
-
-/// Begins the rendering scope of `pass` with its attachments cleared: shadow maps to 1 (far,
-/// standard Z), the main depth to 0 (far, reversed Z), colour to the background.
-fn begin_rendering(
-    device: &Device,
-    cmd: vk::CommandBuffer,
-    pass: &coal_engine::graph::CompiledPass,
-    images: &HashMap<ResourceId, FrameImage>,
-    frame: &FrameScene,
-) {
-    let bg = frame.background;
-    let mut colors = Vec::new();
-    let mut depth = None;
-    let mut extent = vk::Extent2D { width: 1, height: 1 };
-    for (id, access) in &pass.writes {
-        let Some(image) = images.get(id) else { continue };
-        extent = image.extent;
-        match access {
-            Access::ColorAttachment => colors.push(
-                vk::RenderingAttachmentInfo::default()
-                    .image_view(image.view)
-                    .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                    .load_op(vk::AttachmentLoadOp::CLEAR)
-                    .store_op(vk::AttachmentStoreOp::STORE)
-                    .clear_value(vk::ClearValue {
-                        color: vk::ClearColorValue { float32: [bg.x, bg.y, bg.z, 1.0] },
-                    }),
-            ),
-            Access::DepthAttachment => {
-                let far = if matches!(pass.kind, PassKind::Shadow { .. }) { 1.0 } else { 0.0 };
-                // The main depth buffer is not needed after the frame; shadow maps are sampled.
-                let store = if matches!(pass.kind, PassKind::Shadow { .. }) {
-                    vk::AttachmentStoreOp::STORE
-                } else {
-                    vk::AttachmentStoreOp::DONT_CARE
-                };
-                depth = Some(
-                    vk::RenderingAttachmentInfo::default()
-                        .image_view(image.view)
-                        .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-                        .load_op(vk::AttachmentLoadOp::CLEAR)
-                        .store_op(store)
-                        .clear_value(vk::ClearValue {
-                            depth_stencil: vk::ClearDepthStencilValue { depth: far, stencil: 0 },
-                        }),
-                );
-            }
-            _ => {}
-        }
-    }
-    let mut info = vk::RenderingInfo::default()
-        .flags(vk::RenderingFlags::CONTENTS_SECONDARY_COMMAND_BUFFERS)
-        .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent })
-        .layer_count(1)
-        .color_attachments(&colors);
-    if let Some(depth) = depth.as_ref() {
-        info = info.depth_attachment(depth);
-    }
-    // SAFETY: the attachments were transitioned by the pass's barriers.
-    unsafe { device.raw.cmd_begin_rendering(cmd, &info) };
-}
-
-/// Everything a worker needs to record a chunk; shared read-only by all workers.
-struct Recorder<'a> {
-    device: &'a Arc<Device>,
-    plan: &'a FramePlan,
-    frame: &'a FrameScene,
-    images: &'a HashMap<ResourceId, FrameImage>,
-    pipelines: &'a HashMap<usize, vk::Pipeline>,
-    post_sets: &'a HashMap<usize, (vk::DescriptorSet, PostConstants)>,
-    frame_set: vk::DescriptorSet,
-    forward: &'a ForwardPass,
-    shadow: &'a ShadowPass,
-    post: &'a PostPass,
-    deferred: &'a DeferredLighting,
-    gbuffer_sets: &'a HashMap<usize, vk::DescriptorSet>,
-    world_from_clip: glam::Mat4,
-    gpu: Option<&'a GpuScene>,
-    pools: &'a [std::sync::Mutex<WorkerPools>],
-    profiler: &'a Profiler,
-}
-
-impl Recorder<'_> {
-    /// Records one chunk of pass `index` into a secondary from this worker's pool; returns the
-    /// pass, the command buffer and the worker.
-    fn record(&self, index: usize, chunk: &Chunk) -> VkResult<(usize, vk::CommandBuffer, usize)> {
-        let pass = &self.plan.graph.passes[index];
-        let list = &self.plan.lists[index];
-        let worker = rayon::current_thread_index().unwrap_or(0) % self.pools.len();
-        let draws = list.commands[chunk.commands.clone()]
-            .iter()
-            .filter(|c| matches!(c, coal_engine::display_list::DrawCommand::DrawMesh { .. }))
-            .count();
-        let _span = self.profiler.span_with(&format!("record {}", pass.name), &[("draws", &draws)]);
-        // Each worker only ever locks its own pools: the lock is uncontended, and it is what
-        // makes the command pool externally synchronised as Vulkan requires.
-        let mut pools = self.pools[worker].lock().unwrap_or_else(|e| e.into_inner());
-        let (colors, depth) = attachment_formats(pass, self.images);
-        let extent = pass
-            .writes
-            .iter()
-            .filter_map(|(id, _)| self.images.get(id))
-            .map(|i| i.extent)
-            .next()
-            .unwrap_or_default();
-        let cmd = pools.secondary(self.device, &pass.name)?;
-        let mut inheritance_rendering = vk::CommandBufferInheritanceRenderingInfo::default()
-            .color_attachment_formats(&colors)
-            .depth_attachment_format(depth)
-            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
-        let inheritance = vk::CommandBufferInheritanceInfo::default().push_next(&mut inheritance_rendering);
-        let begin = vk::CommandBufferBeginInfo::default()
-            .flags(
-                vk::CommandBufferUsageFlags::RENDER_PASS_CONTINUE
-                    | vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT,
-            )
-            .inheritance_info(&inheritance);
-        let d = &self.device.raw;
-        // SAFETY: the buffer comes from this worker's pool, reset for this frame.
-        unsafe { d.begin_command_buffer(cmd, &begin) }.map_err(VkError::call("vkBeginCommandBuffer"))?;
-        match (&pass.kind, self.gpu) {
-            (PassKind::Forward | PassKind::GBuffer, Some(gpu)) => {
-                if let Some(&pipeline) = self.pipelines.get(&index) {
-                    self.forward.record_chunk(
-                        cmd,
-                        pipeline,
-                        self.frame_set,
-                        gpu,
-                        self.frame,
-                        list,
-                        chunk,
-                        extent,
-                    );
-                }
-            }
-            (PassKind::Lighting, _) => {
-                if let (Some(&pipeline), Some(&set)) =
-                    (self.pipelines.get(&index), self.gbuffer_sets.get(&index))
-                {
-                    self.deferred.record(cmd, pipeline, [self.frame_set, set], &self.world_from_clip, extent);
-                }
-            }
-            (PassKind::Shadow { light }, Some(gpu)) => {
-                if let Some(view) = self.plan.shadow_views.iter().find(|v| v.light == *light) {
-                    self.shadow.record_chunk(cmd, gpu, self.frame, view, list, chunk, extent);
-                }
-            }
-            _ => {
-                if let (Some(&pipeline), Some((set, constants))) =
-                    (self.pipelines.get(&index), self.post_sets.get(&index))
-                {
-                    self.post.record(cmd, pipeline, *set, constants, extent);
-                }
-            }
-        }
-        // SAFETY: recording state.
-        unsafe { d.end_command_buffer(cmd) }.map_err(VkError::call("vkEndCommandBuffer"))?;
-        Ok((index, cmd, worker))
     }
 }
 

@@ -1,0 +1,234 @@
+//! Recording one display-list chunk into a secondary command buffer on a worker thread, and
+//! the helpers the primary uses around each pass (attachments, rendering scopes).
+
+use super::slots::WorkerPools;
+use super::GpuScene;
+use crate::context::Device;
+use crate::error::{VkError, VkResult};
+use crate::passes::post::PostConstants;
+use crate::passes::{DeferredLighting, ForwardPass, PostPass, PostShader, ShadowPass};
+use ash::vk;
+use coal_engine::display_list::Chunk;
+use coal_engine::frame::FrameScene;
+use coal_engine::graph::{Access, PassKind, ResourceId};
+use coal_engine::plan::FramePlan;
+use coal_engine::profile::Profiler;
+use std::collections::HashMap;
+use std::sync::Arc;
+
+/// A resolved graph image of this frame.
+#[derive(Clone, Copy)]
+pub(super) struct FrameImage {
+    pub(super) image: vk::Image,
+    pub(super) view: vk::ImageView,
+    pub(super) extent: vk::Extent2D,
+    pub(super) format: vk::Format,
+    pub(super) imported: bool,
+}
+
+/// The tonemapping curve's code in shaders-glsl/color.glsl.
+pub(super) fn tonemapper_code(t: coal_engine::settings::Tonemapper) -> f32 {
+    use coal_engine::settings::Tonemapper;
+    match t {
+        Tonemapper::Aces => 0.0,
+        Tonemapper::Agx => 1.0,
+        Tonemapper::Reinhard => 2.0,
+        Tonemapper::None => 3.0,
+    }
+}
+
+/// The fragment shader of a post-processing pass kind.
+pub(super) fn post_shader(kind: &PassKind) -> Option<PostShader> {
+    match kind {
+        PassKind::Tonemap => Some(PostShader::Tonemap),
+        PassKind::BloomBright => Some(PostShader::BloomBright),
+        PassKind::BloomDown { .. } => Some(PostShader::BloomDown),
+        PassKind::BloomUp { .. } => Some(PostShader::BloomUp),
+        PassKind::Blur => Some(PostShader::Blur),
+        PassKind::Grayscale => Some(PostShader::Grayscale),
+        _ => None,
+    }
+}
+
+/// Whether the pass renders (writes a colour or depth attachment).
+pub(super) fn has_attachments(pass: &coal_engine::graph::CompiledPass) -> bool {
+    pass.writes.iter().any(|(_, a)| matches!(a, Access::ColorAttachment | Access::DepthAttachment))
+}
+
+/// The colour and depth formats a pass renders to, in declaration order.
+pub(super) fn attachment_formats(
+    pass: &coal_engine::graph::CompiledPass,
+    images: &HashMap<ResourceId, FrameImage>,
+) -> (Vec<vk::Format>, vk::Format) {
+    let mut colors = Vec::new();
+    let mut depth = vk::Format::UNDEFINED;
+    for (id, access) in &pass.writes {
+        let Some(image) = images.get(id) else { continue };
+        match access {
+            Access::ColorAttachment => colors.push(image.format),
+            Access::DepthAttachment => depth = image.format,
+            _ => {}
+        }
+    }
+    (colors, depth)
+}
+
+/// Begins the rendering scope of `pass` with its attachments cleared: shadow maps to 1 (far,
+/// standard Z), the main depth to 0 (far, reversed Z), colour to the background.
+pub(super) fn begin_rendering(
+    device: &Device,
+    cmd: vk::CommandBuffer,
+    pass: &coal_engine::graph::CompiledPass,
+    images: &HashMap<ResourceId, FrameImage>,
+    frame: &FrameScene,
+) {
+    let bg = frame.background;
+    let mut colors = Vec::new();
+    let mut depth = None;
+    let mut extent = vk::Extent2D { width: 1, height: 1 };
+    for (id, access) in &pass.writes {
+        let Some(image) = images.get(id) else { continue };
+        extent = image.extent;
+        match access {
+            Access::ColorAttachment => colors.push(
+                vk::RenderingAttachmentInfo::default()
+                    .image_view(image.view)
+                    .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+                    .load_op(vk::AttachmentLoadOp::CLEAR)
+                    .store_op(vk::AttachmentStoreOp::STORE)
+                    .clear_value(vk::ClearValue {
+                        color: vk::ClearColorValue { float32: [bg.x, bg.y, bg.z, 1.0] },
+                    }),
+            ),
+            Access::DepthAttachment => {
+                let far = if matches!(pass.kind, PassKind::Shadow { .. }) { 1.0 } else { 0.0 };
+                // The main depth buffer is not needed after the frame; shadow maps are sampled.
+                let store = if matches!(pass.kind, PassKind::Shadow { .. }) {
+                    vk::AttachmentStoreOp::STORE
+                } else {
+                    vk::AttachmentStoreOp::DONT_CARE
+                };
+                depth = Some(
+                    vk::RenderingAttachmentInfo::default()
+                        .image_view(image.view)
+                        .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+                        .load_op(vk::AttachmentLoadOp::CLEAR)
+                        .store_op(store)
+                        .clear_value(vk::ClearValue {
+                            depth_stencil: vk::ClearDepthStencilValue { depth: far, stencil: 0 },
+                        }),
+                );
+            }
+            _ => {}
+        }
+    }
+    let mut info = vk::RenderingInfo::default()
+        .flags(vk::RenderingFlags::CONTENTS_SECONDARY_COMMAND_BUFFERS)
+        .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent })
+        .layer_count(1)
+        .color_attachments(&colors);
+    if let Some(depth) = depth.as_ref() {
+        info = info.depth_attachment(depth);
+    }
+    // SAFETY: the attachments were transitioned by the pass's barriers.
+    unsafe { device.raw.cmd_begin_rendering(cmd, &info) };
+}
+
+/// Everything a worker needs to record a chunk; shared read-only by all workers.
+pub(super) struct Recorder<'a> {
+    pub(super) device: &'a Arc<Device>,
+    pub(super) plan: &'a FramePlan,
+    pub(super) frame: &'a FrameScene,
+    pub(super) images: &'a HashMap<ResourceId, FrameImage>,
+    pub(super) pipelines: &'a HashMap<usize, vk::Pipeline>,
+    pub(super) post_sets: &'a HashMap<usize, (vk::DescriptorSet, PostConstants)>,
+    pub(super) frame_set: vk::DescriptorSet,
+    pub(super) forward: &'a ForwardPass,
+    pub(super) shadow: &'a ShadowPass,
+    pub(super) post: &'a PostPass,
+    pub(super) deferred: &'a DeferredLighting,
+    pub(super) gbuffer_sets: &'a HashMap<usize, vk::DescriptorSet>,
+    pub(super) world_from_clip: glam::Mat4,
+    pub(super) gpu: Option<&'a GpuScene>,
+    pub(super) pools: &'a [std::sync::Mutex<WorkerPools>],
+    pub(super) profiler: &'a Profiler,
+}
+
+impl Recorder<'_> {
+    /// Records one chunk of pass `index` into a secondary from this worker's pool; returns the
+    /// pass, the command buffer and the worker.
+    pub(super) fn record(&self, index: usize, chunk: &Chunk) -> VkResult<(usize, vk::CommandBuffer, usize)> {
+        let pass = &self.plan.graph.passes[index];
+        let list = &self.plan.lists[index];
+        let worker = rayon::current_thread_index().unwrap_or(0) % self.pools.len();
+        let draws = list.commands[chunk.commands.clone()]
+            .iter()
+            .filter(|c| matches!(c, coal_engine::display_list::DrawCommand::DrawMesh { .. }))
+            .count();
+        let _span = self.profiler.span_with(&format!("record {}", pass.name), &[("draws", &draws)]);
+        // Each worker only ever locks its own pools: the lock is uncontended, and it is what
+        // makes the command pool externally synchronised as Vulkan requires.
+        let mut pools = self.pools[worker].lock().unwrap_or_else(|e| e.into_inner());
+        let (colors, depth) = attachment_formats(pass, self.images);
+        let extent = pass
+            .writes
+            .iter()
+            .filter_map(|(id, _)| self.images.get(id))
+            .map(|i| i.extent)
+            .next()
+            .unwrap_or_default();
+        let cmd = pools.secondary(self.device, &pass.name)?;
+        let mut inheritance_rendering = vk::CommandBufferInheritanceRenderingInfo::default()
+            .color_attachment_formats(&colors)
+            .depth_attachment_format(depth)
+            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+        let inheritance = vk::CommandBufferInheritanceInfo::default().push_next(&mut inheritance_rendering);
+        let begin = vk::CommandBufferBeginInfo::default()
+            .flags(
+                vk::CommandBufferUsageFlags::RENDER_PASS_CONTINUE
+                    | vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT,
+            )
+            .inheritance_info(&inheritance);
+        let d = &self.device.raw;
+        // SAFETY: the buffer comes from this worker's pool, reset for this frame.
+        unsafe { d.begin_command_buffer(cmd, &begin) }.map_err(VkError::call("vkBeginCommandBuffer"))?;
+        match (&pass.kind, self.gpu) {
+            (PassKind::Forward | PassKind::GBuffer, Some(gpu)) => {
+                if let Some(&pipeline) = self.pipelines.get(&index) {
+                    self.forward.record_chunk(
+                        cmd,
+                        pipeline,
+                        self.frame_set,
+                        gpu,
+                        self.frame,
+                        list,
+                        chunk,
+                        extent,
+                    );
+                }
+            }
+            (PassKind::Lighting, _) => {
+                if let (Some(&pipeline), Some(&set)) =
+                    (self.pipelines.get(&index), self.gbuffer_sets.get(&index))
+                {
+                    self.deferred.record(cmd, pipeline, [self.frame_set, set], &self.world_from_clip, extent);
+                }
+            }
+            (PassKind::Shadow { light }, Some(gpu)) => {
+                if let Some(view) = self.plan.shadow_views.iter().find(|v| v.light == *light) {
+                    self.shadow.record_chunk(cmd, gpu, self.frame, view, list, chunk, extent);
+                }
+            }
+            _ => {
+                if let (Some(&pipeline), Some((set, constants))) =
+                    (self.pipelines.get(&index), self.post_sets.get(&index))
+                {
+                    self.post.record(cmd, pipeline, *set, constants, extent);
+                }
+            }
+        }
+        // SAFETY: recording state.
+        unsafe { d.end_command_buffer(cmd) }.map_err(VkError::call("vkEndCommandBuffer"))?;
+        Ok((index, cmd, worker))
+    }
+}
