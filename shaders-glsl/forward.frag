@@ -15,6 +15,7 @@ void main() {
     if (!gl_FrontFacing) {
         n = -n;
     }
-    vec3 color = shade_surface(base.rgb, material.params.y, n, in_world_pos, draw.normal_col0.w > 0.5);
+    vec3 color = shade_surface(base.rgb, material.params.x, material.params.y, int(material.params.z + 0.5), n,
+                               in_world_pos, draw.normal_col0.w > 0.5);
     out_color = vec4(color, base.a);
 }

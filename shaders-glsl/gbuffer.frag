@@ -6,9 +6,10 @@ layout(location = 0) in vec3 in_world_pos;
 layout(location = 1) in vec3 in_normal;
 layout(location = 2) in vec2 in_uv;
 
-// rgb: base colour (sRGB-encoded by the attachment), a: unused.
+// rgb: base colour (sRGB-encoded by the attachment), a: metallic.
 layout(location = 0) out vec4 out_albedo;
-// xyz: world normal, w: roughness, plus 2 when the surface receives no shadows.
+// xyz: world normal, w: roughness in 0..1, plus 2 when the surface receives no shadows, plus 4
+// for the Blinn-Phong light model.
 layout(location = 1) out vec4 out_normal;
 
 void main() {
@@ -17,6 +18,7 @@ void main() {
     if (!gl_FrontFacing) {
         n = -n;
     }
-    out_albedo = vec4(base.rgb, 1.0);
-    out_normal = vec4(n, clamp(material.params.y, 0.0, 1.0) + (draw.normal_col0.w > 0.5 ? 0.0 : 2.0));
+    out_albedo = vec4(base.rgb, clamp(material.params.x, 0.0, 1.0));
+    float flags = (draw.normal_col0.w > 0.5 ? 0.0 : 2.0) + (material.params.z > 0.5 ? 4.0 : 0.0);
+    out_normal = vec4(n, clamp(material.params.y, 0.0, 1.0) + flags);
 }
