@@ -44,6 +44,11 @@ fn render_trace_has_worker_lanes_and_gpu_pass_spans() {
         .collect();
     assert!(workers.len() >= 2, "two worker lanes must record secondaries: {lanes:?}");
     assert!(spans.iter().any(|s| s.1 == "record forward"), "recording spans name their pass");
+    for name in
+        ["update", "extract", "plan", "plan graph", "display-list build", "submit", "wait for frame slot"]
+    {
+        assert!(spans.iter().any(|s| s.1 == name), "no '{name}' span");
+    }
 
     let gpu: Vec<_> = spans.iter().filter(|s| s.0.contains("GPU")).collect();
     for pass in ["shadow 0", "forward", "tonemap"] {

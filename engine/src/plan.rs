@@ -12,6 +12,7 @@ use crate::graph::{
     Access, CompiledGraph, Format, GraphError, Handle, Image, ImageDesc, PassKind, RenderGraph,
 };
 use crate::math::Aabb;
+use crate::profile::Profiler;
 use crate::scene::{LightKind, ShadowFilter};
 use crate::settings::{RenderPath, RenderSettings};
 use glam::{Mat4, Vec3, Vec4};
@@ -153,6 +154,17 @@ pub fn plan_frame(
     settings: &RenderSettings,
     output: OutputDesc,
 ) -> Result<FramePlan, GraphError> {
+    plan_frame_profiled(frame, settings, output, &Profiler::new())
+}
+
+/// [`plan_frame`], with a span for building the graph and one per display list in `profiler`.
+pub fn plan_frame_profiled(
+    frame: &FrameScene,
+    settings: &RenderSettings,
+    output: OutputDesc,
+    profiler: &Profiler,
+) -> Result<FramePlan, GraphError> {
+    let graph_span = profiler.span("plan graph");
     let aspect = output.width as f32 / output.height.max(1) as f32;
     let camera_clip = frame.camera.view_projection(aspect);
     let bounds = frame.bounds();
@@ -325,12 +337,14 @@ pub fn plan_frame(
     }
 
     let compiled = graph.compile()?;
+    drop(graph_span);
     // Display lists of the kept passes, built in parallel (the shadow and camera lists are the
     // ones with real work: culling and sorting every draw).
     let lists = compiled
         .passes
         .par_iter()
         .map(|pass| {
+            let _span = profiler.span_with("display-list build", &[("pass", &pass.name)]);
             let spec = specs.iter().find(|(name, _)| *name == pass.name).map(|(_, s)| s);
             match spec {
                 Some(&ListSpec::Geometry { pipeline, clip, materials, casters_only }) => {

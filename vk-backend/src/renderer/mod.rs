@@ -27,7 +27,7 @@ use clock::GpuClock;
 use coal_engine::display_list::Chunk;
 use coal_engine::frame::{FrameScene, SceneAssets};
 use coal_engine::graph::{Access, PassKind, ResourceId};
-use coal_engine::plan::{plan_frame, FramePlan, OutputDesc, OutputKind, MAX_SHADOW_MAPS};
+use coal_engine::plan::{plan_frame_profiled, FramePlan, OutputDesc, OutputKind, MAX_SHADOW_MAPS};
 use coal_engine::profile::Profiler;
 use coal_engine::settings::RenderSettings;
 use rayon::prelude::*;
@@ -296,7 +296,8 @@ impl Renderer {
                 OutputKind::Readback
             },
         };
-        plan_frame(frame, &self.settings, output).map_err(|e| VkError::Graph(e.to_string()))
+        plan_frame_profiled(frame, &self.settings, output, &self.profiler)
+            .map_err(|e| VkError::Graph(e.to_string()))
     }
 
     /// Plans, records and submits one frame of `scene` into `target`; returns the submission's
