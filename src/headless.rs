@@ -37,6 +37,8 @@ pub struct RenderOptions {
     pub trace: Option<PathBuf>,
     /// Threads recording secondary command buffers.
     pub workers: usize,
+    /// Read back every pass's output and fail with [`CliError::NotFinite`] on a NaN or infinity.
+    pub check_finite: bool,
 }
 
 impl Default for RenderOptions {
@@ -52,6 +54,7 @@ impl Default for RenderOptions {
             settings: RenderSettings::default(),
             trace: None,
             workers: std::thread::available_parallelism().map_or(2, |n| n.get()),
+            check_finite: false,
         }
     }
 }
@@ -126,13 +129,28 @@ pub fn render_scene(scene: &mut LoadedScene, options: &RenderOptions) -> Result<
                 target.rendered();
             }
             renderer.finish()?;
+            if options.check_finite {
+                for (pass, image) in renderer.read_pass_outputs()? {
+                    let count = non_finite_pixels(&image);
+                    if count > 0 {
+                        return Err(CliError::NotFinite { pass, count });
+                    }
+                }
+            }
             Ok(renderer.stats().clone())
         })();
         if let Some(back) = updates.join() {
             *scene = back;
         }
         let stats = result?;
-        (target.read(&device)?, stats)
+        let image = target.read(&device)?;
+        if options.check_finite {
+            let count = non_finite_pixels(&image);
+            if count > 0 {
+                return Err(CliError::NotFinite { pass: "output".into(), count });
+            }
+        }
+        (image, stats)
     };
     drop(device);
     if let Some(path) = &options.trace {
@@ -142,6 +160,11 @@ pub fn render_scene(scene: &mut LoadedScene, options: &RenderOptions) -> Result<
             .map_err(|e| CliError::Input(format!("{}: cannot write the trace: {e}", path.display())))?;
     }
     Ok(RenderOutput { image, warnings: scene.warnings.clone(), messages, validated, stats })
+}
+
+/// Pixels with a NaN or infinite channel.
+pub fn non_finite_pixels(image: &ReadbackImage) -> usize {
+    image.to_f32().iter().filter(|p| p.iter().any(|c| !c.is_finite())).count()
 }
 
 /// The whole `coal render` command: load, render, write the PNG, check validation.

@@ -20,6 +20,14 @@ pub enum CliError {
     /// The validation layer reported errors (status 3).
     #[error("the validation layer reported {0} error(s)")]
     Validation(usize),
+    /// `--check-finite` found NaN or infinite values (status 4).
+    #[error("pass '{pass}' wrote {count} non-finite value(s)")]
+    NotFinite {
+        /// The first pass, in execution order, whose output holds a non-finite value.
+        pass: String,
+        /// How many pixels of that output are affected.
+        count: usize,
+    },
     /// The device or the window system failed (status 1).
     #[error(transparent)]
     Gpu(#[from] VkError),
@@ -31,6 +39,7 @@ impl CliError {
         match self {
             CliError::Input(_) | CliError::Gpu(VkError::Unsupported(_)) => 2,
             CliError::Validation(_) => 3,
+            CliError::NotFinite { .. } => 4,
             CliError::Gpu(_) => 1,
         }
     }

@@ -44,6 +44,10 @@ enum Command {
         /// Write a Chrome trace (Perfetto, chrome://tracing) of the frames to this file.
         #[arg(long)]
         trace: Option<PathBuf>,
+        /// Render to RGBA32F, read back every pass's output, and exit with status 4 naming the
+        /// first pass that wrote a NaN or an infinity.
+        #[arg(long)]
+        check_finite: bool,
     },
     /// Print the compiled render graph of a scene: passes in order, their inputs, outputs and
     /// barriers, and the passes culled for this scene.
@@ -155,8 +159,9 @@ fn run(cli: Cli) -> Result<(), CliError> {
             print!("{}", coal::graph_command(scene.as_deref(), size, &settings, json)?);
             Ok(())
         }
-        Command::Render { obj, scene, out, size, frames, format, validate, set, trace } => {
+        Command::Render { obj, scene, out, size, frames, format, validate, set, trace, check_finite } => {
             let format = match format.as_str() {
+                _ if check_finite => vk::Format::R32G32B32A32_SFLOAT,
                 "rgba8" => vk::Format::R8G8B8A8_SRGB,
                 "rgba16f" => vk::Format::R16G16B16A16_SFLOAT,
                 "rgba32f" => vk::Format::R32G32B32A32_SFLOAT,
@@ -176,6 +181,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 validation: validation(validate),
                 settings: settings(&set)?,
                 trace,
+                check_finite,
                 ..headless::RenderOptions::default()
             })?;
             println!(

@@ -90,7 +90,10 @@ impl TransientImages {
                 ImageDesc::depth(width, height, format)
             } else {
                 let mut d = ImageDesc::color_target(width, height, format);
-                d.usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED;
+                // TRANSFER_SRC: `coal render --check-finite` reads every pass's output back.
+                d.usage = vk::ImageUsageFlags::COLOR_ATTACHMENT
+                    | vk::ImageUsageFlags::SAMPLED
+                    | vk::ImageUsageFlags::TRANSFER_SRC;
                 d
             };
             let image = Image::new(device, vk_desc.name(format!("{} (slot {slot})", desc.name)))?;
@@ -99,6 +102,13 @@ impl TransientImages {
         let image = &self.images[&key];
         self.used.push(key);
         Ok((image.raw, image.view, image.extent()))
+    }
+
+    /// The image a graph image of `desc` resolved to at output size `output`, if it exists.
+    pub fn find(&self, desc: &coal_engine::graph::ImageDesc, output: (u32, u32)) -> Option<&Image> {
+        let (width, height) = desc.size.resolve(output);
+        let key = TransientKey { name: desc.name.clone(), width, height, format: map_format(desc.format) };
+        self.images.get(&key)
     }
 
     /// Ends a frame: images it did not use are dropped (their destruction waits for the device).

@@ -72,6 +72,8 @@ pub struct FrameStats {
     pub record_time: std::time::Duration,
 }
 
+type LastOutputs = Vec<(String, usize, coal_engine::graph::ImageDesc, (u32, u32), ImageAccess)>;
+
 /// Renders [`FrameScene`]s of one uploaded [`SceneAssets`] into colour targets.
 pub struct Renderer {
     device: Arc<Device>,
@@ -96,6 +98,8 @@ pub struct Renderer {
     dummy_color: Image,
     frame: u64,
     stats: FrameStats,
+    /// Colour outputs of the last frame's passes: (pass, slot, image, output size, last access).
+    last_outputs: Option<LastOutputs>,
     /// Where CPU spans of planning, recording and submission and the GPU time of every pass
     /// go; idle (and nearly free) until started.
     pub profiler: Profiler,
@@ -210,6 +214,7 @@ impl Renderer {
             pipeline_cache,
             frame: 0,
             stats: FrameStats::default(),
+            last_outputs: None,
             profiler: Profiler::new(),
             clock: GpuClock::measure(device)?,
         })
@@ -223,6 +228,23 @@ impl Renderer {
     /// What the last frame recorded.
     pub fn stats(&self) -> &FrameStats {
         &self.stats
+    }
+
+    /// Reads back the colour image every pass of the last frame wrote (transient images only;
+    /// the output is the caller's), in execution order, after waiting for the device. For
+    /// finding the pass where a NaN or an infinity first appears.
+    pub fn read_pass_outputs(&mut self) -> VkResult<Vec<(String, crate::readback::ReadbackImage)>> {
+        self.device.wait_idle()?;
+        let Some(last) = self.last_outputs.take() else { return Ok(Vec::new()) };
+        let mut images = Vec::new();
+        for (pass, slot, desc, output, access) in last {
+            let Some(image) = self.slots[slot].transients.find(&desc, output) else { continue };
+            if crate::readback::texel_size(image.desc.format).is_none() {
+                continue;
+            }
+            images.push((pass, crate::readback::read_image(&self.device, image, access)?));
+        }
+        Ok(images)
     }
 
     /// Recording threads.
@@ -618,8 +640,33 @@ impl Renderer {
         self.slots[slot_index].submitted = value;
         self.frame += 1;
         self.stats = stats;
+        self.last_outputs = Some(last_outputs(plan, slot_index, output));
         Ok(value)
     }
+}
+
+/// Each transient colour image a pass of `plan` wrote, with the access its last use left it in.
+fn last_outputs(plan: &FramePlan, slot: usize, output: (u32, u32)) -> LastOutputs {
+    let mut outputs = Vec::new();
+    for pass in &plan.graph.passes {
+        for (id, access) in &pass.writes {
+            if *access != Access::ColorAttachment {
+                continue;
+            }
+            let Some((_, desc, false)) = plan.graph.images.iter().find(|(i, _, _)| i == id) else { continue };
+            let last = plan
+                .graph
+                .passes
+                .iter()
+                .flat_map(|p| p.reads.iter().chain(&p.writes))
+                .filter(|(r, _)| r == id)
+                .map(|(_, a)| *a)
+                .last()
+                .unwrap_or(*access);
+            outputs.push((pass.name.clone(), slot, desc.clone(), output, map_access(last)));
+        }
+    }
+    outputs
 }
 
 impl Drop for Renderer {
