@@ -661,7 +661,7 @@ fn last_outputs(plan: &FramePlan, slot: usize, output: (u32, u32)) -> LastOutput
                 .flat_map(|p| p.reads.iter().chain(&p.writes))
                 .filter(|(r, _)| r == id)
                 .map(|(_, a)| *a)
-                .last()
+                .next_back()
                 .unwrap_or(*access);
             outputs.push((pass.name.clone(), slot, desc.clone(), output, map_access(last)));
         }
