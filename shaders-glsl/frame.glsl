@@ -3,7 +3,7 @@
 #ifndef COAL_FRAME_GLSL
 #define COAL_FRAME_GLSL
 
-#define MAX_LIGHTS 16
+#define MAX_LIGHTS 64
 #define LIGHT_DIRECTIONAL 0u
 #define LIGHT_POINT 1u
 #define LIGHT_SPOT 2u

@@ -188,3 +188,39 @@ fn forward_and_deferred_agree() {
     assert!(psnr >= MIN_PSNR_DB, "forward vs deferred PSNR {psnr:.1} dB < {MIN_PSNR_DB}");
     assert!(off < 0.001, "{:.3}% of pixels differ by more than {CHANNEL_TOLERANCE}", off * 100.0);
 }
+
+/// 64 lights (the scene's sun, 62 point lights on a grid and one more at the centre) are all
+/// shaded on both paths: changing the colour of the 64th changes the image; a 65th is dropped.
+#[test]
+fn sixty_four_lights_are_all_shaded() {
+    use coal_engine::scene::{Light, LightKind, Transform};
+    let point =
+        |color: Vec3| Light { kind: LightKind::Point, color, intensity: 0.5, range: 0.8, ..Light::default() };
+    let make = |grid: usize, last: Option<Vec3>| {
+        let mut scene = single_mesh_scene(MeshData::plane(8.0, 1.0), Vec3::new(0.0, -1.0, -0.3), Vec3::NEG_Y);
+        for i in 0..grid {
+            let at = Vec3::new((i % 8) as f32 - 3.5, 0.3, (i / 8) as f32 - 3.5);
+            scene.scene.spawn_light(point(Vec3::ONE), Transform::from_translation(at));
+        }
+        if let Some(color) = last {
+            scene.scene.spawn_light(point(color), Transform::from_translation(Vec3::new(0.0, 0.3, 0.0)));
+        }
+        scene.update(0.0);
+        assert_eq!(scene.frame(1.0).lights.len(), 1 + grid + last.is_some() as usize);
+        scene
+    };
+    for path in ["path=deferred", "path=forward"] {
+        let set = [path, "shadows=off", "bloom=off"];
+        let render = |scene: &mut coal::scenes::LoadedScene| {
+            render_validated_with(scene, (96, 96), vk::Format::R32G32B32A32_SFLOAT, &set).image.to_f32()
+        };
+        let red = render(&mut make(62, Some(Vec3::X)));
+        let green = render(&mut make(62, Some(Vec3::Y)));
+        let changed = red.iter().zip(&green).filter(|(a, b)| (a[0] - b[0]).abs() > 1e-3).count();
+        assert!(changed > 10, "{path}: the 64th light's colour changed only {changed} pixels");
+        // A 65th light is beyond MAX_LIGHTS: dropped, not wrapped around.
+        let over = render(&mut make(63, Some(Vec3::X)));
+        let grid_only = render(&mut make(63, None));
+        assert_eq!(over, grid_only, "{path}: the 65th light must be dropped");
+    }
+}

@@ -18,8 +18,9 @@ use std::collections::HashMap;
 use std::mem::offset_of;
 use std::sync::Arc;
 
-/// Lights the forward pass shades with at once (`MAX_LIGHTS` in common.glsl).
-pub const MAX_LIGHTS: usize = 16;
+/// Lights a frame shades with, in both paths (`MAX_LIGHTS` in frame.glsl): 64 lights of 64 bytes
+/// keep the frame uniforms at about 4.6 KiB, far under the 16 KiB every device allows.
+pub const MAX_LIGHTS: usize = 64;
 
 /// One light as the shaders see it: `Light` in shaders-glsl/common.glsl.
 #[repr(C)]

@@ -370,7 +370,7 @@ impl Renderer {
             }
             if light_count == MAX_LIGHTS {
                 tracing::warn!(
-                    "{} lights in the scene; the forward pass shades the first {MAX_LIGHTS}",
+                    "{} lights in the scene; frames shade the first {MAX_LIGHTS}",
                     frame.lights.len()
                 );
                 break;
