@@ -81,6 +81,7 @@ pub(super) fn begin_rendering(
     pass: &coal_engine::graph::CompiledPass,
     images: &HashMap<ResourceId, FrameImage>,
     frame: &FrameScene,
+    read_later: &dyn Fn(ResourceId) -> bool,
 ) {
     let bg = frame.background;
     let mut colors = Vec::new();
@@ -102,8 +103,9 @@ pub(super) fn begin_rendering(
             ),
             Access::DepthAttachment => {
                 let far = if matches!(pass.kind, PassKind::Shadow { .. }) { 1.0 } else { 0.0 };
-                // The main depth buffer is not needed after the frame; shadow maps are sampled.
-                let store = if matches!(pass.kind, PassKind::Shadow { .. }) {
+                // Depth is kept only when a later pass reads it (shadow maps, the deferred
+                // lighting pass); otherwise the driver may discard it.
+                let store = if read_later(*id) {
                     vk::AttachmentStoreOp::STORE
                 } else {
                     vk::AttachmentStoreOp::DONT_CARE
