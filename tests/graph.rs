@@ -85,6 +85,7 @@ fn culled_settings_render_under_validation() {
         ["--set", "blur=2"],
         ["--set", "grayscale=on"],
         ["--set", "path=deferred"],
+        ["--set", "sky=on"],
     ] {
         let out = std::env::temp_dir().join(format!("coal-graph-{}-{}.png", std::process::id(), set[1]));
         let mut args = vec!["render", "--validate", "--size", "128x128", "--out", out.to_str().unwrap()];

@@ -30,7 +30,7 @@ fn scene() -> String {
 #[test]
 fn hard_case_scene_is_finite_in_every_pass_on_both_paths() {
     for path in ["path=forward", "path=deferred"] {
-        let o = render(&["--scene", &scene(), "--set", path], None);
+        let o = render(&["--scene", &scene(), "--set", path, "--set", "sky=on"], None);
         assert_eq!(o.status.code(), Some(0), "{path}: {}", String::from_utf8_lossy(&o.stderr));
     }
 }

@@ -47,6 +47,7 @@ fn every_builtin_shader_compiles() {
         "grayscale.frag",
         "gbuffer.frag",
         "deferred_lighting.frag",
+        "sky.frag",
     ] {
         let words = lib.compile(name, &[]).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(words[0], 0x0723_0203, "{name} is not SPIR-V");

@@ -253,6 +253,15 @@ pub fn plan_frame_profiled(
         }
     }
 
+    // The sky fills what no surface covered (depth still at the far plane), over the lit image.
+    if settings.sky {
+        graph
+            .add_pass("sky", PassKind::Skybox)
+            .read(&depth, Access::Sampled)
+            .write(&mut hdr, Access::ColorAttachment);
+        specs.push(("sky".into(), ListSpec::Fullscreen(PipelineKey::Forward)));
+    }
+
     // Bloom: bright pass at half size, a down chain, then an up chain that adds each level back.
     let mut bloom = None;
     if settings.bloom_active() {
@@ -499,6 +508,20 @@ mod tests {
         assert_eq!(
             passes(&frame, &["bloom=off", "blur=2", "grayscale=on"], HEADLESS),
             ["forward", "blur horizontal", "blur vertical", "grayscale", "tonemap", "readback"]
+        );
+    }
+
+    #[test]
+    fn sky_pass_exists_only_when_on_and_draws_over_the_lit_image() {
+        let frame = scene(vec![sun(false)], vec![draw(Vec3::ZERO, true)]);
+        assert_eq!(passes(&frame, &["bloom=off"], HEADLESS), ["forward", "tonemap", "readback"]);
+        assert_eq!(
+            passes(&frame, &["bloom=off", "sky=on"], HEADLESS),
+            ["forward", "sky", "tonemap", "readback"]
+        );
+        assert_eq!(
+            passes(&frame, &["bloom=off", "sky=on", "path=deferred"], HEADLESS),
+            ["gbuffer", "lighting", "sky", "tonemap", "readback"]
         );
     }
 

@@ -54,6 +54,8 @@ pub struct RenderSettings {
     pub blur: f32,
     /// Convert the image to grey (Rec. 709 luminance).
     pub grayscale: bool,
+    /// A procedural sky (from the environment's colours and the first sun) where nothing was drawn.
+    pub sky: bool,
 }
 
 impl Default for RenderSettings {
@@ -71,6 +73,7 @@ impl Default for RenderSettings {
             tonemapper: Tonemapper::Aces,
             blur: 0.0,
             grayscale: false,
+            sky: false,
         }
     }
 }
@@ -89,7 +92,7 @@ pub struct SettingError {
 pub const SETTING_KEYS: &str = "path=forward|deferred, shadows=on|off, shadow_size=N, \
     shadow_filter=off|hw2x2|pcf3x3|pcf5x5|poisson16|pcss, bloom=on|off, bloom_threshold=X, \
     bloom_intensity=X, bloom_levels=N, exposure=X, tonemapper=aces|agx|reinhard|none, blur=SIGMA, \
-    grayscale=on|off";
+    grayscale=on|off, sky=on|off";
 
 fn parse_bool(v: &str) -> Option<bool> {
     match v {
@@ -142,6 +145,7 @@ impl RenderSettings {
             "exposure" => self.exposure = positive(value).ok_or_else(bad)?,
             "blur" => self.blur = positive(value).filter(|b| *b <= 64.0).ok_or_else(bad)?,
             "grayscale" => self.grayscale = parse_bool(value).ok_or_else(bad)?,
+            "sky" => self.sky = parse_bool(value).ok_or_else(bad)?,
             "tonemapper" => {
                 self.tonemapper = match value {
                     "aces" => Tonemapper::Aces,

@@ -1,5 +1,6 @@
 //! The deferred lighting pass: one full-screen triangle that shades every pixel of the G-buffer
-//! with the forward pass's lighting code (shaders-glsl/shading.glsl).
+//! with the forward pass's lighting code (shaders-glsl/shading.glsl). The sky pass shares its
+//! layout (the frame set, a set of up to three images, a clip-to-world matrix).
 
 use crate::context::Device;
 use crate::error::VkResult;
@@ -18,7 +19,8 @@ pub struct DeferredLighting {
     layout: PipelineLayout,
     vertex: ShaderModule,
     fragment: ShaderModule,
-    pipelines: HashMap<vk::Format, Pipeline>,
+    sky_fragment: ShaderModule,
+    pipelines: HashMap<(bool, vk::Format), Pipeline>,
 }
 
 impl DeferredLighting {
@@ -51,15 +53,31 @@ impl DeferredLighting {
             layout,
             vertex: shaders.module(device, "fullscreen.vert", &[])?,
             fragment: shaders.module(device, "deferred_lighting.frag", &[])?,
+            sky_fragment: shaders.module(device, "sky.frag", &[])?,
             pipelines: HashMap::new(),
         })
     }
 
-    /// The pipeline writing `format`, created on first use.
+    /// The lighting pipeline writing `format`, created on first use.
     pub fn pipeline(&mut self, cache: &PipelineCache, format: vk::Format) -> VkResult<vk::Pipeline> {
-        if let Some(p) = self.pipelines.get(&format) {
+        self.pipeline_for(cache, false, format)
+    }
+
+    /// The sky pipeline writing `format` (set 1 binding 2: the scene depth).
+    pub fn sky_pipeline(&mut self, cache: &PipelineCache, format: vk::Format) -> VkResult<vk::Pipeline> {
+        self.pipeline_for(cache, true, format)
+    }
+
+    fn pipeline_for(
+        &mut self,
+        cache: &PipelineCache,
+        sky: bool,
+        format: vk::Format,
+    ) -> VkResult<vk::Pipeline> {
+        if let Some(p) = self.pipelines.get(&(sky, format)) {
             return Ok(p.raw);
         }
+        let fragment = if sky { self.sky_fragment.raw } else { self.fragment.raw };
         let formats = [format];
         let pipeline = Pipeline::graphics(
             &self.device,
@@ -67,7 +85,7 @@ impl DeferredLighting {
             &self.layout,
             &GraphicsPipelineDesc {
                 vertex: self.vertex.raw,
-                fragment: Some(self.fragment.raw),
+                fragment: Some(fragment),
                 vertex_bindings: &[],
                 vertex_attributes: &[],
                 color_formats: &formats,
@@ -75,11 +93,11 @@ impl DeferredLighting {
                 depth_compare: vk::CompareOp::ALWAYS,
                 depth_write: false,
                 depth_bias: false,
-                name: &format!("deferred lighting pipeline {format:?}"),
+                name: &format!("{} pipeline {format:?}", if sky { "sky" } else { "deferred lighting" }),
             },
         )?;
         let raw = pipeline.raw;
-        self.pipelines.insert(format, pipeline);
+        self.pipelines.insert((sky, format), pipeline);
         Ok(raw)
     }
 

@@ -439,15 +439,19 @@ impl Renderer {
         }
 
         let mut gbuffer_sets: HashMap<usize, vk::DescriptorSet> = HashMap::new();
-        for (i, pass) in plan.graph.passes.iter().enumerate().filter(|(_, p)| p.kind == PassKind::Lighting) {
-            let views: Vec<vk::ImageView> = pass
-                .reads
-                .iter()
-                .filter(|(_, a)| *a == Access::Sampled)
-                .filter_map(|(id, _)| images.get(id))
-                .map(|i| i.view)
-                .collect();
-            // Nearest: the lighting pass reads texels exactly, and D32 depth cannot be filtered.
+        for (i, pass) in plan.graph.passes.iter().enumerate() {
+            let sampled =
+                pass.reads.iter().filter(|(_, a)| *a == Access::Sampled).filter_map(|(id, _)| images.get(id));
+            let views: Vec<vk::ImageView> = match pass.kind {
+                PassKind::Lighting => sampled.map(|i| i.view).collect(),
+                // The sky reads only the depth, at the G-buffer set's depth binding.
+                PassKind::Skybox => {
+                    let depth = sampled.map(|i| i.view).next().unwrap_or(self.dummy_depth.view);
+                    vec![self.dummy_color.view, self.dummy_color.view, depth]
+                }
+                _ => continue,
+            };
+            // Nearest: these passes read texels exactly, and D32 depth cannot be filtered.
             gbuffer_sets.insert(
                 i,
                 slot.image_set(&device, self.deferred.gbuffer_layout.raw, &views, self.nearest_clamp.raw)?,
@@ -471,6 +475,7 @@ impl Renderer {
                     Some(self.forward.gbuffer_pipeline(&self.pipeline_cache, &colors)?)
                 }
                 (PassKind::Lighting, _, Some(f)) => Some(self.deferred.pipeline(&self.pipeline_cache, f)?),
+                (PassKind::Skybox, _, Some(f)) => Some(self.deferred.sky_pipeline(&self.pipeline_cache, f)?),
                 (_, Some(shader), Some(f)) => Some(self.post.pipeline(&self.pipeline_cache, shader, f)?),
                 _ => None,
             };

@@ -73,8 +73,10 @@ pub(super) fn attachment_formats(
     (colors, depth)
 }
 
-/// Begins the rendering scope of `pass` with its attachments cleared: shadow maps to 1 (far,
-/// standard Z), the main depth to 0 (far, reversed Z), colour to the background.
+/// Begins the rendering scope of `pass`. Attachments a previous pass of the frame wrote are
+/// loaded (the pass draws over them, e.g. the sky over the lit image); the others are cleared:
+/// shadow maps to 1 (far, standard Z), the main depth to 0 (far, reversed Z), colour to the
+/// background.
 pub(super) fn begin_rendering(
     device: &Device,
     cmd: vk::CommandBuffer,
@@ -90,12 +92,15 @@ pub(super) fn begin_rendering(
     for (id, access) in &pass.writes {
         let Some(image) = images.get(id) else { continue };
         extent = image.extent;
+        let continues =
+            pass.barriers.iter().any(|b| b.resource == *id && b.from.is_some_and(|a| a.is_write()));
+        let load = if continues { vk::AttachmentLoadOp::LOAD } else { vk::AttachmentLoadOp::CLEAR };
         match access {
             Access::ColorAttachment => colors.push(
                 vk::RenderingAttachmentInfo::default()
                     .image_view(image.view)
                     .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                    .load_op(vk::AttachmentLoadOp::CLEAR)
+                    .load_op(load)
                     .store_op(vk::AttachmentStoreOp::STORE)
                     .clear_value(vk::ClearValue {
                         color: vk::ClearColorValue { float32: [bg.x, bg.y, bg.z, 1.0] },
@@ -114,7 +119,7 @@ pub(super) fn begin_rendering(
                     vk::RenderingAttachmentInfo::default()
                         .image_view(image.view)
                         .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-                        .load_op(vk::AttachmentLoadOp::CLEAR)
+                        .load_op(load)
                         .store_op(store)
                         .clear_value(vk::ClearValue {
                             depth_stencil: vk::ClearDepthStencilValue { depth: far, stencil: 0 },
@@ -209,7 +214,7 @@ impl Recorder<'_> {
                     );
                 }
             }
-            (PassKind::Lighting, _) => {
+            (PassKind::Lighting | PassKind::Skybox, _) => {
                 if let (Some(&pipeline), Some(&set)) =
                     (self.pipelines.get(&index), self.gbuffer_sets.get(&index))
                 {
