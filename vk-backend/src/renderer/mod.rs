@@ -652,7 +652,8 @@ impl Renderer {
     }
 }
 
-/// Each transient colour image a pass of `plan` wrote, with the access its last use left it in.
+/// Each transient colour image a pass of `plan` wrote, with the access its last use left it in,
+/// in the order of their last writers.
 fn last_outputs(plan: &FramePlan, slot: usize, output: (u32, u32)) -> LastOutputs {
     let mut outputs = Vec::new();
     for pass in &plan.graph.passes {
@@ -670,6 +671,9 @@ fn last_outputs(plan: &FramePlan, slot: usize, output: (u32, u32)) -> LastOutput
                 .map(|(_, a)| *a)
                 .next_back()
                 .unwrap_or(*access);
+            // An image several passes write (the sky over the lit image) is read back once, for
+            // its last writer: only its final contents exist after the frame.
+            outputs.retain(|(_, _, d, _, _)| d != desc);
             outputs.push((pass.name.clone(), slot, desc.clone(), output, map_access(last)));
         }
     }
