@@ -4,8 +4,8 @@
 
 use crate::context::Device;
 use crate::error::VkResult;
-use crate::passes::set_viewport;
-use crate::pipelines::{DescriptorSetLayout, GraphicsPipelineDesc, Pipeline, PipelineCache, PipelineLayout};
+use crate::passes::{fullscreen_desc, record_fullscreen};
+use crate::pipelines::{DescriptorSetLayout, Pipeline, PipelineCache, PipelineLayout};
 use crate::shaders::{ShaderLibrary, ShaderModule};
 use ash::vk;
 use std::collections::HashMap;
@@ -83,18 +83,12 @@ impl DeferredLighting {
             &self.device,
             cache,
             &self.layout,
-            &GraphicsPipelineDesc {
-                vertex: self.vertex.raw,
-                fragment: Some(fragment),
-                vertex_bindings: &[],
-                vertex_attributes: &[],
-                color_formats: &formats,
-                depth_format: vk::Format::UNDEFINED,
-                depth_compare: vk::CompareOp::ALWAYS,
-                depth_write: false,
-                depth_bias: false,
-                name: &format!("{} pipeline {format:?}", if sky { "sky" } else { "deferred lighting" }),
-            },
+            &fullscreen_desc(
+                self.vertex.raw,
+                fragment,
+                &formats,
+                &format!("{} pipeline {format:?}", if sky { "sky" } else { "deferred lighting" }),
+            ),
         )?;
         let raw = pipeline.raw;
         self.pipelines.insert((sky, format), pipeline);
@@ -110,24 +104,16 @@ impl DeferredLighting {
         world_from_clip: &glam::Mat4,
         extent: vk::Extent2D,
     ) {
-        let d = &self.device.raw;
-        // SAFETY: `cmd` is a secondary begun for this pass's colour format; the sets match the
-        // layout and live for the frame.
-        unsafe {
-            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
-            d.cmd_set_cull_mode(cmd, vk::CullModeFlags::NONE);
-            d.cmd_set_front_face(cmd, vk::FrontFace::COUNTER_CLOCKWISE);
-            d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, self.layout.raw, 0, &sets, &[]);
-            d.cmd_push_constants(
-                cmd,
-                self.layout.raw,
-                vk::ShaderStageFlags::FRAGMENT,
-                0,
-                bytemuck::bytes_of(&world_from_clip.to_cols_array()),
-            );
-        }
-        set_viewport(d, cmd, extent);
-        // SAFETY: the full-screen triangle from fullscreen.vert.
-        unsafe { d.cmd_draw(cmd, 3, 1, 0, 0) };
+        let push = world_from_clip.to_cols_array();
+        record_fullscreen(
+            &self.device.raw,
+            cmd,
+            pipeline,
+            self.layout.raw,
+            &sets,
+            vk::ShaderStageFlags::FRAGMENT,
+            bytemuck::bytes_of(&push),
+            extent,
+        );
     }
 }

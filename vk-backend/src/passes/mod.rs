@@ -32,3 +32,51 @@ pub(crate) fn set_viewport(device: &ash::Device, cmd: vk::CommandBuffer, extent:
         device.cmd_set_scissor(cmd, 0, &[vk::Rect2D { offset: vk::Offset2D::default(), extent }]);
     }
 }
+
+/// A full-screen triangle pipeline: no vertex input, no depth, one colour attachment per format.
+pub(crate) fn fullscreen_desc<'a>(
+    vertex: vk::ShaderModule,
+    fragment: vk::ShaderModule,
+    color_formats: &'a [vk::Format],
+    name: &'a str,
+) -> crate::pipelines::GraphicsPipelineDesc<'a> {
+    crate::pipelines::GraphicsPipelineDesc {
+        vertex,
+        fragment: Some(fragment),
+        vertex_bindings: &[],
+        vertex_attributes: &[],
+        color_formats,
+        depth_format: vk::Format::UNDEFINED,
+        depth_compare: vk::CompareOp::ALWAYS,
+        depth_write: false,
+        depth_bias: false,
+        name,
+    }
+}
+
+/// Records one full-screen triangle (shaders-glsl/fullscreen.vert): binds `pipeline`, `sets`
+/// from set 0 and `push` at offset 0 for `stages`, covering `extent`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn record_fullscreen(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    pipeline: vk::Pipeline,
+    layout: vk::PipelineLayout,
+    sets: &[vk::DescriptorSet],
+    stages: vk::ShaderStageFlags,
+    push: &[u8],
+    extent: vk::Extent2D,
+) {
+    // SAFETY: `cmd` is a secondary begun for the pass's colour format; the sets and push range
+    // match `layout` and live for the frame (caller's contract).
+    unsafe {
+        device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
+        device.cmd_set_cull_mode(cmd, vk::CullModeFlags::NONE);
+        device.cmd_set_front_face(cmd, vk::FrontFace::COUNTER_CLOCKWISE);
+        device.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, layout, 0, sets, &[]);
+        device.cmd_push_constants(cmd, layout, stages, 0, push);
+    }
+    set_viewport(device, cmd, extent);
+    // SAFETY: three vertices, generated in the vertex shader.
+    unsafe { device.cmd_draw(cmd, 3, 1, 0, 0) };
+}

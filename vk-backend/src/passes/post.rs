@@ -3,8 +3,8 @@
 
 use crate::context::Device;
 use crate::error::VkResult;
-use crate::passes::set_viewport;
-use crate::pipelines::{DescriptorSetLayout, GraphicsPipelineDesc, Pipeline, PipelineCache, PipelineLayout};
+use crate::passes::{fullscreen_desc, record_fullscreen};
+use crate::pipelines::{DescriptorSetLayout, Pipeline, PipelineCache, PipelineLayout};
 use crate::shaders::{ShaderLibrary, ShaderModule};
 use ash::vk;
 use std::collections::HashMap;
@@ -115,18 +115,7 @@ impl PostPass {
             &self.device,
             cache,
             &self.layout,
-            &GraphicsPipelineDesc {
-                vertex: self.vertex.raw,
-                fragment: Some(self.fragments[&shader].raw),
-                vertex_bindings: &[],
-                vertex_attributes: &[],
-                color_formats: &formats,
-                depth_format: vk::Format::UNDEFINED,
-                depth_compare: vk::CompareOp::ALWAYS,
-                depth_write: false,
-                depth_bias: false,
-                name: &name,
-            },
+            &fullscreen_desc(self.vertex.raw, self.fragments[&shader].raw, &formats, &name),
         )?;
         let raw = pipeline.raw;
         self.pipelines.insert((shader, format), pipeline);
@@ -142,23 +131,15 @@ impl PostPass {
         constants: &PostConstants,
         extent: vk::Extent2D,
     ) {
-        let d = &self.device.raw;
-        // SAFETY: `cmd` is a secondary command buffer begun for this pass's colour format.
-        unsafe {
-            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
-            d.cmd_set_cull_mode(cmd, vk::CullModeFlags::NONE);
-            d.cmd_set_front_face(cmd, vk::FrontFace::COUNTER_CLOCKWISE);
-            d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, self.layout.raw, 0, &[set], &[]);
-            d.cmd_push_constants(
-                cmd,
-                self.layout.raw,
-                vk::ShaderStageFlags::FRAGMENT,
-                0,
-                bytemuck::bytes_of(constants),
-            );
-        }
-        set_viewport(d, cmd, extent);
-        // SAFETY: three vertices of the full-screen triangle generated in the vertex shader.
-        unsafe { d.cmd_draw(cmd, 3, 1, 0, 0) };
+        record_fullscreen(
+            &self.device.raw,
+            cmd,
+            pipeline,
+            self.layout.raw,
+            &[set],
+            vk::ShaderStageFlags::FRAGMENT,
+            bytemuck::bytes_of(constants),
+            extent,
+        );
     }
 }
