@@ -337,7 +337,6 @@ impl Renderer {
         let slot_index = (self.frame % FRAMES_IN_FLIGHT as u64) as usize;
         let device = self.device.clone();
         let output = (target.color.extent.width, target.color.extent.height);
-        self.prepare(target.color.format)?;
 
         // Resolve every graph image: the target for the imported output, transients otherwise.
         let slot = &mut self.slots[slot_index];
@@ -565,10 +564,14 @@ impl Renderer {
                     barrier.from.map_or(ImageAccess::Undefined, map_access)
                 };
                 let to = map_access(barrier.to);
-                let range = crate::resources::full_range(&ImageDesc {
-                    format: image.format,
-                    ..ImageDesc::color_target(1, 1, image.format)
-                });
+                // Graph images are single-mip, single-layer.
+                let range = vk::ImageSubresourceRange {
+                    aspect_mask: crate::resources::format_aspect(image.format),
+                    base_mip_level: 0,
+                    level_count: 1,
+                    base_array_layer: 0,
+                    layer_count: 1,
+                };
                 image_barrier_raw(&device, cmd, image.image, range, from, to);
                 if image.imported {
                     imported_access.insert(barrier.resource, to);
