@@ -1,6 +1,7 @@
 #version 450
 #include "frame.glsl"
 #include "shading.glsl"
+#include "packing.glsl"
 
 layout(location = 0) in vec2 in_uv;
 layout(location = 0) out vec4 out_color;
@@ -24,17 +25,11 @@ void main() {
         return;
     }
     vec4 albedo_metallic = texelFetch(gbuffer_albedo, texel, 0);
-    vec4 packed_normal = texelFetch(gbuffer_normal, texel, 0);
-    // Unpack the flags added to roughness (see gbuffer.frag).
-    float w = packed_normal.w;
-    int light_model = w >= 3.5 ? LIGHT_MODEL_BLINN_PHONG : LIGHT_MODEL_PBR;
-    w -= light_model == LIGHT_MODEL_BLINN_PHONG ? 4.0 : 0.0;
-    bool receives_shadows = w < 1.5;
-    float roughness = receives_shadows ? w : w - 2.0;
-    vec3 n = safe_normalize(packed_normal.xyz, vec3(0.0, 1.0, 0.0));
+    GBufferSurface s = unpack_gbuffer_normal(texelFetch(gbuffer_normal, texel, 0));
+    int light_model = s.blinn_phong ? LIGHT_MODEL_BLINN_PHONG : LIGHT_MODEL_PBR;
     vec2 ndc = (gl_FragCoord.xy / vec2(textureSize(gbuffer_depth, 0))) * 2.0 - 1.0;
     vec4 world = pc.world_from_clip * vec4(ndc, depth, 1.0);
     vec3 world_pos = world.xyz / world.w;
-    out_color = vec4(shade_surface(albedo_metallic.rgb, albedo_metallic.a, roughness, light_model, n, world_pos,
-                                   receives_shadows), 1.0);
+    out_color = vec4(shade_surface(albedo_metallic.rgb, albedo_metallic.a, s.roughness, light_model, s.n, world_pos,
+                                   s.receives_shadows), 1.0);
 }

@@ -1,6 +1,7 @@
 #version 450
 #include "common.glsl"
 #include "lighting.glsl"
+#include "packing.glsl"
 
 layout(location = 0) in vec3 in_world_pos;
 layout(location = 1) in vec3 in_normal;
@@ -8,8 +9,7 @@ layout(location = 2) in vec2 in_uv;
 
 // rgb: base colour (sRGB-encoded by the attachment), a: metallic.
 layout(location = 0) out vec4 out_albedo;
-// xyz: world normal, w: roughness in 0..1, plus 2 when the surface receives no shadows, plus 4
-// for the Blinn-Phong light model.
+// See packing.glsl.
 layout(location = 1) out vec4 out_normal;
 
 void main() {
@@ -19,6 +19,5 @@ void main() {
         n = -n;
     }
     out_albedo = vec4(base.rgb, clamp(material.params.x, 0.0, 1.0));
-    float flags = (draw.normal_col0.w > 0.5 ? 0.0 : 2.0) + (material.params.z > 0.5 ? 4.0 : 0.0);
-    out_normal = vec4(n, clamp(material.params.y, 0.0, 1.0) + flags);
+    out_normal = pack_gbuffer_normal(n, material.params.y, draw.normal_col0.w > 0.5, material.params.z > 0.5);
 }

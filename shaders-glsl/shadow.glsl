@@ -1,22 +1,10 @@
-// Shadow-map lookups: normal offset growing as the light grazes the surface, samples outside the
-// map lit, and a filter chosen per map.
+// Shadow-map lookups: the face of a point light's atlas, normal offset growing as the light
+// grazes the surface, samples outside the map lit, and a filter chosen per map (off, hardware
+// 2x2, PCF 3x3 and 5x5, Poisson 16, PCSS).
 #ifndef COAL_SHADOW_GLSL
 #define COAL_SHADOW_GLSL
 
-#define SHADOW_FILTER_OFF 0
-#define SHADOW_FILTER_HW2X2 1
-#define SHADOW_FILTER_PCF3X3 2
-#define SHADOW_FILTER_PCF5X5 3
-#define SHADOW_FILTER_POISSON16 4
-
-// 16 points of a Poisson disk in the unit circle (minimum distance about 0.3).
-const vec2 POISSON16[16] = vec2[](
-    vec2(-0.94201624, -0.39906216), vec2(0.94558609, -0.76890725), vec2(-0.09418410, -0.92938870),
-    vec2(0.34495938, 0.29387760), vec2(-0.91588581, 0.45771432), vec2(-0.81544232, -0.87912464),
-    vec2(-0.38277543, 0.27676845), vec2(0.97484398, 0.75648379), vec2(0.44323325, -0.97511554),
-    vec2(0.53742981, -0.47373420), vec2(-0.26496911, -0.41893023), vec2(0.79197514, 0.19090188),
-    vec2(-0.24188840, 0.99706507), vec2(-0.81409955, 0.91437590), vec2(0.19984126, 0.78641367),
-    vec2(0.14383161, -0.14100790));
+#include "shadow_math.glsl"
 
 float shadow_tap(int index, vec3 coord) {
     // Constant indices only (no dynamic sampler indexing on lavapipe).
@@ -26,47 +14,70 @@ float shadow_tap(int index, vec3 coord) {
     return texture(shadow_map3, coord);
 }
 
-vec2 shadow_texel(int index) {
-    if (index == 0) return 1.0 / vec2(textureSize(shadow_map0, 0));
-    if (index == 1) return 1.0 / vec2(textureSize(shadow_map1, 0));
-    if (index == 2) return 1.0 / vec2(textureSize(shadow_map2, 0));
-    return 1.0 / vec2(textureSize(shadow_map3, 0));
+float shadow_depth(int index, vec2 uv) {
+    if (index == 0) return textureLod(shadow_depth0, uv, 0.0).r;
+    if (index == 1) return textureLod(shadow_depth1, uv, 0.0).r;
+    if (index == 2) return textureLod(shadow_depth2, uv, 0.0).r;
+    return textureLod(shadow_depth3, uv, 0.0).r;
 }
 
-// Fraction of light reaching `world_pos` (1 lit, 0 shadowed) from shadow map `index`.
+vec2 shadow_size(int index) {
+    if (index == 0) return vec2(textureSize(shadow_map0, 0));
+    if (index == 1) return vec2(textureSize(shadow_map1, 0));
+    if (index == 2) return vec2(textureSize(shadow_map2, 0));
+    return vec2(textureSize(shadow_map3, 0));
+}
+
+// 16 Poisson taps of `radius` texels around `uv`, kept inside `tile`.
+float shadow_poisson(int index, vec2 uv, float depth, float radius, vec2 texel, vec4 tile) {
+    float sum = 0.0;
+    for (int i = 0; i < 16; ++i) {
+        sum += shadow_tap(index, vec3(clamp(uv + POISSON16[i] * radius * texel, tile.xy, tile.zw), depth));
+    }
+    return sum / 16.0;
+}
+
+// Fraction of light reaching `world_pos` (1 lit, 0 shadowed) from shadow map `index`; `l` is
+// the unit vector toward the light.
 float shadow_visibility(int index, vec3 world_pos, vec3 n, vec3 l) {
     vec4 params = frame.shadow_params[index];
-    // Normal offset (Holbein 2011, "Stable shadows with normal offset"): move the lookup along
-    // the normal by a few texels, more as N.L falls, clamped so grazing light cannot push it
-    // through thin geometry. Perspective maps have texels that grow with distance.
-    float n_dot_l = clamp(dot(n, l), 0.0, 1.0);
-    vec4 clip0 = frame.shadow_matrices[index] * vec4(world_pos, 1.0);
-    float texel_world = params.x * (params.z > 0.5 ? max(clip0.w, 0.0) : 1.0);
-    float offset = params.y * texel_world * clamp(1.0 - n_dot_l, 0.15, 1.0);
-    vec4 clip = frame.shadow_matrices[index] * vec4(world_pos + n * offset, 1.0);
+    vec4 extra = frame.shadow_extra[index];
+    bool cube = extra.x > 1.5;
+    bool perspective = params.z > 0.5;
+    int face = cube ? shadow_cube_face(-l) : 0;
+    mat4 clip_from_world = frame.shadow_matrices[index * SHADOW_FACES + face];
+    // Perspective maps have texels that grow with distance.
+    vec4 clip0 = clip_from_world * vec4(world_pos, 1.0);
+    float texel_world = params.x * (perspective ? max(clip0.w, 0.0) : 1.0);
+    float offset = shadow_normal_offset(texel_world, params.y, dot(n, l));
+    vec4 clip = clip_from_world * vec4(world_pos + n * offset, 1.0);
     if (clip.w <= 1e-6) {
         return 1.0;
     }
     vec3 ndc = clip.xyz / clip.w;
-    vec2 uv = ndc.xy * 0.5 + 0.5;
+    vec2 face_uv = ndc.xy * 0.5 + 0.5;
     // Outside the map (or beyond its far plane) nothing was rendered: lit.
-    if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))) || ndc.z > 1.0) {
+    if (any(lessThan(face_uv, vec2(0.0))) || any(greaterThan(face_uv, vec2(1.0))) || ndc.z > 1.0) {
         return 1.0;
     }
+    vec2 size = shadow_size(index);
+    vec2 texel = 1.0 / size;
+    vec2 uv = shadow_atlas_uv(face, cube, face_uv);
+    vec4 tile = shadow_tile(face, cube, texel);
     int filter_mode = int(params.w + 0.5);
     if (filter_mode == SHADOW_FILTER_OFF || filter_mode == SHADOW_FILTER_HW2X2) {
         // The sampler compares with linear filtering: one tap is a 2x2 PCF in hardware; "off"
         // uses the same tap (a nearest-compare sampler would need its own binding).
-        return shadow_tap(index, vec3(uv, ndc.z));
+        return shadow_tap(index, vec3(clamp(uv, tile.xy, tile.zw), ndc.z));
     }
-    vec2 texel = shadow_texel(index);
     float sum = 0.0;
     if (filter_mode == SHADOW_FILTER_PCF5X5) {
         // 4x4 bilinear-compare taps at half-texel offsets: each tap filters 2x2 texels, so the
         // 16 taps cover a 5x5 texel footprint with tent-like weights.
         for (int y = 0; y < 4; ++y) {
             for (int x = 0; x < 4; ++x) {
-                sum += shadow_tap(index, vec3(uv + (vec2(x, y) - 1.5) * texel, ndc.z));
+                vec2 at = clamp(uv + (vec2(x, y) - 1.5) * texel, tile.xy, tile.zw);
+                sum += shadow_tap(index, vec3(at, ndc.z));
             }
         }
         return sum / 16.0;
@@ -74,14 +85,32 @@ float shadow_visibility(int index, vec3 world_pos, vec3 n, vec3 l) {
     if (filter_mode == SHADOW_FILTER_POISSON16) {
         // A fixed (not per-pixel rotated) disk of 2.5 texels: soft edges without noise, so
         // images stay deterministic for golden tests.
+        return shadow_poisson(index, uv, ndc.z, 2.5, texel, tile);
+    }
+    if (filter_mode == SHADOW_FILTER_PCSS) {
+        // Blocker search over the widest penumbra a blocker at the near end could cast, then a
+        // Poisson filter as wide as the penumbra of the average blocker.
+        float face_texels = cube ? size.x / 3.0 : size.x;
+        float search = clamp(pcss_penumbra(ndc.z, 0.0, perspective, extra) * face_texels, PCSS_MIN_TEXELS,
+                             PCSS_MAX_TEXELS);
+        float blockers = 0.0;
+        float blocker_depth = 0.0;
         for (int i = 0; i < 16; ++i) {
-            sum += shadow_tap(index, vec3(uv + POISSON16[i] * 2.5 * texel, ndc.z));
+            float d = shadow_depth(index, clamp(uv + POISSON16[i] * search * texel, tile.xy, tile.zw));
+            if (d < ndc.z) {
+                blockers += 1.0;
+                blocker_depth += d;
+            }
         }
-        return sum / 16.0;
+        if (blockers == 0.0) {
+            return 1.0;
+        }
+        float penumbra = pcss_penumbra(ndc.z, blocker_depth / blockers, perspective, extra) * face_texels;
+        return shadow_poisson(index, uv, ndc.z, clamp(penumbra, PCSS_MIN_TEXELS, PCSS_MAX_TEXELS), texel, tile);
     }
     for (int y = -1; y <= 1; ++y) {
         for (int x = -1; x <= 1; ++x) {
-            sum += shadow_tap(index, vec3(uv + vec2(x, y) * texel, ndc.z));
+            sum += shadow_tap(index, vec3(clamp(uv + vec2(x, y) * texel, tile.xy, tile.zw), ndc.z));
         }
     }
     return sum / 9.0;

@@ -27,11 +27,15 @@ fn pass_names(args: &[&str]) -> Vec<String> {
 #[test]
 fn demo_graph_has_shadow_forward_post_and_output_passes() {
     let passes = pass_names(&[]);
-    assert_eq!(
-        passes.iter().filter(|p| p.starts_with("shadow")).count(),
-        2,
-        "sun and spot light: {passes:?}"
-    );
+    // Every light casts: the sun (map 0), the two point lamps (maps 1 and 2, a pass per cube face
+    // that sees a caster, named "shadow K +x" and so on) and the spot light (map 3).
+    let mut maps: Vec<&str> =
+        passes.iter().filter(|p| p.starts_with("shadow ")).filter_map(|p| p.split(' ').nth(1)).collect();
+    maps.dedup();
+    assert_eq!(maps, ["0", "1", "2", "3"], "{passes:?}");
+    for point_map in ["shadow 1 ", "shadow 2 "] {
+        assert!(passes.iter().any(|p| p.starts_with(point_map)), "cube faces of {point_map}in {passes:?}");
+    }
     for expected in ["forward", "bloom bright", "tonemap", "readback"] {
         assert!(passes.iter().any(|p| p == expected), "{expected} missing from {passes:?}");
     }

@@ -15,6 +15,8 @@ use crate::math::Aabb;
 use crate::profile::Profiler;
 use crate::scene::{LightKind, ShadowFilter};
 use crate::settings::{RenderPath, RenderSettings};
+#[cfg(test)]
+use glam::Vec2;
 use glam::{Mat4, Vec3, Vec4};
 use rayon::prelude::*;
 
@@ -44,22 +46,53 @@ pub struct OutputDesc {
     pub kind: OutputKind,
 }
 
-/// One light's shadow map for this frame.
+/// Faces of a point light's shadow map: +X, -X, +Y, -Y, +Z, -Z (the order shadow.glsl picks
+/// them by the major axis of the light-to-surface direction).
+pub const CUBE_FACES: usize = 6;
+
+/// Texels each cube face renders beyond its 90 degrees, so filter taps near a face's edge stay
+/// inside its tile of the atlas (PCF 5x5 and Poisson reach 2.5 texels).
+pub const CUBE_GUARD_TEXELS: u32 = 4;
+
+/// One rendering of a shadow map: the whole map for directional and spot lights, one tile of
+/// the six-face atlas for point lights.
 #[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadowFace {
+    /// Clip-from-world (standard depth 0..1).
+    pub clip_from_world: Mat4,
+    /// x, y, width, height of the viewport in the map, in texels.
+    pub viewport: [u32; 4],
+}
+
+/// One light's shadow map for this frame.
+#[derive(Clone, Debug, PartialEq)]
 pub struct ShadowView {
     /// Index into `FrameScene::lights`.
     pub light: usize,
-    /// Clip-from-world of the map (standard depth 0..1).
-    pub clip_from_world: Mat4,
-    /// Width and height in texels.
-    pub resolution: u32,
+    /// One face, or six for a point light: its cube unfolded into a 3 x 2 atlas of square
+    /// tiles (a 2D map the shaders sample like the others, so no cube-array binding is needed).
+    pub faces: Vec<ShadowFace>,
+    /// Width and height of the map in texels.
+    pub extent: (u32, u32),
     /// Constant depth bias (depth units).
     pub constant_bias: f32,
     /// Slope-scaled depth bias.
     pub slope_bias: f32,
+    /// Render back faces only.
+    pub cull_front_faces: bool,
     /// For the shader: texel world size (or per unit distance), normal offset in texels,
     /// 1 if perspective, filter.
     pub params: Vec4,
+    /// For the shader: faces (1 or 6), PCSS emitter size in map units (per unit of depth for
+    /// orthographic maps, per unit distance for perspective ones), near and far distance.
+    pub extra: Vec4,
+}
+
+impl ShadowView {
+    /// Clip-from-world of the first face (the only one of directional and spot maps).
+    pub fn clip_from_world(&self) -> Mat4 {
+        self.faces[0].clip_from_world
+    }
 }
 
 /// A frame ready to record: the compiled graph, a display list per kept pass (same order), and
@@ -72,6 +105,8 @@ pub struct FramePlan {
     pub lists: Vec<DisplayList>,
     /// Shadow views, `shadow_views[k]` is shadow map k of the forward shader.
     pub shadow_views: Vec<ShadowView>,
+    /// The graph image of each shadow map, like `shadow_views`.
+    pub shadow_maps: Vec<crate::graph::ResourceId>,
     /// The settings the plan was made with.
     pub settings: RenderSettings,
 }
@@ -84,52 +119,160 @@ fn filter_code(filter: ShadowFilter) -> f32 {
         ShadowFilter::Pcf3x3 => 2.0,
         ShadowFilter::Pcf5x5 => 3.0,
         ShadowFilter::Poisson16 => 4.0,
-        // PCSS needs a blocker search on raw depth (a second, non-compare view of each map);
-        // until it exists it filters like Poisson 16.
-        ShadowFilter::Pcss => 4.0,
+        ShadowFilter::Pcss => 5.0,
     }
 }
 
-/// The shadow view of `light`, fitted to `bounds` (the scene's draws) for directional lights.
-/// None for lights that cannot have a 2D shadow map yet (point lights need a cube map).
+/// The view direction and an up vector of cube face `face` (see [`CUBE_FACES`]).
+fn cube_face_axes(face: usize) -> (Vec3, Vec3) {
+    match face {
+        0 => (Vec3::X, Vec3::Y),
+        1 => (Vec3::NEG_X, Vec3::Y),
+        2 => (Vec3::Y, Vec3::Z),
+        3 => (Vec3::NEG_Y, Vec3::Z),
+        4 => (Vec3::Z, Vec3::Y),
+        _ => (Vec3::NEG_Z, Vec3::Y),
+    }
+}
+
+/// The sphere a directional light's map must cover: the part of the scene the camera can see,
+/// that is the smaller of the scene's bounding sphere and the sphere around the camera's
+/// frustum cut at the farthest scene point or `max_distance`. The second depends only on the camera's near
+/// plane, field of view and that distance, not on where it looks, so turning the camera does
+/// not resize the map.
+fn directional_coverage(
+    bounds: &Aabb,
+    camera: &crate::camera::Camera,
+    aspect: f32,
+    max_distance: f32,
+) -> (Vec3, f32) {
+    let (scene_center, scene_radius) = (bounds.center(), bounds.bounding_radius().max(1e-3));
+    let far = (0..8)
+        .map(|i| {
+            let corner = Vec3::new(
+                if i & 1 == 0 { bounds.min.x } else { bounds.max.x },
+                if i & 2 == 0 { bounds.min.y } else { bounds.max.y },
+                if i & 4 == 0 { bounds.min.z } else { bounds.max.z },
+            );
+            corner.distance(camera.eye)
+        })
+        .fold(0.0f32, f32::max);
+    let near = camera.near.max(1e-3);
+    let far = far.min(max_distance).max(near * 2.0);
+    let aspect = if aspect.is_finite() && aspect > 0.0 { aspect } else { 1.0 };
+    let tan_y = (camera.fov_y.clamp(1e-3, 3.1) * 0.5).tan();
+    let half_diagonal = |d: f32| d * tan_y * (1.0 + aspect * aspect).sqrt();
+    // Sphere through the far corners centred on the axis: its centre sits where the near and far
+    // corners are equally far (clamped to the far plane for wide frusta).
+    let (hn, hf) = (half_diagonal(near), half_diagonal(far));
+    let c = ((far * far + hf * hf - near * near - hn * hn) / (2.0 * (far - near))).clamp(near, far);
+    let slice_radius = ((far - c).powi(2) + hf * hf).sqrt().max((c - near).hypot(hn));
+    if slice_radius < scene_radius {
+        (camera.eye + camera.forward() * c, slice_radius)
+    } else {
+        (scene_center, scene_radius)
+    }
+}
+
+/// The shadow map of `light`: for a directional light fitted to what `camera` (at `aspect`)
+/// can see of the scene's draws (`bounds`) and moved in whole texels, so shadow edges keep
+/// still while the camera moves; a perspective map for a spot light; six faces for a point
+/// light. None when the light has no usable direction or the scene nothing to shadow.
 pub fn shadow_view(
     index: usize,
     light: &FrameLight,
     bounds: &Aabb,
+    camera: &crate::camera::Camera,
+    aspect: f32,
     settings: &RenderSettings,
 ) -> Option<ShadowView> {
     let resolution = settings.shadow_size.unwrap_or(light.shadow.resolution).clamp(16, 16384);
     let filter = settings.shadow_filter.unwrap_or(light.shadow.filter);
-    let dir = light.direction.try_normalize()?;
-    let up = if dir.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
-    let (clip, texel, perspective) = match light.kind {
+    let size = if light.shadow.source_size.is_finite() { light.shadow.source_size.max(0.0) } else { 0.0 };
+    let far = if light.range.is_finite() { light.range.max(0.2) } else { 1e3 };
+    let near = (far * 1e-3).max(0.02);
+    let mut extra = Vec4::new(1.0, 0.0, near, far);
+    let (faces, extent, texel, perspective) = match light.kind {
         LightKind::Directional => {
             if bounds.is_empty() || !bounds.min.is_finite() || !bounds.max.is_finite() {
                 return None;
             }
-            let (center, radius) = (bounds.center(), bounds.bounding_radius().max(1e-3));
-            let view = Mat4::look_at_rh(center - dir * radius * 2.0, center, up);
-            let proj = Mat4::orthographic_rh(-radius, radius, -radius, radius, radius * 0.5, radius * 3.5);
-            (proj * view, 2.0 * radius / resolution as f32, 0.0)
+            let dir = light.direction.try_normalize()?;
+            let up = if dir.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
+            let right = dir.cross(up).normalize();
+            let up = right.cross(dir);
+            let (center, radius) = directional_coverage(bounds, camera, aspect, settings.shadow_distance);
+            // The radius in steps of an eighth of its octave: small camera moves keep the
+            // texel size, so the grid below stays the same.
+            let step = 2f32.powf(radius.log2().floor()) / 8.0;
+            let radius = (radius / step).ceil() * step;
+            let texel = 2.0 * radius / resolution as f32;
+            let snap = |x: f32| (x / texel).round() * texel;
+            let (x, y) = (snap(center.dot(right)), snap(center.dot(up)));
+            // Depth covers every caster of the scene along the light, not just the visible part.
+            let corners = (0..8).map(|i| {
+                Vec3::new(
+                    if i & 1 == 0 { bounds.min.x } else { bounds.max.x },
+                    if i & 2 == 0 { bounds.min.y } else { bounds.max.y },
+                    if i & 4 == 0 { bounds.min.z } else { bounds.max.z },
+                )
+                .dot(dir)
+            });
+            let (zmin, zmax) = corners.fold((f32::MAX, f32::MIN), |(a, b), z| (a.min(z), b.max(z)));
+            let margin = (zmax - zmin).max(1e-3) * 0.05;
+            let eye = right * x + up * y + dir * (zmin - margin);
+            let depth = zmax - zmin + 2.0 * margin;
+            let view = Mat4::look_to_rh(eye, dir, up);
+            let proj = Mat4::orthographic_rh(-radius, radius, -radius, radius, 0.0, depth);
+            // Penumbra in map units per unit of depth: depth span times tan(angular size), over
+            // the map's width.
+            extra = Vec4::new(1.0, depth * size.to_radians().tan() / (2.0 * radius), 0.0, depth);
+            let face = ShadowFace { clip_from_world: proj * view, viewport: [0, 0, resolution, resolution] };
+            (vec![face], (resolution, resolution), texel, 0.0)
         }
         LightKind::Spot => {
+            let dir = light.direction.try_normalize()?;
+            let up = if dir.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
             let half = light.cos_outer.clamp(-1.0, 1.0).acos();
             // A little wider than the cone, so PCF taps at the rim stay inside the map.
             let fov = (2.0 * half * 1.05).clamp(0.05, 3.0);
-            let far = if light.range.is_finite() { light.range.max(0.2) } else { 1e3 };
-            let view = Mat4::look_at_rh(light.position, light.position + dir, up);
-            let proj = Mat4::perspective_rh(fov, 1.0, (far * 1e-3).max(0.02), far);
-            (proj * view, 2.0 * (fov * 0.5).tan() / resolution as f32, 1.0)
+            let view = Mat4::look_to_rh(light.position, dir, up);
+            let proj = Mat4::perspective_rh(fov, 1.0, near, far);
+            let tan_half = (fov * 0.5).tan();
+            extra.y = size / (2.0 * tan_half);
+            let face = ShadowFace { clip_from_world: proj * view, viewport: [0, 0, resolution, resolution] };
+            (vec![face], (resolution, resolution), 2.0 * tan_half / resolution as f32, 1.0)
         }
-        LightKind::Point => return None,
+        LightKind::Point => {
+            // Six faces of half the light's resolution each: the atlas is 1.5 x 1 the size of
+            // a directional or spot map.
+            let face_size = (resolution / 2).max(16);
+            let tan_half = face_size as f32 / (face_size - 2 * CUBE_GUARD_TEXELS) as f32;
+            let proj = Mat4::perspective_rh(2.0 * tan_half.atan(), 1.0, near, far);
+            let faces = (0..CUBE_FACES)
+                .map(|f| {
+                    let (forward, up) = cube_face_axes(f);
+                    let (col, row) = ((f % 3) as u32, (f / 3) as u32);
+                    ShadowFace {
+                        clip_from_world: proj * Mat4::look_to_rh(light.position, forward, up),
+                        viewport: [col * face_size, row * face_size, face_size, face_size],
+                    }
+                })
+                .collect();
+            extra = Vec4::new(CUBE_FACES as f32, size / (2.0 * tan_half), near, far);
+            (faces, (3 * face_size, 2 * face_size), 2.0 * tan_half / face_size as f32, 1.0)
+        }
     };
-    clip.is_finite().then_some(ShadowView {
+    let finite = faces.iter().all(|f: &ShadowFace| f.clip_from_world.is_finite()) && extra.is_finite();
+    finite.then_some(ShadowView {
         light: index,
-        clip_from_world: clip,
-        resolution,
+        faces,
+        extent,
         constant_bias: light.shadow.constant_bias,
         slope_bias: light.shadow.slope_bias,
+        cull_front_faces: light.shadow.cull_front_faces,
         params: Vec4::new(texel, light.shadow.normal_offset, perspective, filter_code(filter)),
+        extra,
     })
 }
 
@@ -171,7 +314,8 @@ pub fn plan_frame_profiled(
     let mut graph = RenderGraph::new();
     let mut specs: Vec<(String, ListSpec)> = Vec::new();
 
-    // Shadow maps: one per shadow-casting light that sees a caster, up to MAX_SHADOW_MAPS.
+    // Shadow maps: one per shadow-casting light that sees a caster, up to MAX_SHADOW_MAPS; a
+    // pass per face, and only faces that see a caster (the map is cleared to "lit" anyway).
     let mut shadow_views = Vec::new();
     let mut shadow_maps: Vec<Handle<Image>> = Vec::new();
     if settings.shadows {
@@ -180,28 +324,45 @@ pub fn plan_frame_profiled(
                 tracing::warn!("more than {MAX_SHADOW_MAPS} shadow-casting lights; light {i} casts none");
                 break;
             }
-            let Some(view) = shadow_view(i, light, &bounds, settings) else { continue };
-            let frustum = Frustum::from_clip(&view.clip_from_world);
-            if !frame.draws.iter().any(|d| d.casts_shadows && frustum.intersects(&d.world_aabb)) {
+            let Some(view) = shadow_view(i, light, &bounds, &frame.camera, aspect, settings) else {
+                continue;
+            };
+            let sees_caster = |face: &ShadowFace| {
+                let frustum = Frustum::from_clip(&face.clip_from_world);
+                frame.draws.iter().any(|d| d.casts_shadows && frustum.intersects(&d.world_aabb))
+            };
+            let faces: Vec<usize> = (0..view.faces.len())
+                .filter(|&f| settings.force_passes || sees_caster(&view.faces[f]))
+                .collect();
+            if faces.is_empty() {
                 continue;
             }
-            let name = format!("shadow {}", shadow_views.len());
-            let mut map = graph.create_image(ImageDesc::shadow_map(
-                format!("shadow map {}", shadow_views.len()),
-                view.resolution,
+            let k = shadow_views.len();
+            let mut map = graph.create_image(ImageDesc::fixed(
+                format!("shadow map {k}"),
+                view.extent.0,
+                view.extent.1,
+                Format::Depth32Float,
             ));
-            graph
-                .add_pass(name.clone(), PassKind::Shadow { light: i })
-                .write(&mut map, Access::DepthAttachment);
-            specs.push((
-                name,
-                ListSpec::Geometry {
-                    pipeline: PipelineKey::ShadowDepth,
-                    clip: view.clip_from_world,
-                    materials: false,
-                    casters_only: true,
-                },
-            ));
+            for face in faces {
+                let name = if view.faces.len() == 1 {
+                    format!("shadow {k}")
+                } else {
+                    format!("shadow {k} {}", ["+x", "-x", "+y", "-y", "+z", "-z"][face])
+                };
+                graph
+                    .add_pass(name.clone(), PassKind::Shadow { light: i, face: face as u32 })
+                    .write(&mut map, Access::DepthAttachment);
+                specs.push((
+                    name,
+                    ListSpec::Geometry {
+                        pipeline: PipelineKey::ShadowDepth,
+                        clip: view.faces[face].clip_from_world,
+                        materials: false,
+                        casters_only: true,
+                    },
+                ));
+            }
             shadow_maps.push(map);
             shadow_views.push(view);
         }
@@ -254,7 +415,7 @@ pub fn plan_frame_profiled(
     }
 
     // The sky fills what no surface covered (depth still at the far plane), over the lit image.
-    if settings.sky {
+    if settings.sky || settings.force_passes {
         graph
             .add_pass("sky", PassKind::Skybox)
             .read(&depth, Access::Sampled)
@@ -264,7 +425,8 @@ pub fn plan_frame_profiled(
 
     // Bloom: bright pass at half size, a down chain, then an up chain that adds each level back.
     let mut bloom = None;
-    if settings.bloom_active() {
+    // Forced, zero-strength bloom still runs the chain (what `coal bench frame` compares).
+    if settings.bloom_active() || (settings.force_passes && settings.bloom && settings.bloom_levels > 0) {
         let levels = settings.bloom_levels;
         let mut down = Vec::with_capacity(levels as usize);
         let mut bright = graph.create_image(ImageDesc::hdr("bloom 0").scaled(1, 2));
@@ -374,7 +536,8 @@ pub fn plan_frame_profiled(
             }
         })
         .collect();
-    Ok(FramePlan { graph: compiled, lists, shadow_views, settings: settings.clone() })
+    let shadow_maps = shadow_maps.iter().map(|m| m.id()).collect();
+    Ok(FramePlan { graph: compiled, lists, shadow_views, shadow_maps, settings: settings.clone() })
 }
 
 #[cfg(test)]
@@ -551,7 +714,7 @@ mod tests {
 
     #[test]
     fn display_lists_match_their_passes_and_cull_per_frustum() {
-        // One object far outside the camera's view but inside the sun's map.
+        // One object far outside the camera's view, behind it.
         let frame =
             scene(vec![sun(true)], vec![draw(Vec3::ZERO, true), draw(Vec3::new(0.0, 0.0, 30.0), true)]);
         let plan =
@@ -560,7 +723,8 @@ mod tests {
         for (list, pass) in plan.lists.iter().zip(&plan.graph.passes) {
             assert_eq!(list.pass, pass.name);
         }
-        assert_eq!((plan.lists[0].draws, plan.lists[0].culled), (2, 0), "the sun's map covers the scene");
+        // The sun's map covers what the camera sees: the object behind it casts nowhere visible.
+        assert_eq!((plan.lists[0].draws, plan.lists[0].culled), (1, 1), "the sun's map fits the view");
         assert_eq!((plan.lists[1].draws, plan.lists[1].culled), (1, 1), "the camera culls the far object");
     }
 
@@ -568,12 +732,93 @@ mod tests {
     fn shadow_views_are_finite_for_lights_looking_straight_down() {
         let down = FrameLight { casts_shadows: true, ..FrameLight::directional(Vec3::NEG_Y, Vec3::ONE, 1.0) };
         let bounds = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
-        let view = shadow_view(0, &down, &bounds, &RenderSettings::default()).unwrap();
-        assert!(view.clip_from_world.is_finite());
+        let camera = scene(vec![], vec![]).camera;
+        let settings = RenderSettings::default();
+        let view = shadow_view(0, &down, &bounds, &camera, 1.0, &settings).unwrap();
+        assert!(view.clip_from_world().is_finite());
         let spot = spot_at(Vec3::Y * 3.0, Vec3::NEG_Y);
-        assert!(shadow_view(0, &spot, &bounds, &RenderSettings::default())
+        assert!(shadow_view(0, &spot, &bounds, &camera, 1.0, &settings)
             .unwrap()
-            .clip_from_world
+            .clip_from_world()
             .is_finite());
+    }
+
+    fn point_at(position: Vec3) -> FrameLight {
+        FrameLight { kind: LightKind::Point, position, range: 10.0, ..spot_at(position, Vec3::NEG_Y) }
+    }
+
+    #[test]
+    fn point_light_renders_only_the_cube_faces_that_see_a_caster() {
+        // The caster lies below the light: only the -Y face sees it.
+        let frame = scene(vec![point_at(Vec3::Y * 3.0)], vec![draw(Vec3::ZERO, true)]);
+        assert_eq!(
+            passes(&frame, &["bloom=off"], HEADLESS),
+            ["shadow 0 -y", "forward", "tonemap", "readback"]
+        );
+        // Casters all around: six faces, one map of 3 x 2 tiles.
+        let around = [Vec3::X, Vec3::NEG_X, Vec3::Y, Vec3::NEG_Y, Vec3::Z, Vec3::NEG_Z]
+            .map(|d| draw(d * 3.0, true))
+            .to_vec();
+        let frame = scene(vec![point_at(Vec3::ZERO)], around);
+        let plan =
+            plan_frame(&frame, &RenderSettings::from_assignments(&["bloom=off"]).unwrap(), HEADLESS).unwrap();
+        let shadow_passes: Vec<_> =
+            plan.graph.passes.iter().filter(|p| matches!(p.kind, PassKind::Shadow { .. })).collect();
+        assert_eq!(shadow_passes.len(), 6);
+        let view = &plan.shadow_views[0];
+        assert_eq!(view.faces.len(), 6);
+        assert_eq!(view.extent, (3 * 1024, 2 * 1024), "faces of half the default 2048 texels");
+        // Each face's lists hold exactly the caster on its axis.
+        for (list, pass) in plan.lists.iter().zip(&plan.graph.passes).take(6) {
+            assert_eq!(list.draws, 1, "{}", pass.name);
+        }
+        // A point on each axis projects inside its own face's frustum, and the tiles tile the map.
+        for (f, face) in view.faces.iter().enumerate() {
+            let (forward, _) = cube_face_axes(f);
+            let clip = face.clip_from_world * (forward * 2.0).extend(1.0);
+            let ndc = clip.truncate() / clip.w;
+            assert!(ndc.x.abs() < 1e-4 && ndc.y.abs() < 1e-4 && (0.0..1.0).contains(&ndc.z), "face {f}");
+            let [x, y, w, h] = face.viewport;
+            assert_eq!((x, y, w, h), ((f as u32 % 3) * 1024, (f as u32 / 3) * 1024, 1024, 1024));
+        }
+    }
+
+    #[test]
+    fn forced_passes_keep_what_culling_drops() {
+        let away = scene(vec![spot_at(Vec3::Y * 4.0, Vec3::Y)], vec![draw(Vec3::ZERO, true)]);
+        assert_eq!(passes(&away, &["bloom_intensity=0"], HEADLESS), ["forward", "tonemap", "readback"]);
+        let forced = passes(&away, &["bloom_intensity=0", "bloom_levels=1", "force_passes=on"], HEADLESS);
+        assert_eq!(forced, ["shadow 0", "forward", "sky", "bloom bright", "tonemap", "readback"]);
+    }
+
+    /// Where the world origin lands in shadow-map texels.
+    fn origin_texel(view: &ShadowView) -> Vec2 {
+        let clip = view.clip_from_world() * Vec4::W;
+        (clip.truncate().truncate() / clip.w) * 0.5 * view.extent.0 as f32
+    }
+
+    #[test]
+    fn directional_map_moves_in_whole_texels_and_keeps_its_size_as_the_camera_moves() {
+        let sun = FrameLight { casts_shadows: true, ..sun(true) };
+        // A large scene the camera sees only part of: the map follows the camera.
+        let bounds = Aabb::new(Vec3::new(-200.0, 0.0, -200.0), Vec3::new(200.0, 5.0, 200.0));
+        let settings = RenderSettings::default();
+        let mut camera = scene(vec![], vec![]).camera;
+        camera.near = 0.5;
+        let first = shadow_view(0, &sun, &bounds, &camera, 1.5, &settings).unwrap();
+        assert!(first.params.x < 400.0 / 2048.0, "fitted to the view, not the whole scene");
+        let mut moved = 0;
+        for step in 1..40 {
+            let offset = Vec3::new(0.013 * step as f32, 0.0, -0.007 * step as f32);
+            let mut c = camera;
+            c.eye += offset;
+            c.target += offset + Vec3::new(0.0, 0.0, 0.01 * step as f32);
+            let view = shadow_view(0, &sun, &bounds, &c, 1.5, &settings).unwrap();
+            assert_eq!(view.params.x, first.params.x, "texel size unchanged by small moves");
+            let shift = origin_texel(&view) - origin_texel(&first);
+            assert!((shift - shift.round()).abs().max_element() < 2e-2, "shift {shift} is not whole texels");
+            moved += (shift.abs().max_element() > 0.5) as i32;
+        }
+        assert!(moved > 0, "the map followed the camera");
     }
 }

@@ -38,6 +38,9 @@ pub struct RenderSettings {
     pub shadow_size: Option<u32>,
     /// Overrides every light's shadow filter when set.
     pub shadow_filter: Option<ShadowFilter>,
+    /// How far from the camera directional shadows reach, in metres: the sun's map covers what
+    /// the camera sees up to here (or the whole scene, when that is smaller).
+    pub shadow_distance: f32,
     /// Bloom on or off.
     pub bloom: bool,
     /// Luminance above which pixels bloom.
@@ -56,6 +59,11 @@ pub struct RenderSettings {
     pub grayscale: bool,
     /// A procedural sky (from the environment's colours and the first sun) where nothing was drawn.
     pub sky: bool,
+    /// Multiple-scattering energy compensation of the GGX lobe, from the DFG lookup table.
+    pub energy_compensation: bool,
+    /// Keep the passes culling would drop as having no visible effect (shadow maps that see no
+    /// caster, zero-strength bloom, the sky): what `coal bench frame` compares culling against.
+    pub force_passes: bool,
 }
 
 impl Default for RenderSettings {
@@ -65,6 +73,7 @@ impl Default for RenderSettings {
             shadows: true,
             shadow_size: None,
             shadow_filter: None,
+            shadow_distance: 100.0,
             bloom: true,
             bloom_threshold: 1.0,
             bloom_intensity: 0.05,
@@ -74,6 +83,8 @@ impl Default for RenderSettings {
             blur: 0.0,
             grayscale: false,
             sky: false,
+            energy_compensation: true,
+            force_passes: false,
         }
     }
 }
@@ -90,9 +101,9 @@ pub struct SettingError {
 
 /// The keys `--set` accepts, with their values, for error messages and `--help`.
 pub const SETTING_KEYS: &str = "path=forward|deferred, shadows=on|off, shadow_size=N, \
-    shadow_filter=off|hw2x2|pcf3x3|pcf5x5|poisson16|pcss, bloom=on|off, bloom_threshold=X, \
+    shadow_filter=off|hw2x2|pcf3x3|pcf5x5|poisson16|pcss, shadow_distance=X, bloom=on|off, bloom_threshold=X, \
     bloom_intensity=X, bloom_levels=N, exposure=X, tonemapper=aces|agx|reinhard|none, blur=SIGMA, \
-    grayscale=on|off, sky=on|off";
+    grayscale=on|off, sky=on|off, energy_compensation=on|off, force_passes=on|off";
 
 fn parse_bool(v: &str) -> Option<bool> {
     match v {
@@ -136,6 +147,9 @@ impl RenderSettings {
                     _ => return Err(bad()),
                 })
             }
+            "shadow_distance" => {
+                self.shadow_distance = positive(value).filter(|d| *d > 0.0).ok_or_else(bad)?
+            }
             "bloom" => self.bloom = parse_bool(value).ok_or_else(bad)?,
             "bloom_threshold" => self.bloom_threshold = positive(value).ok_or_else(bad)?,
             "bloom_intensity" => self.bloom_intensity = positive(value).ok_or_else(bad)?,
@@ -146,6 +160,8 @@ impl RenderSettings {
             "blur" => self.blur = positive(value).filter(|b| *b <= 64.0).ok_or_else(bad)?,
             "grayscale" => self.grayscale = parse_bool(value).ok_or_else(bad)?,
             "sky" => self.sky = parse_bool(value).ok_or_else(bad)?,
+            "energy_compensation" => self.energy_compensation = parse_bool(value).ok_or_else(bad)?,
+            "force_passes" => self.force_passes = parse_bool(value).ok_or_else(bad)?,
             "tonemapper" => {
                 self.tonemapper = match value {
                     "aces" => Tonemapper::Aces,

@@ -34,6 +34,33 @@ pub fn run_compute(
     inputs_per_invocation: usize,
     outputs_per_invocation: usize,
 ) -> VkResult<Vec<[f32; 4]>> {
+    run(device, shaders, shader, inputs, inputs_per_invocation, outputs_per_invocation, None)
+}
+
+/// [`run_compute`] for a shader that also samples a texture at set 0, binding 2 (`view` in
+/// SHADER_READ_ONLY_OPTIMAL, readable by compute shaders, with `sampler`): the DFG table of
+/// the furnace test, say.
+pub fn run_compute_sampling(
+    device: &Arc<Device>,
+    shaders: &ShaderLibrary,
+    shader: &str,
+    inputs: &[[f32; 4]],
+    inputs_per_invocation: usize,
+    outputs_per_invocation: usize,
+    texture: (vk::ImageView, vk::Sampler),
+) -> VkResult<Vec<[f32; 4]>> {
+    run(device, shaders, shader, inputs, inputs_per_invocation, outputs_per_invocation, Some(texture))
+}
+
+fn run(
+    device: &Arc<Device>,
+    shaders: &ShaderLibrary,
+    shader: &str,
+    inputs: &[[f32; 4]],
+    inputs_per_invocation: usize,
+    outputs_per_invocation: usize,
+    texture: Option<(vk::ImageView, vk::Sampler)>,
+) -> VkResult<Vec<[f32; 4]>> {
     assert!(inputs_per_invocation > 0 && outputs_per_invocation > 0, "empty invocation layout");
     assert!(
         inputs.len() % inputs_per_invocation == 0,
@@ -70,7 +97,7 @@ pub fn run_compute(
     )?;
     output.write(0, bytemuck::cast_slice(&vec![[f32::NAN; 4]; output_len]));
 
-    let bindings: Vec<_> = (0..2)
+    let mut bindings: Vec<_> = (0..2)
         .map(|binding| {
             vk::DescriptorSetLayoutBinding::default()
                 .binding(binding)
@@ -79,11 +106,23 @@ pub fn run_compute(
                 .stage_flags(vk::ShaderStageFlags::COMPUTE)
         })
         .collect();
+    if texture.is_some() {
+        bindings.push(
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(2)
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                .descriptor_count(1)
+                .stage_flags(vk::ShaderStageFlags::COMPUTE),
+        );
+    }
     let set_layout = DescriptorSetLayout::new(device, &bindings, &format!("{shader} set layout"))?;
     let pool = DescriptorPool::new(
         device,
         1,
-        &[vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 2 }],
+        &[
+            vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 2 },
+            vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: 1 },
+        ],
         &format!("{shader} descriptor pool"),
     )?;
     let set = pool.allocate(set_layout.raw, &format!("{shader} buffers"))?;
@@ -91,7 +130,14 @@ pub fn run_compute(
         [vk::DescriptorBufferInfo { buffer: input.raw, offset: 0, range: vk::WHOLE_SIZE }],
         [vk::DescriptorBufferInfo { buffer: output.raw, offset: 0, range: vk::WHOLE_SIZE }],
     ];
-    let writes: Vec<_> = buffer_infos
+    let image_info = texture.map(|(view, sampler)| {
+        [vk::DescriptorImageInfo {
+            sampler,
+            image_view: view,
+            image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+        }]
+    });
+    let mut writes: Vec<_> = buffer_infos
         .iter()
         .enumerate()
         .map(|(binding, info)| {
@@ -102,6 +148,15 @@ pub fn run_compute(
                 .buffer_info(info)
         })
         .collect();
+    if let Some(info) = image_info.as_ref() {
+        writes.push(
+            vk::WriteDescriptorSet::default()
+                .dst_set(set)
+                .dst_binding(2)
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                .image_info(info),
+        );
+    }
     // SAFETY: the set is not in use by any command buffer yet; both buffers are live.
     unsafe { device.raw.update_descriptor_sets(&writes, &[]) };
 

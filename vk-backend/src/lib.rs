@@ -13,6 +13,7 @@
 #![warn(unsafe_op_in_unsafe_fn)]
 
 pub mod context;
+pub mod dfg;
 pub mod error;
 pub mod graph;
 pub mod harness;

@@ -21,6 +21,7 @@ const EMBEDDED: &[(&str, &str)] = &[
     ("forward.vert", include_str!("../../shaders-glsl/forward.vert")),
     ("forward.frag", include_str!("../../shaders-glsl/forward.frag")),
     ("shadow.glsl", include_str!("../../shaders-glsl/shadow.glsl")),
+    ("shadow_math.glsl", include_str!("../../shaders-glsl/shadow_math.glsl")),
     ("shadow.vert", include_str!("../../shaders-glsl/shadow.vert")),
     ("color.glsl", include_str!("../../shaders-glsl/color.glsl")),
     ("post.glsl", include_str!("../../shaders-glsl/post.glsl")),
@@ -34,6 +35,11 @@ const EMBEDDED: &[(&str, &str)] = &[
     ("sky.frag", include_str!("../../shaders-glsl/sky.frag")),
     ("brdf.glsl", include_str!("../../shaders-glsl/brdf.glsl")),
     ("brdf_test.comp", include_str!("../../shaders-glsl/brdf_test.comp")),
+    ("dfg.glsl", include_str!("../../shaders-glsl/dfg.glsl")),
+    ("packing.glsl", include_str!("../../shaders-glsl/packing.glsl")),
+    ("shadow_test.comp", include_str!("../../shaders-glsl/shadow_test.comp")),
+    ("dfg_lut.comp", include_str!("../../shaders-glsl/dfg_lut.comp")),
+    ("furnace_test.comp", include_str!("../../shaders-glsl/furnace_test.comp")),
 ];
 
 /// Bumped when anything that changes the SPIR-V for the same source changes (compiler options).

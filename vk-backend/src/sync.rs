@@ -21,6 +21,10 @@ pub enum ImageAccess {
     SampledFragment,
     /// A depth image (shadow map) sampled with compare by fragment shaders.
     DepthSampledFragment,
+    /// Written by compute shaders as a storage image.
+    StorageCompute,
+    /// Sampled by fragment and compute shaders (a lookup table both passes and tests read).
+    SampledShaders,
     /// Copied from.
     TransferSrc,
     /// Copied into.
@@ -51,6 +55,10 @@ impl ImageAccess {
             }
             ImageAccess::DepthSampledFragment => {
                 (L::DEPTH_READ_ONLY_OPTIMAL, S::FRAGMENT_SHADER, A::SHADER_SAMPLED_READ)
+            }
+            ImageAccess::StorageCompute => (L::GENERAL, S::COMPUTE_SHADER, A::SHADER_STORAGE_WRITE),
+            ImageAccess::SampledShaders => {
+                (L::SHADER_READ_ONLY_OPTIMAL, S::FRAGMENT_SHADER | S::COMPUTE_SHADER, A::SHADER_SAMPLED_READ)
             }
             // ALL_TRANSFER, not COPY: clears and blits are transfer commands in other stages.
             ImageAccess::TransferSrc => (L::TRANSFER_SRC_OPTIMAL, S::ALL_TRANSFER, A::TRANSFER_READ),

@@ -13,10 +13,13 @@ use std::sync::atomic::{AtomicU32, Ordering};
 /// What a pass does, so tests and tools can assert the pass list per scene.
 #[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize)]
 pub enum PassKind {
-    /// Depth-only shadow map of one shadow-casting light (index into the frame's lights).
+    /// Depth-only rendering of one face of a shadow-casting light's map (one face for
+    /// directional and spot lights, six for point lights).
     Shadow {
         /// Index of the light in the frame's light list.
         light: usize,
+        /// The face (0 for directional and spot maps; +X, -X, +Y, -Y, +Z, -Z for point lights).
+        face: u32,
     },
     /// Deferred geometry pass: albedo, normal, material, emissive and depth.
     GBuffer,
@@ -57,7 +60,8 @@ pub enum PassKind {
 impl fmt::Display for PassKind {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            PassKind::Shadow { light } => write!(f, "Shadow(light {light})"),
+            PassKind::Shadow { light, face: 0 } => write!(f, "Shadow(light {light})"),
+            PassKind::Shadow { light, face } => write!(f, "Shadow(light {light}, face {face})"),
             PassKind::BloomDown { level } => write!(f, "BloomDown(level {level})"),
             PassKind::BloomUp { level } => write!(f, "BloomUp(level {level})"),
             other => fmt::Debug::fmt(other, f),

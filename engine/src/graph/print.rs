@@ -15,7 +15,7 @@
 //! }
 //! ```
 //! `kind` and `size` use serde's external tagging: unit variants are strings (`"GBuffer"`,
-//! `"Output"`), others one-key objects (`{"Shadow":{"light":0}}`,
+//! `"Output"`), others one-key objects (`{"Shadow":{"light":0,"face":0}}`,
 //! `{"OutputScaled":{"num":1,"den":2}}`, `{"Fixed":{"width":2048,"height":2048}}`). `from` is
 //! `null` for undefined contents; `final_access` is `null` for transients.
 

@@ -99,7 +99,7 @@ fn depth_attachment_on_colour_format_is_rejected() {
     let mut graph = RenderGraph::new();
     let mut image = graph.create_image(colour("albedo"));
     graph
-        .add_pass("shadow", PassKind::Shadow { light: 0 })
+        .add_pass("shadow", PassKind::Shadow { light: 0, face: 0 })
         .write(&mut image, Access::DepthAttachment)
         .side_effect();
     let error = graph.compile().unwrap_err();
@@ -126,7 +126,9 @@ fn shadowed_frame() -> CompiledGraph {
     let mut out = swapchain(&mut graph);
     let mut shadow = graph.create_image(ImageDesc::shadow_map("shadow0", 2048));
     let mut hdr = graph.create_image(ImageDesc::hdr("hdr"));
-    graph.add_pass("shadow", PassKind::Shadow { light: 0 }).write(&mut shadow, Access::DepthAttachment);
+    graph
+        .add_pass("shadow", PassKind::Shadow { light: 0, face: 0 })
+        .write(&mut shadow, Access::DepthAttachment);
     graph
         .add_pass("lighting", PassKind::Lighting)
         .read(&shadow, Access::DepthSampled)
@@ -367,7 +369,7 @@ fn json_round_trips_with_the_documented_keys() {
     assert_eq!(keys(&json), ["buffers", "culled", "images", "passes"]);
     let shadow = &json["passes"][0];
     assert_eq!(keys(shadow), ["barriers", "id", "kind", "name", "reads", "writes"]);
-    assert_eq!(shadow["kind"], serde_json::json!({ "Shadow": { "light": 0 } }));
+    assert_eq!(shadow["kind"], serde_json::json!({ "Shadow": { "light": 0, "face": 0 } }));
     assert_eq!(
         shadow["writes"][0],
         serde_json::json!({ "resource": "shadow0", "id": 1, "access": "DepthAttachment" })

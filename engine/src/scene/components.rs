@@ -135,6 +135,12 @@ pub struct ShadowSettings {
     pub normal_offset: f32,
     /// Filter.
     pub filter: ShadowFilter,
+    /// Render only back faces into the map (front faces culled): closed casters then need
+    /// less bias, but open or single-sided ones (a ground plane) stop casting.
+    pub cull_front_faces: bool,
+    /// Size of the emitter for PCSS's soft edges: the diameter in metres of a point or spot
+    /// light, the angular diameter in degrees of a directional one.
+    pub source_size: f32,
 }
 
 impl Default for ShadowSettings {
@@ -145,6 +151,8 @@ impl Default for ShadowSettings {
             slope_bias: 1.5,
             normal_offset: 1.0,
             filter: ShadowFilter::Pcf3x3,
+            cull_front_faces: false,
+            source_size: 0.2,
         }
     }
 }

@@ -168,6 +168,11 @@ pub fn load_scene_str(
                         slope_bias: s.slope_bias,
                         normal_offset: s.normal_offset,
                         filter: s.filter.into(),
+                        cull_front_faces: s.cull_front_faces,
+                        source_size: s
+                            .source_size
+                            .filter(|x| x.is_finite() && *x >= 0.0)
+                            .unwrap_or(ShadowSettings::default().source_size),
                     }),
                 },
             );

@@ -355,6 +355,12 @@ pub struct ShadowDoc {
     pub normal_offset: f32,
     /// Filter.
     pub filter: ShadowFilterDoc,
+    /// Cull front faces when rendering the map.
+    #[serde(default)]
+    pub cull_front_faces: bool,
+    /// Emitter size for PCSS (metres; degrees for directional lights); the default when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub source_size: Option<f32>,
 }
 
 /// [`ShadowFilter`] in a file.

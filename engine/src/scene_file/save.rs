@@ -54,6 +54,8 @@ pub fn scene_to_doc(scene: &Scene, dir: &Path) -> Result<SceneDoc, String> {
                     slope_bias: l.shadow.slope_bias,
                     normal_offset: l.shadow.normal_offset,
                     filter: l.shadow.filter.into(),
+                    cull_front_faces: l.shadow.cull_front_faces,
+                    source_size: Some(l.shadow.source_size),
                 }),
             }),
             camera: e.get::<&CameraComponent>().map(|c| CameraDoc {

@@ -12,17 +12,18 @@ use ash::vk;
 use coal_engine::display_list::{Chunk, DisplayList, DrawCommand};
 use coal_engine::frame::{FrameLight, FrameScene};
 use coal_engine::mesh::Vertex;
-use coal_engine::plan::MAX_SHADOW_MAPS;
+use coal_engine::plan::{CUBE_FACES, MAX_SHADOW_MAPS};
 use coal_engine::scene::LightKind;
 use std::collections::HashMap;
 use std::mem::offset_of;
 use std::sync::Arc;
 
 /// Lights a frame shades with, in both paths (`MAX_LIGHTS` in frame.glsl): 64 lights of 64 bytes
-/// keep the frame uniforms at about 4.6 KiB, far under the 16 KiB every device allows.
+/// and 24 shadow matrices keep the frame uniforms near 6 KiB, under the 16 KiB every device
+/// allows.
 pub const MAX_LIGHTS: usize = 64;
 
-/// One light as the shaders see it: `Light` in shaders-glsl/common.glsl.
+/// One light as the shaders see it: `Light` in shaders-glsl/frame.glsl.
 #[repr(C)]
 #[derive(Clone, Copy, Default, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct GpuLight {
@@ -55,7 +56,7 @@ impl GpuLight {
     }
 }
 
-/// Per-frame uniforms (set 0, binding 0): `FrameUniforms` in shaders-glsl/common.glsl.
+/// Per-frame uniforms (set 0, binding 0): `FrameUniforms` in shaders-glsl/frame.glsl.
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct FrameUniforms {
@@ -69,14 +70,16 @@ pub struct FrameUniforms {
     pub ground_ambient: [f32; 4],
     /// The clear colour (where nothing was drawn).
     pub background: [f32; 4],
-    /// x: lights in use.
+    /// x: lights in use, y: 1 with energy compensation.
     pub light_count: [u32; 4],
     /// The lights; entries past `light_count` are ignored.
     pub lights: [GpuLight; MAX_LIGHTS],
-    /// Clip-from-world of each shadow map.
-    pub shadow_matrices: [[[f32; 4]; 4]; MAX_SHADOW_MAPS],
+    /// Clip-from-world of each face of each shadow map (map k, face f at k * 6 + f).
+    pub shadow_matrices: [[[f32; 4]; 4]; MAX_SHADOW_MAPS * CUBE_FACES],
     /// Per shadow map: texel size, normal offset, perspective flag, filter.
     pub shadow_params: [[f32; 4]; MAX_SHADOW_MAPS],
+    /// Per shadow map: faces, PCSS emitter size, near, far.
+    pub shadow_extra: [[f32; 4]; MAX_SHADOW_MAPS],
 }
 
 /// Per-draw push constants: `DrawConstants` in common.glsl (112 of the 128 bytes every
@@ -111,7 +114,8 @@ impl ForwardPass {
             .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
             .descriptor_count(1)
             .stage_flags(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT)];
-        for i in 0..MAX_SHADOW_MAPS as u32 {
+        // Shadow maps twice: through the comparing sampler (1..=4) and as raw depth (5..=8).
+        for i in 0..2 * MAX_SHADOW_MAPS as u32 {
             bindings.push(
                 vk::DescriptorSetLayoutBinding::default()
                     .binding(1 + i)
@@ -120,6 +124,14 @@ impl ForwardPass {
                     .stage_flags(vk::ShaderStageFlags::FRAGMENT),
             );
         }
+        // The DFG lookup table (ambient specular, energy compensation).
+        bindings.push(
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(1 + 2 * MAX_SHADOW_MAPS as u32)
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                .descriptor_count(1)
+                .stage_flags(vk::ShaderStageFlags::FRAGMENT),
+        );
         let frame_layout = DescriptorSetLayout::new(device, &bindings, "forward frame set layout")?;
         let material_layout = DescriptorSetLayout::new(
             device,

@@ -2,7 +2,6 @@
 
 use crate::context::Device;
 use crate::error::VkResult;
-use crate::passes::set_viewport;
 use crate::pipelines::{GraphicsPipelineDesc, Pipeline, PipelineCache, PipelineLayout};
 use crate::renderer::GpuScene;
 use crate::shaders::{ShaderLibrary, ShaderModule};
@@ -11,7 +10,7 @@ use ash::vk;
 use coal_engine::display_list::{Chunk, DisplayList, DrawCommand};
 use coal_engine::frame::FrameScene;
 use coal_engine::mesh::Vertex;
-use coal_engine::plan::ShadowView;
+use coal_engine::plan::{ShadowFace, ShadowView};
 use std::mem::offset_of;
 use std::sync::Arc;
 
@@ -68,23 +67,46 @@ impl ShadowPass {
         gpu: &GpuScene,
         frame: &FrameScene,
         view: &ShadowView,
+        face: &ShadowFace,
         list: &DisplayList,
         chunk: &Chunk,
-        extent: vk::Extent2D,
     ) {
         let d = &self.device.raw;
         // SAFETY: `cmd` is a secondary command buffer begun for a depth-only rendering.
         unsafe {
             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline.raw);
-            // Both faces: thin geometry (the ground, a leaf) must cast, and the bias below keeps
-            // lit faces free of acne. Front-face culling is a per-light option to come.
-            d.cmd_set_cull_mode(cmd, vk::CullModeFlags::NONE);
+            // Both faces by default: thin geometry (the ground, a leaf) must cast, and the bias
+            // below keeps lit faces free of acne. Culling front faces (a per-light option) moves
+            // the stored depth to the back of closed casters, where acne cannot show.
+            let cull = if view.cull_front_faces { vk::CullModeFlags::FRONT } else { vk::CullModeFlags::NONE };
+            d.cmd_set_cull_mode(cmd, cull);
             d.cmd_set_front_face(cmd, vk::FrontFace::COUNTER_CLOCKWISE);
             // Slope-scaled bias grows as the surface turns edge-on to the light, which is where
             // acne appears; the clamp keeps grazing surfaces from detaching their shadows.
             d.cmd_set_depth_bias(cmd, view.constant_bias, 0.01, view.slope_bias);
         }
-        set_viewport(d, cmd, extent);
+        // The face's tile: a cube face renders into its part of the atlas only.
+        let [x, y, width, height] = face.viewport;
+        // SAFETY: dynamic viewport and scissor state of the bound pipeline.
+        unsafe {
+            d.cmd_set_viewport(
+                cmd,
+                0,
+                &[vk::Viewport {
+                    x: x as f32,
+                    y: y as f32,
+                    width: width as f32,
+                    height: height as f32,
+                    min_depth: 0.0,
+                    max_depth: 1.0,
+                }],
+            );
+            let rect = vk::Rect2D {
+                offset: vk::Offset2D { x: x as i32, y: y as i32 },
+                extent: vk::Extent2D { width, height },
+            };
+            d.cmd_set_scissor(cmd, 0, &[rect]);
+        }
         let bind_mesh = |mesh| gpu.bind_mesh(d, cmd, mesh);
         let mut mesh = chunk.initial.mesh;
         if let Some(m) = mesh {
@@ -98,7 +120,7 @@ impl ShadowPass {
                 }
                 DrawCommand::DrawMesh { draw } => {
                     let Some((item, gpu_mesh)) = gpu.drawable(frame, draw, mesh) else { continue };
-                    let clip = view.clip_from_world * item.world;
+                    let clip = face.clip_from_world * item.world;
                     // SAFETY: 64 bytes of vertex push constants, as declared.
                     unsafe {
                         d.cmd_push_constants(

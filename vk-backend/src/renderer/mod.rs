@@ -12,6 +12,7 @@ mod slots;
 pub use gpu_scene::{GpuMesh, GpuScene};
 
 use crate::context::Device;
+use crate::dfg::DfgLut;
 use crate::error::{VkError, VkResult};
 use crate::graph::{map_access, map_format, unmap_format};
 use crate::passes::forward::{FrameUniforms, GpuLight, MAX_LIGHTS};
@@ -27,7 +28,9 @@ use clock::GpuClock;
 use coal_engine::display_list::Chunk;
 use coal_engine::frame::{FrameScene, SceneAssets};
 use coal_engine::graph::{Access, PassKind, ResourceId};
-use coal_engine::plan::{plan_frame_profiled, FramePlan, OutputDesc, OutputKind, MAX_SHADOW_MAPS};
+use coal_engine::plan::{
+    plan_frame_profiled, FramePlan, OutputDesc, OutputKind, CUBE_FACES, MAX_SHADOW_MAPS,
+};
 use coal_engine::profile::Profiler;
 use coal_engine::settings::RenderSettings;
 use rayon::prelude::*;
@@ -104,6 +107,7 @@ pub struct Renderer {
     /// go; idle (and nearly free) until started.
     pub profiler: Profiler,
     clock: GpuClock,
+    dfg: DfgLut,
 }
 
 impl Renderer {
@@ -190,6 +194,7 @@ impl Renderer {
             anisotropy: false,
             compare: Some(vk::CompareOp::LESS_OR_EQUAL),
         };
+        let dfg = DfgLut::generate(device, &shaders)?;
         Ok(Renderer {
             device: device.clone(),
             shaders,
@@ -217,6 +222,7 @@ impl Renderer {
             last_outputs: None,
             profiler: Profiler::new(),
             clock: GpuClock::measure(device)?,
+            dfg,
         })
     }
 
@@ -245,6 +251,11 @@ impl Renderer {
             images.push((pass, crate::readback::read_image(&self.device, image, access)?));
         }
         Ok(images)
+    }
+
+    /// The DFG lookup table the lit passes sample (for tests: the furnace test reads it).
+    pub fn dfg_lut(&self) -> &DfgLut {
+        &self.dfg
     }
 
     /// Recording threads.
@@ -378,11 +389,15 @@ impl Renderer {
             lights[light_count] = GpuLight::new(light, shadow);
             light_count += 1;
         }
-        let mut shadow_matrices = [[[0.0; 4]; 4]; MAX_SHADOW_MAPS];
+        let mut shadow_matrices = [[[0.0; 4]; 4]; MAX_SHADOW_MAPS * CUBE_FACES];
         let mut shadow_params = [[0.0; 4]; MAX_SHADOW_MAPS];
+        let mut shadow_extra = [[1.0, 0.0, 0.0, 1.0]; MAX_SHADOW_MAPS];
         for (k, view) in plan.shadow_views.iter().enumerate() {
-            shadow_matrices[k] = view.clip_from_world.to_cols_array_2d();
+            for (f, face) in view.faces.iter().enumerate().take(CUBE_FACES) {
+                shadow_matrices[k * CUBE_FACES + f] = face.clip_from_world.to_cols_array_2d();
+            }
             shadow_params[k] = view.params.to_array();
+            shadow_extra[k] = view.extra.to_array();
         }
         let uniforms = FrameUniforms {
             view_proj: frame.camera.view_projection(aspect).to_cols_array_2d(),
@@ -390,28 +405,25 @@ impl Renderer {
             sky_ambient: frame.sky_ambient.extend(1.0).into(),
             ground_ambient: frame.ground_ambient.extend(1.0).into(),
             background: frame.background.extend(1.0).into(),
-            light_count: [light_count as u32, 0, 0, 0],
+            light_count: [light_count as u32, plan.settings.energy_compensation as u32, 0, 0],
             lights,
             shadow_matrices,
             shadow_params,
+            shadow_extra,
         };
         slot.uniforms.write(0, bytemuck::bytes_of(&uniforms));
 
         // Descriptor sets of this frame, from the slot's pool (its previous frame retired).
         slot.reset_descriptors()?;
-        let shadow_views: Vec<vk::ImageView> = plan
-            .graph
-            .passes
-            .iter()
-            .filter(|p| matches!(p.kind, PassKind::Shadow { .. }))
-            .filter_map(|p| p.writes.first().and_then(|(id, _)| images.get(id)).map(|i| i.view))
-            .collect();
+        let shadow_views: Vec<vk::ImageView> =
+            plan.shadow_maps.iter().filter_map(|id| images.get(id)).map(|i| i.view).collect();
         let frame_set = slot.frame_set(
             &device,
             self.forward.frame_layout.raw,
             &shadow_views,
             self.dummy_depth.view,
-            self.shadow_sampler.raw,
+            [self.shadow_sampler.raw, self.nearest_clamp.raw],
+            (self.dfg.image.view, self.dfg.sampler.raw),
         )?;
         let mut post_sets: HashMap<usize, (vk::DescriptorSet, PostConstants)> = HashMap::new();
         for (i, pass) in plan.graph.passes.iter().enumerate() {

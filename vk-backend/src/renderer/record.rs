@@ -221,9 +221,10 @@ impl Recorder<'_> {
                     self.deferred.record(cmd, pipeline, [self.frame_set, set], &self.world_from_clip, extent);
                 }
             }
-            (PassKind::Shadow { light }, Some(gpu)) => {
-                if let Some(view) = self.plan.shadow_views.iter().find(|v| v.light == *light) {
-                    self.shadow.record_chunk(cmd, gpu, self.frame, view, list, chunk, extent);
+            (PassKind::Shadow { light, face }, Some(gpu)) => {
+                let view = self.plan.shadow_views.iter().find(|v| v.light == *light);
+                if let Some((view, face)) = view.and_then(|v| Some((v, v.faces.get(*face as usize)?))) {
+                    self.shadow.record_chunk(cmd, gpu, self.frame, view, face, list, chunk);
                 }
             }
             _ => {

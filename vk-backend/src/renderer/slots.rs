@@ -123,16 +123,18 @@ impl FrameSlot {
         layout: vk::DescriptorSetLayout,
         shadow_maps: &[vk::ImageView],
         fallback: vk::ImageView,
-        sampler: vk::Sampler,
+        samplers: [vk::Sampler; 2],
+        dfg: (vk::ImageView, vk::Sampler),
     ) -> VkResult<vk::DescriptorSet> {
         let set = self.descriptors.allocate(layout, &format!("frame set (slot {})", self.index))?;
         let buffer =
             [vk::DescriptorBufferInfo { buffer: self.uniforms.raw, offset: 0, range: vk::WHOLE_SIZE }];
-        let images: Vec<[vk::DescriptorImageInfo; 1]> = (0..MAX_SHADOW_MAPS)
+        // Bindings 1..=4 compare, 5..=8 read raw depth (PCSS), both of the same maps.
+        let images: Vec<[vk::DescriptorImageInfo; 1]> = (0..2 * MAX_SHADOW_MAPS)
             .map(|k| {
                 [vk::DescriptorImageInfo {
-                    sampler,
-                    image_view: shadow_maps.get(k).copied().unwrap_or(fallback),
+                    sampler: samplers[k / MAX_SHADOW_MAPS],
+                    image_view: shadow_maps.get(k % MAX_SHADOW_MAPS).copied().unwrap_or(fallback),
                     image_layout: vk::ImageLayout::DEPTH_READ_ONLY_OPTIMAL,
                 }]
             })
@@ -142,6 +144,18 @@ impl FrameSlot {
             .dst_binding(0)
             .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
             .buffer_info(&buffer)];
+        let dfg_info = [vk::DescriptorImageInfo {
+            sampler: dfg.1,
+            image_view: dfg.0,
+            image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+        }];
+        writes.push(
+            vk::WriteDescriptorSet::default()
+                .dst_set(set)
+                .dst_binding(1 + 2 * MAX_SHADOW_MAPS as u32)
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                .image_info(&dfg_info),
+        );
         for (k, info) in images.iter().enumerate() {
             writes.push(
                 vk::WriteDescriptorSet::default()
