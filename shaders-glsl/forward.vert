@@ -9,6 +9,8 @@ layout(location = 3) in vec4 in_tangent;
 layout(location = 0) out vec3 out_world_pos;
 layout(location = 1) out vec3 out_normal;
 layout(location = 2) out vec2 out_uv;
+layout(location = 3) out vec3 out_tangent;
+layout(location = 4) out vec3 out_bitangent;
 
 void main() {
     vec4 world = draw.model * vec4(in_position, 1.0);
@@ -16,5 +18,10 @@ void main() {
     out_world_pos = world.xyz;
     out_normal = normal_matrix * in_normal;
     out_uv = in_uv;
+    // Tangent and bitangent go through the model matrix itself (they lie in the surface), the
+    // bitangent built in object space so a mirrored draw keeps the map's handedness.
+    mat3 model3 = mat3(draw.model);
+    out_tangent = model3 * in_tangent.xyz;
+    out_bitangent = model3 * (cross(in_normal, in_tangent.xyz) * in_tangent.w);
     gl_Position = frame.view_proj * world;
 }

@@ -177,3 +177,46 @@ fn editing_a_light_colour_in_the_scene_file_changes_the_render() {
     assert!(after[0] < before[0] - 1.0, "red should drop: {before:?} -> {after:?}");
     assert!(after[1] > before[1] + 1.0, "green should rise: {before:?} -> {after:?}");
 }
+
+/// A ground plane seen from straight above, lit by a sun from +X and above, with `material`.
+fn lit_plane_scene(material: &str) -> String {
+    format!(
+        "(version: 1, entities: [
+            (id: 0, transform: (translation: (0.0, 3.0, 0.0), rotation: (-0.70710677, 0.0, 0.0, 0.70710677)),
+             camera: Some((fov_y_degrees: 40.0, near: 0.05))),
+            (id: 1, transform: (scale: (4.0, 1.0, 4.0)), render: Some((model: Plane, material: Some({material})))),
+            (id: 2, transform: (rotation: (-0.5, 0.5, 0.0, 0.70710677)),
+             light: Some((kind: Directional, color: (1.0, 1.0, 1.0), intensity: 1.0, casts_shadows: false))),
+        ])"
+    )
+}
+
+#[test]
+fn normal_map_bends_the_shading_normal_through_the_tangent_frame() {
+    let dir = temp_dir("normal-map");
+    // Tangent-space normals tilted 30 degrees toward +U (+X on the plane, toward the sun) and -U.
+    for (file, x) in [("toward.png", 0.5f32), ("away.png", -0.5)] {
+        let n = [(x * 0.5 + 0.5) * 255.0, 127.5, (0.866f32 * 0.5 + 0.5) * 255.0].map(|c| c.round() as u8);
+        image::RgbaImage::from_pixel(8, 8, image::Rgba([n[0], n[1], n[2], 255]))
+            .save(dir.join(file))
+            .unwrap();
+    }
+    let mut means = Vec::new();
+    for (name, map) in [("flat", None), ("toward", Some("toward.png")), ("away", Some("away.png"))] {
+        let map = map.map_or(String::new(), |m| format!(", normal_texture: Some(\"{m}\")"));
+        let material = format!("(base_color: (0.5, 0.5, 0.5, 1.0), roughness: 0.9{map})");
+        let path = dir.join(format!("{name}.scene.ron"));
+        std::fs::write(&path, lit_plane_scene(&material)).unwrap();
+        let out = dir.join(format!("{name}.png"));
+        let args =
+            ["render", "--scene", path.to_str().unwrap(), "--size", "64x64", "--out", out.to_str().unwrap()];
+        let o = coal(&[&args[..], &["--check-finite", "--set", "bloom=off"]].concat());
+        assert_eq!(o.status.code(), Some(0), "{name}: {}", stderr(&o));
+        let img = image::open(&out).unwrap().to_luma8();
+        means.push(img.pixels().map(|p| p[0] as f64).sum::<f64>() / img.pixels().count() as f64);
+    }
+    // N.L goes from cos 45 (0.71) to cos 15 (0.97) toward the sun and cos 75 (0.26) away from it.
+    let [flat, toward, away] = [means[0], means[1], means[2]];
+    assert!(toward > flat * 1.04, "normal map toward the sun: flat {flat} vs {toward}");
+    assert!(away < flat * 0.8, "normal map away from the sun: flat {flat} vs {away}");
+}

@@ -60,6 +60,8 @@ pub struct MaterialAsset {
     pub material: Material,
     /// Base colour texture, or none for plain white.
     pub base_color_texture: Option<usize>,
+    /// Tangent-space normal map (a linear texture), or none for the mesh's own normals.
+    pub normal_texture: Option<usize>,
 }
 
 /// Everything the GPU must hold for a scene: uploaded once, referenced by index.

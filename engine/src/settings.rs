@@ -59,6 +59,8 @@ pub struct RenderSettings {
     pub grayscale: bool,
     /// A procedural sky (from the environment's colours and the first sun) where nothing was drawn.
     pub sky: bool,
+    /// Shade every material with this light model instead of its own (quality comparisons).
+    pub light_model: Option<crate::material::LightModel>,
     /// Multiple-scattering energy compensation of the GGX lobe, from the DFG lookup table.
     pub energy_compensation: bool,
     /// Keep the passes culling would drop as having no visible effect (shadow maps that see no
@@ -83,6 +85,7 @@ impl Default for RenderSettings {
             blur: 0.0,
             grayscale: false,
             sky: false,
+            light_model: None,
             energy_compensation: true,
             force_passes: false,
         }
@@ -103,7 +106,7 @@ pub struct SettingError {
 pub const SETTING_KEYS: &str = "path=forward|deferred, shadows=on|off, shadow_size=N, \
     shadow_filter=off|hw2x2|pcf3x3|pcf5x5|poisson16|pcss, shadow_distance=X, bloom=on|off, bloom_threshold=X, \
     bloom_intensity=X, bloom_levels=N, exposure=X, tonemapper=aces|agx|reinhard|none, blur=SIGMA, \
-    grayscale=on|off, sky=on|off, energy_compensation=on|off, force_passes=on|off";
+    grayscale=on|off, sky=on|off, light_model=material|pbr|blinn_phong, energy_compensation=on|off, force_passes=on|off";
 
 fn parse_bool(v: &str) -> Option<bool> {
     match v {
@@ -160,6 +163,14 @@ impl RenderSettings {
             "blur" => self.blur = positive(value).filter(|b| *b <= 64.0).ok_or_else(bad)?,
             "grayscale" => self.grayscale = parse_bool(value).ok_or_else(bad)?,
             "sky" => self.sky = parse_bool(value).ok_or_else(bad)?,
+            "light_model" => {
+                self.light_model = match value {
+                    "material" => None,
+                    "pbr" => Some(crate::material::LightModel::Pbr),
+                    "blinn_phong" => Some(crate::material::LightModel::BlinnPhong),
+                    _ => return Err(bad()),
+                }
+            }
             "energy_compensation" => self.energy_compensation = parse_bool(value).ok_or_else(bad)?,
             "force_passes" => self.force_passes = parse_bool(value).ok_or_else(bad)?,
             "tonemapper" => {
@@ -201,6 +212,11 @@ mod tests {
             .unwrap();
         assert!(!s.shadows && s.bloom);
         assert_eq!(s.path, RenderPath::Deferred);
+        let s = RenderSettings::from_assignments(&["light_model=blinn_phong", "energy_compensation=off"])
+            .unwrap();
+        assert_eq!(s.light_model, Some(crate::material::LightModel::BlinnPhong));
+        assert!(!s.energy_compensation && !s.force_passes);
+        assert!(RenderSettings::from_assignments(&["light_model=phong"]).is_err());
     }
 
     #[test]

@@ -232,6 +232,8 @@ fn check_hierarchy(entities: &[EntityDoc]) -> Result<(), String> {
 struct AssetFiles {
     objs: Vec<PathBuf>,
     textures: Vec<PathBuf>,
+    /// Textures the scene's own materials use as normal maps (decoded as linear data).
+    normal_maps: HashSet<PathBuf>,
 }
 
 struct LoadedFiles {
@@ -243,6 +245,7 @@ impl AssetFiles {
     fn collect(doc: &SceneDoc, base: &Path) -> AssetFiles {
         let (mut objs, mut textures) = (Vec::new(), Vec::new());
         let (mut seen_objs, mut seen_textures) = (HashSet::new(), HashSet::new());
+        let mut normal_maps = HashSet::new();
         for r in doc.entities.iter().filter_map(|e| e.render.as_ref()) {
             if let ModelDoc::Obj(rel) = &r.model {
                 let p = base.join(rel);
@@ -256,8 +259,10 @@ impl AssetFiles {
                     textures.push(p);
                 }
             }
+            normal_maps
+                .extend(r.material.iter().filter_map(|m| m.normal_texture.as_ref()).map(|t| base.join(t)));
         }
-        AssetFiles { objs, textures }
+        AssetFiles { objs, textures, normal_maps }
     }
 
     /// Loads OBJs, then their textures and the scene's, each file once, on the rayon pool.
@@ -301,11 +306,12 @@ impl AssetFiles {
                 }
             }
         }
-        let normal_maps: HashSet<PathBuf> = objs
+        let mut normal_maps: HashSet<PathBuf> = objs
             .iter()
             .flat_map(|(_, m)| m.iter().flat_map(|m| &m.materials))
             .filter_map(|m| m.normal_texture.clone())
             .collect();
+        normal_maps.extend(self.normal_maps.iter().cloned());
         let textures = textures
             .par_iter()
             .with_max_len(1)
@@ -330,7 +336,8 @@ fn add_obj(
     let count = model.materials.len() as u32;
     for m in model.materials {
         let base_color_texture = m.base_color_texture.as_ref().and_then(|t| textures.get(t).copied());
-        assets.materials.push(MaterialAsset { material: m, base_color_texture });
+        let normal_texture = m.normal_texture.as_ref().and_then(|t| textures.get(t).copied());
+        assets.materials.push(MaterialAsset { material: m, base_color_texture, normal_texture });
     }
     assets.materials.push(MaterialAsset::default());
     let default = material_base + count;
@@ -377,6 +384,7 @@ fn add_material(
         ..Material::default()
     };
     let base_color_texture = base_color_path.as_ref().and_then(|p| textures.get(p).copied());
-    assets.materials.push(MaterialAsset { material, base_color_texture });
+    let normal_texture = material.normal_texture.as_ref().and_then(|p| textures.get(p).copied());
+    assets.materials.push(MaterialAsset { material, base_color_texture, normal_texture });
     MaterialId(assets.materials.len() as u32 - 1)
 }

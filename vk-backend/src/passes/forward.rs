@@ -70,7 +70,8 @@ pub struct FrameUniforms {
     pub ground_ambient: [f32; 4],
     /// The clear colour (where nothing was drawn).
     pub background: [f32; 4],
-    /// x: lights in use, y: 1 with energy compensation.
+    /// x: lights in use, y: 1 with energy compensation, z: light model override (0 none, 1 PBR,
+    /// 2 Blinn-Phong).
     pub light_count: [u32; 4],
     /// The lights; entries past `light_count` are ignored.
     pub lights: [GpuLight; MAX_LIGHTS],
@@ -144,6 +145,11 @@ impl ForwardPass {
                 vk::DescriptorSetLayoutBinding::default()
                     .binding(1)
                     .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                    .descriptor_count(1)
+                    .stage_flags(vk::ShaderStageFlags::FRAGMENT),
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(2)
+                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
                     .descriptor_count(1)
                     .stage_flags(vk::ShaderStageFlags::FRAGMENT),
             ],

@@ -95,7 +95,9 @@ impl GpuScene {
         }
 
         let mut textures = Vec::with_capacity(assets.textures.len() + 1);
-        for texture in assets.textures.iter().chain(std::iter::once(&TextureData::solid([255; 4]))) {
+        // Two fallbacks after the scene's textures: white (no base colour map) and a flat normal.
+        let (white, flat) = (TextureData::solid([255; 4]), TextureData::solid([128, 128, 255, 255]));
+        for texture in assets.textures.iter().chain([&white, &flat]) {
             let format = match texture.color_space {
                 ColorSpace::Srgb => vk::Format::R8G8B8A8_SRGB,
                 ColorSpace::Linear => vk::Format::R8G8B8A8_UNORM,
@@ -107,7 +109,7 @@ impl GpuScene {
                 &texture.mips,
             )?);
         }
-        let white = textures.len() - 1;
+        let (white, flat_normal) = (textures.len() - 2, textures.len() - 1);
         let sampler = Sampler::new(device, SamplerDesc::MATERIAL, "material sampler")?;
 
         let align = device.properties.limits.min_uniform_buffer_offset_alignment.max(16) as usize;
@@ -121,7 +123,12 @@ impl GpuScene {
             };
             let uniforms = MaterialUniforms {
                 base_color: m.material.base_color,
-                params: [m.material.metallic, m.material.roughness, light_model, 0.0],
+                params: [
+                    m.material.metallic,
+                    m.material.roughness,
+                    light_model,
+                    if m.normal_texture.is_some_and(|t| t < white) { 1.0 } else { 0.0 },
+                ],
             };
             bytes[i * stride..i * stride + std::mem::size_of::<MaterialUniforms>()]
                 .copy_from_slice(bytemuck::bytes_of(&uniforms));
@@ -138,7 +145,7 @@ impl GpuScene {
             &[
                 vk::DescriptorPoolSize {
                     ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                    descriptor_count: count as u32,
+                    descriptor_count: 2 * count as u32,
                 },
                 vk::DescriptorPoolSize {
                     ty: vk::DescriptorType::UNIFORM_BUFFER,
@@ -154,6 +161,12 @@ impl GpuScene {
             let image_info = [vk::DescriptorImageInfo {
                 sampler: sampler.raw,
                 image_view: textures[texture].view,
+                image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            }];
+            let normal = m.normal_texture.filter(|&t| t < white).unwrap_or(flat_normal);
+            let normal_info = [vk::DescriptorImageInfo {
+                sampler: sampler.raw,
+                image_view: textures[normal].view,
                 image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
             }];
             let buffer_info = [vk::DescriptorBufferInfo {
@@ -172,6 +185,11 @@ impl GpuScene {
                     .dst_binding(1)
                     .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
                     .buffer_info(&buffer_info),
+                vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(2)
+                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                    .image_info(&normal_info),
             ];
             // SAFETY: the set is freshly allocated and not in use by any command buffer.
             unsafe { device.raw.update_descriptor_sets(&writes, &[]) };

@@ -405,7 +405,16 @@ impl Renderer {
             sky_ambient: frame.sky_ambient.extend(1.0).into(),
             ground_ambient: frame.ground_ambient.extend(1.0).into(),
             background: frame.background.extend(1.0).into(),
-            light_count: [light_count as u32, plan.settings.energy_compensation as u32, 0, 0],
+            light_count: [
+                light_count as u32,
+                plan.settings.energy_compensation as u32,
+                match plan.settings.light_model {
+                    None => 0,
+                    Some(coal_engine::material::LightModel::Pbr) => 1,
+                    Some(coal_engine::material::LightModel::BlinnPhong) => 2,
+                },
+                0,
+            ],
             lights,
             shadow_matrices,
             shadow_params,
