@@ -88,6 +88,7 @@ pub fn grid_frame(n: usize) -> FrameScene {
                 world_aabb: Aabb::new(at - Vec3::splat(half), at + Vec3::splat(half)),
                 casts_shadows: false,
                 receives_shadows: true,
+                transparent: false,
                 entity: None,
             }
         })

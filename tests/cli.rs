@@ -220,3 +220,46 @@ fn normal_map_bends_the_shading_normal_through_the_tangent_frame() {
     assert!(toward > flat * 1.04, "normal map toward the sun: flat {flat} vs {toward}");
     assert!(away < flat * 0.8, "normal map away from the sun: flat {flat} vs {away}");
 }
+
+/// The lit plane with a box above it of base colour `box_color` (RGBA), or no box.
+fn plane_and_box(box_color: Option<&str>) -> String {
+    let mut scene = lit_plane_scene("(base_color: (0.8, 0.8, 0.8, 1.0), roughness: 0.9)");
+    if let Some(c) = box_color {
+        let entity = format!(
+            "(id: 3, transform: (translation: (0.0, 0.6, 0.0), scale: (1.0, 0.5, 1.0)),
+              render: Some((model: Cube, casts_shadows: false, material: Some((base_color: {c}, roughness: 0.5))))),\n        ])"
+        );
+        scene = scene.replacen("])", &entity, 1);
+    }
+    scene
+}
+
+#[test]
+fn transparent_objects_blend_over_the_scene_in_both_paths() {
+    let dir = temp_dir("transparent");
+    let render = |name: &str, scene: String, path: &str| {
+        let file = dir.join(format!("{name}.scene.ron"));
+        std::fs::write(&file, scene).unwrap();
+        let out = dir.join(format!("{name}-{path}.png"));
+        let path_setting = format!("path={path}");
+        let args =
+            ["render", "--scene", file.to_str().unwrap(), "--size", "64x64", "--out", out.to_str().unwrap()];
+        let o =
+            coal(&[&args[..], &["--check-finite", "--set", "bloom=off", "--set", &path_setting]].concat());
+        assert_eq!(o.status.code(), Some(0), "{name}: {}", stderr(&o));
+        image::open(&out).unwrap().to_rgb8()
+    };
+    let centre = |img: &image::RgbImage| img.get_pixel(32, 32).0.map(f64::from);
+    let none = render("none", plane_and_box(None), "forward");
+    let clear = render("clear", plane_and_box(Some("(1.0, 0.0, 0.0, 0.0)")), "forward");
+    let half = render("half", plane_and_box(Some("(1.0, 0.0, 0.0, 0.5)")), "forward");
+    let solid = render("solid", plane_and_box(Some("(1.0, 0.0, 0.0, 1.0)")), "forward");
+    assert_eq!(none.as_raw(), clear.as_raw(), "a fully transparent box leaves the image unchanged");
+    let (n, h, s) = (centre(&none), centre(&half), centre(&solid));
+    // Half-transparent red: redder than the grey plane, greener than the solid box.
+    assert!(h[0] - h[1] > 20.0 && h[1] > s[1] + 20.0, "none {n:?}, half {h:?}, solid {s:?}");
+    // The deferred path draws transparent objects forward too: the same image.
+    let half_deferred = render("half", plane_and_box(Some("(1.0, 0.0, 0.0, 0.5)")), "deferred");
+    let max_diff = half.as_raw().iter().zip(half_deferred.as_raw()).map(|(a, b)| a.abs_diff(*b)).max();
+    assert!(max_diff <= Some(3), "forward and deferred differ by {max_diff:?} with a transparent box");
+}

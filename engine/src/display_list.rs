@@ -136,6 +136,48 @@ impl DisplayList {
         DisplayList { pass: pass.into(), commands, draws: order.len(), culled, params: [0.0; 4] }
     }
 
+    /// The draws of `frame` that pass `include` and `frustum`, farthest from `eye` first (by
+    /// their bounds' centres), so blending composites them back to front. Binds change per draw
+    /// as the order demands; the order is the point, not the number of binds.
+    pub fn back_to_front(
+        pass: impl Into<String>,
+        pipeline: PipelineKey,
+        frame: &FrameScene,
+        frustum: &Frustum,
+        eye: glam::Vec3,
+        include: impl Fn(&DrawItem) -> bool,
+    ) -> DisplayList {
+        let mut culled = 0;
+        let mut order: Vec<(f32, u32)> = Vec::new();
+        for (i, d) in frame.draws.iter().enumerate().filter(|(_, d)| include(d)) {
+            if frustum.intersects(&d.world_aabb) {
+                let distance = d.world_aabb.center().distance_squared(eye);
+                // Non-finite distances (degenerate bounds) sort first, as if far away.
+                order.push((if distance.is_finite() { distance } else { f32::MAX }, i as u32));
+            } else {
+                culled += 1;
+            }
+        }
+        order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        let mut commands = Vec::with_capacity(order.len() * 2 + 1);
+        commands.push(DrawCommand::BindPipeline(pipeline));
+        let mut state = BoundState { pipeline: Some(pipeline), ..BoundState::default() };
+        for &(_, i) in &order {
+            let d = &frame.draws[i as usize];
+            let wanted = [
+                (state.material != Some(d.material)).then_some(DrawCommand::BindMaterial(d.material)),
+                (state.mesh != Some(d.mesh)).then_some(DrawCommand::BindMesh(d.mesh)),
+                (state.mirrored != Some(d.mirrored())).then_some(DrawCommand::SetMirrored(d.mirrored())),
+            ];
+            for c in wanted.into_iter().flatten() {
+                state.apply(&c);
+                commands.push(c);
+            }
+            commands.push(DrawCommand::DrawMesh { draw: i });
+        }
+        DisplayList { pass: pass.into(), commands, draws: order.len(), culled, params: [0.0; 4] }
+    }
+
     /// A single full-screen triangle with `pipeline` (post-processing steps).
     pub fn fullscreen(pass: impl Into<String>, pipeline: PipelineKey) -> DisplayList {
         DisplayList {
@@ -209,6 +251,7 @@ mod tests {
                     world_aabb: Aabb::new(at - Vec3::splat(0.5), at + Vec3::splat(0.5)),
                     casts_shadows: true,
                     receives_shadows: true,
+                    transparent: false,
                     entity: None,
                 })
                 .collect(),

@@ -109,6 +109,9 @@ pub struct DrawItem {
     pub casts_shadows: bool,
     /// Darkened by shadow maps.
     pub receives_shadows: bool,
+    /// Blended over the opaque image (its material's opacity is below 1): drawn in the
+    /// transparent pass, back to front, after the opaque scene and the sky.
+    pub transparent: bool,
     /// The entity this draw belongs to, for picking and outlines.
     pub entity: Option<hecs::Entity>,
 }
@@ -212,6 +215,7 @@ mod tests {
             world_aabb: Aabb::EMPTY,
             casts_shadows: true,
             receives_shadows: true,
+            transparent: false,
             entity: None,
         }
     }

@@ -283,6 +283,12 @@ enum ListSpec {
         clip: Mat4,
         materials: bool,
         casters_only: bool,
+        /// Leave transparent draws to the transparent pass.
+        opaque_only: bool,
+    },
+    /// The transparent draws, back to front from the camera.
+    Transparent {
+        clip: Mat4,
     },
     Fullscreen(PipelineKey),
     /// A post step with its parameters.
@@ -360,6 +366,7 @@ pub fn plan_frame_profiled(
                         clip: view.faces[face].clip_from_world,
                         materials: false,
                         casters_only: true,
+                        opaque_only: false,
                     },
                 ));
             }
@@ -384,6 +391,7 @@ pub fn plan_frame_profiled(
                     clip: camera_clip,
                     materials: true,
                     casters_only: false,
+                    opaque_only: true,
                 },
             ));
         }
@@ -402,6 +410,7 @@ pub fn plan_frame_profiled(
                     clip: camera_clip,
                     materials: true,
                     casters_only: false,
+                    opaque_only: true,
                 },
             ));
             let mut pass = graph.add_pass("lighting", PassKind::Lighting);
@@ -421,6 +430,18 @@ pub fn plan_frame_profiled(
             .read(&depth, Access::Sampled)
             .write(&mut hdr, Access::ColorAttachment);
         specs.push(("sky".into(), ListSpec::Fullscreen(PipelineKey::Forward)));
+    }
+
+    // Transparent draws blend over the opaque image and the sky, back to front, lit like the
+    // forward pass; they test the opaque depth but do not write it.
+    let camera_frustum = Frustum::from_clip(&camera_clip);
+    if frame.draws.iter().any(|d| d.transparent && camera_frustum.intersects(&d.world_aabb)) {
+        let mut pass = graph.add_pass("transparent", PassKind::Transparent);
+        for map in &shadow_maps {
+            pass.read(map, Access::DepthSampled);
+        }
+        pass.write(&mut hdr, Access::ColorAttachment).write(&mut depth, Access::DepthAttachment);
+        specs.push(("transparent".into(), ListSpec::Transparent { clip: camera_clip }));
     }
 
     // Bloom: bright pass at half size, a down chain, then an up chain that adds each level back.
@@ -518,16 +539,24 @@ pub fn plan_frame_profiled(
             let _span = profiler.span_with("display-list build", &[("pass", &pass.name)]);
             let spec = specs.iter().find(|(name, _)| *name == pass.name).map(|(_, s)| s);
             match spec {
-                Some(&ListSpec::Geometry { pipeline, clip, materials, casters_only }) => {
+                Some(&ListSpec::Geometry { pipeline, clip, materials, casters_only, opaque_only }) => {
                     DisplayList::geometry(
                         pass.name.clone(),
                         pipeline,
                         frame,
                         &Frustum::from_clip(&clip),
                         materials,
-                        |d| !casters_only || d.casts_shadows,
+                        |d| (!casters_only || d.casts_shadows) && (!opaque_only || !d.transparent),
                     )
                 }
+                Some(&ListSpec::Transparent { clip }) => DisplayList::back_to_front(
+                    pass.name.clone(),
+                    PipelineKey::Forward,
+                    frame,
+                    &Frustum::from_clip(&clip),
+                    frame.camera.eye,
+                    |d| d.transparent,
+                ),
                 Some(&ListSpec::Fullscreen(pipeline)) => DisplayList::fullscreen(pass.name.clone(), pipeline),
                 Some(&ListSpec::Post(params)) => {
                     DisplayList { params, ..DisplayList::fullscreen(pass.name.clone(), PipelineKey::Forward) }
@@ -554,6 +583,7 @@ mod tests {
             world_aabb: Aabb::new(at - Vec3::splat(0.5), at + Vec3::splat(0.5)),
             casts_shadows: casts,
             receives_shadows: true,
+            transparent: false,
             entity: None,
         }
     }
@@ -781,6 +811,35 @@ mod tests {
             let [x, y, w, h] = face.viewport;
             assert_eq!((x, y, w, h), ((f as u32 % 3) * 1024, (f as u32 / 3) * 1024, 1024, 1024));
         }
+    }
+
+    #[test]
+    fn transparent_draws_get_their_own_pass_after_the_sky_back_to_front() {
+        let mut near = draw(Vec3::new(0.0, 0.0, 4.0), true);
+        near.transparent = true;
+        let mut far = draw(Vec3::new(0.0, 0.0, -4.0), true);
+        far.transparent = true;
+        let frame = scene(vec![sun(false)], vec![draw(Vec3::ZERO, true), near, far]);
+        let settings = RenderSettings::from_assignments(&["bloom=off", "sky=on"]).unwrap();
+        let plan = plan_frame(&frame, &settings, HEADLESS).unwrap();
+        assert_eq!(plan.graph.pass_names(), ["forward", "sky", "transparent", "tonemap", "readback"]);
+        assert_eq!(plan.lists[0].draws, 1, "the forward pass draws only the opaque object");
+        let order: Vec<u32> = plan.lists[2]
+            .commands
+            .iter()
+            .filter_map(|c| match c {
+                crate::display_list::DrawCommand::DrawMesh { draw } => Some(*draw),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(order, [2, 1], "the farther draw first");
+        // Deferred: the G-buffer leaves them out too; an opaque scene has no transparent pass.
+        let deferred = RenderSettings { path: RenderPath::Deferred, ..settings.clone() };
+        let plan = plan_frame(&frame, &deferred, HEADLESS).unwrap();
+        assert_eq!(plan.lists[0].draws, 1);
+        assert!(plan.graph.pass_names().contains(&"transparent"));
+        let opaque = scene(vec![sun(false)], vec![draw(Vec3::ZERO, true)]);
+        assert!(!passes(&opaque, &["bloom=off"], HEADLESS).contains(&"transparent".to_string()));
     }
 
     #[test]

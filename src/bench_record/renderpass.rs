@@ -366,6 +366,7 @@ impl RenderpassWorkload {
                 depth_compare: vk::CompareOp::ALWAYS,
                 depth_write: false,
                 depth_bias: false,
+                alpha_blend: false,
                 name: "renderpass workload pipeline",
             },
         )?;

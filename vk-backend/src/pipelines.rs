@@ -213,6 +213,9 @@ pub struct GraphicsPipelineDesc<'a> {
     pub depth_write: bool,
     /// Depth bias set per draw as dynamic state (shadow maps).
     pub depth_bias: bool,
+    /// Blend colour over the attachment by the fragment's alpha (premultiplied by the
+    /// blend: src * a + dst * (1 - a)); alpha itself accumulates coverage.
+    pub alpha_blend: bool,
     /// Debug name.
     pub name: &'a str,
 }
@@ -265,8 +268,20 @@ impl Pipeline {
             .color_formats
             .iter()
             .map(|_| {
-                vk::PipelineColorBlendAttachmentState::default()
-                    .color_write_mask(vk::ColorComponentFlags::RGBA)
+                let state = vk::PipelineColorBlendAttachmentState::default()
+                    .color_write_mask(vk::ColorComponentFlags::RGBA);
+                if desc.alpha_blend {
+                    state
+                        .blend_enable(true)
+                        .src_color_blend_factor(vk::BlendFactor::SRC_ALPHA)
+                        .dst_color_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+                        .color_blend_op(vk::BlendOp::ADD)
+                        .src_alpha_blend_factor(vk::BlendFactor::ONE)
+                        .dst_alpha_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+                        .alpha_blend_op(vk::BlendOp::ADD)
+                } else {
+                    state
+                }
             })
             .collect();
         let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);

@@ -315,6 +315,7 @@ fn draw(mesh: u32, world: Mat4, assets: &SceneAssets, entity: Option<hecs::Entit
         world_aabb: assets.meshes[mesh as usize].aabb.transformed(&world),
         casts_shadows: true,
         receives_shadows: true,
+        transparent: false,
         entity,
     }
 }

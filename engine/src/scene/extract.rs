@@ -73,13 +73,19 @@ fn extract_draws(world: &World, assets: &SceneAssets) -> Vec<DrawItem> {
                     Some(model.parts.iter().filter_map(move |&(mesh, material)| {
                         // A part whose mesh is missing cannot be drawn; skip it, not the model.
                         let mesh_aabb = assets.meshes.get(mesh.0 as usize)?.aabb;
+                        let material = render.material_override.unwrap_or(material);
+                        let transparent = assets
+                            .materials
+                            .get(material.0 as usize)
+                            .is_some_and(|m| m.material.base_color[3] < 1.0);
                         Some(DrawItem {
                             mesh,
-                            material: render.material_override.unwrap_or(material),
+                            material,
                             world: world.0,
                             world_aabb: mesh_aabb.transformed(&world.0),
                             casts_shadows: render.casts_shadows,
                             receives_shadows: render.receives_shadows,
+                            transparent,
                             entity: Some(entity),
                         })
                     }))

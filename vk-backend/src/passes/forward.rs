@@ -103,7 +103,8 @@ pub struct ForwardPass {
     vertex: ShaderModule,
     fragment: ShaderModule,
     gbuffer_fragment: ShaderModule,
-    pipelines: HashMap<(bool, Vec<vk::Format>), Pipeline>,
+    /// Keyed by (G-buffer, blended transparent, attachment formats).
+    pipelines: HashMap<(bool, bool, Vec<vk::Format>), Pipeline>,
 }
 
 impl ForwardPass {
@@ -180,7 +181,17 @@ impl ForwardPass {
 
     /// The lit forward pipeline for colour `format`, created through `cache` the first time.
     pub fn pipeline(&mut self, cache: &PipelineCache, format: vk::Format) -> VkResult<vk::Pipeline> {
-        self.pipeline_for(cache, false, &[format])
+        self.pipeline_for(cache, false, false, &[format])
+    }
+
+    /// The transparent pipeline: the forward shader blended over colour by alpha, testing but
+    /// not writing depth (blended surfaces must not hide what lies behind them).
+    pub fn transparent_pipeline(
+        &mut self,
+        cache: &PipelineCache,
+        format: vk::Format,
+    ) -> VkResult<vk::Pipeline> {
+        self.pipeline_for(cache, false, true, &[format])
     }
 
     /// The G-buffer pipeline (same vertex stage, layout and state; writes surface attributes
@@ -190,16 +201,17 @@ impl ForwardPass {
         cache: &PipelineCache,
         formats: &[vk::Format],
     ) -> VkResult<vk::Pipeline> {
-        self.pipeline_for(cache, true, formats)
+        self.pipeline_for(cache, true, false, formats)
     }
 
     fn pipeline_for(
         &mut self,
         cache: &PipelineCache,
         gbuffer: bool,
+        transparent: bool,
         formats: &[vk::Format],
     ) -> VkResult<vk::Pipeline> {
-        let key = (gbuffer, formats.to_vec());
+        let key = (gbuffer, transparent, formats.to_vec());
         if let Some(p) = self.pipelines.get(&key) {
             return Ok(p.raw);
         }
@@ -220,7 +232,14 @@ impl ForwardPass {
             attribute(2, vk::Format::R32G32_SFLOAT, offset_of!(Vertex, uv)),
             attribute(3, vk::Format::R32G32B32A32_SFLOAT, offset_of!(Vertex, tangent)),
         ];
-        let name = format!("{} pipeline {formats:?}", if gbuffer { "gbuffer" } else { "forward" });
+        let kind = if gbuffer {
+            "gbuffer"
+        } else if transparent {
+            "transparent"
+        } else {
+            "forward"
+        };
+        let name = format!("{kind} pipeline {formats:?}");
         let fragment = if gbuffer { self.gbuffer_fragment.raw } else { self.fragment.raw };
         let pipeline = Pipeline::graphics(
             &self.device,
@@ -235,8 +254,9 @@ impl ForwardPass {
                 depth_format: DEPTH_FORMAT,
                 // Reversed Z: nearer is larger.
                 depth_compare: vk::CompareOp::GREATER_OR_EQUAL,
-                depth_write: true,
+                depth_write: !transparent,
                 depth_bias: false,
+                alpha_blend: transparent,
                 name: &name,
             },
         )?;

@@ -50,6 +50,7 @@ pub(crate) fn fullscreen_desc<'a>(
         depth_compare: vk::CompareOp::ALWAYS,
         depth_write: false,
         depth_bias: false,
+        alpha_blend: false,
         name,
     }
 }

@@ -53,6 +53,7 @@ impl ShadowPass {
                 depth_compare: vk::CompareOp::LESS_OR_EQUAL,
                 depth_write: true,
                 depth_bias: true,
+                alpha_blend: false,
                 name: "shadow pipeline",
             },
         )?;

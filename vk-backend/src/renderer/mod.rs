@@ -490,6 +490,9 @@ impl Renderer {
                 .find(|f| *f != vk::Format::D32_SFLOAT);
             let pipeline = match (&pass.kind, post_shader(&pass.kind), format) {
                 (PassKind::Forward, _, Some(f)) => Some(self.forward.pipeline(&self.pipeline_cache, f)?),
+                (PassKind::Transparent, _, Some(f)) => {
+                    Some(self.forward.transparent_pipeline(&self.pipeline_cache, f)?)
+                }
                 (PassKind::GBuffer, _, _) => {
                     let (colors, _) = attachment_formats(pass, &images);
                     Some(self.forward.gbuffer_pipeline(&self.pipeline_cache, &colors)?)
@@ -512,7 +515,7 @@ impl Renderer {
                 continue;
             }
             match pass.kind {
-                PassKind::Forward | PassKind::GBuffer | PassKind::Shadow { .. } => {
+                PassKind::Forward | PassKind::GBuffer | PassKind::Transparent | PassKind::Shadow { .. } => {
                     jobs.extend(list.chunks(list.chunk_count(workers)).into_iter().map(|c| (i, c)))
                 }
                 _ => jobs.push((i, Chunk { commands: 0..list.commands.len(), initial: Default::default() })),

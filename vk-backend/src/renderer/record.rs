@@ -200,7 +200,7 @@ impl Recorder<'_> {
         // SAFETY: the buffer comes from this worker's pool, reset for this frame.
         unsafe { d.begin_command_buffer(cmd, &begin) }.map_err(VkError::call("vkBeginCommandBuffer"))?;
         match (&pass.kind, self.gpu) {
-            (PassKind::Forward | PassKind::GBuffer, Some(gpu)) => {
+            (PassKind::Forward | PassKind::GBuffer | PassKind::Transparent, Some(gpu)) => {
                 if let Some(&pipeline) = self.pipelines.get(&index) {
                     self.forward.record_chunk(
                         cmd,
