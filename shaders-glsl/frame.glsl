@@ -30,7 +30,8 @@ layout(set = 0, binding = 0) uniform FrameUniforms {
     // rgb: the clear colour, where no surface was drawn.
     vec4 background;
     // x: number of lights in use, y: 1 for multiple-scattering energy compensation, z: the light
-    // model every material uses (0: its own, 1: PBR, 2: Blinn-Phong).
+    // model every material uses (0: its own, 1: PBR, 2: Blinn-Phong), w: 1 when the sky pass
+    // samples a skybox image.
     uvec4 light_count;
     Light lights[MAX_LIGHTS];
     // Clip-from-world of each face of each shadow map (depth 0..1, standard Z): map k, face f

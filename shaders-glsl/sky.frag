@@ -4,6 +4,8 @@
 layout(location = 0) in vec2 in_uv;
 layout(location = 0) out vec4 out_color;
 
+// The skybox (equirectangular, linear RGB; engine/src/skybox.rs) when frame.light_count.w is 1.
+layout(set = 1, binding = 0) uniform sampler2D sky_map;
 layout(set = 1, binding = 2) uniform sampler2D scene_depth;
 
 layout(push_constant) uniform SkyConstants {
@@ -11,9 +13,9 @@ layout(push_constant) uniform SkyConstants {
     mat4 world_from_clip;
 } pc;
 
-// A procedural sky drawn where nothing was rendered: a gradient from the background colour at
-// the horizon to a brighter tint of the sky ambient at the zenith, and a glow around the first
-// directional light.
+// The sky drawn where nothing was rendered: the scene's skybox, or else a procedural one, a
+// gradient from the background colour at the horizon to a brighter tint of the sky ambient at
+// the zenith, and a glow around the first directional light.
 void main() {
     if (texelFetch(scene_depth, ivec2(gl_FragCoord.xy), 0).r > 0.0) {
         discard;
@@ -25,6 +27,16 @@ void main() {
     float len2 = dot(dir, dir);
     dir = len2 > 1e-20 ? dir * inversesqrt(len2) : vec3(0.0, 1.0, 0.0);
     float up = clamp(dir.y, -1.0, 1.0);
+    if (frame.light_count.w != 0u) {
+        // u = 1/2 + atan2(x, -z) / 2 pi, v = acos(y) / pi; v stays half a texel inside the image
+        // so the wrapping sampler wraps only around the horizon, never over a pole.
+        vec2 size = vec2(textureSize(sky_map, 0));
+        // atan(0, 0) is undefined: straight up or down reads the middle column.
+        float u = abs(dir.x) + abs(dir.z) > 1e-12 ? 0.5 + atan(dir.x, -dir.z) * (0.5 / 3.14159265) : 0.5;
+        float v = clamp(acos(up) / 3.14159265, 0.5 / size.y, 1.0 - 0.5 / size.y);
+        out_color = vec4(textureLod(sky_map, vec2(u, v), 0.0).rgb, 1.0);
+        return;
+    }
     vec3 zenith = frame.sky_ambient.rgb * 3.0;
     vec3 color = mix(frame.background.rgb, zenith, smoothstep(-0.05, 0.7, up));
     color = mix(color, frame.ground_ambient.rgb, smoothstep(0.0, -0.3, up));

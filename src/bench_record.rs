@@ -105,6 +105,7 @@ pub fn grid_frame(n: usize) -> FrameScene {
         sky_ambient: Vec3::splat(0.05),
         ground_ambient: Vec3::splat(0.05),
         background: Vec3::ZERO,
+        skybox: false,
         draws,
     }
 }

@@ -114,6 +114,7 @@ pub fn single_mesh_scene(mesh: MeshData, view_dir: Vec3, light_dir: Vec3) -> Loa
             sky_ambient: Vec3::splat(0.05),
             ground_ambient: Vec3::splat(0.05),
             background: Vec3::ZERO,
+            skybox: None,
         },
         ..Scene::default()
     };

@@ -263,3 +263,59 @@ fn transparent_objects_blend_over_the_scene_in_both_paths() {
     let max_diff = half.as_raw().iter().zip(half_deferred.as_raw()).map(|(a, b)| a.abs_diff(*b)).max();
     assert!(max_diff <= Some(3), "forward and deferred differ by {max_diff:?} with a transparent box");
 }
+
+/// A scene of nothing but a camera with `rotation` (x, y, z, w) and the environment `skybox`.
+fn sky_scene(rotation: &str, skybox: &str) -> String {
+    format!(
+        "(version: 1, environment: (sky_ambient: (0.1, 0.1, 0.1), ground_ambient: (0.1, 0.1, 0.1),
+            background: (0.0, 0.0, 0.0), skybox: Some({skybox})),
+          entities: [(id: 0, transform: (rotation: {rotation}), camera: Some((fov_y_degrees: 40.0, near: 0.05)))])"
+    )
+}
+
+#[test]
+fn skyboxes_from_an_equirectangular_hdr_and_from_six_cube_faces() {
+    let dir = temp_dir("skybox");
+    // Equirectangular HDR: blue sky over green ground, with one texel far beyond half-float range.
+    let (w, h) = (32u32, 16u32);
+    let mut texels: Vec<image::Rgb<f32>> = (0..w * h)
+        .map(|i| if i / w < h / 2 { image::Rgb([0.1, 0.3, 2.0]) } else { image::Rgb([0.1, 1.0, 0.1]) })
+        .collect();
+    texels[3] = image::Rgb([1e9, 1e9, 1e9]);
+    let file = std::fs::File::create(dir.join("sky.hdr")).unwrap();
+    image::codecs::hdr::HdrEncoder::new(file).encode(&texels, w as usize, h as usize).unwrap();
+    // Cube faces: +Y red, every other face grey.
+    let faces = ["px", "nx", "py", "ny", "pz", "nz"];
+    for f in faces {
+        let c = if f == "py" { [255, 0, 0, 255] } else { [128, 128, 128, 255] };
+        image::RgbaImage::from_pixel(8, 8, image::Rgba(c)).save(dir.join(format!("{f}.png"))).unwrap();
+    }
+    let cube = format!("Cube([{}])", faces.map(|f| format!("\"{f}.png\"")).join(", "));
+    let render = |name: &str, scene: String, extra: &[&str]| {
+        let path = dir.join(format!("{name}.scene.ron"));
+        std::fs::write(&path, scene).unwrap();
+        let out = dir.join(format!("{name}.png"));
+        let args =
+            ["render", "--scene", path.to_str().unwrap(), "--size", "64x64", "--out", out.to_str().unwrap()];
+        let o = coal(&[&args[..], &["--check-finite", "--set", "bloom=off"], extra].concat());
+        assert_eq!(o.status.code(), Some(0), "{name}: {}", stderr(&o));
+        (image::open(&out).unwrap().to_rgb8(), stderr(&o))
+    };
+    // Looking at the horizon (down -Z): sky above, ground below.
+    let level = "(0.0, 0.0, 0.0, 1.0)";
+    let (img, _) = render("equirect", sky_scene(level, "Equirect(\"sky.hdr\")"), &[]);
+    let (top, bottom) = (img.get_pixel(32, 4).0, img.get_pixel(32, 60).0);
+    assert!(top[2] > top[1] && top[2] > top[0] + 50, "sky above the horizon is blue: {top:?}");
+    assert!(bottom[1] > bottom[0] + 50 && bottom[1] > bottom[2] + 50, "ground below is green: {bottom:?}");
+    // Looking straight up the six-face cube shows its +Y face.
+    let up = "(0.70710677, 0.0, 0.0, 0.70710677)";
+    let (img, _) = render("cube", sky_scene(up, &cube), &[]);
+    let centre = img.get_pixel(32, 32).0;
+    assert!(centre[0] > 150 && centre[1] < 40 && centre[2] < 40, "+Y face straight up: {centre:?}");
+    // sky=off: no sky pass, the background.
+    let (img, _) = render("off", sky_scene(up, &cube), &["--set", "sky=off"]);
+    assert_eq!(img.get_pixel(32, 32).0, [0, 0, 0]);
+    // A missing skybox is a warning naming the file; the scene still renders.
+    let (_, err) = render("missing", sky_scene(level, "Equirect(\"gone.hdr\")"), &[]);
+    assert!(err.contains("gone.hdr"), "{err}");
+}

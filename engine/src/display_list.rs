@@ -242,6 +242,7 @@ mod tests {
             sky_ambient: Vec3::ZERO,
             ground_ambient: Vec3::ZERO,
             background: Vec3::ZERO,
+            skybox: false,
             draws: draws
                 .into_iter()
                 .map(|(material, mesh, at)| DrawItem {

@@ -73,6 +73,8 @@ pub struct SceneAssets {
     pub materials: Vec<MaterialAsset>,
     /// Decoded textures with mips.
     pub textures: Vec<TextureData>,
+    /// The environment's skybox, decoded to linear equirectangular texels.
+    pub skybox: Option<crate::skybox::SkyboxImage>,
     /// Models: what render components refer to.
     pub models: Vec<Model>,
 }
@@ -169,6 +171,8 @@ pub struct FrameScene {
     pub ground_ambient: Vec3,
     /// Clear colour (linear RGB).
     pub background: Vec3,
+    /// The scene has a skybox image (`SceneAssets::skybox`), so it calls for a sky pass.
+    pub skybox: bool,
     /// What to draw.
     pub draws: Vec<DrawItem>,
 }

@@ -39,6 +39,7 @@ pub mod profile;
 pub mod scene;
 pub mod scene_file;
 pub mod settings;
+pub mod skybox;
 pub mod texture;
 
 pub use glam;

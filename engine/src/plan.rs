@@ -424,7 +424,7 @@ pub fn plan_frame_profiled(
     }
 
     // The sky fills what no surface covered (depth still at the far plane), over the lit image.
-    if settings.sky || settings.force_passes {
+    if settings.sky_pass(frame.skybox) {
         graph
             .add_pass("sky", PassKind::Skybox)
             .read(&depth, Access::Sampled)
@@ -621,6 +621,7 @@ mod tests {
             sky_ambient: Vec3::splat(0.1),
             ground_ambient: Vec3::splat(0.05),
             background: Vec3::ZERO,
+            skybox: false,
             draws,
         }
     }
@@ -840,6 +841,14 @@ mod tests {
         assert!(plan.graph.pass_names().contains(&"transparent"));
         let opaque = scene(vec![sun(false)], vec![draw(Vec3::ZERO, true)]);
         assert!(!passes(&opaque, &["bloom=off"], HEADLESS).contains(&"transparent".to_string()));
+    }
+
+    #[test]
+    fn a_scene_with_a_skybox_calls_for_the_sky_pass() {
+        let mut frame = scene(vec![sun(false)], vec![draw(Vec3::ZERO, true)]);
+        frame.skybox = true;
+        assert_eq!(passes(&frame, &["bloom=off"], HEADLESS), ["forward", "sky", "tonemap", "readback"]);
+        assert_eq!(passes(&frame, &["bloom=off", "sky=off"], HEADLESS), ["forward", "tonemap", "readback"]);
     }
 
     #[test]

@@ -27,6 +27,18 @@ pub enum Tonemapper {
     None,
 }
 
+/// When a frame has a sky pass.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum SkyMode {
+    /// When the scene has a skybox.
+    #[default]
+    Auto,
+    /// Always: the skybox, or a procedural sky from the environment's colours and the sun.
+    On,
+    /// Never.
+    Off,
+}
+
 /// Every quality knob of a frame.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RenderSettings {
@@ -57,8 +69,9 @@ pub struct RenderSettings {
     pub blur: f32,
     /// Convert the image to grey (Rec. 709 luminance).
     pub grayscale: bool,
-    /// A procedural sky (from the environment's colours and the first sun) where nothing was drawn.
-    pub sky: bool,
+    /// The sky pass: the scene's skybox when it has one (`Auto`, the default), also a
+    /// procedural sky when it has none (`On`), or never (`Off`).
+    pub sky: SkyMode,
     /// Shade every material with this light model instead of its own (quality comparisons).
     pub light_model: Option<crate::material::LightModel>,
     /// Multiple-scattering energy compensation of the GGX lobe, from the DFG lookup table.
@@ -84,7 +97,7 @@ impl Default for RenderSettings {
             tonemapper: Tonemapper::Aces,
             blur: 0.0,
             grayscale: false,
-            sky: false,
+            sky: SkyMode::Auto,
             light_model: None,
             energy_compensation: true,
             force_passes: false,
@@ -106,7 +119,7 @@ pub struct SettingError {
 pub const SETTING_KEYS: &str = "path=forward|deferred, shadows=on|off, shadow_size=N, \
     shadow_filter=off|hw2x2|pcf3x3|pcf5x5|poisson16|pcss, shadow_distance=X, bloom=on|off, bloom_threshold=X, \
     bloom_intensity=X, bloom_levels=N, exposure=X, tonemapper=aces|agx|reinhard|none, blur=SIGMA, \
-    grayscale=on|off, sky=on|off, light_model=material|pbr|blinn_phong, energy_compensation=on|off, force_passes=on|off";
+    grayscale=on|off, sky=auto|on|off, light_model=material|pbr|blinn_phong, energy_compensation=on|off, force_passes=on|off";
 
 fn parse_bool(v: &str) -> Option<bool> {
     match v {
@@ -162,7 +175,15 @@ impl RenderSettings {
             "exposure" => self.exposure = positive(value).ok_or_else(bad)?,
             "blur" => self.blur = positive(value).filter(|b| *b <= 64.0).ok_or_else(bad)?,
             "grayscale" => self.grayscale = parse_bool(value).ok_or_else(bad)?,
-            "sky" => self.sky = parse_bool(value).ok_or_else(bad)?,
+            "sky" => {
+                self.sky = match value {
+                    "auto" => SkyMode::Auto,
+                    _ => match parse_bool(value).ok_or_else(bad)? {
+                        true => SkyMode::On,
+                        false => SkyMode::Off,
+                    },
+                }
+            }
             "light_model" => {
                 self.light_model = match value {
                     "material" => None,
@@ -194,6 +215,15 @@ impl RenderSettings {
             settings.set(a.as_ref())?;
         }
         Ok(settings)
+    }
+
+    /// Whether a frame of a scene with (or without) a skybox has a sky pass.
+    pub fn sky_pass(&self, scene_has_skybox: bool) -> bool {
+        match self.sky {
+            SkyMode::Auto => scene_has_skybox || self.force_passes,
+            SkyMode::On => true,
+            SkyMode::Off => false,
+        }
     }
 
     /// Whether bloom has any visible effect: on, with levels and strength.

@@ -327,6 +327,7 @@ fn frame(draws: Vec<DrawItem>) -> FrameScene {
         sky_ambient: Vec3::ZERO,
         ground_ambient: Vec3::ZERO,
         background: Vec3::ZERO,
+        skybox: false,
         draws,
     }
 }

@@ -44,6 +44,7 @@ fn extract_frame(world: &World, assets: &SceneAssets, scene: &Scene, aspect_hint
         sky_ambient: scene.environment.sky_ambient,
         ground_ambient: scene.environment.ground_ambient,
         background: scene.environment.background,
+        skybox: assets.skybox.is_some(),
         draws,
     }
 }

@@ -17,7 +17,7 @@ use crate::frame::SceneAssets;
 use glam::Vec3;
 
 /// Lighting and background that belong to the scene rather than to an entity.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Environment {
     /// Ambient radiance from above.
     pub sky_ambient: Vec3,
@@ -25,6 +25,8 @@ pub struct Environment {
     pub ground_ambient: Vec3,
     /// Clear colour (linear RGB).
     pub background: Vec3,
+    /// Where the skybox came from (kept for saving); its texels are in the scene's assets.
+    pub skybox: Option<crate::skybox::SkyboxSource>,
 }
 
 impl Default for Environment {
@@ -33,6 +35,7 @@ impl Default for Environment {
             sky_ambient: Vec3::new(0.16, 0.18, 0.22),
             ground_ambient: Vec3::new(0.06, 0.05, 0.04),
             background: Vec3::new(0.02, 0.025, 0.035),
+            skybox: None,
         }
     }
 }

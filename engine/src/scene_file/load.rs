@@ -9,6 +9,7 @@ use crate::scene::{
     CameraComponent, Environment, Light, Name, Parent, Render, Scene, ShadowSettings, Transform,
     TrsAnimation, WorldTransform,
 };
+use crate::skybox::{load_skybox, SkyboxSource};
 use crate::texture::{fallback_texture, load_texture, ColorSpace, TextureData};
 use crate::AssetError;
 use glam::{Quat, Vec3};
@@ -88,6 +89,25 @@ pub fn load_scene_str(
         models.insert(ModelDoc::Obj(file.to_string_lossy().into_owned()), id);
     }
 
+    // A skybox that fails to load is a warning, like a missing texture: the scene renders
+    // without it.
+    let skybox = match &doc.environment.skybox {
+        None => None,
+        Some(super::SkyboxDoc::Equirect(p)) => Some(SkyboxSource::Equirect(base.join(p))),
+        Some(super::SkyboxDoc::Cube(faces)) => {
+            let faces: [PathBuf; 6] =
+                faces.iter().map(|p| base.join(p)).collect::<Vec<_>>().try_into().map_err(
+                    |f: Vec<PathBuf>| invalid(format!("a cube skybox needs 6 faces, not {}", f.len())),
+                )?;
+            Some(SkyboxSource::Cube(faces))
+        }
+    };
+    if let Some(source) = &skybox {
+        match load_skybox(source) {
+            Ok(image) => assets.skybox = Some(image),
+            Err(e) => warnings.push(format!("{e} (no skybox)")),
+        }
+    }
     let mut scene = Scene {
         world: hecs::World::new(),
         assets,
@@ -95,6 +115,7 @@ pub fn load_scene_str(
             sky_ambient: finite_vec(doc.environment.sky_ambient),
             ground_ambient: finite_vec(doc.environment.ground_ambient),
             background: finite_vec(doc.environment.background),
+            skybox,
         },
     };
     let mut entities = BTreeMap::new();

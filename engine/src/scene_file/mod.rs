@@ -79,6 +79,18 @@ pub struct EnvironmentDoc {
     pub ground_ambient: [f32; 3],
     /// Clear colour.
     pub background: [f32; 3],
+    /// A skybox drawn where nothing else is (paths relative to the scene file).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub skybox: Option<SkyboxDoc>,
+}
+
+/// A skybox in a file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum SkyboxDoc {
+    /// One equirectangular image (an `.hdr`, or an sRGB image).
+    Equirect(String),
+    /// Six square images, in the order +X, -X, +Y, -Y, +Z, -Z.
+    Cube(Vec<String>),
 }
 
 impl Default for EnvironmentDoc {
@@ -88,6 +100,7 @@ impl Default for EnvironmentDoc {
             sky_ambient: e.sky_ambient.into(),
             ground_ambient: e.ground_ambient.into(),
             background: e.background.into(),
+            skybox: None,
         }
     }
 }

@@ -72,6 +72,12 @@ pub fn scene_to_doc(scene: &Scene, dir: &Path) -> Result<SceneDoc, String> {
             sky_ambient: env.sky_ambient.into(),
             ground_ambient: env.ground_ambient.into(),
             background: env.background.into(),
+            skybox: env.skybox.as_ref().map(|s| match s {
+                crate::skybox::SkyboxSource::Equirect(p) => super::SkyboxDoc::Equirect(relative_path(p, dir)),
+                crate::skybox::SkyboxSource::Cube(faces) => {
+                    super::SkyboxDoc::Cube(faces.iter().map(|p| relative_path(p, dir)).collect())
+                }
+            }),
         },
         entities: docs,
     })

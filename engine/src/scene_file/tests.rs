@@ -141,3 +141,31 @@ fn relative_paths_walk_up_and_down() {
     assert_eq!(relative_path(Path::new("/a/b/c.obj"), Path::new("/a/b")), "c.obj");
     assert_eq!(relative_path(Path::new("assets/x/../spot/s.obj"), Path::new("assets")), "spot/s.obj");
 }
+
+#[test]
+fn a_skybox_survives_save_and_load_and_a_wrong_face_count_is_an_error() {
+    let dir = temp_dir("skybox");
+    let faces = ["px", "nx", "py", "ny", "pz", "nz"];
+    for f in faces {
+        image::RgbaImage::from_pixel(2, 2, image::Rgba([10, 20, 30, 255]))
+            .save(dir.join(format!("{f}.png")))
+            .unwrap();
+    }
+    let list = faces.map(|f| format!("\"{f}.png\"")).join(", ");
+    let text = format!("(version: 1, environment: (sky_ambient: (0.1, 0.1, 0.1), ground_ambient: (0.0, 0.0, 0.0), background: (0.0, 0.0, 0.0), skybox: Some(Cube([{list}]))), entities: [])");
+    let path = dir.join("sky.scene.ron");
+    std::fs::write(&path, &text).unwrap();
+    let (scene, warnings) = load_scene(&path, &no_progress).expect("loads");
+    assert!(warnings.is_empty(), "{warnings:?}");
+    let sky = scene.assets.skybox.as_ref().expect("decoded");
+    assert_eq!((sky.width, sky.height), (8, 4));
+    let copy = dir.join("copy.scene.ron");
+    save_scene(&scene, &copy).expect("save");
+    let (again, _) = load_scene(&copy, &no_progress).expect("reload");
+    assert_eq!(again.environment.skybox, scene.environment.skybox);
+    let five = text.replace(", \"nz.png\"", "");
+    std::fs::write(&path, five).unwrap();
+    let e = load_scene(&path, &no_progress).err().expect("five faces are an error");
+    assert!(e.to_string().contains("6 faces") && e.to_string().contains("sky.scene.ron"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

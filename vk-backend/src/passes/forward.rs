@@ -71,7 +71,7 @@ pub struct FrameUniforms {
     /// The clear colour (where nothing was drawn).
     pub background: [f32; 4],
     /// x: lights in use, y: 1 with energy compensation, z: light model override (0 none, 1 PBR,
-    /// 2 Blinn-Phong).
+    /// 2 Blinn-Phong), w: 1 when the sky pass has a skybox image.
     pub light_count: [u32; 4],
     /// The lights; entries past `light_count` are ignored.
     pub lights: [GpuLight; MAX_LIGHTS],

@@ -33,6 +33,8 @@ pub struct GpuScene {
     pub meshes: Vec<GpuMesh>,
     /// Descriptor sets (set 1 of the forward pass), indexed like `SceneAssets::materials`.
     pub material_sets: Vec<vk::DescriptorSet>,
+    /// The skybox, RGBA16F equirectangular, when the scene has one.
+    pub skybox: Option<Image>,
     _textures: Vec<Image>,
     _material_buffer: Buffer,
     _sampler: Sampler,
@@ -110,6 +112,16 @@ impl GpuScene {
             )?);
         }
         let (white, flat_normal) = (textures.len() - 2, textures.len() - 1);
+        let skybox = match &assets.skybox {
+            Some(sky) => {
+                let bytes: Vec<u8> =
+                    sky.texels.iter().flatten().flat_map(|&x| f32_to_f16_bits(x).to_le_bytes()).collect();
+                let desc = ImageDesc::texture(sky.width, sky.height, vk::Format::R16G16B16A16_SFLOAT, 1)
+                    .name("skybox");
+                Some(Image::with_mips(device, desc, &[bytes])?)
+            }
+            None => None,
+        };
         let sampler = Sampler::new(device, SamplerDesc::MATERIAL, "material sampler")?;
 
         let align = device.properties.limits.min_uniform_buffer_offset_alignment.max(16) as usize;
@@ -198,10 +210,57 @@ impl GpuScene {
         Ok(GpuScene {
             meshes,
             material_sets,
+            skybox,
             _textures: textures,
             _material_buffer: material_buffer,
             _sampler: sampler,
             _pool: pool,
         })
+    }
+}
+
+/// The nearest half float to `x` (round to nearest even), saturating to the largest finite one;
+/// NaN stays NaN. For uploading HDR data as RGBA16F.
+pub(crate) fn f32_to_f16_bits(x: f32) -> u16 {
+    let bits = x.to_bits();
+    let sign = ((bits >> 16) & 0x8000) as u16;
+    if x.is_nan() {
+        return sign | 0x7e00;
+    }
+    let a = x.abs();
+    if a >= 65520.0 {
+        // 65504 is the largest half; everything that would round above it saturates.
+        return sign | 0x7bff;
+    }
+    if a < 2f32.powi(-14) {
+        // Zero or subnormal: a multiple of 2^-24.
+        return sign | (a / 2f32.powi(-24)).round_ties_even() as u16;
+    }
+    let exponent = ((bits >> 23) & 0xff) as i32 - 127 + 15;
+    let mantissa = bits & 0x7f_ffff;
+    // Round the 23-bit mantissa to 10 bits, ties to even; a carry bumps the exponent.
+    let round = mantissa + 0xfff + ((mantissa >> 13) & 1);
+    let value = ((exponent as u32) << 10) + (round >> 13);
+    sign | value as u16
+}
+
+#[cfg(test)]
+mod tests {
+    use super::f32_to_f16_bits;
+
+    #[test]
+    fn half_conversion_rounds_and_saturates() {
+        assert_eq!(f32_to_f16_bits(0.0), 0);
+        assert_eq!(f32_to_f16_bits(1.0), 0x3c00);
+        assert_eq!(f32_to_f16_bits(-2.0), 0xc000);
+        assert_eq!(f32_to_f16_bits(0.5), 0x3800);
+        assert_eq!(f32_to_f16_bits(65504.0), 0x7bff);
+        assert_eq!(f32_to_f16_bits(1e9), 0x7bff);
+        assert_eq!(f32_to_f16_bits(f32::INFINITY), 0x7bff);
+        assert_eq!(f32_to_f16_bits(2f32.powi(-24)), 1);
+        assert_eq!(f32_to_f16_bits(2f32.powi(-26)), 0);
+        assert_eq!(f32_to_f16_bits(1.0 + 2f32.powi(-11)), 0x3c00, "a tie rounds to even");
+        assert_eq!(f32_to_f16_bits(1.0 + 3.0 * 2f32.powi(-11)), 0x3c02, "a tie rounds to even (up)");
+        assert_eq!(f32_to_f16_bits(0.1), 0x2e66);
     }
 }

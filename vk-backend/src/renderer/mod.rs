@@ -95,6 +95,7 @@ pub struct Renderer {
     workers: rayon::ThreadPool,
     worker_pools: Vec<Vec<std::sync::Mutex<WorkerPools>>>,
     linear_clamp: Sampler,
+    linear_repeat: Sampler,
     nearest_clamp: Sampler,
     shadow_sampler: Sampler,
     dummy_depth: Image,
@@ -208,6 +209,11 @@ impl Renderer {
             workers: pool,
             worker_pools,
             linear_clamp: Sampler::new(device, SamplerDesc::LINEAR_CLAMP, "post sampler")?,
+            linear_repeat: Sampler::new(
+                device,
+                SamplerDesc { address: vk::SamplerAddressMode::REPEAT, ..SamplerDesc::LINEAR_CLAMP },
+                "skybox sampler",
+            )?,
             nearest_clamp: Sampler::new(
                 device,
                 SamplerDesc { filter: vk::Filter::NEAREST, ..SamplerDesc::LINEAR_CLAMP },
@@ -413,7 +419,7 @@ impl Renderer {
                     Some(coal_engine::material::LightModel::Pbr) => 1,
                     Some(coal_engine::material::LightModel::BlinnPhong) => 2,
                 },
-                0,
+                self.scene.as_ref().is_some_and(|s| s.skybox.is_some()) as u32,
             ],
             lights,
             shadow_matrices,
@@ -464,10 +470,21 @@ impl Renderer {
                 pass.reads.iter().filter(|(_, a)| *a == Access::Sampled).filter_map(|(id, _)| images.get(id));
             let views: Vec<vk::ImageView> = match pass.kind {
                 PassKind::Lighting => sampled.map(|i| i.view).collect(),
-                // The sky reads only the depth, at the G-buffer set's depth binding.
+                // The sky reads the depth at the G-buffer set's depth binding, and the skybox, if
+                // the scene has one, at its first (filtered, wrapping around the horizon).
                 PassKind::Skybox => {
                     let depth = sampled.map(|i| i.view).next().unwrap_or(self.dummy_depth.view);
-                    vec![self.dummy_color.view, self.dummy_color.view, depth]
+                    let sky = self.scene.as_ref().and_then(|s| s.skybox.as_ref()).map(|i| i.view);
+                    let bindings = [
+                        (sky.unwrap_or(self.dummy_color.view), self.linear_repeat.raw),
+                        (self.dummy_color.view, self.nearest_clamp.raw),
+                        (depth, self.nearest_clamp.raw),
+                    ];
+                    gbuffer_sets.insert(
+                        i,
+                        slot.image_set_samplers(&device, self.deferred.gbuffer_layout.raw, &bindings)?,
+                    );
+                    continue;
                 }
                 _ => continue,
             };

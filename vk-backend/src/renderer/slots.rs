@@ -179,10 +179,22 @@ impl FrameSlot {
         views: &[vk::ImageView],
         sampler: vk::Sampler,
     ) -> VkResult<vk::DescriptorSet> {
+        let pairs: Vec<_> = views.iter().map(|&v| (v, sampler)).collect();
+        self.image_set_samplers(device, layout, &pairs)
+    }
+
+    /// [`FrameSlot::image_set`] with a sampler per binding (the sky pass filters its skybox but
+    /// reads depth texel by texel).
+    pub fn image_set_samplers(
+        &self,
+        device: &Device,
+        layout: vk::DescriptorSetLayout,
+        bindings: &[(vk::ImageView, vk::Sampler)],
+    ) -> VkResult<vk::DescriptorSet> {
         let set = self.descriptors.allocate(layout, &format!("image set (slot {})", self.index))?;
-        let infos: Vec<[vk::DescriptorImageInfo; 1]> = views
+        let infos: Vec<[vk::DescriptorImageInfo; 1]> = bindings
             .iter()
-            .map(|&view| {
+            .map(|&(view, sampler)| {
                 [vk::DescriptorImageInfo {
                     sampler,
                     image_view: view,
