@@ -60,7 +60,6 @@ pub enum PassKind {
 impl fmt::Display for PassKind {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            PassKind::Shadow { light, face: 0 } => write!(f, "Shadow(light {light})"),
             PassKind::Shadow { light, face } => write!(f, "Shadow(light {light}, face {face})"),
             PassKind::BloomDown { level } => write!(f, "BloomDown(level {level})"),
             PassKind::BloomUp { level } => write!(f, "BloomUp(level {level})"),
