@@ -7,10 +7,8 @@
 
 mod common;
 
-use coal_vk::context::{create_device, DeviceDesc, InstanceDesc, Validation};
 use coal_vk::dfg::DfgLut;
 use coal_vk::harness::run_compute_sampling;
-use coal_vk::ShaderLibrary;
 
 const ROUGHNESS: [f32; 8] = [0.0, 0.045, 0.1, 0.25, 0.4, 0.6, 0.8, 1.0];
 const N_DOT_V: [f32; 6] = [0.05, 0.1, 0.25, 0.5, 0.75, 1.0];
@@ -18,13 +16,7 @@ const SAMPLES: f32 = 16384.0;
 
 /// (N.V, roughness, without compensation, with it, the table's albedo, its exact integral).
 fn furnace() -> Vec<(f32, f32, [f32; 4])> {
-    let device = create_device(
-        &InstanceDesc { validation: Validation::Required, surface_extensions: Vec::new() },
-        &DeviceDesc::default(),
-    )
-    .expect("device");
-    let log = device.instance.messages();
-    let shaders = ShaderLibrary::builtin().with_cache_dir(None);
+    let (device, log, shaders) = common::validated_compute_device();
     let lut = DfgLut::generate(&device, &shaders).expect("DFG table");
     let cases: Vec<(f32, f32)> =
         ROUGHNESS.iter().flat_map(|&r| N_DOT_V.iter().map(move |&nv| (nv, r))).collect();

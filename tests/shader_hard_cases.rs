@@ -7,9 +7,7 @@
 
 mod common;
 
-use coal_vk::context::{create_device, DeviceDesc, InstanceDesc, Validation};
 use coal_vk::harness::run_compute;
-use coal_vk::ShaderLibrary;
 use std::f64::consts::PI;
 
 /// vec4s per invocation in and out; must match brdf_test.comp.
@@ -108,13 +106,7 @@ fn decode(out: &[[f32; 4]]) -> (Terms, RawTerms) {
 /// Runs brdf_test.comp over `cases` on a validated device, then destroys the device and asserts
 /// the layer reported nothing (leaks included).
 fn evaluate(cases: &[Case]) -> Vec<[[f32; 4]; OUTPUTS]> {
-    let device = create_device(
-        &InstanceDesc { validation: Validation::Required, surface_extensions: Vec::new() },
-        &DeviceDesc::default(),
-    )
-    .expect("device");
-    let log = device.instance.messages();
-    let shaders = ShaderLibrary::builtin().with_cache_dir(None);
+    let (device, log, shaders) = common::validated_compute_device();
     let inputs: Vec<[f32; 4]> = cases.iter().flat_map(|c| c.inputs()).collect();
     let out = run_compute(&device, &shaders, "brdf_test.comp", &inputs, INPUTS, OUTPUTS)
         .unwrap_or_else(|e| panic!("brdf_test.comp: {e}"));

@@ -6,9 +6,7 @@
 
 mod common;
 
-use coal_vk::context::{create_device, DeviceDesc, InstanceDesc, Validation};
 use coal_vk::harness::run_compute;
-use coal_vk::ShaderLibrary;
 
 const INPUTS: usize = 4;
 const OUTPUTS: usize = 5;
@@ -98,13 +96,7 @@ fn cases() -> Vec<Case> {
 }
 
 fn run(cases: &[Case]) -> Vec<[[f32; 4]; OUTPUTS]> {
-    let device = create_device(
-        &InstanceDesc { validation: Validation::Required, surface_extensions: Vec::new() },
-        &DeviceDesc::default(),
-    )
-    .expect("device");
-    let log = device.instance.messages();
-    let shaders = ShaderLibrary::builtin().with_cache_dir(None);
+    let (device, log, shaders) = common::validated_compute_device();
     let inputs: Vec<[f32; 4]> = cases
         .iter()
         .flat_map(|c| {

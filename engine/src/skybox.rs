@@ -55,16 +55,7 @@ fn srgb_to_linear(c: f32) -> f32 {
 /// Decodes one image to linear RGBA: floating-point images (HDR, EXR) are linear already,
 /// 8- and 16-bit ones are sRGB-encoded.
 fn decode(path: &Path) -> Result<SkyboxImage, AssetError> {
-    let image_error = |e: image::ImageError| match e {
-        image::ImageError::IoError(source) => AssetError::Io { path: path.to_path_buf(), source },
-        other => AssetError::Image { path: path.to_path_buf(), message: other.to_string() },
-    };
-    let image = image::ImageReader::open(path)
-        .map_err(|source| AssetError::Io { path: path.to_path_buf(), source })?
-        .with_guessed_format()
-        .map_err(|source| AssetError::Io { path: path.to_path_buf(), source })?
-        .decode()
-        .map_err(image_error)?;
+    let image = crate::texture::decode_image(path)?;
     let linear = matches!(image.color(), image::ColorType::Rgb32F | image::ColorType::Rgba32F);
     let rgba = image.into_rgba32f();
     let (width, height) = rgba.dimensions();

@@ -36,6 +36,20 @@ pub fn render_validated_with(
     output
 }
 
+/// A device with the validation layer required, its message log, and the built-in shaders
+/// without a disk cache: what the compute-shader tests run on. Drop the device before checking
+/// the log, so leaks are reported too.
+pub fn validated_compute_device(
+) -> (std::sync::Arc<coal_vk::Device>, std::sync::Arc<MessageLog>, coal_vk::ShaderLibrary) {
+    let device = coal_vk::create_device(
+        &coal_vk::InstanceDesc { validation: Validation::Required, surface_extensions: Vec::new() },
+        &coal_vk::DeviceDesc::default(),
+    )
+    .expect("device");
+    let log = device.instance.messages();
+    (device, log, coal_vk::ShaderLibrary::builtin().with_cache_dir(None))
+}
+
 /// Fails with every message if the layer reported any warning or error.
 pub fn assert_clean(log: &MessageLog) {
     let messages = log.messages();

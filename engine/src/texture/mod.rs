@@ -74,20 +74,25 @@ impl TextureData {
     }
 }
 
-/// Decodes an image file (PNG, JPEG, HDR, TGA, BMP; format sniffed from the
-/// content) to RGBA8 and builds its mips.
-pub fn load_texture(path: &Path, color_space: ColorSpace) -> Result<TextureData, AssetError> {
+/// Decodes an image file of any supported format (sniffed from the content), with errors that
+/// name the file.
+pub fn decode_image(path: &Path) -> Result<image::DynamicImage, AssetError> {
     let image_error = |e: image::ImageError| match e {
         image::ImageError::IoError(source) => AssetError::Io { path: path.to_path_buf(), source },
         other => AssetError::Image { path: path.to_path_buf(), message: other.to_string() },
     };
-    let image = image::ImageReader::open(path)
+    image::ImageReader::open(path)
         .map_err(|source| AssetError::Io { path: path.to_path_buf(), source })?
         .with_guessed_format()
         .map_err(|source| AssetError::Io { path: path.to_path_buf(), source })?
         .decode()
-        .map_err(image_error)?
-        .into_rgba8();
+        .map_err(image_error)
+}
+
+/// Decodes an image file (PNG, JPEG, HDR, TGA, BMP; format sniffed from the
+/// content) to RGBA8 and builds its mips.
+pub fn load_texture(path: &Path, color_space: ColorSpace) -> Result<TextureData, AssetError> {
+    let image = decode_image(path)?.into_rgba8();
     let (width, height) = image.dimensions();
     let name =
         path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
