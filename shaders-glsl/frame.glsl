@@ -43,6 +43,8 @@ layout(set = 0, binding = 0) uniform FrameUniforms {
     // x: faces (1, or 6 for a point light's atlas), y: PCSS emitter size in map units (see
     // pcss_penumbra), z: near and w: far distance of perspective maps.
     vec4 shadow_extra[MAX_SHADOWS];
+    // The light each shadow map belongs to (an index into lights).
+    uvec4 shadow_lights;
 } frame;
 
 // Separate bindings, not an array: lavapipe cannot index sampler arrays dynamically.

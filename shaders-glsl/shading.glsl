@@ -24,13 +24,17 @@ vec3 shade_surface(vec3 albedo, float metallic, float roughness, int light_model
     vec2 dfg = textureLod(dfg_lut, dfg_lut_uv(n_dot_v, roughness, vec2(textureSize(dfg_lut, 0))), 0.0).rg;
     vec3 compensation = frame.light_count.y != 0u ? dfg_energy_compensation(f0, dfg) : vec3(1.0);
     vec3 color = vec3(0.0);
+    // Shadows first, map by map with constant indices (see shadow_visibilities), then every
+    // light picks its map's value.
+    float visibility[MAX_SHADOWS];
+    shadow_visibilities(world_pos, n, visibility);
     uint count = min(frame.light_count.x, uint(MAX_LIGHTS));
     for (uint i = 0u; i < count; ++i) {
         vec3 l;
         vec3 radiance = incoming_light(frame.lights[i], world_pos, l);
         int shadow = int(frame.lights[i].cone.z);
-        if (shadow >= 0 && receives_shadows) {
-            radiance *= shadow_visibility(shadow, world_pos, n, l);
+        if (shadow >= 0 && shadow < MAX_SHADOWS && receives_shadows) {
+            radiance *= visibility[shadow];
         }
         if (light_model == LIGHT_MODEL_BLINN_PHONG) {
             color += blinn_phong(albedo, roughness, n, v, l, radiance);

@@ -6,6 +6,21 @@
 
 #include "shadow_math.glsl"
 
+// The filters this variant of the shader contains, bit n for filter code n (shadow_math.glsl);
+// 0: no shadow maps at all. The renderer compiles one variant per set of filters a frame uses:
+// a frame pays only for its lights' filters, where a run-time switch would not help on CPU
+// devices (llvmpipe runs every branch of a condition it cannot prove uniform, which made the
+// unused filters cost 20 times the lighting itself).
+#ifndef COAL_SHADOW_FILTERS
+#define COAL_SHADOW_FILTERS 63
+#endif
+#define SHADOW_HAS(f) ((COAL_SHADOW_FILTERS & (1 << (f))) != 0)
+// How many shadow maps this variant reads (0..MAX_SHADOWS): each is looked up once per pixel
+// with a constant index, so the sampler choice folds away at compile time.
+#ifndef COAL_SHADOW_MAPS
+#define COAL_SHADOW_MAPS MAX_SHADOWS
+#endif
+
 float shadow_tap(int index, vec3 coord) {
     // Constant indices only (no dynamic sampler indexing on lavapipe).
     if (index == 0) return texture(shadow_map0, coord);
@@ -40,6 +55,9 @@ float shadow_poisson(int index, vec2 uv, float depth, float radius, vec2 texel, 
 // Fraction of light reaching `world_pos` (1 lit, 0 shadowed) from shadow map `index`; `l` is
 // the unit vector toward the light.
 float shadow_visibility(int index, vec3 world_pos, vec3 n, vec3 l) {
+#if COAL_SHADOW_FILTERS == 0
+    return 1.0;
+#else
     vec4 params = frame.shadow_params[index];
     vec4 extra = frame.shadow_extra[index];
     bool cube = extra.x > 1.5;
@@ -65,12 +83,15 @@ float shadow_visibility(int index, vec3 world_pos, vec3 n, vec3 l) {
     vec2 uv = shadow_atlas_uv(face, cube, face_uv);
     vec4 tile = shadow_tile(face, cube, texel);
     int filter_mode = int(params.w + 0.5);
+#if SHADOW_HAS(SHADOW_FILTER_OFF) || SHADOW_HAS(SHADOW_FILTER_HW2X2)
     if (filter_mode == SHADOW_FILTER_OFF || filter_mode == SHADOW_FILTER_HW2X2) {
         // The sampler compares with linear filtering: one tap is a 2x2 PCF in hardware; "off"
         // uses the same tap (a nearest-compare sampler would need its own binding).
         return shadow_tap(index, vec3(clamp(uv, tile.xy, tile.zw), ndc.z));
     }
+#endif
     float sum = 0.0;
+#if SHADOW_HAS(SHADOW_FILTER_PCF5X5)
     if (filter_mode == SHADOW_FILTER_PCF5X5) {
         // 4x4 bilinear-compare taps at half-texel offsets: each tap filters 2x2 texels, so the
         // 16 taps cover a 5x5 texel footprint with tent-like weights.
@@ -82,11 +103,15 @@ float shadow_visibility(int index, vec3 world_pos, vec3 n, vec3 l) {
         }
         return sum / 16.0;
     }
+#endif
+#if SHADOW_HAS(SHADOW_FILTER_POISSON16)
     if (filter_mode == SHADOW_FILTER_POISSON16) {
         // A fixed (not per-pixel rotated) disk of 2.5 texels: soft edges without noise, so
         // images stay deterministic for golden tests.
         return shadow_poisson(index, uv, ndc.z, 2.5, texel, tile);
     }
+#endif
+#if SHADOW_HAS(SHADOW_FILTER_PCSS)
     if (filter_mode == SHADOW_FILTER_PCSS) {
         // Blocker search over the widest penumbra a blocker at the near end could cast, then a
         // Poisson filter as wide as the penumbra of the average blocker.
@@ -108,12 +133,52 @@ float shadow_visibility(int index, vec3 world_pos, vec3 n, vec3 l) {
         float penumbra = pcss_penumbra(ndc.z, blocker_depth / blockers, perspective, extra) * face_texels;
         return shadow_poisson(index, uv, ndc.z, clamp(penumbra, PCSS_MIN_TEXELS, PCSS_MAX_TEXELS), texel, tile);
     }
+#endif
+#if SHADOW_HAS(SHADOW_FILTER_PCF3X3)
     for (int y = -1; y <= 1; ++y) {
         for (int x = -1; x <= 1; ++x) {
             sum += shadow_tap(index, vec3(clamp(uv + vec2(x, y) * texel, tile.xy, tile.zw), ndc.z));
         }
     }
     return sum / 9.0;
+#else
+    // A filter this variant was not built for: the nearest variant would be a bug upstream.
+    return shadow_tap(index, vec3(clamp(uv, tile.xy, tile.zw), ndc.z));
+#endif
+#endif
+}
+
+// Visibility of `world_pos` from shadow map `index` (a constant at every call site), for the
+// light the map belongs to: 1 when the map has no light.
+float shadow_of_map(int index, vec3 world_pos, vec3 n) {
+    uint light_index = frame.shadow_lights[index];
+    if (light_index >= uint(MAX_LIGHTS)) {
+        return 1.0;
+    }
+    Light light = frame.lights[light_index];
+    vec3 l = uint(light.direction_kind.w + 0.5) == LIGHT_DIRECTIONAL
+        ? -light.direction_kind.xyz
+        : safe_normalize(light.position_range.xyz - world_pos, vec3(0.0, 1.0, 0.0));
+    return shadow_visibility(index, world_pos, n, l);
+}
+
+// Every map's visibility at `world_pos`, indexed like the maps; 1 past COAL_SHADOW_MAPS.
+void shadow_visibilities(vec3 world_pos, vec3 n, out float visibility[MAX_SHADOWS]) {
+    for (int k = 0; k < MAX_SHADOWS; ++k) {
+        visibility[k] = 1.0;
+    }
+#if COAL_SHADOW_MAPS > 0 && COAL_SHADOW_FILTERS != 0
+    visibility[0] = shadow_of_map(0, world_pos, n);
+#endif
+#if COAL_SHADOW_MAPS > 1 && COAL_SHADOW_FILTERS != 0
+    visibility[1] = shadow_of_map(1, world_pos, n);
+#endif
+#if COAL_SHADOW_MAPS > 2 && COAL_SHADOW_FILTERS != 0
+    visibility[2] = shadow_of_map(2, world_pos, n);
+#endif
+#if COAL_SHADOW_MAPS > 3 && COAL_SHADOW_FILTERS != 0
+    visibility[3] = shadow_of_map(3, world_pos, n);
+#endif
 }
 
 #endif

@@ -226,8 +226,10 @@ struct ForwardRig {
 impl ForwardRig {
     fn new(device: &Arc<Device>) -> Result<ForwardRig, CliError> {
         let cache = PipelineCache::new(device, None)?;
-        let mut forward = ForwardPass::new(device, &ShaderLibrary::builtin())?;
-        let pipeline = forward.pipeline(&cache, HDR)?;
+        let shaders = ShaderLibrary::builtin();
+        let mut forward = ForwardPass::new(device, &shaders)?;
+        let pipeline =
+            forward.pipeline(&shaders, &cache, HDR, coal_vk::passes::forward::ALL_SHADOW_FILTERS)?;
         let gpu = GpuScene::upload(device, &grid_assets(), forward.material_layout.raw)?;
         let uniforms = Buffer::new(
             device,

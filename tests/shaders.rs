@@ -73,3 +73,21 @@ fn disk_cache_serves_unchanged_sources_and_misses_on_any_change() {
     assert_eq!(changed.cache_stats(), (0, 1), "a changed include must recompile");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn lit_shaders_compile_only_the_shadow_filters_and_maps_a_frame_uses() {
+    let lib = ShaderLibrary::builtin().with_cache_dir(None);
+    let size = |name: &str, filters: &str, maps: &str| {
+        lib.compile(name, &[("COAL_SHADOW_FILTERS", filters), ("COAL_SHADOW_MAPS", maps)])
+            .unwrap_or_else(|e| panic!("{name} {filters} {maps}: {e}"))
+            .len()
+    };
+    for name in ["forward.frag", "deferred_lighting.frag"] {
+        let (none, one_pcf, four_pcf, all) =
+            (size(name, "0", "0"), size(name, "4", "1"), size(name, "4", "4"), size(name, "63", "4"));
+        assert!(
+            none < one_pcf && one_pcf < four_pcf && four_pcf < all,
+            "{name}: {none} {one_pcf} {four_pcf} {all}"
+        );
+    }
+}

@@ -88,6 +88,14 @@ pub struct ShadowView {
     pub extra: Vec4,
 }
 
+impl FramePlan {
+    /// The shadow filters the frame's maps use, bit n for filter code n (`COAL_SHADOW_FILTERS`
+    /// in shaders-glsl/shadow.glsl); 0 when the frame has no shadow map.
+    pub fn shadow_filters(&self) -> u32 {
+        self.shadow_views.iter().fold(0, |mask, v| mask | 1 << (v.params.w.round() as u32).min(31))
+    }
+}
+
 impl ShadowView {
     /// Clip-from-world of the first face (the only one of directional and spot maps).
     pub fn clip_from_world(&self) -> Mat4 {
@@ -841,6 +849,19 @@ mod tests {
         assert!(plan.graph.pass_names().contains(&"transparent"));
         let opaque = scene(vec![sun(false)], vec![draw(Vec3::ZERO, true)]);
         assert!(!passes(&opaque, &["bloom=off"], HEADLESS).contains(&"transparent".to_string()));
+    }
+
+    #[test]
+    fn the_shadow_filter_mask_names_the_filters_the_frame_uses() {
+        let frame = scene(vec![sun(true), spot_at(Vec3::Y * 4.0, Vec3::NEG_Y)], vec![draw(Vec3::ZERO, true)]);
+        let plan = plan_frame(&frame, &RenderSettings::default(), HEADLESS).unwrap();
+        assert_eq!(plan.shadow_filters(), 1 << 2, "both maps use the default PCF 3x3");
+        let mut mixed = frame.clone();
+        mixed.lights[1].shadow.filter = ShadowFilter::Pcss;
+        let plan = plan_frame(&mixed, &RenderSettings::default(), HEADLESS).unwrap();
+        assert_eq!(plan.shadow_filters(), 1 << 2 | 1 << 5);
+        let plan = plan_frame(&frame, &RenderSettings::from_assignments(&["shadows=off"]).unwrap(), HEADLESS);
+        assert_eq!(plan.unwrap().shadow_filters(), 0, "no maps, no shadow code");
     }
 
     #[test]

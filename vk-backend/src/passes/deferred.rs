@@ -18,9 +18,11 @@ pub struct DeferredLighting {
     pub gbuffer_layout: DescriptorSetLayout,
     layout: PipelineLayout,
     vertex: ShaderModule,
-    fragment: ShaderModule,
+    /// deferred_lighting.frag per set of shadow filters, compiled on first use.
+    fragments: HashMap<u32, ShaderModule>,
     sky_fragment: ShaderModule,
-    pipelines: HashMap<(bool, vk::Format), Pipeline>,
+    /// Keyed by (sky, shadow filters, format).
+    pipelines: HashMap<(bool, u32, vk::Format), Pipeline>,
 }
 
 impl DeferredLighting {
@@ -52,32 +54,59 @@ impl DeferredLighting {
             gbuffer_layout,
             layout,
             vertex: shaders.module(device, "fullscreen.vert", &[])?,
-            fragment: shaders.module(device, "deferred_lighting.frag", &[])?,
+            fragments: HashMap::new(),
             sky_fragment: shaders.module(device, "sky.frag", &[])?,
             pipelines: HashMap::new(),
         })
     }
 
     /// The lighting pipeline writing `format`, created on first use.
-    pub fn pipeline(&mut self, cache: &PipelineCache, format: vk::Format) -> VkResult<vk::Pipeline> {
-        self.pipeline_for(cache, false, format)
+    /// with the shader variant for the frame's shadow `filters`.
+    pub fn pipeline(
+        &mut self,
+        shaders: &ShaderLibrary,
+        cache: &PipelineCache,
+        format: vk::Format,
+        filters: u32,
+    ) -> VkResult<vk::Pipeline> {
+        self.pipeline_for(shaders, cache, false, filters, format)
     }
 
     /// The sky pipeline writing `format` (set 1 binding 2: the scene depth).
-    pub fn sky_pipeline(&mut self, cache: &PipelineCache, format: vk::Format) -> VkResult<vk::Pipeline> {
-        self.pipeline_for(cache, true, format)
+    pub fn sky_pipeline(
+        &mut self,
+        shaders: &ShaderLibrary,
+        cache: &PipelineCache,
+        format: vk::Format,
+    ) -> VkResult<vk::Pipeline> {
+        self.pipeline_for(shaders, cache, true, 0, format)
     }
 
     fn pipeline_for(
         &mut self,
+        shaders: &ShaderLibrary,
         cache: &PipelineCache,
         sky: bool,
+        filters: u32,
         format: vk::Format,
     ) -> VkResult<vk::Pipeline> {
-        if let Some(p) = self.pipelines.get(&(sky, format)) {
+        if let Some(p) = self.pipelines.get(&(sky, filters, format)) {
             return Ok(p.raw);
         }
-        let fragment = if sky { self.sky_fragment.raw } else { self.fragment.raw };
+        let fragment = if sky {
+            self.sky_fragment.raw
+        } else {
+            if !self.fragments.contains_key(&filters) {
+                let module = super::forward::filtered_module(
+                    &self.device,
+                    shaders,
+                    "deferred_lighting.frag",
+                    filters,
+                )?;
+                self.fragments.insert(filters, module);
+            }
+            self.fragments[&filters].raw
+        };
         let formats = [format];
         let pipeline = Pipeline::graphics(
             &self.device,
@@ -91,7 +120,7 @@ impl DeferredLighting {
             ),
         )?;
         let raw = pipeline.raw;
-        self.pipelines.insert((sky, format), pipeline);
+        self.pipelines.insert((sky, filters, format), pipeline);
         Ok(raw)
     }
 

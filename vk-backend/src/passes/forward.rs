@@ -81,6 +81,8 @@ pub struct FrameUniforms {
     pub shadow_params: [[f32; 4]; MAX_SHADOW_MAPS],
     /// Per shadow map: faces, PCSS emitter size, near, far.
     pub shadow_extra: [[f32; 4]; MAX_SHADOW_MAPS],
+    /// Per shadow map: the index of its light in `lights`.
+    pub shadow_lights: [u32; MAX_SHADOW_MAPS],
 }
 
 /// Per-draw push constants: `DrawConstants` in common.glsl (112 of the 128 bytes every
@@ -101,10 +103,32 @@ pub struct ForwardPass {
     pub material_layout: DescriptorSetLayout,
     layout: PipelineLayout,
     vertex: ShaderModule,
-    fragment: ShaderModule,
+    /// forward.frag per set of shadow filters (`COAL_SHADOW_FILTERS`), compiled on first use.
+    fragments: HashMap<u32, ShaderModule>,
     gbuffer_fragment: ShaderModule,
-    /// Keyed by (G-buffer, blended transparent, attachment formats).
-    pipelines: HashMap<(bool, bool, Vec<vk::Format>), Pipeline>,
+    /// Keyed by (G-buffer, blended transparent, shadow filters, attachment formats).
+    pipelines: HashMap<(bool, bool, u32, Vec<vk::Format>), Pipeline>,
+}
+
+/// Every shadow filter and map: the variant for callers that do not know the frame's.
+pub const ALL_SHADOW_FILTERS: u32 = 0x3f | (MAX_SHADOW_MAPS as u32) << 8;
+
+/// The shadow variant of a frame's lit shaders: the filters its maps use (bits 0-7, see
+/// `FramePlan::shadow_filters`) and how many maps it has (bits 8-15).
+pub fn shadow_variant(plan: &coal_engine::plan::FramePlan) -> u32 {
+    plan.shadow_filters() | (plan.shadow_views.len().min(MAX_SHADOW_MAPS) as u32) << 8
+}
+
+/// The shader variant of `name` for `variant` (see [`shadow_variant`]): the lookups of exactly
+/// those filters and maps are compiled in.
+pub(crate) fn filtered_module(
+    device: &Arc<Device>,
+    shaders: &ShaderLibrary,
+    name: &str,
+    variant: u32,
+) -> VkResult<ShaderModule> {
+    let (filters, maps) = ((variant & 0xff).to_string(), ((variant >> 8) & 0xff).to_string());
+    shaders.module(device, name, &[("COAL_SHADOW_FILTERS", &filters), ("COAL_SHADOW_MAPS", &maps)])
 }
 
 impl ForwardPass {
@@ -173,48 +197,69 @@ impl ForwardPass {
             material_layout,
             layout,
             vertex: shaders.module(device, "forward.vert", &[])?,
-            fragment: shaders.module(device, "forward.frag", &[])?,
+            fragments: HashMap::new(),
             gbuffer_fragment: shaders.module(device, "gbuffer.frag", &[])?,
             pipelines: HashMap::new(),
         })
     }
 
-    /// The lit forward pipeline for colour `format`, created through `cache` the first time.
-    pub fn pipeline(&mut self, cache: &PipelineCache, format: vk::Format) -> VkResult<vk::Pipeline> {
-        self.pipeline_for(cache, false, false, &[format])
+    /// The lit forward pipeline for colour `format` with the fragment shader variant for
+    /// `filters` (see [`ALL_SHADOW_FILTERS`]), created through `cache` the first time.
+    pub fn pipeline(
+        &mut self,
+        shaders: &ShaderLibrary,
+        cache: &PipelineCache,
+        format: vk::Format,
+        filters: u32,
+    ) -> VkResult<vk::Pipeline> {
+        self.pipeline_for(shaders, cache, false, false, filters, &[format])
     }
 
     /// The transparent pipeline: the forward shader blended over colour by alpha, testing but
     /// not writing depth (blended surfaces must not hide what lies behind them).
     pub fn transparent_pipeline(
         &mut self,
+        shaders: &ShaderLibrary,
         cache: &PipelineCache,
         format: vk::Format,
+        filters: u32,
     ) -> VkResult<vk::Pipeline> {
-        self.pipeline_for(cache, false, true, &[format])
+        self.pipeline_for(shaders, cache, false, true, filters, &[format])
     }
 
     /// The G-buffer pipeline (same vertex stage, layout and state; writes surface attributes
     /// instead of shading) for the G-buffer's colour formats.
     pub fn gbuffer_pipeline(
         &mut self,
+        shaders: &ShaderLibrary,
         cache: &PipelineCache,
         formats: &[vk::Format],
     ) -> VkResult<vk::Pipeline> {
-        self.pipeline_for(cache, true, false, formats)
+        self.pipeline_for(shaders, cache, true, false, 0, formats)
     }
 
     fn pipeline_for(
         &mut self,
+        shaders: &ShaderLibrary,
         cache: &PipelineCache,
         gbuffer: bool,
         transparent: bool,
+        filters: u32,
         formats: &[vk::Format],
     ) -> VkResult<vk::Pipeline> {
-        let key = (gbuffer, transparent, formats.to_vec());
+        let key = (gbuffer, transparent, filters, formats.to_vec());
         if let Some(p) = self.pipelines.get(&key) {
             return Ok(p.raw);
         }
+        let fragment = if gbuffer {
+            self.gbuffer_fragment.raw
+        } else {
+            if !self.fragments.contains_key(&filters) {
+                let module = filtered_module(&self.device, shaders, "forward.frag", filters)?;
+                self.fragments.insert(filters, module);
+            }
+            self.fragments[&filters].raw
+        };
         let bindings = [vk::VertexInputBindingDescription {
             binding: 0,
             stride: std::mem::size_of::<Vertex>() as u32,
@@ -239,8 +284,7 @@ impl ForwardPass {
         } else {
             "forward"
         };
-        let name = format!("{kind} pipeline {formats:?}");
-        let fragment = if gbuffer { self.gbuffer_fragment.raw } else { self.fragment.raw };
+        let name = format!("{kind} pipeline {formats:?}, shadow filters {filters:#x}");
         let pipeline = Pipeline::graphics(
             &self.device,
             cache,

@@ -284,7 +284,12 @@ impl Renderer {
     /// Creates the pipelines for an output format ahead of the first frame (start-up timing).
     pub fn prepare(&mut self, format: vk::Format) -> VkResult<()> {
         let hdr = map_format(coal_engine::graph::Format::Rgba16Float);
-        self.forward.pipeline(&self.pipeline_cache, hdr)?;
+        self.forward.pipeline(
+            &self.shaders,
+            &self.pipeline_cache,
+            hdr,
+            crate::passes::forward::ALL_SHADOW_FILTERS,
+        )?;
         for shader in [PostShader::BloomBright, PostShader::BloomDown, PostShader::BloomUp] {
             self.post.pipeline(&self.pipeline_cache, shader, hdr)?;
         }
@@ -380,6 +385,9 @@ impl Renderer {
         let aspect = output.0 as f32 / output.1.max(1) as f32;
         let mut lights = [GpuLight::default(); MAX_LIGHTS];
         let mut light_count = 0;
+        // Where each frame light went in the uniforms (lights with non-finite values are left
+        // out), for the shadow maps to name their light.
+        let mut uniform_index = vec![None; frame.lights.len()];
         for (i, light) in frame.lights.iter().enumerate() {
             if !(light.radiance.is_finite() && light.direction.is_finite() && light.position.is_finite()) {
                 continue;
@@ -393,17 +401,21 @@ impl Renderer {
             }
             let shadow = plan.shadow_views.iter().position(|v| v.light == i);
             lights[light_count] = GpuLight::new(light, shadow);
+            uniform_index[i] = Some(light_count as u32);
             light_count += 1;
         }
         let mut shadow_matrices = [[[0.0; 4]; 4]; MAX_SHADOW_MAPS * CUBE_FACES];
         let mut shadow_params = [[0.0; 4]; MAX_SHADOW_MAPS];
         let mut shadow_extra = [[1.0, 0.0, 0.0, 1.0]; MAX_SHADOW_MAPS];
+        let mut shadow_lights = [0u32; MAX_SHADOW_MAPS];
         for (k, view) in plan.shadow_views.iter().enumerate() {
             for (f, face) in view.faces.iter().enumerate().take(CUBE_FACES) {
                 shadow_matrices[k * CUBE_FACES + f] = face.clip_from_world.to_cols_array_2d();
             }
             shadow_params[k] = view.params.to_array();
             shadow_extra[k] = view.extra.to_array();
+            // A light that was left out shades nothing; its map is never read.
+            shadow_lights[k] = uniform_index.get(view.light).copied().flatten().unwrap_or(u32::MAX);
         }
         let uniforms = FrameUniforms {
             view_proj: frame.camera.view_projection(aspect).to_cols_array_2d(),
@@ -425,6 +437,7 @@ impl Renderer {
             shadow_matrices,
             shadow_params,
             shadow_extra,
+            shadow_lights,
         };
         slot.uniforms.write(0, bytemuck::bytes_of(&uniforms));
 
@@ -496,7 +509,9 @@ impl Renderer {
         }
         let world_from_clip = frame.camera.view_projection(aspect).inverse();
 
-        // Pipelines per pass (created before recording: recording threads only read them).
+        // Pipelines per pass (created before recording: recording threads only read them); the
+        // lit ones in the shader variant with just this frame's shadow filters.
+        let filters = crate::passes::forward::shadow_variant(plan);
         let mut pipelines: HashMap<usize, vk::Pipeline> = HashMap::new();
         for (i, pass) in plan.graph.passes.iter().enumerate() {
             let format = pass
@@ -506,16 +521,25 @@ impl Renderer {
                 .map(|i| i.format)
                 .find(|f| *f != vk::Format::D32_SFLOAT);
             let pipeline = match (&pass.kind, post_shader(&pass.kind), format) {
-                (PassKind::Forward, _, Some(f)) => Some(self.forward.pipeline(&self.pipeline_cache, f)?),
-                (PassKind::Transparent, _, Some(f)) => {
-                    Some(self.forward.transparent_pipeline(&self.pipeline_cache, f)?)
+                (PassKind::Forward, _, Some(f)) => {
+                    Some(self.forward.pipeline(&self.shaders, &self.pipeline_cache, f, filters)?)
                 }
+                (PassKind::Transparent, _, Some(f)) => Some(self.forward.transparent_pipeline(
+                    &self.shaders,
+                    &self.pipeline_cache,
+                    f,
+                    filters,
+                )?),
                 (PassKind::GBuffer, _, _) => {
                     let (colors, _) = attachment_formats(pass, &images);
-                    Some(self.forward.gbuffer_pipeline(&self.pipeline_cache, &colors)?)
+                    Some(self.forward.gbuffer_pipeline(&self.shaders, &self.pipeline_cache, &colors)?)
                 }
-                (PassKind::Lighting, _, Some(f)) => Some(self.deferred.pipeline(&self.pipeline_cache, f)?),
-                (PassKind::Skybox, _, Some(f)) => Some(self.deferred.sky_pipeline(&self.pipeline_cache, f)?),
+                (PassKind::Lighting, _, Some(f)) => {
+                    Some(self.deferred.pipeline(&self.shaders, &self.pipeline_cache, f, filters)?)
+                }
+                (PassKind::Skybox, _, Some(f)) => {
+                    Some(self.deferred.sky_pipeline(&self.shaders, &self.pipeline_cache, f)?)
+                }
                 (_, Some(shader), Some(f)) => Some(self.post.pipeline(&self.pipeline_cache, shader, f)?),
                 _ => None,
             };
