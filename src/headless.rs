@@ -19,8 +19,10 @@ use std::sync::Arc;
 pub struct RenderOptions {
     /// A model to render alone.
     pub obj: Option<PathBuf>,
-    /// A scene file to render; the demo scene when neither this nor `obj` is given.
+    /// A scene file to render; the demo scene when neither this, `obj` nor `script` is given.
     pub scene: Option<PathBuf>,
+    /// A Lua script that builds the scene and drives it each frame.
+    pub script: Option<PathBuf>,
     /// Where to write the PNG; nothing is written when `None`.
     pub out: Option<PathBuf>,
     /// Image size in pixels.
@@ -46,6 +48,7 @@ impl Default for RenderOptions {
         RenderOptions {
             obj: None,
             scene: None,
+            script: None,
             out: None,
             size: (256, 256),
             frames: 1,
@@ -75,11 +78,21 @@ pub struct RenderOutput {
 
 /// Loads what the options name: a model, a scene file, or the demo scene.
 pub fn load_scene(obj: Option<&Path>, scene: Option<&Path>) -> Result<LoadedScene, CliError> {
-    match (obj, scene) {
-        (Some(_), Some(_)) => Err(CliError::Input("give either --obj or --scene, not both".into())),
-        (Some(path), None) => model_scene(path),
-        (None, Some(path)) => scene_file(path, &|_| {}),
-        (None, None) => demo_scene(),
+    load_any(obj, scene, None)
+}
+
+/// [`load_scene`], or a scene a Lua script builds: at most one of the three may be given.
+pub fn load_any(
+    obj: Option<&Path>,
+    scene: Option<&Path>,
+    script: Option<&Path>,
+) -> Result<LoadedScene, CliError> {
+    match (obj, scene, script) {
+        (Some(path), None, None) => model_scene(path),
+        (None, Some(path), None) => scene_file(path, &|_| {}),
+        (None, None, Some(path)) => crate::scenes::script_scene(path),
+        (None, None, None) => demo_scene(),
+        _ => Err(CliError::Input("give at most one of --obj, --scene and --script".into())),
     }
 }
 
@@ -169,7 +182,7 @@ pub fn non_finite_pixels(image: &ReadbackImage) -> usize {
 
 /// The whole `coal render` command: load, render, write the PNG, check validation.
 pub fn run(options: &RenderOptions) -> Result<RenderOutput, CliError> {
-    let mut scene = load_scene(options.obj.as_deref(), options.scene.as_deref())?;
+    let mut scene = load_any(options.obj.as_deref(), options.scene.as_deref(), options.script.as_deref())?;
     for w in &scene.warnings {
         eprintln!("warning: {w}");
     }

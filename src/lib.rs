@@ -3,6 +3,8 @@
 #![warn(missing_docs)]
 
 pub mod bench;
+pub mod bench_frame;
+pub mod bench_quality;
 pub mod bench_record;
 pub mod headless;
 pub mod pipelining;

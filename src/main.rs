@@ -23,6 +23,9 @@ enum Command {
         /// Render this scene file (RON) instead of the built-in demo.
         #[arg(long)]
         scene: Option<PathBuf>,
+        /// Build the scene with this Lua script (its entity scripts run every frame).
+        #[arg(long)]
+        script: Option<PathBuf>,
         /// Where to write the PNG.
         #[arg(long, default_value = "coal.png")]
         out: PathBuf,
@@ -72,6 +75,9 @@ enum Command {
         /// View this scene file (RON) instead of the built-in demo.
         #[arg(long)]
         scene: Option<PathBuf>,
+        /// Build the scene with this Lua script (its entity scripts run every frame).
+        #[arg(long)]
+        script: Option<PathBuf>,
         /// Initial window size, WIDTHxHEIGHT.
         #[arg(long, default_value = "1280x720", value_parser = parse_size)]
         size: (u32, u32),
@@ -129,6 +135,43 @@ enum Bench {
         #[arg(long, default_value_t = 15)]
         rounds: usize,
     },
+    /// What accuracy costs: per quality knob (shadow size and filter, bloom levels, render path,
+    /// energy compensation), each setting's GPU time per pass against its image's error (FLIP,
+    /// PSNR) from the knob's reference; writes quality.md and quality.png.
+    Quality {
+        /// The scene file (RON); the built-in demo scene by default.
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        /// Where to write quality.md and quality.png.
+        #[arg(long, default_value = ".")]
+        out_dir: PathBuf,
+        /// Image size, WIDTHxHEIGHT.
+        #[arg(long, default_value = "640x360", value_parser = parse_size)]
+        size: (u32, u32),
+        /// Timed frames per setting (after 3 warm-up frames).
+        #[arg(long, default_value_t = 20)]
+        frames: u32,
+    },
+    /// What a frame costs: median frame time, CPU time per stage and GPU time per pass at 720p
+    /// and 1080p, forward against deferred at 1, 16 and 64 lights, culled against forced passes.
+    Frame {
+        /// The scene file (RON); the built-in demo scene by default.
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        /// Timed frames per row (after 2 warm-up frames).
+        #[arg(long, default_value_t = 100)]
+        frames: u32,
+    },
+    /// Lua scripting: scripted entities each updating their transform from Lua every frame;
+    /// microseconds per entity update and allocations per frame.
+    Lua {
+        /// Scripted entities.
+        #[arg(long, default_value_t = 10_000)]
+        entities: usize,
+        /// Frames to time.
+        #[arg(long, default_value_t = 100)]
+        frames: usize,
+    },
     /// Transform propagation of a large hierarchy on 1 and 2 threads, and memory per entity.
     Transforms {
         /// Entities in the scene.
@@ -159,7 +202,19 @@ fn run(cli: Cli) -> Result<(), CliError> {
             print!("{}", coal::graph_command(scene.as_deref(), size, &settings, json)?);
             Ok(())
         }
-        Command::Render { obj, scene, out, size, frames, format, validate, set, trace, check_finite } => {
+        Command::Render {
+            obj,
+            scene,
+            script,
+            out,
+            size,
+            frames,
+            format,
+            validate,
+            set,
+            trace,
+            check_finite,
+        } => {
             let format = match format.as_str() {
                 _ if check_finite => vk::Format::R32G32B32A32_SFLOAT,
                 "rgba8" => vk::Format::R8G8B8A8_SRGB,
@@ -174,6 +229,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             let output = headless::run(&headless::RenderOptions {
                 obj,
                 scene,
+                script,
                 out: Some(out.clone()),
                 size,
                 frames,
@@ -193,10 +249,11 @@ fn run(cli: Cli) -> Result<(), CliError> {
             );
             Ok(())
         }
-        Command::View { obj, scene, size, frames, no_vsync, validate, exercise, set, trace } => {
+        Command::View { obj, scene, script, size, frames, no_vsync, validate, exercise, set, trace } => {
             let report = view::run(&view::ViewOptions {
                 obj,
                 scene,
+                script,
                 size,
                 frames,
                 vsync: !no_vsync,
@@ -216,6 +273,23 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 Bench::Pipelines { rounds } => bench::pipelines(rounds)?,
                 Bench::Assets { count, size, rounds } => bench::assets(count, size, rounds)?,
                 Bench::Record { rounds } => coal::bench_record::record(rounds)?,
+                Bench::Quality { scene, out_dir, size, frames } => {
+                    coal::bench_quality::quality(&coal::bench_quality::QualityOptions {
+                        scene,
+                        out_dir,
+                        size,
+                        frames: frames.max(1),
+                        ..Default::default()
+                    })?
+                }
+                Bench::Frame { scene, frames } => {
+                    coal::bench_frame::frame(&coal::bench_frame::FrameOptions {
+                        scene,
+                        frames: frames.max(1),
+                        ..Default::default()
+                    })?
+                }
+                Bench::Lua { entities, frames } => coal_lua::bench::bench_lua(entities, frames),
                 Bench::Transforms { entities, depth } => {
                     coal_engine::scene::bench::bench_transforms(entities, depth, &[1, 2]).to_string()
                 }
@@ -225,6 +299,11 @@ fn run(cli: Cli) -> Result<(), CliError> {
         }
     }
 }
+
+// Counts allocations for `coal bench lua` (a relaxed atomic increment per allocation: noise
+// next to the allocation itself).
+#[global_allocator]
+static ALLOCATOR: coal_lua::bench::CountingAllocator = coal_lua::bench::CountingAllocator;
 
 fn main() {
     tracing_subscriber::fmt()

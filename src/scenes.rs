@@ -17,17 +17,40 @@ pub struct LoadedScene {
     pub camera: Option<Camera>,
     /// Problems that did not stop loading (missing textures, dropped triangles).
     pub warnings: Vec<String>,
+    /// The Lua scripts driving the scene, when it was built by one (`--script`).
+    pub scripts: Option<coal_lua::ScriptHost>,
+    /// The input the scripts see this frame (the viewer fills it; headless frames have none).
+    pub input: coal_lua::Input,
 }
 
 impl LoadedScene {
     /// A scene with nothing in it (a placeholder while the real one is on another thread).
     pub fn empty() -> LoadedScene {
-        LoadedScene { scene: Scene::default(), camera: None, warnings: Vec::new() }
+        LoadedScene::new(Scene::default(), None, Vec::new())
     }
 
-    /// Advances animations by `dt` seconds and propagates transforms.
+    /// A scene with no scripts.
+    pub fn new(scene: Scene, camera: Option<Camera>, warnings: Vec<String>) -> LoadedScene {
+        LoadedScene { scene, camera, warnings, scripts: None, input: coal_lua::Input::default() }
+    }
+
+    /// Runs the scripts' `update(dt)` (reloading changed script files), then advances
+    /// animations by `dt` seconds, applies every queued change and propagates transforms. A
+    /// failing script is logged and stopped; the others and the frame go on.
     pub fn update(&mut self, dt: f32) {
-        self.scene.update(dt);
+        match self.scripts.as_mut() {
+            Some(host) => {
+                // Errors were logged by the host as they happened; warnings (a missing texture
+                // a script asked for) are logged here.
+                let _ = host.update(&mut self.scene, dt, &self.input);
+                for w in host.take_warnings() {
+                    tracing::warn!("{w}");
+                }
+            }
+            None => {
+                self.scene.update(dt);
+            }
+        }
     }
 
     /// The frame to draw at this aspect ratio.
@@ -58,7 +81,7 @@ const FOV_Y: f32 = 0.8;
 pub fn scene_file(path: &Path, progress: &(dyn Fn(&LoadProgress) + Sync)) -> Result<LoadedScene, CliError> {
     let (mut scene, warnings) = load_scene(path, progress).map_err(|e| CliError::Input(e.to_string()))?;
     scene.update(0.0);
-    Ok(LoadedScene { scene, camera: None, warnings })
+    Ok(LoadedScene::new(scene, None, warnings))
 }
 
 /// The built-in demo: Keenan Crane's Spot on a ground plane with boxes and four lights.
@@ -102,7 +125,7 @@ pub fn model_scene(path: &Path) -> Result<LoadedScene, CliError> {
     );
     scene.update(0.0);
     let bounds = scene.extract(1.0).bounds();
-    Ok(LoadedScene { scene, camera: Some(Camera::framing(&bounds, FOV_Y, view_dir)), warnings })
+    Ok(LoadedScene::new(scene, Some(Camera::framing(&bounds, FOV_Y, view_dir)), warnings))
 }
 
 /// One mesh with the default white material at the origin, framed along `view_dir`, lit by a
@@ -128,5 +151,18 @@ pub fn single_mesh_scene(mesh: MeshData, view_dir: Vec3, light_dir: Vec3) -> Loa
         aim(light_dir),
     );
     scene.update(0.0);
-    LoadedScene { scene, camera: Some(Camera::framing(&aabb, FOV_Y, view_dir)), warnings: Vec::new() }
+    LoadedScene::new(scene, Some(Camera::framing(&aabb, FOV_Y, view_dir)), Vec::new())
+}
+
+/// Builds a scene by running a Lua script (`coal render --script`): its top level builds the
+/// scene, and the scripts it attaches to entities run each update.
+pub fn script_scene(path: &Path) -> Result<LoadedScene, CliError> {
+    let (scene, mut host) =
+        coal_lua::build_scene_from_script(path).map_err(|e| CliError::Input(e.to_string()))?;
+    let warnings = host.take_warnings();
+    let mut loaded = LoadedScene::new(scene, None, warnings);
+    loaded.scripts = Some(host);
+    // Propagate the built transforms, as loading a scene file does (dt 0: nothing animates).
+    loaded.update(0.0);
+    Ok(loaded)
 }

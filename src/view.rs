@@ -3,7 +3,6 @@
 //! Drag with the left button to orbit, wheel to zoom, middle (or shift + left) drag to pan,
 //! Esc to quit. `--frames N` exits after N presented frames, for automation.
 
-use crate::headless::load_scene;
 use crate::pipelining::UpdateThread;
 use crate::scenes::LoadedScene;
 use crate::CliError;
@@ -32,6 +31,8 @@ pub struct ViewOptions {
     pub obj: Option<PathBuf>,
     /// A scene file to view; the demo scene when neither this nor `obj` is given.
     pub scene: Option<PathBuf>,
+    /// A Lua script that builds the scene and drives it each frame.
+    pub script: Option<PathBuf>,
     /// Initial window size.
     pub size: (u32, u32),
     /// Exit after this many presented frames.
@@ -75,7 +76,11 @@ pub fn run(options: &ViewOptions) -> Result<ViewReport, CliError> {
             "coal view: no display (DISPLAY and WAYLAND_DISPLAY are unset); render headless with `coal render --out image.png`".into(),
         ));
     }
-    let scene = load_scene(options.obj.as_deref(), options.scene.as_deref())?;
+    let scene = crate::headless::load_any(
+        options.obj.as_deref(),
+        options.scene.as_deref(),
+        options.script.as_deref(),
+    )?;
     for w in &scene.warnings {
         eprintln!("warning: {w}");
     }
@@ -99,6 +104,7 @@ pub fn run(options: &ViewOptions) -> Result<ViewReport, CliError> {
         report: ViewReport::default(),
         messages: None,
         mouse: MouseState::default(),
+        input: coal_lua::Input::default(),
         exercise_step: 0,
     };
     if options.trace.is_some() {
@@ -165,6 +171,8 @@ struct Viewer {
     report: ViewReport,
     messages: Option<Arc<MessageLog>>,
     mouse: MouseState,
+    /// What scripts see of the keyboard and mouse; the per-frame parts reset after each frame.
+    input: coal_lua::Input,
     exercise_step: u32,
     /// The scene camera's field of view and near plane, kept while the orbit camera moves.
     fov_near: Option<(f32, f32)>,
@@ -232,7 +240,12 @@ impl Viewer {
         let dt = self.last_frame.map_or(0.0, |t| (now - t).as_secs_f32().min(0.25));
         self.last_frame = Some(now);
         let extent = image.target.extent;
-        updates.request(dt, extent.width as f32 / extent.height.max(1) as f32);
+        updates.request_with_input(dt, extent.width as f32 / extent.height.max(1) as f32, self.input.clone());
+        self.input.keys_pressed.clear();
+        self.input.keys_released.clear();
+        self.input.buttons_pressed.clear();
+        self.input.mouse_delta = [0.0; 2];
+        self.input.scroll = 0.0;
         self.profiler.frame_marker(self.report.presented as u64);
         let (fov, near) = *self.fov_near.get_or_insert((frame.camera.fov_y, frame.camera.near));
         frame.camera = self.orbit.camera(fov, near);
@@ -312,6 +325,19 @@ impl ApplicationHandler for Viewer {
             {
                 event_loop.exit()
             }
+            WindowEvent::KeyboardInput { event, .. } => {
+                if let Some(name) = key_name(&event.logical_key) {
+                    let down = event.state == ElementState::Pressed;
+                    let held = self.input.keys_down.contains(&name);
+                    if down && !held {
+                        self.input.keys_down.push(name.clone());
+                        self.input.keys_pressed.push(name);
+                    } else if !down {
+                        self.input.keys_down.retain(|k| *k != name);
+                        self.input.keys_released.push(name);
+                    }
+                }
+            }
             WindowEvent::ModifiersChanged(m) => self.mouse.shift = m.state().shift_key(),
             WindowEvent::Resized(size) => {
                 if let Some(state) = &mut self.state {
@@ -320,6 +346,18 @@ impl ApplicationHandler for Viewer {
             }
             WindowEvent::MouseInput { state, button, .. } => {
                 let down = state == ElementState::Pressed;
+                let name = match button {
+                    MouseButton::Left => "left",
+                    MouseButton::Right => "right",
+                    MouseButton::Middle => "middle",
+                    _ => "other",
+                }
+                .to_string();
+                self.input.buttons_down.retain(|b| *b != name);
+                if down {
+                    self.input.buttons_down.push(name.clone());
+                    self.input.buttons_pressed.push(name);
+                }
                 match button {
                     MouseButton::Left if self.mouse.shift => self.mouse.panning = down,
                     MouseButton::Left => self.mouse.orbiting = down,
@@ -332,8 +370,11 @@ impl ApplicationHandler for Viewer {
                 }
             }
             WindowEvent::CursorMoved { position, .. } => {
+                self.input.mouse_position = [position.x as f32, position.y as f32];
                 if let Some((x, y)) = self.mouse.position {
                     let (dx, dy) = ((position.x - x) as f32, (position.y - y) as f32);
+                    self.input.mouse_delta[0] += dx;
+                    self.input.mouse_delta[1] += dy;
                     if self.mouse.orbiting {
                         self.orbit.orbit(dx, dy);
                     } else if self.mouse.panning {
@@ -349,6 +390,7 @@ impl ApplicationHandler for Viewer {
                     MouseScrollDelta::PixelDelta(p) => (p.y / 40.0) as f32,
                 };
                 self.orbit.zoom(steps);
+                self.input.scroll += steps;
             }
             WindowEvent::RedrawRequested => {
                 if self.options.exercise {
@@ -377,5 +419,32 @@ impl ApplicationHandler for Viewer {
     fn exiting(&mut self, _event_loop: &ActiveEventLoop) {
         // Tear down while the window still exists: swapchain, renderer, then the device.
         self.state = None;
+    }
+}
+
+/// The name scripts use for a key (lowercase: "w", "space", "shift", "up"...), as
+/// coal-lua's input documents; None for keys without one.
+fn key_name(key: &Key) -> Option<String> {
+    match key {
+        Key::Character(c) => Some(c.to_lowercase()),
+        Key::Named(named) => {
+            let name = match named {
+                NamedKey::Space => "space",
+                NamedKey::Enter => "enter",
+                NamedKey::Tab => "tab",
+                NamedKey::Backspace => "backspace",
+                NamedKey::Shift => "shift",
+                NamedKey::Control => "ctrl",
+                NamedKey::Escape => "escape",
+                NamedKey::Alt => "alt",
+                NamedKey::ArrowUp => "up",
+                NamedKey::ArrowDown => "down",
+                NamedKey::ArrowLeft => "left",
+                NamedKey::ArrowRight => "right",
+                _ => return None,
+            };
+            Some(name.to_string())
+        }
+        _ => None,
     }
 }

@@ -319,3 +319,53 @@ fn skyboxes_from_an_equirectangular_hdr_and_from_six_cube_faces() {
     let (_, err) = render("missing", sky_scene(level, "Equirect(\"gone.hdr\")"), &[]);
     assert!(err.contains("gone.hdr"), "{err}");
 }
+
+#[test]
+fn the_shipped_demo_script_builds_the_demo_scene() {
+    let dir = temp_dir("script-demo");
+    let out = dir.join("demo.png");
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scripts/demo.lua");
+    let o = coal(&["render", "--script", script.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let golden =
+        image::open(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/demo_256.png")).unwrap();
+    let img = image::open(&out).unwrap();
+    // The first frame of the Lua-built demo is the scene file's demo: the golden image's criteria.
+    let (a, b) = (img.to_rgb8().into_raw(), golden.to_rgb8().into_raw());
+    let off = a.iter().zip(&b).filter(|(x, y)| x.abs_diff(**y) > 16).count() as f64 / a.len() as f64;
+    let mse = a.iter().zip(&b).map(|(x, y)| (*x as f64 - *y as f64).powi(2)).sum::<f64>() / a.len() as f64;
+    let psnr = if mse == 0.0 { f64::INFINITY } else { 10.0 * (255.0f64.powi(2) / mse).log10() };
+    assert!(psnr >= 40.0 && off <= 0.005, "PSNR {psnr:.1} dB, {:.2}% off", off * 100.0);
+}
+
+#[test]
+fn script_errors_name_the_file_and_line_and_a_failing_update_does_not_stop_the_render() {
+    let dir = temp_dir("script-errors");
+    let out = dir.join("x.png");
+    // A syntax error while building: bad input, exit 2, file and line named.
+    let broken = dir.join("broken.lua");
+    std::fs::write(&broken, "local x = \n\n spawn(").unwrap();
+    let o = coal(&["render", "--script", broken.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("broken.lua:3"), "{}", stderr(&o));
+    // An error in an entity's update: logged with its file and line; the frames still render.
+    std::fs::write(dir.join("fails.lua"), "function update(dt)\n  error('boom')\nend\n").unwrap();
+    let scene = dir.join("scene.lua");
+    std::fs::write(
+        &scene,
+        "local e = scene.spawn { name = 'cube', render = { model = assets.cube() } }\n\
+         e:attach_script('fails.lua')\n",
+    )
+    .unwrap();
+    let o = coal(&[
+        "render",
+        "--script",
+        scene.to_str().unwrap(),
+        "--frames",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stderr(&o).contains("fails.lua:2") && stderr(&o).contains("boom"), "{}", stderr(&o));
+}

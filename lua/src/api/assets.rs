@@ -1,0 +1,286 @@
+//! `assets`: built-in primitives, OBJ models and materials, loaded once per source and added to
+//! the scene's assets, handed to scripts as model and material handles.
+
+use super::convert;
+use crate::context::{Frame, FrameSlot, HostState, ScriptInfo};
+use crate::sandbox::Budget;
+use coal_engine::frame::{MaterialAsset, MaterialId, MeshId, ModelId, ModelSource, SceneAssets};
+use coal_engine::material::{LightModel, Material};
+use coal_engine::texture::{fallback_texture, load_texture, ColorSpace};
+use coal_engine::{load_obj, MeshData};
+use glam::Vec3;
+use mlua::{Lua, Table, UserData, UserDataFields, UserDataMethods, Value};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// A model handle (an index into the scene's models).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct LuaModel(pub ModelId);
+
+/// A material handle (an index into the scene's materials).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct LuaMaterial(pub MaterialId);
+
+impl UserData for LuaModel {
+    fn add_fields<F: UserDataFields<Self>>(fields: &mut F) {
+        fields.add_field_method_get("name", |lua, this| {
+            let slot = lua.app_data_ref::<Arc<FrameSlot>>().map(|s| s.clone());
+            match slot {
+                Some(slot) => slot.with(|f| Ok(model(f, this.0)?.name.clone())),
+                None => Ok(String::new()),
+            }
+        });
+    }
+
+    fn add_methods<M: UserDataMethods<Self>>(methods: &mut M) {
+        // Object-space bounds: min and max corners, e.g. to stand a model on the ground.
+        methods.add_method("bounds", |lua, this, ()| {
+            let slot = lua.app_data_ref::<Arc<FrameSlot>>().map(|s| s.clone());
+            let slot = slot.ok_or_else(|| mlua::Error::runtime("no scene"))?;
+            let aabb = slot.with(|f| Ok(model(f, this.0)?.aabb))?;
+            Ok((convert::vec3_table(lua, aabb.min)?, convert::vec3_table(lua, aabb.max)?))
+        });
+        methods
+            .add_meta_method(mlua::MetaMethod::ToString, |_, this, ()| Ok(format!("Model({})", this.0 .0)));
+        methods.add_meta_method(mlua::MetaMethod::Eq, |_, this, other: mlua::UserDataRef<LuaModel>| {
+            Ok(this.0 == other.0)
+        });
+    }
+}
+
+impl UserData for LuaMaterial {
+    fn add_methods<M: UserDataMethods<Self>>(methods: &mut M) {
+        methods.add_meta_method(mlua::MetaMethod::ToString, |_, this, ()| {
+            Ok(format!("Material({})", this.0 .0))
+        });
+        methods.add_meta_method(mlua::MetaMethod::Eq, |_, this, other: mlua::UserDataRef<LuaMaterial>| {
+            Ok(this.0 == other.0)
+        });
+    }
+}
+
+fn model<'f>(frame: &'f Frame<'_>, id: ModelId) -> mlua::Result<&'f coal_engine::frame::Model> {
+    frame
+        .assets
+        .models
+        .get(id.0 as usize)
+        .ok_or_else(|| mlua::Error::runtime(format!("model {} does not exist in this scene", id.0)))
+}
+
+/// Where a model came from, as the cache keys it.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+enum ModelKey {
+    Plane,
+    Cube,
+    Sphere,
+    File(PathBuf),
+}
+
+/// What scripts loaded into the scene's assets, so each source is loaded once per host.
+#[derive(Default)]
+pub(crate) struct AssetCache {
+    models: HashMap<ModelKey, ModelId>,
+    textures: HashMap<(PathBuf, bool), usize>,
+}
+
+impl AssetCache {
+    /// The model already in `assets` for `key`: loaded by a script, or by the scene file.
+    fn find(&self, assets: &SceneAssets, key: &ModelKey) -> Option<ModelId> {
+        if let Some(id) = self.models.get(key) {
+            return Some(*id);
+        }
+        let source = match key {
+            ModelKey::Plane => ModelSource::Plane,
+            ModelKey::Cube => ModelSource::Cube,
+            ModelKey::Sphere => ModelSource::Sphere,
+            ModelKey::File(p) => ModelSource::File(p.clone()),
+        };
+        assets.models.iter().position(|m| m.source == source).map(|i| ModelId(i as u32))
+    }
+
+    /// The texture for `path`, loaded once; a missing one is the checker, with a warning.
+    fn texture(
+        &mut self,
+        assets: &mut SceneAssets,
+        warnings: &mut Vec<String>,
+        path: &Path,
+        linear: bool,
+    ) -> usize {
+        *self.textures.entry((path.to_owned(), linear)).or_insert_with(|| {
+            let space = if linear { ColorSpace::Linear } else { ColorSpace::Srgb };
+            let texture = load_texture(path, space).unwrap_or_else(|e| {
+                warnings.push(format!("{e} (using the fallback texture)"));
+                fallback_texture()
+            });
+            assets.textures.push(texture);
+            assets.textures.len() - 1
+        })
+    }
+}
+
+/// The texture index for an optional path (sRGB colour or `linear` data).
+fn texture(
+    lua: &Lua,
+    state: &mut HostState,
+    assets: &mut SceneAssets,
+    path: &Option<PathBuf>,
+    linear: bool,
+) -> Option<usize> {
+    let path = path.as_ref()?;
+    Some(untimed(lua, || state.asset_cache.texture(assets, &mut state.warnings, path, linear)))
+}
+
+/// Runs a slow loader without charging its time to the calling script's time limit.
+fn untimed<R>(lua: &Lua, f: impl FnOnce() -> R) -> R {
+    let start = Instant::now();
+    let r = f();
+    if let Some(budget) = lua.app_data_ref::<Arc<Budget>>() {
+        budget.forgive(start.elapsed());
+    }
+    r
+}
+
+/// `assets.plane()`, `assets.cube()`, `assets.sphere()`: the unit primitives of scene files.
+fn primitive(frame: &mut Frame<'_>, key: ModelKey) -> ModelId {
+    let state = &mut *frame.state;
+    if let Some(id) = state.asset_cache.find(frame.assets, &key) {
+        return id;
+    }
+    let (mesh, name, source) = match key {
+        ModelKey::Plane => (MeshData::plane(1.0, 1.0), "plane", ModelSource::Plane),
+        ModelKey::Cube => (MeshData::cuboid(Vec3::splat(0.5)), "cube", ModelSource::Cube),
+        _ => (MeshData::uv_sphere(1.0, 48, 24), "sphere", ModelSource::Sphere),
+    };
+    let assets = &mut *frame.assets;
+    assets.meshes.push(mesh);
+    assets.materials.push(MaterialAsset::default());
+    let parts = vec![(MeshId(assets.meshes.len() as u32 - 1), MaterialId(assets.materials.len() as u32 - 1))];
+    let id = assets.add_model(name, parts, source);
+    state.asset_cache.models.insert(key, id);
+    state.assets_changed = true;
+    id
+}
+
+/// `assets.obj(path)`: an OBJ file with its MTL materials and their textures.
+fn obj(lua: &Lua, frame: &mut Frame<'_>, path: PathBuf) -> mlua::Result<ModelId> {
+    let key = ModelKey::File(path.clone());
+    if let Some(id) = frame.state.asset_cache.find(frame.assets, &key) {
+        return Ok(id);
+    }
+    let loaded = untimed(lua, || load_obj(&path)).map_err(|e| mlua::Error::runtime(e.to_string()))?;
+    let state = &mut *frame.state;
+    let assets = &mut *frame.assets;
+    state.warnings.extend(loaded.warnings.iter().cloned());
+    let material_base = assets.materials.len() as u32;
+    let count = loaded.materials.len() as u32;
+    for m in loaded.materials {
+        let base_color_texture = texture(lua, state, assets, &m.base_color_texture, false);
+        let normal_texture = texture(lua, state, assets, &m.normal_texture, true);
+        assets.materials.push(MaterialAsset { material: m, base_color_texture, normal_texture });
+    }
+    // Meshes without a material of their own (or naming one the MTL lacks) get a default.
+    assets.materials.push(MaterialAsset::default());
+    let fallback = material_base + count;
+    let mut parts = Vec::new();
+    for mesh in loaded.meshes {
+        let material =
+            mesh.material.filter(|&m| (m as u32) < count).map_or(fallback, |m| material_base + m as u32);
+        assets.meshes.push(mesh);
+        parts.push((MeshId(assets.meshes.len() as u32 - 1), MaterialId(material)));
+    }
+    let name =
+        path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
+    let id = assets.add_model(name, parts, ModelSource::File(path));
+    state.asset_cache.models.insert(key, id);
+    state.assets_changed = true;
+    Ok(id)
+}
+
+/// `assets.material{...}`: base_color, metallic, roughness, emissive, light_model ("pbr" or
+/// "blinn_phong"), base_color_texture and normal_texture (paths relative to the script), name.
+fn material(lua: &Lua, frame: &mut Frame<'_>, info: &ScriptInfo, table: &Table) -> mlua::Result<MaterialId> {
+    let mut m = Material { name: String::from("script material"), ..Material::default() };
+    convert::fields(table, "material", |field, v| {
+        match field {
+            "name" => m.name = convert::text(&v, "material.name")?,
+            "base_color" => m.base_color = convert::color4(&v, "material.base_color")?,
+            "metallic" => m.metallic = convert::number(&v, "material.metallic")?.clamp(0.0, 1.0),
+            "roughness" => m.roughness = convert::number(&v, "material.roughness")?.clamp(0.0, 1.0),
+            "emissive" => m.emissive = convert::vec3(&v, "material.emissive")?.to_array(),
+            "light_model" => {
+                m.light_model = match convert::text(&v, "material.light_model")?.as_str() {
+                    "pbr" => LightModel::Pbr,
+                    "blinn_phong" => LightModel::BlinnPhong,
+                    other => {
+                        return Err(mlua::Error::runtime(format!(
+                            "material.light_model: '{other}' is not pbr or blinn_phong"
+                        )))
+                    }
+                }
+            }
+            "base_color_texture" => {
+                m.base_color_texture = Some(info.resolve(&convert::text(&v, "material.base_color_texture")?))
+            }
+            "normal_texture" => {
+                m.normal_texture = Some(info.resolve(&convert::text(&v, "material.normal_texture")?))
+            }
+            _ => {
+                return Err(convert::unknown(
+                    "material",
+                    field,
+                    "name, base_color, metallic, roughness, emissive, light_model, base_color_texture, \
+                     normal_texture",
+                ))
+            }
+        }
+        Ok(())
+    })?;
+    let state = &mut *frame.state;
+    let assets = &mut *frame.assets;
+    let base_color_texture = texture(lua, state, assets, &m.base_color_texture, false);
+    let normal_texture = texture(lua, state, assets, &m.normal_texture, true);
+    assets.materials.push(MaterialAsset { material: m, base_color_texture, normal_texture });
+    state.assets_changed = true;
+    Ok(MaterialId(assets.materials.len() as u32 - 1))
+}
+
+/// The `assets` table.
+pub(crate) fn install(lua: &Lua, slot: &Arc<FrameSlot>) -> mlua::Result<Table> {
+    let t = lua.create_table()?;
+    for (name, key) in [("plane", ModelKey::Plane), ("cube", ModelKey::Cube), ("sphere", ModelKey::Sphere)] {
+        let slot = slot.clone();
+        t.raw_set(
+            name,
+            lua.create_function(move |_, ()| slot.with(|f| Ok(LuaModel(primitive(f, key.clone())))))?,
+        )?;
+    }
+    let s = slot.clone();
+    t.raw_set(
+        "obj",
+        lua.create_function(move |lua, path: String| {
+            let info = script_info(lua)?;
+            s.with(|f| Ok(LuaModel(obj(lua, f, info.resolve(&path))?)))
+        })?,
+    )?;
+    let s = slot.clone();
+    t.raw_set(
+        "material",
+        lua.create_function(move |lua, table: Value| {
+            let Value::Table(table) = table else {
+                return Err(mlua::Error::runtime("assets.material: expected a table of material fields"));
+            };
+            let info = script_info(lua)?;
+            s.with(|f| Ok(LuaMaterial(material(lua, f, &info, &table)?)))
+        })?,
+    )?;
+    Ok(t)
+}
+
+/// The running script's file (set when its state was made).
+pub(crate) fn script_info(lua: &Lua) -> mlua::Result<ScriptInfo> {
+    lua.app_data_ref::<ScriptInfo>()
+        .map(|i| i.clone())
+        .ok_or_else(|| mlua::Error::runtime("this state runs no script file"))
+}

@@ -1,0 +1,229 @@
+//! `coal bench frame`: what a frame costs. Median wall time per frame in the pipelined loop of
+//! `coal render` (two frames in flight), CPU time per stage and GPU time per pass, for forward
+//! against deferred at 1, 16 and 64 lights, and for the scene's own passes against the same
+//! scene with every pass culling would drop forced on. Prints what it measured; asserts nothing.
+
+pub mod lights;
+pub mod session;
+pub mod trace;
+
+use crate::headless::load_scene;
+use crate::scenes::LoadedScene;
+use crate::CliError;
+use coal_engine::settings::RenderSettings;
+use session::Session;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::time::Instant;
+use trace::{fmt_ms, RunStats};
+
+/// What `coal bench frame` was asked to do.
+#[derive(Clone, Debug)]
+pub struct FrameOptions {
+    /// The scene file; the demo scene when `None`.
+    pub scene: Option<PathBuf>,
+    /// Timed frames per row.
+    pub frames: u32,
+    /// Frames rendered before timing starts, per row.
+    pub warmup: u32,
+    /// Output sizes, each giving one block of rows.
+    pub sizes: Vec<(u32, u32)>,
+    /// Light counts of the forward/deferred rows.
+    pub light_counts: Vec<usize>,
+}
+
+impl Default for FrameOptions {
+    fn default() -> Self {
+        FrameOptions {
+            scene: None,
+            frames: 100,
+            warmup: 2,
+            sizes: vec![(1280, 720), (1920, 1080)],
+            light_counts: vec![1, 16, 64],
+        }
+    }
+}
+
+/// CPU stages of a frame, from the profiler's span names: the update thread's two, the main
+/// thread's plan and submit (spans nested in plan are part of it), recording summed over the
+/// worker threads (CPU time, so it can exceed its wall time), and `begin`: the whole
+/// `begin_frame`, whose wait for a frame slot is where a GPU-bound loop spends its time.
+pub const CPU_STAGES: [&str; 6] = ["update", "extract", "plan", "record", "submit", "begin"];
+
+/// Maps a CPU span name to its column in [`CPU_STAGES`].
+pub fn cpu_stage(name: &str) -> Option<&'static str> {
+    match name {
+        "update" => Some("update"),
+        "extract" => Some("extract"),
+        "plan" => Some("plan"),
+        "submit" => Some("submit"),
+        session::BEGIN_FRAME_SPAN => Some("begin"),
+        _ if name.starts_with("record ") => Some("record"),
+        _ => None,
+    }
+}
+
+/// Timed frames per round: each row of a comparison renders this many in turn with the other.
+/// Longer than the quality benchmark's rounds, since each round repeats the warm-up frames and
+/// a 1080p frame with 64 lights takes tens of seconds on lavapipe.
+pub const ROUND_FRAMES: u32 = 10;
+
+/// One measured configuration.
+struct Row {
+    size: (u32, u32),
+    path: &'static str,
+    variant: String,
+    stats: RunStats,
+}
+
+fn loaded(options: &FrameOptions) -> Result<LoadedScene, CliError> {
+    let scene = load_scene(None, options.scene.as_deref())?;
+    for w in &scene.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(scene)
+}
+
+fn settings(assignments: &[String]) -> Result<RenderSettings, CliError> {
+    RenderSettings::from_assignments(assignments).map_err(|e| CliError::Input(e.to_string()))
+}
+
+/// `coal bench frame`: renders every configuration and returns the table.
+pub fn frame(options: &FrameOptions) -> Result<String, CliError> {
+    let started = Instant::now();
+    let mut scene = loaded(options)?;
+    let first_size = options.sizes.first().copied().unwrap_or((1280, 720));
+    let mut session = Session::new(&scene, first_size)?;
+    let device = session.device_name();
+    let mut rows: Vec<Row> = Vec::new();
+    let total_rows = options.sizes.len() * (options.light_counts.len() * 2 + 2);
+    // The two rows of a comparison take turns round by round (see `trace::rounds`).
+    let mut measure = |session: &mut Session,
+                       scene: &mut LoadedScene,
+                       size: (u32, u32),
+                       pair: [(&'static str, String, Vec<String>); 2]|
+     -> Result<(), CliError> {
+        let rounds = trace::rounds(options.frames, ROUND_FRAMES);
+        let mut traces: [Vec<(trace::Trace, usize)>; 2] = [Vec::new(), Vec::new()];
+        for (round, &frames) in rounds.iter().enumerate() {
+            for (i, (path, variant, set)) in pair.iter().enumerate() {
+                eprint!(
+                    "[{}/{total_rows}, round {}/{}] {}x{} {path} {variant}, {frames} frames: ",
+                    rows.len() + i + 1,
+                    round + 1,
+                    rounds.len(),
+                    size.0,
+                    size.1,
+                );
+                let t = Instant::now();
+                let trace = session.run(scene, &settings(set)?, options.warmup, frames, 1.0 / 60.0)?;
+                let stats = RunStats::from_trace(&trace, frames as usize, cpu_stage);
+                eprintln!(
+                    "{} ms a frame, {} GPU ms ({:.1} s)",
+                    fmt_ms(stats.frame_ms),
+                    fmt_ms(stats.gpu_total_ms),
+                    t.elapsed().as_secs_f64()
+                );
+                traces[i].push((trace, frames as usize));
+            }
+        }
+        for ((path, variant, _), traces) in pair.into_iter().zip(traces) {
+            rows.push(Row { size, path, variant, stats: RunStats::from_rounds(&traces, cpu_stage) });
+        }
+        Ok(())
+    };
+    for &size in &options.sizes {
+        session.resize(size)?;
+        for &count in &options.light_counts {
+            let mut lit = loaded(options)?;
+            lights::set_light_count(&mut lit, count);
+            session.upload(&lit)?;
+            let variant = format!("{count} light{}", if count == 1 { "" } else { "s" });
+            let pair =
+                ["forward", "deferred"].map(|path| (path, variant.clone(), vec![format!("path={path}")]));
+            measure(&mut session, &mut lit, size, pair)?;
+        }
+        session.upload(&scene)?;
+        let pair = [
+            ("forward", "culled".to_owned(), Vec::new()),
+            ("forward", "forced".to_owned(), vec!["force_passes=on".to_owned()]),
+        ];
+        measure(&mut session, &mut scene, size, pair)?;
+    }
+    session.close()?;
+    Ok(report(options, &device, &rows, started.elapsed().as_secs_f64()))
+}
+
+fn report(options: &FrameOptions, device: &str, rows: &[Row], seconds: f64) -> String {
+    let scene = options.scene.as_ref().map_or("the demo scene".to_owned(), |p| p.display().to_string());
+    let mut out = format!(
+        "coal bench frame: {scene} on {device}, {} frames per row in rounds of up to {ROUND_FRAMES} (each \
+         after {} warm-up frames) alternating with the row it is compared with, {} frames in flight\n",
+        options.frames,
+        options.warmup,
+        coal_vk::renderer::FRAMES_IN_FLIGHT
+    );
+    out += "frame ms: median wall time from one frame's start to the next. CPU ms: median per frame of each \
+            stage (record: summed over the worker threads; begin: Renderer::begin_frame, the wait for a free \
+            frame slot and the read-back of its timestamps). GPU ms: median per pass from timestamp queries \
+            (bloom: its chain's passes summed; shadow N: a point light's cube faces summed); total: median of the per-frame sums.\n\n";
+    let _ = write!(out, "{:<10} {:<9} {:<10} {:>9}", "resolution", "path", "variant", "frame ms");
+    for stage in CPU_STAGES {
+        let _ = write!(out, " {stage:>8}");
+    }
+    let _ = writeln!(out, " {:>9}  GPU ms per pass", "GPU total");
+    for row in rows {
+        let size = format!("{}x{}", row.size.0, row.size.1);
+        let _ =
+            write!(out, "{size:<10} {:<9} {:<10} {:>9}", row.path, row.variant, fmt_ms(row.stats.frame_ms));
+        for stage in CPU_STAGES {
+            let ms = row.stats.cpu_ms.get(stage).copied().unwrap_or(0.0);
+            let _ = write!(out, " {:>8}", fmt_ms(ms));
+        }
+        let _ = writeln!(out, " {:>9}  {}", fmt_ms(row.stats.gpu_total_ms), row.stats.compact_passes());
+    }
+    out += "\n";
+    for &size in &options.sizes {
+        let at = |path: &str, variant: &str| {
+            rows.iter().find(|r| r.size == size && r.path == path && r.variant == variant).map(|r| &r.stats)
+        };
+        let res = format!("{}x{}", size.0, size.1);
+        if let Some(most) = options.light_counts.iter().max() {
+            let variant = format!("{most} light{}", if *most == 1 { "" } else { "s" });
+            if let (Some(f), Some(d)) = (at("forward", &variant), at("deferred", &variant)) {
+                let _ = writeln!(
+                    out,
+                    "goal: deferred faster than forward at {most} lights, {res}: forward {} ms, deferred {} ms \
+                     a frame: {}",
+                    fmt_ms(f.frame_ms),
+                    fmt_ms(d.frame_ms),
+                    if d.frame_ms < f.frame_ms { "yes" } else { "no" }
+                );
+            }
+        }
+        if let (Some(culled), Some(forced)) = (at("forward", "culled"), at("forward", "forced")) {
+            let own: Vec<&(String, f64)> =
+                forced.gpu_ms.iter().filter(|(p, _)| !culled.gpu_ms.iter().any(|(c, _)| c == p)).collect();
+            let own_ms: f64 = own.iter().map(|(_, ms)| ms).sum();
+            let names = if own.is_empty() {
+                "none".to_owned()
+            } else {
+                own.iter().map(|(p, _)| p.as_str()).collect::<Vec<_>>().join(", ")
+            };
+            let bound = forced.frame_ms - own_ms;
+            let _ = writeln!(
+                out,
+                "culled vs forced, {res}: culled {} ms, forced {} ms a frame; forced-only passes ({names}) {} GPU ms; \
+                 culled <= forced - forced passes' time: {} <= {}: {}",
+                fmt_ms(culled.frame_ms),
+                fmt_ms(forced.frame_ms),
+                fmt_ms(own_ms),
+                fmt_ms(culled.frame_ms),
+                fmt_ms(bound),
+                if culled.frame_ms <= bound { "yes" } else { "no" }
+            );
+        }
+    }
+    let _ = writeln!(out, "took {seconds:.0} s");
+    out
+}

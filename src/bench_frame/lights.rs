@@ -1,0 +1,57 @@
+//! Scenes with a given number of lights, for the forward-against-deferred comparison.
+
+use crate::scenes::LoadedScene;
+use coal_engine::glam::Vec3;
+use coal_engine::scene::{Light, LightKind, Transform};
+
+/// Makes the scene hold exactly `count` lights. Fewer than it has: the first ones are kept,
+/// shadow-casting directional lights first (the sun keeps its shadow map). More: every light
+/// stays and shadowless point lights are added on a spiral over the scene's ground, so the
+/// shadow passes are the same as the original scene's.
+pub fn set_light_count(scene: &mut LoadedScene, count: usize) {
+    let world = &mut scene.scene.world;
+    let mut lights: Vec<_> = world.query::<&Light>().iter().map(|(e, l)| (e, *l)).collect();
+    let rank = |l: &Light| (!l.casts_shadows, l.kind != LightKind::Directional);
+    lights.sort_by_key(|(_, l)| rank(l));
+    for (entity, _) in lights.iter().skip(count) {
+        let _ = world.remove_one::<Light>(*entity);
+    }
+    let added = count.saturating_sub(lights.len());
+    if added == 0 {
+        return;
+    }
+    scene.update(0.0);
+    let bounds = scene.frame(1.0).bounds();
+    let (lo, hi) = if bounds.is_empty() { (Vec3::splat(-1.0), Vec3::ONE) } else { (bounds.min, bounds.max) };
+    let center = (lo + hi) * 0.5;
+    let half = (hi - lo) * 0.5 * 0.9;
+    let height = lo.y + ((hi.y - lo.y) * 0.5).max(0.5);
+    // Spacing of `added` lights spread evenly over the ground: each reaches past its neighbours
+    // and down to the ground, and together they keep about the brightness of one lamp.
+    let area = (4.0 * half.x * half.z).max(1.0);
+    let spacing = (area / added as f32).sqrt();
+    let range = (2.0 * spacing).max(2.0 * (height - lo.y));
+    let intensity = 3.0 * (4.0 / added as f32).min(1.0);
+    for i in 0..added {
+        // Vogel's spiral: even coverage at any count, no two lights in the same place.
+        let r = ((i as f32 + 0.5) / added as f32).sqrt();
+        let theta = i as f32 * 2.399_963;
+        let at = Vec3::new(center.x + half.x * r * theta.cos(), height, center.z + half.z * r * theta.sin());
+        let hue = i as f32 / added as f32;
+        let color = Vec3::new(
+            0.6 + 0.4 * (hue * std::f32::consts::TAU).cos(),
+            0.6 + 0.4 * ((hue + 1.0 / 3.0) * std::f32::consts::TAU).cos(),
+            0.6 + 0.4 * ((hue + 2.0 / 3.0) * std::f32::consts::TAU).cos(),
+        );
+        let light = Light {
+            kind: LightKind::Point,
+            color,
+            intensity,
+            range,
+            casts_shadows: false,
+            ..Light::default()
+        };
+        scene.scene.spawn_light(light, Transform::from_translation(at));
+    }
+    scene.update(0.0);
+}
