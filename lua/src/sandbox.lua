@@ -109,7 +109,7 @@ G.log = {
 -- calls on a large string or table would barely touch the budget: the ones whose work is
 -- proportional to a size they know are charged by it. Small sizes skip the charge (it costs a
 -- call into Rust): their work is bounded anyway. Pattern searches (find, match, gmatch) are
--- not charged, since their cost depends on where the match is; the time limit covers them.
+-- bounded by their worst case instead (below).
 local SMALL = 256
 local function whole_string(f)
   return function(s, ...)
@@ -120,6 +120,79 @@ end
 for _, name in G.ipairs { "gsub", "lower", "reverse", "upper" } do
   string[name] = whole_string(string[name])
 end
+
+-- Lua's pattern matcher backtracks in C, out of the budget's reach: on a subject of n bytes, each
+-- repetition item ('*', '+' or '-' after a single-character class) can retry up to n positions
+-- for every position of the item before it, and an unanchored pattern starts at every byte, so a
+-- call can take about n^(q+1) steps for q such items (each '?' doubles it). A call whose bound
+-- passes MATCH_STEPS (about a tenth of a second) is refused with an error instead of stalling
+-- the frame; plain finds and patterns without repetitions are linear and always run.
+local MATCH_STEPS = 1e8
+local byte, sub_ = string.byte, string.sub
+local function pattern_cost(p)
+  local i, n = 1, #p
+  local anchored = byte(p, 1) == 94 -- '^'
+  if anchored then i = 2 end
+  local repeats, optional = 0, 0
+  while i <= n do
+    local c = byte(p, i)
+    local class = true
+    if c == 40 or c == 41 then -- '(' and ')': captures, not classes
+      class, i = false, i + 1
+    elseif c == 37 then -- '%'
+      local d = byte(p, i + 1)
+      if d == 98 then -- %bxy
+        class, i = false, i + 4
+      elseif d == 102 then -- %f[set]: a frontier, then its set
+        class, i = false, i + 2
+        if byte(p, i) == 91 then
+          i = i + 1
+          if byte(p, i) == 93 then i = i + 1 end
+          while i <= n and byte(p, i) ~= 93 do i = i + (byte(p, i) == 37 and 2 or 1) end
+          i = i + 1
+        end
+      else
+        i = i + 2
+      end
+    elseif c == 91 then -- '[set]'
+      i = i + 1
+      if byte(p, i) == 94 then i = i + 1 end
+      if byte(p, i) == 93 then i = i + 1 end
+      while i <= n and byte(p, i) ~= 93 do i = i + (byte(p, i) == 37 and 2 or 1) end
+      i = i + 1
+    else
+      i = i + 1
+    end
+    if class and i <= n then
+      local q = byte(p, i)
+      if q == 42 or q == 43 or q == 45 then
+        repeats, i = repeats + 1, i + 1
+      elseif q == 63 then
+        optional, i = optional + 1, i + 1
+      end
+    end
+  end
+  return repeats, optional, anchored
+end
+local function bounded(name, f, plain_at)
+  return function(s, p, ...)
+    if type(s) == "string" and type(p) == "string" and not (plain_at and select(plain_at, ...)) then
+      local repeats, optional, anchored = pattern_cost(p)
+      local n = #s + 1
+      local steps = (anchored and 1 or n) * n ^ repeats * 2 ^ optional
+      if (repeats > 0 or optional > 0) and steps > MATCH_STEPS then
+        error(("string.%s: pattern %q on %d bytes could take about %.0e matching steps (sandbox limit %.0e)")
+          :format(name, sub_(p, 1, 40), #s, steps, MATCH_STEPS), 2)
+      end
+    end
+    return f(s, p, ...)
+  end
+end
+-- find's 4th argument (the 2nd after s and p) asks for a plain search.
+string.find = bounded("find", string.find, 2)
+string.match = bounded("match", string.match)
+string.gmatch = bounded("gmatch", string.gmatch)
+string.gsub = bounded("gsub", string.gsub)
 utf8.len = whole_string(utf8.len)
 
 local function charged_result(f)

@@ -485,3 +485,35 @@ fn wrapped_coroutines_still_work() {
         "#,
     );
 }
+
+#[test]
+fn pathological_patterns_are_refused_before_the_matcher_runs() {
+    let s = Scripts::new("patterns");
+    // Backtracking in C would take minutes: refused at once, naming the function.
+    for case in [
+        r#"local _ = ("a"):rep(200000):find(".-b")"#,
+        r#"local _ = string.match(("a"):rep(300), ".-.-.-.-b")"#,
+        r#"for _ in ("a"):rep(100000):gmatch("a*a*b") do end"#,
+        r#"local _ = ("a"):rep(5000):gsub("(.-)(.-)x", "")"#,
+    ] {
+        let e = build_err(&s, case);
+        assert!(e.message.contains("matching steps"), "{case}: {e}");
+    }
+    // Linear searches on long strings, and ordinary patterns on ordinary strings, still work.
+    let (_scene, mut host) = build_ok(
+        &s,
+        r#"
+        local long = ("a"):rep(200000) .. "b"
+        assert(long:find("b", 1, true) == 200001)
+        assert(long:find("ab") == 200000)
+        -- One repetition is quadratic at worst: fine on thousands of bytes, refused on 200k.
+        assert((("a"):rep(5000) .. "b"):find("a+b") == 1)
+        assert(not pcall(string.find, long, "a+b"))
+        local k, v = ("width = 640"):match("^(%w+)%s*=%s*(%w+)$")
+        assert(k == "width" and v == "640")
+        assert(select(2, ("x-y-z"):gsub("%-", "+")) == 2)
+        print("ok")
+        "#,
+    );
+    assert_eq!(log(&mut host), ["ok"]);
+}
