@@ -94,6 +94,50 @@ impl SceneAssets {
         self.models.push(Model { name: name.into(), parts, aabb, source });
         ModelId(self.models.len() as u32 - 1)
     }
+
+    /// Adds one of the unit primitives of scene files and scripts (a 1 x 1 plane, a unit cube, a
+    /// unit-radius sphere) with the default material. `source` must be `Plane`, `Cube` or
+    /// `Sphere`; anything else adds the sphere.
+    pub fn add_primitive(&mut self, source: ModelSource) -> ModelId {
+        let (mesh, name, source) = match source {
+            ModelSource::Plane => (MeshData::plane(1.0, 1.0), "plane", ModelSource::Plane),
+            ModelSource::Cube => (MeshData::cuboid(Vec3::splat(0.5)), "cube", ModelSource::Cube),
+            _ => (MeshData::uv_sphere(1.0, 48, 24), "sphere", ModelSource::Sphere),
+        };
+        self.meshes.push(mesh);
+        self.materials.push(MaterialAsset::default());
+        let parts = vec![(MeshId(self.meshes.len() as u32 - 1), MaterialId(self.materials.len() as u32 - 1))];
+        self.add_model(name, parts, source)
+    }
+
+    /// Adds a loaded OBJ: its materials with `textures[i]` = the (base colour, normal map)
+    /// texture indices of material i (already in `self.textures`), a default material for meshes
+    /// that name none the MTL has, and its meshes as one model.
+    pub fn add_obj(
+        &mut self,
+        file: &std::path::Path,
+        model: crate::obj::ObjModel,
+        textures: &[(Option<usize>, Option<usize>)],
+    ) -> ModelId {
+        let material_base = self.materials.len() as u32;
+        let count = model.materials.len() as u32;
+        for (i, m) in model.materials.into_iter().enumerate() {
+            let (base_color_texture, normal_texture) = textures.get(i).copied().unwrap_or_default();
+            self.materials.push(MaterialAsset { material: m, base_color_texture, normal_texture });
+        }
+        self.materials.push(MaterialAsset::default());
+        let default = material_base + count;
+        let mut parts = Vec::new();
+        for mesh in model.meshes {
+            let material =
+                mesh.material.filter(|&m| (m as u32) < count).map_or(default, |m| material_base + m as u32);
+            self.meshes.push(mesh);
+            parts.push((MeshId(self.meshes.len() as u32 - 1), MaterialId(material)));
+        }
+        let name =
+            file.file_name().map_or_else(|| file.display().to_string(), |n| n.to_string_lossy().into_owned());
+        self.add_model(name, parts, ModelSource::File(file.to_owned()))
+    }
 }
 
 /// One mesh drawn with one material at one place.

@@ -80,6 +80,17 @@ impl Aabb {
         self.extent().length() * 0.5
     }
 
+    /// The eight corners (bit 0 of the index picks max x, bit 1 max y, bit 2 max z).
+    pub fn corners(&self) -> [Vec3; 8] {
+        std::array::from_fn(|i| {
+            Vec3::new(
+                if i & 1 == 0 { self.min.x } else { self.max.x },
+                if i & 2 == 0 { self.min.y } else { self.max.y },
+                if i & 4 == 0 { self.min.z } else { self.max.z },
+            )
+        })
+    }
+
     /// The box of this box transformed by `m`.
     ///
     /// Arvo's method ("Transforming Axis-Aligned Bounding Boxes", Graphics
@@ -148,17 +159,7 @@ mod tests {
             Quat::from_euler(glam::EulerRot::XYZ, 0.3, -1.1, 2.0),
             Vec3::new(5.0, -3.0, 1.0),
         );
-        let corners = (0..8).map(|i| {
-            let pick = |bit: usize, axis: usize| {
-                if i & bit != 0 {
-                    b.max[axis]
-                } else {
-                    b.min[axis]
-                }
-            };
-            m.transform_point3(Vec3::new(pick(1, 0), pick(2, 1), pick(4, 2)))
-        });
-        let expected = Aabb::from_points(corners);
+        let expected = Aabb::from_points(b.corners().map(|c| m.transform_point3(c)));
         let got = b.transformed(&m);
         assert!(got.min.abs_diff_eq(expected.min, 1e-4), "{got:?} vs {expected:?}");
         assert!(got.max.abs_diff_eq(expected.max, 1e-4), "{got:?} vs {expected:?}");

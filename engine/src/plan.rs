@@ -155,16 +155,7 @@ fn directional_coverage(
     max_distance: f32,
 ) -> (Vec3, f32) {
     let (scene_center, scene_radius) = (bounds.center(), bounds.bounding_radius().max(1e-3));
-    let far = (0..8)
-        .map(|i| {
-            let corner = Vec3::new(
-                if i & 1 == 0 { bounds.min.x } else { bounds.max.x },
-                if i & 2 == 0 { bounds.min.y } else { bounds.max.y },
-                if i & 4 == 0 { bounds.min.z } else { bounds.max.z },
-            );
-            corner.distance(camera.eye)
-        })
-        .fold(0.0f32, f32::max);
+    let far = bounds.corners().iter().map(|c| c.distance(camera.eye)).fold(0.0f32, f32::max);
     let near = camera.near.max(1e-3);
     let far = far.min(max_distance).max(near * 2.0);
     let aspect = if aspect.is_finite() && aspect > 0.0 { aspect } else { 1.0 };
@@ -218,15 +209,9 @@ pub fn shadow_view(
             let snap = |x: f32| (x / texel).round() * texel;
             let (x, y) = (snap(center.dot(right)), snap(center.dot(up)));
             // Depth covers every caster of the scene along the light, not just the visible part.
-            let corners = (0..8).map(|i| {
-                Vec3::new(
-                    if i & 1 == 0 { bounds.min.x } else { bounds.max.x },
-                    if i & 2 == 0 { bounds.min.y } else { bounds.max.y },
-                    if i & 4 == 0 { bounds.min.z } else { bounds.max.z },
-                )
-                .dot(dir)
-            });
-            let (zmin, zmax) = corners.fold((f32::MAX, f32::MIN), |(a, b), z| (a.min(z), b.max(z)));
+            let corners = bounds.corners().map(|c| c.dot(dir));
+            let (zmin, zmax) =
+                corners.into_iter().fold((f32::MAX, f32::MIN), |(a, b), z| (a.min(z), b.max(z)));
             let margin = (zmax - zmin).max(1e-3) * 0.05;
             let eye = right * x + up * y + dir * (zmin - margin);
             let depth = zmax - zmin + 2.0 * margin;

@@ -1,9 +1,8 @@
 //! Scene file -> [`Scene`]: parse, resolve and load every asset once (in parallel), then spawn.
 
 use super::{EntityDoc, MaterialDoc, ModelDoc, SceneDoc, SceneFileError, SCENE_VERSION};
-use crate::frame::{MaterialAsset, MaterialId, MeshId, ModelId, ModelSource, SceneAssets};
+use crate::frame::{MaterialAsset, MaterialId, ModelId, ModelSource, SceneAssets};
 use crate::material::Material;
-use crate::mesh::MeshData;
 use crate::obj::{load_obj, ObjModel};
 use crate::scene::{
     CameraComponent, Environment, Light, Name, Parent, Render, Scene, ShadowSettings, Transform,
@@ -85,7 +84,13 @@ pub fn load_scene_str(
     for (file, model) in loaded.objs {
         let model = model?;
         warnings.extend(model.warnings.iter().cloned());
-        let id = add_obj(&mut assets, &file, model, &textures);
+        let lookup = |t: &Option<PathBuf>| t.as_ref().and_then(|t| textures.get(t).copied());
+        let resolved: Vec<_> = model
+            .materials
+            .iter()
+            .map(|m| (lookup(&m.base_color_texture), lookup(&m.normal_texture)))
+            .collect();
+        let id = assets.add_obj(&file, model, &resolved);
         models.insert(ModelDoc::Obj(file.to_string_lossy().into_owned()), id);
     }
 
@@ -154,9 +159,9 @@ pub fn load_scene_str(
         if let Some(r) = &e.render {
             let model = match &r.model {
                 ModelDoc::Obj(rel) => models[&ModelDoc::Obj(base.join(rel).to_string_lossy().into_owned())],
-                builtin => {
-                    *models.entry(builtin.clone()).or_insert_with(|| add_builtin(&mut scene.assets, builtin))
-                }
+                builtin => *models
+                    .entry(builtin.clone())
+                    .or_insert_with(|| scene.assets.add_primitive(builtin_source(builtin))),
             };
             let material_override =
                 r.material.as_ref().map(|m| add_material(&mut scene.assets, m, base, &textures));
@@ -347,43 +352,13 @@ impl AssetFiles {
     }
 }
 
-fn add_obj(
-    assets: &mut SceneAssets,
-    file: &Path,
-    model: ObjModel,
-    textures: &HashMap<PathBuf, usize>,
-) -> ModelId {
-    let material_base = assets.materials.len() as u32;
-    let count = model.materials.len() as u32;
-    for m in model.materials {
-        let base_color_texture = m.base_color_texture.as_ref().and_then(|t| textures.get(t).copied());
-        let normal_texture = m.normal_texture.as_ref().and_then(|t| textures.get(t).copied());
-        assets.materials.push(MaterialAsset { material: m, base_color_texture, normal_texture });
+/// The model source of a built-in `ModelDoc` (`Obj` never reaches here).
+fn builtin_source(model: &ModelDoc) -> ModelSource {
+    match model {
+        ModelDoc::Plane => ModelSource::Plane,
+        ModelDoc::Cube => ModelSource::Cube,
+        _ => ModelSource::Sphere,
     }
-    assets.materials.push(MaterialAsset::default());
-    let default = material_base + count;
-    let mut parts = Vec::new();
-    for mesh in model.meshes {
-        let material =
-            mesh.material.filter(|&m| (m as u32) < count).map_or(default, |m| material_base + m as u32);
-        assets.meshes.push(mesh);
-        parts.push((MeshId(assets.meshes.len() as u32 - 1), MaterialId(material)));
-    }
-    let name =
-        file.file_name().map_or_else(|| file.display().to_string(), |n| n.to_string_lossy().into_owned());
-    assets.add_model(name, parts, ModelSource::File(file.to_owned()))
-}
-
-fn add_builtin(assets: &mut SceneAssets, model: &ModelDoc) -> ModelId {
-    let (mesh, name, source) = match model {
-        ModelDoc::Plane => (MeshData::plane(1.0, 1.0), "plane", ModelSource::Plane),
-        ModelDoc::Cube => (MeshData::cuboid(Vec3::splat(0.5)), "cube", ModelSource::Cube),
-        _ => (MeshData::uv_sphere(1.0, 48, 24), "sphere", ModelSource::Sphere),
-    };
-    assets.meshes.push(mesh);
-    assets.materials.push(MaterialAsset::default());
-    let parts = vec![(MeshId(assets.meshes.len() as u32 - 1), MaterialId(assets.materials.len() as u32 - 1))];
-    assets.add_model(name, parts, source)
 }
 
 fn add_material(

@@ -4,11 +4,10 @@
 use super::convert;
 use crate::context::{Frame, FrameSlot, HostState, ScriptInfo};
 use crate::sandbox::Budget;
-use coal_engine::frame::{MaterialAsset, MaterialId, MeshId, ModelId, ModelSource, SceneAssets};
+use coal_engine::frame::{MaterialAsset, MaterialId, ModelId, ModelSource, SceneAssets};
+use coal_engine::load_obj;
 use coal_engine::material::{LightModel, Material};
 use coal_engine::texture::{fallback_texture, load_texture, ColorSpace};
-use coal_engine::{load_obj, MeshData};
-use glam::Vec3;
 use mlua::{Lua, Table, UserData, UserDataFields, UserDataMethods, Value};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -148,16 +147,12 @@ fn primitive(frame: &mut Frame<'_>, key: ModelKey) -> ModelId {
     if let Some(id) = state.asset_cache.find(frame.assets, &key) {
         return id;
     }
-    let (mesh, name, source) = match key {
-        ModelKey::Plane => (MeshData::plane(1.0, 1.0), "plane", ModelSource::Plane),
-        ModelKey::Cube => (MeshData::cuboid(Vec3::splat(0.5)), "cube", ModelSource::Cube),
-        _ => (MeshData::uv_sphere(1.0, 48, 24), "sphere", ModelSource::Sphere),
+    let source = match key {
+        ModelKey::Plane => ModelSource::Plane,
+        ModelKey::Cube => ModelSource::Cube,
+        _ => ModelSource::Sphere,
     };
-    let assets = &mut *frame.assets;
-    assets.meshes.push(mesh);
-    assets.materials.push(MaterialAsset::default());
-    let parts = vec![(MeshId(assets.meshes.len() as u32 - 1), MaterialId(assets.materials.len() as u32 - 1))];
-    let id = assets.add_model(name, parts, source);
+    let id = frame.assets.add_primitive(source);
     state.asset_cache.models.insert(key, id);
     state.assets_changed = true;
     id
@@ -173,26 +168,17 @@ fn obj(lua: &Lua, frame: &mut Frame<'_>, path: PathBuf) -> mlua::Result<ModelId>
     let state = &mut *frame.state;
     let assets = &mut *frame.assets;
     state.warnings.extend(loaded.warnings.iter().cloned());
-    let material_base = assets.materials.len() as u32;
-    let count = loaded.materials.len() as u32;
-    for m in loaded.materials {
-        let base_color_texture = texture(lua, state, assets, &m.base_color_texture, false);
-        let normal_texture = texture(lua, state, assets, &m.normal_texture, true);
-        assets.materials.push(MaterialAsset { material: m, base_color_texture, normal_texture });
-    }
-    // Meshes without a material of their own (or naming one the MTL lacks) get a default.
-    assets.materials.push(MaterialAsset::default());
-    let fallback = material_base + count;
-    let mut parts = Vec::new();
-    for mesh in loaded.meshes {
-        let material =
-            mesh.material.filter(|&m| (m as u32) < count).map_or(fallback, |m| material_base + m as u32);
-        assets.meshes.push(mesh);
-        parts.push((MeshId(assets.meshes.len() as u32 - 1), MaterialId(material)));
-    }
-    let name =
-        path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
-    let id = assets.add_model(name, parts, ModelSource::File(path));
+    let textures: Vec<_> = loaded
+        .materials
+        .iter()
+        .map(|m| {
+            (
+                texture(lua, state, assets, &m.base_color_texture, false),
+                texture(lua, state, assets, &m.normal_texture, true),
+            )
+        })
+        .collect();
+    let id = assets.add_obj(&path, loaded, &textures);
     state.asset_cache.models.insert(key, id);
     state.assets_changed = true;
     Ok(id)

@@ -96,16 +96,13 @@ impl DeferredLighting {
         let fragment = if sky {
             self.sky_fragment.raw
         } else {
-            if !self.fragments.contains_key(&filters) {
-                let module = super::forward::filtered_module(
-                    &self.device,
-                    shaders,
-                    "deferred_lighting.frag",
-                    filters,
-                )?;
-                self.fragments.insert(filters, module);
-            }
-            self.fragments[&filters].raw
+            super::forward::variant_module(
+                &mut self.fragments,
+                &self.device,
+                shaders,
+                "deferred_lighting.frag",
+                filters,
+            )?
         };
         let formats = [format];
         let pipeline = Pipeline::graphics(

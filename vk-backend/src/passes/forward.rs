@@ -119,16 +119,24 @@ pub fn shadow_variant(plan: &coal_engine::plan::FramePlan) -> u32 {
     plan.shadow_filters() | (plan.shadow_views.len().min(MAX_SHADOW_MAPS) as u32) << 8
 }
 
-/// The shader variant of `name` for `variant` (see [`shadow_variant`]): the lookups of exactly
-/// those filters and maps are compiled in.
-pub(crate) fn filtered_module(
+/// The shader variant of `name` for `variant` (see [`shadow_variant`]: the lookups of exactly
+/// those filters and maps are compiled in), from `modules`, where it is compiled on first use.
+pub(crate) fn variant_module(
+    modules: &mut HashMap<u32, ShaderModule>,
     device: &Arc<Device>,
     shaders: &ShaderLibrary,
     name: &str,
     variant: u32,
-) -> VkResult<ShaderModule> {
+) -> VkResult<vk::ShaderModule> {
+    if let Some(module) = modules.get(&variant) {
+        return Ok(module.raw);
+    }
     let (filters, maps) = ((variant & 0xff).to_string(), ((variant >> 8) & 0xff).to_string());
-    shaders.module(device, name, &[("COAL_SHADOW_FILTERS", &filters), ("COAL_SHADOW_MAPS", &maps)])
+    let module =
+        shaders.module(device, name, &[("COAL_SHADOW_FILTERS", &filters), ("COAL_SHADOW_MAPS", &maps)])?;
+    let raw = module.raw;
+    modules.insert(variant, module);
+    Ok(raw)
 }
 
 impl ForwardPass {
@@ -254,11 +262,7 @@ impl ForwardPass {
         let fragment = if gbuffer {
             self.gbuffer_fragment.raw
         } else {
-            if !self.fragments.contains_key(&filters) {
-                let module = filtered_module(&self.device, shaders, "forward.frag", filters)?;
-                self.fragments.insert(filters, module);
-            }
-            self.fragments[&filters].raw
+            variant_module(&mut self.fragments, &self.device, shaders, "forward.frag", filters)?
         };
         let bindings = [vk::VertexInputBindingDescription {
             binding: 0,
