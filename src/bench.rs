@@ -176,3 +176,41 @@ pub fn assets(count: usize, size: u32, rounds: usize) -> Result<String, CliError
     }
     Ok(out)
 }
+
+/// `coal bench editor`: the editor on `scene` (the demo) at `size`, `frames` frames after 5
+/// warm-up ones, with the first entity that draws selected (so its gizmo and bounds are drawn);
+/// prints the mean time of every stage and the UI's share of the frame.
+pub fn editor(scene: Option<std::path::PathBuf>, size: (u32, u32), frames: u32) -> Result<String, CliError> {
+    let config = std::env::temp_dir().join(format!("coal-bench-editor-{}", std::process::id()));
+    let report = coal_editor::run(&coal_editor::EditOptions {
+        scene: Some(scene.unwrap_or_else(crate::scenes::demo_scene_path)),
+        size,
+        frames: Some(frames + 5),
+        screenshot: None,
+        validation: Validation::Off,
+        settings: Default::default(),
+        vsync: false,
+        trace: None,
+        report: None,
+        config_dir: Some(config.clone()),
+        bench: true,
+    })
+    .map_err(|e| CliError::Input(format!("coal bench editor: {e}")))?;
+    let _ = std::fs::remove_dir_all(&config);
+    let get = |name: &str| report.timings.iter().find(|(n, _)| n == name).map_or(0.0, |(_, ms)| *ms);
+    let frame = get("frame");
+    let ui: f64 = report.timings.iter().filter(|(n, _)| n.starts_with("ui:")).map(|(_, ms)| ms).sum();
+    let mut out = format!(
+        "editor on the demo scene at {}x{}, {} frames (lavapipe unless COAL_DEVICE says otherwise)\n",
+        size.0, size.1, frames
+    );
+    for (name, ms) in &report.timings {
+        out += &format!("  {name:<40} {ms:8.2} ms\n");
+    }
+    out += &format!(
+        "UI (egui run + tessellation + UI pass record/submit + UI pass on the GPU): {ui:.2} ms of {frame:.2} ms = {:.1}% (goal < 10%: {})\n",
+        100.0 * ui / frame.max(1e-9),
+        if ui < 0.1 * frame { "met" } else { "NOT met" }
+    );
+    Ok(out)
+}

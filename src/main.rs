@@ -68,6 +68,41 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// The editor: docked panels over the scene (the demo scene unless a file is given).
+    Edit {
+        /// The scene file (RON) to open; the built-in demo scene by default.
+        scene: Option<PathBuf>,
+        /// Start with an empty scene instead of the demo.
+        #[arg(long, conflicts_with = "scene")]
+        empty: bool,
+        /// Initial window size, WIDTHxHEIGHT.
+        #[arg(long, default_value = "1280x800", value_parser = parse_size)]
+        size: (u32, u32),
+        /// Exit after this many frames (counted once the scene has loaded).
+        #[arg(long)]
+        frames: Option<u32>,
+        /// With --frames: write what the window shows after the last frame to this PNG.
+        #[arg(long, requires = "frames")]
+        screenshot: Option<PathBuf>,
+        /// Turn the validation layer on; exit with status 3 if it reports an error.
+        #[arg(long)]
+        validate: bool,
+        /// Present without vsync.
+        #[arg(long)]
+        no_vsync: bool,
+        /// Override a render setting, KEY=VALUE (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Write a Chrome trace of the session to this file.
+        #[arg(long)]
+        trace: Option<PathBuf>,
+        /// Write the editor's state as JSON here every frame (for tests that drive the window).
+        #[arg(long, hide = true)]
+        report: Option<PathBuf>,
+        /// Keep the layout, recent files and recovery file in this folder.
+        #[arg(long)]
+        config_dir: Option<PathBuf>,
+    },
     /// Open a window on the scene with an orbit camera (the demo scene unless a file is given).
     View {
         /// An OBJ to view alone.
@@ -172,6 +207,19 @@ enum Bench {
         #[arg(long, default_value_t = 100)]
         frames: usize,
     },
+    /// The editor's frame time on a scene (the demo) and the share of it the UI takes (egui run,
+    /// tessellation, UI pass); needs a display (Xvfb works).
+    Editor {
+        /// The scene file (RON); the built-in demo scene by default.
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        /// Window size, WIDTHxHEIGHT.
+        #[arg(long, default_value = "1280x800", value_parser = parse_size)]
+        size: (u32, u32),
+        /// Frames to time (after 5 warm-up frames).
+        #[arg(long, default_value_t = 60)]
+        frames: u32,
+    },
     /// Transform propagation of a large hierarchy on 1 and 2 threads, and memory per entity.
     Transforms {
         /// Entities in the scene.
@@ -193,6 +241,14 @@ fn validation(validate: bool) -> Validation {
 
 fn settings(assignments: &[String]) -> Result<RenderSettings, CliError> {
     RenderSettings::from_assignments(assignments).map_err(|e| CliError::Input(e.to_string()))
+}
+
+fn edit_error(e: coal_editor::EditError) -> CliError {
+    match e {
+        coal_editor::EditError::Validation(n) => CliError::Validation(n),
+        coal_editor::EditError::Vulkan(v) => CliError::Gpu(v),
+        other => CliError::Input(other.to_string()),
+    }
 }
 
 fn run(cli: Cli) -> Result<(), CliError> {
@@ -249,6 +305,40 @@ fn run(cli: Cli) -> Result<(), CliError> {
             );
             Ok(())
         }
+        Command::Edit {
+            scene,
+            empty,
+            size,
+            frames,
+            screenshot,
+            validate,
+            no_vsync,
+            set,
+            trace,
+            report,
+            config_dir,
+        } => {
+            let scene = if empty { None } else { Some(scene.unwrap_or_else(coal::scenes::demo_scene_path)) };
+            let report = coal_editor::run(&coal_editor::EditOptions {
+                scene,
+                size,
+                frames,
+                screenshot,
+                validation: validation(validate),
+                settings: settings(&set)?,
+                vsync: !no_vsync,
+                trace,
+                report,
+                config_dir,
+                bench: false,
+            })
+            .map_err(edit_error)?;
+            println!(
+                "edited for {} frames, {} validation errors, {} warnings",
+                report.frames, report.validation_errors, report.validation_warnings
+            );
+            Ok(())
+        }
         Command::View { obj, scene, script, size, frames, no_vsync, validate, exercise, set, trace } => {
             let report = view::run(&view::ViewOptions {
                 obj,
@@ -290,6 +380,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
                     })?
                 }
                 Bench::Lua { entities, frames } => coal_lua::bench::bench_lua(entities, frames),
+                Bench::Editor { scene, size, frames } => coal::bench::editor(scene, size, frames)?,
                 Bench::Transforms { entities, depth } => {
                     coal_engine::scene::bench::bench_transforms(entities, depth, &[1, 2]).to_string()
                 }

@@ -31,6 +31,8 @@ pub enum OutputKind {
     Readback,
     /// Presented to a window.
     Present,
+    /// Sampled by the editor's UI pass (the viewport panel's image).
+    Ui,
 }
 
 /// The frame's output image.
@@ -501,6 +503,7 @@ pub fn plan_frame_profiled(
     let initial = match output.kind {
         OutputKind::Readback => Access::HostRead,
         OutputKind::Present => Access::Present,
+        OutputKind::Ui => Access::Sampled,
     };
     let mut out = graph.import_image(ImageDesc::output("output", output.format), initial);
     let mut tonemap = graph.add_pass("tonemap", PassKind::Tonemap);
@@ -518,6 +521,12 @@ pub fn plan_frame_profiled(
         OutputKind::Present => {
             graph.add_pass("present", PassKind::Present).read(&out, Access::Present).side_effect();
             specs.push(("present".into(), ListSpec::None));
+        }
+        // The editor records its UI pass itself, after this frame's submission on the same
+        // queue; the graph declares it so the output ends ready for sampling.
+        OutputKind::Ui => {
+            graph.add_pass("ui", PassKind::Ui).read(&out, Access::Sampled).side_effect();
+            specs.push(("ui".into(), ListSpec::None));
         }
     }
 
@@ -717,6 +726,18 @@ mod tests {
         let frame = scene(vec![sun(false)], vec![draw(Vec3::ZERO, true)]);
         let window = OutputDesc { format: Format::Bgra8Srgb, kind: OutputKind::Present, ..HEADLESS };
         assert_eq!(passes(&frame, &["bloom=off"], window), ["forward", "tonemap", "present"]);
+    }
+
+    #[test]
+    fn editor_viewport_output_ends_in_the_ui_pass_that_samples_it() {
+        let frame = scene(vec![sun(false)], vec![draw(Vec3::ZERO, true)]);
+        let viewport = OutputDesc { kind: OutputKind::Ui, ..HEADLESS };
+        assert_eq!(passes(&frame, &["bloom=off"], viewport), ["forward", "tonemap", "ui"]);
+        let plan = plan_frame(&frame, &RenderSettings::default(), viewport).unwrap();
+        let ui = plan.graph.passes.last().unwrap();
+        assert_eq!(ui.kind, PassKind::Ui);
+        assert_eq!(ui.reads.len(), 1);
+        assert_eq!(ui.reads[0].1, Access::Sampled);
     }
 
     #[test]

@@ -29,11 +29,13 @@ pub fn texel_size(format: vk::Format) -> Option<usize> {
         | vk::Format::B8G8R8A8_SRGB => Some(4),
         vk::Format::R16G16B16A16_SFLOAT => Some(8),
         vk::Format::R32G32B32A32_SFLOAT => Some(16),
+        // Shadow maps and depth buffers, read as raw f32 depth.
+        vk::Format::D32_SFLOAT => Some(4),
         _ => None,
     }
 }
 
-/// Copies `image` (single mip, colour, currently in `access`) into host memory and leaves it in
+/// Copies `image` (single mip, colour or depth, currently in `access`) into host memory and leaves it in
 /// `TRANSFER_SRC_OPTIMAL`. Panics on formats with no readback conversion.
 pub fn read_image(device: &Arc<Device>, image: &Image, access: ImageAccess) -> VkResult<ReadbackImage> {
     let desc = &image.desc;
@@ -44,7 +46,7 @@ pub fn read_image(device: &Arc<Device>, image: &Image, access: ImageAccess) -> V
         image_barrier(device, cmd, image, access, ImageAccess::TransferSrc);
         let region = vk::BufferImageCopy::default()
             .image_subresource(vk::ImageSubresourceLayers {
-                aspect_mask: vk::ImageAspectFlags::COLOR,
+                aspect_mask: crate::resources::format_aspect(desc.format),
                 mip_level: 0,
                 base_array_layer: 0,
                 layer_count: 1,
@@ -95,6 +97,14 @@ impl ReadbackImage {
                     std::array::from_fn(|i| {
                         f32::from_le_bytes([c[4 * i], c[4 * i + 1], c[4 * i + 2], c[4 * i + 3]])
                     })
+                })
+                .collect(),
+            vk::Format::D32_SFLOAT => self
+                .data
+                .chunks_exact(4)
+                .map(|c| {
+                    let d = f32::from_le_bytes([c[0], c[1], c[2], c[3]]);
+                    [d, d, d, 1.0]
                 })
                 .collect(),
             vk::Format::B8G8R8A8_UNORM | vk::Format::B8G8R8A8_SRGB => self

@@ -288,6 +288,13 @@ impl Device {
         Ok(value)
     }
 
+    /// Runs `f` with the queue held (for libraries that submit on their own, such as a UI
+    /// renderer's texture uploads); no other submission can run meanwhile.
+    pub fn with_queue<R>(&self, f: impl FnOnce(vk::Queue) -> R) -> R {
+        let queue = self.queue.lock().unwrap_or_else(|e| e.into_inner());
+        f(*queue)
+    }
+
     /// Presents through the queue (which presents as well as draws on every device Coal supports).
     pub(crate) fn present(&self, info: &vk::PresentInfoKHR<'_>) -> Result<bool, vk::Result> {
         let queue = self.queue.lock().unwrap_or_else(|e| e.into_inner());

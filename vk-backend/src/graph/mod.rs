@@ -87,7 +87,10 @@ impl TransientImages {
         let key = TransientKey { name: desc.name.clone(), width, height, format };
         if !self.images.contains_key(&key) {
             let vk_desc = if desc.format.is_depth() {
-                ImageDesc::depth(width, height, format)
+                let mut d = ImageDesc::depth(width, height, format);
+                // TRANSFER_SRC: the editor's shadow-map viewer reads shadow maps back.
+                d.usage |= vk::ImageUsageFlags::TRANSFER_SRC;
+                d
             } else {
                 let mut d = ImageDesc::color_target(width, height, format);
                 // TRANSFER_SRC: `coal render --check-finite` reads every pass's output back.

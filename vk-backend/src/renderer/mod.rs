@@ -75,6 +75,7 @@ pub struct FrameStats {
     pub record_time: std::time::Duration,
 }
 
+type LastShadowMaps = Vec<(usize, usize, coal_engine::graph::ImageDesc, (u32, u32), ImageAccess)>;
 type LastOutputs = Vec<(String, usize, coal_engine::graph::ImageDesc, (u32, u32), ImageAccess)>;
 
 /// Renders [`FrameScene`]s of one uploaded [`SceneAssets`] into colour targets.
@@ -109,6 +110,30 @@ pub struct Renderer {
     pub profiler: Profiler,
     clock: GpuClock,
     dfg: DfgLut,
+    /// GPU milliseconds per pass of the latest retired frame.
+    gpu_times: Vec<(String, f64)>,
+    /// The last frame's shadow maps: (map index, slot, image, output size, access after it).
+    last_shadow_maps: LastShadowMaps,
+}
+
+/// One shadow map of the last frame, read back: depth as the map stores it, and what is needed
+/// to turn it into distance.
+#[derive(Clone, Debug)]
+pub struct ShadowMapReadback {
+    /// Index of the light in the frame's light list.
+    pub light: usize,
+    /// Faces in the map (6 for a point light's 3x2 atlas).
+    pub faces: usize,
+    /// Width in texels.
+    pub width: u32,
+    /// Height in texels.
+    pub height: u32,
+    /// Stored depth per texel, row-major.
+    pub depth: Vec<f32>,
+    /// The map was rendered with a perspective projection (spot and point lights).
+    pub perspective: bool,
+    /// Near and far distance of its projection.
+    pub near_far: (f32, f32),
 }
 
 impl Renderer {
@@ -229,6 +254,8 @@ impl Renderer {
             profiler: Profiler::new(),
             clock: GpuClock::measure(device)?,
             dfg,
+            gpu_times: Vec::new(),
+            last_shadow_maps: Vec::new(),
         })
     }
 
@@ -257,6 +284,40 @@ impl Renderer {
             images.push((pass, crate::readback::read_image(&self.device, image, access)?));
         }
         Ok(images)
+    }
+
+    /// GPU milliseconds of each pass of the latest frame that has finished (for profiler panels;
+    /// the Chrome trace gets the same timings while the profiler records).
+    pub fn gpu_times(&self) -> &[(String, f64)] {
+        &self.gpu_times
+    }
+
+    /// Reads back every shadow map the last frame rendered, after waiting for the device (an
+    /// editor's shadow-map viewer: a stall, so call it now and then, not every frame).
+    pub fn read_shadow_maps(&mut self, plan: &FramePlan) -> VkResult<Vec<ShadowMapReadback>> {
+        self.device.wait_idle()?;
+        let mut maps = Vec::new();
+        for (k, slot, desc, output, access) in std::mem::take(&mut self.last_shadow_maps) {
+            let Some(view) = plan.shadow_views.get(k) else { continue };
+            let Some(image) = self.slots[slot].transients.find(&desc, output) else {
+                continue;
+            };
+            let read = crate::readback::read_image(&self.device, image, access)?;
+            maps.push(ShadowMapReadback {
+                light: view.light,
+                faces: view.faces.len(),
+                width: read.width,
+                height: read.height,
+                depth: read
+                    .data
+                    .chunks_exact(4)
+                    .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+                    .collect(),
+                perspective: view.params.z > 0.5,
+                near_far: (view.extra.z, view.extra.w),
+            });
+        }
+        Ok(maps)
     }
 
     /// The DFG lookup table the lit passes sample (for tests: the furnace test reads it).
@@ -307,6 +368,13 @@ impl Renderer {
         }
         // The slot's last frame has finished: its pass timings are ready.
         let timings = self.slots[slot].read_timestamps(&self.device);
+        if !timings.is_empty() {
+            let period = f64::from(self.device.properties.limits.timestamp_period);
+            self.gpu_times = timings
+                .iter()
+                .map(|(pass, _, b, e)| (pass.clone(), e.saturating_sub(*b) as f64 * period / 1e6))
+                .collect();
+        }
         if self.clock.valid && self.profiler.is_recording() {
             for (pass, frame, begin, end) in timings {
                 let (b, e) = (
@@ -334,10 +402,10 @@ impl Renderer {
             width: target.color.extent.width,
             height: target.color.extent.height,
             format: unmap_format(target.color.format),
-            kind: if target.after == ImageAccess::Present {
-                OutputKind::Present
-            } else {
-                OutputKind::Readback
+            kind: match target.after {
+                ImageAccess::Present => OutputKind::Present,
+                ImageAccess::SampledFragment => OutputKind::Ui,
+                _ => OutputKind::Readback,
             },
         };
         plan_frame_profiled(frame, &self.settings, output, &self.profiler)
@@ -716,6 +784,23 @@ impl Renderer {
         self.frame += 1;
         self.stats = stats;
         self.last_outputs = Some(last_outputs(plan, slot_index, output));
+        self.last_shadow_maps = plan
+            .shadow_maps
+            .iter()
+            .enumerate()
+            .filter_map(|(k, id)| {
+                let (_, desc, _) = plan.graph.images.iter().find(|(i, _, _)| i == id)?;
+                let last = plan
+                    .graph
+                    .passes
+                    .iter()
+                    .flat_map(|p| p.reads.iter().chain(&p.writes))
+                    .filter(|(r, _)| r == id)
+                    .map(|(_, a)| map_access(*a))
+                    .next_back()?;
+                Some((k, slot_index, desc.clone(), output, last))
+            })
+            .collect();
         Ok(value)
     }
 }

@@ -1,0 +1,602 @@
+//! The edited scene and its history.
+//!
+//! Every change the editor makes goes through [`Document::change`]: the states of the entities it
+//! touches are captured before and after, and the pair becomes one undo step. An entity's state
+//! is the set of components the editor knows ([`EntityState`]); undoing restores the same
+//! [`hecs::Entity`] handle (`spawn_at`), so later steps that name it stay valid. The derived
+//! components (world transform and bounds) are rebuilt by the next transform propagation.
+
+use coal_engine::frame::MaterialAsset;
+use coal_engine::math::Aabb;
+use coal_engine::scene::hierarchy::SceneError;
+use coal_engine::scene::{
+    CameraComponent, Light, Name, Parent, Render, Scene, Transform, TrsAnimation, WorldBounds, WorldTransform,
+};
+use coal_lua::Script;
+use hecs::{Entity, EntityBuilder, World};
+use std::collections::VecDeque;
+use std::path::PathBuf;
+
+/// Undo steps kept; the oldest go first.
+pub const HISTORY_LIMIT: usize = 1024;
+
+/// Everything the editor knows about one entity: the components scene files save.
+#[derive(Clone, Debug, Default)]
+pub struct EntityState {
+    /// Display name.
+    pub name: Option<String>,
+    /// Parent-local transform.
+    pub transform: Option<Transform>,
+    /// Parent entity.
+    pub parent: Option<Entity>,
+    /// TRS animation rates.
+    pub animation: Option<TrsAnimation>,
+    /// Drawn model.
+    pub render: Option<Render>,
+    /// Light source.
+    pub light: Option<Light>,
+    /// Camera.
+    pub camera: Option<CameraComponent>,
+    /// Attached Lua script.
+    pub script: Option<Script>,
+}
+
+impl PartialEq for EntityState {
+    fn eq(&self, other: &Self) -> bool {
+        self.name == other.name
+            && self.transform == other.transform
+            && self.parent == other.parent
+            && self.animation == other.animation
+            && self.render == other.render
+            && self.light == other.light
+            && self.camera == other.camera
+            && self.script.as_ref().map(|s| s.path().to_path_buf())
+                == other.script.as_ref().map(|s| s.path().to_path_buf())
+    }
+}
+
+impl EntityState {
+    /// The state of `entity`, or `None` when it does not exist.
+    pub fn capture(world: &World, entity: Entity) -> Option<EntityState> {
+        let e = world.entity(entity).ok()?;
+        Some(EntityState {
+            name: e.get::<&Name>().map(|n| n.0.clone()),
+            transform: e.get::<&Transform>().map(|t| *t),
+            parent: e.get::<&Parent>().map(|p| p.0),
+            animation: e.get::<&TrsAnimation>().map(|a| *a),
+            render: e.get::<&Render>().map(|r| *r),
+            light: e.get::<&Light>().map(|l| *l),
+            camera: e.get::<&CameraComponent>().map(|c| *c),
+            script: e.get::<&Script>().map(|s| (*s).clone()),
+        })
+    }
+
+    /// Makes `entity` exist with exactly this state (same handle).
+    fn restore(&self, world: &mut World, entity: Entity) {
+        let mut b = EntityBuilder::new();
+        if let Some(n) = &self.name {
+            b.add(Name(n.clone()));
+        }
+        if let Some(t) = self.transform {
+            b.add(t);
+            b.add(WorldTransform::default());
+        }
+        if let Some(p) = self.parent {
+            b.add(Parent(p));
+        }
+        if let Some(a) = self.animation {
+            b.add(a);
+        }
+        if let Some(r) = self.render {
+            b.add(r);
+            b.add(WorldBounds(Aabb::EMPTY));
+        }
+        if let Some(l) = self.light {
+            b.add(l);
+        }
+        if let Some(c) = self.camera {
+            b.add(c);
+        }
+        if let Some(s) = &self.script {
+            b.add(s.clone());
+        }
+        world.spawn_at(entity, b.build());
+    }
+
+    /// The name shown for an entity without one.
+    pub fn display_name(&self, entity: Entity) -> String {
+        match &self.name {
+            Some(n) if !n.is_empty() => n.clone(),
+            _ => format!("Entity {}", entity.id()),
+        }
+    }
+}
+
+/// A component the inspector can add or remove.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ComponentKind {
+    /// [`Transform`].
+    Transform,
+    /// [`TrsAnimation`].
+    Animation,
+    /// [`Render`].
+    Render,
+    /// [`Light`].
+    Light,
+    /// [`CameraComponent`].
+    Camera,
+    /// [`Script`].
+    Script,
+}
+
+impl ComponentKind {
+    /// Every kind, in inspector order.
+    pub const ALL: [ComponentKind; 6] = [
+        ComponentKind::Transform,
+        ComponentKind::Animation,
+        ComponentKind::Render,
+        ComponentKind::Light,
+        ComponentKind::Camera,
+        ComponentKind::Script,
+    ];
+
+    /// The name the inspector shows.
+    pub fn label(self) -> &'static str {
+        match self {
+            ComponentKind::Transform => "Transform",
+            ComponentKind::Animation => "TRS animation",
+            ComponentKind::Render => "Render",
+            ComponentKind::Light => "Light",
+            ComponentKind::Camera => "Camera",
+            ComponentKind::Script => "Script",
+        }
+    }
+
+    /// Whether `state` has this component.
+    pub fn present(self, state: &EntityState) -> bool {
+        match self {
+            ComponentKind::Transform => state.transform.is_some(),
+            ComponentKind::Animation => state.animation.is_some(),
+            ComponentKind::Render => state.render.is_some(),
+            ComponentKind::Light => state.light.is_some(),
+            ComponentKind::Camera => state.camera.is_some(),
+            ComponentKind::Script => state.script.is_some(),
+        }
+    }
+}
+
+/// One undo step: the touched entities' states before and after (`None`: absent).
+#[derive(Clone, Debug)]
+struct Edit {
+    label: String,
+    before: Vec<(Entity, Option<EntityState>)>,
+    after: Vec<(Entity, Option<EntityState>)>,
+    /// Consecutive edits with the same key merge into one step until the history is sealed
+    /// (one slider drag, one gizmo drag).
+    merge: Option<String>,
+    id: u64,
+    /// Material assets changed: (index, before, after).
+    materials: Vec<(usize, MaterialAsset, MaterialAsset)>,
+}
+
+/// Why an edit was refused; nothing changed.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum EditError {
+    /// The hierarchy refused it (a cycle, a singular parent, a despawned entity).
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// Anything else.
+    #[error("{0}")]
+    Other(String),
+}
+
+/// The scene being edited, where it is saved, and its undo history.
+pub struct Document {
+    /// The scene.
+    pub scene: Scene,
+    /// Its file, once saved or opened.
+    pub path: Option<PathBuf>,
+    /// The selected entity.
+    pub selection: Option<Entity>,
+    undo: VecDeque<Edit>,
+    redo: Vec<Edit>,
+    sealed: bool,
+    next_id: u64,
+    /// Id of the undo step that was on top when last saved (0: the state as opened).
+    saved: u64,
+    /// While set, changes apply but are not recorded (play mode: Stop restores the scene).
+    pub recording: bool,
+    /// Bumped whenever a material asset changes, so the GPU copy can be refreshed.
+    pub assets_version: u64,
+}
+
+impl Document {
+    /// A document for `scene`, unsaved (`path` None) or from a file.
+    pub fn new(scene: Scene, path: Option<PathBuf>) -> Document {
+        Document {
+            scene,
+            path,
+            selection: None,
+            undo: VecDeque::new(),
+            redo: Vec::new(),
+            sealed: true,
+            next_id: 1,
+            saved: 0,
+            recording: true,
+            assets_version: 0,
+        }
+    }
+
+    /// Whether there are changes since the last save (or since opening).
+    pub fn dirty(&self) -> bool {
+        self.undo.back().map_or(0, |e| e.id) != self.saved
+    }
+
+    /// Marks the current state as saved.
+    pub fn mark_saved(&mut self) {
+        self.saved = self.undo.back().map_or(0, |e| e.id);
+        self.seal();
+    }
+
+    /// Marks the document as having unsaved changes (a restored recovery file).
+    pub fn mark_unsaved(&mut self) {
+        self.saved = u64::MAX;
+    }
+
+    /// Ends the current merge run: the next edit starts a new undo step.
+    pub fn seal(&mut self) {
+        self.sealed = true;
+    }
+
+    /// Undo steps available.
+    pub fn undo_len(&self) -> usize {
+        self.undo.len()
+    }
+
+    /// Redo steps available.
+    pub fn redo_len(&self) -> usize {
+        self.redo.len()
+    }
+
+    /// The label of the step Undo would revert.
+    pub fn undo_label(&self) -> Option<&str> {
+        self.undo.back().map(|e| e.label.as_str())
+    }
+
+    /// The state of `entity`.
+    pub fn state(&self, entity: Entity) -> Option<EntityState> {
+        EntityState::capture(&self.scene.world, entity)
+    }
+
+    /// Runs `f` on the scene as one undo step touching `entities` (every entity whose state `f`
+    /// may change, including ones it creates). Nothing is recorded when nothing changed.
+    pub fn change<R>(
+        &mut self,
+        label: &str,
+        merge: Option<String>,
+        entities: &[Entity],
+        f: impl FnOnce(&mut Scene) -> Result<R, EditError>,
+    ) -> Result<R, EditError> {
+        let before: Vec<_> = entities.iter().map(|&e| (e, self.state(e))).collect();
+        let result = f(&mut self.scene)?;
+        let after: Vec<_> = entities.iter().map(|&e| (e, self.state(e))).collect();
+        if before == after || !self.recording {
+            return Ok(result);
+        }
+        self.redo.clear();
+        if let (false, Some(key), Some(top)) = (self.sealed, &merge, self.undo.back_mut()) {
+            if top.merge.as_ref() == Some(key) && same_entities(&top.after, &after) {
+                top.after = after;
+                // A merged step is a new state: it must not compare equal to a save point.
+                top.id = self.next_id;
+                self.next_id += 1;
+                return Ok(result);
+            }
+        }
+        self.push(Edit { label: label.to_string(), before, after, merge, id: 0, materials: Vec::new() });
+        Ok(result)
+    }
+
+    fn push(&mut self, mut edit: Edit) {
+        edit.id = self.next_id;
+        self.next_id += 1;
+        self.undo.push_back(edit);
+        if self.undo.len() > HISTORY_LIMIT {
+            self.undo.pop_front();
+        }
+        self.sealed = false;
+    }
+
+    /// Replaces material `index` of the scene's assets (one undo step; same-key edits merge).
+    pub fn set_material(
+        &mut self,
+        index: usize,
+        material: MaterialAsset,
+        merge: Option<String>,
+    ) -> Result<(), EditError> {
+        let Some(old) = self.scene.assets.materials.get(index).cloned() else {
+            return Err(EditError::Other(format!("material {index} does not exist")));
+        };
+        self.scene.assets.materials[index] = material.clone();
+        self.assets_version += 1;
+        if !self.recording {
+            return Ok(());
+        }
+        self.redo.clear();
+        if let (false, Some(key), Some(top)) = (self.sealed, &merge, self.undo.back_mut()) {
+            if top.merge.as_ref() == Some(key) && top.materials.len() == 1 && top.materials[0].0 == index {
+                top.materials[0].2 = material;
+                top.id = self.next_id;
+                self.next_id += 1;
+                return Ok(());
+            }
+        }
+        self.push(Edit {
+            label: "Edit material".into(),
+            before: Vec::new(),
+            after: Vec::new(),
+            merge,
+            id: 0,
+            materials: vec![(index, old, material)],
+        });
+        Ok(())
+    }
+
+    /// Replaces `entity`'s whole state (the inspector's edits).
+    pub fn set_state(
+        &mut self,
+        entity: Entity,
+        state: EntityState,
+        label: &str,
+        merge: Option<String>,
+    ) -> Result<(), EditError> {
+        self.change(label, merge, &[entity], |scene| {
+            state.restore(&mut scene.world, entity);
+            Ok(())
+        })
+    }
+
+    /// Reverts the last step; false when there is none.
+    pub fn undo(&mut self) -> bool {
+        let Some(edit) = self.undo.pop_back() else { return false };
+        apply(&mut self.scene.world, &edit.before);
+        for (i, before, _) in &edit.materials {
+            self.scene.assets.materials[*i] = before.clone();
+            self.assets_version += 1;
+        }
+        self.fix_selection();
+        self.redo.push(edit);
+        self.sealed = true;
+        true
+    }
+
+    /// Re-applies the last undone step; false when there is none.
+    pub fn redo(&mut self) -> bool {
+        let Some(edit) = self.redo.pop() else { return false };
+        apply(&mut self.scene.world, &edit.after);
+        for (i, _, after) in &edit.materials {
+            self.scene.assets.materials[*i] = after.clone();
+            self.assets_version += 1;
+        }
+        self.fix_selection();
+        self.undo.push_back(edit);
+        self.sealed = true;
+        true
+    }
+
+    fn fix_selection(&mut self) {
+        if self.selection.is_some_and(|e| !self.scene.world.contains(e)) {
+            self.selection = None;
+        }
+    }
+
+    /// Renames `entity` (an empty name removes it).
+    pub fn rename(&mut self, entity: Entity, name: &str) -> Result<(), EditError> {
+        let mut state = self.state(entity).ok_or(SceneError::NoSuchEntity(entity))?;
+        state.name = (!name.is_empty()).then(|| name.to_string());
+        self.set_state(entity, state, "Rename", None)
+    }
+
+    /// Makes `parent` the parent of `child` (`None`: a root), keeping its world transform. A
+    /// parent that would make a cycle is refused.
+    pub fn reparent(&mut self, child: Entity, parent: Option<Entity>) -> Result<(), EditError> {
+        self.change("Reparent", None, &[child], |scene| Ok(scene.set_parent(child, parent, true)?))
+    }
+
+    /// Creates an empty entity (a transform and a name) under `parent` and selects it.
+    pub fn create_empty(&mut self, parent: Option<Entity>) -> Result<Entity, EditError> {
+        let state = EntityState {
+            name: Some("Empty".into()),
+            transform: Some(Transform::IDENTITY),
+            parent: parent.filter(|p| self.scene.world.contains(*p)),
+            ..EntityState::default()
+        };
+        self.spawn("Create empty", state)
+    }
+
+    /// Spawns `state` as a new entity (one undo step) and selects it.
+    pub fn spawn(&mut self, label: &str, state: EntityState) -> Result<Entity, EditError> {
+        let entity = self.fresh_handle();
+        self.change(label, None, &[entity], |scene| {
+            state.restore(&mut scene.world, entity);
+            Ok(())
+        })?;
+        self.selection = Some(entity);
+        Ok(entity)
+    }
+
+    /// A handle no live entity uses (spawned and despawned, so its id is free again).
+    fn fresh_handle(&mut self) -> Entity {
+        let e = self.scene.world.spawn(());
+        let _ = self.scene.world.despawn(e);
+        // hecs hands the freed id back with a newer generation next time, so spawn_at with
+        // this handle cannot collide with an entity spawned later.
+        e
+    }
+
+    /// Copies `entity` and its descendants (same parent, names marked) and selects the copy.
+    pub fn duplicate(&mut self, entity: Entity) -> Result<Entity, EditError> {
+        let subtree = self.subtree(entity);
+        if subtree.is_empty() {
+            return Err(SceneError::NoSuchEntity(entity).into());
+        }
+        // Spawned together so the handles are distinct, then freed for `change` to fill.
+        let handles: Vec<Entity> = subtree.iter().map(|_| self.scene.world.spawn(())).collect();
+        for &h in &handles {
+            let _ = self.scene.world.despawn(h);
+        }
+        let states: Vec<EntityState> = subtree
+            .iter()
+            .map(|&e| {
+                let mut s = self.state(e).unwrap_or_default();
+                if let Some(p) = s.parent {
+                    if let Some(i) = subtree.iter().position(|&x| x == p) {
+                        s.parent = Some(handles[i]);
+                    }
+                }
+                s
+            })
+            .collect();
+        let mut states = states;
+        if let Some(root) = states.first_mut() {
+            root.name = Some(format!("{} copy", root.display_name(entity)));
+        }
+        self.change("Duplicate", None, &handles, |scene| {
+            for (s, &h) in states.iter().zip(&handles) {
+                s.restore(&mut scene.world, h);
+            }
+            Ok(())
+        })?;
+        self.selection = Some(handles[0]);
+        Ok(handles[0])
+    }
+
+    /// Deletes `entity` and its descendants.
+    pub fn delete(&mut self, entity: Entity) -> Result<(), EditError> {
+        let subtree = self.subtree(entity);
+        if subtree.is_empty() {
+            return Err(SceneError::NoSuchEntity(entity).into());
+        }
+        self.change("Delete", None, &subtree, |scene| {
+            for &e in &subtree {
+                let _ = scene.world.despawn(e);
+            }
+            Ok(())
+        })?;
+        self.fix_selection();
+        Ok(())
+    }
+
+    /// Adds a default `kind` component to `entity`; `render_model` is the model a new render
+    /// component draws.
+    pub fn add_component(
+        &mut self,
+        entity: Entity,
+        kind: ComponentKind,
+        render_model: coal_engine::frame::ModelId,
+    ) -> Result<(), EditError> {
+        let mut s = self.state(entity).ok_or(SceneError::NoSuchEntity(entity))?;
+        match kind {
+            ComponentKind::Transform => s.transform = Some(Transform::IDENTITY),
+            ComponentKind::Animation => s.animation = Some(TrsAnimation::default()),
+            ComponentKind::Render => s.render = Some(Render::new(render_model)),
+            ComponentKind::Light => s.light = Some(Light { intensity: 3.0, ..Light::default() }),
+            ComponentKind::Camera => s.camera = Some(CameraComponent::default()),
+            ComponentKind::Script => s.script = Some(Script::new("script.lua")),
+        }
+        self.set_state(entity, s, &format!("Add {}", kind.label()), None)
+    }
+
+    /// Removes `kind` from `entity`.
+    pub fn remove_component(&mut self, entity: Entity, kind: ComponentKind) -> Result<(), EditError> {
+        let mut s = self.state(entity).ok_or(SceneError::NoSuchEntity(entity))?;
+        match kind {
+            ComponentKind::Transform => s.transform = None,
+            ComponentKind::Animation => s.animation = None,
+            ComponentKind::Render => s.render = None,
+            ComponentKind::Light => s.light = None,
+            ComponentKind::Camera => s.camera = None,
+            ComponentKind::Script => s.script = None,
+        }
+        self.set_state(entity, s, &format!("Remove {}", kind.label()), None)
+    }
+
+    /// `entity` and every descendant, parents before children; empty if it doesn't exist.
+    pub fn subtree(&self, entity: Entity) -> Vec<Entity> {
+        if !self.scene.world.contains(entity) {
+            return Vec::new();
+        }
+        let links: Vec<(Entity, Entity)> =
+            self.scene.world.query::<&Parent>().iter().map(|(e, p)| (e, p.0)).collect();
+        let mut out = vec![entity];
+        let mut i = 0;
+        while i < out.len() {
+            let parent = out[i];
+            for &(child, p) in &links {
+                if p == parent && !out.contains(&child) {
+                    out.push(child);
+                }
+            }
+            i += 1;
+        }
+        out
+    }
+
+    /// Every entity's state (for play mode's restore point).
+    pub fn snapshot(&self) -> Vec<(Entity, EntityState)> {
+        let entities: Vec<Entity> = self.scene.world.iter().map(|e| e.entity()).collect();
+        entities.into_iter().filter_map(|e| self.state(e).map(|s| (e, s))).collect()
+    }
+
+    /// Replaces every entity with `snapshot` (the same handles).
+    pub fn restore_snapshot(&mut self, snapshot: &[(Entity, EntityState)]) {
+        self.scene.world.clear();
+        for (e, s) in snapshot {
+            s.restore(&mut self.scene.world, *e);
+        }
+        self.fix_selection();
+    }
+
+    /// The world-space transform of `entity` now (from the hierarchy, not last frame's).
+    pub fn world_transform(&self, entity: Entity) -> Option<glam::Mat4> {
+        self.scene.world_matrix(entity).ok()
+    }
+
+    /// Sets `entity`'s local transform so that its world matrix becomes `world` (a gizmo
+    /// drag); steps with the same `merge` key merge until sealed.
+    pub fn set_world_transform(
+        &mut self,
+        entity: Entity,
+        world: glam::Mat4,
+        merge: Option<String>,
+    ) -> Result<(), EditError> {
+        let parent_world = match self.scene.parent(entity) {
+            Some(p) => self.scene.world_matrix(p)?,
+            None => glam::Mat4::IDENTITY,
+        };
+        let inverse = parent_world.inverse();
+        if !inverse.is_finite() || parent_world.determinant() == 0.0 {
+            return Err(EditError::Other("the parent's transform is singular".into()));
+        }
+        let local = coal_engine::scene::hierarchy::decompose(&(inverse * world))
+            .ok_or_else(|| EditError::Other("the transform is not finite".into()))?;
+        let mut s = self.state(entity).ok_or(SceneError::NoSuchEntity(entity))?;
+        s.transform = Some(local);
+        self.set_state(entity, s, "Transform", merge)
+    }
+}
+
+fn same_entities(a: &[(Entity, Option<EntityState>)], b: &[(Entity, Option<EntityState>)]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.0 == y.0)
+}
+
+fn apply(world: &mut World, states: &[(Entity, Option<EntityState>)]) {
+    for (e, s) in states {
+        match s {
+            Some(s) => s.restore(world, *e),
+            None => {
+                let _ = world.despawn(*e);
+            }
+        }
+    }
+}

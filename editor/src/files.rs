@@ -1,0 +1,207 @@
+//! Files the editor keeps: where its settings live, recent scenes, the autosave recovery file,
+//! and scene loading on a background thread with progress.
+
+use crate::document::Document;
+use coal_engine::scene::Scene;
+use coal_engine::scene_file::{load_scene, load_scene_str, LoadProgress, SceneFileError};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc::{Receiver, TryRecvError};
+use std::sync::Arc;
+
+/// The editor's settings folder: `COAL_CONFIG_DIR`, else `$XDG_CONFIG_HOME/coal`, else
+/// `~/.config/coal`.
+pub fn config_dir() -> PathBuf {
+    if let Some(dir) = std::env::var_os("COAL_CONFIG_DIR").filter(|d| !d.is_empty()) {
+        return PathBuf::from(dir);
+    }
+    if let Some(dir) = std::env::var_os("XDG_CONFIG_HOME").filter(|d| !d.is_empty()) {
+        return PathBuf::from(dir).join("coal");
+    }
+    std::env::var_os("HOME").map_or_else(|| PathBuf::from(".coal"), |h| PathBuf::from(h).join(".config/coal"))
+}
+
+/// `PREFIX-<unix seconds>.EXT` in the working directory.
+pub fn timestamped(prefix: &str, ext: &str) -> PathBuf {
+    let secs =
+        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_millis());
+    PathBuf::from(format!("{prefix}-{secs}.{ext}"))
+}
+
+/// Scene files (`*.scene.ron`) under `root`, two folders deep, sorted.
+pub fn scene_files(root: &Path) -> Vec<PathBuf> {
+    let mut out: Vec<PathBuf> =
+        walk(root, 2).into_iter().filter(|p| p.to_string_lossy().ends_with(".scene.ron")).collect();
+    out.sort();
+    out
+}
+
+/// Files under `root` up to `depth` folders deep (hidden ones skipped), sorted.
+pub fn walk(root: &Path, depth: usize) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let Ok(entries) = std::fs::read_dir(root) else { return out };
+    let mut entries: Vec<_> = entries.flatten().map(|e| e.path()).collect();
+    entries.sort();
+    for p in entries {
+        if p.file_name().is_some_and(|n| n.to_string_lossy().starts_with('.')) {
+            continue;
+        }
+        if p.is_dir() {
+            if depth > 0 {
+                out.extend(walk(&p, depth - 1));
+            }
+        } else {
+            out.push(p);
+        }
+    }
+    out
+}
+
+/// Recently opened or saved scenes, newest first, kept in the config folder.
+#[derive(Clone, Debug, Default)]
+pub struct Recent {
+    /// The paths.
+    pub paths: Vec<PathBuf>,
+    /// Where the list is saved (None: not saved, as in tests).
+    pub file: Option<PathBuf>,
+}
+
+impl Recent {
+    /// The list saved in `file` (empty when there is none).
+    pub fn load(file: PathBuf) -> Recent {
+        let paths = std::fs::read_to_string(&file)
+            .map(|s| s.lines().filter(|l| !l.is_empty()).map(PathBuf::from).collect())
+            .unwrap_or_default();
+        Recent { paths, file: Some(file) }
+    }
+
+    /// Puts `path` first (at most 10 kept) and saves the list.
+    pub fn add(&mut self, path: &Path) {
+        let path = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
+        self.paths.retain(|p| *p != path);
+        self.paths.insert(0, path);
+        self.paths.truncate(10);
+        if let Some(file) = &self.file {
+            let text: String = self.paths.iter().map(|p| format!("{}\n", p.display())).collect();
+            let _ = write_atomic(file, text.as_bytes());
+        }
+    }
+}
+
+/// Writes `bytes` to a temporary file beside `path` and renames it over `path`.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)?;
+    }
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, bytes)?;
+    std::fs::rename(&tmp, path)
+}
+
+/// The recovery file's companion: the folder its asset paths are relative to, and the scene
+/// file it is a copy of.
+fn origin_path(recovery: &Path) -> PathBuf {
+    recovery.with_extension("origin")
+}
+
+/// Writes the document to the recovery file (asset paths relative to its scene's folder).
+pub fn write_recovery(recovery: &Path, doc: &Document) -> Result<(), String> {
+    let base = doc
+        .path
+        .as_deref()
+        .and_then(Path::parent)
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| std::env::current_dir().unwrap_or_default());
+    let text = coal_engine::scene_file::scene_to_string(&doc.scene, &base)?;
+    let origin = format!(
+        "{}\n{}\n",
+        base.display(),
+        doc.path.as_ref().map(|p| p.display().to_string()).unwrap_or_default()
+    );
+    write_atomic(recovery, text.as_bytes()).map_err(|e| format!("{}: {e}", recovery.display()))?;
+    write_atomic(&origin_path(recovery), origin.as_bytes())
+        .map_err(|e| format!("{}: {e}", recovery.display()))
+}
+
+/// Loads a recovery file as an unsaved document of the scene it was a copy of.
+pub fn read_recovery(recovery: &Path) -> Result<Document, String> {
+    let text = std::fs::read_to_string(recovery).map_err(|e| format!("{}: {e}", recovery.display()))?;
+    let origin = std::fs::read_to_string(origin_path(recovery)).unwrap_or_default();
+    let mut lines = origin.lines();
+    let base = lines.next().filter(|l| !l.is_empty()).map_or_else(|| PathBuf::from("."), PathBuf::from);
+    let original = lines.next().filter(|l| !l.is_empty()).map(PathBuf::from);
+    let (mut scene, _warnings) =
+        load_scene_str(&text, recovery, &base, &|_| {}).map_err(|e| format!("cannot restore: {e}"))?;
+    scene.propagate_transforms();
+    let mut doc = Document::new(scene, original);
+    doc.mark_unsaved();
+    let _ = std::fs::remove_file(recovery);
+    let _ = std::fs::remove_file(origin_path(recovery));
+    Ok(doc)
+}
+
+/// Removes the recovery file (a clean exit).
+pub fn remove_recovery(recovery: &Path) {
+    let _ = std::fs::remove_file(recovery);
+    let _ = std::fs::remove_file(origin_path(recovery));
+}
+
+type LoadResult = Result<(Scene, Vec<String>), SceneFileError>;
+
+/// A scene file loading on its own thread.
+pub struct Loading {
+    /// The file.
+    pub path: PathBuf,
+    done: Arc<AtomicU64>,
+    total: Arc<AtomicU64>,
+    result: Receiver<LoadResult>,
+}
+
+impl Loading {
+    /// Starts loading `path`.
+    pub fn start(path: PathBuf) -> Loading {
+        let (tx, rx) = std::sync::mpsc::channel();
+        let done = Arc::new(AtomicU64::new(0));
+        let total = Arc::new(AtomicU64::new(0));
+        let (d, t, p) = (done.clone(), total.clone(), path.clone());
+        std::thread::Builder::new()
+            .name("scene loader".into())
+            .spawn(move || {
+                let progress = |lp: &LoadProgress| {
+                    d.store(lp.bytes_done, Ordering::Relaxed);
+                    t.store(lp.bytes_total.max(1), Ordering::Relaxed);
+                };
+                let _ = tx.send(load_scene(&p, &progress));
+            })
+            .expect("spawning the scene loader thread");
+        Loading { path, done, total, result: rx }
+    }
+
+    /// The finished result, once there is one.
+    pub fn poll(&mut self) -> Option<LoadResult> {
+        match self.result.try_recv() {
+            Ok(r) => Some(r),
+            Err(TryRecvError::Empty) => None,
+            Err(TryRecvError::Disconnected) => Some(Err(SceneFileError::Invalid {
+                path: self.path.clone(),
+                message: "the loader thread stopped".into(),
+            })),
+        }
+    }
+
+    /// Fraction of the asset bytes loaded.
+    pub fn fraction(&self) -> f32 {
+        let total = self.total.load(Ordering::Relaxed);
+        if total == 0 {
+            0.0
+        } else {
+            self.done.load(Ordering::Relaxed) as f32 / total as f32
+        }
+    }
+
+    /// The progress bar's text.
+    pub fn text(&self) -> String {
+        let name = self.path.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+        format!("Loading {name}: {:.0}%", self.fraction() * 100.0)
+    }
+}

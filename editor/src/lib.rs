@@ -1,0 +1,17 @@
+//! coal-editor: Coal's native editor.
+//!
+//! A winit window whose frames are the render graph's image of the scene (the viewport) under
+//! docked egui panels: scene tree, inspector, shadow maps, render settings, render graph,
+//! profiler, console and assets. Every edit goes through [`document::Document`], which makes it
+//! undoable; [`ui::Editor`] is the whole UI without a window, so egui_kittest drives it in tests.
+#![warn(missing_docs)]
+
+pub mod console;
+pub mod document;
+pub mod files;
+pub mod host;
+pub mod ui;
+
+pub use document::Document;
+pub use host::{run, EditError, EditOptions, EditReport};
+pub use ui::{Editor, EditorState, PlayState, Tab};

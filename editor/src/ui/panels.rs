@@ -1,0 +1,329 @@
+//! The tool panels: shadow maps, render settings, render graph, profiler, console and assets.
+
+use super::{EditorState, ShadowCapture};
+use crate::console::Level;
+use coal_engine::material::LightModel;
+use coal_engine::scene::ShadowFilter;
+use coal_engine::settings::{RenderPath, SkyMode, Tonemapper};
+use egui::{Color32, ColorImage, TextureHandle, TextureOptions};
+
+/// The shadow-map panel's state: the displayed range and the textures made from the captures.
+pub(crate) struct ShadowPanel {
+    /// Depth fraction shown as white and as black.
+    pub range: (f32, f32),
+    textures: Vec<TextureHandle>,
+    shown: Option<(u64, (f32, f32))>,
+    /// Set while the panel is on screen: the host captures the maps only then.
+    pub wanted: bool,
+}
+
+impl Default for ShadowPanel {
+    fn default() -> Self {
+        ShadowPanel { range: (0.0, 1.0), textures: Vec::new(), shown: None, wanted: false }
+    }
+}
+
+/// A capture as an image: near black, far white within `range`, texels nothing was drawn
+/// into (cleared to the far plane, or not finite) in dark blue.
+pub fn shadow_image(capture: &ShadowCapture, range: (f32, f32)) -> ColorImage {
+    let (lo, hi) = (range.0.min(range.1), range.0.max(range.1));
+    let span = (hi - lo).max(1e-6);
+    let pixels = capture
+        .depth
+        .iter()
+        .map(|&d| {
+            if !d.is_finite() || d >= 1.0 {
+                Color32::from_rgb(10, 16, 40)
+            } else {
+                let v = ((d - lo) / span).clamp(0.0, 1.0);
+                let g = (v * 255.0).round() as u8;
+                Color32::from_gray(g)
+            }
+        })
+        .collect();
+    ColorImage { size: [capture.width, capture.height], source_size: egui::Vec2::ZERO, pixels }
+}
+
+pub(crate) fn shadow_maps(state: &mut EditorState, ui: &mut egui::Ui) {
+    state.shadows.wanted = true;
+    let (mut lo, mut hi) = state.shadows.range;
+    ui.horizontal(|ui| {
+        ui.label("Range");
+        ui.add(egui::Slider::new(&mut lo, 0.0..=1.0).text("near"));
+        ui.add(egui::Slider::new(&mut hi, 0.0..=1.0).text("far"));
+    });
+    state.shadows.range = (lo, hi);
+    let captures = &state.frame.shadow_maps;
+    if captures.is_empty() {
+        ui.label("No shadow maps this frame: no light casts shadows onto anything, or shadows are off.");
+        return;
+    }
+    let key = (state.frame.shadow_generation, state.shadows.range);
+    if state.shadows.shown != Some(key) || state.shadows.textures.len() != captures.len() {
+        state.shadows.textures = captures
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                ui.ctx().load_texture(
+                    format!("shadow map {i}"),
+                    shadow_image(c, state.shadows.range),
+                    TextureOptions::NEAREST,
+                )
+            })
+            .collect();
+        state.shadows.shown = Some(key);
+    }
+    egui::ScrollArea::both().show(ui, |ui| {
+        ui.horizontal_wrapped(|ui| {
+            for (capture, texture) in captures.iter().zip(&state.shadows.textures) {
+                ui.vertical(|ui| {
+                    ui.label(format!("{} ({}x{})", capture.label, capture.width, capture.height));
+                    let w = 220.0f32;
+                    let h = w * capture.height as f32 / capture.width.max(1) as f32;
+                    ui.image((texture.id(), egui::vec2(w, h)));
+                });
+            }
+        });
+    });
+}
+
+fn combo<T: PartialEq + Copy>(ui: &mut egui::Ui, label: &str, value: &mut T, options: &[(T, &str)]) {
+    let current = options.iter().find(|(v, _)| v == value).map_or("?", |(_, n)| n);
+    egui::ComboBox::from_label(label).selected_text(current).show_ui(ui, |ui| {
+        for (v, name) in options {
+            ui.selectable_value(value, *v, *name);
+        }
+    });
+}
+
+pub(crate) fn render_settings(state: &mut EditorState, ui: &mut egui::Ui) {
+    let s = &mut state.settings;
+    combo(ui, "Path", &mut s.path, &[(RenderPath::Forward, "forward"), (RenderPath::Deferred, "deferred")]);
+    ui.checkbox(&mut s.shadows, "Shadows");
+    combo(
+        ui,
+        "Shadow size",
+        &mut s.shadow_size,
+        &[
+            (None, "per light"),
+            (Some(512), "512"),
+            (Some(1024), "1024"),
+            (Some(2048), "2048"),
+            (Some(4096), "4096"),
+        ],
+    );
+    combo(
+        ui,
+        "Shadow filter",
+        &mut s.shadow_filter,
+        &[
+            (None, "per light"),
+            (Some(ShadowFilter::Off), "off"),
+            (Some(ShadowFilter::Hardware2x2), "hw2x2"),
+            (Some(ShadowFilter::Pcf3x3), "pcf3x3"),
+            (Some(ShadowFilter::Pcf5x5), "pcf5x5"),
+            (Some(ShadowFilter::Poisson16), "poisson16"),
+            (Some(ShadowFilter::Pcss), "pcss"),
+        ],
+    );
+    ui.add(egui::Slider::new(&mut s.shadow_distance, 1.0..=1000.0).logarithmic(true).text("Shadow distance"));
+    ui.checkbox(&mut s.bloom, "Bloom");
+    ui.add(egui::Slider::new(&mut s.bloom_threshold, 0.0..=10.0).text("Bloom threshold"));
+    ui.add(egui::Slider::new(&mut s.bloom_intensity, 0.0..=1.0).text("Bloom intensity"));
+    ui.add(egui::Slider::new(&mut s.bloom_levels, 0..=8).text("Bloom levels"));
+    ui.add(egui::Slider::new(&mut s.exposure, 0.01..=16.0).logarithmic(true).text("Exposure"));
+    combo(
+        ui,
+        "Tonemapper",
+        &mut s.tonemapper,
+        &[
+            (Tonemapper::Aces, "aces"),
+            (Tonemapper::Agx, "agx"),
+            (Tonemapper::Reinhard, "reinhard"),
+            (Tonemapper::None, "none"),
+        ],
+    );
+    ui.add(egui::Slider::new(&mut s.blur, 0.0..=16.0).text("Blur"));
+    ui.checkbox(&mut s.grayscale, "Grayscale");
+    combo(ui, "Sky", &mut s.sky, &[(SkyMode::Auto, "auto"), (SkyMode::On, "on"), (SkyMode::Off, "off")]);
+    combo(
+        ui,
+        "Light model",
+        &mut s.light_model,
+        &[
+            (None, "per material"),
+            (Some(LightModel::Pbr), "pbr"),
+            (Some(LightModel::BlinnPhong), "blinn_phong"),
+        ],
+    );
+    ui.checkbox(&mut s.energy_compensation, "Energy compensation");
+    ui.checkbox(&mut s.force_passes, "Force every pass (no culling)");
+    if ui.button("Reset to defaults").clicked() {
+        *s = coal_engine::settings::RenderSettings::default();
+    }
+}
+
+pub(crate) fn render_graph(state: &mut EditorState, ui: &mut egui::Ui) {
+    let info = &state.frame;
+    if info.passes.is_empty() {
+        ui.label("No frame rendered yet.");
+        return;
+    }
+    ui.label(format!("{} passes run, {} culled", info.passes.len(), info.culled.len()));
+    egui::Grid::new("graph").striped(true).num_columns(5).show(ui, |ui| {
+        ui.strong("Pass");
+        ui.strong("Reads");
+        ui.strong("Writes");
+        ui.strong("Barriers");
+        ui.strong("GPU ms");
+        ui.end_row();
+        for p in &info.passes {
+            ui.label(&p.name);
+            ui.label(p.reads.join(", "));
+            ui.label(p.writes.join(", "));
+            ui.label(p.barriers.to_string());
+            let ms = info.gpu_ms.iter().find(|(n, _)| *n == p.name).map(|(_, ms)| *ms);
+            ui.label(ms.map_or_else(|| "-".into(), |ms| format!("{ms:.2}")));
+            ui.end_row();
+        }
+        for (name, why) in &info.culled {
+            ui.colored_label(Color32::GRAY, format!("{name} (culled)"));
+            ui.colored_label(Color32::GRAY, why);
+            ui.label("");
+            ui.label("");
+            ui.label("");
+            ui.end_row();
+        }
+    });
+}
+
+pub(crate) fn profiler(state: &mut EditorState, ui: &mut egui::Ui) {
+    let info = &state.frame;
+    let last = info.frame_ms.back().copied().unwrap_or(0.0);
+    let mean = if info.frame_ms.is_empty() {
+        0.0
+    } else {
+        info.frame_ms.iter().sum::<f32>() / info.frame_ms.len() as f32
+    };
+    ui.horizontal(|ui| {
+        ui.label(format!("frame {last:.1} ms (mean {mean:.1} ms over {})", info.frame_ms.len()));
+        let label = if info.tracing { "Recording..." } else { "Record trace" };
+        if ui.add_enabled(!info.tracing, egui::Button::new(label)).clicked() {
+            let path = crate::files::timestamped("coal-editor-trace", "json");
+            state.requests.push(super::Request::RecordTrace(path));
+        }
+    });
+    // Frame-time graph, newest on the right, scaled to the slowest frame shown.
+    let (rect, _) =
+        ui.allocate_exact_size(egui::vec2(ui.available_width().max(50.0), 80.0), egui::Sense::hover());
+    let painter = ui.painter_at(rect);
+    painter.rect_filled(rect, 2.0, Color32::from_gray(20));
+    let max = info.frame_ms.iter().copied().fold(1.0f32, f32::max);
+    let n = info.frame_ms.len().max(2);
+    let points: Vec<egui::Pos2> = info
+        .frame_ms
+        .iter()
+        .enumerate()
+        .map(|(i, ms)| {
+            egui::pos2(
+                rect.min.x + rect.width() * i as f32 / (n - 1) as f32,
+                rect.max.y - rect.height() * (ms / max).clamp(0.0, 1.0),
+            )
+        })
+        .collect();
+    painter.add(egui::Shape::line(points, egui::Stroke::new(1.0, Color32::from_rgb(120, 200, 120))));
+    painter.text(
+        rect.left_top(),
+        egui::Align2::LEFT_TOP,
+        format!("{max:.0} ms"),
+        egui::FontId::monospace(10.0),
+        Color32::GRAY,
+    );
+    ui.columns(2, |cols| {
+        cols[0].strong("GPU per pass (ms)");
+        for (name, ms) in &info.gpu_ms {
+            cols[0].label(format!("{name}: {ms:.2}"));
+        }
+        cols[1].strong("CPU per stage (ms)");
+        for (name, ms) in &info.cpu_ms {
+            cols[1].label(format!("{name}: {ms:.2}"));
+        }
+    });
+    if !info.device.is_empty() {
+        ui.label(format!("device: {}", info.device));
+    }
+}
+
+pub(crate) fn console(state: &mut EditorState, ui: &mut egui::Ui) {
+    state.console.drain_incoming();
+    ui.horizontal(|ui| {
+        ui.add(
+            egui::TextEdit::singleline(&mut state.console.filter).hint_text("Filter").desired_width(160.0),
+        );
+        let levels = [
+            (None, "all"),
+            (Some(Level::Info), "info+"),
+            (Some(Level::Warn), "warn+"),
+            (Some(Level::Error), "errors"),
+        ];
+        for (level, name) in levels {
+            ui.selectable_value(&mut state.console.min_level, level, name);
+        }
+    });
+    ui.separator();
+    let mut select = None;
+    egui::ScrollArea::vertical().stick_to_bottom(true).auto_shrink([false, false]).show(ui, |ui| {
+        for entry in state.console.visible() {
+            let color = match entry.level {
+                Level::Debug => Color32::GRAY,
+                Level::Info => ui.visuals().text_color(),
+                Level::Warn => Color32::from_rgb(230, 190, 80),
+                Level::Error => Color32::from_rgb(240, 100, 90),
+            };
+            let text = egui::RichText::new(format!("[{}] {}", entry.level.label(), entry.text)).color(color);
+            match entry.entity {
+                Some(e) => {
+                    if ui.link(text).on_hover_text("Select the entity").clicked() {
+                        select = Some(e);
+                    }
+                }
+                None => {
+                    ui.label(text);
+                }
+            }
+        }
+    });
+    if let Some(e) = select {
+        if state.doc.scene.world.contains(e) {
+            state.doc.selection = Some(e);
+        }
+    }
+}
+
+pub(crate) fn assets(state: &mut EditorState, ui: &mut egui::Ui) {
+    ui.label(format!("{}", state.assets_root.display()));
+    ui.label("Drag an OBJ into the viewport to place it.");
+    ui.separator();
+    let files = crate::files::walk(&state.assets_root, 3);
+    let mut open = None;
+    egui::ScrollArea::vertical().auto_shrink([false, false]).show(ui, |ui| {
+        for path in files {
+            let name = path.strip_prefix(&state.assets_root).unwrap_or(&path).display().to_string();
+            let is_obj = path.extension().is_some_and(|x| x.eq_ignore_ascii_case("obj"));
+            let is_scene = name.ends_with(".scene.ron");
+            if is_obj {
+                let id = egui::Id::new(("asset", &name));
+                ui.dnd_drag_source(id, path.clone(), |ui| ui.label(format!("[obj] {name}")));
+            } else if is_scene {
+                if ui.link(format!("[scene] {name}")).on_hover_text("Open").clicked() {
+                    open = Some(path.clone());
+                }
+            } else {
+                ui.label(name);
+            }
+        }
+    });
+    if let Some(p) = open {
+        state.open(p);
+    }
+}

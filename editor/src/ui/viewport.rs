@@ -1,0 +1,449 @@
+//! The viewport panel: the render graph's image, the camera controls, picking, the selection's
+//! bounds, the transform gizmo, and OBJ files dropped from the assets panel.
+
+use super::EditorState;
+use crate::console::Level;
+use crate::document::EntityState;
+use coal_engine::math::Aabb;
+use coal_engine::picking::{pick, Ray};
+use coal_engine::scene::{Render, Scene, Transform, WorldBounds};
+use coal_engine::{Camera, OrbitController};
+use egui::{Color32, Key, PointerButton, Pos2, Rect, Sense, Stroke};
+use glam::{Mat4, Quat, Vec3};
+use std::path::PathBuf;
+use transform_gizmo_egui::{Gizmo, GizmoConfig, GizmoExt, GizmoMode, GizmoOrientation, GizmoVisuals};
+
+/// The editor camera: an orbit around a target, flown with the right button and WASD/QE.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ViewCamera {
+    /// Orbit state.
+    pub orbit: OrbitController,
+    /// Vertical field of view, radians.
+    pub fov_y: f32,
+    /// Near plane.
+    pub near: f32,
+}
+
+impl ViewCamera {
+    /// The scene's own camera if it has one, else a view framing its bounds.
+    pub fn framing(scene: &Scene) -> ViewCamera {
+        let frame = scene.extract(16.0 / 9.0);
+        let has_camera = scene.world.query::<&coal_engine::scene::CameraComponent>().iter().next().is_some();
+        let camera = if has_camera {
+            frame.camera
+        } else {
+            let bounds = frame.bounds();
+            if bounds.is_empty() {
+                Camera::default()
+            } else {
+                Camera::framing(&bounds, 0.8, Vec3::new(-0.5, -0.4, -1.0))
+            }
+        };
+        ViewCamera { orbit: OrbitController::from_camera(&camera), fov_y: camera.fov_y, near: camera.near }
+    }
+
+    /// The camera frames are rendered from.
+    pub fn camera(&self) -> Camera {
+        self.orbit.camera(self.fov_y, self.near)
+    }
+
+    /// Frames `bounds` (the F key).
+    pub fn focus(&mut self, bounds: &Aabb) {
+        if bounds.is_empty() || !bounds.min.is_finite() || !bounds.max.is_finite() {
+            return;
+        }
+        let radius = (bounds.max - bounds.min).length().max(1e-3) * 0.5;
+        self.orbit.target = (bounds.min + bounds.max) * 0.5;
+        self.orbit.distance = (radius / (self.fov_y * 0.5).sin()).clamp(1e-3, 1e6);
+    }
+
+    /// Moves eye and target together (fly mode): `forward`, `right`, `up` in units per second.
+    pub fn fly(&mut self, forward: f32, right: f32, up: f32, dt: f32) {
+        let camera = self.camera();
+        let f = camera.forward();
+        let r = f.cross(Vec3::Y).normalize_or(Vec3::X);
+        let speed = self.orbit.distance.max(0.5);
+        let step = (f * forward + r * right + Vec3::Y * up) * speed * dt;
+        if step.is_finite() {
+            self.orbit.target += step;
+        }
+    }
+}
+
+/// Which transform the gizmo edits.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum GizmoKind {
+    /// Move (W).
+    #[default]
+    Translate,
+    /// Rotate (E).
+    Rotate,
+    /// Scale (R).
+    Scale,
+}
+
+/// The gizmo's axes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum GizmoSpace {
+    /// World axes.
+    #[default]
+    World,
+    /// The entity's own axes.
+    Local,
+}
+
+/// The gizmo and its options.
+pub struct GizmoState {
+    pub(crate) gizmo: Gizmo,
+    /// Translate, rotate or scale.
+    pub kind: GizmoKind,
+    /// World or local axes.
+    pub space: GizmoSpace,
+    /// Snapping steps while Ctrl is held: metres, degrees, scale units.
+    pub snap: (f32, f32, f32),
+    drags: u64,
+    dragging: bool,
+}
+
+impl Default for GizmoState {
+    fn default() -> Self {
+        GizmoState {
+            gizmo: Gizmo::default(),
+            kind: GizmoKind::Translate,
+            space: GizmoSpace::World,
+            snap: (0.25, 15.0, 0.1),
+            drags: 0,
+            dragging: false,
+        }
+    }
+}
+
+/// Draws the viewport and handles its input.
+pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
+    let rect = ui.available_rect_before_wrap();
+    let ppp = ui.ctx().pixels_per_point();
+    state.viewport_size =
+        [((rect.width() * ppp).round() as u32).max(1), ((rect.height() * ppp).round() as u32).max(1)];
+    state.viewport_rect = rect;
+    let response = ui.allocate_rect(rect, Sense::click_and_drag());
+    let painter = ui.painter_at(rect);
+    match state.viewport_texture {
+        Some(texture) => {
+            painter.image(texture, rect, Rect::from_min_max(Pos2::ZERO, Pos2::new(1.0, 1.0)), Color32::WHITE);
+        }
+        None => {
+            painter.rect_filled(rect, 0.0, Color32::from_rgb(24, 26, 30));
+            painter.text(
+                rect.center(),
+                egui::Align2::CENTER_CENTER,
+                "no device: the viewport image appears in the window",
+                egui::FontId::proportional(14.0),
+                Color32::GRAY,
+            );
+        }
+    }
+    let aspect = rect.width() / rect.height().max(1.0);
+    let camera = state.camera.camera();
+    let view_proj = camera.view_projection(aspect);
+
+    if let Some(selected) = state.doc.selection {
+        draw_selection(state, &painter, rect, &view_proj, selected);
+    }
+    let gizmo_active = gizmo(state, ui, rect, aspect);
+
+    // Camera: orbit (right drag, or Alt + left), pan (middle), zoom (wheel), fly (right held +
+    // WASD/QE), focus (F).
+    let (alt, delta, scroll, dt) =
+        ui.input(|i| (i.modifiers.alt, i.pointer.delta(), i.smooth_scroll_delta.y, i.stable_dt.min(0.1)));
+    let right = response.dragged_by(PointerButton::Secondary);
+    if !gizmo_active {
+        if right || (alt && response.dragged_by(PointerButton::Primary)) {
+            state.camera.orbit.orbit(delta.x, delta.y);
+        }
+        if response.dragged_by(PointerButton::Middle) {
+            state.camera.orbit.pan(delta.x, delta.y, rect.height());
+        }
+    }
+    if response.hovered() && scroll != 0.0 {
+        state.camera.orbit.zoom(scroll / 50.0);
+    }
+    let typing = ui.ctx().egui_wants_keyboard_input();
+    if right && !typing {
+        let axis = |a: Key, b: Key| ui.input(|i| i.key_down(a) as i32 as f32 - i.key_down(b) as i32 as f32);
+        let (forward, side, up) = (axis(Key::W, Key::S), axis(Key::D, Key::A), axis(Key::E, Key::Q));
+        if forward != 0.0 || side != 0.0 || up != 0.0 {
+            state.camera.fly(forward, side, up, dt);
+            ui.ctx().request_repaint();
+        }
+    } else if response.hovered() && !typing {
+        ui.input(|i| {
+            if i.key_pressed(Key::W) {
+                state.gizmo.kind = GizmoKind::Translate;
+            }
+            if i.key_pressed(Key::E) {
+                state.gizmo.kind = GizmoKind::Rotate;
+            }
+            if i.key_pressed(Key::R) {
+                state.gizmo.kind = GizmoKind::Scale;
+            }
+        });
+    }
+    if !typing && (response.hovered() || response.has_focus()) && ui.input(|i| i.key_pressed(Key::F)) {
+        focus_selection(state);
+    }
+
+    // Picking: a click selects what is under the cursor, a click on nothing deselects.
+    if response.clicked_by(PointerButton::Primary) && !alt && !gizmo_active {
+        if let Some(pos) = response.interact_pointer_pos() {
+            let hit = pick_at(state, rect, pos);
+            state.doc.selection = hit.and_then(|(e, _)| e);
+        }
+    }
+
+    // An OBJ dragged from the assets panel spawns where the cursor ray meets the scene.
+    if let Some(path) = response.dnd_release_payload::<PathBuf>() {
+        if let Some(pos) = ui.input(|i| i.pointer.interact_pos()) {
+            spawn_dropped(state, rect, pos, &path);
+        }
+    }
+}
+
+/// The entity and point the ray through `pos` (screen points) hits first.
+pub(crate) fn pick_at(
+    state: &mut EditorState,
+    rect: Rect,
+    pos: Pos2,
+) -> Option<(Option<hecs::Entity>, Vec3)> {
+    let ray = screen_ray(state, rect, pos)?;
+    let frame = state.last_frame.clone().unwrap_or_else(|| {
+        let mut f = state.doc.scene.extract(rect.width() / rect.height().max(1.0));
+        f.camera = state.camera.camera();
+        f
+    });
+    let hit = pick(&frame, &state.doc.scene.assets, &mut state.bvh, &ray)?;
+    Some((hit.entity, hit.point))
+}
+
+fn screen_ray(state: &EditorState, rect: Rect, pos: Pos2) -> Option<Ray> {
+    let camera = state.camera.camera();
+    let aspect = rect.width() / rect.height().max(1.0);
+    Ray::from_screen(
+        pos.x - rect.min.x,
+        pos.y - rect.min.y,
+        rect.width(),
+        rect.height(),
+        &camera.view(),
+        &camera.projection(aspect),
+    )
+}
+
+fn focus_selection(state: &mut EditorState) {
+    let Some(e) = state.doc.selection else { return };
+    let bounds = state.doc.scene.world.get::<&WorldBounds>(e).map(|b| b.0).ok().filter(|b| !b.is_empty());
+    let bounds = bounds.or_else(|| {
+        let p = state.doc.world_transform(e)?.w_axis.truncate();
+        Some(Aabb { min: p - Vec3::splat(0.5), max: p + Vec3::splat(0.5) })
+    });
+    if let Some(b) = bounds {
+        state.camera.focus(&b);
+    }
+}
+
+/// Screen position (points) of a world point, or None behind the camera.
+fn project(view_proj: &Mat4, rect: Rect, p: Vec3) -> Option<Pos2> {
+    let clip = *view_proj * p.extend(1.0);
+    if clip.w <= 1e-6 || !clip.is_finite() {
+        return None;
+    }
+    let ndc = clip.truncate() / clip.w;
+    // Clip y points down like the screen's (see Camera::projection).
+    Some(Pos2::new(
+        rect.min.x + (ndc.x * 0.5 + 0.5) * rect.width(),
+        rect.min.y + (ndc.y * 0.5 + 0.5) * rect.height(),
+    ))
+}
+
+fn draw_selection(
+    state: &EditorState,
+    painter: &egui::Painter,
+    rect: Rect,
+    view_proj: &Mat4,
+    e: hecs::Entity,
+) {
+    let stroke = Stroke::new(1.5, Color32::from_rgb(255, 170, 40));
+    let bounds = state.doc.scene.world.get::<&WorldBounds>(e).map(|b| b.0).ok().filter(|b| !b.is_empty());
+    if let Some(b) = bounds {
+        let c = b.corners();
+        for (i, j) in
+            [(0, 1), (2, 3), (4, 5), (6, 7), (0, 2), (1, 3), (4, 6), (5, 7), (0, 4), (1, 5), (2, 6), (3, 7)]
+        {
+            if let (Some(a), Some(b)) = (project(view_proj, rect, c[i]), project(view_proj, rect, c[j])) {
+                painter.line_segment([a, b], stroke);
+            }
+        }
+    } else if let Some(p) =
+        state.doc.world_transform(e).and_then(|m| project(view_proj, rect, m.w_axis.truncate()))
+    {
+        painter.circle_stroke(p, 8.0, stroke);
+    }
+}
+
+fn row_major(m: Mat4) -> transform_gizmo_egui::mint::RowMatrix4<f64> {
+    let c = m.transpose().to_cols_array_2d();
+    let r = |i: usize| c[i].map(f64::from);
+    [r(0), r(1), r(2), r(3)].into()
+}
+
+/// The gizmo on the selection; true while it is hovered or dragged (the camera and picking
+/// leave the pointer to it).
+fn gizmo(state: &mut EditorState, ui: &mut egui::Ui, rect: Rect, aspect: f32) -> bool {
+    let Some(e) = state.doc.selection else { return false };
+    if state.doc.scene.world.get::<&Transform>(e).is_err() {
+        return false;
+    }
+    let Some(world) = state.doc.world_transform(e) else { return false };
+    let Some(current) = coal_engine::scene::hierarchy::decompose(&world) else { return false };
+    let camera = state.camera.camera();
+    // The gizmo unprojects with OpenGL's conventions (clip y up, depth -1..1, a far plane), so
+    // it gets an ordinary projection of the same view rather than the renderer's reversed-Z one.
+    let projection = Mat4::perspective_rh_gl(camera.fov_y, aspect, camera.near.max(1e-3), 1e5);
+    let snapping = ui.input(|i| i.modifiers.command);
+    let (snap_distance, snap_angle, snap_scale) = state.gizmo.snap;
+    let modes = GizmoMode::all_from_kind(match state.gizmo.kind {
+        GizmoKind::Translate => transform_gizmo_egui::config::GizmoModeKind::Translate,
+        GizmoKind::Rotate => transform_gizmo_egui::config::GizmoModeKind::Rotate,
+        GizmoKind::Scale => transform_gizmo_egui::config::GizmoModeKind::Scale,
+    });
+    state.gizmo.gizmo.update_config(GizmoConfig {
+        view_matrix: row_major(camera.view()),
+        projection_matrix: row_major(projection),
+        viewport: transform_gizmo_egui::Rect::from_min_max(
+            transform_gizmo_egui::math::Pos2::new(rect.min.x, rect.min.y),
+            transform_gizmo_egui::math::Pos2::new(rect.max.x, rect.max.y),
+        ),
+        modes,
+        orientation: match state.gizmo.space {
+            GizmoSpace::World => GizmoOrientation::Global,
+            GizmoSpace::Local => GizmoOrientation::Local,
+        },
+        snapping,
+        snap_distance,
+        snap_angle: snap_angle.to_radians(),
+        snap_scale,
+        visuals: GizmoVisuals { gizmo_size: 90.0, ..GizmoVisuals::default() },
+        ..GizmoConfig::default()
+    });
+    let target = transform_gizmo_egui::math::Transform {
+        scale: [current.scale.x as f64, current.scale.y as f64, current.scale.z as f64].into(),
+        rotation: transform_gizmo_egui::mint::Quaternion {
+            v: [current.rotation.x as f64, current.rotation.y as f64, current.rotation.z as f64].into(),
+            s: current.rotation.w as f64,
+        },
+        translation: [
+            current.translation.x as f64,
+            current.translation.y as f64,
+            current.translation.z as f64,
+        ]
+        .into(),
+    };
+    let hovered =
+        ui.input(|i| i.pointer.hover_pos()).is_some_and(|p| state.gizmo.gizmo.pick_preview((p.x, p.y)));
+    let result = state.gizmo.gizmo.interact(ui, &[target]);
+    let dragging = result.is_some();
+    if dragging && !state.gizmo.dragging {
+        state.gizmo.drags += 1;
+    }
+    state.gizmo.dragging = dragging;
+    if let Some((_, transforms)) = result {
+        if let Some(t) = transforms.first() {
+            let s = Vec3::new(t.scale.x as f32, t.scale.y as f32, t.scale.z as f32);
+            let r = Quat::from_xyzw(
+                t.rotation.v.x as f32,
+                t.rotation.v.y as f32,
+                t.rotation.v.z as f32,
+                t.rotation.s as f32,
+            )
+            .normalize();
+            let p = Vec3::new(t.translation.x as f32, t.translation.y as f32, t.translation.z as f32);
+            let m = Mat4::from_scale_rotation_translation(s, r, p);
+            if m.is_finite() {
+                // A parented entity gets the local transform that puts it where the handle is.
+                let key = format!("gizmo {} {:?}", state.gizmo.drags, e);
+                let result = state.doc.set_world_transform(e, m, Some(key));
+                state.report(result, "Move");
+            }
+        }
+    }
+    hovered || dragging
+}
+
+fn spawn_dropped(state: &mut EditorState, rect: Rect, pos: Pos2, path: &std::path::Path) {
+    let is_obj = path.extension().is_some_and(|x| x.eq_ignore_ascii_case("obj"));
+    if !is_obj {
+        state.console.push(Level::Warn, format!("{}: only OBJ files can be dropped", path.display()), None);
+        return;
+    }
+    let point = match pick_at(state, rect, pos) {
+        Some((_, p)) => p,
+        // Nothing under the cursor: on the ground plane, or in front of the camera.
+        None => screen_ray(state, rect, pos)
+            .and_then(|ray| {
+                let t = -ray.origin().y / ray.direction().y;
+                (t.is_finite() && t > 0.0).then(|| ray.at(t))
+            })
+            .unwrap_or(state.camera.orbit.target),
+    };
+    match load_model(state, path) {
+        Ok(model) => {
+            let name = path.file_stem().map(|s| s.to_string_lossy().into_owned());
+            let entity_state = EntityState {
+                name,
+                transform: Some(Transform::from_translation(point)),
+                render: Some(Render::new(model)),
+                ..EntityState::default()
+            };
+            let result = state.doc.spawn("Spawn model", entity_state).map(|_| ());
+            state.report(result, "Spawn");
+            state.console.push(Level::Info, format!("Spawned {} at {:.2?}", path.display(), point), None);
+        }
+        Err(e) => state.console.push(Level::Error, e, None),
+    }
+}
+
+/// Loads an OBJ into the scene's assets (its textures too), reusing one already loaded.
+fn load_model(
+    state: &mut EditorState,
+    path: &std::path::Path,
+) -> Result<coal_engine::frame::ModelId, String> {
+    let assets = &mut state.doc.scene.assets;
+    let canonical = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
+    if let Some(i) = assets.models.iter().position(|m| match &m.source {
+        coal_engine::frame::ModelSource::File(p) => p.canonicalize().ok().as_ref() == Some(&canonical),
+        _ => false,
+    }) {
+        return Ok(coal_engine::frame::ModelId(i as u32));
+    }
+    let model = coal_engine::load_obj(path).map_err(|e| e.to_string())?;
+    let mut textures = Vec::new();
+    for m in &model.materials {
+        let mut load = |p: &Option<PathBuf>, space| -> Option<usize> {
+            let p = p.as_ref()?;
+            match coal_engine::load_texture(p, space) {
+                Ok(t) => {
+                    assets.textures.push(t);
+                    Some(assets.textures.len() - 1)
+                }
+                Err(e) => {
+                    tracing::warn!("{e}");
+                    None
+                }
+            }
+        };
+        let base = load(&m.base_color_texture, coal_engine::ColorSpace::Srgb);
+        let normal = load(&m.normal_texture, coal_engine::ColorSpace::Linear);
+        textures.push((base, normal));
+    }
+    let id = assets.add_obj(path, model, &textures);
+    state.doc.assets_version += 1;
+    Ok(id)
+}
