@@ -600,3 +600,200 @@ fn apply(world: &mut World, states: &[(Entity, Option<EntityState>)]) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use coal_engine::frame::ModelSource;
+    use glam::{Mat4, Quat, Vec3};
+
+    fn doc() -> (Document, Entity, Entity) {
+        let mut scene = Scene::default();
+        let model = scene.assets.add_primitive(ModelSource::Cube);
+        let parent = scene.spawn_model(
+            model,
+            Transform {
+                translation: Vec3::new(1.0, 2.0, 3.0),
+                rotation: Quat::from_rotation_y(0.7),
+                scale: Vec3::splat(2.0),
+            },
+        );
+        let _ = scene.world.insert_one(parent, Name("Parent".into()));
+        let child = scene.spawn_node(Transform::from_translation(Vec3::X), Some(parent)).unwrap();
+        let _ = scene.world.insert_one(child, Name("Child".into()));
+        scene.propagate_transforms();
+        (Document::new(scene, None), parent, child)
+    }
+
+    fn world(doc: &Document, e: Entity) -> Mat4 {
+        doc.world_transform(e).unwrap()
+    }
+
+    #[test]
+    fn every_edit_undoes_and_redoes_to_the_same_states() {
+        let (mut d, parent, child) = doc();
+        let start = d.snapshot();
+        d.rename(child, "Renamed").unwrap();
+        d.add_component(child, ComponentKind::Light, coal_engine::frame::ModelId(0)).unwrap();
+        d.remove_component(parent, ComponentKind::Render).unwrap();
+        let created = d.create_empty(Some(parent)).unwrap();
+        let copy = d.duplicate(parent).unwrap();
+        d.reparent(child, None).unwrap();
+        d.delete(parent).unwrap();
+        assert_eq!(d.undo_len(), 7);
+        let end = d.snapshot();
+        assert!(!d.scene.world.contains(parent) && !d.scene.world.contains(created));
+        assert!(d.scene.world.contains(copy));
+        while d.undo() {}
+        assert_eq!(sorted(d.snapshot()), sorted(start.clone()));
+        assert!(!d.dirty(), "back at the opened state");
+        while d.redo() {}
+        assert_eq!(sorted(d.snapshot()), sorted(end));
+        assert!(d.dirty());
+    }
+
+    fn sorted(mut s: Vec<(Entity, EntityState)>) -> Vec<(Entity, EntityState)> {
+        s.sort_by_key(|(e, _)| e.to_bits());
+        s
+    }
+
+    #[test]
+    fn reparenting_keeps_the_world_transform_and_refuses_cycles() {
+        let (mut d, parent, child) = doc();
+        let before = world(&d, child);
+        d.reparent(child, None).unwrap();
+        assert!(world(&d, child).abs_diff_eq(before, 1e-5));
+        d.reparent(child, Some(parent)).unwrap();
+        assert!(world(&d, child).abs_diff_eq(before, 1e-5));
+        let steps = d.undo_len();
+        let err = d.reparent(parent, Some(child)).unwrap_err();
+        assert!(matches!(err, EditError::Scene(SceneError::Cycle { .. })), "{err}");
+        assert_eq!(d.undo_len(), steps, "a refused edit is not a step");
+        assert_eq!(d.scene.parent(child), Some(parent));
+        assert!(d.reparent(parent, Some(parent)).is_err());
+    }
+
+    #[test]
+    fn deleting_takes_the_subtree_and_undo_brings_back_the_same_handles() {
+        let (mut d, parent, child) = doc();
+        d.selection = Some(child);
+        d.delete(parent).unwrap();
+        assert!(!d.scene.world.contains(child));
+        assert_eq!(d.selection, None);
+        d.undo();
+        assert!(d.scene.world.contains(parent) && d.scene.world.contains(child));
+        assert_eq!(d.scene.parent(child), Some(parent));
+        assert_eq!(d.state(child).unwrap().name.as_deref(), Some("Child"));
+    }
+
+    #[test]
+    fn duplicates_copy_the_subtree_with_links_inside_the_copy() {
+        let (mut d, parent, child) = doc();
+        let copy = d.duplicate(parent).unwrap();
+        assert_ne!(copy, parent);
+        let copies = d.subtree(copy);
+        assert_eq!(copies.len(), 2);
+        assert_ne!(copies[1], child);
+        assert_eq!(d.scene.parent(copies[1]), Some(copy));
+        assert_eq!(d.state(copy).unwrap().name.as_deref(), Some("Parent copy"));
+        d.undo();
+        assert!(!d.scene.world.contains(copy) && !d.scene.world.contains(copies[1]));
+    }
+
+    #[test]
+    fn a_drag_is_one_step_until_sealed() {
+        let (mut d, parent, _) = doc();
+        let start = world(&d, parent);
+        for i in 1..=20 {
+            let m = Mat4::from_translation(Vec3::new(i as f32 * 0.1, 0.0, 0.0)) * start;
+            d.set_world_transform(parent, m, Some("gizmo 1".into())).unwrap();
+        }
+        assert_eq!(d.undo_len(), 1);
+        d.seal();
+        d.set_world_transform(parent, start, Some("gizmo 1".into())).unwrap();
+        assert_eq!(d.undo_len(), 2, "a new drag after the pointer let go is a new step");
+        d.undo();
+        d.undo();
+        assert!(world(&d, parent).abs_diff_eq(start, 1e-5));
+    }
+
+    #[test]
+    fn a_gizmo_move_of_a_child_sets_the_local_transform_under_its_parent() {
+        let (mut d, parent, child) = doc();
+        let target = Mat4::from_translation(Vec3::new(5.0, -1.0, 2.0));
+        d.set_world_transform(child, target, None).unwrap();
+        assert!(world(&d, child).abs_diff_eq(target, 1e-4));
+        assert_eq!(d.scene.parent(child), Some(parent));
+        // A parent with zero scale has no inverse: refused, nothing changed.
+        let mut s = d.state(parent).unwrap();
+        s.transform.as_mut().unwrap().scale = Vec3::ZERO;
+        d.set_state(parent, s, "Scale", None).unwrap();
+        let steps = d.undo_len();
+        assert!(d.set_world_transform(child, target, None).is_err());
+        assert_eq!(d.undo_len(), steps);
+        let bad = Mat4::from_translation(Vec3::new(f32::NAN, 0.0, 0.0));
+        d.undo();
+        assert!(d.set_world_transform(child, bad, None).is_err(), "non-finite transforms are refused");
+    }
+
+    #[test]
+    fn history_keeps_the_newest_thousand_steps() {
+        let (mut d, parent, _) = doc();
+        for i in 0..(HISTORY_LIMIT + 100) {
+            d.rename(parent, &format!("name {i}")).unwrap();
+        }
+        assert_eq!(d.undo_len(), HISTORY_LIMIT);
+        let mut undone = 0;
+        while d.undo() {
+            undone += 1;
+        }
+        assert_eq!(undone, HISTORY_LIMIT);
+        assert!(undone >= 512);
+        assert_eq!(d.state(parent).unwrap().name.as_deref(), Some("name 99"));
+    }
+
+    #[test]
+    fn material_edits_undo_and_count_as_changes() {
+        let (mut d, _, _) = doc();
+        let mut m = d.scene.assets.materials[0].clone();
+        m.material.roughness = 0.9;
+        let v = d.assets_version;
+        d.set_material(0, m, Some("material 0".into())).unwrap();
+        assert!(d.dirty());
+        assert!(d.assets_version > v);
+        d.undo();
+        assert_eq!(d.scene.assets.materials[0].material.roughness, 0.5);
+        assert!(!d.dirty());
+        assert!(d.set_material(99, MaterialAsset::default(), None).is_err());
+    }
+
+    #[test]
+    fn saving_marks_clean_and_a_later_edit_dirty_again() {
+        let (mut d, parent, _) = doc();
+        d.rename(parent, "A").unwrap();
+        d.mark_saved();
+        assert!(!d.dirty());
+        d.rename(parent, "B").unwrap();
+        assert!(d.dirty());
+        d.undo();
+        assert!(!d.dirty(), "undoing back to the saved state is clean");
+        d.undo();
+        assert!(d.dirty(), "undoing past the save is a change");
+    }
+
+    #[test]
+    fn play_mode_changes_are_not_recorded_and_a_snapshot_restores_them() {
+        let (mut d, parent, child) = doc();
+        let snapshot = d.snapshot();
+        d.recording = false;
+        d.delete(parent).unwrap();
+        d.rename(child, "x").ok();
+        let spawned = d.create_empty(None).unwrap();
+        assert_eq!(d.undo_len(), 0);
+        d.restore_snapshot(&snapshot);
+        d.recording = true;
+        assert!(d.scene.world.contains(parent) && d.scene.world.contains(child));
+        assert!(!d.scene.world.contains(spawned));
+        assert_eq!(d.state(child).unwrap().name.as_deref(), Some("Child"));
+    }
+}

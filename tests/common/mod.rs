@@ -99,3 +99,36 @@ pub fn fraction_differing(a: &[u8], b: &[u8], tolerance: u8) -> f64 {
 pub fn aces(x: f32) -> f32 {
     ((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14)).clamp(0.0, 1.0)
 }
+
+/// An Xvfb server on a free display, killed on drop.
+pub struct Xvfb {
+    child: std::process::Child,
+    /// Its display, for `DISPLAY`.
+    pub display: String,
+}
+
+impl Xvfb {
+    /// Starts a server with one screen of `screen` (WIDTHxHEIGHTxDEPTH).
+    pub fn start(screen: &str) -> Xvfb {
+        use std::io::BufRead;
+        // -displayfd makes the server pick a free display and print its number when ready.
+        let mut child = std::process::Command::new("Xvfb")
+            .args(["-displayfd", "1", "-screen", "0", screen, "-nolisten", "tcp"])
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .expect("Xvfb must be installed for this test (apt-get install xvfb; ci/test.sh does it)");
+        let mut line = String::new();
+        std::io::BufReader::new(child.stdout.take().unwrap())
+            .read_line(&mut line)
+            .expect("Xvfb display number");
+        Xvfb { child, display: format!(":{}", line.trim()) }
+    }
+}
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}

@@ -369,6 +369,7 @@ const REDO_Y: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Key::
 const SAVE: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Key::S);
 const OPEN: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Key::O);
 const NEW: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Key::N);
+const QUIT: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Key::Q);
 const DUPLICATE: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Key::D);
 
 impl EditorState {
@@ -385,7 +386,7 @@ impl EditorState {
 
     fn shortcuts(&mut self, ctx: &egui::Context) {
         // Text fields keep their own Ctrl+Z and letters.
-        let typing = ctx.egui_wants_keyboard_input();
+        let typing = ctx.text_edit_focused();
         let mut undo = false;
         let mut redo = false;
         ctx.input_mut(|i| {
@@ -405,14 +406,18 @@ impl EditorState {
                 self.redo();
             }
         }
-        let (save, open, new, duplicate) = ctx.input_mut(|i| {
+        let (save, open, new, duplicate, quit) = ctx.input_mut(|i| {
             (
                 i.consume_shortcut(&SAVE),
                 i.consume_shortcut(&OPEN),
                 i.consume_shortcut(&NEW),
                 i.consume_shortcut(&DUPLICATE),
+                i.consume_shortcut(&QUIT),
             )
         });
+        if quit {
+            self.request_quit();
+        }
         if save {
             self.save();
         }
@@ -486,7 +491,7 @@ impl EditorState {
                     }
                 });
                 ui.separator();
-                if ui.button("Quit").clicked() {
+                if ui.button("Quit (Ctrl+Q)").clicked() {
                     self.request_quit();
                 }
             });

@@ -79,7 +79,7 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
     }
 
     // Keys act on the selection while the pointer is over the panel and nothing is typed into.
-    let typing = ui.ctx().egui_wants_keyboard_input();
+    let typing = ui.ctx().text_edit_focused();
     if !typing && ui.ui_contains_pointer() {
         if let Some(e) = state.doc.selection {
             if ui.input(|i| i.key_pressed(Key::Delete)) {

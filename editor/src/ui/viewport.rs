@@ -103,6 +103,8 @@ pub struct GizmoState {
     pub snap: (f32, f32, f32),
     drags: u64,
     dragging: bool,
+    /// The viewport's own drag: its button, where it started, and whether Alt was held.
+    viewport_drag: Option<(PointerButton, Pos2, bool)>,
 }
 
 impl Default for GizmoState {
@@ -114,6 +116,7 @@ impl Default for GizmoState {
             snap: (0.25, 15.0, 0.1),
             drags: 0,
             dragging: false,
+            viewport_drag: None,
         }
     }
 }
@@ -126,6 +129,10 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
         [((rect.width() * ppp).round() as u32).max(1), ((rect.height() * ppp).round() as u32).max(1)];
     state.viewport_rect = rect;
     let response = ui.allocate_rect(rect, Sense::click_and_drag());
+    if response.clicked() || response.drag_started() {
+        // Keys (W/E/R, F, fly) go to the viewport, not to a text field focused before.
+        response.request_focus();
+    }
     let painter = ui.painter_at(rect);
     match state.viewport_texture {
         Some(texture) => {
@@ -151,23 +158,43 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
     }
     let gizmo_active = gizmo(state, ui, rect, aspect);
 
+    // The pointer is read from the raw input: the gizmo lays a widget under the cursor each
+    // frame, which would take the viewport's clicks and drags from its response.
+    let over = ui.rect_contains_pointer(rect);
+    let (alt, delta, scroll, dt, pos) = ui.input(|i| {
+        (
+            i.modifiers.alt,
+            i.pointer.delta(),
+            i.smooth_scroll_delta.y,
+            i.stable_dt.min(0.1),
+            i.pointer.interact_pos(),
+        )
+    });
+    let pressed = |b| ui.input(|i| i.pointer.button_pressed(b));
+    let down = |b| ui.input(|i| i.pointer.button_down(b));
+    // A drag belongs to the viewport when its button went down over it (and, for the primary
+    // button, not on the gizmo).
+    for b in [PointerButton::Primary, PointerButton::Secondary, PointerButton::Middle] {
+        if pressed(b) && over && !(b == PointerButton::Primary && gizmo_active && !alt) {
+            state.gizmo.viewport_drag = Some((b, pos.unwrap_or_default(), alt));
+        }
+    }
+    let drag = state.gizmo.viewport_drag;
+    let moved = drag.zip(pos).is_some_and(|((_, start, _), p)| start.distance(p) > 4.0);
     // Camera: orbit (right drag, or Alt + left), pan (middle), zoom (wheel), fly (right held +
     // WASD/QE), focus (F).
-    let (alt, delta, scroll, dt) =
-        ui.input(|i| (i.modifiers.alt, i.pointer.delta(), i.smooth_scroll_delta.y, i.stable_dt.min(0.1)));
-    let right = response.dragged_by(PointerButton::Secondary);
-    if !gizmo_active {
-        if right || (alt && response.dragged_by(PointerButton::Primary)) {
-            state.camera.orbit.orbit(delta.x, delta.y);
-        }
-        if response.dragged_by(PointerButton::Middle) {
-            state.camera.orbit.pan(delta.x, delta.y, rect.height());
-        }
+    let right = matches!(drag, Some((PointerButton::Secondary, _, _))) && down(PointerButton::Secondary);
+    let alt_left = matches!(drag, Some((PointerButton::Primary, _, true))) && down(PointerButton::Primary);
+    if right || alt_left {
+        state.camera.orbit.orbit(delta.x, delta.y);
     }
-    if response.hovered() && scroll != 0.0 {
+    if matches!(drag, Some((PointerButton::Middle, _, _))) && down(PointerButton::Middle) {
+        state.camera.orbit.pan(delta.x, delta.y, rect.height());
+    }
+    if over && scroll != 0.0 {
         state.camera.orbit.zoom(scroll / 50.0);
     }
-    let typing = ui.ctx().egui_wants_keyboard_input();
+    let typing = ui.ctx().text_edit_focused();
     if right && !typing {
         let axis = |a: Key, b: Key| ui.input(|i| i.key_down(a) as i32 as f32 - i.key_down(b) as i32 as f32);
         let (forward, side, up) = (axis(Key::W, Key::S), axis(Key::D, Key::A), axis(Key::E, Key::Q));
@@ -175,7 +202,7 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
             state.camera.fly(forward, side, up, dt);
             ui.ctx().request_repaint();
         }
-    } else if response.hovered() && !typing {
+    } else if over && !typing {
         ui.input(|i| {
             if i.key_pressed(Key::W) {
                 state.gizmo.kind = GizmoKind::Translate;
@@ -188,16 +215,21 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
             }
         });
     }
-    if !typing && (response.hovered() || response.has_focus()) && ui.input(|i| i.key_pressed(Key::F)) {
+    if !typing && over && ui.input(|i| i.key_pressed(Key::F)) {
         focus_selection(state);
     }
 
-    // Picking: a click selects what is under the cursor, a click on nothing deselects.
-    if response.clicked_by(PointerButton::Primary) && !alt && !gizmo_active {
-        if let Some(pos) = response.interact_pointer_pos() {
-            let hit = pick_at(state, rect, pos);
+    // Picking: a click (a press and release without moving) selects what is under the cursor;
+    // a click on nothing deselects.
+    let released = ui.input(|i| i.pointer.button_released(PointerButton::Primary));
+    if released {
+        if let (Some((PointerButton::Primary, start, false)), false) = (drag, moved) {
+            let hit = pick_at(state, rect, start);
             state.doc.selection = hit.and_then(|(e, _)| e);
         }
+    }
+    if drag.is_some_and(|(b, _, _)| !down(b)) {
+        state.gizmo.viewport_drag = None;
     }
 
     // An OBJ dragged from the assets panel spawns where the cursor ray meets the scene.

@@ -1,0 +1,305 @@
+//! The editor's panels driven through egui_kittest, with no window and no device: selection,
+//! rename, reparent by drag, components added and removed, undo/redo, picking in the viewport,
+//! a gizmo drag, and a save and load round trip.
+
+use coal_editor::{Document, Editor};
+use coal_engine::scene::{Light, Name, Parent, Transform};
+use egui::{Event, Key, Modifiers, PointerButton, Pos2};
+use egui_kittest::kittest::Queryable;
+use egui_kittest::Harness;
+use hecs::Entity;
+use std::path::{Path, PathBuf};
+
+fn demo_path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/demo.scene.ron")
+}
+
+fn editor() -> Editor {
+    let (mut scene, warnings) =
+        coal_engine::scene_file::load_scene(&demo_path(), &|_| {}).expect("demo scene");
+    assert!(warnings.is_empty(), "{warnings:?}");
+    scene.propagate_transforms();
+    Editor::new(Document::new(scene, Some(demo_path())), Default::default())
+}
+
+fn harness(editor: Editor) -> Harness<'static, Editor> {
+    let mut h = Harness::builder().with_size(egui::vec2(1280.0, 800.0)).build_ui_state(
+        |ui, editor: &mut Editor| {
+            // What the host does each frame: update, then extract the frame picking tests against.
+            editor.state.update(1.0 / 60.0);
+            let aspect = editor.state.viewport_rect.aspect_ratio().max(0.1);
+            let _ = editor.state.frame_scene(if aspect.is_finite() { aspect } else { 1.0 });
+            editor.ui(ui);
+        },
+        editor,
+    );
+    h.run_steps(3);
+    h
+}
+
+fn entity(h: &Harness<'_, Editor>, name: &str) -> Entity {
+    let world = &h.state().state.doc.scene.world;
+    let found = world.query::<&Name>().iter().find(|(_, n)| n.0 == name).map(|(e, _)| e);
+    found.unwrap_or_else(|| panic!("no entity named {name}"))
+}
+
+fn name_of(h: &Harness<'_, Editor>, e: Entity) -> Option<String> {
+    h.state().state.doc.scene.world.get::<&Name>(e).ok().map(|n| n.0.clone())
+}
+
+fn pointer(h: &Harness<'_, Editor>, pos: Pos2, pressed: Option<bool>) {
+    h.event(Event::PointerMoved(pos));
+    if let Some(pressed) = pressed {
+        h.event(Event::PointerButton {
+            pos,
+            button: PointerButton::Primary,
+            pressed,
+            modifiers: Modifiers::NONE,
+        });
+    }
+}
+
+/// A press at `from`, a move in steps to `to`, a release there.
+fn drag(h: &mut Harness<'_, Editor>, from: Pos2, to: Pos2) {
+    pointer(h, from, None);
+    h.step();
+    pointer(h, from, Some(true));
+    h.step();
+    for i in 1..=8 {
+        let t = i as f32 / 8.0;
+        pointer(h, from + (to - from) * t, None);
+        h.step();
+    }
+    pointer(h, to, Some(false));
+    h.step();
+    h.run_steps(2);
+}
+
+fn click_at(h: &mut Harness<'_, Editor>, pos: Pos2) {
+    pointer(h, pos, None);
+    h.step();
+    pointer(h, pos, Some(true));
+    h.step();
+    pointer(h, pos, Some(false));
+    h.step();
+    h.run_steps(2);
+}
+
+#[test]
+fn clicking_a_tree_row_selects_and_the_inspector_shows_its_components() {
+    let mut h = harness(editor());
+    h.get_by_label("Crate").click();
+    h.run_steps(2);
+    let crate_ = entity(&h, "Crate");
+    assert_eq!(h.state().state.doc.selection, Some(crate_));
+    // The inspector lists the crate's components and offers only what it lacks.
+    h.get_by_label("Transform");
+    h.get_by_label("Render");
+    assert!(h.query_by_label("Light").is_none(), "the crate has no light component");
+    h.get_by_label("Add component").click();
+    h.run_steps(2);
+    h.get_by_label("Light");
+    assert!(h.query_by_label("Transform").is_some());
+}
+
+#[test]
+fn f2_renames_and_undo_redo_round_trip_it() {
+    let mut h = harness(editor());
+    let crate_ = entity(&h, "Crate");
+    h.get_by_label("Crate").click();
+    h.run_steps(2);
+    let row = h.get_by_label("Crate").rect().center();
+    h.hover_at(row);
+    h.step();
+    h.key_press(Key::F2);
+    h.run_steps(2);
+    h.key_press_modifiers(Modifiers::COMMAND, Key::A);
+    h.event(Event::Text("Barrel".into()));
+    h.step();
+    h.key_press(Key::Enter);
+    h.run_steps(3);
+    assert_eq!(name_of(&h, crate_).as_deref(), Some("Barrel"));
+    assert!(h.state().state.title().contains('*'), "the title marks unsaved changes");
+    h.remove_cursor();
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.run_steps(2);
+    assert_eq!(name_of(&h, crate_).as_deref(), Some("Crate"));
+    assert!(!h.state().state.title().contains('*'));
+    h.key_press_modifiers(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z);
+    h.run_steps(2);
+    assert_eq!(name_of(&h, crate_).as_deref(), Some("Barrel"));
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.run_steps(2);
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Y);
+    h.run_steps(2);
+    assert_eq!(name_of(&h, crate_).as_deref(), Some("Barrel"), "Ctrl+Y redoes too");
+}
+
+#[test]
+fn dragging_a_row_onto_another_reparents_keeping_the_world_transform() {
+    let mut h = harness(editor());
+    let (crate_, pillar) = (entity(&h, "Crate"), entity(&h, "Pillar"));
+    let world_before = h.state().state.doc.world_transform(crate_).unwrap();
+    let from = h.get_by_label("Crate").rect().center();
+    let to = h.get_by_label("Pillar").rect().center();
+    drag(&mut h, from, to);
+    let doc = &h.state().state.doc;
+    assert_eq!(doc.scene.world.get::<&Parent>(crate_).map(|p| p.0).ok(), Some(pillar));
+    let world_after = doc.world_transform(crate_).unwrap();
+    assert!(world_after.abs_diff_eq(world_before, 1e-4), "{world_before} -> {world_after}");
+    assert_eq!(doc.undo_label(), Some("Reparent"));
+
+    // Pillar onto its own child: a cycle, refused with a console line, nothing changed.
+    let small_box = entity(&h, "Small box");
+    let steps = h.state().state.doc.undo_len();
+    let from = h.get_by_label("Pillar").rect().center();
+    let to = h.get_by_label("Small box").rect().center();
+    drag(&mut h, from, to);
+    let state = &h.state().state;
+    assert_eq!(state.doc.undo_len(), steps);
+    assert!(state.doc.scene.world.get::<&Parent>(pillar).is_err());
+    assert_eq!(state.doc.scene.world.get::<&Parent>(small_box).map(|p| p.0).ok(), Some(pillar));
+    assert!(
+        state.console.entries().iter().any(|l| l.text.contains("cycle")),
+        "{:?}",
+        state.console.entries()
+    );
+
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.run_steps(2);
+    assert!(h.state().state.doc.scene.world.get::<&Parent>(crate_).is_err(), "undo makes it a root again");
+}
+
+#[test]
+fn components_are_added_and_removed_in_the_inspector_and_undone() {
+    let mut h = harness(editor());
+    let crate_ = entity(&h, "Crate");
+    h.get_by_label("Crate").click();
+    h.run_steps(2);
+    h.get_by_label("Add component").click();
+    h.run_steps(2);
+    h.get_by_label("Light").click();
+    h.run_steps(3);
+    assert!(h.state().state.doc.scene.world.get::<&Light>(crate_).is_ok());
+    // Sections: Transform, Render, Light; the last Remove is the light's.
+    let removes = h.get_all_by_label("Remove").count();
+    assert_eq!(removes, 3);
+    h.get_all_by_label("Remove").last().unwrap().click();
+    h.run_steps(3);
+    assert!(h.state().state.doc.scene.world.get::<&Light>(crate_).is_err());
+    assert!(h.state().state.doc.scene.world.get::<&Transform>(crate_).is_ok());
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.run_steps(2);
+    assert!(h.state().state.doc.scene.world.get::<&Light>(crate_).is_ok(), "undo the removal");
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.run_steps(2);
+    assert!(h.state().state.doc.scene.world.get::<&Light>(crate_).is_err(), "undo the addition");
+}
+
+/// Where `name`'s world bounds centre appears in the viewport (screen points).
+fn on_screen(h: &Harness<'_, Editor>, name: &str) -> Pos2 {
+    let state = &h.state().state;
+    let e = entity(h, name);
+    let b = state.doc.scene.world.get::<&coal_engine::scene::WorldBounds>(e).unwrap().0;
+    let rect = state.viewport_rect;
+    let clip =
+        state.camera.camera().view_projection(rect.aspect_ratio()) * ((b.min + b.max) * 0.5).extend(1.0);
+    let ndc = clip.truncate() / clip.w;
+    Pos2::new(
+        rect.min.x + (ndc.x * 0.5 + 0.5) * rect.width(),
+        rect.min.y + (ndc.y * 0.5 + 0.5) * rect.height(),
+    )
+}
+
+#[test]
+fn a_click_in_the_viewport_picks_and_a_click_on_nothing_deselects() {
+    let mut h = harness(editor());
+    let rect = h.state().state.viewport_rect;
+    assert!(rect.width() > 100.0 && rect.height() > 100.0, "{rect:?}");
+    for name in ["Crate", "Spot", "Pillar"] {
+        let pos = on_screen(&h, name);
+        assert!(rect.contains(pos), "{name} at {pos:?} is outside the viewport {rect:?}");
+        click_at(&mut h, pos);
+        assert_eq!(h.state().state.doc.selection, Some(entity(&h, name)), "click on {name} at {pos:?}");
+    }
+    // The top-left corner of the viewport shows the sky.
+    click_at(&mut h, rect.min + egui::vec2(6.0, 6.0));
+    assert_eq!(h.state().state.doc.selection, None);
+}
+
+#[test]
+fn a_gizmo_drag_moves_the_selection_in_one_undo_step() {
+    let mut h = harness(editor());
+    let crate_ = entity(&h, "Crate");
+    h.state_mut().state.doc.selection = Some(crate_);
+    h.run_steps(2);
+    let before = h.state().state.doc.world_transform(crate_).unwrap().w_axis.truncate();
+    // The translate gizmo's centre handle (at the entity's origin) moves in the view plane.
+    let state = &h.state().state;
+    let rect = state.viewport_rect;
+    let clip = state.camera.camera().view_projection(rect.aspect_ratio()) * before.extend(1.0);
+    let ndc = clip.truncate() / clip.w;
+    let centre = Pos2::new(
+        rect.min.x + (ndc.x * 0.5 + 0.5) * rect.width(),
+        rect.min.y + (ndc.y * 0.5 + 0.5) * rect.height(),
+    );
+    let steps = h.state().state.doc.undo_len();
+    drag(&mut h, centre, centre + egui::vec2(60.0, 0.0));
+    let after = h.state().state.doc.world_transform(crate_).unwrap().w_axis.truncate();
+    assert!((after - before).length() > 0.05, "the crate moved: {before} -> {after}");
+    assert_eq!(h.state().state.doc.undo_len(), steps + 1, "one drag, one step");
+    assert_eq!(h.state().state.doc.selection, Some(crate_), "dragging the gizmo does not pick");
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.run_steps(2);
+    let back = h.state().state.doc.world_transform(crate_).unwrap().w_axis.truncate();
+    assert!((back - before).length() < 1e-5, "{before} -> {back}");
+}
+
+#[test]
+fn save_as_then_open_round_trips_the_scene() {
+    let dir = std::env::temp_dir().join(format!("coal-kittest-save-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    // The demo's assets are referred to relative to the scene file, so it is copied with them.
+    let mut e = editor();
+    e.state.doc.path = None;
+    e.state.assets_root = dir.clone();
+    let mut h = harness(e);
+    let crate_ = entity(&h, "Crate");
+    h.state_mut().state.doc.rename(crate_, "Saved crate").unwrap();
+    h.key_press_modifiers(Modifiers::COMMAND, Key::S);
+    h.run();
+    h.get_by_label("Save").click();
+    h.run_steps(3);
+    let saved = dir.join("untitled.scene.ron");
+    assert!(saved.exists(), "{:?}", h.state().state.console.entries());
+    assert!(!h.state().state.doc.dirty());
+    assert_eq!(h.state().state.doc.path.as_deref(), Some(saved.as_path()));
+
+    // A change, then Open: the prompt about the unsaved change, Discard, and the file loads.
+    h.state_mut().state.doc.rename(crate_, "Not saved").unwrap();
+    h.key_press_modifiers(Modifiers::COMMAND, Key::O);
+    h.run();
+    h.get_by_label("Open").click();
+    // Modals fade in: buttons take clicks once the animation settles.
+    h.run();
+    assert!(h.query_by_label("Unsaved changes").is_some(), "Open asks about the unsaved change");
+    h.get_by_label("Discard").click();
+    for _ in 0..600 {
+        h.step();
+        if !h.state().state.is_loading() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    h.run_steps(2);
+    let state = &h.state().state;
+    assert!(!state.is_loading());
+    assert!(!state.doc.dirty(), "{:?}", state.console.entries());
+    let names: Vec<String> =
+        state.doc.scene.world.query::<&Name>().iter().map(|(_, n)| n.0.clone()).collect();
+    assert!(names.contains(&"Saved crate".to_string()), "{names:?}");
+    assert!(!names.contains(&"Not saved".to_string()));
+    assert_eq!(names.len(), 10);
+    let _ = std::fs::remove_dir_all(&dir);
+}

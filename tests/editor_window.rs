@@ -1,0 +1,215 @@
+//! The editor in a real window under Xvfb, driven with X input events (xdotool): a click in the
+//! viewport selects the entity under the cursor, a gizmo drag moves it, Ctrl+Z moves it back,
+//! the window is resized, Ctrl+Q quits; zero validation messages throughout. And `coal edit
+//! --frames N --screenshot` writes what the window shows.
+
+mod common;
+
+use common::Xvfb;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("coal-editor-window-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn read_report(path: &Path) -> Option<Value> {
+    serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()
+}
+
+/// Polls the editor's report until `done` holds; panics with the last report after `secs`.
+fn wait_for(child: &mut Child, path: &Path, secs: u64, what: &str, done: impl Fn(&Value) -> bool) -> Value {
+    let start = Instant::now();
+    let mut last = None;
+    while start.elapsed() < Duration::from_secs(secs) {
+        if let Ok(Some(status)) = child.try_wait() {
+            panic!("the editor exited ({status}) while waiting for {what}; last report {last:?}");
+        }
+        if let Some(r) = read_report(path) {
+            if done(&r) {
+                return r;
+            }
+            last = Some(r);
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    panic!("timed out waiting for {what}; last report {last:?}");
+}
+
+fn frames(r: &Value) -> u64 {
+    r["frames"].as_u64().unwrap_or(0)
+}
+
+/// Waits until the editor has drawn `n` more frames (so input sent so far was handled).
+fn settle(child: &mut Child, path: &Path, n: u64) -> Value {
+    let now = read_report(path).map_or(0, |r| frames(&r));
+    wait_for(child, path, 120, "frames", |r| frames(r) >= now + n)
+}
+
+fn xdotool(display: &str, args: &[&str]) -> String {
+    let out = Command::new("xdotool")
+        .args(args)
+        .env("DISPLAY", display)
+        .output()
+        .expect("xdotool must be installed for this test (apt-get install xdotool; ci/test.sh does it)");
+    assert!(out.status.success(), "xdotool {args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8_lossy(&out.stdout).trim().to_string()
+}
+
+fn entity<'a>(r: &'a Value, name: &str) -> &'a Value {
+    r["entities"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["name"] == name)
+        .unwrap_or_else(|| panic!("no {name} in {r}"))
+}
+
+fn point(v: &Value) -> (f64, f64) {
+    (v[0].as_f64().unwrap(), v[1].as_f64().unwrap())
+}
+
+fn translation(r: &Value, name: &str) -> [f64; 3] {
+    let t = &entity(r, name)["translation"];
+    [t[0].as_f64().unwrap(), t[1].as_f64().unwrap(), t[2].as_f64().unwrap()]
+}
+
+fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+#[test]
+fn click_selects_gizmo_drag_moves_undo_restores_resize_and_quit_without_validation_messages() {
+    let xvfb = Xvfb::start("1280x800x24");
+    let dir = temp("drive");
+    let report = dir.join("report.json");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_coal"))
+        .args(["edit", "--validate", "--size", "1200x760", "--config-dir"])
+        .arg(dir.join("config"))
+        .arg("--report")
+        .arg(&report)
+        .env("DISPLAY", &xvfb.display)
+        .env_remove("WAYLAND_DISPLAY")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run coal edit");
+    let d = xvfb.display.as_str();
+    let r = wait_for(&mut child, &report, 300, "the demo scene to load", |r| {
+        r["loading"] == false && frames(r) >= 3 && r["entities"].as_array().is_some_and(|e| e.len() == 10)
+    });
+    let window = xdotool(d, &["search", "--name", "Coal$"]);
+    let window = window.lines().next().expect("the editor's window").to_string();
+    // No window manager runs under Xvfb: give the window the keyboard focus ourselves.
+    xdotool(d, &["windowfocus", "--sync", &window]);
+
+    // A click on the crate in the viewport selects it.
+    let (x, y) = point(&entity(&r, "Crate")["bounds_centre"]);
+    let (x, y) = (format!("{}", x.round()), format!("{}", y.round()));
+    xdotool(d, &["mousemove", "--window", &window, &x, &y]);
+    settle(&mut child, &report, 2);
+    xdotool(d, &["click", "1"]);
+    let r = wait_for(&mut child, &report, 60, "the crate to be selected", |r| r["selection"] == "Crate");
+    let start = translation(&r, "Crate");
+    assert_eq!(r["undo"], 0);
+
+    // A drag on the translate gizmo's centre moves it in the view plane, as one undo step.
+    let (gx, gy) = point(&entity(&r, "Crate")["screen"]);
+    xdotool(d, &["mousemove", "--window", &window, &format!("{}", gx.round()), &format!("{}", gy.round())]);
+    settle(&mut child, &report, 2);
+    xdotool(d, &["mousedown", "1"]);
+    settle(&mut child, &report, 2);
+    for step in 1..=6 {
+        let x = format!("{}", (gx + 12.0 * step as f64).round());
+        xdotool(d, &["mousemove", "--window", &window, &x, &format!("{}", gy.round())]);
+        settle(&mut child, &report, 1);
+    }
+    xdotool(d, &["mouseup", "1"]);
+    let r = settle(&mut child, &report, 2);
+    let moved = translation(&r, "Crate");
+    assert!(distance(start, moved) > 0.05, "the gizmo drag moved the crate: {start:?} -> {moved:?}");
+    assert_eq!(r["undo"], 1, "one drag, one undo step: {r}");
+    assert_eq!(r["selection"], "Crate");
+    assert_eq!(r["dirty"], true);
+
+    // Ctrl+Z puts it back.
+    xdotool(d, &["key", "ctrl+z"]);
+    let r = wait_for(&mut child, &report, 60, "undo", |r| r["undo"] == 0);
+    let back = translation(&r, "Crate");
+    assert!(distance(start, back) < 1e-4, "{start:?} -> {back:?}");
+    assert_eq!(r["dirty"], false);
+
+    // A resize: the swapchain and the viewport follow.
+    let viewport = r["viewport"].clone();
+    xdotool(d, &["windowsize", &window, "1000", "700"]);
+    let r =
+        wait_for(&mut child, &report, 60, "the resize", |r| r["window"][0] == 1000 && r["window"][1] == 700);
+    let r = {
+        let _ = r;
+        settle(&mut child, &report, 3)
+    };
+    assert_ne!(r["viewport"], viewport, "the viewport panel follows the window");
+
+    // Ctrl+Q quits (no unsaved changes, so no prompt).
+    xdotool(d, &["mousemove", "--window", &window, "600", "300"]);
+    xdotool(d, &["key", "ctrl+q"]);
+    let start = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        assert!(start.elapsed() < Duration::from_secs(60), "the editor did not quit on Ctrl+Q");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let out = child.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(status.code(), Some(0), "stdout: {stdout}\nstderr: {stderr}");
+    assert!(stdout.contains(", 0 validation errors, 0 warnings"), "stdout: {stdout}\nstderr: {stderr}");
+    assert!(dir.join("config/editor-layout.ron").exists(), "the layout is remembered");
+    assert!(!dir.join("config/recovery.scene.ron").exists(), "a clean exit leaves no recovery file");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn edit_frames_screenshot_writes_the_window_with_panels_and_the_lit_viewport() {
+    let xvfb = Xvfb::start("1280x800x24");
+    let dir = temp("shot");
+    let shot = dir.join("editor.png");
+    let out = Command::new(env!("CARGO_BIN_EXE_coal"))
+        .args(["edit", "--validate", "--frames", "4", "--size", "960x600", "--config-dir"])
+        .arg(dir.join("config"))
+        .arg("--screenshot")
+        .arg(&shot)
+        .env("DISPLAY", &xvfb.display)
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .expect("run coal edit");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "stdout: {stdout}\nstderr: {stderr}");
+    assert!(stdout.contains("edited for 4 frames, 0 validation errors, 0 warnings"), "{stdout}\n{stderr}");
+    let image = image::open(&shot).expect("the screenshot").to_rgb8();
+    assert_eq!(image.dimensions(), (960, 600));
+    // The panels are dark grey; the viewport in the middle shows the lit scene: many distinct,
+    // brighter colours there.
+    let mut colours = std::collections::HashSet::new();
+    let mut bright = 0;
+    for y in 150..400 {
+        for x in 300..650 {
+            let p = image.get_pixel(x, y).0;
+            colours.insert(p.map(|c| c / 8));
+            bright += (p.iter().map(|&c| c as u32).sum::<u32>() > 300) as u32;
+        }
+    }
+    assert!(colours.len() > 50, "the viewport shows a rendered scene ({} colours)", colours.len());
+    assert!(bright > 5000, "the lit ground is bright ({bright} bright pixels)");
+    let corner = image.get_pixel(5, 5).0;
+    assert!(corner.iter().all(|&c| c < 80), "the menu bar is dark: {corner:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
