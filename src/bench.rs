@@ -194,6 +194,7 @@ pub fn editor(scene: Option<std::path::PathBuf>, size: (u32, u32), frames: u32) 
         report: None,
         config_dir: Some(config.clone()),
         bench: true,
+        select: None,
     })
     .map_err(|e| CliError::Input(format!("coal bench editor: {e}")))?;
     let _ = std::fs::remove_dir_all(&config);

@@ -102,6 +102,9 @@ enum Command {
         /// Keep the layout, recent files and recovery file in this folder.
         #[arg(long)]
         config_dir: Option<PathBuf>,
+        /// Select the entity with this name once the scene has loaded.
+        #[arg(long)]
+        select: Option<String>,
     },
     /// Open a window on the scene with an orbit camera (the demo scene unless a file is given).
     View {
@@ -317,6 +320,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             trace,
             report,
             config_dir,
+            select,
         } => {
             let scene = if empty { None } else { Some(scene.unwrap_or_else(coal::scenes::demo_scene_path)) };
             let report = coal_editor::run(&coal_editor::EditOptions {
@@ -331,6 +335,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 report,
                 config_dir,
                 bench: false,
+                select,
             })
             .map_err(edit_error)?;
             println!(

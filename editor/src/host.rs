@@ -55,6 +55,8 @@ pub struct EditOptions {
     pub config_dir: Option<PathBuf>,
     /// Measure the UI's share of the frame and print it on exit (`coal bench editor`).
     pub bench: bool,
+    /// Select the entity with this name once the scene has loaded.
+    pub select: Option<String>,
 }
 
 /// What an editor session did.
@@ -444,8 +446,17 @@ impl Host {
         }
         mark(&mut stages, "wait for frame slot", t);
 
-        if self.options.bench && self.editor.state.doc.selection.is_none() && !self.editor.state.is_loading()
-        {
+        let loaded = !self.editor.state.is_loading();
+        if let Some(name) = self.options.select.take_if(|_| loaded) {
+            if !self.editor.state.select_by_name(&name) {
+                self.editor.state.console.push(
+                    Level::Warn,
+                    format!("--select: no entity named {name}"),
+                    None,
+                );
+            }
+        }
+        if self.options.bench && self.editor.state.doc.selection.is_none() && loaded {
             // The benchmark measures the editor as used: something selected, its gizmo drawn.
             let world = &self.editor.state.doc.scene.world;
             let first =
@@ -510,6 +521,25 @@ impl Host {
         viewport.access = ImageAccess::SampledFragment;
         mark(&mut stages, "render graph (plan, record, submit)", t);
         fill_frame_info(&mut self.editor.state.frame, &plan, &gpu.renderer);
+        if self.frames % 30 == 0 {
+            // What this scene does not need: the passes a plan with every pass forced has beyond
+            // this frame's (the planner leaves them out rather than declaring them).
+            let mut forced = gpu.renderer.settings.clone();
+            forced.force_passes = true;
+            let kept = std::mem::replace(&mut gpu.renderer.settings, forced);
+            let all = gpu.renderer.plan(&scene, &target);
+            gpu.renderer.settings = kept;
+            if let Ok(all) = all {
+                let names: Vec<String> = plan.graph.passes.iter().map(|p| p.name.clone()).collect();
+                self.editor.state.frame.omitted = all
+                    .graph
+                    .passes
+                    .iter()
+                    .filter(|p| !names.contains(&p.name))
+                    .map(|p| (p.name.clone(), omitted_reason(&p.kind).to_string()))
+                    .collect();
+            }
+        }
         if self.editor.state.shadows.wanted && self.frames % 30 == 0 {
             let t = Instant::now();
             let maps = gpu.renderer.read_shadow_maps(&plan)?;
@@ -896,6 +926,18 @@ fn fill_frame_info(info: &mut FrameInfo, plan: &coal_engine::plan::FramePlan, re
         .collect();
     info.culled = graph.culled.iter().map(|c| (c.name.clone(), c.reason.clone())).collect();
     info.gpu_ms = renderer.gpu_times().to_vec();
+}
+
+/// Why the planner leaves a pass of `kind` out of a frame that does not force every pass.
+fn omitted_reason(kind: &coal_engine::graph::PassKind) -> &'static str {
+    use coal_engine::graph::PassKind;
+    match kind {
+        PassKind::Shadow { .. } => "no shadow caster in this map's (or cube face's) view",
+        PassKind::Skybox => "the scene has no skybox (sky=auto)",
+        PassKind::Transparent => "nothing transparent is drawn",
+        PassKind::BloomBright | PassKind::BloomDown { .. } | PassKind::BloomUp { .. } => "bloom is off",
+        _ => "not needed by this scene",
+    }
 }
 
 /// A shadow map as depth fractions of its near-to-far range (what the panel shows).

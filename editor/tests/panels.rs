@@ -303,3 +303,138 @@ fn save_as_then_open_round_trips_the_scene() {
     assert_eq!(names.len(), 10);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn play_runs_the_animation_pause_freezes_step_advances_and_stop_restores() {
+    let mut e = editor();
+    let crate_ = {
+        let world = &e.state.doc.scene.world;
+        world.query::<&Name>().iter().find(|(_, n)| n.0 == "Crate").map(|(e, _)| e).unwrap()
+    };
+    let spin = coal_engine::scene::TrsAnimation {
+        translation_rate: glam::Vec3::new(1.0, 0.0, 0.0),
+        ..Default::default()
+    };
+    let mut s = e.state.doc.state(crate_).unwrap();
+    s.animation = Some(spin);
+    e.state.doc.set_state(crate_, s, "Animate", None).unwrap();
+    let mut h = harness(e);
+    let x = |h: &Harness<'_, Editor>| h.state().state.doc.world_transform(crate_).unwrap().w_axis.x;
+    let start = x(&h);
+    h.run_steps(5);
+    assert_eq!(x(&h), start, "stopped: the update does not run");
+    h.get_by_label("Play").click();
+    h.run_steps(10);
+    let playing = x(&h);
+    assert!(playing > start + 0.05, "playing moves it: {start} -> {playing}");
+    h.get_by_label("Pause").click();
+    h.run_steps(2);
+    let paused = x(&h);
+    h.run_steps(10);
+    assert_eq!(x(&h), paused, "paused: frozen");
+    h.get_by_label("Step").click();
+    h.run_steps(2);
+    let stepped = x(&h);
+    assert!(
+        (stepped - paused - 1.0 / 60.0).abs() < 1e-4,
+        "one step is one 60th of a second: {paused} -> {stepped}"
+    );
+    let undo_steps = h.state().state.doc.undo_len();
+    h.get_by_label("Stop").click();
+    h.run_steps(2);
+    assert_eq!(x(&h), start, "Stop restores the scene as it was when Play was pressed");
+    assert_eq!(h.state().state.doc.undo_len(), undo_steps, "play mode's changes are not edits");
+}
+
+#[test]
+fn a_recovery_file_is_offered_and_restores_the_unsaved_scene() {
+    let dir = std::env::temp_dir().join(format!("coal-kittest-recover-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let recovery = dir.join("recovery.scene.ron");
+    // A session that crashed with an unsaved rename left this behind.
+    let mut e = editor();
+    let crate_ = {
+        let world = &e.state.doc.scene.world;
+        world.query::<&Name>().iter().find(|(_, n)| n.0 == "Crate").map(|(e, _)| e).unwrap()
+    };
+    e.state.doc.rename(crate_, "Unsaved crate").unwrap();
+    coal_editor::files::write_recovery(&recovery, &e.state.doc).unwrap();
+
+    let mut e = editor();
+    e.state.offer_recovery(recovery.clone());
+    let mut h = harness(e);
+    h.run();
+    h.get_by_label("Restore").click();
+    h.run_steps(3);
+    let state = &h.state().state;
+    let names: Vec<String> =
+        state.doc.scene.world.query::<&Name>().iter().map(|(_, n)| n.0.clone()).collect();
+    assert!(names.contains(&"Unsaved crate".to_string()), "{names:?} {:?}", state.console.entries());
+    assert!(state.doc.dirty(), "restored changes are still unsaved");
+    assert_eq!(state.doc.path.as_deref(), Some(demo_path().as_path()), "saving goes to the original file");
+    assert!(!recovery.exists(), "the recovery file is consumed");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn an_obj_dragged_from_the_assets_panel_spawns_where_the_cursor_ray_meets_the_scene() {
+    let mut e = editor();
+    // The assets panel shares its leaf with the scene tree: bring it to the front.
+    e.show_tab(coal_editor::Tab::Assets);
+    let mut h = harness(e);
+    let count = h.state().state.doc.scene.world.len();
+    let from = h.get_by_label_contains("spot_triangulated.obj").rect().center();
+    let to = on_screen(&h, "Ground") + egui::vec2(0.0, 60.0);
+    drag(&mut h, from, to);
+    let state = &h.state().state;
+    assert_eq!(state.doc.scene.world.len(), count + 1, "{:?}", state.console.entries());
+    let spawned = state.doc.selection.expect("the new entity is selected");
+    assert_eq!(state.doc.state(spawned).unwrap().name.as_deref(), Some("spot_triangulated"));
+    let p = state.doc.world_transform(spawned).unwrap().w_axis.truncate();
+    assert!(p.y.abs() < 1e-3, "placed on the ground plane (y = 0): {p}");
+    assert!(p.is_finite());
+    assert_eq!(state.doc.undo_label(), Some("Spawn model"));
+}
+
+#[test]
+fn render_settings_and_fullscreen_toggle_from_the_ui() {
+    let mut e = editor();
+    e.show_tab(coal_editor::Tab::RenderSettings);
+    let mut h = harness(e);
+    assert!(h.state().state.settings.bloom);
+    h.get_by_label("Bloom").click();
+    h.run_steps(2);
+    assert!(!h.state().state.settings.bloom);
+    h.key_press(Key::F11);
+    h.run_steps(2);
+    assert!(h.state().state.fullscreen);
+    assert!(h.query_by_label("Create empty").is_none(), "F11 hides the panels");
+    h.key_press(Key::F11);
+    h.run_steps(2);
+    assert!(h.query_by_label("Create empty").is_some());
+}
+
+#[test]
+fn a_script_error_in_the_console_selects_its_entity_when_clicked() {
+    let mut e = editor();
+    let spot = {
+        let world = &e.state.doc.scene.world;
+        world.query::<&Name>().iter().find(|(_, n)| n.0 == "Spot").map(|(e, _)| e).unwrap()
+    };
+    e.state.console.push(
+        coal_editor::console::Level::Error,
+        "walk.lua:3: attempt to call a nil value".into(),
+        Some(spot),
+    );
+    e.show_tab(coal_editor::Tab::Console);
+    let mut h = harness(e);
+    // The status bar repeats the last line; the console's line is the one above it.
+    let line = h
+        .get_all_by_label_contains("walk.lua:3")
+        .min_by(|a, b| a.rect().min.y.total_cmp(&b.rect().min.y))
+        .unwrap();
+    line.click();
+    h.run_steps(2);
+    assert_eq!(h.state().state.doc.selection, Some(spot));
+}

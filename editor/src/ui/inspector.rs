@@ -342,7 +342,8 @@ fn transform_fields(ui: &mut egui::Ui, salt: &str, t: &mut Transform) {
         ui.end_row();
         ui.label("Rotation (deg)");
         let (x, y, z) = t.rotation.to_euler(EulerRot::XYZ);
-        let mut deg = Vec3::new(x, y, z) * (180.0 / std::f32::consts::PI);
+        // + 0.0 turns the -0.0 a quaternion's Euler angles often have into 0.0.
+        let mut deg = Vec3::new(x, y, z) * (180.0 / std::f32::consts::PI) + Vec3::ZERO;
         if vec3(ui, &mut deg, 0.5) {
             let r = deg * (std::f32::consts::PI / 180.0);
             let q = Quat::from_euler(EulerRot::XYZ, r.x, r.y, r.z).normalize();

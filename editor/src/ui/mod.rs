@@ -146,6 +146,8 @@ pub struct FrameInfo {
     pub passes: Vec<PassRow>,
     /// Culled passes and why.
     pub culled: Vec<(String, String)>,
+    /// Passes a frame with every pass forced would run that this scene's frame leaves out.
+    pub omitted: Vec<(String, String)>,
     /// GPU milliseconds per pass of the last finished frame.
     pub gpu_ms: Vec<(String, f64)>,
     /// CPU milliseconds per stage of the last frame.
@@ -310,6 +312,14 @@ impl Editor {
         // One slider or gizmo drag is one undo step: the run ends when the pointer lets go.
         if !ui.ctx().input(|i| i.pointer.any_down()) {
             self.state.doc.seal();
+        }
+    }
+
+    /// Brings `tab` to the front of its leaf (opening it if it was closed).
+    pub fn show_tab(&mut self, tab: Tab) {
+        self.open_tab(tab);
+        if let Some(path) = self.dock.find_tab(&tab) {
+            let _ = self.dock.set_active_tab(path);
         }
     }
 
@@ -527,6 +537,15 @@ impl EditorState {
             ] {
                 ui.selectable_value(&mut self.gizmo.kind, mode, label);
             }
+            ui.menu_button("Snap", |ui| {
+                ui.label("Steps while Ctrl is held");
+                let (d, a, sc) = &mut self.gizmo.snap;
+                ui.add(egui::DragValue::new(d).speed(0.01).range(0.001..=100.0).prefix("move ").suffix(" m"));
+                ui.add(
+                    egui::DragValue::new(a).speed(0.5).range(0.1..=180.0).prefix("rotate ").suffix(" deg"),
+                );
+                ui.add(egui::DragValue::new(sc).speed(0.01).range(0.001..=10.0).prefix("scale "));
+            });
             let space = match self.gizmo.space {
                 GizmoSpace::World => "World",
                 GizmoSpace::Local => "Local",
@@ -876,6 +895,15 @@ impl EditorState {
                 self.requests.push(Request::Quit);
             }
         }
+    }
+
+    /// Selects the first entity named `name`; false when there is none.
+    pub fn select_by_name(&mut self, name: &str) -> bool {
+        let world = &self.doc.scene.world;
+        let found =
+            world.query::<&coal_engine::scene::Name>().iter().find(|(_, n)| n.0 == name).map(|(e, _)| e);
+        self.doc.selection = found;
+        found.is_some()
     }
 
     /// Offers to restore `recovery` (a file an unclean exit left behind).

@@ -169,7 +169,11 @@ pub(crate) fn render_graph(state: &mut EditorState, ui: &mut egui::Ui) {
         ui.label("No frame rendered yet.");
         return;
     }
-    ui.label(format!("{} passes run, {} culled", info.passes.len(), info.culled.len()));
+    ui.label(format!(
+        "{} passes run, {} culled for this scene",
+        info.passes.len(),
+        info.culled.len() + info.omitted.len()
+    ));
     egui::Grid::new("graph").striped(true).num_columns(5).show(ui, |ui| {
         ui.strong("Pass");
         ui.strong("Reads");
@@ -186,7 +190,7 @@ pub(crate) fn render_graph(state: &mut EditorState, ui: &mut egui::Ui) {
             ui.label(ms.map_or_else(|| "-".into(), |ms| format!("{ms:.2}")));
             ui.end_row();
         }
-        for (name, why) in &info.culled {
+        for (name, why) in info.culled.iter().chain(&info.omitted) {
             ui.colored_label(Color32::GRAY, format!("{name} (culled)"));
             ui.colored_label(Color32::GRAY, why);
             ui.label("");
