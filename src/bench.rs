@@ -177,15 +177,15 @@ pub fn assets(count: usize, size: u32, rounds: usize) -> Result<String, CliError
     Ok(out)
 }
 
-/// `coal bench editor`: the editor on `scene` (the demo) at `size`, `frames` frames after 5
-/// warm-up ones, with the first entity that draws selected (so its gizmo and bounds are drawn);
+/// `coal bench editor`: the editor on `scene` (the demo) at `size`, `frames` frames after
+/// [`coal_editor::BENCH_WARM_UP`] warm-up ones, with the first entity that draws selected (so its gizmo and bounds are drawn);
 /// prints the mean time of every stage and the UI's share of the frame.
 pub fn editor(scene: Option<std::path::PathBuf>, size: (u32, u32), frames: u32) -> Result<String, CliError> {
     let config = std::env::temp_dir().join(format!("coal-bench-editor-{}", std::process::id()));
     let report = coal_editor::run(&coal_editor::EditOptions {
         scene: Some(scene.unwrap_or_else(crate::scenes::demo_scene_path)),
         size,
-        frames: Some(frames + 5),
+        frames: Some(frames + coal_editor::BENCH_WARM_UP),
         screenshot: None,
         validation: Validation::Off,
         settings: Default::default(),
@@ -202,8 +202,11 @@ pub fn editor(scene: Option<std::path::PathBuf>, size: (u32, u32), frames: u32) 
     let frame = get("frame");
     let ui: f64 = report.timings.iter().filter(|(n, _)| n.starts_with("ui:")).map(|(_, ms)| ms).sum();
     let mut out = format!(
-        "editor on the demo scene at {}x{}, {} frames (lavapipe unless COAL_DEVICE says otherwise)\n",
-        size.0, size.1, frames
+        "editor at {}x{}, mean of {} frames after {} warm-up ones, the first drawing entity selected\n",
+        size.0,
+        size.1,
+        frames,
+        coal_editor::BENCH_WARM_UP
     );
     for (name, ms) in &report.timings {
         out += &format!("  {name:<40} {ms:8.2} ms\n");

@@ -219,7 +219,7 @@ enum Bench {
         /// Window size, WIDTHxHEIGHT.
         #[arg(long, default_value = "1280x800", value_parser = parse_size)]
         size: (u32, u32),
-        /// Frames to time (after 5 warm-up frames).
+        /// Frames to time (after 30 warm-up frames).
         #[arg(long, default_value_t = 60)]
         frames: u32,
     },
@@ -402,12 +402,15 @@ fn run(cli: Cli) -> Result<(), CliError> {
 static ALLOCATOR: coal_lua::bench::CountingAllocator = coal_lua::bench::CountingAllocator;
 
 fn main() {
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_env("COAL_LOG")
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
-        )
-        .with_writer(std::io::stderr)
+    use tracing_subscriber::layer::SubscriberExt;
+    use tracing_subscriber::util::SubscriberInitExt;
+    use tracing_subscriber::Layer;
+    let filter = tracing_subscriber::EnvFilter::try_from_env("COAL_LOG")
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
+    tracing_subscriber::registry()
+        .with(tracing_subscriber::fmt::layer().with_writer(std::io::stderr).with_filter(filter))
+        // Warnings and errors also go to the editor's console (`coal edit`).
+        .with(coal_editor::console::ConsoleLayer.with_filter(tracing_subscriber::filter::LevelFilter::WARN))
         .init();
     // Clap exits with status 2 on bad arguments, like bad input files.
     let cli = Cli::parse();

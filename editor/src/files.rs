@@ -205,3 +205,69 @@ impl Loading {
         format!("Loading {name}: {:.0}%", self.fraction() * 100.0)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn temp(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("coal-files-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    #[test]
+    fn recent_files_are_newest_first_without_duplicates_and_survive_a_restart() {
+        let dir = temp("recent");
+        let list = dir.join("recent.txt");
+        let mut recent = Recent::load(list.clone());
+        assert!(recent.paths.is_empty());
+        for name in ["a", "b", "a", "c"] {
+            recent.add(&dir.join(name));
+        }
+        let again = Recent::load(list);
+        let names: Vec<_> =
+            again.paths.iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
+        assert_eq!(names, ["c", "a", "b"]);
+        for i in 0..20 {
+            recent.add(&dir.join(format!("f{i}")));
+        }
+        assert_eq!(recent.paths.len(), 10);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn atomic_writes_replace_whole_files_and_leave_no_temporary() {
+        let dir = temp("atomic");
+        let path = dir.join("sub/file.ron");
+        write_atomic(&path, b"first").unwrap();
+        write_atomic(&path, b"second").unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "second");
+        assert_eq!(walk(&dir, 3), vec![path]);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn scene_files_are_found_under_the_project_folder() {
+        let dir = temp("scenes");
+        std::fs::create_dir_all(dir.join("levels/.hidden")).unwrap();
+        for f in ["a.scene.ron", "levels/b.scene.ron", "levels/.hidden/c.scene.ron", "model.obj"] {
+            std::fs::write(dir.join(f), "").unwrap();
+        }
+        let found = scene_files(&dir);
+        assert_eq!(found, vec![dir.join("a.scene.ron"), dir.join("levels/b.scene.ron")]);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_broken_recovery_file_is_an_error_naming_it_not_a_panic() {
+        let dir = temp("recovery");
+        let path = dir.join("recovery.scene.ron");
+        std::fs::write(&path, "(version: 1, entities: [ oops").unwrap();
+        let err = read_recovery(&path).err().expect("a broken file is refused");
+        assert!(err.contains("recovery.scene.ron"), "{err}");
+        assert!(read_recovery(&dir.join("missing.ron")).is_err());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

@@ -30,6 +30,10 @@ use winit::event::WindowEvent;
 use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
 use winit::window::{Window, WindowId};
 
+/// Frames `coal bench editor` leaves out at the start: egui adds glyphs to its font atlas in the
+/// first frames (each update waits for the queue to drain), and the shadow-map previews start.
+pub const BENCH_WARM_UP: u32 = 30;
+
 /// What `coal edit` was asked to do.
 #[derive(Clone, Debug)]
 pub struct EditOptions {
@@ -213,11 +217,26 @@ struct ViewportImage {
     size: [u32; 2],
 }
 
+/// One shadow-map preview image and the set egui samples it through.
+struct Preview {
+    image: coal_vk::resources::Image,
+    set: vk::DescriptorSet,
+    texture: egui::TextureId,
+    access: ImageAccess,
+}
+
 /// Device-side state. Field order is drop order: everything before the swapchain, the swapchain
 /// (and its surface) before the window.
 struct Gpu {
     egui: egui_ash_renderer::Renderer<egui_ash_renderer::allocator::DefaultAllocator>,
     viewport: Option<ViewportImage>,
+    /// The shadow-map panel's images, uploaded by the UI pass (egui's own uploads wait for the
+    /// whole queue to drain).
+    previews: Vec<Preview>,
+    /// Which captures and range the previews show.
+    previews_of: Option<(u64, (f32, f32))>,
+    /// Staging buffers of this frame's preview uploads, dropped (retired) after its submission.
+    staging: Vec<(Buffer, usize)>,
     sampler: Sampler,
     set_layout: vk::DescriptorSetLayout,
     set_pool: vk::DescriptorPool,
@@ -229,6 +248,8 @@ struct Gpu {
     queries: vk::QueryPool,
     timed: Vec<bool>,
     pending_free: Vec<(u64, Vec<egui::TextureId>)>,
+    /// egui's textures the UI renderer holds.
+    uploaded: std::collections::HashSet<egui::TextureId>,
     swapchain: Swapchain,
     renderer: Renderer,
     device: Arc<Device>,
@@ -344,7 +365,7 @@ impl Host {
                 .create_descriptor_pool(
                     &vk::DescriptorPoolCreateInfo::default()
                         .flags(vk::DescriptorPoolCreateFlags::FREE_DESCRIPTOR_SET)
-                        .max_sets(8)
+                        .max_sets(32)
                         .pool_sizes(&sizes),
                     None,
                 )
@@ -396,6 +417,9 @@ impl Host {
         self.gpu = Some(Gpu {
             egui,
             viewport: None,
+            previews: Vec::new(),
+            previews_of: None,
+            staging: Vec::new(),
             sampler,
             set_layout,
             set_pool,
@@ -406,6 +430,7 @@ impl Host {
             queries,
             timed: vec![false; FRAMES_IN_FLIGHT],
             pending_free: Vec::new(),
+            uploaded: Default::default(),
             swapchain,
             renderer,
             device,
@@ -442,6 +467,7 @@ impl Host {
             std::mem::take(&mut gpu.pending_free).into_iter().partition(|(v, _)| *v <= completed);
         gpu.pending_free = waiting;
         for id in done.into_iter().flat_map(|(_, ids)| ids) {
+            gpu.uploaded.remove(&id);
             gpu.egui.free_texture(id).map_err(|e| EditError::Window(format!("UI texture: {e}")))?;
         }
         mark(&mut stages, "wait for frame slot", t);
@@ -540,20 +566,32 @@ impl Host {
                     .collect();
             }
         }
-        if self.editor.state.shadows.wanted && self.frames % 30 == 0 {
-            let t = Instant::now();
-            let maps = gpu.renderer.read_shadow_maps(&plan)?;
+        // The shadow-map panel's images: copied out by a frame every half second or so while the
+        // panel is on screen, read when that frame has finished.
+        if let Some(maps) = gpu.renderer.take_shadow_maps() {
             self.editor.state.frame.shadow_maps = maps.iter().map(|m| capture(m, &scene)).collect();
             self.editor.state.frame.shadow_generation += 1;
-            mark(&mut stages, "shadow map readback", t);
         }
+        if self.editor.state.shadows.wanted && self.frames % 30 == 0 {
+            gpu.renderer.capture_shadow_maps();
+        }
+        let shown = (self.editor.state.frame.shadow_generation, self.editor.state.shadows.range);
+        if gpu.previews_of != Some(shown) && !self.editor.state.frame.shadow_maps.is_empty() {
+            stage_previews(gpu, &self.editor.state.frame.shadow_maps, self.editor.state.shadows.range)?;
+            gpu.previews_of = Some(shown);
+        }
+        self.editor.state.frame.shadow_textures = gpu.previews.iter().map(|p| p.texture).collect();
         self.editor.state.shadows.wanted = false;
 
         // UI textures (the font atlas, shadow-map images) and the UI pass.
         let t = Instant::now();
         if !texture_sets.is_empty() {
-            // An update may rewrite a texture a frame in flight samples: let them finish.
-            gpu.device.wait_idle()?;
+            // A new texture is a new image; an update rewrites (or replaces) one that frames in
+            // flight may sample, so only then wait for them (the font atlas, now and then).
+            if texture_sets.keys().any(|id| gpu.uploaded.contains(id)) {
+                gpu.device.wait_idle()?;
+            }
+            gpu.uploaded.extend(texture_sets.keys().copied());
             let (egui, pool) = (&mut gpu.egui, gpu.upload_pool);
             for (id, deltas) in &texture_sets {
                 for delta in deltas {
@@ -563,6 +601,8 @@ impl Host {
                 }
             }
         }
+        mark(&mut stages, "ui: texture uploads", t);
+        let t = Instant::now();
         let primitives = {
             let _span = self.profiler.span("egui tessellate");
             self.ctx.tessellate(output.shapes, output.pixels_per_point)
@@ -603,6 +643,8 @@ impl Host {
             gpu.device.submit(&[cmd], &waits, &signals, "ui")?
         };
         gpu.submitted[slot] = value;
+        // Retired: freed once this submission has finished.
+        gpu.staging.clear();
         gpu.pending_free.push((value, freed));
         mark(&mut stages, "ui: pass record + submit", t);
         let t = Instant::now();
@@ -638,7 +680,7 @@ impl Host {
             return Ok(());
         }
         self.frames += 1;
-        if self.options.bench && self.frames > 5 {
+        if self.options.bench && self.frames > BENCH_WARM_UP {
             self.bench_frames += 1;
             stages.push(("frame".into(), total));
             for (name, ms) in stages {
@@ -712,18 +754,20 @@ fn resize_viewport(gpu: &mut Gpu, size: [u32; 2]) -> Result<(), EditError> {
     let [w, h] = [size[0].clamp(1, 8192), size[1].clamp(1, 8192)];
     if let Some(old) = gpu.viewport.take() {
         gpu.egui.remove_user_texture(old.texture);
-        let (pool, set) = (gpu.set_pool, old.set);
-        // SAFETY (in the closure): retired sets are freed once no submission can use them, on
-        // the thread that owns the pool (the main thread collects garbage).
-        gpu.device.retire(move |d| unsafe {
-            let _ = d.raw.free_descriptor_sets(pool, &[set]);
-        });
+        retire_set(gpu, old.set);
         drop(old.target);
     }
     let target = HeadlessTarget::new(&gpu.device, w, h, vk::Format::R8G8B8A8_SRGB)?;
+    let set = texture_set(gpu, target.target().view, &format!("viewport {w}x{h}"))?;
+    let texture = gpu.egui.add_user_texture(set);
+    gpu.viewport = Some(ViewportImage { target, set, texture, access: ImageAccess::Undefined, size: [w, h] });
+    Ok(())
+}
+
+/// A set of the egui layout sampling `view`.
+fn texture_set(gpu: &Gpu, view: vk::ImageView, name: &str) -> Result<vk::DescriptorSet, EditError> {
     let layouts = [gpu.set_layout];
-    // SAFETY: the pool and layout are live; the pool has room (one set per viewport, at most two
-    // alive while the old one retires).
+    // SAFETY: the pool and layout are live.
     let set = unsafe {
         gpu.device.raw.allocate_descriptor_sets(
             &vk::DescriptorSetAllocateInfo::default().descriptor_pool(gpu.set_pool).set_layouts(&layouts),
@@ -732,7 +776,7 @@ fn resize_viewport(gpu: &mut Gpu, size: [u32; 2]) -> Result<(), EditError> {
     .map_err(|e| VkError::Call { call: "vkAllocateDescriptorSets", result: e })?[0];
     let image_info = [vk::DescriptorImageInfo::default()
         .sampler(gpu.sampler.raw)
-        .image_view(target.target().view)
+        .image_view(view)
         .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)];
     let write = [vk::WriteDescriptorSet::default()
         .dst_set(set)
@@ -741,9 +785,57 @@ fn resize_viewport(gpu: &mut Gpu, size: [u32; 2]) -> Result<(), EditError> {
         .image_info(&image_info)];
     // SAFETY: the set is new and unused.
     unsafe { gpu.device.raw.update_descriptor_sets(&write, &[]) };
-    gpu.device.set_name(set, &format!("viewport {w}x{h}"));
-    let texture = gpu.egui.add_user_texture(set);
-    gpu.viewport = Some(ViewportImage { target, set, texture, access: ImageAccess::Undefined, size: [w, h] });
+    gpu.device.set_name(set, name);
+    Ok(set)
+}
+
+/// Frees a set once no submission can use it.
+fn retire_set(gpu: &Gpu, set: vk::DescriptorSet) {
+    let pool = gpu.set_pool;
+    // SAFETY (in the closure): retired sets are freed once no submission can use them, on the
+    // thread that owns the pool (the main thread collects garbage).
+    gpu.device.retire(move |d| unsafe {
+        let _ = d.raw.free_descriptor_sets(pool, &[set]);
+    });
+}
+
+/// Makes the preview images match `maps` (same sizes) and stages their texels for this
+/// frame's UI pass.
+fn stage_previews(gpu: &mut Gpu, maps: &[ShadowCapture], range: (f32, f32)) -> Result<(), EditError> {
+    for (i, map) in maps.iter().enumerate() {
+        let (w, h) = (map.width as u32, map.height as u32);
+        let fits = gpu.previews.get(i).is_some_and(|p| p.image.desc.width == w && p.image.desc.height == h);
+        if !fits {
+            if i < gpu.previews.len() {
+                let old = gpu.previews.remove(i);
+                gpu.egui.remove_user_texture(old.texture);
+                retire_set(gpu, old.set);
+            }
+            let image = coal_vk::resources::Image::new(
+                &gpu.device,
+                coal_vk::resources::ImageDesc::texture(w, h, vk::Format::R8G8B8A8_SRGB, 1)
+                    .name(format!("shadow map preview {i}")),
+            )?;
+            let set = texture_set(gpu, image.view, &format!("shadow map preview {i}"))?;
+            let texture = gpu.egui.add_user_texture(set);
+            gpu.previews.insert(i, Preview { image, set, texture, access: ImageAccess::Undefined });
+        }
+        let pixels: Vec<u8> =
+            crate::ui::shadow_image(map, range).pixels.iter().flat_map(|c| c.to_array()).collect();
+        let buffer = Buffer::with_data(
+            &gpu.device,
+            BufferDesc::upload(pixels.len() as u64, vk::BufferUsageFlags::TRANSFER_SRC)
+                .name("shadow preview staging"),
+            &pixels,
+        )?;
+        gpu.staging.push((buffer, i));
+    }
+    while gpu.previews.len() > maps.len() {
+        if let Some(old) = gpu.previews.pop() {
+            gpu.egui.remove_user_texture(old.texture);
+            retire_set(gpu, old.set);
+        }
+    }
     Ok(())
 }
 
@@ -778,6 +870,37 @@ fn record_ui_pass(
         .map_err(call("vkBeginCommandBuffer"))?;
     }
     device.begin_label(cmd, "ui");
+    for (buffer, i) in &gpu.staging {
+        let Some(preview) = gpu.previews.get_mut(*i) else { continue };
+        let image = &preview.image;
+        coal_vk::sync::image_barrier(&device, cmd, image, preview.access, ImageAccess::TransferDst);
+        let region = vk::BufferImageCopy::default()
+            .image_subresource(vk::ImageSubresourceLayers {
+                aspect_mask: vk::ImageAspectFlags::COLOR,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: 1,
+            })
+            .image_extent(vk::Extent3D { width: image.desc.width, height: image.desc.height, depth: 1 });
+        // SAFETY: the image is a transfer destination now; the buffer holds every texel.
+        unsafe {
+            raw.cmd_copy_buffer_to_image(
+                cmd,
+                buffer.raw,
+                image.raw,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &[region],
+            )
+        };
+        coal_vk::sync::image_barrier(
+            &device,
+            cmd,
+            image,
+            ImageAccess::TransferDst,
+            ImageAccess::SampledFragment,
+        );
+        preview.access = ImageAccess::SampledFragment;
+    }
     let q = 2 * slot as u32;
     // SAFETY: the slot's queries were read (or never written) after its last frame finished.
     unsafe {
@@ -946,7 +1069,7 @@ fn capture(
     scene: &coal_engine::frame::FrameScene,
 ) -> ShadowCapture {
     let (near, far) = map.near_far;
-    let depth = map
+    let depth: Vec<f32> = map
         .depth
         .iter()
         .map(|&d| {
@@ -962,13 +1085,28 @@ fn capture(
             }
         })
         .collect();
+    // Shown at most 512 texels wide: each shown texel keeps the nearest depth of its block, so
+    // thin casters stay visible, and the UI texture stays small (a 3072x2048 cube atlas would
+    // be a 25 MB upload).
+    let step = (map.width.max(map.height) as usize).div_ceil(512).max(1);
+    let (w, h) = (map.width as usize, map.height as usize);
+    let (sw, sh) = (w.div_ceil(step), h.div_ceil(step));
+    let mut shown = vec![f32::NAN; sw * sh];
+    for (i, d) in depth.iter().enumerate() {
+        let (x, y) = (i % w / step, i / w / step);
+        let s = &mut shown[y * sw + x];
+        if d.is_finite() && (s.is_nan() || *d < *s) {
+            *s = *d;
+        }
+    }
+    let depth = shown;
     let kind = scene.lights.get(map.light).map_or_else(|| "light".to_string(), |l| format!("{:?}", l.kind));
     let label = if map.faces > 1 {
         format!("light {} ({kind}, {} cube faces)", map.light, map.faces)
     } else {
         format!("light {} ({kind})", map.light)
     };
-    ShadowCapture { label, width: map.width as usize, height: map.height as usize, depth }
+    ShadowCapture { label: format!("{label} ({w}x{h})"), width: sw, height: sh, depth }
 }
 
 /// The editor's state for tests that drive the window from outside: where the viewport is,

@@ -13,5 +13,5 @@ pub mod host;
 pub mod ui;
 
 pub use document::Document;
-pub use host::{run, EditError, EditOptions, EditReport};
+pub use host::{run, EditError, EditOptions, EditReport, BENCH_WARM_UP};
 pub use ui::{Editor, EditorState, PlayState, Tab};

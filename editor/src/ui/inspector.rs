@@ -245,7 +245,10 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
                 ui.label("File");
                 ui.text_edit_singleline(&mut path);
             });
-            reload = ui.button("Reload").on_hover_text("Runs the file again when playing").clicked();
+            reload = ui
+                .button("Reload")
+                .on_hover_text("Restarts the scripts in play mode (a changed file also reloads by itself)")
+                .clicked();
             match &last_error {
                 Some(err) => ui.colored_label(egui::Color32::from_rgb(230, 90, 80), err),
                 None => ui.label("No errors"),
@@ -283,17 +286,8 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
     } else if s != before {
         let result = state.doc.set_state(e, s, "Edit component", Some(key));
         state.report(result, "Edit");
-    } else if reload && state.play != super::PlayState::Stopped {
-        // Re-attaching restarts the script: remove it and put it back within play mode.
-        if let Some(script) = before.script.clone() {
-            let mut without = before.clone();
-            without.script = None;
-            let _ = state.doc.set_state(e, without, "Reload script", None);
-            state.doc.scene.update(0.0);
-            let mut with = before;
-            with.script = Some(script);
-            let _ = state.doc.set_state(e, with, "Reload script", None);
-        }
+    } else if reload {
+        state.restart_scripts();
     }
 }
 

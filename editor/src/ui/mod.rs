@@ -9,6 +9,7 @@ mod panels;
 mod scene_tree;
 mod viewport;
 
+pub use panels::shadow_image;
 pub use viewport::{GizmoSpace, ViewCamera};
 
 use crate::console::{Console, Level};
@@ -129,7 +130,7 @@ pub struct PassRow {
 /// Linear depth of one shadow map, for the shadow-map panel.
 #[derive(Clone, Debug)]
 pub struct ShadowCapture {
-    /// Which light (and faces).
+    /// Which light (and faces), and the map's own size.
     pub label: String,
     /// Width in texels.
     pub width: usize,
@@ -160,6 +161,8 @@ pub struct FrameInfo {
     pub shadow_maps: Vec<ShadowCapture>,
     /// Bumped when `shadow_maps` is refreshed.
     pub shadow_generation: u64,
+    /// The host's images of `shadow_maps` (at the panel's range), when it draws them itself.
+    pub shadow_textures: Vec<egui::TextureId>,
     /// Whether a trace is being recorded now.
     pub tracing: bool,
 }
@@ -292,6 +295,7 @@ impl Editor {
     /// Draws the whole editor into `ui` (the window's root) and handles its shortcuts.
     pub fn ui(&mut self, ui: &mut egui::Ui) {
         let state = &mut self.state;
+        state.console.drain_incoming();
         state.poll_loading();
         state.shortcuts(ui.ctx());
         if state.fullscreen {
@@ -591,6 +595,12 @@ impl EditorState {
         };
     }
 
+    /// Starts every script again from its file at the next update (play mode).
+    pub fn restart_scripts(&mut self) {
+        self.scripts = None;
+        self.console.push(Level::Info, "Scripts restarted".into(), None);
+    }
+
     /// Advances a paused game by one frame.
     pub fn step(&mut self) {
         if self.play == PlayState::Playing {
@@ -867,6 +877,9 @@ impl EditorState {
                         close = true;
                         match files::read_recovery(&path) {
                             Ok(doc) => {
+                                // The scene the command line asked for may still be loading: the
+                                // restored one replaces it, so that load must not land later.
+                                self.loading = None;
                                 self.console.push(Level::Info, "Restored the recovery file".into(), None);
                                 self.replace_document(doc);
                             }

@@ -58,29 +58,32 @@ pub(crate) fn shadow_maps(state: &mut EditorState, ui: &mut egui::Ui) {
         ui.label("No shadow maps this frame: no light casts shadows onto anything, or shadows are off.");
         return;
     }
-    let key = (state.frame.shadow_generation, state.shadows.range);
-    if state.shadows.shown != Some(key) || state.shadows.textures.len() != captures.len() {
-        state.shadows.textures = captures
-            .iter()
-            .enumerate()
-            .map(|(i, c)| {
-                ui.ctx().load_texture(
-                    format!("shadow map {i}"),
-                    shadow_image(c, state.shadows.range),
-                    TextureOptions::NEAREST,
-                )
-            })
-            .collect();
-        state.shadows.shown = Some(key);
-    }
+    // The window host uploads the images itself; without one (tests) they become egui textures.
+    let textures: Vec<egui::TextureId> = if state.frame.shadow_textures.len() == captures.len() {
+        state.frame.shadow_textures.clone()
+    } else {
+        let key = (state.frame.shadow_generation, state.shadows.range);
+        if state.shadows.shown != Some(key) || state.shadows.textures.len() != captures.len() {
+            state.shadows.textures = captures
+                .iter()
+                .enumerate()
+                .map(|(i, c)| {
+                    let image = shadow_image(c, state.shadows.range);
+                    ui.ctx().load_texture(format!("shadow map {i}"), image, TextureOptions::NEAREST)
+                })
+                .collect();
+            state.shadows.shown = Some(key);
+        }
+        state.shadows.textures.iter().map(|t| t.id()).collect()
+    };
     egui::ScrollArea::both().show(ui, |ui| {
         ui.horizontal_wrapped(|ui| {
-            for (capture, texture) in captures.iter().zip(&state.shadows.textures) {
+            for (capture, texture) in captures.iter().zip(textures) {
                 ui.vertical(|ui| {
-                    ui.label(format!("{} ({}x{})", capture.label, capture.width, capture.height));
+                    ui.label(&capture.label);
                     let w = 220.0f32;
                     let h = w * capture.height as f32 / capture.width.max(1) as f32;
-                    ui.image((texture.id(), egui::vec2(w, h)));
+                    ui.image((texture, egui::vec2(w, h)));
                 });
             }
         });
@@ -259,7 +262,6 @@ pub(crate) fn profiler(state: &mut EditorState, ui: &mut egui::Ui) {
 }
 
 pub(crate) fn console(state: &mut EditorState, ui: &mut egui::Ui) {
-    state.console.drain_incoming();
     ui.horizontal(|ui| {
         ui.add(
             egui::TextEdit::singleline(&mut state.console.filter).hint_text("Filter").desired_width(160.0),

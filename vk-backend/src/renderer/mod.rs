@@ -75,7 +75,6 @@ pub struct FrameStats {
     pub record_time: std::time::Duration,
 }
 
-type LastShadowMaps = Vec<(usize, usize, coal_engine::graph::ImageDesc, (u32, u32), ImageAccess)>;
 type LastOutputs = Vec<(String, usize, coal_engine::graph::ImageDesc, (u32, u32), ImageAccess)>;
 
 /// Renders [`FrameScene`]s of one uploaded [`SceneAssets`] into colour targets.
@@ -112,8 +111,18 @@ pub struct Renderer {
     dfg: DfgLut,
     /// GPU milliseconds per pass of the latest retired frame.
     gpu_times: Vec<(String, f64)>,
-    /// The last frame's shadow maps: (map index, slot, image, output size, access after it).
-    last_shadow_maps: LastShadowMaps,
+    /// Set by [`Renderer::capture_shadow_maps`]: the next frame copies its shadow maps out.
+    capture_requested: bool,
+    /// Copies in flight, per frame slot: read when the slot's frame has retired.
+    captures_in_flight: Vec<Vec<PendingCapture>>,
+    /// Copies whose frame has finished, until taken.
+    captured: Option<Vec<ShadowMapReadback>>,
+}
+
+/// A shadow map being copied into host memory by a frame in flight.
+struct PendingCapture {
+    buffer: crate::resources::Buffer,
+    info: ShadowMapReadback,
 }
 
 /// One shadow map of the last frame, read back: depth as the map stores it, and what is needed
@@ -255,7 +264,9 @@ impl Renderer {
             clock: GpuClock::measure(device)?,
             dfg,
             gpu_times: Vec::new(),
-            last_shadow_maps: Vec::new(),
+            capture_requested: false,
+            captures_in_flight: (0..FRAMES_IN_FLIGHT).map(|_| Vec::new()).collect(),
+            captured: None,
         })
     }
 
@@ -292,32 +303,16 @@ impl Renderer {
         &self.gpu_times
     }
 
-    /// Reads back every shadow map the last frame rendered, after waiting for the device (an
-    /// editor's shadow-map viewer: a stall, so call it now and then, not every frame).
-    pub fn read_shadow_maps(&mut self, plan: &FramePlan) -> VkResult<Vec<ShadowMapReadback>> {
-        self.device.wait_idle()?;
-        let mut maps = Vec::new();
-        for (k, slot, desc, output, access) in std::mem::take(&mut self.last_shadow_maps) {
-            let Some(view) = plan.shadow_views.get(k) else { continue };
-            let Some(image) = self.slots[slot].transients.find(&desc, output) else {
-                continue;
-            };
-            let read = crate::readback::read_image(&self.device, image, access)?;
-            maps.push(ShadowMapReadback {
-                light: view.light,
-                faces: view.faces.len(),
-                width: read.width,
-                height: read.height,
-                depth: read
-                    .data
-                    .chunks_exact(4)
-                    .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-                    .collect(),
-                perspective: view.params.z > 0.5,
-                near_far: (view.extra.z, view.extra.w),
-            });
-        }
-        Ok(maps)
+    /// Asks the next frame to copy its shadow maps into host memory, at the end of its own
+    /// command buffer (no stall); [`Renderer::take_shadow_maps`] returns them once that frame
+    /// has finished. For an editor's shadow-map viewer.
+    pub fn capture_shadow_maps(&mut self) {
+        self.capture_requested = true;
+    }
+
+    /// The shadow maps of the latest finished capture, once.
+    pub fn take_shadow_maps(&mut self) -> Option<Vec<ShadowMapReadback>> {
+        self.captured.take()
     }
 
     /// The DFG lookup table the lit passes sample (for tests: the furnace test reads it).
@@ -366,7 +361,24 @@ impl Renderer {
             let _wait = self.profiler.span("wait for frame slot");
             self.device.wait_for(self.slots[slot].submitted)?;
         }
-        // The slot's last frame has finished: its pass timings are ready.
+        // The slot's last frame has finished: its pass timings and shadow-map copies are ready.
+        let copies = std::mem::take(&mut self.captures_in_flight[slot]);
+        if !copies.is_empty() {
+            self.captured = Some(
+                copies
+                    .into_iter()
+                    .map(|c| {
+                        let mut info = c.info;
+                        let bytes = &c.buffer.mapped()[..info.depth.len() * 4];
+                        info.depth = bytes
+                            .chunks_exact(4)
+                            .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+                            .collect();
+                        info
+                    })
+                    .collect(),
+            );
+        }
         let timings = self.slots[slot].read_timestamps(&self.device);
         if !timings.is_empty() {
             let period = f64::from(self.device.properties.limits.timestamp_period);
@@ -741,6 +753,9 @@ impl Renderer {
             stats.secondaries.push(secondaries.len());
             stats.draws.push(plan.lists.get(i).map_or(0, |l| l.draws));
         }
+        if std::mem::take(&mut self.capture_requested) {
+            self.captures_in_flight[slot_index] = record_shadow_copies(&device, cmd, plan, &images)?;
+        }
         let ended = imported_access.values().next().copied().unwrap_or(target.before);
         if ended != target.after {
             // The graph leaves the output in its final access; a caller expecting another one
@@ -784,25 +799,88 @@ impl Renderer {
         self.frame += 1;
         self.stats = stats;
         self.last_outputs = Some(last_outputs(plan, slot_index, output));
-        self.last_shadow_maps = plan
-            .shadow_maps
-            .iter()
-            .enumerate()
-            .filter_map(|(k, id)| {
-                let (_, desc, _) = plan.graph.images.iter().find(|(i, _, _)| i == id)?;
-                let last = plan
-                    .graph
-                    .passes
-                    .iter()
-                    .flat_map(|p| p.reads.iter().chain(&p.writes))
-                    .filter(|(r, _)| r == id)
-                    .map(|(_, a)| map_access(*a))
-                    .next_back()?;
-                Some((k, slot_index, desc.clone(), output, last))
-            })
-            .collect();
+
         Ok(value)
     }
+}
+
+/// Records copies of every shadow map of `plan` (after its last use in the frame) into new
+/// readback buffers, each followed by a barrier making it visible to the host.
+fn record_shadow_copies(
+    device: &Arc<Device>,
+    cmd: vk::CommandBuffer,
+    plan: &FramePlan,
+    images: &HashMap<ResourceId, FrameImage>,
+) -> VkResult<Vec<PendingCapture>> {
+    let mut copies = Vec::new();
+    for (k, id) in plan.shadow_maps.iter().enumerate() {
+        let (Some(view), Some(image)) = (plan.shadow_views.get(k), images.get(id)) else { continue };
+        let last = plan
+            .graph
+            .passes
+            .iter()
+            .flat_map(|p| p.reads.iter().chain(&p.writes))
+            .filter(|(r, _)| r == id)
+            .map(|(_, a)| map_access(*a))
+            .next_back()
+            .unwrap_or(ImageAccess::DepthAttachment);
+        let (w, h) = (image.extent.width, image.extent.height);
+        let buffer = crate::resources::Buffer::new(
+            device,
+            crate::resources::BufferDesc::readback(u64::from(w) * u64::from(h) * 4)
+                .name(format!("shadow map {k} capture")),
+        )?;
+        let range = vk::ImageSubresourceRange {
+            aspect_mask: vk::ImageAspectFlags::DEPTH,
+            base_mip_level: 0,
+            level_count: 1,
+            base_array_layer: 0,
+            layer_count: 1,
+        };
+        image_barrier_raw(device, cmd, image.image, range, last, ImageAccess::TransferSrc);
+        let region = vk::BufferImageCopy::default()
+            .image_subresource(vk::ImageSubresourceLayers {
+                aspect_mask: vk::ImageAspectFlags::DEPTH,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: 1,
+            })
+            .image_extent(vk::Extent3D { width: w, height: h, depth: 1 });
+        // SAFETY: the map is a transfer source now and the buffer holds every texel.
+        unsafe {
+            device.raw.cmd_copy_image_to_buffer(
+                cmd,
+                image.image,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                buffer.raw,
+                &[region],
+            )
+        };
+        copies.push(PendingCapture {
+            buffer,
+            info: ShadowMapReadback {
+                light: view.light,
+                faces: view.faces.len(),
+                width: w,
+                height: h,
+                depth: vec![0.0; w as usize * h as usize],
+                perspective: view.params.z > 0.5,
+                near_far: (view.extra.z, view.extra.w),
+            },
+        });
+    }
+    if !copies.is_empty() {
+        let to_host = [vk::MemoryBarrier2::default()
+            .src_stage_mask(vk::PipelineStageFlags2::COPY)
+            .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
+            .dst_stage_mask(vk::PipelineStageFlags2::HOST)
+            .dst_access_mask(vk::AccessFlags2::HOST_READ)];
+        // SAFETY: recording state, outside any rendering scope.
+        unsafe {
+            device.raw.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().memory_barriers(&to_host))
+        };
+    }
+    Ok(copies)
 }
 
 /// Each transient colour image a pass of `plan` wrote, with the access its last use left it in,
