@@ -234,7 +234,7 @@ struct Gpu {
     /// whole queue to drain).
     previews: Vec<Preview>,
     /// Which captures and range the previews show.
-    previews_of: Option<(u64, (f32, f32))>,
+    previews_of: Option<(u64, Option<(f32, f32)>)>,
     /// Staging buffers of this frame's preview uploads, dropped (retired) after its submission.
     staging: Vec<(Buffer, usize)>,
     sampler: Sampler,
@@ -801,7 +801,7 @@ fn retire_set(gpu: &Gpu, set: vk::DescriptorSet) {
 
 /// Makes the preview images match `maps` (same sizes) and stages their texels for this
 /// frame's UI pass.
-fn stage_previews(gpu: &mut Gpu, maps: &[ShadowCapture], range: (f32, f32)) -> Result<(), EditError> {
+fn stage_previews(gpu: &mut Gpu, maps: &[ShadowCapture], range: Option<(f32, f32)>) -> Result<(), EditError> {
     for (i, map) in maps.iter().enumerate() {
         let (w, h) = (map.width as u32, map.height as u32);
         let fits = gpu.previews.get(i).is_some_and(|p| p.image.desc.width == w && p.image.desc.height == h);

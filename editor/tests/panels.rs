@@ -438,3 +438,107 @@ fn a_script_error_in_the_console_selects_its_entity_when_clicked() {
     h.run_steps(2);
     assert_eq!(h.state().state.doc.selection, Some(spot));
 }
+
+#[test]
+fn the_camera_orbits_with_the_right_button_zooms_with_the_wheel_and_frames_the_selection() {
+    let mut h = harness(editor());
+    let rect = h.state().state.viewport_rect;
+    let start = h.state().state.camera;
+    let centre = rect.center();
+    // Right drag: orbit.
+    h.event(Event::PointerMoved(centre));
+    h.step();
+    h.event(Event::PointerButton {
+        pos: centre,
+        button: PointerButton::Secondary,
+        pressed: true,
+        modifiers: Modifiers::NONE,
+    });
+    h.step();
+    for i in 1..=5 {
+        h.event(Event::PointerMoved(centre + egui::vec2(10.0 * i as f32, 0.0)));
+        h.step();
+    }
+    h.event(Event::PointerButton {
+        pos: centre + egui::vec2(50.0, 0.0),
+        button: PointerButton::Secondary,
+        pressed: false,
+        modifiers: Modifiers::NONE,
+    });
+    h.run_steps(2);
+    let orbited = h.state().state.camera;
+    assert!((orbited.orbit.yaw - start.orbit.yaw).abs() > 0.1, "{start:?} -> {orbited:?}");
+    assert_eq!(h.state().state.doc.selection, None, "a right drag does not pick");
+    // The wheel: zoom in.
+    h.event(Event::MouseWheel {
+        unit: egui::MouseWheelUnit::Line,
+        delta: egui::vec2(0.0, 3.0),
+        modifiers: Modifiers::NONE,
+        phase: egui::TouchPhase::Move,
+    });
+    h.run_steps(10);
+    assert!(h.state().state.camera.orbit.distance < orbited.orbit.distance);
+    // F frames the selection: the orbit target moves to its bounds' centre.
+    let crate_ = entity(&h, "Crate");
+    h.state_mut().state.doc.selection = Some(crate_);
+    h.key_press(Key::F);
+    h.run_steps(2);
+    let b = h.state().state.doc.scene.world.get::<&coal_engine::scene::WorldBounds>(crate_).unwrap().0;
+    let target = h.state().state.camera.orbit.target;
+    assert!((target - (b.min + b.max) * 0.5).length() < 1e-4, "{target}");
+    assert!(h.state().state.camera.camera().view_projection(1.5).is_finite());
+}
+
+#[test]
+fn quitting_with_unsaved_changes_asks_first() {
+    let mut h = harness(editor());
+    let crate_ = entity(&h, "Crate");
+    h.state_mut().state.doc.rename(crate_, "Changed").unwrap();
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Q);
+    h.run();
+    assert!(h.state().state.requests.is_empty(), "no quit before the user answers");
+    assert!(h.query_by_label("Unsaved changes").is_some());
+    h.get_by_label("Cancel").click();
+    h.run();
+    assert!(h.state().state.requests.is_empty());
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Q);
+    h.run();
+    h.get_by_label("Discard").click();
+    h.run_steps(2);
+    assert_eq!(h.state().state.requests, vec![coal_editor::ui::Request::Quit]);
+}
+
+#[test]
+fn unsaved_changes_are_autosaved_to_the_recovery_file() {
+    let dir = std::env::temp_dir().join(format!("coal-kittest-autosave-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let recovery = dir.join("recovery.scene.ron");
+    let mut e = editor();
+    e.state.recovery_path = Some(recovery.clone());
+    e.state.autosave_interval = 0.0;
+    let mut h = harness(e);
+    h.run_steps(3);
+    assert!(!recovery.exists(), "nothing to save while there are no changes");
+    let crate_ = entity(&h, "Crate");
+    h.state_mut().state.doc.rename(crate_, "Autosaved crate").unwrap();
+    h.run_steps(3);
+    let text = std::fs::read_to_string(&recovery).expect("the recovery file");
+    assert!(text.contains("Autosaved crate"));
+    assert!(h.state().state.doc.dirty(), "an autosave is not a save");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn scripts_see_the_keys_held_in_the_editor() {
+    let mut h = harness(editor());
+    h.key_down(Key::W);
+    h.step();
+    assert!(h.state().state.input.keys_down.contains(&"w".to_string()), "{:?}", h.state().state.input);
+    assert!(h.state().state.input.keys_pressed.contains(&"w".to_string()));
+    h.step();
+    assert!(h.state().state.input.keys_pressed.is_empty(), "pressed only in the frame it went down");
+    h.key_up(Key::W);
+    h.step();
+    assert!(h.state().state.input.keys_released.contains(&"w".to_string()));
+    assert!(h.state().state.input.keys_down.is_empty());
+}

@@ -296,6 +296,7 @@ impl Editor {
     pub fn ui(&mut self, ui: &mut egui::Ui) {
         let state = &mut self.state;
         state.console.drain_incoming();
+        state.input = lua_input(ui.ctx(), &state.input);
         state.poll_loading();
         state.shortcuts(ui.ctx());
         if state.fullscreen {
@@ -375,6 +376,57 @@ impl egui_dock::TabViewer for Viewer<'_> {
     fn is_closeable(&self, tab: &Tab) -> bool {
         *tab != Tab::Viewport
     }
+}
+
+/// The keyboard and mouse as scripts read them (coal-lua's names), from egui's input.
+fn lua_input(ctx: &egui::Context, previous: &coal_lua::Input) -> coal_lua::Input {
+    let name = |k: &Key| -> String {
+        match k {
+            Key::ArrowUp => "up".into(),
+            Key::ArrowDown => "down".into(),
+            Key::ArrowLeft => "left".into(),
+            Key::ArrowRight => "right".into(),
+            other => other.name().to_ascii_lowercase(),
+        }
+    };
+    ctx.input(|i| {
+        let mut keys_down: Vec<String> = i.keys_down.iter().map(name).collect();
+        for (held, key) in
+            [(i.modifiers.shift, "shift"), (i.modifiers.ctrl, "ctrl"), (i.modifiers.alt, "alt")]
+        {
+            if held {
+                keys_down.push(key.into());
+            }
+        }
+        keys_down.sort();
+        let keys_pressed = keys_down.iter().filter(|k| !previous.keys_down.contains(k)).cloned().collect();
+        let keys_released = previous.keys_down.iter().filter(|k| !keys_down.contains(k)).cloned().collect();
+        let buttons = [
+            (egui::PointerButton::Primary, "left"),
+            (egui::PointerButton::Secondary, "right"),
+            (egui::PointerButton::Middle, "middle"),
+        ];
+        let ppp = i.pixels_per_point;
+        let pos = i.pointer.latest_pos().map_or(previous.mouse_position, |p| [p.x * ppp, p.y * ppp]);
+        coal_lua::Input {
+            keys_pressed,
+            keys_released,
+            keys_down,
+            mouse_position: pos,
+            mouse_delta: [i.pointer.delta().x * ppp, i.pointer.delta().y * ppp],
+            buttons_down: buttons
+                .iter()
+                .filter(|(b, _)| i.pointer.button_down(*b))
+                .map(|(_, n)| n.to_string())
+                .collect(),
+            buttons_pressed: buttons
+                .iter()
+                .filter(|(b, _)| i.pointer.button_pressed(*b))
+                .map(|(_, n)| n.to_string())
+                .collect(),
+            scroll: i.smooth_scroll_delta.y / 50.0,
+        }
+    })
 }
 
 const UNDO: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Key::Z);

@@ -8,25 +8,27 @@ use coal_engine::settings::{RenderPath, SkyMode, Tonemapper};
 use egui::{Color32, ColorImage, TextureHandle, TextureOptions};
 
 /// The shadow-map panel's state: the displayed range and the textures made from the captures.
+#[derive(Default)]
 pub(crate) struct ShadowPanel {
-    /// Depth fraction shown as white and as black.
-    pub range: (f32, f32),
+    /// Depth fractions shown as black and as white; `None`: each map's own nearest and farthest
+    /// drawn depth.
+    pub range: Option<(f32, f32)>,
     textures: Vec<TextureHandle>,
-    shown: Option<(u64, (f32, f32))>,
+    shown: Option<(u64, Option<(f32, f32)>)>,
     /// Set while the panel is on screen: the host captures the maps only then.
     pub wanted: bool,
 }
 
-impl Default for ShadowPanel {
-    fn default() -> Self {
-        ShadowPanel { range: (0.0, 1.0), textures: Vec::new(), shown: None, wanted: false }
-    }
-}
 
-/// A capture as an image: near black, far white within `range`, texels nothing was drawn
-/// into (cleared to the far plane, or not finite) in dark blue.
-pub fn shadow_image(capture: &ShadowCapture, range: (f32, f32)) -> ColorImage {
-    let (lo, hi) = (range.0.min(range.1), range.0.max(range.1));
+/// A capture as an image: near black, far white within `range` (`None`: the capture's own
+/// nearest and farthest depth), texels nothing was drawn into (cleared to the far plane, or
+/// not finite) in dark blue.
+pub fn shadow_image(capture: &ShadowCapture, range: Option<(f32, f32)>) -> ColorImage {
+    let (lo, hi) = range.unwrap_or_else(|| {
+        let drawn = capture.depth.iter().copied().filter(|d| d.is_finite() && *d < 1.0);
+        drawn.fold((1.0f32, 0.0f32), |(lo, hi), d| (lo.min(d), hi.max(d)))
+    });
+    let (lo, hi) = (lo.min(hi), lo.max(hi));
     let span = (hi - lo).max(1e-6);
     let pixels = capture
         .depth
@@ -46,13 +48,18 @@ pub fn shadow_image(capture: &ShadowCapture, range: (f32, f32)) -> ColorImage {
 
 pub(crate) fn shadow_maps(state: &mut EditorState, ui: &mut egui::Ui) {
     state.shadows.wanted = true;
-    let (mut lo, mut hi) = state.shadows.range;
+    let mut auto = state.shadows.range.is_none();
+    let (mut lo, mut hi) = state.shadows.range.unwrap_or((0.0, 1.0));
     ui.horizontal(|ui| {
-        ui.label("Range");
-        ui.add(egui::Slider::new(&mut lo, 0.0..=1.0).text("near"));
-        ui.add(egui::Slider::new(&mut hi, 0.0..=1.0).text("far"));
+        ui.checkbox(&mut auto, "Auto range")
+            .on_hover_text("Each map from its nearest to its farthest caster");
+        ui.add_enabled_ui(!auto, |ui| {
+            ui.label("Range");
+            ui.add(egui::Slider::new(&mut lo, 0.0..=1.0).text("near"));
+            ui.add(egui::Slider::new(&mut hi, 0.0..=1.0).text("far"));
+        });
     });
-    state.shadows.range = (lo, hi);
+    state.shadows.range = (!auto).then_some((lo, hi));
     let captures = &state.frame.shadow_maps;
     if captures.is_empty() {
         ui.label("No shadow maps this frame: no light casts shadows onto anything, or shadows are off.");
