@@ -8,11 +8,11 @@ use crate::scenes::LoadedScene;
 use crate::CliError;
 use coal_engine::profile::Profiler;
 use coal_engine::OrbitController;
-use coal_vk::context::{Device, DeviceDesc, Instance, InstanceDesc, MessageLog, Validation};
+use coal_vk::context::{MessageLog, Validation};
 use coal_vk::pipelines::PipelineCache;
 use coal_vk::renderer::{FrameTarget, Renderer};
 use coal_vk::sync::ImageAccess;
-use coal_vk::targets::{Surface, Swapchain, SwapchainDesc};
+use coal_vk::targets::{create_window_device, Swapchain, SwapchainDesc, WindowDevice};
 use coal_vk::{ShaderLibrary, VkError};
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use std::path::PathBuf;
@@ -191,14 +191,10 @@ impl Viewer {
         );
         let display = window.display_handle().map_err(|e| VkError::Surface(e.to_string()))?.as_raw();
         let handle = window.window_handle().map_err(|e| VkError::Surface(e.to_string()))?.as_raw();
-        let instance = Instance::new(&InstanceDesc {
-            validation: self.options.validation,
-            surface_extensions: Surface::required_extensions(display)?,
-        })?;
-        self.messages = Some(instance.messages());
         // SAFETY: the window is kept in `GpuState` and dropped after the swapchain and surface.
-        let surface = unsafe { Surface::new(&instance, display, handle)? };
-        let device = Device::new(instance, &DeviceDesc::from_env())?;
+        let WindowDevice { device, surface, messages } =
+            unsafe { create_window_device(display, handle, self.options.validation)? };
+        self.messages = Some(messages);
         let mut renderer = Renderer::new(
             &device,
             ShaderLibrary::builtin(),

@@ -13,12 +13,15 @@ use crate::ui::{Editor, FrameInfo, PassRow, Request, ShadowCapture, Tab};
 use ash::vk;
 use coal_engine::profile::Profiler;
 use coal_engine::settings::RenderSettings;
-use coal_vk::context::{Device, DeviceDesc, Instance, InstanceDesc, MessageLog, Validation};
+use coal_vk::context::{Device, MessageLog, Validation};
 use coal_vk::pipelines::PipelineCache;
+use coal_vk::readback::whole_image_region;
 use coal_vk::renderer::{FrameTarget, Renderer, FRAMES_IN_FLIGHT};
 use coal_vk::resources::{Buffer, BufferDesc, Sampler, SamplerDesc};
 use coal_vk::sync::{image_barrier_raw, ImageAccess};
-use coal_vk::targets::{HeadlessTarget, Surface, Swapchain, SwapchainDesc};
+use coal_vk::targets::{
+    create_window_device, HeadlessTarget, Swapchain, SwapchainDesc, WindowDevice, COLOR_RANGE,
+};
 use coal_vk::{ShaderLibrary, VkError};
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use std::path::PathBuf;
@@ -302,14 +305,10 @@ impl Host {
         );
         let display = window.display_handle().map_err(|e| VkError::Surface(e.to_string()))?.as_raw();
         let handle = window.window_handle().map_err(|e| VkError::Surface(e.to_string()))?.as_raw();
-        let instance = Instance::new(&InstanceDesc {
-            validation: self.options.validation,
-            surface_extensions: Surface::required_extensions(display)?,
-        })?;
-        self.messages = Some(instance.messages());
         // SAFETY: the window outlives the surface (dropped after the swapchain in `Gpu`).
-        let surface = unsafe { Surface::new(&instance, display, handle)? };
-        let device = Device::new(instance, &DeviceDesc::from_env())?;
+        let WindowDevice { device, surface, messages } =
+            unsafe { create_window_device(display, handle, self.options.validation)? };
+        self.messages = Some(messages);
         let mut renderer = Renderer::new(
             &device,
             ShaderLibrary::builtin(),
@@ -851,13 +850,7 @@ fn record_ui_pass(
 ) -> Result<(), EditError> {
     let device = gpu.device.clone();
     let raw = &device.raw;
-    let range = vk::ImageSubresourceRange {
-        aspect_mask: vk::ImageAspectFlags::COLOR,
-        base_mip_level: 0,
-        level_count: 1,
-        base_array_layer: 0,
-        layer_count: 1,
-    };
+    let range = COLOR_RANGE;
     let call = |c: &'static str| move |e| VkError::Call { call: c, result: e };
     // SAFETY: the slot's previous submission finished, so the buffer can be reset and recorded.
     unsafe {
@@ -874,14 +867,7 @@ fn record_ui_pass(
         let Some(preview) = gpu.previews.get_mut(*i) else { continue };
         let image = &preview.image;
         coal_vk::sync::image_barrier(&device, cmd, image, preview.access, ImageAccess::TransferDst);
-        let region = vk::BufferImageCopy::default()
-            .image_subresource(vk::ImageSubresourceLayers {
-                aspect_mask: vk::ImageAspectFlags::COLOR,
-                mip_level: 0,
-                base_array_layer: 0,
-                layer_count: 1,
-            })
-            .image_extent(vk::Extent3D { width: image.desc.width, height: image.desc.height, depth: 1 });
+        let region = whole_image_region(vk::ImageAspectFlags::COLOR, image.desc.width, image.desc.height);
         // SAFETY: the image is a transfer destination now; the buffer holds every texel.
         unsafe {
             raw.cmd_copy_buffer_to_image(
@@ -935,18 +921,8 @@ fn record_ui_pass(
                 ImageAccess::ColorAttachment,
                 ImageAccess::TransferSrc,
             );
-            let region = vk::BufferImageCopy::default()
-                .image_subresource(vk::ImageSubresourceLayers {
-                    aspect_mask: vk::ImageAspectFlags::COLOR,
-                    mip_level: 0,
-                    base_array_layer: 0,
-                    layer_count: 1,
-                })
-                .image_extent(vk::Extent3D {
-                    width: target.extent.width,
-                    height: target.extent.height,
-                    depth: 1,
-                });
+            let region =
+                whole_image_region(vk::ImageAspectFlags::COLOR, target.extent.width, target.extent.height);
             // SAFETY: the image is a transfer source now; the buffer holds every texel.
             unsafe {
                 raw.cmd_copy_image_to_buffer(
@@ -957,15 +933,12 @@ fn record_ui_pass(
                     &[region],
                 )
             };
-            let to_host = [vk::MemoryBarrier2::default()
-                .src_stage_mask(vk::PipelineStageFlags2::COPY)
-                .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-                .dst_stage_mask(vk::PipelineStageFlags2::HOST)
-                .dst_access_mask(vk::AccessFlags2::HOST_READ)];
-            // SAFETY: recording state.
-            unsafe {
-                raw.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().memory_barriers(&to_host))
-            };
+            coal_vk::sync::host_read_barrier(
+                &device,
+                cmd,
+                vk::PipelineStageFlags2::COPY,
+                vk::AccessFlags2::TRANSFER_WRITE,
+            );
             image_barrier_raw(
                 &device,
                 cmd,

@@ -195,17 +195,12 @@ fn run(
             );
             device.raw.cmd_dispatch(cmd, groups, 1, 1);
         }
-        // The timeline wait in one_shot orders the host after the dispatch but does not make
-        // the shader's writes visible to host reads: this barrier does.
-        let barrier = [vk::MemoryBarrier2::default()
-            .src_stage_mask(vk::PipelineStageFlags2::COMPUTE_SHADER)
-            .src_access_mask(vk::AccessFlags2::SHADER_STORAGE_WRITE)
-            .dst_stage_mask(vk::PipelineStageFlags2::HOST)
-            .dst_access_mask(vk::AccessFlags2::HOST_READ)];
-        // SAFETY: `cmd` is recording; the dependency info lives for the call.
-        unsafe {
-            device.raw.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().memory_barriers(&barrier))
-        };
+        crate::sync::host_read_barrier(
+            device,
+            cmd,
+            vk::PipelineStageFlags2::COMPUTE_SHADER,
+            vk::AccessFlags2::SHADER_STORAGE_WRITE,
+        );
         device.end_label(cmd);
     })?;
 

@@ -3,7 +3,7 @@
 use crate::context::Device;
 use crate::error::VkResult;
 use crate::resources::{Buffer, BufferDesc, Image};
-use crate::sync::{image_barrier, ImageAccess};
+use crate::sync::{host_read_barrier, image_barrier, ImageAccess};
 use ash::vk;
 use std::sync::Arc;
 
@@ -29,13 +29,24 @@ pub fn texel_size(format: vk::Format) -> Option<usize> {
         | vk::Format::B8G8R8A8_SRGB => Some(4),
         vk::Format::R16G16B16A16_SFLOAT => Some(8),
         vk::Format::R32G32B32A32_SFLOAT => Some(16),
-        // Shadow maps and depth buffers, read as raw f32 depth.
-        vk::Format::D32_SFLOAT => Some(4),
         _ => None,
     }
 }
 
-/// Copies `image` (single mip, colour or depth, currently in `access`) into host memory and leaves it in
+/// The copy region of a whole single-mip, single-layer image of `aspect` and `width` x `height`
+/// to or from a tightly packed buffer.
+pub fn whole_image_region(aspect: vk::ImageAspectFlags, width: u32, height: u32) -> vk::BufferImageCopy {
+    vk::BufferImageCopy::default()
+        .image_subresource(vk::ImageSubresourceLayers {
+            aspect_mask: aspect,
+            mip_level: 0,
+            base_array_layer: 0,
+            layer_count: 1,
+        })
+        .image_extent(vk::Extent3D { width, height, depth: 1 })
+}
+
+/// Copies `image` (single mip, colour, currently in `access`) into host memory and leaves it in
 /// `TRANSFER_SRC_OPTIMAL`. Panics on formats with no readback conversion.
 pub fn read_image(device: &Arc<Device>, image: &Image, access: ImageAccess) -> VkResult<ReadbackImage> {
     let desc = &image.desc;
@@ -44,14 +55,7 @@ pub fn read_image(device: &Arc<Device>, image: &Image, access: ImageAccess) -> V
     let buffer = Buffer::new(device, BufferDesc::readback(size).name(format!("{} readback", desc.name)))?;
     device.one_shot("readback", |cmd| {
         image_barrier(device, cmd, image, access, ImageAccess::TransferSrc);
-        let region = vk::BufferImageCopy::default()
-            .image_subresource(vk::ImageSubresourceLayers {
-                aspect_mask: crate::resources::format_aspect(desc.format),
-                mip_level: 0,
-                base_array_layer: 0,
-                layer_count: 1,
-            })
-            .image_extent(vk::Extent3D { width: desc.width, height: desc.height, depth: 1 });
+        let region = whole_image_region(vk::ImageAspectFlags::COLOR, desc.width, desc.height);
         // SAFETY: the image is in TRANSFER_SRC_OPTIMAL and the buffer holds every texel.
         unsafe {
             device.raw.cmd_copy_image_to_buffer(
@@ -62,15 +66,7 @@ pub fn read_image(device: &Arc<Device>, image: &Image, access: ImageAccess) -> V
                 &[region],
             )
         };
-        // Make the copy visible to the host read below (vkWaitSemaphores alone does not).
-        let barrier = [vk::MemoryBarrier2::default()
-            .src_stage_mask(vk::PipelineStageFlags2::COPY)
-            .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-            .dst_stage_mask(vk::PipelineStageFlags2::HOST)
-            .dst_access_mask(vk::AccessFlags2::HOST_READ)];
-        unsafe {
-            device.raw.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().memory_barriers(&barrier))
-        };
+        host_read_barrier(device, cmd, vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE);
     })?;
     Ok(ReadbackImage {
         width: desc.width,
@@ -97,14 +93,6 @@ impl ReadbackImage {
                     std::array::from_fn(|i| {
                         f32::from_le_bytes([c[4 * i], c[4 * i + 1], c[4 * i + 2], c[4 * i + 3]])
                     })
-                })
-                .collect(),
-            vk::Format::D32_SFLOAT => self
-                .data
-                .chunks_exact(4)
-                .map(|c| {
-                    let d = f32::from_le_bytes([c[0], c[1], c[2], c[3]]);
-                    [d, d, d, 1.0]
                 })
                 .collect(),
             vk::Format::B8G8R8A8_UNORM | vk::Format::B8G8R8A8_SRGB => self

@@ -113,3 +113,24 @@ pub fn image_barrier(
 ) {
     image_barrier_raw(device, cmd, image.raw, full_range(&image.desc), from, to);
 }
+
+/// Makes writes by `stage` (`access`) visible to host reads: a wait on the submission's timeline
+/// orders the host after the work, but only this barrier makes its writes visible (readbacks,
+/// captures, compute results a test reads).
+pub fn host_read_barrier(
+    device: &Device,
+    cmd: vk::CommandBuffer,
+    stage: vk::PipelineStageFlags2,
+    access: vk::AccessFlags2,
+) {
+    let barrier = [vk::MemoryBarrier2::default()
+        .src_stage_mask(stage)
+        .src_access_mask(access)
+        .dst_stage_mask(vk::PipelineStageFlags2::HOST)
+        .dst_access_mask(vk::AccessFlags2::HOST_READ)];
+    // SAFETY: `cmd` is recording (caller's contract) outside a rendering scope; the dependency
+    // info lives for the call.
+    unsafe {
+        device.raw.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().memory_barriers(&barrier))
+    };
+}

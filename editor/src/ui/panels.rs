@@ -19,7 +19,6 @@ pub(crate) struct ShadowPanel {
     pub wanted: bool,
 }
 
-
 /// A capture as an image: near black, far white within `range` (`None`: the capture's own
 /// nearest and farthest depth), texels nothing was drawn into (cleared to the far plane, or
 /// not finite) in dark blue.

@@ -799,9 +799,17 @@ impl Renderer {
         self.frame += 1;
         self.stats = stats;
         self.last_outputs = Some(last_outputs(plan, slot_index, output));
-
         Ok(value)
     }
+}
+
+/// How the last pass of `plan` that touches `id` uses it: the state the frame leaves it in.
+fn last_access(plan: &FramePlan, id: ResourceId) -> Option<Access> {
+    (plan.graph.passes.iter())
+        .flat_map(|p| p.reads.iter().chain(&p.writes))
+        .filter(|(r, _)| *r == id)
+        .map(|(_, a)| *a)
+        .next_back()
 }
 
 /// Records copies of every shadow map of `plan` (after its last use in the frame) into new
@@ -815,15 +823,7 @@ fn record_shadow_copies(
     let mut copies = Vec::new();
     for (k, id) in plan.shadow_maps.iter().enumerate() {
         let (Some(view), Some(image)) = (plan.shadow_views.get(k), images.get(id)) else { continue };
-        let last = plan
-            .graph
-            .passes
-            .iter()
-            .flat_map(|p| p.reads.iter().chain(&p.writes))
-            .filter(|(r, _)| r == id)
-            .map(|(_, a)| map_access(*a))
-            .next_back()
-            .unwrap_or(ImageAccess::DepthAttachment);
+        let last = last_access(plan, *id).map_or(ImageAccess::DepthAttachment, map_access);
         let (w, h) = (image.extent.width, image.extent.height);
         let buffer = crate::resources::Buffer::new(
             device,
@@ -838,14 +838,7 @@ fn record_shadow_copies(
             layer_count: 1,
         };
         image_barrier_raw(device, cmd, image.image, range, last, ImageAccess::TransferSrc);
-        let region = vk::BufferImageCopy::default()
-            .image_subresource(vk::ImageSubresourceLayers {
-                aspect_mask: vk::ImageAspectFlags::DEPTH,
-                mip_level: 0,
-                base_array_layer: 0,
-                layer_count: 1,
-            })
-            .image_extent(vk::Extent3D { width: w, height: h, depth: 1 });
+        let region = crate::readback::whole_image_region(vk::ImageAspectFlags::DEPTH, w, h);
         // SAFETY: the map is a transfer source now and the buffer holds every texel.
         unsafe {
             device.raw.cmd_copy_image_to_buffer(
@@ -870,15 +863,12 @@ fn record_shadow_copies(
         });
     }
     if !copies.is_empty() {
-        let to_host = [vk::MemoryBarrier2::default()
-            .src_stage_mask(vk::PipelineStageFlags2::COPY)
-            .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-            .dst_stage_mask(vk::PipelineStageFlags2::HOST)
-            .dst_access_mask(vk::AccessFlags2::HOST_READ)];
-        // SAFETY: recording state, outside any rendering scope.
-        unsafe {
-            device.raw.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().memory_barriers(&to_host))
-        };
+        crate::sync::host_read_barrier(
+            device,
+            cmd,
+            vk::PipelineStageFlags2::COPY,
+            vk::AccessFlags2::TRANSFER_WRITE,
+        );
     }
     Ok(copies)
 }
@@ -893,15 +883,7 @@ fn last_outputs(plan: &FramePlan, slot: usize, output: (u32, u32)) -> LastOutput
                 continue;
             }
             let Some((_, desc, false)) = plan.graph.images.iter().find(|(i, _, _)| i == id) else { continue };
-            let last = plan
-                .graph
-                .passes
-                .iter()
-                .flat_map(|p| p.reads.iter().chain(&p.writes))
-                .filter(|(r, _)| r == id)
-                .map(|(_, a)| *a)
-                .next_back()
-                .unwrap_or(*access);
+            let last = last_access(plan, *id).unwrap_or(*access);
             // An image several passes write (the sky over the lit image) is read back once, for
             // its last writer: only its final contents exist after the frame.
             outputs.retain(|(_, _, d, _, _)| d != desc);

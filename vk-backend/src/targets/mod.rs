@@ -4,7 +4,7 @@ mod headless;
 mod swapchain;
 
 pub use headless::HeadlessTarget;
-pub use swapchain::{AcquiredImage, Surface, Swapchain, SwapchainDesc};
+pub use swapchain::{create_window_device, AcquiredImage, Surface, Swapchain, SwapchainDesc, WindowDevice};
 
 use ash::vk;
 
@@ -26,7 +26,7 @@ pub struct ColorTarget {
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 
 /// The single-mip, single-layer colour range.
-pub(crate) const COLOR_RANGE: vk::ImageSubresourceRange = vk::ImageSubresourceRange {
+pub const COLOR_RANGE: vk::ImageSubresourceRange = vk::ImageSubresourceRange {
     aspect_mask: vk::ImageAspectFlags::COLOR,
     base_mip_level: 0,
     level_count: 1,

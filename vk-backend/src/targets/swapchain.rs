@@ -392,3 +392,35 @@ impl Drop for Swapchain {
         }
     }
 }
+
+/// A device that can present to one window: the device, the window's surface, and the
+/// validation messages of its instance.
+pub struct WindowDevice {
+    /// The device (its instance has the window system's surface extensions).
+    pub device: Arc<Device>,
+    /// The window's surface.
+    pub surface: Surface,
+    /// The instance's validation messages.
+    pub messages: Arc<crate::context::MessageLog>,
+}
+
+/// Creates an instance with the surface extensions `display` needs, a surface for `window`,
+/// and a device (`COAL_DEVICE` picks it by name).
+///
+/// # Safety
+/// The window must outlive the returned surface (drop the swapchain and surface first).
+pub unsafe fn create_window_device(
+    display: RawDisplayHandle,
+    window: RawWindowHandle,
+    validation: crate::context::Validation,
+) -> VkResult<WindowDevice> {
+    let instance = crate::context::Instance::new(&crate::context::InstanceDesc {
+        validation,
+        surface_extensions: Surface::required_extensions(display)?,
+    })?;
+    let messages = instance.messages();
+    // SAFETY: forwarded to the caller.
+    let surface = unsafe { Surface::new(&instance, display, window)? };
+    let device = Device::new(instance, &crate::context::DeviceDesc::from_env())?;
+    Ok(WindowDevice { device, surface, messages })
+}
