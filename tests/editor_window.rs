@@ -1,7 +1,7 @@
 //! The editor in a real window under Xvfb, driven with X input events (xdotool): a click in the
 //! viewport selects the entity under the cursor, a gizmo drag moves it, Ctrl+Z moves it back,
-//! the window is resized, Ctrl+Q quits; zero validation messages throughout. And `coal edit
-//! --frames N --screenshot` writes what the window shows.
+//! the window is resized, Ctrl+Q quits; zero validation messages throughout. `coal edit --frames N
+//! --screenshot` writes what the window shows, and a layer error makes it exit with status 3.
 
 mod common;
 
@@ -211,5 +211,24 @@ fn edit_frames_screenshot_writes_the_window_with_panels_and_the_lit_viewport() {
     assert!(bright > 5000, "the lit ground is bright ({bright} bright pixels)");
     let corner = image.get_pixel(5, 5).0;
     assert!(corner.iter().all(|&c| c < 80), "the menu bar is dark: {corner:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_validation_error_makes_coal_edit_exit_with_status_3() {
+    let xvfb = Xvfb::start("1280x800x24");
+    let dir = temp("invalid");
+    let out = Command::new(env!("CARGO_BIN_EXE_coal"))
+        .args(["edit", "--validate", "--frames", "2", "--size", "640x400", "--config-dir"])
+        .arg(dir.join("config"))
+        // The tests build coal-vk with its test hooks: this makes one invalid call at start-up.
+        .env("COAL_TEST_INVALID_CALL", "1")
+        .env("DISPLAY", &xvfb.display)
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .expect("run coal edit");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "stderr: {stderr}");
+    assert!(stderr.contains("VUID-VkSamplerCreateInfo-anisotropy"), "the error is named: {stderr}");
     let _ = std::fs::remove_dir_all(&dir);
 }

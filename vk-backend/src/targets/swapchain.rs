@@ -422,5 +422,10 @@ pub unsafe fn create_window_device(
     // SAFETY: forwarded to the caller.
     let surface = unsafe { Surface::new(&instance, display, window)? };
     let device = Device::new(instance, &crate::context::DeviceDesc::from_env())?;
+    // Lets the window programs' tests prove a layer error reaches their exit status.
+    #[cfg(feature = "test-hooks")]
+    if std::env::var_os("COAL_TEST_INVALID_CALL").is_some() {
+        device.debug_make_invalid_call();
+    }
     Ok(WindowDevice { device, surface, messages })
 }
