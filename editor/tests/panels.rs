@@ -344,6 +344,14 @@ fn play_runs_the_animation_pause_freezes_step_advances_and_stop_restores() {
     h.run_steps(2);
     assert_eq!(x(&h), start, "Stop restores the scene as it was when Play was pressed");
     assert_eq!(h.state().state.doc.undo_len(), undo_steps, "play mode's changes are not edits");
+    // Undo in play mode leaves play mode first, then undoes the last edit (the animation).
+    h.get_by_label("Play").click();
+    h.run_steps(5);
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.run_steps(2);
+    assert_eq!(h.state().state.play, coal_editor::PlayState::Stopped);
+    assert_eq!(x(&h), start);
+    assert!(h.state().state.doc.scene.world.get::<&coal_engine::scene::TrsAnimation>(crate_).is_err());
 }
 
 #[test]

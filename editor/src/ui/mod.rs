@@ -511,13 +511,15 @@ impl EditorState {
 
     /// Undoes the last edit (stops play mode first: its changes are not edits).
     pub fn undo(&mut self) {
+        self.stop();
         if self.doc.undo() {
             self.console.push(Level::Info, "Undo".to_string(), None);
         }
     }
 
-    /// Redoes the last undone edit.
+    /// Redoes the last undone edit (stopping play mode first).
     pub fn redo(&mut self) {
+        self.stop();
         if self.doc.redo() {
             self.console.push(Level::Info, "Redo".to_string(), None);
         }
