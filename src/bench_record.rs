@@ -658,11 +658,7 @@ fn execute_in_primary(
 /// Table 5, first half: the demo scene's transient images after one 1920x1080 frame.
 fn demo_transients(device: &Arc<Device>) -> Result<String, CliError> {
     let loaded = crate::scenes::demo_scene()?;
-    let mut renderer = Renderer::new(
-        device,
-        ShaderLibrary::builtin(),
-        PipelineCache::new(device, PipelineCache::default_path())?,
-    )?;
+    let mut renderer = Renderer::with_default_caches(device)?;
     renderer.upload(&loaded.scene.assets)?;
     let (width, height) = (1920, 1080);
     let mut target = HeadlessTarget::new(device, width, height, vk::Format::R8G8B8A8_SRGB)?;

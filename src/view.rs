@@ -9,12 +9,9 @@ use crate::CliError;
 use coal_engine::profile::Profiler;
 use coal_engine::OrbitController;
 use coal_vk::context::{MessageLog, Validation};
-use coal_vk::pipelines::PipelineCache;
 use coal_vk::renderer::{FrameTarget, Renderer};
 use coal_vk::sync::ImageAccess;
 use coal_vk::targets::{create_window_device, Swapchain, SwapchainDesc, WindowDevice};
-use coal_vk::{ShaderLibrary, VkError};
-use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use std::path::PathBuf;
 use std::sync::Arc;
 use winit::application::ApplicationHandler;
@@ -189,17 +186,11 @@ impl Viewer {
                 .create_window(attributes)
                 .map_err(|e| CliError::Input(format!("coal view: cannot create a window: {e}")))?,
         );
-        let display = window.display_handle().map_err(|e| VkError::Surface(e.to_string()))?.as_raw();
-        let handle = window.window_handle().map_err(|e| VkError::Surface(e.to_string()))?.as_raw();
         // SAFETY: the window is kept in `GpuState` and dropped after the swapchain and surface.
         let WindowDevice { device, surface, messages } =
-            unsafe { create_window_device(display, handle, self.options.validation)? };
+            unsafe { create_window_device(window.as_ref(), self.options.validation)? };
         self.messages = Some(messages);
-        let mut renderer = Renderer::new(
-            &device,
-            ShaderLibrary::builtin(),
-            PipelineCache::new(&device, PipelineCache::default_path())?,
-        )?;
+        let mut renderer = Renderer::with_default_caches(&device)?;
         let Some(scene) = self.scene.take() else {
             return Err(CliError::Input("coal view: the scene was already handed over".into()));
         };

@@ -14,7 +14,6 @@ use ash::vk;
 use coal_engine::profile::Profiler;
 use coal_engine::settings::RenderSettings;
 use coal_vk::context::{Device, MessageLog, Validation};
-use coal_vk::pipelines::PipelineCache;
 use coal_vk::readback::whole_image_region;
 use coal_vk::renderer::{FrameTarget, Renderer, FRAMES_IN_FLIGHT};
 use coal_vk::resources::{Buffer, BufferDesc, Sampler, SamplerDesc};
@@ -22,8 +21,7 @@ use coal_vk::sync::{image_barrier_raw, ImageAccess};
 use coal_vk::targets::{
     create_window_device, HeadlessTarget, Swapchain, SwapchainDesc, WindowDevice, COLOR_RANGE,
 };
-use coal_vk::{ShaderLibrary, VkError};
-use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
+use coal_vk::VkError;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
@@ -303,17 +301,11 @@ impl Host {
                 .create_window(attributes)
                 .map_err(|e| EditError::Window(format!("coal edit: cannot create a window: {e}")))?,
         );
-        let display = window.display_handle().map_err(|e| VkError::Surface(e.to_string()))?.as_raw();
-        let handle = window.window_handle().map_err(|e| VkError::Surface(e.to_string()))?.as_raw();
         // SAFETY: the window outlives the surface (dropped after the swapchain in `Gpu`).
         let WindowDevice { device, surface, messages } =
-            unsafe { create_window_device(display, handle, self.options.validation)? };
+            unsafe { create_window_device(window.as_ref(), self.options.validation)? };
         self.messages = Some(messages);
-        let mut renderer = Renderer::new(
-            &device,
-            ShaderLibrary::builtin(),
-            PipelineCache::new(&device, PipelineCache::default_path())?,
-        )?;
+        let mut renderer = Renderer::with_default_caches(&device)?;
         renderer.profiler = self.profiler.clone();
         let size = window.inner_size();
         let swapchain = Swapchain::new(

@@ -157,6 +157,16 @@ impl Renderer {
         Renderer::with_workers(device, shaders, pipeline_cache, threads)
     }
 
+    /// [`Renderer::new`] with the built-in shaders and the pipeline cache at its default path:
+    /// what the command-line programs use.
+    pub fn with_default_caches(device: &Arc<Device>) -> VkResult<Renderer> {
+        Renderer::new(
+            device,
+            ShaderLibrary::builtin(),
+            PipelineCache::new(device, PipelineCache::default_path())?,
+        )
+    }
+
     /// As [`Renderer::new`] with `workers` recording threads.
     pub fn with_workers(
         device: &Arc<Device>,

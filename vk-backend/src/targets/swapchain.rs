@@ -404,16 +404,17 @@ pub struct WindowDevice {
     pub messages: Arc<crate::context::MessageLog>,
 }
 
-/// Creates an instance with the surface extensions `display` needs, a surface for `window`,
-/// and a device (`COAL_DEVICE` picks it by name).
+/// Creates an instance with the surface extensions `window`'s display needs, a surface for
+/// `window`, and a device (`COAL_DEVICE` picks it by name).
 ///
 /// # Safety
 /// The window must outlive the returned surface (drop the swapchain and surface first).
 pub unsafe fn create_window_device(
-    display: RawDisplayHandle,
-    window: RawWindowHandle,
+    window: &(impl raw_window_handle::HasDisplayHandle + raw_window_handle::HasWindowHandle),
     validation: crate::context::Validation,
 ) -> VkResult<WindowDevice> {
+    let display = window.display_handle().map_err(|e| VkError::Surface(e.to_string()))?.as_raw();
+    let window = window.window_handle().map_err(|e| VkError::Surface(e.to_string()))?.as_raw();
     let instance = crate::context::Instance::new(&crate::context::InstanceDesc {
         validation,
         surface_extensions: Surface::required_extensions(display)?,
