@@ -60,8 +60,8 @@ impl DeferredLighting {
         })
     }
 
-    /// The lighting pipeline writing `format`, created on first use.
-    /// with the shader variant for the frame's shadow `filters`.
+    /// The lighting pipeline writing `format` with the shader variant for the frame's shadow
+    /// `filters`, created on first use.
     pub fn pipeline(
         &mut self,
         shaders: &ShaderLibrary,
