@@ -25,10 +25,8 @@ fn editor() -> Editor {
 fn harness(editor: Editor) -> Harness<'static, Editor> {
     let mut h = Harness::builder().with_size(egui::vec2(1280.0, 800.0)).build_ui_state(
         |ui, editor: &mut Editor| {
-            // What the host does each frame: update, then extract the frame picking tests against.
+            // What the host does each frame before the UI: the update.
             editor.state.update(1.0 / 60.0);
-            let aspect = editor.state.viewport_rect.aspect_ratio().max(0.1);
-            let _ = editor.state.frame_scene(if aspect.is_finite() { aspect } else { 1.0 });
             editor.ui(ui);
         },
         editor,

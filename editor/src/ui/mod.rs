@@ -222,8 +222,6 @@ pub struct EditorState {
     pub(crate) gizmo: viewport::GizmoState,
     pub(crate) tree: scene_tree::TreeState,
     pub(crate) shadows: panels::ShadowPanel,
-    /// Last extracted frame (picking tests rays against it).
-    pub(crate) last_frame: Option<FrameScene>,
     pub(crate) bvh: BvhCache,
     /// Bumped when the document is replaced (New, Open, recovery): the host re-uploads.
     pub scene_generation: u64,
@@ -279,7 +277,6 @@ impl Editor {
                 gizmo: viewport::GizmoState::default(),
                 tree: scene_tree::TreeState::default(),
                 shadows: panels::ShadowPanel::default(),
-                last_frame: None,
                 bvh: BvhCache::default(),
                 scene_generation: 0,
                 recovery_path: None,
@@ -705,10 +702,9 @@ impl EditorState {
     }
 
     /// The frame to render at `aspect`, seen from the editor camera.
-    pub fn frame_scene(&mut self, aspect: f32) -> FrameScene {
+    pub fn frame_scene(&self, aspect: f32) -> FrameScene {
         let mut frame = self.doc.scene.extract(aspect);
         frame.camera = self.camera.camera();
-        self.last_frame = Some(frame.clone());
         frame
     }
 
@@ -787,7 +783,6 @@ impl EditorState {
         self.doc = doc;
         self.scene_generation += 1;
         self.bvh = BvhCache::default();
-        self.last_frame = None;
     }
 
     /// Whether a scene is loading.

@@ -247,11 +247,8 @@ pub(crate) fn pick_at(
     pos: Pos2,
 ) -> Option<(Option<hecs::Entity>, Vec3)> {
     let ray = screen_ray(state, rect, pos)?;
-    let frame = state.last_frame.clone().unwrap_or_else(|| {
-        let mut f = state.doc.scene.extract(rect.width() / rect.height().max(1.0));
-        f.camera = state.camera.camera();
-        f
-    });
+    // Extracted now (a click is rare), so the pick sees the scene as it is this frame.
+    let frame = state.frame_scene(rect.width() / rect.height().max(1.0));
     let hit = pick(&frame, &state.doc.scene.assets, &mut state.bvh, &ray)?;
     Some((hit.entity, hit.point))
 }
