@@ -538,7 +538,7 @@ impl Host {
         viewport.access = ImageAccess::SampledFragment;
         mark(&mut stages, "render graph (plan, record, submit)", t);
         fill_frame_info(&mut self.editor.state.frame, &plan, &gpu.renderer);
-        if self.frames % 30 == 0 {
+        if std::mem::take(&mut self.editor.state.graph_wanted) && self.frames % 30 == 0 {
             // What this scene does not need: the passes a plan with every pass forced has beyond
             // this frame's (the planner leaves them out rather than declaring them).
             let mut forced = gpu.renderer.settings.clone();

@@ -222,6 +222,9 @@ pub struct EditorState {
     pub(crate) gizmo: viewport::GizmoState,
     pub(crate) tree: scene_tree::TreeState,
     pub(crate) shadows: panels::ShadowPanel,
+    /// Set while the render graph panel is on screen: the host works out the omitted passes
+    /// only then.
+    pub(crate) graph_wanted: bool,
     pub(crate) bvh: BvhCache,
     /// Bumped when the document is replaced (New, Open, recovery): the host re-uploads.
     pub scene_generation: u64,
@@ -277,6 +280,7 @@ impl Editor {
                 gizmo: viewport::GizmoState::default(),
                 tree: scene_tree::TreeState::default(),
                 shadows: panels::ShadowPanel::default(),
+                graph_wanted: false,
                 bvh: BvhCache::default(),
                 scene_generation: 0,
                 recovery_path: None,

@@ -173,6 +173,7 @@ pub(crate) fn render_settings(state: &mut EditorState, ui: &mut egui::Ui) {
 }
 
 pub(crate) fn render_graph(state: &mut EditorState, ui: &mut egui::Ui) {
+    state.graph_wanted = true;
     let info = &state.frame;
     if info.passes.is_empty() {
         ui.label("No frame rendered yet.");
