@@ -87,7 +87,7 @@ pub fn knobs() -> Vec<Knob> {
         knob(
             "shadow filter",
             "shadow_filter",
-            &["off", "hw2x2", "pcf3x3", "pcf5x5", "poisson16", "pcss"],
+            &coal_engine::scene::ShadowFilter::ALL.map(|f| f.name()),
             &best_shadows,
             "4096 + pcss",
         ),

@@ -152,17 +152,7 @@ impl RenderSettings {
                 let n = value.parse::<u32>().ok().filter(|n| (16..=16384).contains(n)).ok_or_else(bad)?;
                 self.shadow_size = Some(n);
             }
-            "shadow_filter" => {
-                self.shadow_filter = Some(match value {
-                    "off" => ShadowFilter::Off,
-                    "hw2x2" => ShadowFilter::Hardware2x2,
-                    "pcf3x3" => ShadowFilter::Pcf3x3,
-                    "pcf5x5" => ShadowFilter::Pcf5x5,
-                    "poisson16" => ShadowFilter::Poisson16,
-                    "pcss" => ShadowFilter::Pcss,
-                    _ => return Err(bad()),
-                })
-            }
+            "shadow_filter" => self.shadow_filter = Some(ShadowFilter::from_name(value).ok_or_else(bad)?),
             "shadow_distance" => {
                 self.shadow_distance = positive(value).filter(|d| *d > 0.0).ok_or_else(bad)?
             }

@@ -182,18 +182,11 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
                     );
                     ui.end_row();
                     ui.label("Filter");
-                    egui::ComboBox::from_id_salt("filter").selected_text(format!("{:?}", sh.filter)).show_ui(
+                    egui::ComboBox::from_id_salt("filter").selected_text(sh.filter.name()).show_ui(
                         ui,
                         |ui| {
-                            for f in [
-                                ShadowFilter::Off,
-                                ShadowFilter::Hardware2x2,
-                                ShadowFilter::Pcf3x3,
-                                ShadowFilter::Pcf5x5,
-                                ShadowFilter::Poisson16,
-                                ShadowFilter::Pcss,
-                            ] {
-                                ui.selectable_value(&mut sh.filter, f, format!("{f:?}"));
+                            for f in ShadowFilter::ALL {
+                                ui.selectable_value(&mut sh.filter, f, f.name());
                             }
                         },
                     );

@@ -121,20 +121,9 @@ pub(crate) fn render_settings(state: &mut EditorState, ui: &mut egui::Ui) {
             (Some(4096), "4096"),
         ],
     );
-    combo(
-        ui,
-        "Shadow filter",
-        &mut s.shadow_filter,
-        &[
-            (None, "per light"),
-            (Some(ShadowFilter::Off), "off"),
-            (Some(ShadowFilter::Hardware2x2), "hw2x2"),
-            (Some(ShadowFilter::Pcf3x3), "pcf3x3"),
-            (Some(ShadowFilter::Pcf5x5), "pcf5x5"),
-            (Some(ShadowFilter::Poisson16), "poisson16"),
-            (Some(ShadowFilter::Pcss), "pcss"),
-        ],
-    );
+    let filters: Vec<(Option<ShadowFilter>, &str)> =
+        std::iter::once((None, "per light")).chain(ShadowFilter::ALL.map(|f| (Some(f), f.name()))).collect();
+    combo(ui, "Shadow filter", &mut s.shadow_filter, &filters);
     ui.add(egui::Slider::new(&mut s.shadow_distance, 1.0..=1000.0).logarithmic(true).text("Shadow distance"));
     ui.checkbox(&mut s.bloom, "Bloom");
     ui.add(egui::Slider::new(&mut s.bloom_threshold, 0.0..=10.0).text("Bloom threshold"));

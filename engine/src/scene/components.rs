@@ -122,6 +122,35 @@ pub enum ShadowFilter {
     Pcss,
 }
 
+impl ShadowFilter {
+    /// Every filter, cheapest first.
+    pub const ALL: [ShadowFilter; 6] = [
+        ShadowFilter::Off,
+        ShadowFilter::Hardware2x2,
+        ShadowFilter::Pcf3x3,
+        ShadowFilter::Pcf5x5,
+        ShadowFilter::Poisson16,
+        ShadowFilter::Pcss,
+    ];
+
+    /// Its name in `--set shadow_filter=`, Lua scripts and the editor.
+    pub fn name(self) -> &'static str {
+        match self {
+            ShadowFilter::Off => "off",
+            ShadowFilter::Hardware2x2 => "hw2x2",
+            ShadowFilter::Pcf3x3 => "pcf3x3",
+            ShadowFilter::Pcf5x5 => "pcf5x5",
+            ShadowFilter::Poisson16 => "poisson16",
+            ShadowFilter::Pcss => "pcss",
+        }
+    }
+
+    /// The filter called `name` (see [`ShadowFilter::name`]).
+    pub fn from_name(name: &str) -> Option<ShadowFilter> {
+        ShadowFilter::ALL.into_iter().find(|f| f.name() == name)
+    }
+}
+
 /// A light's shadow-map settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShadowSettings {
@@ -216,3 +245,17 @@ impl Default for CameraComponent {
 /// removed again once the transform is usable.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Degenerate;
+
+#[cfg(test)]
+mod filter_name_tests {
+    use super::ShadowFilter;
+
+    #[test]
+    fn every_shadow_filter_name_parses_back_to_it_and_others_do_not() {
+        for f in ShadowFilter::ALL {
+            assert_eq!(ShadowFilter::from_name(f.name()), Some(f));
+        }
+        assert_eq!(ShadowFilter::from_name("PCSS"), None, "names are lowercase");
+        assert_eq!(ShadowFilter::from_name("pcf"), None);
+    }
+}

@@ -196,17 +196,6 @@ fn kind_name(kind: LightKind) -> &'static str {
     }
 }
 
-fn filter_name(filter: ShadowFilter) -> &'static str {
-    match filter {
-        ShadowFilter::Off => "off",
-        ShadowFilter::Hardware2x2 => "hw2x2",
-        ShadowFilter::Pcf3x3 => "pcf3x3",
-        ShadowFilter::Pcf5x5 => "pcf5x5",
-        ShadowFilter::Poisson16 => "poisson16",
-        ShadowFilter::Pcss => "pcss",
-    }
-}
-
 /// `{kind, color, intensity, range, inner_cone_degrees, outer_cone_degrees, casts_shadows, shadow}`.
 pub(crate) fn light_table(lua: &Lua, l: &Light) -> Result<Table> {
     let table = lua.create_table_with_capacity(0, 8)?;
@@ -223,7 +212,7 @@ pub(crate) fn light_table(lua: &Lua, l: &Light) -> Result<Table> {
     shadow.raw_set("constant_bias", s.constant_bias)?;
     shadow.raw_set("slope_bias", s.slope_bias)?;
     shadow.raw_set("normal_offset", s.normal_offset)?;
-    shadow.raw_set("filter", filter_name(s.filter))?;
+    shadow.raw_set("filter", ShadowFilter::name(s.filter))?;
     shadow.raw_set("cull_front_faces", s.cull_front_faces)?;
     shadow.raw_set("source_size", s.source_size)?;
     table.raw_set("shadow", shadow)?;
@@ -289,20 +278,12 @@ fn patch_shadow(s: &mut ShadowSettings, table: &Table) -> Result<()> {
             "slope_bias" => s.slope_bias = number(&v, "light.shadow.slope_bias")?,
             "normal_offset" => s.normal_offset = number(&v, "light.shadow.normal_offset")?,
             "filter" => {
-                s.filter = match text(&v, "light.shadow.filter")?.as_str() {
-                    "off" => ShadowFilter::Off,
-                    "hw2x2" => ShadowFilter::Hardware2x2,
-                    "pcf3x3" => ShadowFilter::Pcf3x3,
-                    "pcf5x5" => ShadowFilter::Pcf5x5,
-                    "poisson16" => ShadowFilter::Poisson16,
-                    "pcss" => ShadowFilter::Pcss,
-                    other => {
-                        return Err(mlua::Error::runtime(format!(
-                            "light.shadow.filter: '{other}' is not off, hw2x2, pcf3x3, pcf5x5, \
-                             poisson16 or pcss"
-                        )))
-                    }
-                }
+                let name = text(&v, "light.shadow.filter")?;
+                s.filter = ShadowFilter::from_name(&name).ok_or_else(|| {
+                    mlua::Error::runtime(format!(
+                        "light.shadow.filter: '{name}' is not off, hw2x2, pcf3x3, pcf5x5, poisson16 or pcss"
+                    ))
+                })?
             }
             "cull_front_faces" => s.cull_front_faces = flag(&v, "light.shadow.cull_front_faces")?,
             "source_size" => s.source_size = number(&v, "light.shadow.source_size")?.max(0.0),
