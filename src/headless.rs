@@ -117,7 +117,7 @@ pub fn render_scene(scene: &mut LoadedScene, options: &RenderOptions) -> Result<
             options.workers,
         )?;
         renderer.upload(&scene.scene.assets)?;
-        renderer.settings = options.settings.clone();
+        renderer.settings = crate::scenes::effective_settings(&scene.settings, &options.settings);
         renderer.profiler = profiler.clone();
         let (width, height) = options.size;
         let aspect = width as f32 / height as f32;

@@ -5,7 +5,7 @@ use crate::CliError;
 use coal_engine::frame::{FrameScene, MaterialAsset, MaterialId, MeshId, ModelSource};
 use coal_engine::glam::{Quat, Vec3};
 use coal_engine::scene::{Environment, Light, LightKind, Scene, Transform};
-use coal_engine::scene_file::{load_scene, load_scene_str, LoadProgress};
+use coal_engine::scene_file::{load_scene_file, load_scene_str, LoadProgress};
 use coal_engine::{Camera, MeshData};
 use std::path::{Path, PathBuf};
 
@@ -21,6 +21,8 @@ pub struct LoadedScene {
     pub scripts: Option<coal_lua::ScriptHost>,
     /// The input the scripts see this frame (the viewer fills it; headless frames have none).
     pub input: coal_lua::Input,
+    /// The render settings the scene file keeps (`--set` keys and values).
+    pub settings: std::collections::BTreeMap<String, String>,
 }
 
 impl LoadedScene {
@@ -31,7 +33,14 @@ impl LoadedScene {
 
     /// A scene with no scripts.
     pub fn new(scene: Scene, camera: Option<Camera>, warnings: Vec<String>) -> LoadedScene {
-        LoadedScene { scene, camera, warnings, scripts: None, input: coal_lua::Input::default() }
+        LoadedScene {
+            scene,
+            camera,
+            warnings,
+            scripts: None,
+            input: coal_lua::Input::default(),
+            settings: Default::default(),
+        }
     }
 
     /// Runs the scripts' `update(dt)` (reloading changed script files), then advances
@@ -78,10 +87,18 @@ pub fn demo_scene_path() -> PathBuf {
 const FOV_Y: f32 = 0.8;
 
 /// Loads a scene file and propagates its transforms.
+/// Scripts the file attaches to entities run in the update loop.
 pub fn scene_file(path: &Path, progress: &(dyn Fn(&LoadProgress) + Sync)) -> Result<LoadedScene, CliError> {
-    let (mut scene, warnings) = load_scene(path, progress).map_err(|e| CliError::Input(e.to_string()))?;
-    scene.update(0.0);
-    Ok(LoadedScene::new(scene, None, warnings))
+    let file = load_scene_file(path, progress).map_err(|e| CliError::Input(e.to_string()))?;
+    let mut scene = file.scene;
+    coal_lua::attach_scene_scripts(&mut scene, &file.scripts, &file.entities);
+    let mut loaded = LoadedScene::new(scene, None, file.warnings);
+    if !file.scripts.is_empty() {
+        loaded.scripts = Some(coal_lua::ScriptHost::new(Default::default()));
+    }
+    loaded.settings = file.settings;
+    loaded.update(0.0);
+    Ok(loaded)
 }
 
 /// The built-in demo: Keenan Crane's Spot on a ground plane with boxes and four lights.
@@ -165,4 +182,20 @@ pub fn script_scene(path: &Path) -> Result<LoadedScene, CliError> {
     // Propagate the built transforms, as loading a scene file does (dt 0: nothing animates).
     loaded.update(0.0);
     Ok(loaded)
+}
+
+/// The render settings of a frame: the scene file's, with every setting the command line
+/// changed from its default (`--set`) over them.
+pub fn effective_settings(
+    file: &std::collections::BTreeMap<String, String>,
+    command_line: &coal_engine::settings::RenderSettings,
+) -> coal_engine::settings::RenderSettings {
+    let mut settings = coal_engine::settings::RenderSettings::default();
+    for w in coal_engine::scene_file::apply_settings(&mut settings, file) {
+        tracing::warn!("scene settings: {w}");
+    }
+    let overrides = coal_engine::scene_file::settings_map(command_line);
+    let _ = coal_engine::scene_file::apply_settings(&mut settings, &overrides);
+    settings.force_passes = command_line.force_passes;
+    settings
 }

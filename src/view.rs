@@ -195,7 +195,7 @@ impl Viewer {
             return Err(CliError::Input("coal view: the scene was already handed over".into()));
         };
         renderer.upload(&scene.scene.assets)?;
-        renderer.settings = self.options.settings.clone();
+        renderer.settings = crate::scenes::effective_settings(&scene.settings, &self.options.settings);
         renderer.profiler = self.profiler.clone();
         let updates = UpdateThread::spawn(scene, self.profiler.clone());
         let size = window.inner_size();

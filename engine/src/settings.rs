@@ -198,6 +198,66 @@ impl RenderSettings {
         Ok(())
     }
 
+    /// Every setting as a `--set` key and value, in the order of [`SETTING_KEYS`]: what
+    /// [`RenderSettings::set`] reads back to the same settings.
+    pub fn assignments(&self) -> Vec<(String, String)> {
+        let on = |b: bool| if b { "on" } else { "off" }.to_string();
+        let mut out = vec![
+            (
+                "path",
+                match self.path {
+                    RenderPath::Forward => "forward".into(),
+                    RenderPath::Deferred => "deferred".into(),
+                },
+            ),
+            ("shadows", on(self.shadows)),
+        ];
+        if let Some(n) = self.shadow_size {
+            out.push(("shadow_size", n.to_string()));
+        }
+        if let Some(f) = self.shadow_filter {
+            out.push(("shadow_filter", f.name().to_string()));
+        }
+        out.extend([
+            ("shadow_distance", self.shadow_distance.to_string()),
+            ("bloom", on(self.bloom)),
+            ("bloom_threshold", self.bloom_threshold.to_string()),
+            ("bloom_intensity", self.bloom_intensity.to_string()),
+            ("bloom_levels", self.bloom_levels.to_string()),
+            ("exposure", self.exposure.to_string()),
+            (
+                "tonemapper",
+                match self.tonemapper {
+                    Tonemapper::Aces => "aces".into(),
+                    Tonemapper::Agx => "agx".into(),
+                    Tonemapper::Reinhard => "reinhard".into(),
+                    Tonemapper::None => "none".into(),
+                },
+            ),
+            ("blur", self.blur.to_string()),
+            ("grayscale", on(self.grayscale)),
+            (
+                "sky",
+                match self.sky {
+                    SkyMode::Auto => "auto".into(),
+                    SkyMode::On => "on".into(),
+                    SkyMode::Off => "off".into(),
+                },
+            ),
+            (
+                "light_model",
+                match self.light_model {
+                    None => "material".into(),
+                    Some(crate::material::LightModel::Pbr) => "pbr".into(),
+                    Some(crate::material::LightModel::BlinnPhong) => "blinn_phong".into(),
+                },
+            ),
+            ("energy_compensation", on(self.energy_compensation)),
+            ("force_passes", on(self.force_passes)),
+        ]);
+        out.into_iter().map(|(k, v)| (k.to_string(), v)).collect()
+    }
+
     /// Settings from a list of `KEY=VALUE`, applied in order over the defaults.
     pub fn from_assignments<S: AsRef<str>>(assignments: &[S]) -> Result<RenderSettings, SettingError> {
         let mut settings = RenderSettings::default();

@@ -37,6 +37,10 @@ impl Script {
     pub fn path(&self) -> &Path {
         &self.path
     }
+
+    pub(crate) fn params(&self) -> &PlainValue {
+        &self.params
+    }
 }
 
 /// How serious a script log line is.

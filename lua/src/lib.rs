@@ -30,6 +30,7 @@
 #![warn(unsafe_op_in_unsafe_fn)]
 
 mod api;
+mod attachment;
 pub mod bench;
 mod context;
 mod error;
@@ -41,6 +42,7 @@ mod plain;
 mod sandbox;
 mod staging;
 
+pub use attachment::{attach_scene_scripts, script_attachment};
 pub use error::{ErrorKind, Phase, ScriptError};
 pub use host::{
     build_scene_from_script, build_scene_from_script_with, LogLevel, LogLine, Script, ScriptHost,

@@ -1,6 +1,9 @@
 //! Scene file -> [`Scene`]: parse, resolve and load every asset once (in parallel), then spawn.
 
-use super::{EntityDoc, MaterialDoc, ModelDoc, SceneDoc, SceneFileError, SCENE_VERSION};
+use super::source::{LoadedScene, SaveExtras, SceneSource, ScriptAttachment};
+use super::{
+    EntityDoc, MaterialDoc, ModelDoc, SceneDoc, SceneFileError, OLDEST_SCENE_VERSION, SCENE_VERSION,
+};
 use crate::frame::{MaterialAsset, MaterialId, ModelId, ModelSource, SceneAssets};
 use crate::material::Material;
 use crate::obj::{load_obj, ObjModel};
@@ -38,10 +41,19 @@ pub fn load_scene(
     path: &Path,
     progress: &(dyn Fn(&LoadProgress) + Sync),
 ) -> Result<(Scene, Vec<String>), SceneFileError> {
+    load_scene_file(path, progress).map(|l| (l.scene, l.warnings))
+}
+
+/// Loads a scene file with everything it holds beyond the world (scripts, settings) and what a
+/// save needs to edit it in place.
+pub fn load_scene_file(
+    path: &Path,
+    progress: &(dyn Fn(&LoadProgress) + Sync),
+) -> Result<LoadedScene, SceneFileError> {
     let text = std::fs::read_to_string(path)
         .map_err(|source| SceneFileError::Io { path: path.to_owned(), source })?;
-    let base = path.parent().unwrap_or(Path::new("."));
-    load_scene_str(&text, path, base, progress)
+    let base = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    load_scene_source(text, path, base, progress)
 }
 
 /// Parses `text` (named `path` in errors) with asset paths relative to `base`.
@@ -51,16 +63,34 @@ pub fn load_scene_str(
     base: &Path,
     progress: &(dyn Fn(&LoadProgress) + Sync),
 ) -> Result<(Scene, Vec<String>), SceneFileError> {
-    let doc: SceneDoc = ron::from_str(text).map_err(|e| SceneFileError::Syntax {
+    load_scene_source(text.to_string(), path, base, progress).map(|l| (l.scene, l.warnings))
+}
+
+/// [`load_scene_str`] keeping the text and everything beyond the world.
+pub fn load_scene_source(
+    text: String,
+    path: &Path,
+    base: &Path,
+    progress: &(dyn Fn(&LoadProgress) + Sync),
+) -> Result<LoadedScene, SceneFileError> {
+    // Windows editors start UTF-8 files with a byte-order mark; it is not part of the RON.
+    let body = text.strip_prefix('\u{feff}').unwrap_or(&text);
+    let doc: SceneDoc = ron::from_str(body).map_err(|e| SceneFileError::Syntax {
         path: path.to_owned(),
         line: e.position.line,
         column: e.position.col,
         message: e.code.to_string(),
     })?;
     let invalid = |message: String| SceneFileError::Invalid { path: path.to_owned(), message };
-    if doc.version != SCENE_VERSION {
+    if doc.version > SCENE_VERSION {
         return Err(invalid(format!(
-            "version {} is not supported (this build reads {SCENE_VERSION})",
+            "version {} was written by a newer Coal; this build reads versions {OLDEST_SCENE_VERSION} to {SCENE_VERSION}",
+            doc.version
+        )));
+    }
+    if doc.version < OLDEST_SCENE_VERSION {
+        return Err(invalid(format!(
+            "version {} is not a scene file version (this build reads {OLDEST_SCENE_VERSION} to {SCENE_VERSION})",
             doc.version
         )));
     }
@@ -215,7 +245,36 @@ pub fn load_scene_str(
             let _ = scene.world.insert_one(entities[&e.id], Parent(entities[&parent]));
         }
     }
-    Ok((scene, warnings))
+    let scripts: Vec<(hecs::Entity, ScriptAttachment)> = doc
+        .entities
+        .iter()
+        .filter_map(|e| {
+            let s = e.script.as_ref()?;
+            Some((entities[&e.id], ScriptAttachment { path: base.join(&s.path), params: s.params.clone() }))
+        })
+        .collect();
+    // Settings in the canonical spelling `settings_map` writes, so that an untouched scene
+    // saves unchanged however its file spells them.
+    let mut settings = crate::settings::RenderSettings::default();
+    for w in super::apply_settings(&mut settings, &doc.settings) {
+        warnings.push(format!("{}: {w} (ignored)", path.display()));
+    }
+    let settings = super::settings_map(&settings);
+    let ids: HashMap<hecs::Entity, u32> = entities.iter().map(|(&id, &e)| (e, id)).collect();
+    let by_entity: HashMap<hecs::Entity, &ScriptAttachment> = scripts.iter().map(|(e, s)| (*e, s)).collect();
+    let script =
+        |e: hecs::Entity, _: &dyn Fn(hecs::Entity) -> Option<u32>| by_entity.get(&e).map(|s| (*s).clone());
+    let loaded_settings = {
+        let mut s = crate::settings::RenderSettings::default();
+        let _ = super::apply_settings(&mut s, &settings);
+        s
+    };
+    let extras = SaveExtras { settings: Some(&loaded_settings), script: &script };
+    let (mut baseline, _) = super::save::scene_to_doc_with(&scene, base, &ids, &extras)
+        .map_err(|message| invalid(format!("cannot describe the loaded scene: {message}")))?;
+    baseline.version = doc.version;
+    let source = SceneSource { text, baseline, ids };
+    Ok(LoadedScene { scene, warnings, source, settings, scripts, entities: entities.into_iter().collect() })
 }
 
 fn finite_vec(v: [f32; 3]) -> Vec3 {

@@ -7,18 +7,31 @@
 //! and renames it over the target, so a crash mid-save never destroys the previous file.
 
 mod load;
+mod patch;
+mod ron_text;
 mod save;
+mod source;
 
-pub use load::{load_scene, load_scene_str, LoadProgress};
-pub use save::{save_scene, scene_to_doc, scene_to_string};
+pub use load::{load_scene, load_scene_file, load_scene_source, load_scene_str, LoadProgress};
+pub use save::{
+    save_scene, save_scene_file, scene_file_text, scene_to_doc, scene_to_string, write_file_atomic,
+};
+pub use source::{apply_settings, settings_map, LoadedScene, SaveExtras, SceneSource, ScriptAttachment};
 
 use crate::material::LightModel;
 use crate::scene::{LightKind, ShadowFilter};
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-/// The version this build writes and reads.
-pub const SCENE_VERSION: u32 = 1;
+/// The version this build writes (and the newest it reads).
+///
+/// Version 2 added scripts attached to entities and the scene's render settings; version 1
+/// files still load (they have neither).
+pub const SCENE_VERSION: u32 = 2;
+
+/// The oldest version this build reads.
+pub const OLDEST_SCENE_VERSION: u32 = 1;
 
 /// Why a scene file could not be loaded or saved.
 #[derive(Debug, thiserror::Error)]
@@ -65,6 +78,10 @@ pub struct SceneDoc {
     /// Ambient light and background.
     #[serde(default)]
     pub environment: EnvironmentDoc,
+    /// Render settings the scene was tuned with, as `--set` keys and values (only those that
+    /// differ from the defaults; version 2).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub settings: BTreeMap<String, String>,
     /// Every entity; parents are referred to by `id`.
     pub entities: Vec<EntityDoc>,
 }
@@ -118,7 +135,7 @@ pub struct EntityDoc {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub parent: Option<u32>,
     /// Local transform.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "TransformDoc::is_identity")]
     pub transform: TransformDoc,
     /// TRS animation rates.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -132,6 +149,40 @@ pub struct EntityDoc {
     /// A camera.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub camera: Option<CameraDoc>,
+    /// A script the entity runs in play mode (version 2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub script: Option<ScriptDoc>,
+}
+
+/// A script attached to an entity: its file (relative to the scene file) and the parameters
+/// it is started with.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScriptDoc {
+    /// The Lua file.
+    pub path: String,
+    /// What the script sees as its parameters (a table), when it has any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub params: Option<ParamDoc>,
+}
+
+/// A script parameter: plain Lua data, with entities named by their file id.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum ParamDoc {
+    /// `nil`.
+    Nil,
+    /// A boolean.
+    Bool(bool),
+    /// An integer.
+    Int(i64),
+    /// A number.
+    Number(f64),
+    /// A string.
+    String(String),
+    /// An entity of this file, by id.
+    Entity(u32),
+    /// A table: key and value pairs.
+    Table(Vec<(ParamDoc, ParamDoc)>),
 }
 
 /// A local transform: translation, rotation quaternion (x, y, z, w), scale.
@@ -139,14 +190,40 @@ pub struct EntityDoc {
 #[serde(deny_unknown_fields)]
 pub struct TransformDoc {
     /// Position.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "is_zero3")]
     pub translation: [f32; 3],
     /// Unit quaternion (x, y, z, w); normalised on load.
-    #[serde(default = "identity_rotation")]
+    #[serde(default = "identity_rotation", skip_serializing_if = "is_identity_rotation")]
     pub rotation: [f32; 4],
     /// Scale.
-    #[serde(default = "unit_scale")]
+    #[serde(default = "unit_scale", skip_serializing_if = "is_one3")]
     pub scale: [f32; 3],
+}
+
+impl TransformDoc {
+    fn is_identity(&self) -> bool {
+        *self == TransformDoc::default()
+    }
+}
+
+// What files leave out: fields at their defaults are not written (and read back as defaults).
+fn is_zero3(v: &[f32; 3]) -> bool {
+    *v == [0.0; 3]
+}
+fn is_one3(v: &[f32; 3]) -> bool {
+    *v == [1.0; 3]
+}
+fn is_identity_rotation(q: &[f32; 4]) -> bool {
+    *q == identity_rotation()
+}
+fn is_true(b: &bool) -> bool {
+    *b
+}
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+fn is_zero(x: &f32) -> bool {
+    *x == 0.0
 }
 
 fn identity_rotation() -> [f32; 4] {
@@ -201,13 +278,13 @@ pub struct RenderDoc {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub material: Option<MaterialDoc>,
     /// Drawn into shadow maps.
-    #[serde(default = "yes")]
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
     pub casts_shadows: bool,
     /// Darkened by shadows.
-    #[serde(default = "yes")]
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
     pub receives_shadows: bool,
     /// Drawn at all.
-    #[serde(default = "yes")]
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
     pub visible: bool,
 }
 
@@ -220,19 +297,19 @@ fn yes() -> bool {
 #[serde(deny_unknown_fields)]
 pub struct MaterialDoc {
     /// Linear RGBA base colour (multiplies the texture).
-    #[serde(default = "white")]
+    #[serde(default = "white", skip_serializing_if = "is_white")]
     pub base_color: [f32; 4],
     /// 0 dielectric, 1 metal.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "is_zero")]
     pub metallic: f32,
     /// Perceptual roughness.
-    #[serde(default = "half")]
+    #[serde(default = "half", skip_serializing_if = "is_half")]
     pub roughness: f32,
     /// Emitted radiance (linear RGB).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "is_zero3")]
     pub emissive: [f32; 3],
     /// PBR or Blinn-Phong.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "LightModelDoc::is_pbr")]
     pub light_model: LightModelDoc,
     /// Base colour texture (sRGB).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -248,6 +325,18 @@ fn white() -> [f32; 4] {
 
 fn half() -> f32 {
     0.5
+}
+fn is_white(c: &[f32; 4]) -> bool {
+    *c == [1.0; 4]
+}
+fn is_half(x: &f32) -> bool {
+    *x == 0.5
+}
+
+impl LightModelDoc {
+    fn is_pbr(&self) -> bool {
+        *self == LightModelDoc::Pbr
+    }
 }
 
 /// [`LightModel`] in a file.
@@ -285,22 +374,22 @@ pub struct LightDoc {
     /// Directional, Point or Spot.
     pub kind: LightKindDoc,
     /// Linear RGB colour.
-    #[serde(default = "white3")]
+    #[serde(default = "white3", skip_serializing_if = "is_one3")]
     pub color: [f32; 3],
     /// Multiplier of the colour.
-    #[serde(default = "one")]
+    #[serde(default = "one", skip_serializing_if = "is_one")]
     pub intensity: f32,
     /// Fade-out distance of point and spot lights.
-    #[serde(default = "ten")]
+    #[serde(default = "ten", skip_serializing_if = "is_ten")]
     pub range: f32,
     /// Spot: half-angle of full intensity, degrees.
-    #[serde(default = "inner_default")]
+    #[serde(default = "inner_default", skip_serializing_if = "is_inner_default")]
     pub inner_cone_degrees: f32,
     /// Spot: half-angle where the light reaches zero, degrees.
-    #[serde(default = "outer_default")]
+    #[serde(default = "outer_default", skip_serializing_if = "is_outer_default")]
     pub outer_cone_degrees: f32,
     /// Renders a shadow map.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "is_false")]
     pub casts_shadows: bool,
     /// Shadow map settings (defaults when absent).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -321,6 +410,19 @@ fn inner_default() -> f32 {
 }
 fn outer_default() -> f32 {
     30.0
+}
+fn is_one(x: &f32) -> bool {
+    *x == 1.0
+}
+fn is_ten(x: &f32) -> bool {
+    *x == 10.0
+}
+// Cones are stored in radians and written in degrees: compare after the same round trip.
+fn is_inner_default(x: &f32) -> bool {
+    *x == inner_default().to_radians().to_degrees()
+}
+fn is_outer_default(x: &f32) -> bool {
+    *x == outer_default().to_radians().to_degrees()
 }
 
 /// [`LightKind`] in a file.
@@ -369,7 +471,7 @@ pub struct ShadowDoc {
     /// Filter.
     pub filter: ShadowFilterDoc,
     /// Cull front faces when rendering the map.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "is_false")]
     pub cull_front_faces: bool,
     /// Emitter size for PCSS (metres; degrees for directional lights); the default when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -423,9 +525,12 @@ pub struct CameraDoc {
     /// Near plane distance.
     pub near: f32,
     /// Frames render from the first active camera.
-    #[serde(default = "yes")]
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
     pub active: bool,
 }
 
 #[cfg(test)]
 mod tests;
+
+#[cfg(test)]
+mod save_tests;

@@ -1,10 +1,13 @@
-//! [`Scene`] -> scene file, written atomically.
+//! [`Scene`] -> scene file: the text it was loaded from edited where the scene changed (or a
+//! new file in the shipped files' style), written atomically with a `.bak` of the old file.
 
+use super::source::{SaveExtras, SceneSource};
 use super::{
     AnimationDoc, CameraDoc, EntityDoc, EnvironmentDoc, LightDoc, MaterialDoc, ModelDoc, RenderDoc, SceneDoc,
-    SceneFileError, ShadowDoc, TransformDoc, SCENE_VERSION,
+    SceneFileError, ScriptDoc, ShadowDoc, TransformDoc, SCENE_VERSION,
 };
 use crate::frame::ModelSource;
+use crate::scene::ShadowSettings;
 use crate::scene::{CameraComponent, Light, Name, Parent, Render, Scene, Transform, TrsAnimation};
 use std::collections::HashMap;
 use std::path::{Component, Path, PathBuf};
@@ -13,11 +16,33 @@ use std::path::{Component, Path, PathBuf};
 ///
 /// Fails on a model built in code (it has no file to refer to).
 pub fn scene_to_doc(scene: &Scene, dir: &Path) -> Result<SceneDoc, String> {
+    scene_to_doc_with(scene, dir, &HashMap::new(), &SaveExtras::default()).map(|(doc, _)| doc)
+}
+
+/// Describes `scene` keeping the file ids in `known`; entities without one get ids above the
+/// largest, in entity order. Returns the document and every entity's id.
+pub(crate) fn scene_to_doc_with(
+    scene: &Scene,
+    dir: &Path,
+    known: &HashMap<hecs::Entity, u32>,
+    extras: &SaveExtras,
+) -> Result<(SceneDoc, HashMap<hecs::Entity, u32>), String> {
     let mut entities: Vec<hecs::Entity> = scene.world.query::<&Transform>().iter().map(|(e, _)| e).collect();
     entities.sort_by_key(|e| e.id());
-    let ids: HashMap<hecs::Entity, u32> = entities.iter().zip(0u32..).map(|(&e, i)| (e, i)).collect();
+    let mut next = known.values().max().map_or(0, |m| m + 1);
+    let mut ids: HashMap<hecs::Entity, u32> = HashMap::with_capacity(entities.len());
+    for &e in &entities {
+        let id = known.get(&e).copied().unwrap_or_else(|| {
+            next += 1;
+            next - 1
+        });
+        ids.insert(e, id);
+    }
+    entities.sort_by_key(|e| ids[e]);
+    let id_of = |e: hecs::Entity| ids.get(&e).copied();
     let mut docs = Vec::with_capacity(entities.len());
-    for (&entity, id) in entities.iter().zip(0u32..) {
+    for &entity in &entities {
+        let id = ids[&entity];
         let e = scene.world.entity(entity).map_err(|_| format!("entity {entity:?} vanished"))?;
         let Some(t) = e.get::<&Transform>().map(|t| *t) else { continue };
         let parent = e.get::<&Parent>().and_then(|p| ids.get(&p.0).copied());
@@ -48,7 +73,7 @@ pub fn scene_to_doc(scene: &Scene, dir: &Path) -> Result<SceneDoc, String> {
                 inner_cone_degrees: l.inner_cone.to_degrees(),
                 outer_cone_degrees: l.outer_cone.to_degrees(),
                 casts_shadows: l.casts_shadows,
-                shadow: Some(ShadowDoc {
+                shadow: (l.shadow != ShadowSettings::default()).then(|| ShadowDoc {
                     resolution: l.shadow.resolution,
                     constant_bias: l.shadow.constant_bias,
                     slope_bias: l.shadow.slope_bias,
@@ -63,11 +88,14 @@ pub fn scene_to_doc(scene: &Scene, dir: &Path) -> Result<SceneDoc, String> {
                 near: c.near,
                 active: c.active,
             }),
+            script: (extras.script)(entity, &id_of)
+                .map(|s| ScriptDoc { path: relative_path(&s.path, dir), params: s.params }),
         });
     }
     let env = &scene.environment;
-    Ok(SceneDoc {
+    let doc = SceneDoc {
         version: SCENE_VERSION,
+        settings: extras.settings.map(super::settings_map).unwrap_or_default(),
         environment: EnvironmentDoc {
             sky_ambient: env.sky_ambient.into(),
             ground_ambient: env.ground_ambient.into(),
@@ -80,7 +108,8 @@ pub fn scene_to_doc(scene: &Scene, dir: &Path) -> Result<SceneDoc, String> {
             }),
         },
         entities: docs,
-    })
+    };
+    Ok((doc, ids))
 }
 
 fn render_doc(scene: &Scene, r: &Render, dir: &Path) -> Result<RenderDoc, String> {
@@ -119,26 +148,97 @@ fn render_doc(scene: &Scene, r: &Render, dir: &Path) -> Result<RenderDoc, String
     })
 }
 
-/// The scene as RON text for a file in `dir`.
+/// The scene as RON text for a new file in `dir`.
 pub fn scene_to_string(scene: &Scene, dir: &Path) -> Result<String, String> {
-    let doc = scene_to_doc(scene, dir)?;
-    let config = ron::ser::PrettyConfig::new().depth_limit(4).struct_names(false);
-    ron::ser::to_string_pretty(&doc, config).map_err(|e| e.to_string())
+    super::patch::pretty_document(&scene_to_doc(scene, dir)?)
 }
 
-/// Saves `scene` to `path` atomically: the text goes to a temporary file beside it, which is then
-/// renamed over `path`, so the old file survives any failure.
+/// The text a save of `scene` writes into `dir`: `source`'s text edited where the scene
+/// differs from it, or a new file. Also returns the document and every entity's file id.
+pub(crate) fn scene_text(
+    scene: &Scene,
+    dir: &Path,
+    source: Option<&SceneSource>,
+    extras: &SaveExtras,
+) -> Result<(String, SceneDoc, HashMap<hecs::Entity, u32>), String> {
+    let empty = HashMap::new();
+    let (doc, ids) = scene_to_doc_with(scene, dir, source.map_or(&empty, |s| &s.ids), extras)?;
+    let text = match source {
+        Some(s) => super::patch::patch_document(&s.text, &s.baseline, &doc).or_else(|e| {
+            tracing::warn!("cannot edit the scene file in place ({e}); writing it anew");
+            super::patch::pretty_document(&doc)
+        })?,
+        None => super::patch::pretty_document(&doc)?,
+    };
+    Ok((text, doc, ids))
+}
+
+/// The text [`save_scene_file`] would write for `scene` into a file in `dir`.
+pub fn scene_file_text(
+    scene: &Scene,
+    dir: &Path,
+    source: Option<&SceneSource>,
+    extras: &SaveExtras,
+) -> Result<String, String> {
+    scene_text(scene, dir, source, extras).map(|(text, _, _)| text)
+}
+
+/// Saves `scene` to `path` atomically (see [`write_file_atomic`]).
 pub fn save_scene(scene: &Scene, path: &Path) -> Result<(), SceneFileError> {
+    save_scene_file(scene, path, None, &SaveExtras::default()).map(|_| ())
+}
+
+/// Saves `scene` to `path`, editing `source` (the file as loaded or last saved) so that only
+/// the lines of what changed differ, with `extras` (scripts, settings). An unchanged scene
+/// leaves the file untouched. Returns the source for the next save.
+pub fn save_scene_file(
+    scene: &Scene,
+    path: &Path,
+    source: Option<&SceneSource>,
+    extras: &SaveExtras,
+) -> Result<SceneSource, SceneFileError> {
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let text = scene_to_string(scene, dir)
+    let (text, baseline, ids) = scene_text(scene, dir, source, extras)
         .map_err(|message| SceneFileError::Invalid { path: path.to_owned(), message })?;
-    let tmp = path.with_extension(format!("tmp{}", std::process::id()));
-    let io = |source| SceneFileError::Io { path: path.to_owned(), source };
-    std::fs::write(&tmp, text).map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(|e| {
+    if std::fs::read(path).ok().as_deref() != Some(text.as_bytes()) {
+        write_file_atomic(path, text.as_bytes(), true)
+            .map_err(|source| SceneFileError::Io { path: path.to_owned(), source })?;
+    }
+    Ok(SceneSource { text, baseline, ids })
+}
+
+/// Writes `bytes` to `path` so that a crash or a kill at any moment leaves either the old file
+/// or the new one: a temporary file beside it is written and flushed to the disk, renamed over
+/// `path`, and the folder flushed. With `backup`, the old file is first kept as `path.bak`
+/// (the same way).
+pub fn write_file_atomic(path: &Path, bytes: &[u8], backup: bool) -> std::io::Result<()> {
+    use std::io::Write;
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if backup {
+        if let Ok(old) = std::fs::read(path) {
+            let mut bak = path.as_os_str().to_owned();
+            bak.push(".bak");
+            write_file_atomic(Path::new(&bak), &old, false)?;
+        }
+    }
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(format!(".tmp{}", std::process::id()));
+    let tmp = PathBuf::from(tmp);
+    let written = (|| {
+        let mut file = std::fs::File::create(&tmp)?;
+        file.write_all(bytes)?;
+        file.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if written.is_err() {
         let _ = std::fs::remove_file(&tmp);
-        io(e)
-    })
+    }
+    written?;
+    // The rename is durable only once the folder is on disk too (not possible on every system).
+    if let Ok(d) = std::fs::File::open(dir) {
+        let _ = d.sync_all();
+    }
+    Ok(())
 }
 
 /// `path` relative to `dir` when both are relative or both absolute (lexically, with `..`);

@@ -53,9 +53,11 @@ fn save_is_atomic_and_leaves_no_temporary_file() {
     let path = dir.join("s.scene.ron");
     std::fs::write(&path, "old contents").unwrap();
     save_scene(&scene, &path).expect("save");
-    let files: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
-    assert_eq!(files.len(), 1, "{files:?}");
-    assert!(std::fs::read_to_string(&path).unwrap().contains("version: 1"));
+    let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+    files.sort();
+    assert_eq!(files, ["s.scene.ron", "s.scene.ron.bak"], "only the file and the backup of the old one");
+    assert!(std::fs::read_to_string(&path).unwrap().contains(&format!("version: {SCENE_VERSION}")));
+    assert_eq!(std::fs::read_to_string(dir.join("s.scene.ron.bak")).unwrap(), "old contents");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
