@@ -5,74 +5,12 @@
 
 mod common;
 
+use common::editor::{
+    entity, focus_window, frames, point, settle, spawn_editor, temp, wait_exit, wait_for, xdotool,
+};
 use common::Xvfb;
 use serde_json::Value;
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
-
-fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("coal-editor-window-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn read_report(path: &Path) -> Option<Value> {
-    serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()
-}
-
-/// Polls the editor's report until `done` holds; panics with the last report after `secs`.
-fn wait_for(child: &mut Child, path: &Path, secs: u64, what: &str, done: impl Fn(&Value) -> bool) -> Value {
-    let start = Instant::now();
-    let mut last = None;
-    while start.elapsed() < Duration::from_secs(secs) {
-        if let Ok(Some(status)) = child.try_wait() {
-            panic!("the editor exited ({status}) while waiting for {what}; last report {last:?}");
-        }
-        if let Some(r) = read_report(path) {
-            if done(&r) {
-                return r;
-            }
-            last = Some(r);
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    panic!("timed out waiting for {what}; last report {last:?}");
-}
-
-fn frames(r: &Value) -> u64 {
-    r["frames"].as_u64().unwrap_or(0)
-}
-
-/// Waits until the editor has drawn `n` more frames (so input sent so far was handled).
-fn settle(child: &mut Child, path: &Path, n: u64) -> Value {
-    let now = read_report(path).map_or(0, |r| frames(&r));
-    wait_for(child, path, 120, "frames", |r| frames(r) >= now + n)
-}
-
-fn xdotool(display: &str, args: &[&str]) -> String {
-    let out = Command::new("xdotool")
-        .args(args)
-        .env("DISPLAY", display)
-        .output()
-        .expect("xdotool must be installed for this test (apt-get install xdotool; ci/test.sh does it)");
-    assert!(out.status.success(), "xdotool {args:?}: {}", String::from_utf8_lossy(&out.stderr));
-    String::from_utf8_lossy(&out.stdout).trim().to_string()
-}
-
-fn entity<'a>(r: &'a Value, name: &str) -> &'a Value {
-    r["entities"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|e| e["name"] == name)
-        .unwrap_or_else(|| panic!("no {name} in {r}"))
-}
-
-fn point(v: &Value) -> (f64, f64) {
-    (v[0].as_f64().unwrap(), v[1].as_f64().unwrap())
-}
+use std::process::Command;
 
 fn translation(r: &Value, name: &str) -> [f64; 3] {
     let t = &entity(r, name)["translation"];
@@ -88,25 +26,12 @@ fn click_selects_gizmo_drag_moves_undo_restores_resize_and_quit_without_validati
     let xvfb = Xvfb::start("1280x800x24");
     let dir = temp("drive");
     let report = dir.join("report.json");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_coal"))
-        .args(["edit", "--validate", "--size", "1200x760", "--config-dir"])
-        .arg(dir.join("config"))
-        .arg("--report")
-        .arg(&report)
-        .env("DISPLAY", &xvfb.display)
-        .env_remove("WAYLAND_DISPLAY")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("run coal edit");
+    let mut child = spawn_editor(&xvfb, &dir, &["--size", "1200x760"], &[]);
     let d = xvfb.display.as_str();
     let r = wait_for(&mut child, &report, 300, "the demo scene to load", |r| {
         r["loading"] == false && frames(r) >= 3 && r["entities"].as_array().is_some_and(|e| e.len() == 10)
     });
-    let window = xdotool(d, &["search", "--name", "Coal$"]);
-    let window = window.lines().next().expect("the editor's window").to_string();
-    // No window manager runs under Xvfb: give the window the keyboard focus ourselves.
-    xdotool(d, &["windowfocus", "--sync", &window]);
+    let window = focus_window(d);
 
     // A click on the crate in the viewport selects it.
     let (x, y) = point(&entity(&r, "Crate")["bounds_centre"]);
@@ -158,18 +83,10 @@ fn click_selects_gizmo_drag_moves_undo_restores_resize_and_quit_without_validati
     // Ctrl+Q quits (no unsaved changes, so no prompt).
     xdotool(d, &["mousemove", "--window", &window, "600", "300"]);
     xdotool(d, &["key", "ctrl+q"]);
-    let start = Instant::now();
-    let status = loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            break status;
-        }
-        assert!(start.elapsed() < Duration::from_secs(60), "the editor did not quit on Ctrl+Q");
-        std::thread::sleep(Duration::from_millis(50));
-    };
-    let out = child.wait_with_output().unwrap();
+    let out = wait_exit(child, 60, "Ctrl+Q");
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(status.code(), Some(0), "stdout: {stdout}\nstderr: {stderr}");
+    assert_eq!(out.status.code(), Some(0), "stdout: {stdout}\nstderr: {stderr}");
     assert!(stdout.contains(", 0 validation errors, 0 warnings"), "stdout: {stdout}\nstderr: {stderr}");
     assert!(dir.join("config/editor-layout.ron").exists(), "the layout is remembered");
     assert!(!dir.join("config/recovery.scene.ron").exists(), "a clean exit leaves no recovery file");

@@ -208,6 +208,12 @@ pub struct Document {
     pub recording: bool,
     /// Bumped whenever a material asset changes, so the GPU copy can be refreshed.
     pub assets_version: u64,
+    /// The scene file as opened or last saved: a save edits its text where the scene changed
+    /// (None: a new scene, or one restored from a recovery file, is written anew).
+    pub source: Option<coal_engine::scene_file::SceneSource>,
+    /// The shipped or read-only file this scene was opened from as a template: never written
+    /// (`path` stays None, so the first save asks where to).
+    pub template: Option<PathBuf>,
 }
 
 impl Document {
@@ -224,6 +230,8 @@ impl Document {
             saved: 0,
             recording: true,
             assets_version: 0,
+            source: None,
+            template: None,
         }
     }
 

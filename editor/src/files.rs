@@ -2,8 +2,9 @@
 //! and scene loading on a background thread with progress.
 
 use crate::document::Document;
-use coal_engine::scene::Scene;
-use coal_engine::scene_file::{load_scene, load_scene_str, LoadProgress, SceneFileError};
+use coal_engine::scene_file::{
+    load_scene_file, load_scene_source, LoadProgress, LoadedScene, SceneFileError,
+};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, TryRecvError};
@@ -19,6 +20,49 @@ pub fn config_dir() -> PathBuf {
         return PathBuf::from(dir).join("coal");
     }
     std::env::var_os("HOME").map_or_else(|| PathBuf::from(".coal"), |h| PathBuf::from(h).join(".config/coal"))
+}
+
+/// Where the editor keeps what it writes on its own (the autosave recovery file):
+/// `COAL_DATA_DIR`, else `$XDG_DATA_HOME/coal`, else `~/.local/share/coal`.
+pub fn data_dir() -> PathBuf {
+    if let Some(dir) = std::env::var_os("COAL_DATA_DIR").filter(|d| !d.is_empty()) {
+        return PathBuf::from(dir);
+    }
+    if let Some(dir) = std::env::var_os("XDG_DATA_HOME").filter(|d| !d.is_empty()) {
+        return PathBuf::from(dir).join("coal");
+    }
+    std::env::var_os("HOME")
+        .map_or_else(|| PathBuf::from(".coal"), |h| PathBuf::from(h).join(".local/share/coal"))
+}
+
+/// The project's shipped assets folder (the demo scene's), which the editor never writes.
+pub fn shipped_assets_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets")
+}
+
+/// Whether the editor must open `path` as a template instead of editing it: a file among the
+/// project's shipped assets, a read-only file, or one in a folder it cannot write to.
+pub fn opens_as_template(path: &Path) -> bool {
+    let canonical = |p: &Path| p.canonicalize().unwrap_or_else(|_| p.to_path_buf());
+    if canonical(path).starts_with(canonical(&shipped_assets_dir())) {
+        return true;
+    }
+    let read_only = |p: &Path| std::fs::metadata(p).is_ok_and(|m| m.permissions().readonly());
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    read_only(path) || read_only(dir)
+}
+
+/// Where Save As proposes to write a template's copy: the working folder unless that is
+/// itself read-only or shipped, else the data folder.
+pub fn template_save_path(template: &Path) -> PathBuf {
+    let name = template.file_name().map_or_else(|| "untitled.scene.ron".into(), |n| n.to_os_string());
+    let cwd = std::env::current_dir().unwrap_or_default();
+    let candidate = cwd.join(&name);
+    if opens_as_template(&candidate) {
+        data_dir().join(name)
+    } else {
+        candidate
+    }
 }
 
 /// `PREFIX-<unix seconds>.EXT` in the working directory.
@@ -88,65 +132,92 @@ impl Recent {
     }
 }
 
-/// Writes `bytes` to a temporary file beside `path` and renames it over `path`.
+/// Writes `bytes` to a temporary file beside `path`, flushes it to disk and renames it over
+/// `path` (creating the folder first): a kill at any moment leaves the old file or the new one.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)?;
     }
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes)?;
-    std::fs::rename(&tmp, path)
+    coal_engine::scene_file::write_file_atomic(path, bytes, false)
 }
 
-/// The recovery file's companion: the folder its asset paths are relative to, and the scene
-/// file it is a copy of.
-fn origin_path(recovery: &Path) -> PathBuf {
-    recovery.with_extension("origin")
-}
+/// The recovery file's header: the folder its asset paths are relative to and the scene file
+/// it is a copy of, as RON comments, so that the file is one atomic write.
+const BASE_LINE: &str = "// coal recovery base: ";
+const FILE_LINE: &str = "// coal recovery of: ";
 
-/// Writes the document to the recovery file (asset paths relative to its scene's folder).
-pub fn write_recovery(recovery: &Path, doc: &Document) -> Result<(), String> {
-    let base = doc
-        .path
-        .as_deref()
-        .and_then(Path::parent)
+/// Writes the document to the recovery file (asset paths relative to its scene's folder),
+/// with its scripts and the editor's render settings.
+pub fn write_recovery(
+    recovery: &Path,
+    doc: &Document,
+    settings: &coal_engine::settings::RenderSettings,
+) -> Result<(), String> {
+    let original = doc.path.as_ref().or(doc.template.as_ref());
+    let base = original
+        .and_then(|p| p.parent())
+        .filter(|d| !d.as_os_str().is_empty())
         .map(Path::to_path_buf)
         .unwrap_or_else(|| std::env::current_dir().unwrap_or_default());
-    let text = coal_engine::scene_file::scene_to_string(&doc.scene, &base)?;
-    let origin = format!(
-        "{}\n{}\n",
+    let script = |e: hecs::Entity, id: &dyn Fn(hecs::Entity) -> Option<u32>| {
+        coal_lua::script_attachment(&doc.scene, e, id)
+    };
+    let extras = coal_engine::scene_file::SaveExtras { settings: Some(settings), script: &script };
+    let text = coal_engine::scene_file::scene_file_text(&doc.scene, &base, None, &extras)?;
+    let header = format!(
+        "{BASE_LINE}{}\n{FILE_LINE}{}\n",
         base.display(),
         doc.path.as_ref().map(|p| p.display().to_string()).unwrap_or_default()
     );
-    write_atomic(recovery, text.as_bytes()).map_err(|e| format!("{}: {e}", recovery.display()))?;
-    write_atomic(&origin_path(recovery), origin.as_bytes())
-        .map_err(|e| format!("{}: {e}", recovery.display()))
+    write_atomic(recovery, (header + &text).as_bytes()).map_err(|e| format!("{}: {e}", recovery.display()))
 }
 
-/// Loads a recovery file as an unsaved document of the scene it was a copy of.
-pub fn read_recovery(recovery: &Path) -> Result<Document, String> {
-    let text = std::fs::read_to_string(recovery).map_err(|e| format!("{}: {e}", recovery.display()))?;
-    let origin = std::fs::read_to_string(origin_path(recovery)).unwrap_or_default();
-    let mut lines = origin.lines();
-    let base = lines.next().filter(|l| !l.is_empty()).map_or_else(|| PathBuf::from("."), PathBuf::from);
-    let original = lines.next().filter(|l| !l.is_empty()).map(PathBuf::from);
-    let (mut scene, _warnings) =
-        load_scene_str(&text, recovery, &base, &|_| {}).map_err(|e| format!("cannot restore: {e}"))?;
-    scene.propagate_transforms();
-    let mut doc = Document::new(scene, original);
-    doc.mark_unsaved();
+/// Loads a recovery file as an unsaved document of the scene it was a copy of, with its
+/// scripts attached; also returns the scene's render settings.
+pub fn read_recovery(
+    recovery: &Path,
+) -> Result<(Document, std::collections::BTreeMap<String, String>), String> {
+    let restored = read_recovery_copy(recovery)?;
     let _ = std::fs::remove_file(recovery);
-    let _ = std::fs::remove_file(origin_path(recovery));
-    Ok(doc)
+    Ok(restored)
+}
+
+/// [`read_recovery`] leaving the file where it is.
+pub fn read_recovery_copy(
+    recovery: &Path,
+) -> Result<(Document, std::collections::BTreeMap<String, String>), String> {
+    let text = std::fs::read_to_string(recovery).map_err(|e| format!("{}: {e}", recovery.display()))?;
+    let header = |prefix: &str| {
+        text.lines().take(2).find_map(|l| l.strip_prefix(prefix)).filter(|l| !l.is_empty()).map(PathBuf::from)
+    };
+    let base = header(BASE_LINE).unwrap_or_else(|| PathBuf::from("."));
+    let original = header(FILE_LINE);
+    let loaded = load_scene_source(text.clone(), recovery, &base, &|_| {})
+        .map_err(|e| format!("cannot restore: {e}"))?;
+    let settings = loaded.settings.clone();
+    let mut doc = document_of(loaded, original);
+    // The recovery file's text is not the original file's: the next save writes it anew.
+    doc.source = None;
+    doc.mark_unsaved();
+    Ok((doc, settings))
+}
+
+/// A document for a loaded scene file: transforms propagated, scripts attached.
+pub fn document_of(loaded: LoadedScene, path: Option<PathBuf>) -> Document {
+    let LoadedScene { mut scene, source, scripts, entities, .. } = loaded;
+    coal_lua::attach_scene_scripts(&mut scene, &scripts, &entities);
+    scene.propagate_transforms();
+    let mut doc = Document::new(scene, path);
+    doc.source = Some(source);
+    doc
 }
 
 /// Removes the recovery file (a clean exit).
 pub fn remove_recovery(recovery: &Path) {
     let _ = std::fs::remove_file(recovery);
-    let _ = std::fs::remove_file(origin_path(recovery));
 }
 
-type LoadResult = Result<(Scene, Vec<String>), SceneFileError>;
+type LoadResult = Result<LoadedScene, SceneFileError>;
 
 /// A scene file loading on its own thread.
 pub struct Loading {
@@ -171,7 +242,7 @@ impl Loading {
                     d.store(lp.bytes_done, Ordering::Relaxed);
                     t.store(lp.bytes_total.max(1), Ordering::Relaxed);
                 };
-                let _ = tx.send(load_scene(&p, &progress));
+                let _ = tx.send(load_scene_file(&p, &progress));
             })
             .expect("spawning the scene loader thread");
         Loading { path, done, total, result: rx }

@@ -92,7 +92,31 @@ pub enum EditError {
     /// The validation layer reported errors.
     #[error("the validation layer reported {0} error(s)")]
     Validation(usize),
+    /// The editor panicked (a bug); the open scene went to the recovery file first.
+    #[error("coal edit crashed: {0}")]
+    Panic(String),
 }
+
+impl EditError {
+    /// Whether the editor can go on after a frame failed with this error: the device and the
+    /// window are still usable (a failed allocation, a shader that did not compile, a file that
+    /// could not be written), as opposed to a lost device or a window system that went away.
+    fn recoverable(&self) -> bool {
+        match self {
+            EditError::Vulkan(VkError::Call { result, .. }) => *result != vk::Result::ERROR_DEVICE_LOST,
+            EditError::Vulkan(
+                VkError::DeviceLost { .. } | VkError::Loading(_) | VkError::NoDevice(_) | VkError::Surface(_),
+            ) => false,
+            EditError::Vulkan(_) | EditError::Io(_) | EditError::Window(_) => true,
+            EditError::Validation(_) | EditError::Panic(_) => false,
+        }
+    }
+}
+
+/// Frames in a row that may fail before the editor gives up (saving the scene to the recovery
+/// file first): one failure is reported and survived, an endless series means the device is
+/// not usable after all.
+const MAX_FAILED_FRAMES: u32 = 30;
 
 /// Runs the editor until its window closes (or `frames` have been rendered).
 pub fn run(options: &EditOptions) -> Result<EditReport, EditError> {
@@ -109,7 +133,9 @@ pub fn run(options: &EditOptions) -> Result<EditReport, EditError> {
         .map_err(|e| EditError::Window(format!("coal edit: cannot open the display ({e})")))?;
     let mut editor = Editor::new(Document::new(Default::default(), None), options.settings.clone());
     editor.state.recent = files::Recent::load(config.join("recent.txt"));
-    let recovery = config.join("recovery.scene.ron");
+    // Autosaves go to the data folder (the config folder too when a test gives one).
+    let data = options.config_dir.clone().unwrap_or_else(files::data_dir);
+    let recovery = data.join("recovery.scene.ron");
     if recovery.exists() {
         editor.state.offer_recovery(recovery.clone());
     }
@@ -145,6 +171,10 @@ pub fn run(options: &EditOptions) -> Result<EditReport, EditError> {
         stage_sums: Vec::new(),
         bench_frames: 0,
         title: String::new(),
+        attempts: 0,
+        failures: 0,
+        presenting: false,
+        recovery: recovery.clone(),
     };
     app.ctx.set_visuals(egui::Visuals::dark());
     event_loop
@@ -238,6 +268,9 @@ struct Gpu {
     previews_of: Option<(u64, Option<(f32, f32)>)>,
     /// Staging buffers of this frame's preview uploads, dropped (retired) after its submission.
     staging: Vec<(Buffer, usize)>,
+    /// Previews replaced this frame: the UI built this frame may still draw them, so their
+    /// texture ids stay registered until its UI pass has been submitted (see [`retire_previews`]).
+    replaced: Vec<Preview>,
     sampler: Sampler,
     set_layout: vk::DescriptorSetLayout,
     set_pool: vk::DescriptorPool,
@@ -289,6 +322,15 @@ struct Host {
     stage_sums: Vec<(String, f64)>,
     bench_frames: u32,
     title: String,
+    /// Calls of `frame`, failed ones included (what the test hooks count).
+    attempts: u64,
+    /// Frames failed in a row.
+    failures: u32,
+    /// A swapchain image is acquired and not yet presented: a failure now cannot be survived
+    /// (the acquire semaphore is signalled with nothing to wait on it).
+    presenting: bool,
+    /// Where the open scene goes if the editor has to stop (the recovery file).
+    recovery: PathBuf,
 }
 
 impl Host {
@@ -411,6 +453,7 @@ impl Host {
             previews: Vec::new(),
             previews_of: None,
             staging: Vec::new(),
+            replaced: Vec::new(),
             sampler,
             set_layout,
             set_pool,
@@ -462,6 +505,9 @@ impl Host {
             gpu.egui.free_texture(id).map_err(|e| EditError::Window(format!("UI texture: {e}")))?;
         }
         mark(&mut stages, "wait for frame slot", t);
+        self.attempts += 1;
+        coal_vk::test_hooks::fail_at("COAL_TEST_FAIL_FRAME", self.attempts)?;
+        coal_vk::test_hooks::panic_at("COAL_TEST_PANIC", self.attempts);
 
         let loaded = !self.editor.state.is_loading();
         if let Some(name) = self.options.select.take_if(|_| loaded) {
@@ -510,6 +556,9 @@ impl Host {
         // The scene: update (play mode), upload what changed, render into the viewport.
         let t = Instant::now();
         self.editor.state.update(dt);
+        if coal_vk::test_hooks::flag("COAL_TEST_SAVE_LOOP") && !self.editor.state.is_loading() {
+            self.editor.state.save_and_autosave_in_a_loop();
+        }
         let generation = (self.editor.state.scene_generation, self.editor.state.doc.assets_version);
         if generation != gpu.generation {
             gpu.renderer.upload(&self.editor.state.doc.scene.assets)?;
@@ -600,8 +649,11 @@ impl Host {
         };
         mark(&mut stages, "ui: tessellate", t);
         let t = Instant::now();
-        let Some(image) = gpu.swapchain.acquire(slot)? else {
+        let acquired = gpu.swapchain.acquire(slot)?;
+        self.presenting = acquired.is_some();
+        let Some(image) = acquired else {
             gpu.pending_free.push((gpu.device.submitted(), freed));
+            retire_previews(gpu);
             return Ok(());
         };
         let cmd = gpu.cmds[slot];
@@ -637,11 +689,14 @@ impl Host {
         // Retired: freed once this submission has finished.
         gpu.staging.clear();
         gpu.pending_free.push((value, freed));
+        retire_previews(gpu);
         mark(&mut stages, "ui: pass record + submit", t);
         let t = Instant::now();
         {
             let _span = self.profiler.span("present");
-            gpu.swapchain.present(&image)?;
+            let presented = gpu.swapchain.present(&image);
+            self.presenting = false;
+            presented?;
         }
         mark(&mut stages, "present", t);
         if let (Some(path), Some(buffer)) = (screenshot, readback) {
@@ -799,8 +854,7 @@ fn stage_previews(gpu: &mut Gpu, maps: &[ShadowCapture], range: Option<(f32, f32
         if !fits {
             if i < gpu.previews.len() {
                 let old = gpu.previews.remove(i);
-                gpu.egui.remove_user_texture(old.texture);
-                retire_set(gpu, old.set);
+                gpu.replaced.push(old);
             }
             let image = coal_vk::resources::Image::new(
                 &gpu.device,
@@ -823,11 +877,20 @@ fn stage_previews(gpu: &mut Gpu, maps: &[ShadowCapture], range: Option<(f32, f32
     }
     while gpu.previews.len() > maps.len() {
         if let Some(old) = gpu.previews.pop() {
-            gpu.egui.remove_user_texture(old.texture);
-            retire_set(gpu, old.set);
+            gpu.replaced.push(old);
         }
     }
     Ok(())
+}
+
+/// Unregisters the previews replaced this frame, once this frame's UI (which was built before
+/// they were replaced and may draw them) has been recorded; their sets and images are retired,
+/// so they are destroyed only when no submission in flight can sample them.
+fn retire_previews(gpu: &mut Gpu) {
+    for old in std::mem::take(&mut gpu.replaced) {
+        gpu.egui.remove_user_texture(old.texture);
+        retire_set(gpu, old.set);
+    }
 }
 
 /// Records the UI pass onto the swapchain image (and, for a screenshot, a copy of it).
@@ -1104,14 +1167,16 @@ fn write_report(path: &std::path::Path, editor: &Editor, window: PhysicalSize<u3
                 rect.min.y + (ndc.y * 0.5 + 0.5) * rect.height(),
             ]
         });
+        let intensity = s.doc.scene.world.get::<&coal_engine::scene::Light>(e).ok().map(|l| l.intensity);
         entities.push(format!(
-            "{{\"name\":{:?},\"translation\":[{},{},{}],\"screen\":{},\"bounds_centre\":{}}}",
+            "{{\"name\":{:?},\"translation\":[{},{},{}],\"screen\":{},\"bounds_centre\":{},\"intensity\":{}}}",
             name.0,
             p.x,
             p.y,
             p.z,
             screen.map_or("null".into(), |s| format!("[{},{}]", s[0], s[1])),
             centre.map_or("null".into(), |s| format!("[{},{}]", s[0], s[1])),
+            intensity.map_or("null".into(), |i| i.to_string()),
         ));
     }
     let selection = s
@@ -1119,7 +1184,7 @@ fn write_report(path: &std::path::Path, editor: &Editor, window: PhysicalSize<u3
         .selection
         .and_then(|e| s.doc.scene.world.get::<&coal_engine::scene::Name>(e).ok().map(|n| n.0.clone()));
     let text = format!(
-        "{{\"frames\":{frames},\"window\":[{},{}],\"pixels_per_point\":1,\"viewport\":[{},{},{},{}],\"selection\":{},\"undo\":{},\"dirty\":{},\"loading\":{},\"entities\":[{}]}}\n",
+        "{{\"frames\":{frames},\"window\":[{},{}],\"pixels_per_point\":1,\"viewport\":[{},{},{},{}],\"selection\":{},\"undo\":{},\"dirty\":{},\"loading\":{},\"title\":{:?},\"modal\":{},\"widgets\":{{{}}},\"entities\":[{}]}}\n",
         window.width,
         window.height,
         rect.min.x,
@@ -1128,11 +1193,51 @@ fn write_report(path: &std::path::Path, editor: &Editor, window: PhysicalSize<u3
         rect.height(),
         selection.map_or("null".into(), |n| format!("{n:?}")),
         s.doc.undo_len(),
-        s.doc.dirty(),
+        s.unsaved(),
         s.is_loading(),
+        s.title(),
+        s.modal_name().map_or("null".into(), |m| format!("{m:?}")),
+        s.frame.widgets.iter().map(|(k, p)| format!("{k:?}:[{},{}]", p.x, p.y)).collect::<Vec<_>>().join(","),
         entities.join(",")
     );
     let _ = files::write_atomic(path, text.as_bytes());
+}
+
+impl Host {
+    /// Reports a failed frame in the console and goes on when the device is still usable;
+    /// otherwise writes the scene to the recovery file, keeps the error and returns false.
+    fn survive(&mut self, e: EditError) -> bool {
+        self.failures += 1;
+        if e.recoverable() && !self.presenting && self.failures <= MAX_FAILED_FRAMES {
+            tracing::error!("frame failed: {e} (the editor goes on)");
+            self.editor.state.console.push(Level::Error, format!("Frame failed: {e}"), None);
+            if let Some(gpu) = &self.gpu {
+                // Whatever the failed frame submitted finishes before the next one reuses its slot.
+                let _ = gpu.device.wait_idle();
+            }
+            return true;
+        }
+        // Play mode's changes are not edits: what is saved is the scene as it was at Play.
+        self.editor.state.stop();
+        let doc = &self.editor.state.doc;
+        if self.editor.state.unsaved() {
+            match files::write_recovery(&self.recovery, doc, &self.editor.state.settings) {
+                Ok(()) => eprintln!("coal edit: the open scene was saved to {}", self.recovery.display()),
+                Err(w) => eprintln!("coal edit: could not save the open scene to the recovery file: {w}"),
+            }
+        }
+        self.error = Some(e);
+        false
+    }
+}
+
+/// The text of a caught panic's payload.
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "a panic with no message".into())
 }
 
 impl ApplicationHandler for Host {
@@ -1158,10 +1263,23 @@ impl ApplicationHandler for Host {
                 }
             }
             WindowEvent::RedrawRequested => {
-                if let Err(e) = self.frame() {
-                    self.error = Some(e);
-                    event_loop.exit();
-                    return;
+                // A panic anywhere in a frame (the UI, an edit, the renderer) must not lose the
+                // scene: it is caught here, the scene goes to the recovery file, and the editor
+                // stops with the panic's message.
+                let frame = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| self.frame()));
+                let failed = match frame {
+                    Ok(Ok(())) => {
+                        self.failures = 0;
+                        None
+                    }
+                    Ok(Err(e)) => Some(e),
+                    Err(panic) => Some(EditError::Panic(panic_message(panic.as_ref()))),
+                };
+                if let Some(e) = failed {
+                    if !self.survive(e) {
+                        event_loop.exit();
+                        return;
+                    }
                 }
                 if self.options.frames.is_some_and(|n| self.frames >= n) {
                     event_loop.exit();

@@ -365,7 +365,7 @@ fn a_recovery_file_is_offered_and_restores_the_unsaved_scene() {
         world.query::<&Name>().iter().find(|(_, n)| n.0 == "Crate").map(|(e, _)| e).unwrap()
     };
     e.state.doc.rename(crate_, "Unsaved crate").unwrap();
-    coal_editor::files::write_recovery(&recovery, &e.state.doc).unwrap();
+    coal_editor::files::write_recovery(&recovery, &e.state.doc, &e.state.settings).unwrap();
 
     let mut e = editor();
     e.state.offer_recovery(recovery.clone());

@@ -1,6 +1,8 @@
 //! Helpers shared by the integration tests: validated rendering and image comparison.
 #![allow(dead_code)]
 
+pub mod editor;
+
 use coal::headless::{render_scene, RenderOptions, RenderOutput};
 use coal::scenes::LoadedScene;
 use coal_vk::context::MessageLog;

@@ -25,6 +25,7 @@ pub mod resources;
 pub mod shaders;
 pub mod sync;
 pub mod targets;
+pub mod test_hooks;
 
 pub use ash::vk;
 pub use context::{create_device, Device, DeviceDesc, Instance, InstanceDesc, MessageLog, Validation};

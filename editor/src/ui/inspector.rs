@@ -149,7 +149,8 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
             });
             egui::Grid::new("light").num_columns(2).show(ui, |ui| {
                 ui.label("Intensity");
-                ui.add(DragValue::new(&mut l.intensity).speed(0.05).range(0.0..=1e6));
+                let field = ui.add(DragValue::new(&mut l.intensity).speed(0.05).range(0.0..=1e6));
+                state.frame.widgets.push(("light.intensity", field.rect.center()));
                 ui.end_row();
                 if l.kind != LightKind::Directional {
                     ui.label("Range");

@@ -143,6 +143,8 @@ pub struct ShadowCapture {
 /// What the host measured of the last frames.
 #[derive(Clone, Debug, Default)]
 pub struct FrameInfo {
+    /// Where some fields were drawn this frame (for the `--report` tests driving the window).
+    pub widgets: Vec<(&'static str, egui::Pos2)>,
     /// Kept passes in execution order.
     pub passes: Vec<PassRow>,
     /// Culled passes and why.
@@ -192,6 +194,11 @@ pub struct EditorState {
     pub doc: Document,
     /// Render knobs (`--set`), edited live.
     pub settings: RenderSettings,
+    /// The settings the editor was started with (`--set`): where each opened scene's own
+    /// settings are applied.
+    pub launch_settings: RenderSettings,
+    /// The scene's settings as last saved or opened (changing them is an unsaved change).
+    pub saved_settings: std::collections::BTreeMap<String, String>,
     /// The viewport's camera.
     pub camera: ViewCamera,
     /// Play mode.
@@ -260,6 +267,8 @@ impl Editor {
         Editor {
             state: EditorState {
                 doc,
+                saved_settings: coal_engine::scene_file::settings_map(&settings),
+                launch_settings: settings.clone(),
                 settings,
                 camera,
                 play: PlayState::Stopped,
@@ -296,6 +305,7 @@ impl Editor {
     /// Draws the whole editor into `ui` (the window's root) and handles its shortcuts.
     pub fn ui(&mut self, ui: &mut egui::Ui) {
         let state = &mut self.state;
+        state.frame.widgets.clear();
         state.console.drain_incoming();
         state.input = lua_input(ui.ctx(), &state.input);
         state.poll_loading();
@@ -442,13 +452,13 @@ const DUPLICATE: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Ke
 impl EditorState {
     /// The window title: the scene's file name, `*` while it has unsaved changes.
     pub fn title(&self) -> String {
-        let name = self
-            .doc
-            .path
-            .as_deref()
-            .and_then(Path::file_name)
-            .map_or_else(|| "untitled".to_string(), |n| n.to_string_lossy().into_owned());
-        format!("{}{} - Coal", name, if self.doc.dirty() { " *" } else { "" })
+        let file = |p: &Path| p.file_name().map(|n| n.to_string_lossy().into_owned());
+        let name = match (&self.doc.path, &self.doc.template) {
+            (Some(p), _) => file(p).unwrap_or_default(),
+            (None, Some(t)) => format!("{} (template, read-only)", file(t).unwrap_or_default()),
+            (None, None) => "untitled".to_string(),
+        };
+        format!("{}{} - Coal", name, if self.unsaved() { " *" } else { "" })
     }
 
     fn shortcuts(&mut self, ctx: &egui::Context) {
@@ -713,10 +723,11 @@ impl EditorState {
     }
 
     fn default_dialog_path(&self) -> String {
-        self.doc.path.as_ref().map_or_else(
-            || self.assets_root.join("untitled.scene.ron").display().to_string(),
-            |p| p.display().to_string(),
-        )
+        match (&self.doc.path, &self.doc.template) {
+            (Some(p), _) => p.display().to_string(),
+            (None, Some(t)) => files::template_save_path(t).display().to_string(),
+            (None, None) => self.assets_root.join("untitled.scene.ron").display().to_string(),
+        }
     }
 
     /// Saves to the document's file (Save As when it has none).
@@ -733,11 +744,33 @@ impl EditorState {
             self.console.push(Level::Warn, "Stop play mode before saving".into(), None);
             return;
         }
-        match coal_engine::scene_file::save_scene(&self.doc.scene, &path) {
-            Ok(()) => {
+        if files::opens_as_template(&path) {
+            // Shipped and read-only files are never written: ask for another path.
+            self.console.push(
+                Level::Warn,
+                format!(
+                    "{} is read-only to the editor (a shipped or read-only file): choose another path",
+                    path.display()
+                ),
+                None,
+            );
+            let suggestion = files::template_save_path(&path).display().to_string();
+            self.modal = Some(Modal::File { save: true, path: suggestion });
+            return;
+        }
+        let scene = &self.doc.scene;
+        let script = |e: hecs::Entity, id: &dyn Fn(hecs::Entity) -> Option<u32>| {
+            coal_lua::script_attachment(scene, e, id)
+        };
+        let extras = coal_engine::scene_file::SaveExtras { settings: Some(&self.settings), script: &script };
+        match coal_engine::scene_file::save_scene_file(scene, &path, self.doc.source.as_ref(), &extras) {
+            Ok(source) => {
                 self.console.push(Level::Info, format!("Saved {}", path.display()), None);
+                self.doc.source = Some(source);
                 self.doc.path = Some(path.clone());
+                self.doc.template = None;
                 self.doc.mark_saved();
+                self.saved_settings = coal_engine::scene_file::settings_map(&self.settings);
                 self.recent.add(&path);
                 if let Some(r) = &self.recovery_path {
                     let _ = std::fs::remove_file(r);
@@ -749,17 +782,19 @@ impl EditorState {
 
     /// Starts a new empty scene (after asking about unsaved changes).
     pub fn new_scene(&mut self) {
-        if self.doc.dirty() {
+        if self.unsaved() {
             self.modal = Some(Modal::Unsaved(AfterPrompt::New));
             return;
         }
         self.stop();
+        self.settings = self.launch_settings.clone();
+        self.saved_settings = coal_engine::scene_file::settings_map(&self.settings);
         self.replace_document(Document::new(coal_engine::scene::Scene::default(), None));
     }
 
     /// Opens a scene file: loading runs on a thread, the progress shows in the status bar.
     pub fn open(&mut self, path: PathBuf) {
-        if self.doc.dirty() {
+        if self.unsaved() {
             self.modal = Some(Modal::Unsaved(AfterPrompt::Open(path)));
             return;
         }
@@ -770,7 +805,7 @@ impl EditorState {
 
     /// Asks to close the window; unsaved changes prompt first.
     pub fn request_quit(&mut self) {
-        if self.doc.dirty() && !self.quit_confirmed {
+        if self.unsaved() && !self.quit_confirmed {
             self.modal = Some(Modal::Unsaved(AfterPrompt::Quit));
         } else {
             self.quit_confirmed = true;
@@ -780,13 +815,54 @@ impl EditorState {
 
     /// Makes `doc` the edited document.
     pub fn replace_document(&mut self, doc: Document) {
-        if let Some(dir) = doc.path.as_deref().and_then(Path::parent) {
+        if let Some(dir) = doc.path.as_deref().or(doc.template.as_deref()).and_then(Path::parent) {
             self.assets_root = dir.to_path_buf();
         }
         self.camera = ViewCamera::framing(&doc.scene);
         self.doc = doc;
         self.scene_generation += 1;
         self.bvh = BvhCache::default();
+    }
+
+    /// Whether the document or the scene's render settings changed since the last save.
+    pub fn unsaved(&self) -> bool {
+        self.doc.dirty() || coal_engine::scene_file::settings_map(&self.settings) != self.saved_settings
+    }
+
+    /// The prompt on screen, by name (`save_as`, `open`, `unsaved`, `recover`), for reports.
+    pub fn modal_name(&self) -> Option<&'static str> {
+        self.modal.as_ref().map(|m| match m {
+            Modal::File { save: true, .. } => "save_as",
+            Modal::File { save: false, .. } => "open",
+            Modal::Unsaved(_) => "unsaved",
+            Modal::Recover(_) => "recover",
+        })
+    }
+
+    /// Test hook (`COAL_TEST_SAVE_LOOP`): moves the first entity a little and saves, then
+    /// autosaves, ten times, so that a test killing the process lands in the middle of writes.
+    pub fn save_and_autosave_in_a_loop(&mut self) {
+        for _ in 0..10 {
+            let first = self
+                .doc
+                .scene
+                .world
+                .query::<&coal_engine::scene::Transform>()
+                .iter()
+                .map(|(e, _)| e)
+                .min_by_key(|e| e.id());
+            if let Some(e) = first {
+                if let Ok(mut t) = self.doc.scene.world.get::<&mut coal_engine::scene::Transform>(e) {
+                    t.translation.x += 0.001;
+                }
+            }
+            self.save();
+            if let Some(path) = self.recovery_path.clone() {
+                if let Err(e) = files::write_recovery(&path, &self.doc, &self.settings) {
+                    self.console.push(Level::Warn, format!("Autosave failed: {e}"), None);
+                }
+            }
+        }
     }
 
     /// Whether a scene is loading.
@@ -800,15 +876,32 @@ impl EditorState {
         let path = loading.path.clone();
         self.loading = None;
         match result {
-            Ok((scene, warnings)) => {
-                for w in warnings {
-                    self.console.push(Level::Warn, w, None);
+            Ok(loaded) => {
+                for w in &loaded.warnings {
+                    self.console.push(Level::Warn, w.clone(), None);
                 }
-                self.console.push(Level::Info, format!("Opened {}", path.display()), None);
+                self.settings = self.launch_settings.clone();
+                for w in coal_engine::scene_file::apply_settings(&mut self.settings, &loaded.settings) {
+                    self.console.push(Level::Warn, format!("{}: {w}", path.display()), None);
+                }
+                self.saved_settings = coal_engine::scene_file::settings_map(&self.settings);
+                let template = files::opens_as_template(&path);
+                if template {
+                    self.console.push(
+                        Level::Info,
+                        format!(
+                            "Opened {} as a template: it is never written; Save asks for a new file",
+                            path.display()
+                        ),
+                        None,
+                    );
+                } else {
+                    self.console.push(Level::Info, format!("Opened {}", path.display()), None);
+                }
                 self.recent.add(&path);
-                let mut scene = scene;
-                scene.propagate_transforms();
-                self.replace_document(Document::new(scene, Some(path)));
+                let mut doc = files::document_of(loaded, (!template).then(|| path.clone()));
+                doc.template = template.then_some(path);
+                self.replace_document(doc);
             }
             Err(e) => self.console.push(Level::Error, format!("Open failed: {e}"), None),
         }
@@ -822,10 +915,10 @@ impl EditorState {
             return;
         }
         self.last_autosave = Some(now);
-        if !self.doc.dirty() || self.play != PlayState::Stopped {
+        if !self.unsaved() || self.play != PlayState::Stopped {
             return;
         }
-        match files::write_recovery(&path, &self.doc) {
+        match files::write_recovery(&path, &self.doc, &self.settings) {
             Ok(()) => self.console.push(Level::Debug, format!("Autosaved to {}", path.display()), None),
             Err(e) => self.console.push(Level::Warn, format!("Autosave failed: {e}"), None),
         }
@@ -895,13 +988,14 @@ impl EditorState {
                     Some(0) => {
                         self.modal = None;
                         self.save();
-                        if !self.doc.dirty() {
+                        if !self.unsaved() {
                             self.after_prompt(after);
                         }
                     }
                     Some(1) => {
                         self.modal = None;
                         self.doc.mark_saved();
+                        self.saved_settings = coal_engine::scene_file::settings_map(&self.settings);
                         self.after_prompt(after);
                     }
                     Some(_) => close = true,
@@ -929,7 +1023,12 @@ impl EditorState {
                     Some(true) => {
                         close = true;
                         match files::read_recovery(&path) {
-                            Ok(doc) => {
+                            Ok((doc, settings)) => {
+                                for w in
+                                    coal_engine::scene_file::apply_settings(&mut self.settings, &settings)
+                                {
+                                    self.console.push(Level::Warn, w, None);
+                                }
                                 // The scene the command line asked for may still be loading: the
                                 // restored one replaces it, so that load must not land later.
                                 self.loading = None;
