@@ -22,6 +22,7 @@
 #![warn(missing_docs)]
 #![warn(unsafe_op_in_unsafe_fn)]
 
+mod asset_file;
 pub mod camera;
 pub mod display_list;
 pub mod error;
@@ -49,5 +50,5 @@ pub use error::AssetError;
 pub use material::{LightModel, Material};
 pub use math::Aabb;
 pub use mesh::{MeshData, Vertex};
-pub use obj::{load_obj, ObjModel};
+pub use obj::{load_obj, load_obj_bytes, ObjModel};
 pub use texture::{fallback_texture, load_texture, load_textures_parallel, ColorSpace, TextureData};

@@ -52,10 +52,17 @@ fn srgb_to_linear(c: f32) -> f32 {
     }
 }
 
-/// Decodes one image to linear RGBA: floating-point images (HDR, EXR) are linear already,
+/// Decodes one image file to linear RGBA: floating-point images (HDR, EXR) are linear already,
 /// 8- and 16-bit ones are sRGB-encoded.
 fn decode(path: &Path) -> Result<SkyboxImage, AssetError> {
-    let image = crate::texture::decode_image(path)?;
+    decode_skybox_bytes(&crate::asset_file::read_asset_file(path)?, path)
+}
+
+/// Decodes one skybox image (an equirectangular sky or one cube face) from a file's contents,
+/// already read, to linear RGBA texels that are all finite and within half-float range;
+/// `path` names the file in errors.
+pub fn decode_skybox_bytes(bytes: &[u8], path: &Path) -> Result<SkyboxImage, AssetError> {
+    let image = crate::texture::decode_image_bytes(bytes, path)?;
     let linear = matches!(image.color(), image::ColorType::Rgb32F | image::ColorType::Rgba32F);
     let rgba = image.into_rgba32f();
     let (width, height) = rgba.dimensions();

@@ -1,6 +1,7 @@
 //! Resolving and reading the MTL files an OBJ names.
 
 use super::scan;
+use crate::error::AssetError;
 use std::cell::RefCell;
 use std::path::{Path, PathBuf};
 
@@ -61,10 +62,13 @@ impl<'a> MaterialLibraries<'a> {
 
     /// Reads one library; `Err` after warning why.
     fn load_one(&self, name: &str, file: &Path) -> tobj::MTLLoadResult {
-        let bytes = match std::fs::read(file) {
+        let bytes = match crate::asset_file::read_asset_file(file) {
             Ok(bytes) => bytes,
             Err(e) => {
-                self.warn(format!("material library '{name}' not found ({}: {e})", file.display()));
+                let missing = matches!(&e, AssetError::Io { source, .. }
+                    if source.kind() == std::io::ErrorKind::NotFound);
+                let what = if missing { "not found" } else { "not read" };
+                self.warn(format!("material library '{name}' {what} ({e})"));
                 return Err(tobj::LoadError::OpenFileFailed);
             }
         };

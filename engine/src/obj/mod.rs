@@ -32,9 +32,14 @@ pub struct ObjModel {
 /// non-finite position are dropped with a warning. A malformed statement is
 /// an [`AssetError::Parse`] naming the file and line.
 pub fn load_obj(path: &Path) -> Result<ObjModel, AssetError> {
-    let bytes = std::fs::read(path).map_err(|source| AssetError::Io { path: path.to_path_buf(), source })?;
-    let text = std::str::from_utf8(&bytes).map_err(|e| {
-        let line = scan::line_of_offset(&bytes, e.valid_up_to());
+    load_obj_bytes(&crate::asset_file::read_asset_file(path)?, path)
+}
+
+/// [`load_obj`] on the file's contents, already read: `path` names the file in messages, and
+/// its folder is where the MTL libraries it names are looked up.
+pub fn load_obj_bytes(bytes: &[u8], path: &Path) -> Result<ObjModel, AssetError> {
+    let text = std::str::from_utf8(bytes).map_err(|e| {
+        let line = scan::line_of_offset(bytes, e.valid_up_to());
         AssetError::parse(path, Some(line), "not valid UTF-8 text")
     })?;
     let facts = scan::scan_obj(text).map_err(|e| AssetError::parse(path, Some(e.line), e.message))?;

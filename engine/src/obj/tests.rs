@@ -310,3 +310,16 @@ fn random_statements_never_panic_and_never_leak_non_finite_data() {
     assert!(loaded > 50 && failed > 50, "{loaded} loaded, {failed} failed");
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn an_mtllib_naming_a_device_is_a_warning_not_an_endless_read() {
+    let dir =
+        temp_files("mtl-device", &[("tri.obj", b"mtllib /dev/zero\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")]);
+    let model = load_obj(&dir.join("tri.obj")).expect("the geometry still loads");
+    assert!(
+        model.warnings.iter().any(|w| w.contains("/dev/zero") && w.contains("not a regular file")),
+        "{:?}",
+        model.warnings
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -75,14 +75,18 @@ impl TextureData {
 }
 
 /// Decodes an image file of any supported format (sniffed from the content), with errors that
-/// name the file.
+/// name the file. Only regular files are read.
 pub fn decode_image(path: &Path) -> Result<image::DynamicImage, AssetError> {
+    decode_image_bytes(&crate::asset_file::read_asset_file(path)?, path)
+}
+
+/// [`decode_image`] on a file's contents, already read; `path` names the file in errors.
+pub fn decode_image_bytes(bytes: &[u8], path: &Path) -> Result<image::DynamicImage, AssetError> {
     let image_error = |e: image::ImageError| match e {
         image::ImageError::IoError(source) => AssetError::Io { path: path.to_path_buf(), source },
         other => AssetError::Image { path: path.to_path_buf(), message: other.to_string() },
     };
-    image::ImageReader::open(path)
-        .map_err(|source| AssetError::Io { path: path.to_path_buf(), source })?
+    image::ImageReader::new(std::io::Cursor::new(bytes))
         .with_guessed_format()
         .map_err(|source| AssetError::Io { path: path.to_path_buf(), source })?
         .decode()
@@ -92,7 +96,17 @@ pub fn decode_image(path: &Path) -> Result<image::DynamicImage, AssetError> {
 /// Decodes an image file (PNG, JPEG, HDR, TGA, BMP; format sniffed from the
 /// content) to RGBA8 and builds its mips.
 pub fn load_texture(path: &Path, color_space: ColorSpace) -> Result<TextureData, AssetError> {
-    let image = decode_image(path)?.into_rgba8();
+    load_texture_bytes(&crate::asset_file::read_asset_file(path)?, path, color_space)
+}
+
+/// [`load_texture`] on a file's contents, already read; `path` names the file in errors and
+/// its file name becomes the texture's name.
+pub fn load_texture_bytes(
+    bytes: &[u8],
+    path: &Path,
+    color_space: ColorSpace,
+) -> Result<TextureData, AssetError> {
+    let image = decode_image_bytes(bytes, path)?.into_rgba8();
     let (width, height) = image.dimensions();
     let name =
         path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
