@@ -74,6 +74,15 @@ impl TextureData {
     }
 }
 
+/// Longest side of an image the loaders accept: the `maxImageDimension2D` of common devices
+/// (lavapipe's included), so anything longer could not be uploaded anyway.
+pub const MAX_IMAGE_SIDE: u32 = 16384;
+
+/// Most texels in an image the loaders accept: an 8K x 4K equirectangular sky. This bounds
+/// what a small hostile file can make them allocate (a PNG header may claim 100k x 100k
+/// texels): the RGBA32F sky conversion of the largest image is 512 MiB.
+pub const MAX_IMAGE_TEXELS: u64 = 8192 * 4096;
+
 /// Decodes an image file of any supported format (sniffed from the content), with errors that
 /// name the file. Only regular files are read.
 pub fn decode_image(path: &Path) -> Result<image::DynamicImage, AssetError> {
@@ -81,16 +90,30 @@ pub fn decode_image(path: &Path) -> Result<image::DynamicImage, AssetError> {
 }
 
 /// [`decode_image`] on a file's contents, already read; `path` names the file in errors.
+///
+/// Images larger than [`MAX_IMAGE_SIDE`] or [`MAX_IMAGE_TEXELS`] are refused from their
+/// header, before any texel is allocated.
 pub fn decode_image_bytes(bytes: &[u8], path: &Path) -> Result<image::DynamicImage, AssetError> {
     let image_error = |e: image::ImageError| match e {
         image::ImageError::IoError(source) => AssetError::Io { path: path.to_path_buf(), source },
         other => AssetError::Image { path: path.to_path_buf(), message: other.to_string() },
     };
-    image::ImageReader::new(std::io::Cursor::new(bytes))
+    let decoder = image::ImageReader::new(std::io::Cursor::new(bytes))
         .with_guessed_format()
         .map_err(|source| AssetError::Io { path: path.to_path_buf(), source })?
-        .decode()
-        .map_err(image_error)
+        .into_decoder()
+        .map_err(image_error)?;
+    let (width, height) = image::ImageDecoder::dimensions(&decoder);
+    if width.max(height) > MAX_IMAGE_SIDE || u64::from(width) * u64::from(height) > MAX_IMAGE_TEXELS {
+        return Err(AssetError::Image {
+            path: path.to_path_buf(),
+            message: format!(
+                "the image is {width}x{height} texels; the most accepted is {MAX_IMAGE_SIDE} per side \
+                 and {MAX_IMAGE_TEXELS} in all"
+            ),
+        });
+    }
+    image::DynamicImage::from_decoder(decoder).map_err(image_error)
 }
 
 /// Decodes an image file (PNG, JPEG, HDR, TGA, BMP; format sniffed from the
