@@ -190,9 +190,10 @@ pub fn load_scene_str(
                     casts_shadows: l.casts_shadows,
                     shadow: l.shadow.as_ref().map_or_else(ShadowSettings::default, |s| ShadowSettings {
                         resolution: s.resolution,
-                        constant_bias: s.constant_bias,
-                        slope_bias: s.slope_bias,
-                        normal_offset: s.normal_offset,
+                        // These reach vkCmdSetDepthBias and the shadow shader as they are.
+                        constant_bias: finite_or(s.constant_bias, ShadowSettings::default().constant_bias),
+                        slope_bias: finite_or(s.slope_bias, ShadowSettings::default().slope_bias),
+                        normal_offset: finite_or(s.normal_offset, ShadowSettings::default().normal_offset),
                         filter: s.filter.into(),
                         cull_front_faces: s.cull_front_faces,
                         source_size: s
@@ -216,6 +217,14 @@ pub fn load_scene_str(
         }
     }
     Ok((scene, warnings))
+}
+
+fn finite_or(x: f32, default: f32) -> f32 {
+    if x.is_finite() {
+        x
+    } else {
+        default
+    }
 }
 
 fn finite_vec(v: [f32; 3]) -> Vec3 {
