@@ -379,10 +379,11 @@ fn add_material(
     let base_color_path = doc.base_color_texture.as_ref().map(|t| base.join(t));
     let material = Material {
         name: String::from("scene material"),
-        base_color: doc.base_color,
-        metallic: doc.metallic.clamp(0.0, 1.0),
-        roughness: doc.roughness.clamp(0.0, 1.0),
-        emissive: doc.emissive,
+        // Factors go to the GPU as they are; NaN survives `clamp`.
+        base_color: if doc.base_color.iter().all(|c| c.is_finite()) { doc.base_color } else { [1.0; 4] },
+        metallic: finite_or(doc.metallic, 0.0).clamp(0.0, 1.0),
+        roughness: finite_or(doc.roughness, Material::default().roughness).clamp(0.0, 1.0),
+        emissive: finite_vec(doc.emissive).to_array(),
         light_model: doc.light_model.into(),
         base_color_texture: base_color_path.clone(),
         normal_texture: doc.normal_texture.as_ref().map(|t| base.join(t)),
