@@ -220,9 +220,10 @@ pub fn load_scene_source(
                     casts_shadows: l.casts_shadows,
                     shadow: l.shadow.as_ref().map_or_else(ShadowSettings::default, |s| ShadowSettings {
                         resolution: s.resolution,
-                        constant_bias: s.constant_bias,
-                        slope_bias: s.slope_bias,
-                        normal_offset: s.normal_offset,
+                        // These reach vkCmdSetDepthBias and the shadow shader as they are.
+                        constant_bias: finite_or(s.constant_bias, ShadowSettings::default().constant_bias),
+                        slope_bias: finite_or(s.slope_bias, ShadowSettings::default().slope_bias),
+                        normal_offset: finite_or(s.normal_offset, ShadowSettings::default().normal_offset),
                         filter: s.filter.into(),
                         cull_front_faces: s.cull_front_faces,
                         source_size: s
@@ -275,6 +276,14 @@ pub fn load_scene_source(
     baseline.version = doc.version;
     let source = SceneSource { text, baseline, ids };
     Ok(LoadedScene { scene, warnings, source, settings, scripts, entities: entities.into_iter().collect() })
+}
+
+fn finite_or(x: f32, default: f32) -> f32 {
+    if x.is_finite() {
+        x
+    } else {
+        default
+    }
 }
 
 fn finite_vec(v: [f32; 3]) -> Vec3 {
@@ -429,10 +438,11 @@ fn add_material(
     let base_color_path = doc.base_color_texture.as_ref().map(|t| base.join(t));
     let material = Material {
         name: String::from("scene material"),
-        base_color: doc.base_color,
-        metallic: doc.metallic.clamp(0.0, 1.0),
-        roughness: doc.roughness.clamp(0.0, 1.0),
-        emissive: doc.emissive,
+        // Factors go to the GPU as they are; NaN survives `clamp`.
+        base_color: if doc.base_color.iter().all(|c| c.is_finite()) { doc.base_color } else { [1.0; 4] },
+        metallic: finite_or(doc.metallic, 0.0).clamp(0.0, 1.0),
+        roughness: finite_or(doc.roughness, Material::default().roughness).clamp(0.0, 1.0),
+        emissive: finite_vec(doc.emissive).to_array(),
         light_model: doc.light_model.into(),
         base_color_texture: base_color_path.clone(),
         normal_texture: doc.normal_texture.as_ref().map(|t| base.join(t)),
