@@ -8,7 +8,8 @@
 //! exactly these assertions. It therefore depends on nothing but `coal_engine` and std.
 
 use coal_engine::frame::FrameScene;
-use coal_engine::scene_file::{load_scene_str, SceneFileError};
+use coal_engine::scene::Transform;
+use coal_engine::scene_file::{load_scene_source, scene_file_text, SaveExtras, SceneFileError};
 use coal_engine::skybox::{cube_to_equirect, decode_skybox_bytes, SkyboxImage, MAX_SKY_RADIANCE};
 use coal_engine::texture::{load_texture_bytes, MAX_IMAGE_SIDE};
 use coal_engine::{load_obj_bytes, ColorSpace, Material, MeshData, TextureData};
@@ -38,15 +39,19 @@ fn finite(xs: &[f32]) -> bool {
     xs.iter().all(|x| x.is_finite())
 }
 
-/// A scene file (`name` in messages), loaded with an empty folder as its asset base.
+/// A scene file (`name` in messages), loaded with an empty folder as its asset base; a scene
+/// that loads also goes through the in-place save: unchanged, it saves as the very same text,
+/// and with every entity moved, the edited text loads back with the moves.
 pub fn scene_file(data: &[u8], name: &str) {
     // Scene files are text: the loader takes `&str`, so bytes that are not UTF-8 never reach it.
     let Ok(text) = std::str::from_utf8(data) else { return };
     let path = Path::new(name);
-    match load_scene_str(text, path, &scratch_dir("scene"), &|_| {}) {
+    let base = scratch_dir("scene");
+    match load_scene_source(text.to_string(), path, &base, &|_| {}) {
         Err(SceneFileError::Asset(e)) => assert_names_file(&e.to_string(), e.path()),
         Err(e) => assert_names_file(&e.to_string(), path),
-        Ok((mut scene, _warnings)) => {
+        Ok(loaded) => {
+            let mut scene = loaded.scene;
             scene.update(0.0);
             check_frame(&scene.extract(1.0));
             let assets = &scene.assets;
@@ -56,8 +61,44 @@ pub fn scene_file(data: &[u8], name: &str) {
             if let Some(sky) = &assets.skybox {
                 check_sky(sky);
             }
+            check_in_place_save(text, path, &base, &mut scene, &loaded.source, &loaded.settings);
         }
     }
+}
+
+fn check_in_place_save(
+    text: &str,
+    path: &Path,
+    base: &Path,
+    scene: &mut coal_engine::scene::Scene,
+    source: &coal_engine::scene_file::SceneSource,
+    settings: &std::collections::BTreeMap<String, String>,
+) {
+    let mut tuned = coal_engine::settings::RenderSettings::default();
+    let _ = coal_engine::scene_file::apply_settings(&mut tuned, settings);
+    let extras = SaveExtras { settings: Some(&tuned), ..SaveExtras::default() };
+    // Scripts are left out here (no Lua in this crate): a file with scripts is not unchanged.
+    if !text.contains("script") {
+        let same = scene_file_text(scene, base, Some(source), &extras).expect("an unchanged scene saves");
+        assert_eq!(same, text, "an unchanged scene must save as the very same text");
+    }
+    let mut moved = Vec::new();
+    for (e, t) in scene.world.query_mut::<&mut Transform>() {
+        t.translation.x = (t.translation.x + 1.0).clamp(-1e30, 1e30);
+        moved.push((e, t.translation.x));
+    }
+    let edited = scene_file_text(scene, base, Some(source), &extras).expect("an edited scene saves");
+    let again = load_scene_source(edited.clone(), path, base, &|_| {})
+        .unwrap_or_else(|e| panic!("the edited file must load: {e}\n{edited}"));
+    let mut xs: Vec<f32> = again.scene.world.query::<&Transform>().iter().map(|(_, t)| t.translation.x).collect();
+    let mut want: Vec<f32> = moved.iter().map(|(_, x)| *x).collect();
+    xs.sort_by(f32::total_cmp);
+    want.sort_by(f32::total_cmp);
+    let same = |a: &f32, b: &f32| a == b || (a.is_nan() && b.is_nan());
+    assert!(
+        xs.len() == want.len() && xs.iter().zip(&want).all(|(a, b)| same(a, b)),
+        "the edited file holds the moves: {xs:?} != {want:?}\n{edited}"
+    );
 }
 
 /// An OBJ with an optional MTL library: the input up to the first [`MTL_SEPARATOR`] is the
