@@ -90,7 +90,8 @@ fn check_in_place_save(
     let edited = scene_file_text(scene, base, Some(source), &extras).expect("an edited scene saves");
     let again = load_scene_source(edited.clone(), path, base, &|_| {})
         .unwrap_or_else(|e| panic!("the edited file must load: {e}\n{edited}"));
-    let mut xs: Vec<f32> = again.scene.world.query::<&Transform>().iter().map(|(_, t)| t.translation.x).collect();
+    let mut xs: Vec<f32> =
+        again.scene.world.query::<&Transform>().iter().map(|(_, t)| t.translation.x).collect();
     let mut want: Vec<f32> = moved.iter().map(|(_, x)| *x).collect();
     xs.sort_by(f32::total_cmp);
     want.sort_by(f32::total_cmp);

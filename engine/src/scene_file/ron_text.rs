@@ -276,6 +276,7 @@ impl Parser<'_> {
                         _ => return Err(self.error(&format!("',' or '{}'", char::from(closing)))),
                     }
                 }
+                self.skip_blank()?;
                 let top = stack.last_mut().expect("checked above");
                 if self.peek() == Some(closer(top)) {
                     self.at += 1;

@@ -237,3 +237,13 @@ fn a_new_file_is_written_in_the_shipped_style_and_loads_back() {
     std::fs::write(&path, &text).unwrap();
     assert_eq!(load(&path).scene.world.len(), loaded.scene.world.len());
 }
+
+#[test]
+fn an_empty_entity_list_written_over_lines_saves_unchanged() {
+    let dir = temp_dir("fuzz-empty");
+    let path = dir.join("s.scene.ron");
+    let text = "// Numericer_cone_degreesny pass.\n(\n    version: 1,\n    entities: [\n           ],\n)\n";
+    std::fs::write(&path, text).unwrap();
+    let loaded = load(&path);
+    assert_eq!(save(&loaded, &path), text);
+}
