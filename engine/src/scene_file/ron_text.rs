@@ -111,7 +111,12 @@ impl Parser<'_> {
     fn skip_blank(&mut self) -> Result<(), ParseError> {
         loop {
             match (self.peek(), self.text.get(self.at + 1)) {
-                (Some(c), _) if c.is_ascii_whitespace() => self.at += 1,
+                // RON's blanks (ron's `is_whitespace_char`): ASCII ones with the vertical tab,
+                // and a few Unicode ones.
+                (Some(c), _) if c.is_ascii_whitespace() || c == 0x0b => self.at += 1,
+                (Some(c), _) if c >= 0x80 && self.unicode_blank().is_some() => {
+                    self.at += self.unicode_blank().unwrap_or(1);
+                }
                 (Some(b'/'), Some(b'/')) => {
                     while self.peek().is_some_and(|c| c != b'\n') {
                         self.at += 1;
@@ -141,6 +146,16 @@ impl Parser<'_> {
                 _ => return Ok(()),
             }
         }
+    }
+
+    /// The length of the whitespace character at `at`, if one is there.
+    fn unicode_blank(&self) -> Option<usize> {
+        let rest =
+            std::str::from_utf8(&self.text[self.at..(self.at + 4).min(self.text.len())]).ok().or_else(
+                || (1..4).rev().find_map(|n| std::str::from_utf8(self.text.get(self.at..self.at + n)?).ok()),
+            )?;
+        let c = rest.chars().next()?;
+        matches!(c, '\u{85}' | '\u{200E}' | '\u{200F}' | '\u{2028}' | '\u{2029}').then(|| c.len_utf8())
     }
 
     fn ident(&mut self) -> Option<Range<usize>> {

@@ -247,3 +247,13 @@ fn an_empty_entity_list_written_over_lines_saves_unchanged() {
     let loaded = load(&path);
     assert_eq!(save(&loaded, &path), text);
 }
+
+#[test]
+fn unicode_blanks_between_values_save_unchanged() {
+    let dir = temp_dir("fuzz-blanks");
+    let path = dir.join("s.scene.ron");
+    let text = "(\u{b}\u{b}\n    version: 1,\u{85}\u{2028}\n    entities: [\n        (\n            id: 0,\n                ),\n],\n)\n";
+    std::fs::write(&path, text).unwrap();
+    let loaded = load(&path);
+    assert_eq!(save(&loaded, &path), text);
+}
