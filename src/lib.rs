@@ -4,6 +4,7 @@
 
 pub mod bench;
 pub mod bench_frame;
+pub mod bench_hierarchy;
 pub mod bench_quality;
 pub mod bench_record;
 pub mod headless;

@@ -223,6 +223,19 @@ enum Bench {
         #[arg(long, default_value_t = 60)]
         frames: u32,
     },
+    /// A deep parent chain against as many siblings: each loaded from a scene file and rendered
+    /// headless, alternating, with min/median/max and the chain's ratio to the siblings.
+    Hierarchy {
+        /// Entities in each scene (the chain's depth).
+        #[arg(long, default_value_t = 20_000)]
+        entities: usize,
+        /// Timed rounds of each shape (after one untimed round).
+        #[arg(long, default_value_t = 5)]
+        rounds: usize,
+        /// Image size, WIDTHxHEIGHT.
+        #[arg(long, default_value = "64x64", value_parser = parse_size)]
+        size: (u32, u32),
+    },
     /// Transform propagation of a large hierarchy on 1 and 2 threads, and memory per entity.
     Transforms {
         /// Entities in the scene.
@@ -386,6 +399,9 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 }
                 Bench::Lua { entities, frames } => coal_lua::bench::bench_lua(entities, frames),
                 Bench::Editor { scene, size, frames } => coal::bench::editor(scene, size, frames)?,
+                Bench::Hierarchy { entities, rounds, size } => {
+                    coal::bench_hierarchy::hierarchy(entities, rounds, size)?
+                }
                 Bench::Transforms { entities, depth } => {
                     coal_engine::scene::bench::bench_transforms(entities, depth, &[1, 2]).to_string()
                 }

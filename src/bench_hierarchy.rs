@@ -1,0 +1,168 @@
+//! `coal bench hierarchy`: a deep parent chain against the same number of siblings, each
+//! loaded from a scene file and rendered headless, the two shapes alternating round by round.
+//! The entities sit at the same world positions in both, so whatever differs is the cost of
+//! depth. The goal is a chain within 2x of the siblings; this prints what it measured.
+
+use crate::headless::{render_scene, RenderOptions};
+use crate::scenes::scene_file;
+use crate::CliError;
+use coal_vk::context::Validation;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// The two shapes of hierarchy compared.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Shape {
+    /// Every entity the child of the one before: depth = entity count.
+    Chain,
+    /// Every entity a root: depth 1.
+    Siblings,
+}
+
+impl Shape {
+    fn label(self) -> &'static str {
+        match self {
+            Shape::Chain => "chain",
+            Shape::Siblings => "siblings",
+        }
+    }
+}
+
+/// A scene file of `entities` unit cubes in a row along +X, one unit apart: as a chain each is
+/// one unit from its parent, as siblings each is placed at its world position directly.
+pub fn hierarchy_scene_text(shape: Shape, entities: usize) -> String {
+    let mut text = String::with_capacity(entities * 96 + 64);
+    text.push_str("(version: 1, entities: [\n");
+    for i in 0..entities {
+        let (parent, x) = match shape {
+            Shape::Chain if i > 0 => (format!("parent: Some({}), ", i - 1), 1.0),
+            Shape::Chain => (String::new(), 0.0),
+            Shape::Siblings => (String::new(), i as f32),
+        };
+        let _ = writeln!(
+            text,
+            "(id: {i}, {parent}transform: (translation: ({x:?}, 0.0, 0.0)), render: Some((model: Cube))),"
+        );
+    }
+    text.push_str("])\n");
+    text
+}
+
+/// One round of one shape.
+#[derive(Clone, Copy, Debug)]
+struct Round {
+    /// Reading and parsing the file, checking the hierarchy, spawning, the first propagation.
+    load: Duration,
+    /// Device and renderer start-up, one frame's update, extraction, plan, record and readback.
+    render: Duration,
+}
+
+/// `coal bench hierarchy`: `rounds` rounds of loading and rendering (at `size`, no validation)
+/// an `entities`-deep chain and `entities` siblings, alternating; min, median and max of each,
+/// and the chain's median over the siblings'.
+pub fn hierarchy(entities: usize, rounds: usize, size: (u32, u32)) -> Result<String, CliError> {
+    let rounds = rounds.max(1);
+    let dir = std::env::temp_dir().join(format!("coal-bench-hierarchy-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| CliError::Input(format!("{}: cannot create: {e}", dir.display())))?;
+    let write = |shape: Shape| -> Result<PathBuf, CliError> {
+        let path = dir.join(format!("{}.scene.ron", shape.label()));
+        std::fs::write(&path, hierarchy_scene_text(shape, entities))
+            .map_err(|e| CliError::Input(format!("{}: cannot write: {e}", path.display())))?;
+        Ok(path)
+    };
+    let shapes = [(Shape::Chain, write(Shape::Chain)?), (Shape::Siblings, write(Shape::Siblings)?)];
+    let options = RenderOptions { size, validation: Validation::Off, ..RenderOptions::default() };
+    let mut times: [Vec<Round>; 2] = [Vec::new(), Vec::new()];
+    // One untimed round of each first: the pipeline cache and the page cache warm up there.
+    for round in 0..=rounds {
+        for (k, (_, path)) in shapes.iter().enumerate() {
+            let measured = one_round(path, &options)?;
+            if round > 0 {
+                times[k].push(measured);
+            }
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(report(entities, size, &times))
+}
+
+fn one_round(path: &Path, options: &RenderOptions) -> Result<Round, CliError> {
+    let start = Instant::now();
+    let mut scene = scene_file(path, &|_| {})?;
+    let loaded = Instant::now();
+    render_scene(&mut scene, options)?;
+    Ok(Round { load: loaded - start, render: loaded.elapsed() })
+}
+
+/// (min, median, max) in milliseconds.
+fn spread(mut v: Vec<Duration>) -> (f64, f64, f64) {
+    v.sort();
+    let ms = |d: Duration| d.as_secs_f64() * 1e3;
+    (ms(v[0]), ms(v[v.len() / 2]), ms(v[v.len() - 1]))
+}
+
+fn report(entities: usize, size: (u32, u32), times: &[Vec<Round>; 2]) -> String {
+    let mut out = String::new();
+    let rounds = times[0].len();
+    let _ = writeln!(
+        out,
+        "hierarchy depth: {entities} entities as one chain and as siblings, loaded and rendered at {}x{}, \
+         {rounds} alternating rounds (ms: min / median / max)",
+        size.0, size.1
+    );
+    let _ = writeln!(out, "{:<10} {:>26} {:>26} {:>26}", "shape", "load", "render", "total");
+    let mut medians = [[0.0; 3]; 2];
+    for (k, shape) in [Shape::Chain, Shape::Siblings].into_iter().enumerate() {
+        let t = &times[k];
+        let columns = [
+            spread(t.iter().map(|r| r.load).collect()),
+            spread(t.iter().map(|r| r.render).collect()),
+            spread(t.iter().map(|r| r.load + r.render).collect()),
+        ];
+        let _ = write!(out, "{:<10}", shape.label());
+        for (c, (min, median, max)) in columns.into_iter().enumerate() {
+            medians[k][c] = median;
+            let _ = write!(out, " {:>26}", format!("{min:.0} / {median:.0} / {max:.0}"));
+        }
+        out.push('\n');
+    }
+    let ratio = |c: usize| medians[0][c] / medians[1][c].max(1e-9);
+    let _ = writeln!(
+        out,
+        "{:<10} {:>26} {:>26} {:>26}",
+        "chain/sib",
+        format!("{:.2}x", ratio(0)),
+        format!("{:.2}x", ratio(1)),
+        format!("{:.2}x", ratio(2))
+    );
+    let verdict = if ratio(2) <= 2.0 { "within" } else { "NOT within" };
+    let _ = writeln!(out, "goal: the chain within 2x of the siblings (total): {verdict}");
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use coal_engine::scene_file::load_scene_str;
+
+    #[test]
+    fn the_chain_and_the_siblings_put_every_cube_at_the_same_world_position() {
+        let load = |shape| {
+            let text = hierarchy_scene_text(shape, 50);
+            let (mut scene, _) =
+                load_scene_str(&text, Path::new("h.scene.ron"), Path::new("."), &|_| {}).expect("it loads");
+            let report = scene.update(0.0).propagation;
+            let frame = scene.extract(1.0);
+            let mut xs: Vec<f32> = frame.draws.iter().map(|d| d.world.w_axis.x).collect();
+            xs.sort_by(f32::total_cmp);
+            (report.levels, xs)
+        };
+        let (chain_levels, chain) = load(Shape::Chain);
+        let (sibling_levels, siblings) = load(Shape::Siblings);
+        assert_eq!((chain_levels, sibling_levels), (50, 1));
+        assert_eq!(chain, siblings);
+        assert_eq!(chain, (0..50).map(|i| i as f32).collect::<Vec<_>>());
+    }
+}
