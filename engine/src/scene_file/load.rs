@@ -228,30 +228,57 @@ fn finite_vec(v: [f32; 3]) -> Vec3 {
 }
 
 /// Ids unique, parents exist, no cycles: checked before anything is spawned.
-fn check_hierarchy(entities: &[EntityDoc]) -> Result<(), String> {
-    let mut parents = HashMap::new();
-    for e in entities {
-        if parents.insert(e.id, e.parent).is_some() {
+///
+/// Returns the number of parent links followed, at most one per entity whatever the depth: each
+/// walk up stops at the first entity an earlier walk settled, so a 100,000-deep chain costs
+/// what 100,000 siblings do (walking to the root from every entity was quadratic in depth).
+pub(super) fn check_hierarchy(entities: &[EntityDoc]) -> Result<usize, String> {
+    let mut index = HashMap::with_capacity(entities.len());
+    for (i, e) in entities.iter().enumerate() {
+        if index.insert(e.id, i).is_some() {
             return Err(format!("entity id {} is used twice", e.id));
         }
     }
-    for e in entities {
-        if let Some(p) = e.parent {
-            if !parents.contains_key(&p) {
-                return Err(format!("entity {} names parent {p}, which does not exist", e.id));
+    let parent = entities
+        .iter()
+        .map(|e| match e.parent {
+            None => Ok(None),
+            Some(p) => index
+                .get(&p)
+                .map(|&i| Some(i))
+                .ok_or_else(|| format!("entity {} names parent {p}, which does not exist", e.id)),
+        })
+        .collect::<Result<Vec<Option<usize>>, String>>()?;
+
+    #[derive(Clone, Copy, PartialEq)]
+    enum Mark {
+        Unseen,
+        OnPath,
+        Settled,
+    }
+    let mut mark = vec![Mark::Unseen; entities.len()];
+    let mut path = Vec::new();
+    let mut steps = 0;
+    for start in 0..entities.len() {
+        let mut at = Some(start);
+        while let Some(i) = at {
+            match mark[i] {
+                Mark::Settled => break,
+                // Reached again before the walk ended: it is on a loop.
+                Mark::OnPath => return Err(format!("entity {} is its own ancestor", entities[i].id)),
+                Mark::Unseen => {
+                    mark[i] = Mark::OnPath;
+                    path.push(i);
+                    at = parent[i];
+                    steps += usize::from(at.is_some());
+                }
             }
         }
-        // Walk up: more steps than entities means a cycle.
-        let mut at = e.parent;
-        for _ in 0..=entities.len() {
-            match at {
-                Some(p) if p == e.id => return Err(format!("entity {} is its own ancestor", e.id)),
-                Some(p) => at = parents[&p],
-                None => break,
-            }
+        for i in path.drain(..) {
+            mark[i] = Mark::Settled;
         }
     }
-    Ok(())
+    Ok(steps)
 }
 
 /// Every distinct OBJ and texture file a scene refers to, resolved against the scene's folder.

@@ -169,3 +169,42 @@ fn a_skybox_survives_save_and_load_and_a_wrong_face_count_is_an_error() {
     assert!(e.to_string().contains("6 faces") && e.to_string().contains("sky.scene.ron"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Entities with these parents, through the file format (so new optional fields need no edit).
+fn entity_docs(parents: impl Iterator<Item = Option<u32>>) -> Vec<EntityDoc> {
+    let mut text = String::from("(version: 1, entities: [");
+    for (id, parent) in parents.enumerate() {
+        match parent {
+            Some(p) => text.push_str(&format!("(id: {id}, parent: Some({p})),")),
+            None => text.push_str(&format!("(id: {id}),")),
+        }
+    }
+    text.push_str("])");
+    ron::from_str::<SceneDoc>(&text).expect("a document").entities
+}
+
+#[test]
+fn checking_a_hundred_thousand_deep_chain_follows_each_parent_link_once() {
+    const DEPTH: u32 = 100_000;
+    let chain = entity_docs((0..DEPTH).map(|i| i.checked_sub(1)));
+    // Walking to the root from every entity would take DEPTH * (DEPTH - 1) / 2 steps.
+    assert_eq!(super::load::check_hierarchy(&chain), Ok(DEPTH as usize - 1));
+    // Listed leaf first, the first walk covers the whole chain and every later one stops at once.
+    let leaf_first: Vec<EntityDoc> = chain.iter().rev().cloned().collect();
+    assert_eq!(super::load::check_hierarchy(&leaf_first), Ok(DEPTH as usize - 1));
+    let siblings = entity_docs((0..DEPTH).map(|i| (i > 0).then_some(0)));
+    assert_eq!(super::load::check_hierarchy(&siblings), Ok(DEPTH as usize - 1));
+    // A loop closed at the top of the long chain is still found.
+    let mut looped = chain;
+    looped[0].parent = Some(DEPTH - 1);
+    let error = super::load::check_hierarchy(&looped).unwrap_err();
+    assert!(error.contains("own ancestor"), "{error}");
+}
+
+#[test]
+fn a_missing_parent_further_up_the_chain_is_refused() {
+    // Entity 0's parent exists; its grandparent does not. Walking up from entity 0 before
+    // entity 1 was checked used to index the missing id and panic.
+    let error = super::load::check_hierarchy(&entity_docs([Some(1), Some(5)].into_iter())).unwrap_err();
+    assert!(error.contains("does not exist"), "{error}");
+}
