@@ -5,6 +5,8 @@ pub mod animate;
 pub mod bench;
 pub mod commands;
 pub mod components;
+#[cfg(test)]
+mod deep_tests;
 pub mod extract;
 pub mod hierarchy;
 pub mod propagate;
