@@ -14,7 +14,7 @@ use coal_engine::scene::{
 };
 use coal_lua::Script;
 use hecs::{Entity, EntityBuilder, World};
-use std::collections::VecDeque;
+use std::collections::{HashMap, HashSet, VecDeque};
 use std::path::PathBuf;
 
 /// Undo steps kept; the oldest go first.
@@ -445,14 +445,14 @@ impl Document {
         for &h in &handles {
             let _ = self.scene.world.despawn(h);
         }
+        // Entity -> its copy's handle: looked up once per entity, not searched for.
+        let copy_of: HashMap<Entity, Entity> = subtree.iter().copied().zip(handles.iter().copied()).collect();
         let states: Vec<EntityState> = subtree
             .iter()
             .map(|&e| {
                 let mut s = self.state(e).unwrap_or_default();
-                if let Some(p) = s.parent {
-                    if let Some(i) = subtree.iter().position(|&x| x == p) {
-                        s.parent = Some(handles[i]);
-                    }
+                if let Some(copy) = s.parent.and_then(|p| copy_of.get(&p)) {
+                    s.parent = Some(*copy);
                 }
                 s
             })
@@ -522,18 +522,25 @@ impl Document {
     }
 
     /// `entity` and every descendant, parents before children; empty if it doesn't exist.
+    ///
+    /// One pass over the parent links builds the children of every entity, then a breadth-first
+    /// walk with an explicit queue: linear in entity count and with no recursion whatever the
+    /// depth (scanning every link for each entity of a 100,000-deep chain was quadratic).
     pub fn subtree(&self, entity: Entity) -> Vec<Entity> {
         if !self.scene.world.contains(entity) {
             return Vec::new();
         }
-        let links: Vec<(Entity, Entity)> =
-            self.scene.world.query::<&Parent>().iter().map(|(e, p)| (e, p.0)).collect();
+        let mut children: HashMap<Entity, Vec<Entity>> = HashMap::new();
+        for (child, p) in self.scene.world.query::<&Parent>().iter() {
+            children.entry(p.0).or_default().push(child);
+        }
         let mut out = vec![entity];
+        // A loop of Parent links (only by inserting them directly) must not be walked forever.
+        let mut seen: HashSet<Entity> = HashSet::from([entity]);
         let mut i = 0;
         while i < out.len() {
-            let parent = out[i];
-            for &(child, p) in &links {
-                if p == parent && !out.contains(&child) {
+            for &child in children.get(&out[i]).map_or(&[][..], Vec::as_slice) {
+                if seen.insert(child) {
                     out.push(child);
                 }
             }
@@ -795,5 +802,40 @@ mod tests {
         assert!(d.scene.world.contains(parent) && d.scene.world.contains(child));
         assert!(!d.scene.world.contains(spawned));
         assert_eq!(d.state(child).unwrap().name.as_deref(), Some("Child"));
+    }
+
+    #[test]
+    fn deleting_and_duplicating_the_root_of_a_hundred_thousand_deep_chain_is_linear_and_undoes() {
+        const DEPTH: usize = 100_000;
+        // A 2 MiB stack whatever RUST_MIN_STACK says: a recursive subtree walk would overflow.
+        let thread = std::thread::Builder::new().stack_size(2 << 20).spawn(|| {
+            let mut scene = Scene::default();
+            let mut chain: Vec<Entity> = Vec::with_capacity(DEPTH);
+            for _ in 0..DEPTH {
+                let e =
+                    scene.spawn_node(Transform::from_translation(Vec3::X), chain.last().copied()).unwrap();
+                chain.push(e);
+            }
+            let mut d = Document::new(scene, None);
+            assert_eq!(d.subtree(chain[0]), chain, "parents before children");
+            assert_eq!(d.subtree(chain[DEPTH / 2]), chain[DEPTH / 2..]);
+
+            d.delete(chain[0]).unwrap();
+            assert_eq!(d.scene.world.len(), 0);
+            assert!(d.undo());
+            assert_eq!(d.scene.world.len() as usize, DEPTH);
+            assert!(chain.windows(2).all(|w| d.scene.parent(w[1]) == Some(w[0])));
+
+            let copy = d.duplicate(chain[0]).unwrap();
+            let copies = d.subtree(copy);
+            assert_eq!(copies.len(), DEPTH);
+            assert!(
+                copies.windows(2).all(|w| d.scene.parent(w[1]) == Some(w[0])),
+                "links stay inside the copy"
+            );
+            let originals: HashSet<Entity> = chain.iter().copied().collect();
+            assert!(copies.iter().all(|c| !originals.contains(c)));
+        });
+        thread.expect("spawn a test thread").join().unwrap_or_else(|panic| std::panic::resume_unwind(panic));
     }
 }
