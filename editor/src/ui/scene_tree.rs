@@ -2,27 +2,58 @@
 //! onto another entity reparents (keeping the world transform; a cycle is refused), a drop on
 //! the empty area below makes a root. Create, duplicate (Ctrl+D) and delete (Del) act on the
 //! selection; the filter shows matching entities with their ancestors.
+//!
+//! The tree is drawn as a flat list of the visible rows, each indented by its depth, and only
+//! the rows on screen are laid out: a hierarchy is user data, and a 100,000-deep chain drawn as
+//! nested collapsing scopes would recurse once per level (and overflow the stack) and lay out
+//! every row each frame. Building the rows and filtering them are iterative and linear too.
 
 use super::EditorState;
 use crate::console::Level;
 use coal_engine::scene::{Name, Parent};
-use egui::{Key, Sense};
-use hecs::Entity;
+use egui::{Align, Key, Layout, Rect, Sense, UiBuilder};
+use hecs::{Entity, World};
 use std::collections::{HashMap, HashSet};
 
-/// The tree's own state: the rename in progress and the filter.
+/// Indent levels drawn; deeper rows keep this indent and show their depth instead, so a deep
+/// chain stays readable in a panel a few hundred points wide.
+const MAX_INDENT_LEVELS: usize = 32;
+/// Space the drop area below the rows keeps even when the rows fill the panel, so there is
+/// always somewhere to drop an entity to make it a root.
+const DROP_AREA_MIN_HEIGHT: f32 = 24.0;
+
+/// The tree's own state: the rename in progress, the filter, and the collapsed entities.
 #[derive(Default)]
 pub(crate) struct TreeState {
     /// The entity being renamed and the text so far.
     pub renaming: Option<(Entity, String, bool)>,
     /// Only entities whose name contains this (case-insensitive), with their ancestors.
     pub filter: String,
+    /// Entities whose children are hidden (every entity starts expanded).
+    pub collapsed: HashSet<Entity>,
 }
 
-struct Node {
-    entity: Entity,
-    name: String,
-    children: Vec<usize>,
+/// One entity of the tree.
+pub(crate) struct Node {
+    pub entity: Entity,
+    pub name: String,
+    /// Index of the parent node; `None` for a root.
+    pub parent: Option<usize>,
+    /// Child node indices, in entity-id order.
+    pub children: Vec<usize>,
+}
+
+/// The hierarchy as nodes (in entity-id order) and the root nodes.
+pub(crate) struct Tree {
+    pub nodes: Vec<Node>,
+    pub roots: Vec<usize>,
+}
+
+/// A row of the panel: a node and its depth in the tree.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Row {
+    pub node: usize,
+    pub depth: usize,
 }
 
 /// Draws the panel.
@@ -52,16 +83,29 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
     );
     ui.separator();
 
-    let (nodes, roots) = build(state);
-    let shown = filtered(&nodes, &roots, &state.tree.filter);
+    let tree = build(&state.doc.scene.world);
+    let shown = filtered(&tree, &state.tree.filter);
+    let rows = visible_rows(&tree, shown.as_deref(), &state.tree.collapsed);
     let mut drop: Option<(Entity, Option<Entity>)> = None;
-    egui::ScrollArea::vertical().auto_shrink([false, false]).show(ui, |ui| {
-        for &r in &roots {
-            row(state, ui, &nodes, r, &shown, &mut drop);
+    let row_height = ui.spacing().interact_size.y;
+    let step = row_height + ui.spacing().item_spacing.y;
+    // show_viewport rather than show_rows: the same virtual list, plus the drop area below the
+    // rows, which must reach the bottom of the panel however few rows there are.
+    egui::ScrollArea::vertical().auto_shrink([false, false]).show_viewport(ui, |ui, viewport| {
+        let origin = ui.max_rect().min;
+        let width = ui.max_rect().width();
+        let first = ((viewport.min.y / step).floor().max(0.0) as usize).min(rows.len());
+        let end = ((viewport.max.y / step).ceil().max(0.0) as usize + 1).min(rows.len());
+        for (k, r) in rows[first..end].iter().enumerate() {
+            let top = origin.y + (first + k) as f32 * step;
+            let rect = Rect::from_min_size(egui::pos2(origin.x, top), egui::vec2(width, row_height));
+            let builder = UiBuilder::new().max_rect(rect).layout(Layout::left_to_right(Align::Center));
+            ui.scope_builder(builder, |ui| row(state, ui, &tree, *r, &mut drop));
         }
         // The empty space below the tree: a drop there makes the entity a root.
-        let rest = ui.available_rect_before_wrap();
-        let rest = egui::Rect::from_min_size(rest.min, egui::vec2(rest.width(), rest.height().max(24.0)));
+        let rest_top = origin.y + rows.len() as f32 * step;
+        let rest_bottom = (origin.y + viewport.max.y).max(rest_top + DROP_AREA_MIN_HEIGHT);
+        let rest = Rect::from_x_y_ranges(origin.x..=origin.x + width, rest_top..=rest_bottom);
         let response = ui.allocate_rect(rest, Sense::click());
         if let Some(child) = response.dnd_release_payload::<Entity>() {
             drop = Some((*child, None));
@@ -93,8 +137,8 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
     }
 }
 
-fn build(state: &EditorState) -> (Vec<Node>, Vec<usize>) {
-    let world = &state.doc.scene.world;
+/// The hierarchy of `world`: one pass to make the nodes, one to link them.
+pub(crate) fn build(world: &World) -> Tree {
     let mut entities: Vec<Entity> = world.iter().map(|e| e.entity()).collect();
     entities.sort_by_key(|e| e.id());
     let index: HashMap<Entity, usize> = entities.iter().enumerate().map(|(i, e)| (*e, i)).collect();
@@ -108,6 +152,7 @@ fn build(state: &EditorState) -> (Vec<Node>, Vec<usize>) {
                 .map(|n| n.0.clone())
                 .filter(|n| !n.is_empty())
                 .unwrap_or_else(|| format!("Entity {}", e.id())),
+            parent: None,
             children: Vec::new(),
         })
         .collect();
@@ -117,106 +162,185 @@ fn build(state: &EditorState) -> (Vec<Node>, Vec<usize>) {
         match parent {
             // A parent link into a loop would hide both; set_parent refuses those, so any
             // left by a broken file just show as roots.
-            Some(p) if p != i => nodes[p].children.push(i),
+            Some(p) if p != i => {
+                nodes[p].children.push(i);
+                nodes[i].parent = Some(p);
+            }
             _ => roots.push(i),
         }
     }
-    (nodes, roots)
+    Tree { nodes, roots }
 }
 
-/// The nodes to show: matches and their ancestors (everything when the filter is empty).
-fn filtered(nodes: &[Node], roots: &[usize], filter: &str) -> Option<HashSet<usize>> {
+/// Which nodes to show: matches and their ancestors (`None`, everything, when the filter is
+/// empty). Each match marks its ancestors up to the first one already marked, so every node is
+/// marked once whatever the depth.
+pub(crate) fn filtered(tree: &Tree, filter: &str) -> Option<Vec<bool>> {
     if filter.is_empty() {
         return None;
     }
     let needle = filter.to_lowercase();
-    let mut shown = HashSet::new();
-    fn visit(nodes: &[Node], i: usize, needle: &str, shown: &mut HashSet<usize>, depth: usize) -> bool {
-        if depth > nodes.len() {
-            return false;
+    let mut shown = vec![false; tree.nodes.len()];
+    for (i, node) in tree.nodes.iter().enumerate() {
+        if !node.name.to_lowercase().contains(&needle) {
+            continue;
         }
-        let mut any = nodes[i].name.to_lowercase().contains(needle);
-        for &c in &nodes[i].children {
-            any |= visit(nodes, c, needle, shown, depth + 1);
+        let mut at = Some(i);
+        // A loop of parent links ends here too: its nodes are marked on the first lap.
+        while let Some(n) = at.filter(|&n| !shown[n]) {
+            shown[n] = true;
+            at = tree.nodes[n].parent;
         }
-        if any {
-            shown.insert(i);
-        }
-        any
-    }
-    for &r in roots {
-        visit(nodes, r, &needle, &mut shown, 0);
     }
     Some(shown)
 }
 
+/// The rows the panel lists, in tree order: every shown node whose ancestors are all expanded.
+/// A depth-first walk with an explicit stack, so no depth overflows the call stack.
+pub(crate) fn visible_rows(tree: &Tree, shown: Option<&[bool]>, collapsed: &HashSet<Entity>) -> Vec<Row> {
+    let is_shown = |i: usize| shown.is_none_or(|s| s[i]);
+    let mut rows = Vec::new();
+    let mut stack: Vec<Row> = tree.roots.iter().rev().map(|&node| Row { node, depth: 0 }).collect();
+    while let Some(r) = stack.pop() {
+        if !is_shown(r.node) {
+            continue;
+        }
+        rows.push(r);
+        let node = &tree.nodes[r.node];
+        if !collapsed.contains(&node.entity) {
+            stack.extend(node.children.iter().rev().map(|&c| Row { node: c, depth: r.depth + 1 }));
+        }
+    }
+    rows
+}
+
+/// One row: indent, the expand arrow of an entity with children, and the name (or the rename
+/// field).
 fn row(
     state: &mut EditorState,
     ui: &mut egui::Ui,
-    nodes: &[Node],
-    i: usize,
-    shown: &Option<HashSet<usize>>,
+    tree: &Tree,
+    r: Row,
     drop: &mut Option<(Entity, Option<Entity>)>,
 ) {
-    if shown.as_ref().is_some_and(|s| !s.contains(&i)) {
-        return;
-    }
-    let node = &nodes[i];
+    let node = &tree.nodes[r.node];
     let e = node.entity;
     let selected = state.doc.selection == Some(e);
     let id = ui.make_persistent_id(("tree", e.to_bits()));
     let renaming = state.tree.renaming.as_ref().is_some_and(|(r, _, _)| *r == e);
-    let mut header = |state: &mut EditorState, ui: &mut egui::Ui| {
-        if renaming {
-            let Some((_, text, first)) = state.tree.renaming.as_mut() else { return };
-            let response = ui.add(egui::TextEdit::singleline(text).desired_width(140.0));
-            if *first {
-                response.request_focus();
-                *first = false;
-            }
-            let cancel = ui.input(|i| i.key_pressed(Key::Escape));
-            if response.lost_focus() || cancel {
-                let (_, text, _) = state.tree.renaming.take().unwrap_or((e, String::new(), false));
-                if !cancel {
-                    let result = state.doc.rename(e, text.trim());
-                    state.report(result, "Rename");
-                }
-            }
-            return;
-        }
-        let response =
-            ui.dnd_drag_source(id.with("drag"), e, |ui| ui.selectable_label(selected, &node.name)).response;
-        let response = ui.interact(response.rect, id.with("row"), Sense::click());
-        if response.clicked() {
-            state.doc.selection = Some(e);
-        }
-        if response.double_clicked() {
-            state.tree.renaming = Some((e, node.name.clone(), true));
-        }
-        if let Some(child) = response.dnd_release_payload::<Entity>() {
-            *drop = Some((*child, Some(e)));
-        }
-        if response.dnd_hover_payload::<Entity>().is_some() {
-            ui.painter().rect_stroke(
-                response.rect,
-                2.0,
-                egui::Stroke::new(1.0, ui.visuals().selection.stroke.color),
-                egui::StrokeKind::Outside,
-            );
-        }
-    };
+    let indent = ui.spacing().indent;
+    ui.add_space(indent * r.depth.min(MAX_INDENT_LEVELS) as f32);
+    let icon = egui::vec2(indent, ui.spacing().interact_size.y);
     if node.children.is_empty() {
-        ui.horizontal(|ui| {
-            ui.add_space(18.0);
-            header(state, ui);
-        });
+        ui.add_space(icon.x);
     } else {
-        egui::collapsing_header::CollapsingState::load_with_default_open(ui.ctx(), id, true)
-            .show_header(ui, |ui| header(state, ui))
-            .body(|ui| {
-                for &c in &node.children {
-                    row(state, ui, nodes, c, shown, drop);
-                }
-            });
+        let open = !state.tree.collapsed.contains(&e);
+        let (_, rect) = ui.allocate_space(icon);
+        let response = ui.interact(rect, id.with("toggle"), Sense::click());
+        egui::collapsing_header::paint_default_icon(ui, if open { 1.0 } else { 0.0 }, &response);
+        if response.clicked() && !state.tree.collapsed.remove(&e) {
+            state.tree.collapsed.insert(e);
+        }
+    }
+    if r.depth > MAX_INDENT_LEVELS {
+        ui.weak(format!("{}", r.depth));
+    }
+    if renaming {
+        let Some((_, text, first)) = state.tree.renaming.as_mut() else { return };
+        let response = ui.add(egui::TextEdit::singleline(text).desired_width(140.0));
+        if *first {
+            response.request_focus();
+            *first = false;
+        }
+        let cancel = ui.input(|i| i.key_pressed(Key::Escape));
+        if response.lost_focus() || cancel {
+            let (_, text, _) = state.tree.renaming.take().unwrap_or((e, String::new(), false));
+            if !cancel {
+                let result = state.doc.rename(e, text.trim());
+                state.report(result, "Rename");
+            }
+        }
+        return;
+    }
+    let response =
+        ui.dnd_drag_source(id.with("drag"), e, |ui| ui.selectable_label(selected, &node.name)).response;
+    let response = ui.interact(response.rect, id.with("row"), Sense::click());
+    if response.clicked() {
+        state.doc.selection = Some(e);
+    }
+    if response.double_clicked() {
+        state.tree.renaming = Some((e, node.name.clone(), true));
+    }
+    if let Some(child) = response.dnd_release_payload::<Entity>() {
+        *drop = Some((*child, Some(e)));
+    }
+    if response.dnd_hover_payload::<Entity>().is_some() {
+        ui.painter().rect_stroke(
+            response.rect,
+            2.0,
+            egui::Stroke::new(1.0, ui.visuals().selection.stroke.color),
+            egui::StrokeKind::Outside,
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use coal_engine::scene::Transform;
+
+    /// A chain `0 <- 1 <- ... <- n-1` of entities named `node {i}`; returns them root first.
+    fn chain(world: &mut World, n: usize) -> Vec<Entity> {
+        let mut out: Vec<Entity> = Vec::with_capacity(n);
+        for i in 0..n {
+            let e = world.spawn((Transform::IDENTITY, Name(format!("node {i}"))));
+            if let Some(&p) = out.last() {
+                let _ = world.insert_one(e, Parent(p));
+            }
+            out.push(e);
+        }
+        out
+    }
+
+    #[test]
+    fn hundred_thousand_deep_chain_builds_filters_and_lists_rows_without_stack_overflow() {
+        const DEPTH: usize = 100_000;
+        let mut world = World::new();
+        let chain = chain(&mut world, DEPTH);
+        let tree = build(&world);
+        assert_eq!(tree.roots.len(), 1);
+        let rows = visible_rows(&tree, None, &HashSet::new());
+        assert_eq!(rows.len(), DEPTH);
+        assert!(rows.iter().enumerate().all(|(i, r)| r.depth == i && tree.nodes[r.node].entity == chain[i]));
+
+        // The deepest node matches alone: it is listed with every ancestor.
+        let shown = filtered(&tree, &format!("node {}", DEPTH - 1));
+        assert_eq!(visible_rows(&tree, shown.as_deref(), &HashSet::new()).len(), DEPTH);
+        let shown = filtered(&tree, "no such name");
+        assert!(visible_rows(&tree, shown.as_deref(), &HashSet::new()).is_empty());
+
+        // Collapsing half way down hides everything below that row.
+        let collapsed = HashSet::from([chain[DEPTH / 2]]);
+        assert_eq!(visible_rows(&tree, None, &collapsed).len(), DEPTH / 2 + 1);
+    }
+
+    #[test]
+    fn the_filter_lists_matches_with_their_ancestors_in_tree_order() {
+        let mut world = World::new();
+        let root = world.spawn((Name("Root".into()),));
+        let a = world.spawn((Name("Lamp".into()), Parent(root)));
+        let b = world.spawn((Name("Crate".into()), Parent(root)));
+        let c = world.spawn((Name("lamp shade".into()), Parent(b)));
+        let other = world.spawn((Name("Ground".into()),));
+        let tree = build(&world);
+        let listed = |filter: &str, collapsed: &HashSet<Entity>| -> Vec<(Entity, usize)> {
+            let shown = filtered(&tree, filter);
+            let rows = visible_rows(&tree, shown.as_deref(), collapsed);
+            rows.iter().map(|r| (tree.nodes[r.node].entity, r.depth)).collect()
+        };
+        let none = HashSet::new();
+        assert_eq!(listed("LAMP", &none), vec![(root, 0), (a, 1), (b, 1), (c, 2)]);
+        assert_eq!(listed("", &none), vec![(root, 0), (a, 1), (b, 1), (c, 2), (other, 0)]);
+        assert_eq!(listed("", &HashSet::from([root])), vec![(root, 0), (other, 0)]);
     }
 }
