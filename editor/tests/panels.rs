@@ -548,3 +548,29 @@ fn scripts_see_the_keys_held_in_the_editor() {
     assert!(h.state().state.input.keys_released.contains(&"w".to_string()));
     assert!(h.state().state.input.keys_down.is_empty());
 }
+
+#[test]
+fn a_hundred_thousand_deep_chain_lists_in_the_tree_laying_out_only_the_rows_on_screen() {
+    const DEPTH: usize = 100_000;
+    let mut scene = coal_engine::scene::Scene::default();
+    let mut last: Option<Entity> = None;
+    for i in 0..DEPTH {
+        let e = scene.spawn_node(Transform::IDENTITY, last).unwrap();
+        let name = match i {
+            0 => "Root".to_string(),
+            _ if i == DEPTH - 1 => "Deepest".to_string(),
+            _ => format!("Link {i}"),
+        };
+        let _ = scene.world.insert_one(e, Name(name));
+        last = Some(e);
+    }
+    scene.propagate_transforms();
+    let mut h = harness(Editor::new(Document::new(scene, None), Default::default()));
+    // Nested collapsing scopes, one per level, would have overflowed the test thread's stack.
+    assert!(h.query_by_label("Root").is_some());
+    assert!(h.query_by_label("Link 3").is_some());
+    assert!(h.query_by_label("Deepest").is_none(), "rows far below the panel are not laid out");
+    h.get_by_label("Link 3").click();
+    h.run_steps(2);
+    assert_eq!(h.state().state.doc.selection, Some(entity(&h, "Link 3")));
+}
