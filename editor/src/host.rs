@@ -688,7 +688,8 @@ impl Host {
             }
         }
         if let Some(path) = &self.options.report {
-            write_report(path, &self.editor, window_size, self.frames);
+            let counts = self.gpu.as_ref().map(|g| g.device.resource_counts());
+            write_report(path, &self.editor, window_size, self.frames, counts);
         }
         Ok(())
     }
@@ -765,6 +766,7 @@ fn texture_set(gpu: &Gpu, view: vk::ImageView, name: &str) -> Result<vk::Descrip
         )
     }
     .map_err(|e| VkError::Call { call: "vkAllocateDescriptorSets", result: e })?[0];
+    gpu.device.count_descriptor_sets(1);
     let image_info = [vk::DescriptorImageInfo::default()
         .sampler(gpu.sampler.raw)
         .image_view(view)
@@ -787,6 +789,7 @@ fn retire_set(gpu: &Gpu, set: vk::DescriptorSet) {
     // thread that owns the pool (the main thread collects garbage).
     gpu.device.retire(move |d| unsafe {
         let _ = d.raw.free_descriptor_sets(pool, &[set]);
+        d.count_descriptor_sets(-1);
     });
 }
 
@@ -1076,7 +1079,15 @@ fn capture(
 
 /// The editor's state for tests that drive the window from outside: where the viewport is,
 /// where each named entity appears in it, the selection and the undo depth.
-fn write_report(path: &std::path::Path, editor: &Editor, window: PhysicalSize<u32>, frames: u32) {
+/// `counts`: the device's live objects (`coal bench soak --editor` and tests/soak.rs watch them
+/// for growth), written with the process's resident memory.
+fn write_report(
+    path: &std::path::Path,
+    editor: &Editor,
+    window: PhysicalSize<u32>,
+    frames: u32,
+    counts: Option<coal_vk::context::ResourceCounts>,
+) {
     let s = &editor.state;
     let rect = s.viewport_rect;
     let camera = s.camera.camera();
@@ -1119,7 +1130,7 @@ fn write_report(path: &std::path::Path, editor: &Editor, window: PhysicalSize<u3
         .selection
         .and_then(|e| s.doc.scene.world.get::<&coal_engine::scene::Name>(e).ok().map(|n| n.0.clone()));
     let text = format!(
-        "{{\"frames\":{frames},\"window\":[{},{}],\"pixels_per_point\":1,\"viewport\":[{},{},{},{}],\"selection\":{},\"undo\":{},\"dirty\":{},\"loading\":{},\"entities\":[{}]}}\n",
+        "{{\"frames\":{frames},\"window\":[{},{}],\"pixels_per_point\":1,\"viewport\":[{},{},{},{}],\"selection\":{},\"undo\":{},\"dirty\":{},\"loading\":{},\"entities\":[{}],\"counts\":{},\"resident_bytes\":{}}}\n",
         window.width,
         window.height,
         rect.min.x,
@@ -1130,7 +1141,9 @@ fn write_report(path: &std::path::Path, editor: &Editor, window: PhysicalSize<u3
         s.doc.undo_len(),
         s.doc.dirty(),
         s.is_loading(),
-        entities.join(",")
+        entities.join(","),
+        counts.map_or("null".into(), |c| c.to_json()),
+        coal_vk::context::resident_bytes().map_or("null".into(), |b| b.to_string()),
     );
     let _ = files::write_atomic(path, text.as_bytes());
 }

@@ -4,6 +4,7 @@ use crate::context::Device;
 use crate::error::{VkError, VkResult};
 use ash::vk;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicI64, Ordering};
 use std::sync::Arc;
 
 /// A `VkPipelineCache` loaded from and saved to a file, so a second start skips the driver's
@@ -150,6 +151,9 @@ impl Drop for DescriptorSetLayout {
 pub struct DescriptorPool {
     /// The Vulkan handle.
     pub raw: vk::DescriptorPool,
+    /// Sets allocated since the last reset, so a reset or the pool's end can take them off the
+    /// device's count ([`Device::resource_counts`]).
+    sets: AtomicI64,
     device: Arc<Device>,
 }
 
@@ -166,7 +170,7 @@ impl DescriptorPool {
         let raw = unsafe { device.raw.create_descriptor_pool(&info, None) }
             .map_err(VkError::call("vkCreateDescriptorPool"))?;
         device.set_name(raw, name);
-        Ok(DescriptorPool { raw, device: device.clone() })
+        Ok(DescriptorPool { raw, sets: AtomicI64::new(0), device: device.clone() })
     }
 
     /// Allocates one set of `layout`.
@@ -177,12 +181,26 @@ impl DescriptorPool {
         let set = unsafe { self.device.raw.allocate_descriptor_sets(&info) }
             .map_err(VkError::call("vkAllocateDescriptorSets"))?[0];
         self.device.set_name(set, name);
+        self.sets.fetch_add(1, Ordering::Relaxed);
+        self.device.count_descriptor_sets(1);
         Ok(set)
+    }
+
+    /// Frees every set allocated from the pool (`vkResetDescriptorPool`). No submission may
+    /// still use them.
+    pub fn reset(&self) -> VkResult<()> {
+        // SAFETY: the caller guarantees no pending submission uses the pool's sets.
+        unsafe { self.device.raw.reset_descriptor_pool(self.raw, vk::DescriptorPoolResetFlags::empty()) }
+            .map_err(VkError::call("vkResetDescriptorPool"))?;
+        self.device.count_descriptor_sets(-self.sets.swap(0, Ordering::Relaxed));
+        Ok(())
     }
 }
 
 impl Drop for DescriptorPool {
     fn drop(&mut self) {
+        // The sets are unusable from here on, whenever the pool itself is destroyed.
+        self.device.count_descriptor_sets(-self.sets.swap(0, Ordering::Relaxed));
         let raw = self.raw;
         // SAFETY: destroyed (with its sets) once no submission uses them.
         self.device.retire(move |d| unsafe { d.raw.destroy_descriptor_pool(raw, None) });

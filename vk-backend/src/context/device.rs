@@ -1,6 +1,7 @@
 //! The logical device: physical-device selection, the graphics queue, memory, debug names,
 //! timeline-tracked submission and deferred destruction.
 
+use super::counts::LiveObjects;
 use super::instance::Instance;
 use crate::error::{VkError, VkResult};
 use ash::vk;
@@ -37,6 +38,7 @@ pub struct Device {
     retired: Mutex<Vec<(u64, Retirement)>>,
     one_shot_pool: Mutex<vk::CommandPool>,
     max_anisotropy: f32,
+    live: LiveObjects,
 }
 
 /// How the physical device is chosen.
@@ -187,6 +189,7 @@ impl Device {
             retired: Mutex::new(Vec::new()),
             one_shot_pool: Mutex::new(pool),
             max_anisotropy: max_anisotropy(&properties, supported.sampler_anisotropy == vk::TRUE),
+            live: LiveObjects::default(),
         });
         device.set_name(device.timeline, "frame timeline");
         device.set_name(pool, "one-shot command pool");
@@ -243,6 +246,16 @@ impl Device {
             // SAFETY: paired with a `begin_label` on the same recording command buffer.
             unsafe { utils.cmd_end_debug_utils_label(cmd) };
         }
+    }
+
+    /// The live-object counters (see [`Device::resource_counts`]).
+    pub(crate) fn live(&self) -> &LiveObjects {
+        &self.live
+    }
+
+    /// Destructions waiting for their submissions to finish.
+    pub(crate) fn retired_len(&self) -> usize {
+        self.retired.lock().map_or(0, |r| r.len())
     }
 
     /// Locks the allocator.

@@ -1,9 +1,12 @@
 //! Instance, debug messenger and device.
 
+mod counts;
 mod debug;
 mod device;
 mod instance;
 
+pub(crate) use counts::LiveObjects;
+pub use counts::{resident_bytes, ResourceCounts};
 pub use debug::{DebugMessage, MessageLog, Severity};
 pub use device::{Device, DeviceDesc};
 pub use instance::{Instance, InstanceDesc, Validation};

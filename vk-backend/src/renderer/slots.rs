@@ -109,11 +109,8 @@ impl FrameSlot {
 
     /// Frees last use's sets: the slot's previous frame has retired (`Renderer::begin_frame`).
     pub fn reset_descriptors(&mut self) -> VkResult<()> {
-        // SAFETY: no submission still uses sets from this pool.
-        unsafe {
-            self.device.raw.reset_descriptor_pool(self.descriptors.raw, vk::DescriptorPoolResetFlags::empty())
-        }
-        .map_err(VkError::call("vkResetDescriptorPool"))
+        // No submission still uses sets from this pool (the caller waited for the slot).
+        self.descriptors.reset()
     }
 
     /// The forward pass's set 0: uniforms and up to four shadow maps (`fallback` fills the rest).

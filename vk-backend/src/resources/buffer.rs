@@ -1,6 +1,6 @@
 //! Buffers: a description, an allocation, deferred destruction.
 
-use crate::context::Device;
+use crate::context::{Device, LiveObjects};
 use crate::error::{VkError, VkResult};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
@@ -92,6 +92,7 @@ impl Buffer {
         unsafe { device.raw.bind_buffer_memory(raw, allocation.memory(), allocation.offset()) }
             .map_err(VkError::call("vkBindBufferMemory"))?;
         device.set_name(raw, &desc.name);
+        LiveObjects::add(&device.live().buffers, 1);
         Ok(Buffer { raw, desc, allocation: Some(allocation), device: device.clone() })
     }
 
@@ -149,6 +150,7 @@ impl Drop for Buffer {
             if let Some(allocation) = allocation {
                 let _ = device.allocator().free(allocation);
             }
+            LiveObjects::add(&device.live().buffers, -1);
         });
     }
 }

@@ -1,7 +1,7 @@
 //! Images and their views, described by hashable values; texture upload.
 
 use super::buffer::{Buffer, BufferDesc};
-use crate::context::Device;
+use crate::context::{Device, LiveObjects};
 use crate::error::{VkError, VkResult};
 use crate::sync::{image_barrier, ImageAccess};
 use ash::vk;
@@ -159,6 +159,7 @@ impl Image {
             .map_err(VkError::call("vkCreateImageView"))?;
         device.set_name(raw, &desc.name);
         device.set_name(view, &format!("{} view", desc.name));
+        LiveObjects::add(&device.live().images, 1);
         Ok(Image { raw, view, desc, allocation: Some(allocation), device: device.clone() })
     }
 
@@ -240,6 +241,7 @@ impl Drop for Image {
             if let Some(allocation) = allocation {
                 let _ = device.allocator().free(allocation);
             }
+            LiveObjects::add(&device.live().images, -1);
         });
     }
 }
