@@ -6,6 +6,7 @@ pub mod bench;
 pub mod bench_frame;
 pub mod bench_quality;
 pub mod bench_record;
+pub mod bench_soak;
 pub mod headless;
 pub mod pipelining;
 pub mod scenes;

@@ -223,6 +223,28 @@ enum Bench {
         #[arg(long, default_value_t = 60)]
         frames: u32,
     },
+    /// Leak hunt: the demo scene with scripts that move, spawn and despawn, rendered for many
+    /// frames; prints the device's live allocations, descriptor sets, images and buffers and the
+    /// resident memory after warm-up, every 1000 frames and at the end, FLAT or GROWING each.
+    Soak {
+        /// Frames to render.
+        #[arg(long, default_value_t = 5000)]
+        frames: u32,
+        /// Image size (headless, 128x128 by default) or window size (--editor, 1280x800 by
+        /// default), WIDTHxHEIGHT.
+        #[arg(long, value_parser = parse_size)]
+        size: Option<(u32, u32)>,
+        /// Frames before the first sample, by when everything should exist.
+        #[arg(long, default_value_t = 100)]
+        warm_up: u32,
+        /// Run through the editor's window (shadow-map and render-graph panels on screen);
+        /// needs a display (Xvfb works).
+        #[arg(long)]
+        editor: bool,
+        /// Turn the validation layer on; exit with status 3 if it reports an error.
+        #[arg(long)]
+        validate: bool,
+    },
     /// Transform propagation of a large hierarchy on 1 and 2 threads, and memory per entity.
     Transforms {
         /// Entities in the scene.
@@ -386,6 +408,22 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 }
                 Bench::Lua { entities, frames } => coal_lua::bench::bench_lua(entities, frames),
                 Bench::Editor { scene, size, frames } => coal::bench::editor(scene, size, frames)?,
+                Bench::Soak { frames, size, warm_up, editor, validate } => {
+                    let options = coal::bench_soak::SoakOptions {
+                        frames,
+                        size: size.unwrap_or(if editor { (1280, 800) } else { (128, 128) }),
+                        warm_up,
+                        editor,
+                        validation: validation(validate),
+                        ..Default::default()
+                    };
+                    let report = coal::bench_soak::run(&options)?;
+                    if let Some((errors, _)) = report.validation.filter(|v| v.0 > 0) {
+                        print!("{report}");
+                        return Err(CliError::Validation(errors));
+                    }
+                    report.to_string()
+                }
                 Bench::Transforms { entities, depth } => {
                     coal_engine::scene::bench::bench_transforms(entities, depth, &[1, 2]).to_string()
                 }
