@@ -10,7 +10,10 @@ use std::sync::atomic::{AtomicI64, Ordering};
 pub struct ResourceCounts {
     /// Sub-allocations gpu-allocator holds (one per live buffer or image of Coal's own).
     pub allocations: u64,
-    /// Their bytes.
+    /// Bytes the live images and buffers asked for (their memory requirements). Not
+    /// gpu-allocator's own sum, which includes alignment padding that depends on where in a
+    /// block each allocation landed, so it moves by a few bytes whenever memory is freed and
+    /// allocated again without anything leaking.
     pub allocated_bytes: u64,
     /// `vkAllocateMemory` blocks gpu-allocator holds (it sub-allocates from them).
     pub memory_blocks: u64,
@@ -56,6 +59,7 @@ pub(crate) struct LiveObjects {
     pub descriptor_sets: AtomicI64,
     pub images: AtomicI64,
     pub buffers: AtomicI64,
+    pub bytes: AtomicI64,
 }
 
 impl LiveObjects {
@@ -77,7 +81,7 @@ impl Device {
         let live = self.live();
         ResourceCounts {
             allocations: report.allocations.len() as u64,
-            allocated_bytes: report.total_allocated_bytes,
+            allocated_bytes: LiveObjects::get(&live.bytes),
             memory_blocks: report.blocks.len() as u64,
             block_bytes: report.total_capacity_bytes,
             descriptor_sets: LiveObjects::get(&live.descriptor_sets),

@@ -93,6 +93,7 @@ impl Buffer {
             .map_err(VkError::call("vkBindBufferMemory"))?;
         device.set_name(raw, &desc.name);
         LiveObjects::add(&device.live().buffers, 1);
+        LiveObjects::add(&device.live().bytes, allocation.size() as i64);
         Ok(Buffer { raw, desc, allocation: Some(allocation), device: device.clone() })
     }
 
@@ -148,6 +149,7 @@ impl Drop for Buffer {
             // SAFETY: retire runs once the device has finished every submission that could use it.
             unsafe { device.raw.destroy_buffer(raw, None) };
             if let Some(allocation) = allocation {
+                LiveObjects::add(&device.live().bytes, -(allocation.size() as i64));
                 let _ = device.allocator().free(allocation);
             }
             LiveObjects::add(&device.live().buffers, -1);

@@ -160,6 +160,7 @@ impl Image {
         device.set_name(raw, &desc.name);
         device.set_name(view, &format!("{} view", desc.name));
         LiveObjects::add(&device.live().images, 1);
+        LiveObjects::add(&device.live().bytes, allocation.size() as i64);
         Ok(Image { raw, view, desc, allocation: Some(allocation), device: device.clone() })
     }
 
@@ -239,6 +240,7 @@ impl Drop for Image {
                 device.raw.destroy_image(raw, None);
             }
             if let Some(allocation) = allocation {
+                LiveObjects::add(&device.live().bytes, -(allocation.size() as i64));
                 let _ = device.allocator().free(allocation);
             }
             LiveObjects::add(&device.live().images, -1);
