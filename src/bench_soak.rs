@@ -192,8 +192,8 @@ fn checkpoints(options: &SoakOptions) -> Vec<u32> {
     let frames = options.frames.max(1);
     let warm = options.warm_up.clamp(1, frames);
     let mut at = vec![warm];
-    if options.every > 0 {
-        at.extend((1..=frames / options.every).map(|k| k * options.every).filter(|&f| f > warm));
+    if let Some(intervals) = frames.checked_div(options.every) {
+        at.extend((1..=intervals).map(|k| k * options.every).filter(|&f| f > warm));
     }
     if at.last() != Some(&frames) {
         at.push(frames);
