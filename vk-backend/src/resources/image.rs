@@ -1,7 +1,7 @@
 //! Images and their views, described by hashable values; texture upload.
 
 use super::buffer::{Buffer, BufferDesc};
-use crate::context::Device;
+use crate::context::{Device, LiveObjects};
 use crate::error::{VkError, VkResult};
 use crate::sync::{image_barrier, ImageAccess};
 use ash::vk;
@@ -159,6 +159,8 @@ impl Image {
             .map_err(VkError::call("vkCreateImageView"))?;
         device.set_name(raw, &desc.name);
         device.set_name(view, &format!("{} view", desc.name));
+        LiveObjects::add(&device.live().images, 1);
+        LiveObjects::add(&device.live().bytes, allocation.size() as i64);
         Ok(Image { raw, view, desc, allocation: Some(allocation), device: device.clone() })
     }
 
@@ -238,8 +240,10 @@ impl Drop for Image {
                 device.raw.destroy_image(raw, None);
             }
             if let Some(allocation) = allocation {
+                LiveObjects::add(&device.live().bytes, -(allocation.size() as i64));
                 let _ = device.allocator().free(allocation);
             }
+            LiveObjects::add(&device.live().images, -1);
         });
     }
 }
