@@ -423,7 +423,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 Bench::Editor { scene, size, frames } => coal::bench::editor(scene, size, frames)?,
                 Bench::Hierarchy { entities, rounds, size } => {
                     coal::bench_hierarchy::hierarchy(entities, rounds, size)?
-    },
+                }
                 Bench::Soak { frames, size, warm_up, editor, validate } => {
                     let options = coal::bench_soak::SoakOptions {
                         frames,
