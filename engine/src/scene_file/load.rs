@@ -256,20 +256,15 @@ pub fn load_scene_source(
         .collect();
     // Settings in the canonical spelling `settings_map` writes, so that an untouched scene
     // saves unchanged however its file spells them.
-    let mut settings = crate::settings::RenderSettings::default();
-    for w in super::apply_settings(&mut settings, &doc.settings) {
+    let mut loaded_settings = crate::settings::RenderSettings::default();
+    for w in super::apply_settings(&mut loaded_settings, &doc.settings) {
         warnings.push(format!("{}: {w} (ignored)", path.display()));
     }
-    let settings = super::settings_map(&settings);
+    let settings = super::settings_map(&loaded_settings);
     let ids: HashMap<hecs::Entity, u32> = entities.iter().map(|(&id, &e)| (e, id)).collect();
     let by_entity: HashMap<hecs::Entity, &ScriptAttachment> = scripts.iter().map(|(e, s)| (*e, s)).collect();
     let script =
         |e: hecs::Entity, _: &dyn Fn(hecs::Entity) -> Option<u32>| by_entity.get(&e).map(|s| (*s).clone());
-    let loaded_settings = {
-        let mut s = crate::settings::RenderSettings::default();
-        let _ = super::apply_settings(&mut s, &settings);
-        s
-    };
     let extras = SaveExtras { settings: Some(&loaded_settings), script: &script };
     let (mut baseline, _) = super::save::scene_to_doc_with(&scene, base, &ids, &extras)
         .map_err(|message| invalid(format!("cannot describe the loaded scene: {message}")))?;

@@ -238,22 +238,21 @@ fn a_new_file_is_written_in_the_shipped_style_and_loads_back() {
     assert_eq!(load(&path).scene.world.len(), loaded.scene.world.len());
 }
 
+/// Saves `text` as a file of its own, unchanged, and returns what the save left in it.
+fn saved_unchanged(test: &str, text: &str) -> String {
+    let path = temp_dir(test).join("s.scene.ron");
+    std::fs::write(&path, text).unwrap();
+    save(&load(&path), &path)
+}
+
 #[test]
 fn an_empty_entity_list_written_over_lines_saves_unchanged() {
-    let dir = temp_dir("fuzz-empty");
-    let path = dir.join("s.scene.ron");
     let text = "// Numericer_cone_degreesny pass.\n(\n    version: 1,\n    entities: [\n           ],\n)\n";
-    std::fs::write(&path, text).unwrap();
-    let loaded = load(&path);
-    assert_eq!(save(&loaded, &path), text);
+    assert_eq!(saved_unchanged("fuzz-empty", text), text);
 }
 
 #[test]
 fn unicode_blanks_between_values_save_unchanged() {
-    let dir = temp_dir("fuzz-blanks");
-    let path = dir.join("s.scene.ron");
     let text = "(\u{b}\u{b}\n    version: 1,\u{85}\u{2028}\n    entities: [\n        (\n            id: 0,\n                ),\n],\n)\n";
-    std::fs::write(&path, text).unwrap();
-    let loaded = load(&path);
-    assert_eq!(save(&loaded, &path), text);
+    assert_eq!(saved_unchanged("fuzz-blanks", text), text);
 }
