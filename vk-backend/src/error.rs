@@ -56,6 +56,17 @@ impl VkError {
     pub(crate) fn call(call: &'static str) -> impl FnOnce(vk::Result) -> VkError {
         move |result| VkError::Call { call, result }
     }
+
+    /// A descriptor pool had no room left for the set asked of it (another pool may).
+    pub(crate) fn is_pool_exhausted(&self) -> bool {
+        matches!(
+            self,
+            VkError::Call {
+                result: vk::Result::ERROR_OUT_OF_POOL_MEMORY | vk::Result::ERROR_FRAGMENTED_POOL,
+                ..
+            }
+        )
+    }
 }
 
 /// A GLSL compile error located in its source file.

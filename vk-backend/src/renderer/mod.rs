@@ -7,6 +7,7 @@
 mod clock;
 mod gpu_scene;
 mod record;
+mod set_cache;
 mod slots;
 
 pub use gpu_scene::{GpuMesh, GpuScene};
@@ -532,7 +533,7 @@ impl Renderer {
         slot.uniforms.write(0, bytemuck::bytes_of(&uniforms));
 
         // Descriptor sets of this frame, from the slot's pool (its previous frame retired).
-        slot.reset_descriptors()?;
+        slot.reset_descriptors();
         let shadow_views: Vec<vk::ImageView> =
             plan.shadow_maps.iter().filter_map(|id| images.get(id)).map(|i| i.view).collect();
         let frame_set = slot.frame_set(

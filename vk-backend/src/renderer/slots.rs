@@ -1,17 +1,18 @@
 //! Per-frame-slot resources: the primary command buffer, the frame's uniforms and descriptor
 //! sets, the transient images, and each worker's command pool for secondaries.
 
+use super::set_cache::SetCache;
 use crate::context::Device;
 use crate::error::{VkError, VkResult};
 use crate::graph::TransientImages;
 use crate::passes::forward::FrameUniforms;
-use crate::pipelines::DescriptorPool;
 use crate::resources::{Buffer, BufferDesc};
 use ash::vk;
 use coal_engine::plan::MAX_SHADOW_MAPS;
 use std::sync::Arc;
 
-/// Descriptor sets one frame may allocate: the frame set plus one per post pass.
+/// Descriptor sets one pool of a slot holds: the frame set plus one per post pass, and more
+/// pools are added if a slot ever needs more.
 const SETS_PER_FRAME: u32 = 64;
 
 fn create_pool(device: &Device, name: &str) -> VkResult<vk::CommandPool> {
@@ -35,7 +36,7 @@ pub(super) struct FrameSlot {
     pool: vk::CommandPool,
     cmd: vk::CommandBuffer,
     pub uniforms: Buffer,
-    descriptors: DescriptorPool,
+    descriptors: SetCache,
     pub transients: TransientImages,
     pub submitted: u64,
     /// Two timestamps per pass (begin, end) of the slot's last frame.
@@ -70,7 +71,7 @@ impl FrameSlot {
             )
             .name(format!("frame uniforms (slot {index})")),
         )?;
-        let descriptors = DescriptorPool::new(
+        let descriptors = SetCache::new(
             device,
             SETS_PER_FRAME,
             &[
@@ -80,7 +81,7 @@ impl FrameSlot {
                     descriptor_count: SETS_PER_FRAME * 2,
                 },
             ],
-            &format!("frame slot {index} descriptor pool"),
+            &format!("frame slot {index} descriptors"),
         )?;
         // SAFETY: plain object creation.
         let timestamps = unsafe {
@@ -107,10 +108,10 @@ impl FrameSlot {
         })
     }
 
-    /// Frees last use's sets: the slot's previous frame has retired (`Renderer::begin_frame`).
-    pub fn reset_descriptors(&mut self) -> VkResult<()> {
-        // No submission still uses sets from this pool (the caller waited for the slot).
-        self.descriptors.reset()
+    /// Hands last use's sets out again: the slot's previous frame has retired
+    /// (`Renderer::begin_frame`).
+    pub fn reset_descriptors(&mut self) {
+        self.descriptors.recycle();
     }
 
     /// The forward pass's set 0: uniforms and up to four shadow maps (`fallback` fills the rest).
@@ -123,7 +124,7 @@ impl FrameSlot {
         samplers: [vk::Sampler; 2],
         dfg: (vk::ImageView, vk::Sampler),
     ) -> VkResult<vk::DescriptorSet> {
-        let set = self.descriptors.allocate(layout, &format!("frame set (slot {})", self.index))?;
+        let set = self.descriptors.take(layout, &format!("frame set (slot {})", self.index))?;
         let buffer =
             [vk::DescriptorBufferInfo { buffer: self.uniforms.raw, offset: 0, range: vk::WHOLE_SIZE }];
         // Bindings 1..=4 compare, 5..=8 read raw depth (PCSS), both of the same maps.
@@ -188,7 +189,7 @@ impl FrameSlot {
         layout: vk::DescriptorSetLayout,
         bindings: &[(vk::ImageView, vk::Sampler)],
     ) -> VkResult<vk::DescriptorSet> {
-        let set = self.descriptors.allocate(layout, &format!("image set (slot {})", self.index))?;
+        let set = self.descriptors.take(layout, &format!("image set (slot {})", self.index))?;
         let infos: Vec<[vk::DescriptorImageInfo; 1]> = bindings
             .iter()
             .map(|&(view, sampler)| {
