@@ -106,8 +106,8 @@ pub struct SoakReport {
     pub what: String,
     /// The samples in frame order; the first is the warm-up one, the last the end.
     pub samples: Vec<Sample>,
-    /// Validation errors and warnings, when the layer was on.
-    pub validation: Option<(usize, usize)>,
+    /// Failing validation messages (errors and warnings not allowed), when the layer was on.
+    pub validation: Option<usize>,
 }
 
 /// Resident memory may grow this much past warm-up and still count as flat: the allocator keeps
@@ -180,8 +180,8 @@ impl std::fmt::Display for SoakReport {
                 if v.flat() { "FLAT" } else { "GROWING" }
             )?;
         }
-        if let Some((errors, warnings)) = self.validation {
-            writeln!(f, "validation: {errors} errors, {warnings} warnings")?;
+        if let Some(failures) = self.validation {
+            writeln!(f, "validation: {failures} failing messages")?;
         }
         Ok(())
     }
@@ -258,8 +258,8 @@ pub fn run_headless(options: &SoakOptions) -> Result<SoakReport, CliError> {
     Ok(SoakReport { what, samples, validation: validated.then(|| counts_of(&messages)) })
 }
 
-fn counts_of(messages: &MessageLog) -> (usize, usize) {
-    (messages.error_count(), messages.warning_count())
+fn counts_of(messages: &MessageLog) -> usize {
+    messages.report_to_stderr()
 }
 
 fn render_frames(
@@ -405,7 +405,7 @@ pub fn run_editor(options: &SoakOptions) -> Result<SoakReport, CliError> {
         ),
         samples,
         validation: (options.validation != Validation::Off)
-            .then_some((report.validation_errors, report.validation_warnings)),
+            .then_some(report.validation_errors + report.validation_warnings),
     })
 }
 

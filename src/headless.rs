@@ -109,6 +109,8 @@ pub fn render_scene(scene: &mut LoadedScene, options: &RenderOptions) -> Result<
     let messages = instance.messages();
     let validated = instance.validation_enabled();
     let device = Device::new(instance, &DeviceDesc::from_env())?;
+    coal_vk::test_hooks::leak_if("COAL_TEST_LEAK", &device);
+    coal_vk::test_hooks::warn_if("COAL_TEST_WARNING", &device);
     let (image, stats) = {
         let mut renderer = Renderer::with_workers(
             &device,
@@ -192,12 +194,8 @@ pub fn run(options: &RenderOptions) -> Result<RenderOutput, CliError> {
         image::save_buffer(path, &rgba, output.image.width, output.image.height, image::ColorType::Rgba8)
             .map_err(|e| CliError::Input(format!("{}: cannot write the image: {e}", path.display())))?;
     }
-    let errors = output.messages.error_count();
-    if errors > 0 {
-        for m in output.messages.errors().iter().take(5) {
-            eprintln!("validation: [{}] {}", m.id, m.text);
-        }
-        return Err(CliError::Validation(errors));
+    if output.validated {
+        crate::check_validation(&output.messages)?;
     }
     Ok(output)
 }

@@ -21,8 +21,8 @@ pub enum CliError {
     /// Bad input: a missing or malformed file, an unwritable output, a bad argument (status 2).
     #[error("{0}")]
     Input(String),
-    /// The validation layer reported errors (status 3).
-    #[error("the validation layer reported {0} error(s)")]
+    /// The validation layer reported errors or warnings (status 3).
+    #[error("the validation layer reported {0} message(s)")]
     Validation(usize),
     /// `--check-finite` found NaN or infinite values (status 4).
     #[error("pass '{pass}' wrote {count} non-finite value(s)")]
@@ -52,6 +52,15 @@ impl CliError {
 impl From<coal_engine::AssetError> for CliError {
     fn from(e: coal_engine::AssetError) -> Self {
         CliError::Input(e.to_string())
+    }
+}
+
+/// Prints the validation summary line and the first failing messages; any failure (an error or a
+/// warning not in [`coal_vk::context::ALLOWED`]) is [`CliError::Validation`], exit status 3.
+pub fn check_validation(messages: &coal_vk::context::MessageLog) -> Result<(), CliError> {
+    match messages.report_to_stderr() {
+        0 => Ok(()),
+        n => Err(CliError::Validation(n)),
     }
 }
 

@@ -128,9 +128,11 @@ enum Command {
         /// Turn the validation layer on; exit with status 3 if it reports an error.
         #[arg(long)]
         validate: bool,
-        /// Resize the window three times and minimise it while running (swapchain test).
-        #[arg(long, hide = true)]
-        exercise: bool,
+        /// Resize and minimise the window at given frames while running (the swapchain test):
+        /// FRAME:WxH or FRAME:min, comma-separated; without a value, three resizes, a minimise
+        /// and a restore.
+        #[arg(long, hide = true, num_args = 0..=1, default_missing_value = coal::view::DEFAULT_EXERCISE, value_parser = coal::view::parse_exercise)]
+        exercise: Option<coal::view::ExerciseScript>,
         /// Override a render setting, KEY=VALUE (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
@@ -250,6 +252,9 @@ enum Bench {
         /// Frames before the first sample, by when everything should exist.
         #[arg(long, default_value_t = 100)]
         warm_up: u32,
+        /// Headless: upload the scene's assets again every this many frames (0: never).
+        #[arg(long, default_value_t = 500)]
+        reupload_every: u32,
         /// Run through the editor's window (shadow-map and render-graph panels on screen);
         /// needs a display (Xvfb works).
         #[arg(long)]
@@ -339,7 +344,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 out.display(),
                 output.image.width,
                 output.image.height,
-                if output.validated { "on, 0 errors" } else { "off" }
+                if output.validated { "on, clean" } else { "off" }
             );
             Ok(())
         }
@@ -387,7 +392,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 size,
                 frames,
                 vsync: !no_vsync,
-                exercise,
+                exercise: exercise.unwrap_or_default(),
                 validation: validation(validate),
                 settings: settings(&set)?,
                 trace,
@@ -424,19 +429,20 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 Bench::Hierarchy { entities, rounds, size } => {
                     coal::bench_hierarchy::hierarchy(entities, rounds, size)?
                 }
-                Bench::Soak { frames, size, warm_up, editor, validate } => {
+                Bench::Soak { frames, size, warm_up, reupload_every, editor, validate } => {
                     let options = coal::bench_soak::SoakOptions {
                         frames,
                         size: size.unwrap_or(if editor { (1280, 800) } else { (128, 128) }),
                         warm_up,
+                        reupload_every,
                         editor,
                         validation: validation(validate),
                         ..Default::default()
                     };
                     let report = coal::bench_soak::run(&options)?;
-                    if let Some((errors, _)) = report.validation.filter(|v| v.0 > 0) {
+                    if let Some(failures) = report.validation.filter(|&n| n > 0) {
                         print!("{report}");
-                        return Err(CliError::Validation(errors));
+                        return Err(CliError::Validation(failures));
                     }
                     report.to_string()
                 }

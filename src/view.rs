@@ -36,8 +36,8 @@ pub struct ViewOptions {
     pub frames: Option<u32>,
     /// Present with vsync (FIFO).
     pub vsync: bool,
-    /// Resize the window three times and minimise it while running (the swapchain test).
-    pub exercise: bool,
+    /// Window changes at given frames (the swapchain test); empty: none.
+    pub exercise: ExerciseScript,
     /// Validation layer policy.
     pub validation: Validation,
     /// Render settings (`--set`).
@@ -129,13 +129,8 @@ pub fn run(options: &ViewOptions) -> Result<ViewReport, CliError> {
     if let Some(e) = app.error {
         return Err(e);
     }
-    if app.report.validation_errors > 0 {
-        if let Some(messages) = &app.messages {
-            for m in messages.errors().iter().take(5) {
-                eprintln!("validation: [{}] {}", m.id, m.text);
-            }
-        }
-        return Err(CliError::Validation(app.report.validation_errors));
+    if let Some(messages) = &app.messages {
+        crate::check_validation(messages)?;
     }
     Ok(app.report)
 }
@@ -189,7 +184,8 @@ impl Viewer {
         // SAFETY: the window is kept in `GpuState` and dropped after the swapchain and surface.
         let WindowDevice { device, surface, messages } =
             unsafe { create_window_device(window.as_ref(), self.options.validation)? };
-        self.messages = Some(messages);
+        // Only a validated run reports (and is judged by) its messages.
+        self.messages = device.instance.validation_enabled().then_some(messages);
         let mut renderer = Renderer::with_default_caches(&device)?;
         let Some(scene) = self.scene.take() else {
             return Err(CliError::Input("coal view: the scene was already handed over".into()));
@@ -255,18 +251,14 @@ impl Viewer {
         Ok(())
     }
 
-    /// The `--exercise` script: three resizes, then a minimise and a restore, at fixed frames.
+    /// The `--exercise` script's next step, once its frame has come.
     fn exercise(&mut self) {
         let Some(state) = &mut self.state else { return };
         let frame = self.report.presented + self.report.skipped;
-        let steps: [(u32, Option<(u32, u32)>); 5] = [
-            (8, Some((320, 200))),
-            (16, Some((200, 300))),
-            (24, Some((288, 256))),
-            (32, None),
-            (40, Some((256, 256))),
-        ];
-        let Some(&(at, size)) = steps.get(self.exercise_step as usize) else { return };
+        let Some(&ExerciseStep { at, size }) = self.options.exercise.0.get(self.exercise_step as usize)
+        else {
+            return;
+        };
         if frame < at {
             return;
         }
@@ -287,6 +279,42 @@ impl Viewer {
             }
         }
     }
+}
+
+/// One step of `coal view --exercise`: at frame `at` (presented or skipped), resize the window
+/// to `size`, or minimise it (`None`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ExerciseStep {
+    /// The frame the step happens at.
+    pub at: u32,
+    /// The new inner size, or `None` to minimise.
+    pub size: Option<(u32, u32)>,
+}
+
+/// The steps of `--exercise`, in frame order.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct ExerciseScript(pub Vec<ExerciseStep>);
+
+/// `--exercise` without a value: three resizes, then a minimise and a restore.
+pub const DEFAULT_EXERCISE: &str = "8:320x200,16:200x300,24:288x256,32:min,40:256x256";
+
+/// Parses `FRAME:WxH` or `FRAME:min` steps, comma-separated, frames increasing.
+pub fn parse_exercise(s: &str) -> Result<ExerciseScript, String> {
+    let mut steps: Vec<ExerciseStep> = Vec::new();
+    for part in s.split(',') {
+        let (at, what) =
+            part.split_once(':').ok_or_else(|| format!("'{part}' is not FRAME:WxH or FRAME:min"))?;
+        let at: u32 = at.trim().parse().map_err(|_| format!("'{at}' is not a frame number"))?;
+        if steps.last().is_some_and(|last| last.at >= at) {
+            return Err(format!("frame {at} does not come after the step before it"));
+        }
+        let size = match what.trim() {
+            "min" => None,
+            size => Some(crate::parse_size(size)?),
+        };
+        steps.push(ExerciseStep { at, size });
+    }
+    Ok(ExerciseScript(steps))
 }
 
 impl ApplicationHandler for Viewer {
@@ -380,9 +408,7 @@ impl ApplicationHandler for Viewer {
                 self.input.scroll += steps;
             }
             WindowEvent::RedrawRequested => {
-                if self.options.exercise {
-                    self.exercise();
-                }
+                self.exercise();
                 if let Err(e) = self.draw() {
                     self.error = Some(e);
                     event_loop.exit();

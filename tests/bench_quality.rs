@@ -1,11 +1,13 @@
 //! `coal bench quality`: its image comparison on tiny images, its plot without a font, and the
 //! command end to end at a tiny size under the validation layer. No timing is asserted.
 
+mod common;
+
 use coal::bench_quality::metrics::{compare, psnr};
 use coal::bench_quality::plot::{plot, Series};
+use common::run::{assert_clean_run, assert_exit, coal};
 use image::{GenericImageView, Rgba, RgbaImage};
 use std::path::PathBuf;
-use std::process::Command;
 
 fn temp_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("coal-bench-quality-{name}-{}", std::process::id()));
@@ -57,18 +59,10 @@ fn plot_is_drawn_without_a_font() {
     assert_eq!(image::open(&path).expect("a PNG").dimensions(), (200, 100));
 }
 
-fn coal(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_coal"))
-        .args(args)
-        .env("COAL_VALIDATION", "1")
-        .output()
-        .expect("run coal")
-}
-
 #[test]
 fn missing_scene_file_exits_2_naming_it() {
     let o = coal(&["bench", "quality", "--scene", "no/such.scene.ron", "--out-dir", "/tmp"]);
-    assert_eq!(o.status.code(), Some(2));
+    assert_exit(&o, 2, false);
     let stderr = String::from_utf8_lossy(&o.stderr);
     let errors: Vec<&str> = stderr.lines().filter(|l| l.starts_with("error:")).collect();
     assert_eq!(errors.len(), 1, "{stderr}");
@@ -80,9 +74,7 @@ fn bench_quality_writes_a_table_row_per_setting_and_a_plot() {
     let dir = temp_dir("e2e");
     let o =
         coal(&["bench", "quality", "--size", "32x32", "--frames", "1", "--out-dir", dir.to_str().unwrap()]);
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(0), "{stderr}");
-    assert!(stderr.contains("validation on, 0 messages"), "{stderr}");
+    assert_clean_run(&o);
     let table = std::fs::read_to_string(dir.join("quality.md")).expect("quality.md");
     let rows: Vec<&str> = table.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| knob")).collect();
     let knobs = coal::bench_quality::knobs();
@@ -93,8 +85,27 @@ fn bench_quality_writes_a_table_row_per_setting_and_a_plot() {
             assert!(rows.iter().any(|r| r.starts_with(&prefix)), "no row {prefix} in\n{table}");
         }
     }
-    // The reference settings are exact: their own rows compare equal to themselves.
-    assert!(rows.iter().any(|r| r.starts_with("| bloom levels | 6 |") && r.ends_with("| 0.0000 | inf |")));
+    // Each knob's error must shrink as the setting nears its reference, an expectation that
+    // does not come from the comparison itself: more bloom levels approach the 6-level bloom,
+    // bigger shadow maps the 4096 one, and every setting that changes the image has some error.
+    let flip = |knob: &str, setting: &str| -> f64 {
+        let prefix = format!("| {knob} | {setting} |");
+        let row = rows.iter().find(|r| r.starts_with(&prefix)).unwrap_or_else(|| panic!("{prefix}"));
+        let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+        cells[cells.len() - 3].parse().unwrap_or_else(|_| panic!("FLIP in {row}"))
+    };
+    let bloom: Vec<f64> = (0..=5).map(|n| flip("bloom levels", &n.to_string())).collect();
+    assert!(
+        bloom.windows(2).all(|w| w[0] >= w[1]) && bloom[0] > bloom[5] && bloom[5] > 0.0,
+        "{bloom:?}\n{table}"
+    );
+    let sizes: Vec<f64> = ["512", "1024", "2048"].iter().map(|s| flip("shadow map size", s)).collect();
+    assert!(sizes.windows(2).all(|w| w[0] >= w[1]) && sizes[0] > sizes[2], "{sizes:?}\n{table}");
+    for (knob, setting) in
+        [("render path", "deferred"), ("energy compensation", "off"), ("shadow filter", "pcf5x5")]
+    {
+        assert!(flip(knob, setting) > 0.0, "{knob} {setting} must differ from its reference\n{table}");
+    }
     let plot = image::open(dir.join("quality.png")).expect("quality.png");
     assert!(plot.width() > 0 && plot.height() > 0);
 }

@@ -1,17 +1,10 @@
 //! The `coal` command line as a user runs it: exit statuses, one-line errors, never a panic.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn coal(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_coal"))
-        .args(args)
-        .env("COAL_VALIDATION", "1")
-        .env_remove("DISPLAY")
-        .env_remove("WAYLAND_DISPLAY")
-        .output()
-        .expect("run coal")
-}
+use common::run::{assert_clean_run, assert_exit, coal};
+use std::path::{Path, PathBuf};
+use std::process::Output;
 
 fn temp_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("coal-cli-{name}-{}", std::process::id()));
@@ -34,7 +27,7 @@ fn render_validate_writes_the_demo_image() {
     let dir = temp_dir("demo");
     let out = dir.join("x.png");
     let o = coal(&["render", "--validate", "--size", "256x256", "--out", out.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_clean_run(&o);
     let img = image::open(&out).expect("a PNG").to_rgba8();
     assert_eq!(img.dimensions(), (256, 256));
 }
@@ -42,7 +35,7 @@ fn render_validate_writes_the_demo_image() {
 #[test]
 fn missing_obj_exits_2_with_one_line_naming_it() {
     let o = coal(&["render", "--obj", "no/such/model.obj", "--out", "/dev/null"]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_exit(&o, 2, false);
     let lines = error_lines(&o);
     assert_eq!(lines.len(), 1, "{}", stderr(&o));
     assert!(lines[0].contains("no/such/model.obj"), "{}", lines[0]);
@@ -54,7 +47,7 @@ fn malformed_obj_exits_2_naming_file_and_line() {
     let obj = dir.join("bad.obj");
     std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n").unwrap();
     let o = coal(&["render", "--obj", obj.to_str().unwrap(), "--out", dir.join("o.png").to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_exit(&o, 2, false);
     let lines = error_lines(&o);
     assert_eq!(lines.len(), 1, "{}", stderr(&o));
     assert!(lines[0].contains("bad.obj:4"), "{}", lines[0]);
@@ -73,7 +66,7 @@ fn missing_texture_renders_the_fallback_with_a_warning() {
     let out = dir.join("o.png");
     let o =
         coal(&["render", "--obj", dir.join("quad.obj").to_str().unwrap(), "--out", out.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_clean_run(&o);
     assert!(
         stderr(&o).lines().any(|l| l.starts_with("warning:") && l.contains("nonexistent.png")),
         "{}",
@@ -88,24 +81,83 @@ fn missing_texture_renders_the_fallback_with_a_warning() {
 #[test]
 fn unwritable_output_exits_2() {
     let o = coal(&["render", "--out", "/nonexistent-dir/x.png"]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_exit(&o, 2, false);
     assert!(error_lines(&o)[0].contains("/nonexistent-dir/x.png"));
 }
 
 #[test]
 fn view_without_a_display_says_so_and_names_the_headless_command() {
     let o = coal(&["view", "--frames", "1"]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_exit(&o, 2, false);
     let lines = error_lines(&o);
     assert_eq!(lines.len(), 1);
     assert!(lines[0].contains("no display") && lines[0].contains("coal render"), "{}", lines[0]);
 }
 
-/// Every file of the tinyobjloader corpus either renders (0) or fails cleanly (2) with a
-/// message naming it: never a panic, a crash or a validation error.
+/// A corpus list: `FILE<TAB>TEXT` lines of `refused.txt` (files Coal must refuse, with the
+/// text the error must contain) or `hidden.txt` (files that load but show nothing from the
+/// `--obj` viewpoint, with the reason).
+fn corpus_list(corpus: &Path, list: &str) -> Vec<(String, String)> {
+    let text = std::fs::read_to_string(corpus.join(list)).expect("the corpus list");
+    text.lines()
+        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+        .map(|l| l.split_once('\t').map(|(f, w)| (f.to_owned(), w.to_owned())).expect("FILE<TAB>TEXT"))
+        .collect()
+}
+
+/// Pixels of a rendered image that differ from its top-left (background) pixel by more than 8
+/// in some channel: a model that renders shows up as many of them.
+fn pixels_off_background(png: &Path) -> usize {
+    let image = image::open(png).expect("a PNG").to_rgb8();
+    let background = *image.get_pixel(0, 0);
+    image.pixels().filter(|p| p.0.iter().zip(background.0).any(|(a, b)| a.abs_diff(b) > 8)).count()
+}
+
+/// The corpus's expectation lists.
+struct CorpusLists {
+    refused: Vec<(String, String)>,
+    hidden: Vec<(String, String)>,
+}
+
+/// One corpus file rendered at 64x64: a refused file exits 2 with one error naming it and the
+/// expected reason; every other file exits 0, clean under validation, with the model visible.
+fn judge_corpus_file(file: &Path, lists: &CorpusLists, dir: &Path) -> Option<String> {
+    let name = file.file_name().unwrap().to_string_lossy().into_owned();
+    let out = dir.join(format!("{name}.png"));
+    let o =
+        coal(&["render", "--obj", file.to_str().unwrap(), "--size", "64x64", "--out", out.to_str().unwrap()]);
+    let code = o.status.code();
+    match lists.refused.iter().find(|(f, _)| *f == name) {
+        Some((_, why)) => {
+            let lines = error_lines(&o);
+            let named = lines.len() == 1 && lines[0].contains(&name) && lines[0].contains(why.as_str());
+            (code != Some(2) || !named)
+                .then(|| format!("{name}: must be refused with '{why}': exit {code:?}\n{}", stderr(&o)))
+        }
+        None if code != Some(0) || common::run::validation_counts(&o).is_none_or(|(e, w, _)| e + w > 0) => {
+            Some(format!("{name}: must render cleanly: exit {code:?}\n{}", stderr(&o)))
+        }
+        None => {
+            let visible = pixels_off_background(&out);
+            match lists.hidden.iter().find(|(f, _)| *f == name) {
+                Some((_, why)) => (visible >= 16).then(|| {
+                    format!(
+                        "{name}: listed as hidden ({why}) but {visible} pixels show it: update hidden.txt"
+                    )
+                }),
+                None => (visible < 16)
+                    .then(|| format!("{name}: rendered, but only {visible} pixels show the model")),
+            }
+        }
+    }
+}
+
+/// Every file of the tinyobjloader corpus renders something, or is one of the files that must be
+/// refused and is, with a message naming it and the reason: never a panic, a crash or a
+/// validation message.
 #[test]
-fn every_corpus_obj_renders_or_fails_cleanly() {
-    let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/assets/tinyobjloader-models");
+fn every_corpus_obj_renders_or_is_refused_as_expected() {
+    let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/tinyobjloader");
     let mut files: Vec<PathBuf> = std::fs::read_dir(&corpus)
         .unwrap_or_else(|e| panic!("{}: {e}", corpus.display()))
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -113,34 +165,19 @@ fn every_corpus_obj_renders_or_fails_cleanly() {
         .collect();
     files.sort();
     assert!(files.len() >= 40, "corpus looks incomplete: {} files", files.len());
+    let lists = CorpusLists {
+        refused: corpus_list(&corpus, "refused.txt"),
+        hidden: corpus_list(&corpus, "hidden.txt"),
+    };
+    assert_eq!((lists.refused.len(), lists.hidden.len()), (8, 3));
     let dir = temp_dir("corpus");
     let failures: Vec<String> = std::thread::scope(|s| {
-        let chunks: Vec<_> = files.chunks(files.len().div_ceil(2)).collect();
-        let handles: Vec<_> = chunks
-            .into_iter()
+        let handles: Vec<_> = files
+            .chunks(files.len().div_ceil(2))
             .map(|chunk| {
-                let dir = &dir;
+                let (dir, lists) = (&dir, &lists);
                 s.spawn(move || {
-                    let mut failures = Vec::new();
-                    for file in chunk {
-                        let name = file.file_name().unwrap().to_string_lossy().into_owned();
-                        let out = dir.join(format!("{name}.png"));
-                        let o = coal(&[
-                            "render",
-                            "--obj",
-                            file.to_str().unwrap(),
-                            "--size",
-                            "64x64",
-                            "--out",
-                            out.to_str().unwrap(),
-                        ]);
-                        match o.status.code() {
-                            Some(0) => {}
-                            Some(2) if error_lines(&o).len() == 1 && error_lines(&o)[0].contains(&name) => {}
-                            code => failures.push(format!("{name}: exit {code:?}\n{}", stderr(&o))),
-                        }
-                    }
-                    failures
+                    chunk.iter().filter_map(|f| judge_corpus_file(f, lists, dir)).collect::<Vec<_>>()
                 })
             })
             .collect();
@@ -167,7 +204,7 @@ fn editing_a_light_colour_in_the_scene_file_changes_the_render() {
         std::fs::write(&path, scene).unwrap();
         let out = dir.join(format!("{name}.png"));
         let o = coal(&["render", "--scene", path.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        assert_clean_run(&o);
         let img = image::open(&out).unwrap().to_rgba8();
         let n = img.pixels().count() as f64;
         let mean = |c: usize| img.pixels().map(|p| p[c] as f64).sum::<f64>() / n;
@@ -211,7 +248,7 @@ fn normal_map_bends_the_shading_normal_through_the_tangent_frame() {
         let args =
             ["render", "--scene", path.to_str().unwrap(), "--size", "64x64", "--out", out.to_str().unwrap()];
         let o = coal(&[&args[..], &["--check-finite", "--set", "bloom=off"]].concat());
-        assert_eq!(o.status.code(), Some(0), "{name}: {}", stderr(&o));
+        assert_clean_run(&o);
         let img = image::open(&out).unwrap().to_luma8();
         means.push(img.pixels().map(|p| p[0] as f64).sum::<f64>() / img.pixels().count() as f64);
     }
@@ -246,7 +283,7 @@ fn transparent_objects_blend_over_the_scene_in_both_paths() {
             ["render", "--scene", file.to_str().unwrap(), "--size", "64x64", "--out", out.to_str().unwrap()];
         let o =
             coal(&[&args[..], &["--check-finite", "--set", "bloom=off", "--set", &path_setting]].concat());
-        assert_eq!(o.status.code(), Some(0), "{name}: {}", stderr(&o));
+        assert_clean_run(&o);
         image::open(&out).unwrap().to_rgb8()
     };
     let centre = |img: &image::RgbImage| img.get_pixel(32, 32).0.map(f64::from);
@@ -298,7 +335,7 @@ fn skyboxes_from_an_equirectangular_hdr_and_from_six_cube_faces() {
         let args =
             ["render", "--scene", path.to_str().unwrap(), "--size", "64x64", "--out", out.to_str().unwrap()];
         let o = coal(&[&args[..], &["--check-finite", "--set", "bloom=off"], extra].concat());
-        assert_eq!(o.status.code(), Some(0), "{name}: {}", stderr(&o));
+        assert_clean_run(&o);
         (image::open(&out).unwrap().to_rgb8(), stderr(&o))
     };
     // Looking at the horizon (down -Z): sky above, ground below.
@@ -326,7 +363,7 @@ fn the_shipped_demo_script_builds_the_demo_scene() {
     let out = dir.join("demo.png");
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scripts/demo.lua");
     let o = coal(&["render", "--script", script.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_clean_run(&o);
     let golden =
         image::open(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/demo_256.png")).unwrap();
     let img = image::open(&out).unwrap();
@@ -346,7 +383,7 @@ fn script_errors_name_the_file_and_line_and_a_failing_update_does_not_stop_the_r
     let broken = dir.join("broken.lua");
     std::fs::write(&broken, "local x = \n\n spawn(").unwrap();
     let o = coal(&["render", "--script", broken.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_exit(&o, 2, false);
     assert!(stderr(&o).contains("broken.lua:3"), "{}", stderr(&o));
     // An error in an entity's update: logged with its file and line; the frames still render.
     std::fs::write(dir.join("fails.lua"), "function update(dt)\n  error('boom')\nend\n").unwrap();
@@ -366,6 +403,6 @@ fn script_errors_name_the_file_and_line_and_a_failing_update_does_not_stop_the_r
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_clean_run(&o);
     assert!(stderr(&o).contains("fails.lua:2") && stderr(&o).contains("boom"), "{}", stderr(&o));
 }

@@ -9,6 +9,7 @@ use common::editor::{
     click_at, entity, focus_window, point, read_report, settle, spawn_editor, temp, wait_exit, wait_for,
     xdotool,
 };
+use common::run::assert_clean_run;
 use common::Xvfb;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -55,7 +56,7 @@ fn line_diff(a: &str, b: &str) -> (Vec<String>, usize) {
 fn assert_clean_exit(out: &std::process::Output) {
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(0), "stdout: {stdout}\nstderr: {stderr}");
+    assert_clean_run(out);
     assert!(stdout.contains(", 0 validation errors, 0 warnings"), "stdout: {stdout}\nstderr: {stderr}");
 }
 

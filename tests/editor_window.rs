@@ -8,6 +8,7 @@ mod common;
 use common::editor::{
     entity, focus_window, frames, point, settle, spawn_editor, temp, wait_exit, wait_for, xdotool,
 };
+use common::run::{assert_clean_run, assert_exit};
 use common::Xvfb;
 use serde_json::Value;
 use std::process::Command;
@@ -86,7 +87,7 @@ fn click_selects_gizmo_drag_moves_undo_restores_resize_and_quit_without_validati
     let out = wait_exit(child, 60, "Ctrl+Q");
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(0), "stdout: {stdout}\nstderr: {stderr}");
+    assert_clean_run(&out);
     assert!(stdout.contains(", 0 validation errors, 0 warnings"), "stdout: {stdout}\nstderr: {stderr}");
     assert!(dir.join("config/editor-layout.ron").exists(), "the layout is remembered");
     assert!(!dir.join("config/recovery.scene.ron").exists(), "a clean exit leaves no recovery file");
@@ -109,7 +110,7 @@ fn edit_frames_screenshot_writes_the_window_with_panels_and_the_lit_viewport() {
         .expect("run coal edit");
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(0), "stdout: {stdout}\nstderr: {stderr}");
+    assert_clean_run(&out);
     assert!(stdout.contains("edited for 4 frames, 0 validation errors, 0 warnings"), "{stdout}\n{stderr}");
     let image = image::open(&shot).expect("the screenshot").to_rgb8();
     assert_eq!(image.dimensions(), (960, 600));
@@ -145,7 +146,7 @@ fn a_validation_error_makes_coal_edit_exit_with_status_3() {
         .output()
         .expect("run coal edit");
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(3), "stderr: {stderr}");
+    assert_exit(&out, 3, true);
     assert!(stderr.contains("VUID-VkSamplerCreateInfo-anisotropy"), "the error is named: {stderr}");
     let _ = std::fs::remove_dir_all(&dir);
 }

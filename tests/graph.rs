@@ -1,20 +1,14 @@
 //! `coal graph` and the executed pass list: passes exist only when the scene calls for them.
 
-use std::process::{Command, Output};
+mod common;
 
-fn coal(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_coal"))
-        .args(args)
-        .env("COAL_VALIDATION", "1")
-        .output()
-        .expect("run coal")
-}
+use common::run::{assert_clean_run, assert_exit, coal};
 
 fn pass_names(args: &[&str]) -> Vec<String> {
     let mut full = vec!["graph", "--json"];
     full.extend_from_slice(args);
     let o = coal(&full);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_exit(&o, 0, false);
     let json: serde_json::Value = serde_json::from_slice(&o.stdout).expect("coal graph --json prints JSON");
     json["passes"]
         .as_array()
@@ -76,7 +70,7 @@ fn text_output_lists_barriers_and_display_lists() {
 #[test]
 fn unknown_setting_is_a_clear_error() {
     let o = coal(&["graph", "--set", "shadow=off"]);
-    assert_eq!(o.status.code(), Some(2));
+    assert_exit(&o, 2, false);
     assert!(String::from_utf8_lossy(&o.stderr).contains("unknown key 'shadow'"));
 }
 
@@ -95,6 +89,6 @@ fn culled_settings_render_under_validation() {
         let mut args = vec!["render", "--validate", "--size", "128x128", "--out", out.to_str().unwrap()];
         args.extend_from_slice(&set);
         let o = coal(&args);
-        assert_eq!(o.status.code(), Some(0), "{set:?}: {}", String::from_utf8_lossy(&o.stderr));
+        assert_clean_run(&o);
     }
 }

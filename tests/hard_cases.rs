@@ -1,6 +1,9 @@
 //! The hard-case scene renders with no NaN or infinity in any pass, and `--check-finite` does
 //! catch one (exit status 4, naming the pass) when a shader writes it.
 
+mod common;
+
+use common::run::{assert_clean_run, assert_exit};
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -31,7 +34,7 @@ fn scene() -> String {
 fn hard_case_scene_is_finite_in_every_pass_on_both_paths() {
     for path in ["path=forward", "path=deferred"] {
         let o = render(&["--scene", &scene(), "--set", path, "--set", "sky=on"], None);
-        assert_eq!(o.status.code(), Some(0), "{path}: {}", String::from_utf8_lossy(&o.stderr));
+        assert_clean_run(&o);
     }
 }
 
@@ -56,7 +59,7 @@ fn check_finite_names_the_pass_that_wrote_a_nan() {
 
     let o = render(&["--set", "bloom=off"], Some(&dir));
     let stderr = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(4), "{stderr}");
+    assert_exit(&o, 4, false);
     assert!(stderr.contains("pass 'forward'") && stderr.contains("non-finite"), "{stderr}");
     let _ = std::fs::remove_dir_all(&dir);
 }

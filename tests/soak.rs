@@ -26,7 +26,7 @@ fn small_soak(frames: u32, leak_per_frame: bool) -> SoakReport {
     })
     .expect("soak");
     println!("{report}");
-    assert_eq!(report.validation.map(|v| v.0), Some(0), "validation errors:\n{report}");
+    assert_eq!(report.validation, Some(0), "validation errors:\n{report}");
     report
 }
 
@@ -77,12 +77,12 @@ fn editor_device_objects_stay_flat_with_its_panels_open() {
         .output()
         .expect("run coal bench soak --editor");
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{}\n{stdout}\n{}", out.status, String::from_utf8_lossy(&out.stderr));
+    common::run::assert_clean_run(&out);
     // Verdict lines: "  NAME  WARM -> END  FLAT|GROWING".
     let verdicts: Vec<&str> = stdout.lines().filter(|l| l.contains(" -> ")).collect();
     assert!(verdicts.len() >= 8, "no verdicts in:\n{stdout}");
     for line in verdicts.iter().filter(|l| !l.trim_start().starts_with("resident_bytes")) {
         assert!(line.trim_end().ends_with("FLAT"), "{line}\n{stdout}");
     }
-    assert!(stdout.contains("validation: 0 errors"), "{stdout}");
+    assert!(stdout.contains("validation: 0 failing messages"), "{stdout}");
 }

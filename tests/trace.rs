@@ -1,6 +1,9 @@
 //! `coal render --frames N --trace FILE`: one Chrome trace with named CPU lanes (update, the
 //! main thread, at least two recording workers) and a GPU lane with a span per pass per frame.
 
+mod common;
+
+use common::run::assert_clean_run;
 use serde_json::Value;
 use std::collections::HashMap;
 use std::process::Command;
@@ -14,7 +17,7 @@ fn render_trace_has_worker_lanes_and_gpu_pass_spans() {
         .args(["--trace", path.to_str().unwrap(), "--out", out.to_str().unwrap()])
         .output()
         .expect("run coal");
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_clean_run(&o);
     let trace: Value =
         serde_json::from_str(&std::fs::read_to_string(&path).expect("trace written")).expect("JSON");
     let events = trace["traceEvents"].as_array().expect("traceEvents");

@@ -89,8 +89,8 @@ pub enum EditError {
     /// A file could not be written.
     #[error("{0}")]
     Io(String),
-    /// The validation layer reported errors.
-    #[error("the validation layer reported {0} error(s)")]
+    /// The validation layer reported errors or warnings (status 3).
+    #[error("the validation layer reported {0} message(s)")]
     Validation(usize),
     /// The editor panicked (a bug); the open scene went to the recovery file first.
     #[error("coal edit crashed: {0}")]
@@ -203,17 +203,14 @@ pub fn run(options: &EditOptions) -> Result<EditReport, EditError> {
     if let Some(m) = &app.messages {
         report.validation_errors = m.error_count();
         report.validation_warnings = m.warning_count();
-        for msg in m.errors().iter().take(5) {
-            eprintln!("validation: [{}] {}", msg.id, msg.text);
-        }
     }
     if let Some(e) = app.error {
         return Err(e);
     }
-    if report.validation_errors > 0 {
-        return Err(EditError::Validation(report.validation_errors));
+    match app.messages.as_ref().map(|m| m.report_to_stderr()) {
+        Some(failures @ 1..) => Err(EditError::Validation(failures)),
+        _ => Ok(report),
     }
-    Ok(report)
 }
 
 fn layout_path(config: &std::path::Path) -> PathBuf {
@@ -346,7 +343,8 @@ impl Host {
         // SAFETY: the window outlives the surface (dropped after the swapchain in `Gpu`).
         let WindowDevice { device, surface, messages } =
             unsafe { create_window_device(window.as_ref(), self.options.validation)? };
-        self.messages = Some(messages);
+        // Only a validated run reports (and is judged by) its messages.
+        self.messages = device.instance.validation_enabled().then_some(messages);
         let mut renderer = Renderer::with_default_caches(&device)?;
         renderer.profiler = self.profiler.clone();
         let size = window.inner_size();

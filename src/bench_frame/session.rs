@@ -153,14 +153,6 @@ impl Session {
         if !validated {
             return Ok(());
         }
-        let all = messages.messages();
-        eprintln!("validation on, {} messages", all.len());
-        for m in all.iter().take(5) {
-            eprintln!("validation: [{}] {}", m.id, m.text);
-        }
-        match messages.error_count() {
-            0 => Ok(()),
-            n => Err(CliError::Validation(n)),
-        }
+        crate::check_validation(&messages)
     }
 }

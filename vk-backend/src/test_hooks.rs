@@ -2,6 +2,7 @@
 //! tests enable it), to prove that the program survives them. Without the feature every hook is
 //! a no-op that the compiler removes.
 
+use crate::context::Device;
 use crate::{VkError, VkResult};
 use ash::vk;
 
@@ -29,6 +30,32 @@ pub fn panic_at(var: &str, call: u64) {
 /// Whether the environment variable `var` is set (to anything but `0`).
 pub fn flag(var: &str) -> bool {
     cfg!(feature = "test-hooks") && std::env::var(var).is_ok_and(|v| v != "0")
+}
+
+/// Whether the environment variable `var` is exactly `name` (a pass, a resource).
+pub fn named(var: &str, name: &str) -> bool {
+    cfg!(feature = "test-hooks") && std::env::var(var).is_ok_and(|v| v == name)
+}
+
+/// When the environment variable `var` is set, creates a buffer, an image and a descriptor set
+/// (with its pool and layout) on `device` and never destroys them: the validation layer must
+/// report each when the device is destroyed.
+pub fn leak_if(var: &str, device: &Device) {
+    if flag(var) {
+        #[cfg(feature = "test-hooks")]
+        device.debug_leak_objects();
+    }
+    let _ = device;
+}
+
+/// When the environment variable `var` is set, sends a performance warning through `device`'s
+/// messenger, as the layer would.
+pub fn warn_if(var: &str, device: &Device) {
+    if flag(var) {
+        #[cfg(feature = "test-hooks")]
+        device.instance.debug_submit_warning();
+    }
+    let _ = device;
 }
 
 #[cfg(feature = "test-hooks")]

@@ -2,28 +2,21 @@ use super::*;
 use crate::mesh::test_support::assert_mesh_valid;
 use std::path::PathBuf;
 
-const CORPUS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/assets/tinyobjloader-models");
+const CORPUS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/tinyobjloader");
 const SPOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/spot/spot_triangulated.obj");
 
-/// Corpus files that must fail, and why:
-/// - `invalid-face-definition.obj`: only a point (`f 1`) and a line (`f 8 7`): no triangles.
-/// - `invalid-relative-texture-index.obj`: line 2 uses vertex 1, but no `v` exists.
-/// - `invalid-relative-vertex-index.obj`: line 1 uses `-4` with no vertices.
-/// - `issue-140-zero-face-idx.obj`: line 16 uses index 0 (OBJ indices start at 1).
-/// - `issue-356-leading-spaces-newmtl.obj`: only `mtllib`/`usemtl`, no geometry.
-/// - `line-prim.obj`: only `l` polylines: no triangles.
-/// - `points-prim.obj`: only a `p` statement: no triangles.
-/// - `test-nan.obj`: line 14 has MSVC's `1.#IND`, which is not a number.
-const EXPECTED_ERRORS: [(&str, &str); 8] = [
-    ("invalid-face-definition.obj", "no triangles"),
-    ("invalid-relative-texture-index.obj", ":2: face vertex index 1 out of range"),
-    ("invalid-relative-vertex-index.obj", ":1: face vertex index -4 out of range"),
-    ("issue-140-zero-face-idx.obj", ":16: face vertex index 0 is invalid"),
-    ("issue-356-leading-spaces-newmtl.obj", "no triangles"),
-    ("line-prim.obj", "no triangles"),
-    ("points-prim.obj", "no triangles"),
-    ("test-nan.obj", ":14: vertex position: '1.#IND' is not a number"),
-];
+/// Corpus files that must fail, with the text their error must contain (`refused.txt` beside
+/// the corpus, which the command-line test reads too).
+fn expected_errors() -> Vec<(String, String)> {
+    let text = std::fs::read_to_string(Path::new(CORPUS).join("refused.txt")).expect("refused.txt");
+    text.lines()
+        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+        .map(|l| {
+            let (file, why) = l.split_once('\t').expect("FILE<TAB>TEXT");
+            (file.to_owned(), why.to_owned())
+        })
+        .collect()
+}
 
 fn assert_model_valid(model: &ObjModel) {
     assert!(!model.meshes.is_empty());
@@ -65,6 +58,8 @@ fn every_corpus_file_loads_valid_data_or_errors_naming_the_file() {
         .collect();
     objs.sort();
     assert!(objs.len() > 30, "corpus looks incomplete: {objs:?}");
+    let expected = expected_errors();
+    assert_eq!(expected.len(), 8, "{expected:?}");
     let mut failed = Vec::new();
     for path in &objs {
         let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
@@ -73,15 +68,15 @@ fn every_corpus_file_loads_valid_data_or_errors_naming_the_file() {
             Err(e) => {
                 let message = e.to_string();
                 assert!(message.contains(&name), "error does not name {name}: {message}");
-                let expected = EXPECTED_ERRORS.iter().find(|(file, _)| *file == name);
-                let (_, why) = expected.unwrap_or_else(|| panic!("{name} should load but: {message}"));
+                let entry = expected.iter().find(|(file, _)| *file == name);
+                let (_, why) = entry.unwrap_or_else(|| panic!("{name} should load but: {message}"));
                 assert!(message.contains(why), "{name}: expected '{why}' in '{message}'");
                 failed.push(name);
             }
         }
     }
-    let expected: Vec<&str> = EXPECTED_ERRORS.iter().map(|(file, _)| *file).collect();
-    assert_eq!(failed, expected);
+    let refused: Vec<&str> = expected.iter().map(|(file, _)| file.as_str()).collect();
+    assert_eq!(failed, refused);
 }
 
 #[test]

@@ -436,6 +436,45 @@ impl Device {
             unsafe { self.raw.destroy_sampler(sampler, None) };
         }
     }
+
+    /// Test-only: creates a buffer, an image (neither bound to memory) and a descriptor set with
+    /// its layout and pool, and forgets them, so a test can prove that leaks fail the suite.
+    #[cfg(feature = "test-hooks")]
+    pub fn debug_leak_objects(&self) {
+        let buffer = vk::BufferCreateInfo::default().size(256).usage(vk::BufferUsageFlags::UNIFORM_BUFFER);
+        let image = vk::ImageCreateInfo::default()
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(vk::Format::R8G8B8A8_UNORM)
+            .extent(vk::Extent3D { width: 4, height: 4, depth: 1 })
+            .mip_levels(1)
+            .array_layers(1)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .usage(vk::ImageUsageFlags::SAMPLED);
+        let binding = [vk::DescriptorSetLayoutBinding::default()
+            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+            .descriptor_count(1)
+            .stage_flags(vk::ShaderStageFlags::FRAGMENT)];
+        let sizes = [vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 1 }];
+        // SAFETY: valid create infos; the objects are deliberately never destroyed.
+        unsafe {
+            let _ = self.raw.create_buffer(&buffer, None);
+            let _ = self.raw.create_image(&image, None);
+            let layout = self.raw.create_descriptor_set_layout(
+                &vk::DescriptorSetLayoutCreateInfo::default().bindings(&binding),
+                None,
+            );
+            let pool = self.raw.create_descriptor_pool(
+                &vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(&sizes),
+                None,
+            );
+            if let (Ok(layout), Ok(pool)) = (layout, pool) {
+                let layouts = [layout];
+                let _ = self.raw.allocate_descriptor_sets(
+                    &vk::DescriptorSetAllocateInfo::default().descriptor_pool(pool).set_layouts(&layouts),
+                );
+            }
+        }
+    }
 }
 
 /// The anisotropy for material textures: `COAL_ANISOTROPY` (1 to the device limit) if set, else

@@ -167,6 +167,25 @@ impl Instance {
     pub fn surface_enabled(&self) -> bool {
         self.surface_enabled
     }
+
+    /// Test-only: sends a performance warning through the loader to every messenger
+    /// (`vkSubmitDebugUtilsMessageEXT`), the way the layer reports one, so a test can prove that
+    /// a warning fails a run as an error does.
+    #[cfg(feature = "test-hooks")]
+    pub fn debug_submit_warning(&self) {
+        let Some(loader) = &self.debug_utils else { return };
+        let data = vk::DebugUtilsMessengerCallbackDataEXT::default()
+            .message_id_name(c"COAL-TEST-INJECTED-WARNING")
+            .message(c"test hook: an injected performance warning");
+        // SAFETY: valid callback data with NUL-terminated strings that outlive the call.
+        unsafe {
+            loader.submit_debug_utils_message(
+                vk::DebugUtilsMessageSeverityFlagsEXT::WARNING,
+                vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
+                &data,
+            )
+        };
+    }
 }
 
 impl Drop for Instance {

@@ -7,7 +7,7 @@ mod instance;
 
 pub(crate) use counts::LiveObjects;
 pub use counts::{resident_bytes, ResourceCounts};
-pub use debug::{DebugMessage, MessageLog, Severity};
+pub use debug::{AllowedMessage, DebugMessage, MessageLog, Severity, ALLOWED};
 pub use device::{Device, DeviceDesc};
 pub use instance::{Instance, InstanceDesc, Validation};
 

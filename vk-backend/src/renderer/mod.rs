@@ -714,6 +714,10 @@ impl Renderer {
             }
             for barrier in &pass.barriers {
                 let Some(image) = images.get(&barrier.resource) else { continue };
+                if crate::test_hooks::named("COAL_TEST_DROP_BARRIER", &pass.name) {
+                    // Proves the gate: the pass reads what an earlier one wrote, unsynchronized.
+                    continue;
+                }
                 let from = if image.imported {
                     *imported_access.get(&barrier.resource).unwrap_or(&target.before)
                 } else {
