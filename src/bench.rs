@@ -1,5 +1,6 @@
 //! `coal bench ...`: benchmarks that print what they measured (no timed assertions in tests).
 
+use crate::bench_stats::{alternate, ratio, Spread};
 use crate::scenes::single_mesh_scene;
 use crate::CliError;
 use coal_engine::glam::Vec3;
@@ -51,18 +52,18 @@ fn startup(device: &Arc<Device>, cache_dir: &Path) -> Result<StartupTimes, CliEr
     Ok(StartupTimes { shaders: t1 - t0, pipelines: t2 - t1, first_frame: t4 - t3 })
 }
 
-fn median(mut v: Vec<Duration>) -> Duration {
-    v.sort();
-    v[v.len() / 2]
-}
-
 /// `coal bench pipelines`: renderer start-up with empty caches (cold) against the same start
-/// with the SPIR-V and pipeline caches a previous start wrote (warm), median of `rounds`.
+/// with the SPIR-V and pipeline caches a previous start wrote (warm), alternating, `rounds` of
+/// each; Mesa's own shader cache is off so a cold start really compiles.
 pub fn pipelines(rounds: usize) -> Result<String, CliError> {
-    let device = Device::new(
-        Instance::new(&InstanceDesc { validation: Validation::Off, surface_extensions: Vec::new() })?,
-        &DeviceDesc::from_env(),
-    )?;
+    // Before the driver loads: otherwise Mesa's disk cache turns every cold start after the
+    // first into a cache hit that Coal's caches do not explain.
+    std::env::set_var("MESA_SHADER_CACHE_DISABLE", "true");
+    let instance =
+        Instance::new(&InstanceDesc { validation: Validation::from_env(), surface_extensions: Vec::new() })?;
+    let messages = instance.messages();
+    let validated = instance.validation_enabled();
+    let device = Device::new(instance, &DeviceDesc::from_env())?;
     let (mut cold, mut warm) = (Vec::new(), Vec::new());
     for round in 0..rounds.max(1) {
         let dir = std::env::temp_dir().join(format!("coal-bench-pipelines-{}-{round}", std::process::id()));
@@ -71,18 +72,25 @@ pub fn pipelines(rounds: usize) -> Result<String, CliError> {
         warm.push(startup(&device, &dir)?);
         let _ = std::fs::remove_dir_all(&dir);
     }
-    let ms = |d: Duration| d.as_secs_f64() * 1e3;
     let row = |name: &str, f: fn(&StartupTimes) -> Duration| {
-        let c = median(cold.iter().map(f).collect());
-        let w = median(warm.iter().map(f).collect());
-        format!("{name:<28} {:>10.2} {:>10.2} {:>8.1}x\n", ms(c), ms(w), ms(c) / ms(w).max(1e-6))
+        let c = Spread::of_ms(&cold.iter().map(f).collect::<Vec<_>>());
+        let w = Spread::of_ms(&warm.iter().map(f).collect::<Vec<_>>());
+        format!("{name:<28} {:>24} {:>24}  cold is {}\n", c.to_string(), w.to_string(), ratio(&w, &c))
     };
-    let mut out = format!("renderer start-up on {} (median of {} rounds)\n", device.name(), rounds.max(1));
-    out += &format!("{:<28} {:>10} {:>10} {:>9}\n", "phase", "cold ms", "warm ms", "speedup");
+    let mut out = format!(
+        "renderer start-up on {} ({} rounds, cold and warm alternating; median (min-max) ms; MESA_SHADER_CACHE_DISABLE=true)\n",
+        device.name(),
+        rounds.max(1)
+    );
+    out += &format!("{:<28} {:>24} {:>24}\n", "phase", "cold ms", "warm ms");
     out += &row("shaders (compile | cache)", |t| t.shaders);
     out += &row("pipelines (create | cache)", |t| t.pipelines);
     out += &row("first frame (64x64 cube)", |t| t.first_frame);
     out += &row("total", |t| t.shaders + t.pipelines + t.first_frame);
+    drop(device);
+    if validated {
+        crate::check_validation(&messages)?;
+    }
     Ok(out)
 }
 
@@ -148,30 +156,31 @@ pub fn assets(count: usize, size: u32, rounds: usize) -> Result<String, CliError
     };
     let mut out = format!(
         "asset loading: Spot OBJ + texture and {count} generated {size}x{size} PNGs ({:.1} MB on disk), \
-         decode + mip chain, median of {} rounds\n",
+         decode + mip chain, {} rounds alternating 1 and 2 threads; median (min-max)\n",
         bytes as f64 / 1e6,
         rounds.max(1)
     );
-    out += &format!("{:>8} {:>10} {:>10} {:>8}\n", "threads", "ms", "MB/s", "speedup");
-    let mut one_thread = None;
-    for threads in [1, 2] {
-        let pool = rayon::ThreadPoolBuilder::new()
+    let pool = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
-            .map_err(|e| CliError::Input(format!("cannot start {threads} threads: {e}")))?;
-        let mut times = Vec::new();
-        for _ in 0..rounds.max(1) {
-            let t = Instant::now();
-            pool.install(load_all)?;
-            times.push(t.elapsed());
-        }
-        let t = median(times);
-        let base = *one_thread.get_or_insert(t);
+            .map_err(|e| CliError::Input(format!("cannot start {threads} threads: {e}")))
+    };
+    let (one, two) = (pool(1)?, pool(2)?);
+    let timed = |pool: &rayon::ThreadPool| -> Result<Duration, CliError> {
+        let t = Instant::now();
+        pool.install(load_all)?;
+        Ok(t.elapsed())
+    };
+    let samples = alternate(rounds, &mut [&mut || timed(&one), &mut || timed(&two)])?;
+    let spreads: Vec<Spread> = samples.iter().map(|s| Spread::of_ms(s)).collect();
+    out += &format!("{:>8} {:>24} {:>10}  {}\n", "threads", "ms", "MB/s", "1 thread over this");
+    for (threads, spread) in [1, 2].into_iter().zip(&spreads) {
         out += &format!(
-            "{threads:>8} {:>10.1} {:>10.1} {:>7.2}x\n",
-            t.as_secs_f64() * 1e3,
-            bytes as f64 / 1e6 / t.as_secs_f64(),
-            base.as_secs_f64() / t.as_secs_f64()
+            "{threads:>8} {:>24} {:>10.1}  {}\n",
+            spread.to_string(),
+            bytes as f64 / 1e3 / spread.median,
+            if threads == 1 { "-".to_owned() } else { ratio(spread, &spreads[0]) }
         );
     }
     Ok(out)
@@ -187,7 +196,7 @@ pub fn editor(scene: Option<std::path::PathBuf>, size: (u32, u32), frames: u32) 
         size,
         frames: Some(frames + coal_editor::BENCH_WARM_UP),
         screenshot: None,
-        validation: Validation::Off,
+        validation: Validation::from_env(),
         settings: Default::default(),
         vsync: false,
         trace: None,
@@ -196,7 +205,10 @@ pub fn editor(scene: Option<std::path::PathBuf>, size: (u32, u32), frames: u32) 
         bench: true,
         select: None,
     })
-    .map_err(|e| CliError::Input(format!("coal bench editor: {e}")))?;
+    .map_err(|e| match e {
+        coal_editor::EditError::Validation(n) => CliError::Validation(n),
+        e => CliError::Input(format!("coal bench editor: {e}")),
+    })?;
     let _ = std::fs::remove_dir_all(&config);
     let get = |name: &str| report.timings.iter().find(|(n, _)| n == name).map_or(0.0, |(_, ms)| *ms);
     let frame = get("frame");

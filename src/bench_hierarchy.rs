@@ -58,7 +58,7 @@ struct Round {
     render: Duration,
 }
 
-/// `coal bench hierarchy`: `rounds` rounds of loading and rendering (at `size`, no validation)
+/// `coal bench hierarchy`: `rounds` rounds of loading and rendering (at `size`; validation as `COAL_VALIDATION` and the build say)
 /// an `entities`-deep chain and `entities` siblings, alternating; min, median and max of each,
 /// and the chain's median over the siblings'.
 pub fn hierarchy(entities: usize, rounds: usize, size: (u32, u32)) -> Result<String, CliError> {
@@ -73,7 +73,7 @@ pub fn hierarchy(entities: usize, rounds: usize, size: (u32, u32)) -> Result<Str
         Ok(path)
     };
     let shapes = [(Shape::Chain, write(Shape::Chain)?), (Shape::Siblings, write(Shape::Siblings)?)];
-    let options = RenderOptions { size, validation: Validation::Off, ..RenderOptions::default() };
+    let options = RenderOptions { size, validation: Validation::from_env(), ..RenderOptions::default() };
     let mut times: [Vec<Round>; 2] = [Vec::new(), Vec::new()];
     // One untimed round of each first: the pipeline cache and the page cache warm up there.
     for round in 0..=rounds {
@@ -92,7 +92,10 @@ fn one_round(path: &Path, options: &RenderOptions) -> Result<Round, CliError> {
     let start = Instant::now();
     let mut scene = scene_file(path, &|_| {})?;
     let loaded = Instant::now();
-    render_scene(&mut scene, options)?;
+    let output = render_scene(&mut scene, options)?;
+    if output.validated {
+        crate::check_validation(&output.messages)?;
+    }
     Ok(Round { load: loaded - start, render: loaded.elapsed() })
 }
 

@@ -104,6 +104,14 @@ pub fn knobs() -> Vec<Knob> {
         &["energy_compensation=on"],
         "on",
     ));
+    // The defaults twice: the same image, so the difference between the two rows' times is the
+    // timing noise of this sitting, to read the other rows' differences against.
+    knobs.push(Knob {
+        name: "control",
+        settings: vec![("defaults".into(), Vec::new()), ("defaults again".into(), Vec::new())],
+        reference: Vec::new(),
+        reference_label: "the defaults (the control rows measure timing noise, not error)",
+    });
     knobs
 }
 

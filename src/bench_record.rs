@@ -680,18 +680,16 @@ fn demo_transients(device: &Arc<Device>) -> Result<String, CliError> {
 pub fn record(rounds: usize) -> Result<String, CliError> {
     let rounds = rounds.max(1);
     let started = Instant::now();
-    let device = Device::new(
-        Instance::new(&InstanceDesc { validation: Validation::Off, surface_extensions: Vec::new() })?,
-        &DeviceDesc::from_env(),
-    )?;
+    let instance =
+        Instance::new(&InstanceDesc { validation: Validation::from_env(), surface_extensions: Vec::new() })?;
+    let (messages, validated) = (instance.messages(), instance.validation_enabled());
+    let device = Device::new(instance, &DeviceDesc::from_env())?;
     let rig = ForwardRig::new(&device)?;
     // First, while the heap holds little freed memory that a new pool could reuse unseen.
     let memory = command_memory::measure(&rig, MEMORY_DRAWS)?;
 
-    let mut out = format!(
-        "command recording on {} (release, no validation; median of {rounds} rounds after 1 warm-up)\n\n",
-        device.name()
-    );
+    let mut out =
+        format!("command recording on {} (median of {rounds} rounds after 1 warm-up)\n\n", device.name());
     let (floor, ratio) = floor_table(&rig, rounds)?;
     out += &floor;
     out += "\n";
@@ -713,5 +711,10 @@ pub fn record(rounds: usize) -> Result<String, CliError> {
         ms(workload.record_single),
         ms(workload.record_multi)
     );
+    drop(rig);
+    drop(device);
+    if validated {
+        crate::check_validation(&messages)?;
+    }
     Ok(out)
 }

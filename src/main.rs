@@ -201,6 +201,13 @@ enum Bench {
         /// Timed frames per row (after 2 warm-up frames).
         #[arg(long, default_value_t = 100)]
         frames: u32,
+        /// Output sizes, WIDTHxHEIGHT, one block of rows each (repeatable; 1280x720 and
+        /// 1920x1080 by default).
+        #[arg(long = "size", value_parser = parse_size)]
+        sizes: Vec<(u32, u32)>,
+        /// Light counts of the forward/deferred rows (repeatable; 1, 16 and 64 by default).
+        #[arg(long = "lights")]
+        light_counts: Vec<usize>,
     },
     /// Lua scripting: scripted entities each updating their transform from Lua every frame;
     /// microseconds per entity update and allocations per frame.
@@ -417,11 +424,18 @@ fn run(cli: Cli) -> Result<(), CliError> {
                         ..Default::default()
                     })?
                 }
-                Bench::Frame { scene, frames } => {
+                Bench::Frame { scene, frames, sizes, light_counts } => {
+                    let defaults = coal::bench_frame::FrameOptions::default();
                     coal::bench_frame::frame(&coal::bench_frame::FrameOptions {
                         scene,
                         frames: frames.max(1),
-                        ..Default::default()
+                        sizes: if sizes.is_empty() { defaults.sizes.clone() } else { sizes },
+                        light_counts: if light_counts.is_empty() {
+                            defaults.light_counts.clone()
+                        } else {
+                            light_counts
+                        },
+                        ..defaults
                     })?
                 }
                 Bench::Lua { entities, frames } => coal_lua::bench::bench_lua(entities, frames),
