@@ -256,9 +256,10 @@ enum Bench {
         /// default), WIDTHxHEIGHT.
         #[arg(long, value_parser = parse_size)]
         size: Option<(u32, u32)>,
-        /// Frames before the first sample, by when everything should exist.
-        #[arg(long, default_value_t = 100)]
-        warm_up: u32,
+        /// Frames before the first sample, by when everything should exist: 100, plus four
+        /// re-upload cycles headless (see the README's soak section for why).
+        #[arg(long)]
+        warm_up: Option<u32>,
         /// Headless: upload the scene's assets again every this many frames (0: never).
         #[arg(long, default_value_t = 500)]
         reupload_every: u32,
@@ -447,7 +448,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
                     let options = coal::bench_soak::SoakOptions {
                         frames,
                         size: size.unwrap_or(if editor { (1280, 800) } else { (128, 128) }),
-                        warm_up,
+                        warm_up: warm_up.unwrap_or(if editor { 100 } else { 100 + 4 * reupload_every }),
                         reupload_every,
                         editor,
                         validation: validation(validate),

@@ -83,7 +83,9 @@ fn passes((flip, differing): (f64, f64)) -> bool {
     flip <= MAX_FLIP_MEAN && differing <= MAX_DIFFERING
 }
 
-fn check(case: &Golden) {
+/// Renders `case` for the test named `feature` and judges it against its golden, then proves the
+/// threshold sees the feature.
+fn check(case: &Golden, feature: &str) {
     let path = scene_path(case.scene);
     let rendered = render(&path, case.set, None);
     let golden_path = repo(&format!("tests/golden/{}.png", case.name));
@@ -112,8 +114,8 @@ fn check(case: &Golden) {
         let actual = std::env::temp_dir().join(format!("coal_golden_{}_actual.png", case.name));
         let _ = rendered.save(&actual);
         panic!(
-            "{} differs from {}: FLIP mean {:.5} (max {MAX_FLIP_MEAN}), {:.3}% of pixels off by more than \
-             {CHANNEL_TOLERANCE} (max {:.3}%); the render is in {}",
+            "{feature}: {} differs from {}: FLIP mean {:.5} (max {MAX_FLIP_MEAN}), {:.3}% of pixels off by \
+             more than {CHANNEL_TOLERANCE} (max {:.3}%); the render is in {}",
             case.name,
             golden_path.display(),
             on.0,
@@ -124,7 +126,7 @@ fn check(case: &Golden) {
     }
     assert!(
         !passes(off),
-        "{}: with the feature off the image still passes (FLIP {:.5}, {:.3}% differing): the threshold cannot see it",
+        "{feature}: with the feature off, {} still passes (FLIP {:.5}, {:.3}% differing): the threshold cannot see it",
         case.name,
         off.0,
         off.1 * 100.0
@@ -135,7 +137,7 @@ macro_rules! goldens {
     ($($test:ident: $case:expr;)*) => {$(
         #[test]
         fn $test() {
-            check(&$case);
+            check(&$case, stringify!($test));
         }
     )*};
 }
