@@ -167,15 +167,20 @@ fn report(options: &FrameOptions, device: &str, rows: &[Row], seconds: f64) -> S
             stage (record: summed over the worker threads; begin: Renderer::begin_frame, the wait for a free \
             frame slot and the read-back of its timestamps). GPU ms: median per pass from timestamp queries \
             (bloom: its chain's passes summed; shadow N: a point light's cube faces summed); total: median of the per-frame sums.\n\n";
-    let _ = write!(out, "{:<10} {:<9} {:<10} {:>9}", "resolution", "path", "variant", "frame ms");
+    let _ = write!(out, "{:<10} {:<9} {:<10} {:>22}", "resolution", "path", "variant", "frame ms (rounds)");
     for stage in CPU_STAGES {
         let _ = write!(out, " {stage:>8}");
     }
     let _ = writeln!(out, " {:>9}  GPU ms per pass", "GPU total");
     for row in rows {
         let size = format!("{}x{}", row.size.0, row.size.1);
-        let _ =
-            write!(out, "{size:<10} {:<9} {:<10} {:>9}", row.path, row.variant, fmt_ms(row.stats.frame_ms));
+        let _ = write!(
+            out,
+            "{size:<10} {:<9} {:<10} {:>22}",
+            row.path,
+            row.variant,
+            row.stats.frame_rounds.to_string()
+        );
         for stage in CPU_STAGES {
             let ms = row.stats.cpu_ms.get(stage).copied().unwrap_or(0.0);
             let _ = write!(out, " {:>8}", fmt_ms(ms));
@@ -194,10 +199,10 @@ fn report(options: &FrameOptions, device: &str, rows: &[Row], seconds: f64) -> S
                 let _ = writeln!(
                     out,
                     "goal: deferred faster than forward at {most} lights, {res}: forward {} ms, deferred {} ms \
-                     a frame: {}",
-                    fmt_ms(f.frame_ms),
-                    fmt_ms(d.frame_ms),
-                    if d.frame_ms < f.frame_ms { "yes" } else { "no" }
+                     a frame (median (min-max) of the rounds' medians): {}",
+                    f.frame_rounds,
+                    d.frame_rounds,
+                    verdict(&d.frame_rounds, &f.frame_rounds)
                 );
             }
         }
@@ -226,4 +231,17 @@ fn report(options: &FrameOptions, device: &str, rows: &[Row], seconds: f64) -> S
     }
     let _ = writeln!(out, "took {seconds:.0} s");
     out
+}
+
+/// Whether `fast` beats `slow`: yes or no with the ratio and its range, or "within noise" when
+/// their rounds' spreads overlap.
+fn verdict(fast: &crate::bench_stats::Spread, slow: &crate::bench_stats::Spread) -> String {
+    let ratio = crate::bench_stats::ratio(fast, slow);
+    if fast.overlaps(slow) {
+        ratio
+    } else if fast.median < slow.median {
+        format!("yes, the other is {ratio}")
+    } else {
+        format!("no, it is {}", crate::bench_stats::ratio(slow, fast))
+    }
 }

@@ -220,6 +220,8 @@ struct ForwardRig {
     _uniforms: Buffer,
     _shadow_map: Image,
     _shadow_sampler: Sampler,
+    _raw_depth_sampler: Sampler,
+    _dfg: coal_vk::dfg::DfgLut,
     _cache: PipelineCache,
 }
 
@@ -252,17 +254,30 @@ impl ForwardRig {
                 vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 1 },
                 vk::DescriptorPoolSize {
                     ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                    descriptor_count: MAX_SHADOW_MAPS as u32,
+                    descriptor_count: 2 * MAX_SHADOW_MAPS as u32 + 1,
                 },
             ],
             "bench frame set pool",
         )?;
         let frame_set = frame_pool.allocate(forward.frame_layout.raw, "bench frame set")?;
         let buffer = [vk::DescriptorBufferInfo { buffer: uniforms.raw, offset: 0, range: vk::WHOLE_SIZE }];
+        // Bindings as FrameSlot::frame_set writes them: 1..=4 compare, 5..=8 raw depth, 9 the DFG LUT.
+        let raw_depth_sampler = Sampler::new(
+            device,
+            SamplerDesc { filter: vk::Filter::NEAREST, ..SamplerDesc::LINEAR_CLAMP },
+            "bench raw depth sampler",
+        )?;
+        let dfg = coal_vk::dfg::DfgLut::generate(device, &shaders)?;
         let image = [vk::DescriptorImageInfo {
             sampler: shadow_sampler.raw,
             image_view: shadow_map.view,
             image_layout: vk::ImageLayout::DEPTH_READ_ONLY_OPTIMAL,
+        }];
+        let raw_image = [vk::DescriptorImageInfo { sampler: raw_depth_sampler.raw, ..image[0] }];
+        let dfg_image = [vk::DescriptorImageInfo {
+            sampler: dfg.sampler.raw,
+            image_view: dfg.image.view,
+            image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
         }];
         let mut writes = vec![vk::WriteDescriptorSet::default()
             .dst_set(frame_set)
@@ -277,7 +292,21 @@ impl ForwardRig {
                     .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
                     .image_info(&image),
             );
+            writes.push(
+                vk::WriteDescriptorSet::default()
+                    .dst_set(frame_set)
+                    .dst_binding(1 + MAX_SHADOW_MAPS as u32 + k)
+                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                    .image_info(&raw_image),
+            );
         }
+        writes.push(
+            vk::WriteDescriptorSet::default()
+                .dst_set(frame_set)
+                .dst_binding(1 + 2 * MAX_SHADOW_MAPS as u32)
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                .image_info(&dfg_image),
+        );
         // SAFETY: the set is new and unused; the buffer, view and sampler outlive it.
         unsafe { device.raw.update_descriptor_sets(&writes, &[]) };
         Ok(ForwardRig {
@@ -290,6 +319,8 @@ impl ForwardRig {
             _uniforms: uniforms,
             _shadow_map: shadow_map,
             _shadow_sampler: shadow_sampler,
+            _raw_depth_sampler: raw_depth_sampler,
+            _dfg: dfg,
             _cache: cache,
         })
     }
@@ -396,10 +427,15 @@ struct FloorRow {
     list: Duration,
 }
 
-fn floor_table(rig: &ForwardRig, rounds: usize) -> Result<(String, f64), CliError> {
+/// `n` draws divided by `scale` (at least one): `--scale` shrinks every table for smoke runs.
+fn scaled(n: usize, scale: usize) -> usize {
+    (n / scale.max(1)).max(1)
+}
+
+fn floor_table(rig: &ForwardRig, rounds: usize, scale: usize) -> Result<(String, f64), CliError> {
     let mut pool = CommandPool::new(&rig.device)?;
     let mut rows = Vec::new();
-    for n in FLOOR_DRAWS {
+    for n in FLOOR_DRAWS.map(|n| scaled(n, scale)) {
         let frame = grid_frame(n);
         let constants = floor_constants(&frame);
         let (mut build, mut floor, mut list_times) = (Vec::new(), Vec::new(), Vec::new());
@@ -459,7 +495,8 @@ fn floor_table(rig: &ForwardRig, rounds: usize) -> Result<(String, f64), CliErro
     }
     let last = rows.last().map_or(0.0, |r| r.list.as_secs_f64() / r.floor.as_secs_f64().max(1e-12));
     out += &format!(
-        "   goal: display-list path at most 1.3x the floor at 100,000 draws: {last:.2}x ({})\n",
+        "   goal: display-list path at most 1.3x the floor at {} draws: {last:.2}x ({})\n",
+        scaled(FLOOR_DRAWS[2], scale),
         if last <= 1.3 { "met" } else { "not met" }
     );
     Ok((out, last))
@@ -495,8 +532,9 @@ impl ScalingRun {
     }
 }
 
-fn scaling_table(device: &Arc<Device>, rounds: usize) -> Result<(String, f64), CliError> {
-    let frame = grid_frame(SCALING_DRAWS);
+fn scaling_table(device: &Arc<Device>, rounds: usize, scale: usize) -> Result<(String, f64), CliError> {
+    let scaling_draws = scaled(SCALING_DRAWS, scale);
+    let frame = grid_frame(scaling_draws);
     let mut runs = Vec::new();
     for workers in [1, 2] {
         let mut renderer = Renderer::with_workers(
@@ -524,7 +562,7 @@ fn scaling_table(device: &Arc<Device>, rounds: usize) -> Result<(String, f64), C
         }
     }
     let mut out = format!(
-        "2. worker threads: Renderer::with_workers on {SCALING_DRAWS} draws (one forward list) into {}x{}, \
+        "2. worker threads: Renderer::with_workers on {scaling_draws} draws (one forward list) into {}x{}, \
          default settings, frames alternating between the two renderers\n",
         EXTENT.width, EXTENT.height
     );
@@ -561,7 +599,8 @@ fn scaling_table(device: &Arc<Device>, rounds: usize) -> Result<(String, f64), C
     Ok((out, speedup))
 }
 
-fn granularity_table(rig: &ForwardRig, rounds: usize) -> Result<String, CliError> {
+fn granularity_table(rig: &ForwardRig, rounds: usize, scale: usize) -> Result<String, CliError> {
+    let granularity_draws = scaled(GRANULARITY_DRAWS, scale);
     let device = &rig.device;
     let workers = thread_pool(2)?;
     let pools: Vec<Mutex<CommandPool>> =
@@ -571,10 +610,10 @@ fn granularity_table(rig: &ForwardRig, rounds: usize) -> Result<String, CliError
         Image::new(device, ImageDesc::color_target(EXTENT.width, EXTENT.height, HDR).name("bench hdr"))?;
     let depth =
         Image::new(device, ImageDesc::depth(EXTENT.width, EXTENT.height, DEPTH_FORMAT).name("bench depth"))?;
-    let frame = grid_frame(GRANULARITY_DRAWS);
+    let frame = grid_frame(granularity_draws);
     let list = forward_list(&frame);
     let mut out = format!(
-        "3. granularity: {GRANULARITY_DRAWS} draws split with DisplayList::chunks(n), one secondary per chunk \
+        "3. granularity: {granularity_draws} draws split with DisplayList::chunks(n), one secondary per chunk \
          on 2 workers, then a primary that executes them in a rendering scope (recorded, not submitted)\n"
     );
     out += &format!("{:>12} {:>12} {:>12} {:>14}\n", "secondaries", "frame ms", "ns/draw", "draws/chunk");
@@ -610,8 +649,8 @@ fn granularity_table(rig: &ForwardRig, rounds: usize) -> Result<String, CliError
             "{:>12} {:>12.2} {:>12.1} {:>14}\n",
             chunks.len(),
             ms(t),
-            ns_per(t, GRANULARITY_DRAWS),
-            GRANULARITY_DRAWS / chunks.len()
+            ns_per(t, granularity_draws),
+            granularity_draws / chunks.len()
         );
     }
     Ok(out)
@@ -677,7 +716,7 @@ fn demo_transients(device: &Arc<Device>) -> Result<String, CliError> {
 }
 
 /// `coal bench record`: the five recording tables (see the module doc); `rounds` per figure.
-pub fn record(rounds: usize) -> Result<String, CliError> {
+pub fn record(rounds: usize, scale: usize) -> Result<String, CliError> {
     let rounds = rounds.max(1);
     let started = Instant::now();
     let instance =
@@ -686,19 +725,22 @@ pub fn record(rounds: usize) -> Result<String, CliError> {
     let device = Device::new(instance, &DeviceDesc::from_env())?;
     let rig = ForwardRig::new(&device)?;
     // First, while the heap holds little freed memory that a new pool could reuse unseen.
-    let memory = command_memory::measure(&rig, MEMORY_DRAWS)?;
+    let memory = command_memory::measure(&rig, scaled(MEMORY_DRAWS, scale))?;
 
-    let mut out =
-        format!("command recording on {} (median of {rounds} rounds after 1 warm-up)\n\n", device.name());
-    let (floor, ratio) = floor_table(&rig, rounds)?;
+    let mut out = format!(
+        "command recording on {} (median of {rounds} rounds after 1 warm-up{})\n\n",
+        device.name(),
+        if scale > 1 { format!("; every draw count divided by {scale}") } else { String::new() }
+    );
+    let (floor, ratio) = floor_table(&rig, rounds, scale)?;
     out += &floor;
     out += "\n";
-    let (scaling, speedup) = scaling_table(&device, rounds)?;
+    let (scaling, speedup) = scaling_table(&device, rounds, scale)?;
     out += &scaling;
     out += "\n";
-    out += &granularity_table(&rig, rounds)?;
+    out += &granularity_table(&rig, rounds, scale)?;
     out += "\n";
-    let workload = renderpass::run(&device, rounds.min(5))?;
+    let workload = renderpass::run(&device, rounds.min(5), scaled(renderpass::DRAWS, scale))?;
     out += &workload.report;
     out += "\n";
     out += "5. memory\n";
@@ -706,8 +748,9 @@ pub fn record(rounds: usize) -> Result<String, CliError> {
     out += &memory;
     out += &format!("\n(total benchmark time {:.1} s)\n", started.elapsed().as_secs_f64());
     out += &format!(
-        "headline: floor ratio at 100,000 draws {ratio:.2}x (goal <= 1.3x); 2-thread recording speedup \
+        "headline: floor ratio at {} draws {ratio:.2}x (goal <= 1.3x); 2-thread recording speedup \
          {speedup:.2}x (goal 1.7x); wgpu renderpass workload record {:.2} ms on 1 thread, {:.2} ms on 2\n",
+        scaled(FLOOR_DRAWS[2], scale),
         ms(workload.record_single),
         ms(workload.record_multi)
     );

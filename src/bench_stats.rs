@@ -9,7 +9,7 @@ use std::fmt;
 use std::time::Duration;
 
 /// Min, median and max of a set of samples.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Spread {
     /// The smallest sample.
     pub min: f64,

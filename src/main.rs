@@ -174,6 +174,9 @@ enum Bench {
         /// takes at most 5).
         #[arg(long, default_value_t = 15)]
         rounds: usize,
+        /// Divide every draw count by this (a smoke run: `--scale 1000`).
+        #[arg(long, default_value_t = 1)]
+        scale: usize,
     },
     /// What accuracy costs: per quality knob (shadow size and filter, bloom levels, render path,
     /// energy compensation), each setting's GPU time per pass against its image's error (FLIP,
@@ -415,7 +418,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             let report = match which {
                 Bench::Pipelines { rounds } => bench::pipelines(rounds)?,
                 Bench::Assets { count, size, rounds } => bench::assets(count, size, rounds)?,
-                Bench::Record { rounds } => coal::bench_record::record(rounds)?,
+                Bench::Record { rounds, scale } => coal::bench_record::record(rounds, scale)?,
                 Bench::Quality { scene, out_dir, size, frames } => {
                     coal::bench_quality::quality(&coal::bench_quality::QualityOptions {
                         scene,

@@ -105,3 +105,15 @@ fn bench_editor_runs_in_a_window() {
     let text = stdout(&o);
     assert!(row(&text, "frame").contains("ms") && text.contains("UI ("), "{text}");
 }
+
+#[test]
+fn bench_record_prints_its_five_tables_scaled_down() {
+    let o = coal(&["bench", "record", "--rounds", "1", "--scale", "1000"]);
+    assert_exit(&o, 0, true);
+    let text = stdout(&o);
+    for table in
+        ["1. recording floor", "2. worker threads", "3. granularity", "4. wgpu", "5. memory", "headline:"]
+    {
+        assert!(text.contains(table), "no '{table}' in:\n{text}");
+    }
+}

@@ -10,12 +10,12 @@ use coal_vk::vk;
 use common::{aces, fraction_differing, psnr, render_validated, render_validated_with};
 use std::path::Path;
 
-/// Golden-image thresholds: lavapipe is deterministic for a given Mesa build, so a correct
-/// render matches almost exactly; the margin absorbs rounding differences between CPUs
-/// (LLVM picks different vector code per host), not visible changes.
-const GOLDEN_MIN_PSNR_DB: f64 = 40.0;
-const GOLDEN_MAX_DIFFERING: f64 = 0.005;
-const GOLDEN_CHANNEL_TOLERANCE: u8 = 16;
+/// Golden-image thresholds, the same as tests/goldens.rs: lavapipe is deterministic for a given
+/// Mesa build, so a correct render matches almost exactly; the margin absorbs rounding
+/// differences between CPUs (LLVM picks different vector code per host), not visible changes.
+const GOLDEN_MAX_FLIP_MEAN: f64 = 0.002;
+const GOLDEN_MAX_DIFFERING: f64 = 0.001;
+const GOLDEN_CHANNEL_TOLERANCE: u8 = 8;
 
 #[test]
 fn demo_scene_matches_the_golden_image() {
@@ -32,13 +32,14 @@ fn demo_scene_matches_the_golden_image() {
         .unwrap_or_else(|e| panic!("{}: {e} (run with COAL_BLESS=1 to create it)", golden_path.display()))
         .to_rgba8();
     assert_eq!(golden.dimensions(), (256, 256));
-    let psnr = psnr(&rendered, golden.as_raw());
+    let rendered_image = image::RgbaImage::from_raw(256, 256, rendered.clone()).expect("an RGBA8 image");
+    let flip = coal::bench_quality::metrics::flip_mean(&golden, &rendered_image);
     let differing = fraction_differing(&rendered, golden.as_raw(), GOLDEN_CHANNEL_TOLERANCE);
-    if psnr < GOLDEN_MIN_PSNR_DB || differing > GOLDEN_MAX_DIFFERING {
+    if flip > GOLDEN_MAX_FLIP_MEAN || differing > GOLDEN_MAX_DIFFERING {
         let failed = std::env::temp_dir().join("coal_demo_256_actual.png");
         let _ = image::save_buffer(&failed, &rendered, 256, 256, image::ColorType::Rgba8);
         panic!(
-            "demo render differs from {}: PSNR {psnr:.1} dB (min {GOLDEN_MIN_PSNR_DB}), {:.3}% pixels off by \
+            "demo render differs from {}: FLIP mean {flip:.5} (max {GOLDEN_MAX_FLIP_MEAN}), {:.3}% pixels off by \
              more than {GOLDEN_CHANNEL_TOLERANCE} (max {:.3}%); actual image in {}",
             golden_path.display(),
             differing * 100.0,

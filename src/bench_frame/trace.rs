@@ -143,6 +143,9 @@ pub struct RunStats {
     pub frames: usize,
     /// Median wall-clock time between frame starts, ms.
     pub frame_ms: f64,
+    /// Min, median and max over rounds of each round's median frame time, ms: the spread a
+    /// comparison with another row must clear.
+    pub frame_rounds: crate::bench_stats::Spread,
     /// Per CPU stage, the median over frames of its time per frame, ms.
     pub cpu_ms: BTreeMap<&'static str, f64>,
     /// Per GPU pass in execution order, the median of its time, ms (over the frames that ran it).
@@ -169,10 +172,15 @@ impl RunStats {
     ) -> RunStats {
         let to_ms = |n: &u64| *n as f64 / 1e6;
         let mut frame_ms: Vec<f64> = Vec::new();
+        let mut round_medians: Vec<f64> = Vec::new();
         let mut cpu: BTreeMap<&'static str, Vec<f64>> = BTreeMap::new();
         let mut gpu: Vec<Vec<(String, u64)>> = Vec::new();
         for (trace, frames) in rounds {
-            frame_ms.extend(trace.frame_times_ns().iter().map(to_ms));
+            let mut times: Vec<f64> = trace.frame_times_ns().iter().map(to_ms).collect();
+            if !times.is_empty() {
+                round_medians.push(median(&mut times.clone()));
+            }
+            frame_ms.append(&mut times);
             for (stage, per_frame) in trace.cpu_stages_ns(&stage_of) {
                 cpu.entry(stage).or_default().extend(per_frame.iter().map(to_ms));
             }
@@ -200,6 +208,11 @@ impl RunStats {
         RunStats {
             frames: gpu.len(),
             frame_ms: median(&mut frame_ms),
+            frame_rounds: crate::bench_stats::Spread::of(if round_medians.is_empty() {
+                &[0.0]
+            } else {
+                &round_medians
+            }),
             cpu_ms,
             gpu_ms,
             gpu_total_ms: median(&mut totals),

@@ -18,7 +18,8 @@ use std::ops::Range;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-const DRAWS: usize = 10_000;
+/// Draws of the full-size workload (`coal bench record --scale N` divides it).
+pub(super) const DRAWS: usize = 10_000;
 const TEXTURES_PER_DRAW: usize = 7;
 const VERTEX_BUFFERS_PER_DRAW: usize = 2;
 const FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
@@ -134,10 +135,10 @@ struct RenderpassWorkload {
 }
 
 impl RenderpassWorkload {
-    fn new(device: &Arc<Device>) -> Result<RenderpassWorkload, CliError> {
+    fn new(device: &Arc<Device>, draws: usize) -> Result<RenderpassWorkload, CliError> {
         let d = &device.raw;
         let mut random = WyRand(0x8BAD_F00D);
-        let texture_count = DRAWS * TEXTURES_PER_DRAW;
+        let texture_count = draws * TEXTURES_PER_DRAW;
 
         // Textures: 1x1, cleared to a colour below.
         let image_info = vk::ImageCreateInfo::default()
@@ -211,10 +212,10 @@ impl RenderpassWorkload {
                 Ok(buffer)
             }
         };
-        let mut vertex_buffers = (0..DRAWS * VERTEX_BUFFERS_PER_DRAW)
+        let mut vertex_buffers = (0..draws * VERTEX_BUFFERS_PER_DRAW)
             .map(|_| make_buffer(vertex_bytes.len(), vk::BufferUsageFlags::VERTEX_BUFFER))
             .collect::<Result<Vec<_>, _>>()?;
-        let mut index_buffers = (0..DRAWS)
+        let mut index_buffers = (0..draws)
             .map(|_| make_buffer(index_bytes.len(), vk::BufferUsageFlags::INDEX_BUFFER))
             .collect::<Result<Vec<_>, _>>()?;
 
@@ -288,17 +289,17 @@ impl RenderpassWorkload {
         let set_layout = DescriptorSetLayout::new(device, &bindings, "renderpass workload set layout")?;
         let descriptors = DescriptorPool::new(
             device,
-            DRAWS as u32,
+            draws as u32,
             &[vk::DescriptorPoolSize {
                 ty: vk::DescriptorType::SAMPLED_IMAGE,
                 descriptor_count: texture_count as u32,
             }],
             "renderpass workload descriptor pool",
         )?;
-        let layouts = vec![set_layout.raw; DRAWS];
+        let layouts = vec![set_layout.raw; draws];
         let info =
             vk::DescriptorSetAllocateInfo::default().descriptor_pool(descriptors.raw).set_layouts(&layouts);
-        // SAFETY: the pool holds exactly DRAWS sets of this layout.
+        // SAFETY: the pool holds exactly draws sets of this layout.
         let mut sets =
             unsafe { d.allocate_descriptor_sets(&info) }.map_err(call("vkAllocateDescriptorSets"))?;
         let mut views: Vec<vk::ImageView> = images.iter().map(|i| i.1).collect();
@@ -498,9 +499,9 @@ pub(super) struct RenderpassReport {
 
 /// Creates the workload once, then times recording and record + submit + wait on 1 thread
 /// (one secondary) and on 2 (two secondaries of 5,000 draws), `rounds` each after a warm-up.
-pub(super) fn run(device: &Arc<Device>, rounds: usize) -> Result<RenderpassReport, CliError> {
+pub(super) fn run(device: &Arc<Device>, rounds: usize, draws: usize) -> Result<RenderpassReport, CliError> {
     let t = Instant::now();
-    let workload = RenderpassWorkload::new(device)?;
+    let workload = RenderpassWorkload::new(device, draws)?;
     let setup = t.elapsed();
     let blocks: usize = workload.arenas.iter().map(|a| a.blocks.len()).sum();
     let workers = thread_pool(2)?;
@@ -514,7 +515,7 @@ pub(super) fn run(device: &Arc<Device>, rounds: usize) -> Result<RenderpassRepor
     for round in 0..=rounds {
         for (threads, record, whole) in &mut rows {
             let parts: Vec<Range<usize>> =
-                (0..*threads).map(|k| k * DRAWS / *threads..(k + 1) * DRAWS / *threads).collect();
+                (0..*threads).map(|k| k * draws / *threads..(k + 1) * draws / *threads).collect();
             for pool in &pools {
                 pool.lock().unwrap_or_else(|e| e.into_inner()).reset()?;
             }
@@ -544,7 +545,7 @@ pub(super) fn run(device: &Arc<Device>, rounds: usize) -> Result<RenderpassRepor
     let rows: Vec<(usize, Duration, Duration)> =
         rows.into_iter().map(|(t, record, whole)| (t, median(record), median(whole))).collect();
     let mut report = format!(
-        "4. wgpu `renderpass` workload in raw ash: {DRAWS} draws, each binding the pipeline, a set of \
+        "4. wgpu `renderpass` workload in raw ash: {draws} draws, each binding the pipeline, a set of \
          {TEXTURES_PER_DRAW} sampled 1x1 textures, {VERTEX_BUFFERS_PER_DRAW} vertex buffers and an index \
          buffer, 3 indices, into a 1x1 RGBA8 sRGB target (nothing scaled down)\n"
     );
@@ -552,11 +553,11 @@ pub(super) fn run(device: &Arc<Device>, rounds: usize) -> Result<RenderpassRepor
         "   resources: {} textures + {} vertex buffers + {} index buffers = {} in shuffled order \
          (wyrand seed 0x8BADF00D), {} descriptor sets, {blocks} memory blocks; created once in {:.0} ms \
          (not in the times below)\n",
-        DRAWS * TEXTURES_PER_DRAW,
-        DRAWS * VERTEX_BUFFERS_PER_DRAW,
-        DRAWS,
-        DRAWS * (TEXTURES_PER_DRAW + VERTEX_BUFFERS_PER_DRAW + 1),
-        DRAWS,
+        draws * TEXTURES_PER_DRAW,
+        draws * VERTEX_BUFFERS_PER_DRAW,
+        draws,
+        draws * (TEXTURES_PER_DRAW + VERTEX_BUFFERS_PER_DRAW + 1),
+        draws,
         ms(setup)
     );
     report += &format!(
