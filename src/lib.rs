@@ -8,7 +8,7 @@ pub mod bench_hierarchy;
 pub mod bench_quality;
 pub mod bench_record;
 pub mod bench_soak;
-pub mod bench_stats;
+pub use coal_engine::bench_stats;
 pub mod headless;
 pub mod pipelining;
 pub mod scenes;

@@ -23,6 +23,7 @@
 #![warn(unsafe_op_in_unsafe_fn)]
 
 mod asset_file;
+pub mod bench_stats;
 pub mod camera;
 pub mod display_list;
 pub mod error;

@@ -95,7 +95,7 @@ pub fn bench_lua(entities: usize, frames: usize) -> String {
     }
     let lua_before = host.used_memory();
 
-    let (mut scripts, mut engine) = (Duration::ZERO, Duration::ZERO);
+    let (mut scripts, mut engine) = (Vec::with_capacity(frames), Vec::with_capacity(frames));
     let (mut script_allocs, mut engine_allocs) = (0u64, 0u64);
     let mut errors = 0;
     for _ in 0..frames {
@@ -107,8 +107,8 @@ pub fn bench_lua(entities: usize, frames: usize) -> String {
         scene.update_with(dt, host.commands(), |_, _| {});
         let t2 = Instant::now();
         let a2 = allocations();
-        scripts += t1 - t0;
-        engine += t2 - t1;
+        scripts.push(t1 - t0);
+        engine.push(t2 - t1);
         if let (Some(a0), Some(a1), Some(a2)) = (a0, a1, a2) {
             script_allocs += a1 - a0;
             engine_allocs += a2 - a1;
@@ -117,11 +117,16 @@ pub fn bench_lua(entities: usize, frames: usize) -> String {
     let lua_after = host.used_memory();
     let _ = std::fs::remove_dir_all(&dir);
 
-    let per_entity = |d: Duration| d.as_secs_f64() * 1e6 / (frames * entities.max(1)) as f64;
-    let per_frame = |d: Duration| d.as_secs_f64() * 1e3 / frames as f64;
+    // Per frame: median (min-max) in ms; per entity: the median frame's time over the entities.
+    let whole: Vec<Duration> = scripts.iter().zip(&engine).map(|(a, b)| *a + *b).collect();
+    let per_frame = |d: &[Duration]| coal_engine::bench_stats::Spread::of_ms(d);
+    let per_entity = |d: &[Duration]| per_frame(d).median * 1e3 / entities.max(1) as f64;
     let profile =
         if cfg!(debug_assertions) { "debug build: measure with --release" } else { "release build" };
-    let _ = writeln!(out, "lua: {entities} scripted entities, {frames} frames ({profile})");
+    let _ = writeln!(
+        out,
+        "lua: {entities} scripted entities, {frames} frames ({profile}); ms/frame: median (min-max) over the frames"
+    );
     let _ = writeln!(
         out,
         "  first frame (top level + start of every entity): {:.2} ms",
@@ -129,21 +134,21 @@ pub fn bench_lua(entities: usize, frames: usize) -> String {
     );
     let _ = writeln!(
         out,
-        "  scripts (Lua update, staging, queueing):  {:>8.3} ms/frame  {:.3} us per entity update",
-        per_frame(scripts),
-        per_entity(scripts)
+        "  scripts (Lua update, staging, queueing):  {:>24} ms/frame  {:.3} us per entity update",
+        per_frame(&scripts).to_string(),
+        per_entity(&scripts)
     );
     let _ = writeln!(
         out,
-        "  engine (apply queued edits, propagate):  {:>8.3} ms/frame  {:.3} us per entity",
-        per_frame(engine),
-        per_entity(engine)
+        "  engine (apply queued edits, propagate):  {:>24} ms/frame  {:.3} us per entity",
+        per_frame(&engine).to_string(),
+        per_entity(&engine)
     );
     let _ = writeln!(
         out,
-        "  whole update:                            {:>8.3} ms/frame  {:.3} us per entity",
-        per_frame(scripts + engine),
-        per_entity(scripts + engine)
+        "  whole update:                            {:>24} ms/frame  {:.3} us per entity",
+        per_frame(&whole).to_string(),
+        per_entity(&whole)
     );
     match allocations() {
         Some(_) => {

@@ -35,6 +35,8 @@ pub struct BenchRow {
     pub threads: usize,
     /// Median wall time of one propagation, milliseconds.
     pub ms: f64,
+    /// Min, median and max of the propagation's wall time, milliseconds.
+    pub spread: crate::bench_stats::Spread,
     /// The same per entity, nanoseconds.
     pub ns_per_entity: f64,
     /// The 1-thread time divided by this one (`None` without a 1-thread row).
@@ -88,31 +90,35 @@ pub fn bench_transforms(entities: usize, depth: usize, threads: &[usize]) -> Tra
         _ => None,
     };
 
-    let mut rows: Vec<BenchRow> = Vec::new();
+    let mut pools = Vec::new();
     for &t in threads {
-        let pool = match rayon::ThreadPoolBuilder::new().num_threads(t.max(1)).build() {
-            Ok(pool) => pool,
-            Err(error) => {
-                tracing::warn!(threads = t, %error, "cannot build a rayon pool; row skipped");
-                continue;
-            }
-        };
-        for _ in 0..WARM_UP {
-            scene.propagate_transforms_in(&pool);
+        match rayon::ThreadPoolBuilder::new().num_threads(t.max(1)).build() {
+            Ok(pool) => pools.push((t.max(1), pool)),
+            Err(error) => tracing::warn!(threads = t, %error, "cannot build a rayon pool; row skipped"),
         }
-        let mut times: Vec<f64> = (0..RUNS)
-            .map(|_| {
-                let start = Instant::now();
-                scene.propagate_transforms_in(&pool);
-                start.elapsed().as_secs_f64() * 1e3
-            })
-            .collect();
-        times.sort_by(f64::total_cmp);
-        let ms = times[RUNS / 2];
+    }
+    for (_, pool) in &pools {
+        for _ in 0..WARM_UP {
+            scene.propagate_transforms_in(pool);
+        }
+    }
+    // The thread counts take turns run by run, so a noisy moment of the machine hits all alike.
+    let mut times: Vec<Vec<f64>> = vec![Vec::with_capacity(RUNS); pools.len()];
+    for _ in 0..RUNS {
+        for ((_, pool), out) in pools.iter().zip(&mut times) {
+            let start = Instant::now();
+            scene.propagate_transforms_in(pool);
+            out.push(start.elapsed().as_secs_f64() * 1e3);
+        }
+    }
+    let mut rows: Vec<BenchRow> = Vec::new();
+    for ((threads, _), times) in pools.iter().zip(&times) {
+        let spread = crate::bench_stats::Spread::of(times);
         rows.push(BenchRow {
-            threads: t.max(1),
-            ms,
-            ns_per_entity: ms * 1e6 / entities.max(1) as f64,
+            threads: *threads,
+            ms: spread.median,
+            spread,
+            ns_per_entity: spread.median * 1e6 / entities.max(1) as f64,
             speedup: None,
         });
     }
@@ -134,19 +140,31 @@ fn resident_bytes() -> Option<u64> {
 
 impl fmt::Display for TransformBench {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(f, "transform propagation: {} entities, depth {}", self.entities, self.depth)?;
+        writeln!(
+            f,
+            "transform propagation: {} entities, depth {}, {RUNS} runs per thread count, alternating; \
+             ms: median (min-max)",
+            self.entities, self.depth
+        )?;
         let bytes = self.bytes_per_entity.map_or_else(|| String::from("n/a"), |b| format!("{b:.0}"));
         writeln!(
             f,
-            "{:>7} {:>10} {:>12} {:>8} {:>14}",
-            "threads", "ms/prop", "ns/entity", "speedup", "bytes/entity"
+            "{:>7} {:>24} {:>12} {:>14}  1 thread over this",
+            "threads", "ms/prop", "ns/entity", "bytes/entity"
         )?;
+        let single = self.rows.iter().find(|r| r.threads == 1).map(|r| r.spread);
         for row in &self.rows {
-            let speedup = row.speedup.map_or_else(|| String::from("n/a"), |s| format!("{s:.2}x"));
+            let speedup = match single {
+                Some(one) if row.threads != 1 => crate::bench_stats::ratio(&row.spread, &one),
+                _ => String::from("-"),
+            };
             writeln!(
                 f,
-                "{:>7} {:>10.3} {:>12.1} {:>8} {:>14}",
-                row.threads, row.ms, row.ns_per_entity, speedup, bytes
+                "{:>7} {:>24} {:>12.1} {:>14}  {speedup}",
+                row.threads,
+                row.spread.to_string(),
+                row.ns_per_entity,
+                bytes
             )?;
         }
         Ok(())
