@@ -270,7 +270,9 @@ fn markdown(options: &QualityOptions, device: &str, knobs: &[Knob], rows: &[Qual
         "Time per pass: the median GPU time of each pass (timestamp queries) over {} frames, taken in \
          rounds of up to {ROUND_FRAMES} frames (each after {} warm-up frames) that go through every setting \
          in turn; `bloom` sums its chain's passes and `shadow N` a point light's cube faces. Total GPU ms: \
-         the median over frames of each frame's sum of all its passes (not the sum of the pass medians). \
+         the median over frames of each frame's sum of all its passes (not the sum of the pass medians), \
+         with the range of the rounds' medians in brackets; the two `control` rows repeat the defaults, so \
+         their difference is this sitting's timing noise. \
          FLIP mean (NVIDIA FLIP at 67 pixels per degree) and PSNR (8-bit sRGB RGB; inf: identical) \
          compare the setting's image with the knob's reference.\n",
         options.frames, options.warmup
@@ -280,11 +282,13 @@ fn markdown(options: &QualityOptions, device: &str, knobs: &[Knob], rows: &[Qual
     for r in rows {
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {:.4} | {} |",
+            "| {} | {} | {} | {} ({}-{}) | {:.4} | {} |",
             r.knob,
             r.setting,
             r.stats.compact_passes(),
             fmt_ms(r.stats.gpu_total_ms),
+            fmt_ms(r.stats.gpu_rounds.min),
+            fmt_ms(r.stats.gpu_rounds.max),
             r.error.flip_mean,
             r.error.psnr_text()
         );

@@ -152,6 +152,8 @@ pub struct RunStats {
     pub gpu_ms: Vec<(String, f64)>,
     /// Median over frames of the sum of every pass's GPU time, ms.
     pub gpu_total_ms: f64,
+    /// Min, median and max over rounds of each round's median GPU total, ms.
+    pub gpu_rounds: crate::bench_stats::Spread,
 }
 
 impl RunStats {
@@ -173,6 +175,7 @@ impl RunStats {
         let to_ms = |n: &u64| *n as f64 / 1e6;
         let mut frame_ms: Vec<f64> = Vec::new();
         let mut round_medians: Vec<f64> = Vec::new();
+        let mut gpu_round_medians: Vec<f64> = Vec::new();
         let mut cpu: BTreeMap<&'static str, Vec<f64>> = BTreeMap::new();
         let mut gpu: Vec<Vec<(String, u64)>> = Vec::new();
         for (trace, frames) in rounds {
@@ -184,7 +187,12 @@ impl RunStats {
             for (stage, per_frame) in trace.cpu_stages_ns(&stage_of) {
                 cpu.entry(stage).or_default().extend(per_frame.iter().map(to_ms));
             }
-            gpu.extend(trace.gpu_frames(*frames));
+            let round = trace.gpu_frames(*frames);
+            let mut totals: Vec<f64> = round.iter().map(|f| f.iter().map(|(_, d)| to_ms(d)).sum()).collect();
+            if !totals.is_empty() {
+                gpu_round_medians.push(median(&mut totals));
+            }
+            gpu.extend(round);
         }
         let cpu_ms = cpu.into_iter().map(|(k, mut v)| (k, median(&mut v))).collect();
         let mut order: Vec<String> = Vec::new();
@@ -216,6 +224,11 @@ impl RunStats {
             cpu_ms,
             gpu_ms,
             gpu_total_ms: median(&mut totals),
+            gpu_rounds: crate::bench_stats::Spread::of(if gpu_round_medians.is_empty() {
+                &[0.0]
+            } else {
+                &gpu_round_medians
+            }),
         }
     }
 

@@ -653,10 +653,15 @@ fn scene_without_a_camera_is_framed_and_environment_is_copied() {
 fn bench_reports_a_row_per_thread_count() {
     let bench = bench_transforms(2000, 8, &[1, 2]);
     assert_eq!(bench.rows.len(), 2);
-    assert!(bench.rows.iter().all(|r| r.ms > 0.0 && r.speedup.is_some()));
-    assert_eq!(bench.rows[0].speedup, Some(1.0));
+    assert_eq!(bench.rows.iter().map(|r| r.threads).collect::<Vec<_>>(), [1, 2]);
+    for r in &bench.rows {
+        let s = r.spread;
+        assert!(0.0 < s.min && s.min <= s.median && s.median <= s.max && r.ms == s.median, "{r:?}");
+    }
+    // The 2-thread row compares itself with the 1-thread one: a ratio with its range, or noise.
     let table = bench.to_string();
-    assert!(table.contains("threads") && table.contains("bytes/entity"), "{table}");
+    let two = table.lines().find(|l| l.trim_start().starts_with("2 ")).unwrap_or_else(|| panic!("{table}"));
+    assert!(two.contains("x (") || two.contains("within noise"), "{table}");
 }
 
 /// `cargo test -p coal-engine --release -- --ignored --nocapture transforms_100k`
