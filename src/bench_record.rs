@@ -10,6 +10,7 @@ mod command_memory;
 mod renderpass;
 
 use crate::CliError;
+use coal_engine::bench_stats::{ratio, Spread};
 use coal_engine::display_list::{DisplayList, PipelineKey};
 use coal_engine::frame::{DrawItem, FrameLight, FrameScene, MaterialAsset, MaterialId, MeshId, SceneAssets};
 use coal_engine::frustum::Frustum;
@@ -418,13 +419,13 @@ fn floor_constants(frame: &FrameScene) -> Vec<[u8; 112]> {
         .collect()
 }
 
-/// Table 1's figures at one draw count.
+/// Table 1's figures at one draw count: spreads over the rounds, in ms.
 struct FloorRow {
     draws: usize,
     culled: usize,
-    build: Duration,
-    floor: Duration,
-    list: Duration,
+    build: Spread,
+    floor: Spread,
+    list: Spread,
 }
 
 /// `n` draws divided by `scale` (at least one): `--scale` shrinks every table for smoke runs.
@@ -468,9 +469,9 @@ fn floor_table(rig: &ForwardRig, rounds: usize, scale: usize) -> Result<(String,
         rows.push(FloorRow {
             draws: n,
             culled,
-            build: median(build),
-            floor: median(floor),
-            list: median(list_times),
+            build: Spread::of_ms(&build),
+            floor: Spread::of_ms(&floor),
+            list: Spread::of_ms(&list_times),
         });
     }
     let mut out = String::from(
@@ -478,22 +479,27 @@ fn floor_table(rig: &ForwardRig, rounds: usize, scale: usize) -> Result<(String,
          against the display-list path (ForwardPass::record_chunk), one secondary, begin..end\n",
     );
     out += "   draws: unit cubes on a grid the camera sees whole, so the frustum culls nothing\n";
+    out += "   times per draw: median (min-max) over the rounds, ns; list over floor with its range\n";
     out += &format!(
-        "{:>9} {:>7} {:>12} {:>12} {:>8} {:>14}\n",
-        "draws", "culled", "floor ns/dr", "list ns/dr", "ratio", "list build ms"
+        "{:>9} {:>7} {:>24} {:>24} {:>14}  {}\n",
+        "draws", "culled", "floor ns/draw", "list ns/draw", "list build ms", "list over floor"
     );
     for r in &rows {
+        let per_draw = |s: &Spread| {
+            let k = 1e6 / r.draws.max(1) as f64;
+            Spread { min: s.min * k, median: s.median * k, max: s.max * k }
+        };
         out += &format!(
-            "{:>9} {:>7} {:>12.1} {:>12.1} {:>7.2}x {:>14.2}\n",
+            "{:>9} {:>7} {:>24} {:>24} {:>14.2}  {}\n",
             r.draws,
             r.culled,
-            ns_per(r.floor, r.draws),
-            ns_per(r.list, r.draws),
-            r.list.as_secs_f64() / r.floor.as_secs_f64().max(1e-12),
-            ms(r.build)
+            per_draw(&r.floor).to_string(),
+            per_draw(&r.list).to_string(),
+            r.build.median,
+            ratio(&r.floor, &r.list)
         );
     }
-    let last = rows.last().map_or(0.0, |r| r.list.as_secs_f64() / r.floor.as_secs_f64().max(1e-12));
+    let last = rows.last().map_or(0.0, |r| r.list.median / r.floor.median.max(1e-12));
     out += &format!(
         "   goal: display-list path at most 1.3x the floor at {} draws: {last:.2}x ({})\n",
         scaled(FLOOR_DRAWS[2], scale),
