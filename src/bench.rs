@@ -210,21 +210,21 @@ pub fn editor(scene: Option<std::path::PathBuf>, size: (u32, u32), frames: u32) 
         e => CliError::Input(format!("coal bench editor: {e}")),
     })?;
     let _ = std::fs::remove_dir_all(&config);
-    let get = |name: &str| report.timings.iter().find(|(n, _)| n == name).map_or(0.0, |(_, ms)| *ms);
+    let get = |name: &str| report.timings.iter().find(|(n, _)| n == name).map_or(0.0, |(_, ms)| ms.median);
     let frame = get("frame");
-    let ui: f64 = report.timings.iter().filter(|(n, _)| n.starts_with("ui:")).map(|(_, ms)| ms).sum();
+    let ui: f64 = report.timings.iter().filter(|(n, _)| n.starts_with("ui:")).map(|(_, ms)| ms.median).sum();
     let mut out = format!(
-        "editor at {}x{}, mean of {} frames after {} warm-up ones, the first drawing entity selected\n",
+        "editor at {}x{}, {} frames after {} warm-up ones, the first drawing entity selected; ms: median (min-max) over the frames\n",
         size.0,
         size.1,
         frames,
         coal_editor::BENCH_WARM_UP
     );
     for (name, ms) in &report.timings {
-        out += &format!("  {name:<40} {ms:8.2} ms\n");
+        out += &format!("  {name:<40} {:>24} ms\n", ms.to_string());
     }
     out += &format!(
-        "UI (egui run + tessellation + UI pass record/submit + UI pass on the GPU): {ui:.2} ms of {frame:.2} ms = {:.1}% (goal < 10%: {})\n",
+        "UI (egui run + tessellation + UI pass record/submit + UI pass on the GPU), medians: {ui:.2} ms of {frame:.2} ms = {:.1}% (goal < 10%: {})\n",
         100.0 * ui / frame.max(1e-9),
         if ui < 0.1 * frame { "met" } else { "NOT met" }
     );

@@ -73,8 +73,9 @@ pub struct EditReport {
     pub validation_errors: usize,
     /// Validation warnings.
     pub validation_warnings: usize,
-    /// Milliseconds per frame and per stage, averaged (with `bench`).
-    pub timings: Vec<(String, f64)>,
+    /// Milliseconds per frame and per stage: min, median and max over the timed frames (with
+    /// `bench`).
+    pub timings: Vec<(String, coal_engine::bench_stats::Spread)>,
 }
 
 /// Why the editor could not run.
@@ -168,7 +169,7 @@ pub fn run(options: &EditOptions) -> Result<EditReport, EditError> {
         last: None,
         trace_frames: 0,
         trace_path: None,
-        stage_sums: Vec::new(),
+        stage_samples: Vec::new(),
         bench_frames: 0,
         title: String::new(),
         attempts: 0,
@@ -194,8 +195,11 @@ pub fn run(options: &EditOptions) -> Result<EditReport, EditError> {
     }
     let mut report = EditReport { frames: app.frames, ..EditReport::default() };
     if app.bench_frames > 0 {
-        report.timings =
-            app.stage_sums.iter().map(|(n, sum)| (n.clone(), sum / app.bench_frames as f64)).collect();
+        report.timings = app
+            .stage_samples
+            .iter()
+            .map(|(n, v)| (n.clone(), coal_engine::bench_stats::Spread::of(v)))
+            .collect();
     }
     for e in app.editor.state.console.entries().iter().filter(|e| e.level >= Level::Warn) {
         eprintln!("{}: {}", e.level.label(), e.text);
@@ -316,7 +320,8 @@ struct Host {
     last: Option<Instant>,
     trace_frames: u32,
     trace_path: Option<PathBuf>,
-    stage_sums: Vec<(String, f64)>,
+    /// Each stage's milliseconds in every timed frame (`coal bench editor`).
+    stage_samples: Vec<(String, Vec<f64>)>,
     bench_frames: u32,
     title: String,
     /// Calls of `frame`, failed ones included (what the test hooks count).
@@ -728,9 +733,9 @@ impl Host {
             self.bench_frames += 1;
             stages.push(("frame".into(), total));
             for (name, ms) in stages {
-                match self.stage_sums.iter_mut().find(|(n, _)| *n == name) {
-                    Some((_, sum)) => *sum += ms,
-                    None => self.stage_sums.push((name, ms)),
+                match self.stage_samples.iter_mut().find(|(n, _)| *n == name) {
+                    Some((_, samples)) => samples.push(ms),
+                    None => self.stage_samples.push((name, vec![ms])),
                 }
             }
         }
