@@ -47,17 +47,8 @@ fn call(name: &'static str) -> impl FnOnce(vk::Result) -> CliError {
     move |result| CliError::Gpu(VkError::Call { call: name, result })
 }
 
-fn median(mut v: Vec<Duration>) -> Duration {
-    v.sort();
-    v[v.len() / 2]
-}
-
 fn ms(d: Duration) -> f64 {
     d.as_secs_f64() * 1e3
-}
-
-fn ns_per(d: Duration, n: usize) -> f64 {
-    d.as_nanos() as f64 / n.max(1) as f64
 }
 
 fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, CliError> {
@@ -573,23 +564,22 @@ fn scaling_table(device: &Arc<Device>, rounds: usize, scale: usize) -> Result<(S
         EXTENT.width, EXTENT.height
     );
     out += &format!(
-        "{:>8} {:>22} {:>12} {:>14} {:>9} {:>16}\n",
-        "workers", "secondaries (forward)", "record ms", "record min ms", "speedup", "whole frame ms"
+        "{:>8} {:>22} {:>24} {:>24}  {}\n",
+        "workers", "secondaries (forward)", "record ms", "whole frame ms", "1 worker's record over this"
     );
-    let base = median(runs[0].record.clone());
+    let base = Spread::of_ms(&runs[0].record);
     let mut speedup = 0.0;
     for run in &mut runs {
         run.renderer.finish()?;
-        let record = median(run.record.clone());
-        speedup = base.as_secs_f64() / record.as_secs_f64().max(1e-12);
+        let record = Spread::of_ms(&run.record);
+        speedup = base.median / record.median.max(1e-12);
         out += &format!(
-            "{:>8} {:>22} {:>12.2} {:>14.2} {:>8.2}x {:>16.1}\n",
+            "{:>8} {:>22} {:>24} {:>24}  {}\n",
             run.workers,
             format!("{} ({})", run.secondaries.1, run.secondaries.0),
-            ms(record),
-            ms(run.record.iter().copied().min().unwrap_or_default()),
-            speedup,
-            ms(median(run.whole.clone()))
+            record.to_string(),
+            Spread::of_ms(&run.whole).to_string(),
+            if run.workers == 1 { "-".to_owned() } else { ratio(&record, &base) }
         );
     }
     let best = |run: &ScalingRun| run.record.iter().copied().min().unwrap_or_default().as_secs_f64();
@@ -622,11 +612,12 @@ fn granularity_table(rig: &ForwardRig, rounds: usize, scale: usize) -> Result<St
         "3. granularity: {granularity_draws} draws split with DisplayList::chunks(n), one secondary per chunk \
          on 2 workers, then a primary that executes them in a rendering scope (recorded, not submitted)\n"
     );
-    out += &format!("{:>12} {:>12} {:>12} {:>14}\n", "secondaries", "frame ms", "ns/draw", "draws/chunk");
-    for split in GRANULARITY_SPLITS {
-        let chunks = list.chunks(split);
-        let mut times = Vec::new();
-        for round in 0..=rounds {
+    out += "   the splits take turns round by round; frame ms: median (min-max) over the rounds\n";
+    out += &format!("{:>12} {:>24} {:>12} {:>14}\n", "secondaries", "frame ms", "ns/draw", "draws/chunk");
+    let splits: Vec<_> = GRANULARITY_SPLITS.iter().map(|&split| list.chunks(split)).collect();
+    let mut times: Vec<Vec<Duration>> = vec![Vec::new(); splits.len()];
+    for round in 0..=rounds {
+        for (chunks, times) in splits.iter().zip(&mut times) {
             for pool in &pools {
                 pool.lock().unwrap_or_else(|e| e.into_inner()).reset()?;
             }
@@ -650,12 +641,14 @@ fn granularity_table(rig: &ForwardRig, rounds: usize, scale: usize) -> Result<St
                 times.push(t.elapsed());
             }
         }
-        let t = median(times);
+    }
+    for (chunks, times) in splits.iter().zip(&times) {
+        let spread = Spread::of_ms(times);
         out += &format!(
-            "{:>12} {:>12.2} {:>12.1} {:>14}\n",
+            "{:>12} {:>24} {:>12.1} {:>14}\n",
             chunks.len(),
-            ms(t),
-            ns_per(t, granularity_draws),
+            spread.to_string(),
+            spread.median * 1e6 / granularity_draws.max(1) as f64,
             granularity_draws / chunks.len()
         );
     }

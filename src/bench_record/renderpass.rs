@@ -3,8 +3,9 @@
 //! buffers and an index buffer and drawing 3 indices, into a 1x1 RGBA8 sRGB target, over
 //! 70,000 textures, 20,000 vertex buffers and 10,000 index buffers in shuffled order.
 
-use super::{begin_secondary, call, end, median, ms, thread_pool, CommandPool};
+use super::{begin_secondary, call, end, ms, thread_pool, CommandPool};
 use crate::CliError;
+use coal_engine::bench_stats::{ratio, Spread};
 use coal_vk::context::Device;
 use coal_vk::pipelines::PipelineLayout;
 use coal_vk::pipelines::{
@@ -542,8 +543,10 @@ pub(super) fn run(device: &Arc<Device>, rounds: usize, draws: usize) -> Result<R
             }
         }
     }
-    let rows: Vec<(usize, Duration, Duration)> =
-        rows.into_iter().map(|(t, record, whole)| (t, median(record), median(whole))).collect();
+    let rows: Vec<(usize, Spread, Spread)> = rows
+        .into_iter()
+        .map(|(t, record, whole)| (t, Spread::of_ms(&record), Spread::of_ms(&whole)))
+        .collect();
     let mut report = format!(
         "4. wgpu `renderpass` workload in raw ash: {draws} draws, each binding the pipeline, a set of \
          {TEXTURES_PER_DRAW} sampled 1x1 textures, {VERTEX_BUFFERS_PER_DRAW} vertex buffers and an index \
@@ -561,11 +564,17 @@ pub(super) fn run(device: &Arc<Device>, rounds: usize, draws: usize) -> Result<R
         ms(setup)
     );
     report += &format!(
-        "   median of {rounds} rounds after 1 warm-up\n{:>8} {:>12} {:>12} {:>24}\n",
-        "threads", "secondaries", "record ms", "record+submit+wait ms"
+        "   {rounds} rounds after 1 warm-up, the thread counts alternating; median (min-max)\n{:>8} {:>12} {:>24} {:>24}  {}\n",
+        "threads", "secondaries", "record ms", "record+submit+wait ms", "1 thread's record over this"
     );
     for (threads, record, whole) in &rows {
-        report += &format!("{threads:>8} {threads:>12} {:>12.2} {:>24.1}\n", ms(*record), ms(*whole));
+        let over = if *threads == 1 { "-".to_owned() } else { ratio(record, &rows[0].1) };
+        report += &format!(
+            "{threads:>8} {threads:>12} {:>24} {:>24}  {over}\n",
+            record.to_string(),
+            whole.to_string()
+        );
     }
-    Ok(RenderpassReport { report, record_single: rows[0].1, record_multi: rows[1].1 })
+    let seconds = |s: &Spread| Duration::from_secs_f64(s.median / 1e3);
+    Ok(RenderpassReport { report, record_single: seconds(&rows[0].1), record_multi: seconds(&rows[1].1) })
 }
