@@ -6,6 +6,7 @@
 use crate::headless::{render_scene, RenderOptions};
 use crate::scenes::scene_file;
 use crate::CliError;
+use coal_engine::bench_stats::Spread;
 use coal_vk::context::Validation;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -100,10 +101,8 @@ fn one_round(path: &Path, options: &RenderOptions) -> Result<Round, CliError> {
 }
 
 /// (min, median, max) in milliseconds.
-fn spread(mut v: Vec<Duration>) -> (f64, f64, f64) {
-    v.sort();
-    let ms = |d: Duration| d.as_secs_f64() * 1e3;
-    (ms(v[0]), ms(v[v.len() / 2]), ms(v[v.len() - 1]))
+fn spread(v: Vec<Duration>) -> Spread {
+    Spread::of_ms(&v)
 }
 
 fn report(entities: usize, size: (u32, u32), times: &[Vec<Round>; 2]) -> String {
@@ -116,7 +115,7 @@ fn report(entities: usize, size: (u32, u32), times: &[Vec<Round>; 2]) -> String 
         size.0, size.1
     );
     let _ = writeln!(out, "{:<10} {:>26} {:>26} {:>26}", "shape", "load", "render", "total");
-    let mut medians = [[0.0; 3]; 2];
+    let mut spreads = [[Spread::default(); 3]; 2];
     for (k, shape) in [Shape::Chain, Shape::Siblings].into_iter().enumerate() {
         let t = &times[k];
         let columns = [
@@ -125,13 +124,13 @@ fn report(entities: usize, size: (u32, u32), times: &[Vec<Round>; 2]) -> String 
             spread(t.iter().map(|r| r.load + r.render).collect()),
         ];
         let _ = write!(out, "{:<10}", shape.label());
-        for (c, (min, median, max)) in columns.into_iter().enumerate() {
-            medians[k][c] = median;
-            let _ = write!(out, " {:>26}", format!("{min:.0} / {median:.0} / {max:.0}"));
+        for (c, s) in columns.into_iter().enumerate() {
+            spreads[k][c] = s;
+            let _ = write!(out, " {:>26}", format!("{:.0} / {:.0} / {:.0}", s.min, s.median, s.max));
         }
         out.push('\n');
     }
-    let ratio = |c: usize| medians[0][c] / medians[1][c].max(1e-9);
+    let ratio = |c: usize| spreads[0][c].median / spreads[1][c].median.max(1e-9);
     let _ = writeln!(
         out,
         "{:<10} {:>26} {:>26} {:>26}",
@@ -139,6 +138,11 @@ fn report(entities: usize, size: (u32, u32), times: &[Vec<Round>; 2]) -> String 
         format!("{:.2}x", ratio(0)),
         format!("{:.2}x", ratio(1)),
         format!("{:.2}x", ratio(2))
+    );
+    let _ = writeln!(
+        out,
+        "chain against siblings (total): {}",
+        coal_engine::bench_stats::ratio(&spreads[1][2], &spreads[0][2])
     );
     let verdict = if ratio(2) <= 2.0 { "within" } else { "NOT within" };
     let _ = writeln!(out, "goal: the chain within 2x of the siblings (total): {verdict}");
