@@ -282,6 +282,9 @@ enum Bench {
         /// Depth of each hierarchy.
         #[arg(long, default_value_t = 8)]
         depth: usize,
+        /// Timed propagations per thread count (the thread counts alternate).
+        #[arg(long, default_value_t = coal_engine::scene::bench::DEFAULT_RUNS)]
+        rounds: usize,
     },
 }
 
@@ -464,8 +467,8 @@ fn run(cli: Cli) -> Result<(), CliError> {
                     }
                     report.to_string()
                 }
-                Bench::Transforms { entities, depth } => {
-                    coal_engine::scene::bench::bench_transforms(entities, depth, &[1, 2]).to_string()
+                Bench::Transforms { entities, depth, rounds } => {
+                    coal_engine::scene::bench::bench_transforms(entities, depth, &[1, 2], rounds).to_string()
                 }
             };
             print!("{report}");

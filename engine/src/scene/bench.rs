@@ -9,8 +9,8 @@ use glam::{Quat, Vec3};
 use std::fmt;
 use std::time::Instant;
 
-/// Timed propagations per thread count (after warm-up runs); the median is reported.
-const RUNS: usize = 9;
+/// Timed propagations per thread count by default (after warm-up runs).
+pub const DEFAULT_RUNS: usize = 9;
 /// Untimed runs first, so page faults and the pool's thread start-up stay out of the figures.
 const WARM_UP: usize = 2;
 
@@ -21,6 +21,8 @@ pub struct TransformBench {
     pub entities: usize,
     /// Hierarchy depth (levels per chain).
     pub depth: usize,
+    /// Timed propagations per thread count.
+    pub runs: usize,
     /// Resident memory added by building the scene, per entity; `None` where the platform
     /// does not report it (see [`bench_transforms`]).
     pub bytes_per_entity: Option<f64>,
@@ -53,7 +55,8 @@ pub struct BenchRow {
 /// archetype slack (the two archetypes are reserved at their exact size first), but not the
 /// shared cube or propagation's temporary arrays (freed after each run). Other threads
 /// allocating at the same time would inflate it, so run it alone.
-pub fn bench_transforms(entities: usize, depth: usize, threads: &[usize]) -> TransformBench {
+pub fn bench_transforms(entities: usize, depth: usize, threads: &[usize], runs: usize) -> TransformBench {
+    let runs = runs.max(1);
     let depth = depth.max(1);
     let mut scene = Scene::default();
     scene.assets.meshes.push(MeshData::cuboid(Vec3::splat(0.5)));
@@ -103,8 +106,8 @@ pub fn bench_transforms(entities: usize, depth: usize, threads: &[usize]) -> Tra
         }
     }
     // The thread counts take turns run by run, so a noisy moment of the machine hits all alike.
-    let mut times: Vec<Vec<f64>> = vec![Vec::with_capacity(RUNS); pools.len()];
-    for _ in 0..RUNS {
+    let mut times: Vec<Vec<f64>> = vec![Vec::with_capacity(runs); pools.len()];
+    for _ in 0..runs {
         for ((_, pool), out) in pools.iter().zip(&mut times) {
             let start = Instant::now();
             scene.propagate_transforms_in(pool);
@@ -127,7 +130,7 @@ pub fn bench_transforms(entities: usize, depth: usize, threads: &[usize]) -> Tra
             row.speedup = Some(single / row.ms);
         }
     }
-    TransformBench { entities, depth, bytes_per_entity, rows }
+    TransformBench { entities, depth, runs, bytes_per_entity, rows }
 }
 
 /// The process's resident set in bytes (Linux `/proc/self/status`), or `None` elsewhere.
@@ -142,9 +145,9 @@ impl fmt::Display for TransformBench {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,
-            "transform propagation: {} entities, depth {}, {RUNS} runs per thread count, alternating; \
+            "transform propagation: {} entities, depth {}, {} runs per thread count, alternating; \
              ms: median (min-max)",
-            self.entities, self.depth
+            self.entities, self.depth, self.runs
         )?;
         let bytes = self.bytes_per_entity.map_or_else(|| String::from("n/a"), |b| format!("{b:.0}"));
         writeln!(

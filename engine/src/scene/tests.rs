@@ -1,7 +1,7 @@
 //! Specifications of the hierarchy, propagation, systems, command queue and extraction.
 
 use super::animate::{animate_world, step};
-use super::bench::bench_transforms;
+use super::bench::{bench_transforms, DEFAULT_RUNS};
 use super::commands::SceneCommands;
 use super::hierarchy::SceneError;
 use super::*;
@@ -651,7 +651,7 @@ fn scene_without_a_camera_is_framed_and_environment_is_copied() {
 
 #[test]
 fn bench_reports_a_row_per_thread_count() {
-    let bench = bench_transforms(2000, 8, &[1, 2]);
+    let bench = bench_transforms(2000, 8, &[1, 2], 3);
     assert_eq!(bench.rows.len(), 2);
     assert_eq!(bench.rows.iter().map(|r| r.threads).collect::<Vec<_>>(), [1, 2]);
     for r in &bench.rows {
@@ -668,7 +668,7 @@ fn bench_reports_a_row_per_thread_count() {
 #[test]
 #[ignore = "benchmark: run in release with --ignored --nocapture"]
 fn bench_transforms_100k_depth_8() {
-    let bench = bench_transforms(100_000, 8, &[1, 2]);
+    let bench = bench_transforms(100_000, 8, &[1, 2], DEFAULT_RUNS);
     println!("{bench}");
     if let Some(bytes) = bench.bytes_per_entity {
         assert!(bytes < 256.0, "{bytes} bytes per entity");
