@@ -202,7 +202,11 @@ fn report(options: &FrameOptions, device: &str, rows: &[Row], seconds: f64) -> S
                      a frame (median (min-max) of the rounds' medians): {}",
                     f.frame_rounds,
                     d.frame_rounds,
-                    verdict(&d.frame_rounds, &f.frame_rounds)
+                    if d.rounds < 2 || f.rounds < 2 {
+                        "not judged: one round each has no spread (use --frames 20 or more)".to_owned()
+                    } else {
+                        verdict(&d.frame_rounds, &f.frame_rounds)
+                    }
                 );
             }
         }

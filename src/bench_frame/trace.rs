@@ -146,6 +146,8 @@ pub struct RunStats {
     /// Min, median and max over rounds of each round's median frame time, ms: the spread a
     /// comparison with another row must clear.
     pub frame_rounds: crate::bench_stats::Spread,
+    /// Rounds measured (a spread needs at least two).
+    pub rounds: usize,
     /// Per CPU stage, the median over frames of its time per frame, ms.
     pub cpu_ms: BTreeMap<&'static str, f64>,
     /// Per GPU pass in execution order, the median of its time, ms (over the frames that ran it).
@@ -216,6 +218,7 @@ impl RunStats {
         RunStats {
             frames: gpu.len(),
             frame_ms: median(&mut frame_ms),
+            rounds: round_medians.len(),
             frame_rounds: crate::bench_stats::Spread::of(if round_medians.is_empty() {
                 &[0.0]
             } else {
