@@ -126,12 +126,12 @@ pub fn run(options: &ViewOptions) -> Result<ViewReport, CliError> {
         app.report.validation_errors = messages.error_count();
         app.report.validation_warnings = messages.warning_count();
     }
+    // The summary comes first, so a run that also failed otherwise still shows its messages.
+    let validation = app.messages.as_ref().map_or(Ok(()), |m| crate::check_validation(m));
     if let Some(e) = app.error {
         return Err(e);
     }
-    if let Some(messages) = &app.messages {
-        crate::check_validation(messages)?;
-    }
+    validation?;
     Ok(app.report)
 }
 

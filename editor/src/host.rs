@@ -208,10 +208,12 @@ pub fn run(options: &EditOptions) -> Result<EditReport, EditError> {
         report.validation_errors = m.error_count();
         report.validation_warnings = m.warning_count();
     }
+    // The summary comes first, so a run that also failed otherwise still shows its messages.
+    let failures = app.messages.as_ref().map(|m| m.report_to_stderr());
     if let Some(e) = app.error {
         return Err(e);
     }
-    match app.messages.as_ref().map(|m| m.report_to_stderr()) {
+    match failures {
         Some(failures @ 1..) => Err(EditError::Validation(failures)),
         _ => Ok(report),
     }
