@@ -190,7 +190,8 @@ fn a_panic_saves_the_open_scene_to_the_recovery_file_and_the_next_start_offers_i
     std::fs::write(&trigger, "").unwrap();
     let out = wait_exit(child, 60, "the injected panic");
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_ne!(out.status.code(), Some(0), "{stderr}");
+    // Status 2 with the panic named, and the device still torn down cleanly (no leak reported).
+    common::run::assert_exit(&out, 2, true);
     assert!(stderr.contains("injected panic") && stderr.contains("recovery"), "{stderr}");
     let recovery = dir.join("config/recovery.scene.ron");
     let text = std::fs::read_to_string(&recovery).expect("the recovery file");
