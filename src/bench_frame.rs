@@ -220,16 +220,30 @@ fn report(options: &FrameOptions, device: &str, rows: &[Row], seconds: f64) -> S
                 own.iter().map(|(p, _)| p.as_str()).collect::<Vec<_>>().join(", ")
             };
             let bound = forced.frame_ms - own_ms;
+            let f = forced.frame_rounds;
+            let bound_rounds = crate::bench_stats::Spread {
+                min: f.min - own_ms,
+                median: f.median - own_ms,
+                max: f.max - own_ms,
+            };
+            let judged = if culled.rounds < 2 || forced.rounds < 2 {
+                "not judged: one round each has no spread".to_owned()
+            } else if culled.frame_rounds.overlaps(&bound_rounds) {
+                format!("within noise ({} vs {})", culled.frame_rounds, bound_rounds)
+            } else if culled.frame_ms <= bound {
+                "yes".to_owned()
+            } else {
+                "no".to_owned()
+            };
             let _ = writeln!(
                 out,
                 "culled vs forced, {res}: culled {} ms, forced {} ms a frame; forced-only passes ({names}) {} GPU ms; \
-                 culled <= forced - forced passes' time: {} <= {}: {}",
+                 culled <= forced - forced passes' time: {} <= {}: {judged}",
                 fmt_ms(culled.frame_ms),
                 fmt_ms(forced.frame_ms),
                 fmt_ms(own_ms),
                 fmt_ms(culled.frame_ms),
                 fmt_ms(bound),
-                if culled.frame_ms <= bound { "yes" } else { "no" }
             );
         }
     }
