@@ -248,6 +248,8 @@ fn delete_item(e: &mut Edits, spans: &[Range<usize>], i: usize) {
 
 /// The entity list: entities are matched by `id`; changed ones are diffed field by field,
 /// removed ones deleted, new ones appended in the list's style.
+///
+/// Entities are matched by the value of their id, however the file spells it (`2`, `0x2`, `+2`).
 fn diff_entities(
     e: &mut Edits,
     orig: &Node,
@@ -260,7 +262,7 @@ fn diff_entities(
         return Err("the entity list is not a list".into());
     };
     let id = |text: &str, node: &Node| -> Option<u32> {
-        node.field("id").and_then(|f| text[f.value.span.clone()].trim().parse().ok())
+        node.field("id").and_then(|f| ron_integer(&text[f.value.span.clone()]))
     };
     let orig_ids: HashMap<u32, usize> =
         oi.iter().enumerate().filter_map(|(i, node)| Some((id(e.text, node)?, i))).collect();
@@ -351,4 +353,17 @@ pub(crate) fn pretty_document(doc: &SceneDoc) -> Result<String, String> {
     }
     out.push_str(")\n");
     Ok(out)
+}
+
+/// The value of a RON unsigned integer literal: decimal, `0x`, `0o` or `0b`, with `_` separators
+/// and an optional `+`, as the `ron` crate reads it.
+fn ron_integer(literal: &str) -> Option<u32> {
+    let digits: String = literal.trim().trim_start_matches('+').chars().filter(|&c| c != '_').collect();
+    let (radix, body) = match digits.get(..2) {
+        Some("0x") => (16, &digits[2..]),
+        Some("0o") => (8, &digits[2..]),
+        Some("0b") => (2, &digits[2..]),
+        _ => (10, &digits[..]),
+    };
+    u32::from_str_radix(body, radix).ok()
 }

@@ -256,3 +256,26 @@ fn unicode_blanks_between_values_save_unchanged() {
     let text = "(\u{b}\u{b}\n    version: 1,\u{85}\u{2028}\n    entities: [\n        (\n            id: 0,\n                ),\n],\n)\n";
     assert_eq!(saved_unchanged("fuzz-blanks", text), text);
 }
+
+#[test]
+fn ids_spelled_in_hex_octal_binary_or_with_separators_match_their_entities() {
+    // Found by the fuzzer: `id: 0x2` was not matched to entity 2, which was appended again.
+    let entity =
+        |id: &str, x: f32| format!("        (id: {id}, transform: (translation: ({x:.1}, 0.0, 0.0))),\n");
+    let ids = ["0x2", "0o3", "0b100", "1_0", "+7"];
+    let body: String = ids.iter().map(|id| entity(id, 1.0)).collect();
+    let text = format!("(\n    version: 2,\n    entities: [\n{body}    ],\n)\n");
+    assert_eq!(saved_unchanged("ron-ints", &text), text);
+    // An edit of entity 0x2 rewrites its value in place, nothing is appended.
+    let path = temp_dir("ron-ints-edit").join("s.scene.ron");
+    std::fs::write(&path, &text).unwrap();
+    let loaded = load(&path);
+    for (_, t) in loaded.scene.world.query::<&mut crate::scene::Transform>().iter() {
+        t.translation.x = 5.0;
+    }
+    let saved = save(&loaded, &path);
+    assert_eq!(saved.lines().count(), text.lines().count(), "{saved}");
+    for id in ids {
+        assert!(saved.contains(&format!("(id: {id}, transform: (translation: (5.0,")), "{id}: {saved}");
+    }
+}
