@@ -182,14 +182,21 @@ fn multiline(text: &str, open: usize, first: usize) -> bool {
     text[open + 1..first].contains('\n')
 }
 
-/// After the item ending at `end`: past its comma if one follows on the line, and past the
-/// rest of the line when that holds only blanks or a `//` comment (the comment stays with it).
-/// Returns (position, whether a comma was there).
+/// After the item ending at `end`: past its comma if one follows (on the line, or after blank
+/// lines and comments, as RON allows), and past the rest of the line when that holds only blanks
+/// or a `//` comment (the comment stays with it). Returns (position, whether a comma was there).
 fn after_item(text: &str, end: usize) -> (usize, bool) {
     let rest = &text[end..];
     let blank = rest.len() - rest.trim_start_matches([' ', '\t']).len();
-    let comma = rest[blank..].starts_with(',');
-    let at = end + blank + usize::from(comma);
+    let separator = super::ron_text::skip_blanks(text, end);
+    let (comma, at) = if rest[blank..].starts_with(',') {
+        (true, end + blank + 1)
+    } else if text[separator..].starts_with(',') {
+        // A comma after a line break or a comment: insert past it, never before it.
+        (true, separator + 1)
+    } else {
+        (false, end + blank)
+    };
     let line_end = text[at..].find('\n').map_or(text.len(), |i| at + i);
     let tail = text[at..line_end].trim();
     if tail.is_empty() || tail.starts_with("//") {

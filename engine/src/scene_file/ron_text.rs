@@ -50,6 +50,15 @@ pub(crate) struct ParseError {
 }
 
 /// Parses one value (optionally preceded by a byte-order mark and comments) covering `text`.
+/// Where the blanks and comments that start at byte `at` of `text` end.
+pub(crate) fn skip_blanks(text: &str, at: usize) -> usize {
+    let mut p = Parser { text: text.as_bytes(), at };
+    match p.skip_blank() {
+        Ok(()) => p.at,
+        Err(_) => at,
+    }
+}
+
 pub(crate) fn parse(text: &str) -> Result<Node, ParseError> {
     let mut p = Parser { text: text.as_bytes(), at: 0 };
     if text.starts_with('\u{feff}') {

@@ -279,3 +279,29 @@ fn ids_spelled_in_hex_octal_binary_or_with_separators_match_their_entities() {
         assert!(saved.contains(&format!("(id: {id}, transform: (translation: (5.0,")), "{id}: {saved}");
     }
 }
+
+#[test]
+fn a_field_is_inserted_after_a_comma_that_stands_on_its_own_line() {
+    // Found by the fuzzer: with the comma after a line break, the new field went before it and
+    // the file had two commas in a row.
+    for separator in ["\n,", " /* note */ ,", "\n// note\n,"] {
+        let text =
+            format!("(\n    version: 2,\n    entities: [\n        (\n            id: 0{separator})],\n)\n");
+        let path = temp_dir("comma-line").join("s.scene.ron");
+        std::fs::write(&path, &text).unwrap();
+        let loaded = load(&path);
+        for (_, t) in loaded.scene.world.query::<&mut crate::scene::Transform>().iter() {
+            t.translation.x = 1.0;
+        }
+        let saved = save(&loaded, &path);
+        let again = load(&path);
+        let xs: Vec<f32> = again
+            .scene
+            .world
+            .query::<&crate::scene::Transform>()
+            .iter()
+            .map(|(_, t)| t.translation.x)
+            .collect();
+        assert_eq!(xs, [1.0], "{separator:?}:\n{saved}");
+    }
+}
