@@ -318,7 +318,10 @@ impl Parser<'_> {
                             return Err(self.error("':'"));
                         }
                         self.at += 1;
-                        *field = Some((String::from_utf8_lossy(&self.text[name]).into_owned(), field_start));
+                        // `r#id` names the field `id`, as serde sees it.
+                        let name = String::from_utf8_lossy(&self.text[name]);
+                        let name = name.strip_prefix("r#").unwrap_or(&name).to_owned();
+                        *field = Some((name, field_start));
                     }
                 }
                 break;

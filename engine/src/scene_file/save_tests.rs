@@ -305,3 +305,10 @@ fn a_field_is_inserted_after_a_comma_that_stands_on_its_own_line() {
         assert_eq!(xs, [1.0], "{separator:?}:\n{saved}");
     }
 }
+
+#[test]
+fn raw_identifier_field_names_save_unchanged() {
+    // Found by the fuzzer: `r#id` was not read as the entity's id, so the entity was appended again.
+    let text = "(\n    version: 2,\n    entities: [\n        (r#id: 0, r#name: Some(\"A\")),\n        (id: 1),\n    ],\n)\n";
+    assert_eq!(saved_unchanged("raw-ident", text), text);
+}
