@@ -363,9 +363,13 @@ pub(crate) fn pretty_document(doc: &SceneDoc) -> Result<String, String> {
 }
 
 /// The value of a RON unsigned integer literal: decimal, `0x`, `0o` or `0b`, with `_` separators
-/// and an optional `+`, as the `ron` crate reads it.
+/// and an optional sign (`-` only of a zero), as the `ron` crate reads it.
 fn ron_integer(literal: &str) -> Option<u32> {
-    let digits: String = literal.trim().trim_start_matches('+').chars().filter(|&c| c != '_').collect();
+    let literal = literal.trim();
+    if let Some(negated) = literal.strip_prefix('-') {
+        return ron_integer(negated).filter(|&v| v == 0);
+    }
+    let digits: String = literal.trim_start_matches('+').chars().filter(|&c| c != '_').collect();
     let (radix, body) = match digits.get(..2) {
         Some("0x") => (16, &digits[2..]),
         Some("0o") => (8, &digits[2..]),

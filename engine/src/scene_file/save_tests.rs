@@ -262,7 +262,7 @@ fn ids_spelled_in_hex_octal_binary_or_with_separators_match_their_entities() {
     // Found by the fuzzer: `id: 0x2` was not matched to entity 2, which was appended again.
     let entity =
         |id: &str, x: f32| format!("        (id: {id}, transform: (translation: ({x:.1}, 0.0, 0.0))),\n");
-    let ids = ["0x2", "0o3", "0b100", "1_0", "+7"];
+    let ids = ["0x2", "0o3", "0b100", "1_0", "+7", "-0"];
     let body: String = ids.iter().map(|id| entity(id, 1.0)).collect();
     let text = format!("(\n    version: 2,\n    entities: [\n{body}    ],\n)\n");
     assert_eq!(saved_unchanged("ron-ints", &text), text);
