@@ -100,11 +100,6 @@ fn one_round(path: &Path, options: &RenderOptions) -> Result<Round, CliError> {
     Ok(Round { load: loaded - start, render: loaded.elapsed() })
 }
 
-/// (min, median, max) in milliseconds.
-fn spread(v: Vec<Duration>) -> Spread {
-    Spread::of_ms(&v)
-}
-
 fn report(entities: usize, size: (u32, u32), times: &[Vec<Round>; 2]) -> String {
     let mut out = String::new();
     let rounds = times[0].len();
@@ -119,9 +114,9 @@ fn report(entities: usize, size: (u32, u32), times: &[Vec<Round>; 2]) -> String 
     for (k, shape) in [Shape::Chain, Shape::Siblings].into_iter().enumerate() {
         let t = &times[k];
         let columns = [
-            spread(t.iter().map(|r| r.load).collect()),
-            spread(t.iter().map(|r| r.render).collect()),
-            spread(t.iter().map(|r| r.load + r.render).collect()),
+            Spread::of_ms(&t.iter().map(|r| r.load).collect::<Vec<_>>()),
+            Spread::of_ms(&t.iter().map(|r| r.render).collect::<Vec<_>>()),
+            Spread::of_ms(&t.iter().map(|r| r.load + r.render).collect::<Vec<_>>()),
         ];
         let _ = write!(out, "{:<10}", shape.label());
         for (c, s) in columns.into_iter().enumerate() {

@@ -1,8 +1,9 @@
 //! One golden image per feature, at 128x128 under validation, each with a proof that its
 //! threshold sees the feature: the same render with the feature switched off must fail it.
 //!
-//! A render matches its golden when FLIP's mean error is at most [`MAX_FLIP_MEAN`] and at most
-//! [`MAX_DIFFERING`] of its pixels differ by more than [`CHANNEL_TOLERANCE`] in some channel.
+//! A render matches its golden when FLIP's mean error is at most
+//! [`common::GOLDEN_MAX_FLIP_MEAN`] and at most [`common::GOLDEN_MAX_DIFFERING`] of its pixels
+//! differ by more than [`common::GOLDEN_CHANNEL_TOLERANCE`] in some channel.
 //! lavapipe is deterministic for a given Mesa build; the margins absorb rounding that differs
 //! between CPUs, not visible changes. Regenerate the goldens only for a deliberate visual change,
 //! named in the commit, after looking at every new image: `COAL_BLESS=1 cargo test --test goldens`
@@ -10,16 +11,15 @@
 
 mod common;
 
-use coal::bench_quality::metrics::flip_mean;
 use coal::headless::load_scene;
 use coal_vk::vk;
+use common::{
+    golden_passes, golden_score, GOLDEN_CHANNEL_TOLERANCE, GOLDEN_MAX_DIFFERING, GOLDEN_MAX_FLIP_MEAN,
+};
 use image::RgbaImage;
 use std::path::{Path, PathBuf};
 
 const SIZE: u32 = 128;
-const MAX_FLIP_MEAN: f64 = 0.002;
-const MAX_DIFFERING: f64 = 0.001;
-const CHANNEL_TOLERANCE: u8 = 8;
 
 /// How a case switches its feature off.
 enum Off {
@@ -74,15 +74,6 @@ fn render(path: &Path, set: &[&str], replace: Option<(&str, &str)>) -> RgbaImage
     RgbaImage::from_raw(SIZE, SIZE, output.image.to_rgba8()).expect("an RGBA8 image")
 }
 
-/// (FLIP mean, fraction of pixels off by more than the tolerance) of `test` against `golden`.
-fn score(golden: &RgbaImage, test: &RgbaImage) -> (f64, f64) {
-    (flip_mean(golden, test), common::fraction_differing(golden.as_raw(), test.as_raw(), CHANNEL_TOLERANCE))
-}
-
-fn passes((flip, differing): (f64, f64)) -> bool {
-    flip <= MAX_FLIP_MEAN && differing <= MAX_DIFFERING
-}
-
 /// Renders `case` for the test named `feature` and judges it against its golden, then proves the
 /// threshold sees the feature.
 fn check(case: &Golden, feature: &str) {
@@ -96,12 +87,12 @@ fn check(case: &Golden, feature: &str) {
     let golden = image::open(&golden_path)
         .unwrap_or_else(|e| panic!("{}: {e} (COAL_BLESS=1 creates it)", golden_path.display()))
         .to_rgba8();
-    let on = score(&golden, &rendered);
+    let on = golden_score(&golden, &rendered);
     let off_image = match case.off {
         Off::Set(extra) => render(&path, &[case.set, extra].concat(), None),
         Off::Replace(from, to) => render(&path, case.set, Some((from, to))),
     };
-    let off = score(&golden, &off_image);
+    let off = golden_score(&golden, &off_image);
     eprintln!(
         "{}: on FLIP {:.5}, {:.3}% differing; off FLIP {:.5}, {:.3}% differing",
         case.name,
@@ -110,22 +101,22 @@ fn check(case: &Golden, feature: &str) {
         off.0,
         off.1 * 100.0
     );
-    if !passes(on) {
+    if !golden_passes(on) {
         let actual = std::env::temp_dir().join(format!("coal_golden_{}_actual.png", case.name));
         let _ = rendered.save(&actual);
         panic!(
-            "{feature}: {} differs from {}: FLIP mean {:.5} (max {MAX_FLIP_MEAN}), {:.3}% of pixels off by \
-             more than {CHANNEL_TOLERANCE} (max {:.3}%); the render is in {}",
+            "{feature}: {} differs from {}: FLIP mean {:.5} (max {GOLDEN_MAX_FLIP_MEAN}), {:.3}% of pixels off by \
+             more than {GOLDEN_CHANNEL_TOLERANCE} (max {:.3}%); the render is in {}",
             case.name,
             golden_path.display(),
             on.0,
             on.1 * 100.0,
-            MAX_DIFFERING * 100.0,
+            GOLDEN_MAX_DIFFERING * 100.0,
             actual.display()
         );
     }
     assert!(
-        !passes(off),
+        !golden_passes(off),
         "{feature}: with the feature off, {} still passes (FLIP {:.5}, {:.3}% differing): the threshold cannot see it",
         case.name,
         off.0,

@@ -8,14 +8,10 @@ use coal_engine::glam::Vec3;
 use coal_engine::MeshData;
 use coal_vk::vk;
 use common::{aces, fraction_differing, psnr, render_validated, render_validated_with};
+use common::{
+    golden_passes, golden_score, GOLDEN_CHANNEL_TOLERANCE, GOLDEN_MAX_DIFFERING, GOLDEN_MAX_FLIP_MEAN,
+};
 use std::path::Path;
-
-/// Golden-image thresholds, the same as tests/goldens.rs: lavapipe is deterministic for a given
-/// Mesa build, so a correct render matches almost exactly; the margin absorbs rounding
-/// differences between CPUs (LLVM picks different vector code per host), not visible changes.
-const GOLDEN_MAX_FLIP_MEAN: f64 = 0.002;
-const GOLDEN_MAX_DIFFERING: f64 = 0.001;
-const GOLDEN_CHANNEL_TOLERANCE: u8 = 8;
 
 #[test]
 fn demo_scene_matches_the_golden_image() {
@@ -33,9 +29,8 @@ fn demo_scene_matches_the_golden_image() {
         .to_rgba8();
     assert_eq!(golden.dimensions(), (256, 256));
     let rendered_image = image::RgbaImage::from_raw(256, 256, rendered.clone()).expect("an RGBA8 image");
-    let flip = coal::bench_quality::metrics::flip_mean(&golden, &rendered_image);
-    let differing = fraction_differing(&rendered, golden.as_raw(), GOLDEN_CHANNEL_TOLERANCE);
-    if flip > GOLDEN_MAX_FLIP_MEAN || differing > GOLDEN_MAX_DIFFERING {
+    let (flip, differing) = golden_score(&golden, &rendered_image);
+    if !golden_passes((flip, differing)) {
         let failed = std::env::temp_dir().join("coal_demo_256_actual.png");
         let _ = image::save_buffer(&failed, &rendered, 256, 256, image::ColorType::Rgba8);
         panic!(

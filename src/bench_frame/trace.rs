@@ -180,20 +180,24 @@ impl RunStats {
         let mut gpu_round_medians: Vec<f64> = Vec::new();
         let mut cpu: BTreeMap<&'static str, Vec<f64>> = BTreeMap::new();
         let mut gpu: Vec<Vec<(String, u64)>> = Vec::new();
+        let mut totals: Vec<f64> = Vec::new();
         for (trace, frames) in rounds {
             let mut times: Vec<f64> = trace.frame_times_ns().iter().map(to_ms).collect();
             if !times.is_empty() {
-                round_medians.push(median(&mut times.clone()));
+                // The median sorts the round's times; their order does not matter past here.
+                round_medians.push(median(&mut times));
             }
             frame_ms.append(&mut times);
             for (stage, per_frame) in trace.cpu_stages_ns(&stage_of) {
                 cpu.entry(stage).or_default().extend(per_frame.iter().map(to_ms));
             }
             let round = trace.gpu_frames(*frames);
-            let mut totals: Vec<f64> = round.iter().map(|f| f.iter().map(|(_, d)| to_ms(d)).sum()).collect();
-            if !totals.is_empty() {
-                gpu_round_medians.push(median(&mut totals));
+            let mut round_totals: Vec<f64> =
+                round.iter().map(|f| f.iter().map(|(_, d)| to_ms(d)).sum()).collect();
+            if !round_totals.is_empty() {
+                gpu_round_medians.push(median(&mut round_totals));
             }
+            totals.append(&mut round_totals);
             gpu.extend(round);
         }
         let cpu_ms = cpu.into_iter().map(|(k, mut v)| (k, median(&mut v))).collect();
@@ -214,24 +218,17 @@ impl RunStats {
                 (name, m)
             })
             .collect();
-        let mut totals: Vec<f64> = gpu.iter().map(|f| f.iter().map(|(_, d)| to_ms(d)).sum()).collect();
+        // No rounds (an empty capture): zeros, as the medians give.
+        let spread = |v: &[f64]| crate::bench_stats::Spread::of(if v.is_empty() { &[0.0] } else { v });
         RunStats {
             frames: gpu.len(),
             frame_ms: median(&mut frame_ms),
             rounds: round_medians.len(),
-            frame_rounds: crate::bench_stats::Spread::of(if round_medians.is_empty() {
-                &[0.0]
-            } else {
-                &round_medians
-            }),
+            frame_rounds: spread(&round_medians),
             cpu_ms,
             gpu_ms,
             gpu_total_ms: median(&mut totals),
-            gpu_rounds: crate::bench_stats::Spread::of(if gpu_round_medians.is_empty() {
-                &[0.0]
-            } else {
-                &gpu_round_medians
-            }),
+            gpu_rounds: spread(&gpu_round_medians),
         }
     }
 

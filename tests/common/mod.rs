@@ -87,6 +87,28 @@ pub fn psnr(a: &[u8], b: &[u8]) -> f64 {
     }
 }
 
+/// Golden-image thresholds, shared by every golden test: lavapipe is deterministic for a given
+/// Mesa build, so a correct render matches almost exactly; the margin absorbs rounding that
+/// differs between CPUs (LLVM picks different vector code per host), not visible changes.
+pub const GOLDEN_MAX_FLIP_MEAN: f64 = 0.002;
+/// At most this fraction of pixels may differ by more than [`GOLDEN_CHANNEL_TOLERANCE`].
+pub const GOLDEN_MAX_DIFFERING: f64 = 0.001;
+/// The per-channel difference a pixel may have and still count as matching.
+pub const GOLDEN_CHANNEL_TOLERANCE: u8 = 8;
+
+/// (FLIP mean, fraction of pixels off by more than the tolerance) of `test` against `golden`.
+pub fn golden_score(golden: &image::RgbaImage, test: &image::RgbaImage) -> (f64, f64) {
+    (
+        coal::bench_quality::metrics::flip_mean(golden, test),
+        fraction_differing(golden.as_raw(), test.as_raw(), GOLDEN_CHANNEL_TOLERANCE),
+    )
+}
+
+/// Whether a [`golden_score`] is within both limits.
+pub fn golden_passes((flip, differing): (f64, f64)) -> bool {
+    flip <= GOLDEN_MAX_FLIP_MEAN && differing <= GOLDEN_MAX_DIFFERING
+}
+
 /// Fraction of pixels where some RGB channel differs by more than `tolerance`.
 pub fn fraction_differing(a: &[u8], b: &[u8], tolerance: u8) -> f64 {
     let total = a.len() / 4;

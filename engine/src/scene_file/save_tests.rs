@@ -257,6 +257,18 @@ fn unicode_blanks_between_values_save_unchanged() {
     assert_eq!(saved_unchanged("fuzz-blanks", text), text);
 }
 
+/// Writes `text`, loads it, moves every entity to `x` and saves: (the file, the saved text).
+fn saved_with_every_x(test: &str, text: &str, x: f32) -> (PathBuf, String) {
+    let path = temp_dir(test).join("s.scene.ron");
+    std::fs::write(&path, text).unwrap();
+    let loaded = load(&path);
+    for (_, t) in loaded.scene.world.query::<&mut crate::scene::Transform>().iter() {
+        t.translation.x = x;
+    }
+    let saved = save(&loaded, &path);
+    (path, saved)
+}
+
 #[test]
 fn ids_spelled_in_hex_octal_binary_or_with_separators_match_their_entities() {
     // Found by the fuzzer: `id: 0x2` was not matched to entity 2, which was appended again.
@@ -267,13 +279,7 @@ fn ids_spelled_in_hex_octal_binary_or_with_separators_match_their_entities() {
     let text = format!("(\n    version: 2,\n    entities: [\n{body}    ],\n)\n");
     assert_eq!(saved_unchanged("ron-ints", &text), text);
     // An edit of entity 0x2 rewrites its value in place, nothing is appended.
-    let path = temp_dir("ron-ints-edit").join("s.scene.ron");
-    std::fs::write(&path, &text).unwrap();
-    let loaded = load(&path);
-    for (_, t) in loaded.scene.world.query::<&mut crate::scene::Transform>().iter() {
-        t.translation.x = 5.0;
-    }
-    let saved = save(&loaded, &path);
+    let (_, saved) = saved_with_every_x("ron-ints-edit", &text, 5.0);
     assert_eq!(saved.lines().count(), text.lines().count(), "{saved}");
     for id in ids {
         assert!(saved.contains(&format!("(id: {id}, transform: (translation: (5.0,")), "{id}: {saved}");
@@ -287,13 +293,7 @@ fn a_field_is_inserted_after_a_comma_that_stands_on_its_own_line() {
     for separator in ["\n,", " /* note */ ,", "\n// note\n,"] {
         let text =
             format!("(\n    version: 2,\n    entities: [\n        (\n            id: 0{separator})],\n)\n");
-        let path = temp_dir("comma-line").join("s.scene.ron");
-        std::fs::write(&path, &text).unwrap();
-        let loaded = load(&path);
-        for (_, t) in loaded.scene.world.query::<&mut crate::scene::Transform>().iter() {
-            t.translation.x = 1.0;
-        }
-        let saved = save(&loaded, &path);
+        let (path, saved) = saved_with_every_x("comma-line", &text, 1.0);
         let again = load(&path);
         let xs: Vec<f32> = again
             .scene
