@@ -9,7 +9,7 @@ use crate::display_list::{DisplayList, PipelineKey};
 use crate::frame::{FrameLight, FrameScene};
 use crate::frustum::Frustum;
 use crate::graph::{
-    Access, CompiledGraph, Format, GraphError, Handle, Image, ImageDesc, PassKind, RenderGraph,
+    Access, ClearValue, CompiledGraph, Format, GraphError, Handle, Image, ImageDesc, PassKind, RenderGraph,
 };
 use crate::math::Aabb;
 use crate::profile::Profiler;
@@ -51,6 +51,9 @@ pub struct OutputDesc {
 /// Faces of a point light's shadow map: +X, -X, +Y, -Y, +Z, -Z (the order shadow.glsl picks
 /// them by the major axis of the light-to-surface direction).
 pub const CUBE_FACES: usize = 6;
+
+/// The main depth buffer's far plane: reversed Z puts it at 0.
+const FAR_DEPTH: ClearValue = ClearValue::Depth(0.0);
 
 /// Texels each cube face renders beyond its 90 degrees, so filter taps near a face's edge stay
 /// inside its tile of the atlas (PCF 5x5 and Poisson reach 2.5 texels).
@@ -353,7 +356,8 @@ pub fn plan_frame_profiled(
                 };
                 graph
                     .add_pass(name.clone(), PassKind::Shadow { light: i, face: face as u32 })
-                    .write(&mut map, Access::DepthAttachment);
+                    // Standard Z: 1 is the far plane, "lit" for faces no caster reaches.
+                    .write_clear(&mut map, Access::DepthAttachment, ClearValue::Depth(1.0));
                 specs.push((
                     name,
                     ListSpec::Geometry {
@@ -370,6 +374,7 @@ pub fn plan_frame_profiled(
         }
     }
 
+    let background = ClearValue::Color(frame.background.extend(1.0).to_array());
     let mut hdr = graph.create_image(ImageDesc::hdr("hdr colour"));
     let mut depth = graph.create_image(ImageDesc::depth("depth"));
     match settings.path {
@@ -378,7 +383,11 @@ pub fn plan_frame_profiled(
             for map in &shadow_maps {
                 pass.read(map, Access::DepthSampled);
             }
-            pass.write(&mut hdr, Access::ColorAttachment).write(&mut depth, Access::DepthAttachment);
+            pass.write_clear(&mut hdr, Access::ColorAttachment, background).write_clear(
+                &mut depth,
+                Access::DepthAttachment,
+                FAR_DEPTH,
+            );
             specs.push((
                 "forward".into(),
                 ListSpec::Geometry {
@@ -395,9 +404,9 @@ pub fn plan_frame_profiled(
             let mut normal = graph.create_image(ImageDesc::output("gbuffer normal", Format::Rgba16Float));
             graph
                 .add_pass("gbuffer", PassKind::GBuffer)
-                .write(&mut albedo, Access::ColorAttachment)
-                .write(&mut normal, Access::ColorAttachment)
-                .write(&mut depth, Access::DepthAttachment);
+                .write_clear(&mut albedo, Access::ColorAttachment, background)
+                .write_clear(&mut normal, Access::ColorAttachment, background)
+                .write_clear(&mut depth, Access::DepthAttachment, FAR_DEPTH);
             specs.push((
                 "gbuffer".into(),
                 ListSpec::Geometry {

@@ -5,7 +5,7 @@
 //! builder methods chain and return `&mut Self`.
 
 use super::error::GraphError;
-use super::resources::{Access, BufferDesc, Handle, ImageDesc, ResourceId};
+use super::resources::{Access, BufferDesc, ClearValue, Handle, ImageDesc, ResourceId};
 use serde::Serialize;
 use std::fmt;
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -108,6 +108,8 @@ pub(super) struct Use {
     pub(super) read: Option<u32>,
     /// The version first written over and the version produced, if the pass writes.
     pub(super) write: Option<(u32, u32)>,
+    /// The clear the pass asked for, applied only if it is the first writer.
+    pub(super) clear: Option<ClearValue>,
 }
 
 /// A declared pass.
@@ -257,6 +259,21 @@ impl PassBuilder<'_> {
         self
     }
 
+    /// [`write`](Self::write) an attachment, asking for it to be cleared to `value` first. The
+    /// graph clears it only if this pass is its first writer this frame; after an earlier
+    /// writer the pass loads what that pass left (see [`LoadOp`](super::LoadOp)).
+    pub fn write_clear<T>(&mut self, handle: &mut Handle<T>, access: Access, value: ClearValue) -> &mut Self {
+        let before = handle.version;
+        self.write(handle, access);
+        if handle.version != before {
+            let uses = &mut self.graph.passes[self.pass].uses;
+            if let Some(u) = uses.iter_mut().find(|u| u.resource == handle.id) {
+                u.clear = Some(value);
+            }
+        }
+        self
+    }
+
     /// Keeps this pass even if nothing reads its outputs (present, readback, timestamps): culling
     /// walks back from these passes, as Granite walks back from the final output.
     pub fn side_effect(&mut self) -> &mut Self {
@@ -323,7 +340,7 @@ impl PassBuilder<'_> {
             }
             Some(i) => update(&mut uses[i]),
             None => {
-                let mut u = Use { resource: handle.id, access, read: None, write: None };
+                let mut u = Use { resource: handle.id, access, read: None, write: None, clear: None };
                 update(&mut u);
                 uses.push(u);
             }

@@ -1,9 +1,9 @@
 //! Compiling a graph: validate, cull by walking back from the side effects, order, and compute
 //! the barriers before each pass.
 
-use super::builder::{PassDecl, PassId, PassKind, RenderGraph, ResourceDesc};
+use super::builder::{PassDecl, PassId, PassKind, RenderGraph, ResourceDesc, Use};
 use super::error::GraphError;
-use super::resources::{Access, BufferDesc, ImageDesc, ResourceId};
+use super::resources::{Access, BufferDesc, ImageDesc, LoadOp, ResourceId, StoreOp};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
@@ -36,6 +36,22 @@ pub struct CompiledPass {
     pub writes: Vec<(ResourceId, Access)>,
     /// Barriers to record before it, redundant ones already dropped.
     pub barriers: Vec<Barrier>,
+    /// Its colour and depth attachments in declaration order, with the load and store
+    /// operations the graph derived for them.
+    pub attachments: Vec<Attachment>,
+}
+
+/// One attachment of a pass and what happens to its contents at the pass's start and end.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Attachment {
+    /// The image.
+    pub resource: ResourceId,
+    /// `ColorAttachment` or `DepthAttachment`.
+    pub access: Access,
+    /// What it holds when the pass begins.
+    pub load: LoadOp,
+    /// Whether its contents are kept when the pass ends.
+    pub store: StoreOp,
 }
 
 /// A pass that culling removed, and why.
@@ -86,47 +102,16 @@ impl CompiledGraph {
 
 impl RenderGraph {
     /// Validates the graph, culls what no side effect needs, orders the rest (declaration order
-    /// among independent passes) and computes each pass's barriers.
+    /// among independent passes) and computes each pass's barriers and attachment operations.
     pub fn compile(self) -> Result<CompiledGraph, GraphError> {
-        if let Some(error) = self.errors.into_iter().next() {
-            return Err(error);
+        if let Some(error) = self.errors.first() {
+            return Err(error.clone());
         }
         if !self.passes.iter().any(|p| p.side_effect) {
             return Err(GraphError::NoOutput);
         }
-        let producer = |r: ResourceId, version: u32| -> Option<usize> {
-            version
-                .checked_sub(1)
-                .and_then(|v| self.resources[r.0 as usize].producers.get(v as usize))
-                .copied()
-        };
-
-        // A write keeps the previous contents (attachments load, blends), so it needs the pass that
-        // produced them just as a read does.
-        let needs: Vec<Vec<usize>> = (0..self.passes.len())
-            .map(|p| {
-                let mut deps: Vec<usize> = (self.passes[p].uses.iter())
-                    .flat_map(|u| {
-                        [u.read, u.write.map(|w| w.0)].into_iter().flatten().map(|v| (u.resource, v))
-                    })
-                    .filter_map(|(r, v)| producer(r, v))
-                    .filter(|&q| q != p)
-                    .collect();
-                deps.sort_unstable();
-                deps.dedup();
-                deps
-            })
-            .collect();
-
-        // Granite-style: walk back from the passes with side effects; whatever is not reached
-        // has no consumer.
-        let mut kept = vec![false; self.passes.len()];
-        let mut stack: Vec<usize> = (0..self.passes.len()).filter(|&p| self.passes[p].side_effect).collect();
-        while let Some(p) = stack.pop() {
-            if !std::mem::replace(&mut kept[p], true) {
-                stack.extend(needs[p].iter().copied().filter(|&q| !kept[q]));
-            }
-        }
+        let needs = self.dependencies();
+        let kept = self.kept(&needs);
         let culled = (0..self.passes.len())
             .filter(|&p| !kept[p])
             .map(|p| CulledPass {
@@ -135,9 +120,53 @@ impl RenderGraph {
                 reason: cull_reason(&self.passes, &needs, p),
             })
             .collect();
+        let order = self.order(&kept, &needs)?;
+        let mut schedule = Schedule::new(&self);
+        let passes = order.iter().map(|&p| self.compiled_pass(p, &kept, &mut schedule)).collect();
+        Ok(self.finish(passes, culled, &schedule))
+    }
 
-        // Ordering edges among kept passes: producer before consumer, and a reader of a version
-        // before the write that replaces it (write-after-read on the same memory).
+    /// The pass that produced `version` of `resource`, if any (version 0 is the initial contents).
+    fn producer(&self, resource: ResourceId, version: u32) -> Option<usize> {
+        let producers = &self.resources[resource.0 as usize].producers;
+        version.checked_sub(1).and_then(|v| producers.get(v as usize)).copied()
+    }
+
+    /// For each pass, the passes it needs, sorted. A write keeps the previous contents
+    /// (attachments load, blends), so it needs the pass that produced them just as a read does.
+    fn dependencies(&self) -> Vec<Vec<usize>> {
+        (0..self.passes.len())
+            .map(|p| {
+                let mut deps: Vec<usize> = (self.passes[p].uses.iter())
+                    .flat_map(|u| {
+                        [u.read, u.write.map(|w| w.0)].into_iter().flatten().map(|v| (u.resource, v))
+                    })
+                    .filter_map(|(r, v)| self.producer(r, v))
+                    .filter(|&q| q != p)
+                    .collect();
+                deps.sort_unstable();
+                deps.dedup();
+                deps
+            })
+            .collect()
+    }
+
+    /// Granite-style culling: walk back from the passes with side effects; whatever is not
+    /// reached has no consumer.
+    fn kept(&self, needs: &[Vec<usize>]) -> Vec<bool> {
+        let mut kept = vec![false; self.passes.len()];
+        let mut stack: Vec<usize> = (0..self.passes.len()).filter(|&p| self.passes[p].side_effect).collect();
+        while let Some(p) = stack.pop() {
+            if !std::mem::replace(&mut kept[p], true) {
+                stack.extend(needs[p].iter().copied().filter(|&q| !kept[q]));
+            }
+        }
+        kept
+    }
+
+    /// Execution order of the kept passes. Edges: producer before consumer, and a reader of a
+    /// version before the write that replaces it (write-after-read on the same memory).
+    fn order(&self, kept: &[bool], needs: &[Vec<usize>]) -> Result<Vec<usize>, GraphError> {
         let mut after: Vec<Vec<usize>> = vec![Vec::new(); self.passes.len()];
         for p in (0..self.passes.len()).filter(|&p| kept[p]) {
             for &q in &needs[p] {
@@ -146,66 +175,102 @@ impl RenderGraph {
             for u in &self.passes[p].uses {
                 if let Some(w) = u
                     .read
-                    .and_then(|v| producer(u.resource, v.saturating_add(1)))
+                    .and_then(|v| self.producer(u.resource, v.saturating_add(1)))
                     .filter(|&w| w != p && kept[w])
                 {
                     after[p].push(w);
                 }
             }
         }
-        let order = topological_order(&kept, &after).map_err(|cycle| GraphError::Cycle {
+        topological_order(kept, &after).map_err(|cycle| GraphError::Cycle {
             passes: cycle.into_iter().map(|p| self.passes[p].name.clone()).collect(),
-        })?;
+        })
+    }
 
-        // Barriers from each resource's previous use; imported resources start from the access
-        // they were handed in with, transients from undefined.
-        let mut state: Vec<Option<(Access, bool)>> =
-            self.resources.iter().map(|r| r.imported.map(|a| (a, a.is_write()))).collect();
-        let mut used = vec![false; self.resources.len()];
-        let passes = order
-            .iter()
-            .map(|&p| {
-                let decl = &self.passes[p];
-                let mut barriers = Vec::new();
-                for u in &decl.uses {
-                    let writes = u.write.is_some();
-                    let slot = &mut state[u.resource.0 as usize];
-                    used[u.resource.0 as usize] = true;
-                    // Only a read following a read in the same layout is free: the barrier before
-                    // the first reader already made the data visible to every later one.
-                    let redundant = matches!(*slot, Some((a, false)) if !writes && a == u.access);
-                    if !redundant {
-                        barriers.push(Barrier {
-                            resource: u.resource,
-                            from: slot.map(|s| s.0),
-                            to: u.access,
-                        });
-                    }
-                    *slot = Some((u.access, writes));
-                }
-                let list = |pick: fn(&super::builder::Use) -> bool| {
-                    decl.uses.iter().filter(|u| pick(u)).map(|u| (u.resource, u.access)).collect()
-                };
-                CompiledPass {
-                    id: PassId(p as u32),
-                    name: decl.name.clone(),
-                    kind: decl.kind.clone(),
-                    reads: list(|u| u.read.is_some()),
-                    writes: list(|u| u.write.is_some()),
-                    barriers,
-                }
+    /// Pass `p` as scheduled: its barriers from each resource's previous use (advancing
+    /// `schedule`), and the load and store operations of its attachments.
+    fn compiled_pass(&self, p: usize, kept: &[bool], schedule: &mut Schedule) -> CompiledPass {
+        let decl = &self.passes[p];
+        let mut barriers = Vec::new();
+        for u in &decl.uses {
+            let writes = u.write.is_some();
+            let slot = &mut schedule.state[u.resource.0 as usize];
+            schedule.used[u.resource.0 as usize] = true;
+            // Only a read following a read in the same layout is free: the barrier before the
+            // first reader already made the data visible to every later one.
+            let redundant = matches!(*slot, Some((a, false)) if !writes && a == u.access);
+            if !redundant {
+                barriers.push(Barrier { resource: u.resource, from: slot.map(|s| s.0), to: u.access });
+            }
+            *slot = Some((u.access, writes));
+        }
+        let list = |pick: fn(&Use) -> bool| -> Vec<(ResourceId, Access)> {
+            decl.uses.iter().filter(|u| pick(u)).map(|u| (u.resource, u.access)).collect()
+        };
+        let attachments = (decl.uses.iter())
+            .filter(|u| matches!(u.access, Access::ColorAttachment | Access::DepthAttachment))
+            .filter_map(|u| Some((u, u.write?)))
+            .map(|(u, (first, produced))| Attachment {
+                resource: u.resource,
+                access: u.access,
+                load: self.load_op(u, first),
+                store: self.store_op(u.resource, produced, kept),
             })
             .collect();
+        CompiledPass {
+            id: PassId(p as u32),
+            name: decl.name.clone(),
+            kind: decl.kind.clone(),
+            reads: list(|u| u.read.is_some()),
+            writes: list(|u| u.write.is_some()),
+            barriers,
+            attachments,
+        }
+    }
 
+    /// Load: the previous contents when an earlier pass wrote them (or this pass reads them, as
+    /// a blend does, or the resource came in with them); else the declared clear; else nothing.
+    fn load_op(&self, u: &Use, first: u32) -> LoadOp {
+        if first > 0 || u.read.is_some() {
+            LoadOp::Load
+        } else {
+            u.clear.map_or(LoadOp::DontCare, LoadOp::Clear)
+        }
+    }
+
+    /// Store: only if a kept pass reads the version produced (or writes over it, loading it),
+    /// or the outside reads it (imported resources).
+    fn store_op(&self, resource: ResourceId, produced: u32, kept: &[bool]) -> StoreOp {
+        let entry = &self.resources[resource.0 as usize];
+        let consumed = (0..self.passes.len()).filter(|&q| kept[q]).any(|q| {
+            (self.passes[q].uses.iter()).any(|u| {
+                u.resource == resource
+                    && (u.read == Some(produced) || u.write.is_some_and(|w| w.0 == produced))
+            })
+        });
+        if consumed || entry.imported.is_some() {
+            StoreOp::Store
+        } else {
+            StoreOp::DontCare
+        }
+    }
+
+    /// The compiled graph: passes and culled passes, with the resources kept passes use.
+    fn finish(
+        &self,
+        passes: Vec<CompiledPass>,
+        culled: Vec<CulledPass>,
+        schedule: &Schedule,
+    ) -> CompiledGraph {
         let mut images = Vec::new();
         let mut buffers = Vec::new();
         let mut final_accesses = Vec::new();
         for (i, r) in self.resources.iter().enumerate() {
             let id = ResourceId(i as u32);
             if let Some(initial) = r.imported {
-                final_accesses.push((id, state[i].map_or(initial, |s| s.0)));
+                final_accesses.push((id, schedule.state[i].map_or(initial, |s| s.0)));
             }
-            if !used[i] && r.imported.is_none() {
+            if !schedule.used[i] && r.imported.is_none() {
                 continue;
             }
             match &r.desc {
@@ -214,7 +279,25 @@ impl RenderGraph {
             }
         }
         let names = self.resources.iter().map(|r| r.desc.name().to_owned()).collect();
-        Ok(CompiledGraph { passes, culled, images, buffers, final_accesses, names })
+        CompiledGraph { passes, culled, images, buffers, final_accesses, names }
+    }
+}
+
+/// Each resource's latest access while passes are scheduled in order: imported resources start
+/// from the access they were handed in with, transients from undefined.
+struct Schedule {
+    /// The latest (access, whether it wrote) per resource.
+    state: Vec<Option<(Access, bool)>>,
+    /// Whether a kept pass used the resource.
+    used: Vec<bool>,
+}
+
+impl Schedule {
+    fn new(graph: &RenderGraph) -> Self {
+        Self {
+            state: graph.resources.iter().map(|r| r.imported.map(|a| (a, a.is_write()))).collect(),
+            used: vec![false; graph.resources.len()],
+        }
     }
 }
 

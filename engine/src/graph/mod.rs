@@ -29,12 +29,17 @@
 mod builder;
 mod compile;
 mod error;
+#[cfg(test)]
+mod ops_tests;
 mod print;
 mod resources;
 #[cfg(test)]
 mod tests;
 
 pub use builder::{PassBuilder, PassId, PassKind, RenderGraph};
-pub use compile::{Barrier, CompiledGraph, CompiledPass, CulledPass};
+pub use compile::{Attachment, Barrier, CompiledGraph, CompiledPass, CulledPass};
 pub use error::GraphError;
-pub use resources::{Access, Buffer, BufferDesc, Format, Handle, Image, ImageDesc, ImageSize, ResourceId};
+pub use resources::{
+    Access, Buffer, BufferDesc, ClearValue, Format, Handle, Image, ImageDesc, ImageSize, LoadOp, ResourceId,
+    StoreOp,
+};

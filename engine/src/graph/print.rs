@@ -7,7 +7,9 @@
 //!   "passes":  [{ "id": 0, "name": "gbuffer", "kind": "GBuffer",
 //!                 "reads":    [{ "resource": "shadow0", "id": 0, "access": "DepthSampled" }],
 //!                 "writes":   [{ "resource": "albedo",  "id": 1, "access": "ColorAttachment" }],
-//!                 "barriers": [{ "resource": "albedo",  "id": 1, "from": null, "to": "ColorAttachment" }] }],
+//!                 "barriers": [{ "resource": "albedo",  "id": 1, "from": null, "to": "ColorAttachment" }],
+//!                 "attachments": [{ "resource": "albedo", "id": 1, "access": "ColorAttachment",
+//!                                   "load": { "Clear": { "Color": [0.0, 0.0, 0.0, 1.0] } }, "store": "Store" }] }],
 //!   "culled":  [{ "name": "bloom", "kind": "BloomBright", "reason": "nothing reads its outputs" }],
 //!   "images":  [{ "id": 1, "name": "albedo", "format": "Rgba8Srgb", "size": "Output", "layers": 1,
 //!                 "mips": 1, "imported": false, "final_access": null }],
@@ -17,11 +19,13 @@
 //! `kind` and `size` use serde's external tagging: unit variants are strings (`"GBuffer"`,
 //! `"Output"`), others one-key objects (`{"Shadow":{"light":0,"face":0}}`,
 //! `{"OutputScaled":{"num":1,"den":2}}`, `{"Fixed":{"width":2048,"height":2048}}`). `from` is
-//! `null` for undefined contents; `final_access` is `null` for transients.
+//! `null` for undefined contents; `final_access` is `null` for transients. `load` is `"Load"`,
+//! `"DontCare"` or `{"Clear":{"Color":[r,g,b,a]}}` / `{"Clear":{"Depth":d}}`; `store` is `"Store"`
+//! or `"DontCare"`.
 
 use super::builder::PassKind;
 use super::compile::CompiledGraph;
-use super::resources::{Access, Format, ImageSize, ResourceId};
+use super::resources::{Access, Format, ImageSize, LoadOp, ResourceId, StoreOp};
 use serde::Serialize;
 use std::fmt;
 
@@ -41,6 +45,16 @@ struct JsonPass<'a> {
     reads: Vec<JsonUse<'a>>,
     writes: Vec<JsonUse<'a>>,
     barriers: Vec<JsonBarrier<'a>>,
+    attachments: Vec<JsonAttachment<'a>>,
+}
+
+#[derive(Serialize)]
+struct JsonAttachment<'a> {
+    resource: &'a str,
+    id: ResourceId,
+    access: Access,
+    load: LoadOp,
+    store: StoreOp,
 }
 
 #[derive(Serialize)]
@@ -112,6 +126,15 @@ impl CompiledGraph {
                             to: b.to,
                         })
                         .collect(),
+                    attachments: (p.attachments.iter())
+                        .map(|a| JsonAttachment {
+                            resource: self.name_of(a.resource),
+                            id: a.resource,
+                            access: a.access,
+                            load: a.load,
+                            store: a.store,
+                        })
+                        .collect(),
                 })
                 .collect(),
             culled: (self.culled.iter())
@@ -145,7 +168,8 @@ impl CompiledGraph {
 }
 
 /// One line per kept pass in execution order, then one per culled pass:
-/// `name [kind] reads: a(Sampled), .. writes: b(ColorAttachment) barriers: b: undefined->ColorAttachment`
+/// `name [kind] reads: a(Sampled), .. writes: b(ColorAttachment) barriers: b: undefined->ColorAttachment
+/// ops: b: clear(0, 0, 0, 1)/store` (each attachment's load and store operation)
 /// and `name [kind] culled: <reason>`; an empty list prints as `-`.
 impl fmt::Display for CompiledGraph {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -157,9 +181,12 @@ impl fmt::Display for CompiledGraph {
                 let from = b.from.map_or_else(|| "undefined".to_owned(), |a| a.to_string());
                 format!("{}: {from}->{}", self.name_of(b.resource), b.to)
             }));
+            let ops = join(
+                p.attachments.iter().map(|a| format!("{}: {}/{}", self.name_of(a.resource), a.load, a.store)),
+            );
             writeln!(
                 f,
-                "{} [{}] reads: {} writes: {} barriers: {barriers}",
+                "{} [{}] reads: {} writes: {} barriers: {barriers} ops: {ops}",
                 p.name,
                 p.kind,
                 uses(&p.reads),

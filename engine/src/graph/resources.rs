@@ -219,6 +219,80 @@ impl BufferDesc {
     }
 }
 
+/// The value a pass clears an attachment to when it is the attachment's first writer.
+///
+/// Compared by bits, so a NaN clear equals itself and the type can be `Eq`.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub enum ClearValue {
+    /// Linear RGBA for a colour attachment.
+    Color([f32; 4]),
+    /// Depth for a depth attachment.
+    Depth(f32),
+}
+
+impl PartialEq for ClearValue {
+    fn eq(&self, other: &Self) -> bool {
+        match (self, other) {
+            (ClearValue::Color(a), ClearValue::Color(b)) => a.map(f32::to_bits) == b.map(f32::to_bits),
+            (ClearValue::Depth(a), ClearValue::Depth(b)) => a.to_bits() == b.to_bits(),
+            _ => false,
+        }
+    }
+}
+
+impl Eq for ClearValue {}
+
+impl fmt::Display for ClearValue {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ClearValue::Color([r, g, b, a]) => write!(f, "clear({r}, {g}, {b}, {a})"),
+            ClearValue::Depth(d) => write!(f, "clear({d})"),
+        }
+    }
+}
+
+/// What an attachment holds when its pass begins, derived by the graph: cleared (the pass
+/// declared a clear and is the first writer), loaded (an earlier pass wrote it, or it was
+/// imported with contents), or undefined (nothing before matters: the pass covers it).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum LoadOp {
+    /// Cleared to the value.
+    Clear(ClearValue),
+    /// The previous contents are kept.
+    Load,
+    /// The previous contents are undefined.
+    DontCare,
+}
+
+/// Whether an attachment's contents survive its pass: only if a later pass, or the outside
+/// (an imported resource: swapchain, readback, history), reads them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum StoreOp {
+    /// Written back to memory.
+    Store,
+    /// May be discarded.
+    DontCare,
+}
+
+impl fmt::Display for LoadOp {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            LoadOp::Clear(value) => value.fmt(f),
+            LoadOp::Load => f.write_str("load"),
+            LoadOp::DontCare => f.write_str("dont-care"),
+        }
+    }
+}
+
+impl fmt::Display for StoreOp {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            StoreOp::Store => "store",
+            StoreOp::DontCare => "dont-care",
+        })
+    }
+}
+
 /// How a pass uses a resource; the executor maps each to a layout, stages and access masks.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
 pub enum Access {

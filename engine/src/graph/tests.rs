@@ -351,8 +351,9 @@ fn display_lists_passes_in_order_then_culled() {
     let text = graph.compile().unwrap().to_string();
     assert_eq!(
         text,
-        "ui [Ui] reads: - writes: swapchain(ColorAttachment) barriers: swapchain: Present->ColorAttachment\n\
-         present [Present] reads: swapchain(Present) writes: - barriers: swapchain: ColorAttachment->Present\n\
+        "ui [Ui] reads: - writes: swapchain(ColorAttachment) barriers: swapchain: Present->ColorAttachment \
+         ops: swapchain: dont-care/store\n\
+         present [Present] reads: swapchain(Present) writes: - barriers: swapchain: ColorAttachment->Present ops: -\n\
          bloom [BloomBright] culled: nothing reads its outputs\n"
     );
 }
@@ -368,7 +369,12 @@ fn json_round_trips_with_the_documented_keys() {
     };
     assert_eq!(keys(&json), ["buffers", "culled", "images", "passes"]);
     let shadow = &json["passes"][0];
-    assert_eq!(keys(shadow), ["barriers", "id", "kind", "name", "reads", "writes"]);
+    assert_eq!(keys(shadow), ["attachments", "barriers", "id", "kind", "name", "reads", "writes"]);
+    assert_eq!(
+        shadow["attachments"][0],
+        serde_json::json!({ "resource": "shadow0", "id": 1, "access": "DepthAttachment", "load": "DontCare",
+                            "store": "Store" })
+    );
     assert_eq!(shadow["kind"], serde_json::json!({ "Shadow": { "light": 0, "face": 0 } }));
     assert_eq!(
         shadow["writes"][0],

@@ -740,9 +740,7 @@ impl Renderer {
             let secondaries: Vec<vk::CommandBuffer> =
                 recorded.iter().filter(|r| r.0 == i).map(|r| r.1).collect();
             if has_attachments(pass) {
-                let later = &plan.graph.passes[i + 1..];
-                let read_later = |id: ResourceId| later.iter().any(|p| p.reads.iter().any(|(r, _)| *r == id));
-                begin_rendering(&device, cmd, pass, &images, frame, &read_later);
+                begin_rendering(&device, cmd, pass, &images);
                 // SAFETY: the secondaries were recorded for this pass's attachment formats and
                 // are executed inside its rendering scope, begun with SECONDARY contents.
                 unsafe {

@@ -10,7 +10,7 @@ use crate::passes::{DeferredLighting, ForwardPass, PostPass, PostShader, ShadowP
 use ash::vk;
 use coal_engine::display_list::Chunk;
 use coal_engine::frame::FrameScene;
-use coal_engine::graph::{Access, PassKind, ResourceId};
+use coal_engine::graph::{Access, ClearValue, LoadOp, PassKind, ResourceId, StoreOp};
 use coal_engine::plan::FramePlan;
 use coal_engine::profile::Profiler;
 use std::collections::HashMap;
@@ -73,60 +73,53 @@ pub(super) fn attachment_formats(
     (colors, depth)
 }
 
-/// Begins the rendering scope of `pass`. Attachments a previous pass of the frame wrote are
-/// loaded (the pass draws over them, e.g. the sky over the lit image); the others are cleared:
-/// shadow maps to 1 (far, standard Z), the main depth to 0 (far, reversed Z), colour to the
-/// background.
+/// The Vulkan load operation and clear value of a graph load operation.
+fn load_op(load: LoadOp) -> (vk::AttachmentLoadOp, vk::ClearValue) {
+    match load {
+        LoadOp::Clear(ClearValue::Color(rgba)) => {
+            (vk::AttachmentLoadOp::CLEAR, vk::ClearValue { color: vk::ClearColorValue { float32: rgba } })
+        }
+        LoadOp::Clear(ClearValue::Depth(depth)) => (
+            vk::AttachmentLoadOp::CLEAR,
+            vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth, stencil: 0 } },
+        ),
+        LoadOp::Load => (vk::AttachmentLoadOp::LOAD, vk::ClearValue::default()),
+        LoadOp::DontCare => (vk::AttachmentLoadOp::DONT_CARE, vk::ClearValue::default()),
+    }
+}
+
+/// Begins the rendering scope of `pass` with the load and store operations the graph derived
+/// for its attachments.
 pub(super) fn begin_rendering(
     device: &Device,
     cmd: vk::CommandBuffer,
     pass: &coal_engine::graph::CompiledPass,
     images: &HashMap<ResourceId, FrameImage>,
-    frame: &FrameScene,
-    read_later: &dyn Fn(ResourceId) -> bool,
 ) {
-    let bg = frame.background;
     let mut colors = Vec::new();
     let mut depth = None;
     let mut extent = vk::Extent2D { width: 1, height: 1 };
-    for (id, access) in &pass.writes {
-        let Some(image) = images.get(id) else { continue };
+    for attachment in &pass.attachments {
+        let Some(image) = images.get(&attachment.resource) else { continue };
         extent = image.extent;
-        let continues =
-            pass.barriers.iter().any(|b| b.resource == *id && b.from.is_some_and(|a| a.is_write()));
-        let load = if continues { vk::AttachmentLoadOp::LOAD } else { vk::AttachmentLoadOp::CLEAR };
-        match access {
-            Access::ColorAttachment => colors.push(
-                vk::RenderingAttachmentInfo::default()
-                    .image_view(image.view)
-                    .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                    .load_op(load)
-                    .store_op(vk::AttachmentStoreOp::STORE)
-                    .clear_value(vk::ClearValue {
-                        color: vk::ClearColorValue { float32: [bg.x, bg.y, bg.z, 1.0] },
-                    }),
-            ),
-            Access::DepthAttachment => {
-                let far = if matches!(pass.kind, PassKind::Shadow { .. }) { 1.0 } else { 0.0 };
-                // Depth is kept only when a later pass reads it (shadow maps, the deferred
-                // lighting pass); otherwise the driver may discard it.
-                let store = if read_later(*id) {
-                    vk::AttachmentStoreOp::STORE
-                } else {
-                    vk::AttachmentStoreOp::DONT_CARE
-                };
-                depth = Some(
-                    vk::RenderingAttachmentInfo::default()
-                        .image_view(image.view)
-                        .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-                        .load_op(load)
-                        .store_op(store)
-                        .clear_value(vk::ClearValue {
-                            depth_stencil: vk::ClearDepthStencilValue { depth: far, stencil: 0 },
-                        }),
-                );
-            }
-            _ => {}
+        let (load, clear) = load_op(attachment.load);
+        let store = match attachment.store {
+            StoreOp::Store => vk::AttachmentStoreOp::STORE,
+            StoreOp::DontCare => vk::AttachmentStoreOp::DONT_CARE,
+        };
+        let layout = match attachment.access {
+            Access::DepthAttachment => vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+            _ => vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        };
+        let info = vk::RenderingAttachmentInfo::default()
+            .image_view(image.view)
+            .image_layout(layout)
+            .load_op(load)
+            .store_op(store)
+            .clear_value(clear);
+        match attachment.access {
+            Access::DepthAttachment => depth = Some(info),
+            _ => colors.push(info),
         }
     }
     let mut info = vk::RenderingInfo::default()
