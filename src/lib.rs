@@ -101,6 +101,9 @@ pub fn graph_command(
         return Ok(plan.graph.to_json() + "\n");
     }
     let mut out = plan.graph.to_string();
+    out +=
+        "barriers (one vkCmdPipelineBarrier2 per pass boundary; src stages access -> dst stages access):\n";
+    out += &coal_vk::graph::barriers::describe(&plan.graph);
     out += "display lists:\n";
     for list in &plan.lists {
         out += &format!(

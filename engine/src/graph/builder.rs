@@ -5,7 +5,7 @@
 //! builder methods chain and return `&mut Self`.
 
 use super::error::GraphError;
-use super::resources::{Access, BufferDesc, ClearValue, Handle, ImageDesc, ResourceId};
+use super::resources::{Access, BufferDesc, ClearValue, Handle, ImageDesc, PassType, ResourceId};
 use serde::Serialize;
 use std::fmt;
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -55,6 +55,18 @@ pub enum PassKind {
     Present,
     /// Copies an image back to the CPU.
     Readback,
+    /// Copies the shadow maps into host-visible buffers (the editor's shadow-map viewer).
+    ShadowCapture,
+}
+
+impl PassKind {
+    /// Where a pass of this kind runs unless its builder says otherwise.
+    pub fn default_type(&self) -> PassType {
+        match self {
+            PassKind::Readback | PassKind::ShadowCapture => PassType::Transfer,
+            _ => PassType::Graphics,
+        }
+    }
 }
 
 impl fmt::Display for PassKind {
@@ -117,6 +129,7 @@ pub(super) struct Use {
 pub(super) struct PassDecl {
     pub(super) name: String,
     pub(super) kind: PassKind,
+    pub(super) pass_type: PassType,
     pub(super) side_effect: bool,
     pub(super) uses: Vec<Use>,
 }
@@ -189,7 +202,14 @@ impl RenderGraph {
         if u32::try_from(pass).is_err() {
             too_many("passes");
         }
-        self.passes.push(PassDecl { name: name.into(), kind, side_effect: false, uses: Vec::new() });
+        let pass_type = kind.default_type();
+        self.passes.push(PassDecl {
+            name: name.into(),
+            kind,
+            pass_type,
+            side_effect: false,
+            uses: Vec::new(),
+        });
         PassBuilder { graph: self, pass }
     }
 }
@@ -241,7 +261,8 @@ impl PassBuilder<'_> {
         let Some(found) = self.check(handle, access) else { return self };
         if !access.is_write() {
             let reason =
-                "write() needs a write access (ColorAttachment, DepthAttachment, TransferDst)".into();
+                "write() needs a write access (ColorAttachment, DepthAttachment, TransferDst, StorageWrite)"
+                    .into();
             self.fail(|pass| GraphError::InvalidAccess { pass, resource: found.name, access, reason });
             return self;
         }
@@ -271,6 +292,13 @@ impl PassBuilder<'_> {
                 u.clear = Some(value);
             }
         }
+        self
+    }
+
+    /// Runs this pass as `pass_type` (a compute dispatch, a transfer) instead of its kind's
+    /// default, so its barriers wait in and signal from that part of the device.
+    pub fn on(&mut self, pass_type: PassType) -> &mut Self {
+        self.graph.passes[self.pass].pass_type = pass_type;
         self
     }
 
@@ -304,6 +332,11 @@ impl PassBuilder<'_> {
             imported: entry.imported.is_some(),
             current: entry.producers.len() as u32,
         };
+        if access.is_buffer_only() && matches!(entry.desc, ResourceDesc::Image(_)) {
+            let reason = "only buffers are read as uniforms or indirect arguments".into();
+            self.fail(|pass| GraphError::InvalidAccess { pass, resource: found.name, access, reason });
+            return None;
+        }
         let mismatch = match &entry.desc {
             ResourceDesc::Buffer(_) => access.is_image_only().then_some(None),
             ResourceDesc::Image(desc) => {

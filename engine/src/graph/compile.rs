@@ -3,7 +3,7 @@
 
 use super::builder::{PassDecl, PassId, PassKind, RenderGraph, ResourceDesc, Use};
 use super::error::GraphError;
-use super::resources::{Access, BufferDesc, ImageDesc, LoadOp, ResourceId, StoreOp};
+use super::resources::{Access, BufferDesc, ImageDesc, LoadOp, PassType, ResourceId, StoreOp};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
@@ -13,12 +13,26 @@ use std::collections::BinaryHeap;
 pub struct Barrier {
     /// The resource.
     pub resource: ResourceId,
-    /// The previous access: `None` means undefined contents (first use of a transient), so the
-    /// executor may transition from `VK_IMAGE_LAYOUT_UNDEFINED`; an imported resource's first use
-    /// comes from the access it was imported with.
+    /// The previous access, which gives the layout to transition from: `None` means undefined
+    /// contents (first use of a transient), so the executor may transition from
+    /// `VK_IMAGE_LAYOUT_UNDEFINED`; an imported resource's first use comes from the access it
+    /// was imported with.
     pub from: Option<Access>,
     /// This pass's access.
     pub to: Access,
+    /// The earlier uses this one must wait for: the latest write (whose results must become
+    /// visible), and, when this use writes or changes the layout, every read since that write.
+    /// Empty when nothing earlier in the frame touched the resource.
+    pub after: Vec<PriorUse>,
+}
+
+/// An earlier use of a resource that a barrier waits for: its access and where it ran.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PriorUse {
+    /// How the resource was used.
+    pub access: Access,
+    /// The pass type that used it.
+    pub pass_type: PassType,
 }
 
 /// A pass that survived culling, in execution order.
@@ -30,6 +44,8 @@ pub struct CompiledPass {
     pub name: String,
     /// What it does.
     pub kind: PassKind,
+    /// Where it runs (graphics, compute, transfer).
+    pub pass_type: PassType,
     /// Resources it reads, with the access, in declaration order.
     pub reads: Vec<(ResourceId, Access)>,
     /// Resources it writes, with the access, in declaration order.
@@ -191,19 +207,13 @@ impl RenderGraph {
     /// `schedule`), and the load and store operations of its attachments.
     fn compiled_pass(&self, p: usize, kept: &[bool], schedule: &mut Schedule) -> CompiledPass {
         let decl = &self.passes[p];
-        let mut barriers = Vec::new();
-        for u in &decl.uses {
-            let writes = u.write.is_some();
-            let slot = &mut schedule.state[u.resource.0 as usize];
-            schedule.used[u.resource.0 as usize] = true;
-            // Only a read following a read in the same layout is free: the barrier before the
-            // first reader already made the data visible to every later one.
-            let redundant = matches!(*slot, Some((a, false)) if !writes && a == u.access);
-            if !redundant {
-                barriers.push(Barrier { resource: u.resource, from: slot.map(|s| s.0), to: u.access });
-            }
-            *slot = Some((u.access, writes));
-        }
+        let barriers = (decl.uses.iter())
+            .filter_map(|u| {
+                let is_buffer = matches!(self.resources[u.resource.0 as usize].desc, ResourceDesc::Buffer(_));
+                let prior = PriorUse { access: u.access, pass_type: decl.pass_type };
+                schedule.advance(u.resource, prior, u.write.is_some(), is_buffer)
+            })
+            .collect();
         let list = |pick: fn(&Use) -> bool| -> Vec<(ResourceId, Access)> {
             decl.uses.iter().filter(|u| pick(u)).map(|u| (u.resource, u.access)).collect()
         };
@@ -221,6 +231,7 @@ impl RenderGraph {
             id: PassId(p as u32),
             name: decl.name.clone(),
             kind: decl.kind.clone(),
+            pass_type: decl.pass_type,
             reads: list(|u| u.read.is_some()),
             writes: list(|u| u.write.is_some()),
             barriers,
@@ -268,7 +279,7 @@ impl RenderGraph {
         for (i, r) in self.resources.iter().enumerate() {
             let id = ResourceId(i as u32);
             if let Some(initial) = r.imported {
-                final_accesses.push((id, schedule.state[i].map_or(initial, |s| s.0)));
+                final_accesses.push((id, schedule.states[i].latest.unwrap_or(initial)));
             }
             if !schedule.used[i] && r.imported.is_none() {
                 continue;
@@ -283,21 +294,68 @@ impl RenderGraph {
     }
 }
 
-/// Each resource's latest access while passes are scheduled in order: imported resources start
-/// from the access they were handed in with, transients from undefined.
+/// Each resource's synchronisation state while passes are scheduled in order: imported
+/// resources start from the access they were handed in with, transients from undefined.
 struct Schedule {
-    /// The latest (access, whether it wrote) per resource.
-    state: Vec<Option<(Access, bool)>>,
+    states: Vec<ResourceState>,
     /// Whether a kept pass used the resource.
     used: Vec<bool>,
+}
+
+/// What a resource's next use has to wait for.
+#[derive(Clone, Default)]
+struct ResourceState {
+    /// The latest access (an image's layout); `None` while undefined.
+    latest: Option<Access>,
+    /// The latest write.
+    write: Option<PriorUse>,
+    /// Distinct reads since the latest write.
+    reads: Vec<PriorUse>,
 }
 
 impl Schedule {
     fn new(graph: &RenderGraph) -> Self {
         Self {
-            state: graph.resources.iter().map(|r| r.imported.map(|a| (a, a.is_write()))).collect(),
+            states: (graph.resources.iter())
+                .map(|r| ResourceState { latest: r.imported, ..ResourceState::default() })
+                .collect(),
             used: vec![false; graph.resources.len()],
         }
+    }
+
+    /// Records `use_` of `resource` (a write if `writes`) and returns the barrier it needs, if
+    /// any. A read needs none after a read of the same access on the same pass type: the
+    /// barrier before that read already made the data visible there. Buffers have no layout,
+    /// so a buffer read only waits for the latest write.
+    fn advance(
+        &mut self,
+        resource: ResourceId,
+        use_: PriorUse,
+        writes: bool,
+        is_buffer: bool,
+    ) -> Option<Barrier> {
+        self.used[resource.0 as usize] = true;
+        let state = &mut self.states[resource.0 as usize];
+        let same_layout = is_buffer || state.latest == Some(use_.access);
+        let from = state.latest;
+        let mut after: Vec<PriorUse> = state.write.into_iter().collect();
+        if writes {
+            after.append(&mut state.reads);
+            state.write = Some(use_);
+        } else {
+            if same_layout && (state.reads.contains(&use_) || state.write.is_none()) {
+                return None;
+            }
+            if !same_layout {
+                after.extend(state.reads.iter().copied());
+            }
+            if !state.reads.contains(&use_) {
+                state.reads.push(use_);
+            }
+        }
+        after.dedup();
+        state.latest = Some(use_.access);
+        Some(Barrier { resource, from, to: use_.access, after })
     }
 }
 

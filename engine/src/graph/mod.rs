@@ -37,9 +37,9 @@ mod resources;
 mod tests;
 
 pub use builder::{PassBuilder, PassId, PassKind, RenderGraph};
-pub use compile::{Attachment, Barrier, CompiledGraph, CompiledPass, CulledPass};
+pub use compile::{Attachment, Barrier, CompiledGraph, CompiledPass, CulledPass, PriorUse};
 pub use error::GraphError;
 pub use resources::{
-    Access, Buffer, BufferDesc, ClearValue, Format, Handle, Image, ImageDesc, ImageSize, LoadOp, ResourceId,
-    StoreOp,
+    Access, Buffer, BufferDesc, ClearValue, Format, Handle, Image, ImageDesc, ImageSize, LoadOp, PassType,
+    ResourceId, StoreOp,
 };

@@ -293,6 +293,24 @@ impl fmt::Display for StoreOp {
     }
 }
 
+/// Which part of the device a pass runs on: what its reads wait in and its writes come from,
+/// so a barrier names the narrowest pipeline stages.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+pub enum PassType {
+    /// Draws: vertex, fragment and attachment stages.
+    Graphics,
+    /// Dispatches: the compute shader stage.
+    Compute,
+    /// Copies, blits and clears.
+    Transfer,
+}
+
+impl fmt::Display for PassType {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Debug::fmt(self, f)
+    }
+}
+
 /// How a pass uses a resource; the executor maps each to a layout, stages and access masks.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
 pub enum Access {
@@ -312,12 +330,28 @@ pub enum Access {
     Present,
     /// Read by the CPU after the frame (readback).
     HostRead,
+    /// Read in a shader as a storage image or storage buffer.
+    StorageRead,
+    /// Written (and possibly read) in a shader as a storage image or storage buffer.
+    StorageWrite,
+    /// A buffer read as a uniform buffer.
+    Uniform,
+    /// A buffer read as indirect draw or dispatch arguments.
+    Indirect,
 }
 
 impl Access {
     /// Whether this access changes the contents of the resource.
     pub fn is_write(self) -> bool {
-        matches!(self, Access::ColorAttachment | Access::DepthAttachment | Access::TransferDst)
+        matches!(
+            self,
+            Access::ColorAttachment | Access::DepthAttachment | Access::TransferDst | Access::StorageWrite
+        )
+    }
+
+    /// Whether the access only makes sense on a buffer.
+    pub(super) fn is_buffer_only(self) -> bool {
+        matches!(self, Access::Uniform | Access::Indirect)
     }
 
     /// Whether the access only makes sense on an image (buffers have no layout or attachments).

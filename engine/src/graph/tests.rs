@@ -12,6 +12,10 @@ fn present(graph: &mut RenderGraph, image: &Handle<Image>) {
     graph.add_pass("present", PassKind::Present).read(image, Access::Present).side_effect();
 }
 
+fn graphics(access: Access) -> PriorUse {
+    PriorUse { access, pass_type: PassType::Graphics }
+}
+
 fn pass<'a>(frame: &'a CompiledGraph, name: &str) -> &'a CompiledPass {
     frame.passes.iter().find(|p| p.name == name).unwrap_or_else(|| panic!("no pass {name}"))
 }
@@ -152,10 +156,18 @@ fn two_samplers_of_one_image_need_one_barrier() {
     let on_shadow = |name| {
         pass(&frame, name).barriers.iter().filter(|b| b.resource == shadow).cloned().collect::<Vec<_>>()
     };
-    assert_eq!(on_shadow("shadow"), [Barrier { resource: shadow, from: None, to: Access::DepthAttachment }]);
+    assert_eq!(
+        on_shadow("shadow"),
+        [Barrier { resource: shadow, from: None, to: Access::DepthAttachment, after: vec![] }]
+    );
     assert_eq!(
         on_shadow("lighting"),
-        [Barrier { resource: shadow, from: Some(Access::DepthAttachment), to: Access::DepthSampled }]
+        [Barrier {
+            resource: shadow,
+            from: Some(Access::DepthAttachment),
+            to: Access::DepthSampled,
+            after: vec![graphics(Access::DepthAttachment)]
+        }]
     );
     assert_eq!(on_shadow("transparent"), []);
 }
@@ -167,7 +179,12 @@ fn write_after_write_gets_a_barrier_and_keeps_the_first_writer() {
     let hdr = pass(&frame, "lighting").writes[0].0;
     assert_eq!(
         pass(&frame, "transparent").barriers,
-        [Barrier { resource: hdr, from: Some(Access::ColorAttachment), to: Access::ColorAttachment }]
+        [Barrier {
+            resource: hdr,
+            from: Some(Access::ColorAttachment),
+            to: Access::ColorAttachment,
+            after: vec![graphics(Access::ColorAttachment)]
+        }]
     );
 }
 
@@ -188,7 +205,9 @@ fn write_after_read_gets_a_barrier() {
     assert!(pass(&frame, "clear").barriers.contains(&Barrier {
         resource: id,
         from: Some(Access::TransferSrc),
-        to: Access::TransferDst
+        to: Access::TransferDst,
+        // The blur's write and the copy's read both finish before the clear writes.
+        after: vec![graphics(Access::ColorAttachment), graphics(Access::TransferSrc)],
     }));
     assert_eq!(frame.pass_names(), ["blur", "copy", "clear", "present"]);
 }
@@ -228,7 +247,7 @@ fn imported_image_starts_from_its_initial_access() {
     let id = out.id();
     assert_eq!(
         pass(&frame, "ui").barriers,
-        [Barrier { resource: id, from: Some(Access::Present), to: Access::ColorAttachment }]
+        [Barrier { resource: id, from: Some(Access::Present), to: Access::ColorAttachment, after: vec![] }]
     );
     assert_eq!(frame.final_access(id), Some(Access::Present));
     assert_eq!(frame.images, [(id, ImageDesc::output("swapchain", Format::Bgra8Srgb), true)]);
@@ -248,7 +267,12 @@ fn imported_image_may_be_read_before_any_write() {
     // Already in the sampled layout and visible: a read after a read needs nothing.
     assert_eq!(
         pass(&frame, "readback").barriers,
-        [Barrier { resource: readback.id(), from: Some(Access::HostRead), to: Access::TransferDst }]
+        [Barrier {
+            resource: readback.id(),
+            from: Some(Access::HostRead),
+            to: Access::TransferDst,
+            after: vec![]
+        }]
     );
     assert_eq!(frame.final_access(readback.id()), Some(Access::TransferDst));
     assert_eq!(frame.final_access(environment.id()), Some(Access::Sampled));
@@ -405,4 +429,67 @@ fn image_sizes_follow_the_output_and_are_never_zero() {
     assert_eq!(ImageSize::Output.resolve((0, 0)), (1, 1));
     assert_eq!(ImageSize::Fixed { width: 0, height: 512 }.resolve((1, 1)), (1, 512));
     assert_eq!(ImageDesc::shadow_map("s", 1024).with_mips(0).with_layers(6).mips, 1);
+}
+
+#[test]
+fn a_read_on_another_pass_type_waits_for_the_write_again() {
+    let mut graph = RenderGraph::new();
+    let mut out = swapchain(&mut graph);
+    let mut hdr = graph.create_image(ImageDesc::hdr("hdr"));
+    let mut histogram = graph.create_buffer(BufferDesc::new("histogram", 1024));
+    graph.add_pass("forward", PassKind::Forward).write(&mut hdr, Access::ColorAttachment);
+    graph
+        .add_pass("histogram", PassKind::Blur)
+        .on(PassType::Compute)
+        .read(&hdr, Access::Sampled)
+        .write(&mut histogram, Access::StorageWrite);
+    graph
+        .add_pass("tonemap", PassKind::Tonemap)
+        .read(&hdr, Access::Sampled)
+        .read(&histogram, Access::StorageRead)
+        .write(&mut out, Access::ColorAttachment);
+    present(&mut graph, &out);
+    let frame = graph.compile().unwrap();
+    let tonemap = pass(&frame, "tonemap");
+    assert_eq!(tonemap.pass_type, PassType::Graphics);
+    // Same layout as the compute read, but the fragment stage has not waited for the write yet.
+    let on_hdr = tonemap.barriers.iter().find(|b| b.resource == hdr.id()).unwrap();
+    assert_eq!(
+        (on_hdr.from, on_hdr.after.clone()),
+        (Some(Access::Sampled), vec![graphics(Access::ColorAttachment)])
+    );
+    let on_histogram = tonemap.barriers.iter().find(|b| b.resource == histogram.id()).unwrap();
+    assert_eq!(on_histogram.after, [PriorUse { access: Access::StorageWrite, pass_type: PassType::Compute }]);
+}
+
+#[test]
+fn buffer_reads_of_different_kinds_share_the_write_barrier() {
+    let mut graph = RenderGraph::new();
+    let mut args = graph.create_buffer(BufferDesc::new("draw arguments", 64));
+    let mut out = swapchain(&mut graph);
+    graph.add_pass("cull", PassKind::Blur).on(PassType::Compute).write(&mut args, Access::StorageWrite);
+    graph
+        .add_pass("draw", PassKind::Forward)
+        .read(&args, Access::Indirect)
+        .write(&mut out, Access::ColorAttachment);
+    graph
+        .add_pass("debug", PassKind::Ui)
+        .read(&args, Access::Uniform)
+        .write(&mut out, Access::ColorAttachment);
+    present(&mut graph, &out);
+    let frame = graph.compile().unwrap();
+    let on_args = |name| pass(&frame, name).barriers.iter().find(|b| b.resource == args.id()).cloned();
+    let write = PriorUse { access: Access::StorageWrite, pass_type: PassType::Compute };
+    assert_eq!(on_args("draw").map(|b| (b.to, b.after)), Some((Access::Indirect, vec![write])));
+    // A buffer has no layout: a second kind of read still waits only for the write.
+    assert_eq!(on_args("debug").map(|b| (b.to, b.after)), Some((Access::Uniform, vec![write])));
+}
+
+#[test]
+fn uniform_and_indirect_reads_of_an_image_are_rejected() {
+    let mut graph = RenderGraph::new();
+    let mut image = graph.create_image(colour("image"));
+    graph.add_pass("draw", PassKind::Forward).write(&mut image, Access::ColorAttachment);
+    graph.add_pass("bad", PassKind::Ui).read(&image, Access::Uniform).side_effect();
+    assert!(matches!(graph.compile(), Err(GraphError::InvalidAccess { .. })));
 }

@@ -1,6 +1,8 @@
 //! Executing coal-engine's compiled render graph: mapping its formats and accesses to Vulkan,
 //! and the transient images each frame slot keeps between frames.
 
+pub mod barriers;
+
 use crate::context::Device;
 use crate::error::VkResult;
 use crate::resources::{Image, ImageDesc};
@@ -46,6 +48,9 @@ pub fn map_access(access: Access) -> ImageAccess {
         Access::TransferSrc | Access::HostRead => ImageAccess::TransferSrc,
         Access::TransferDst => ImageAccess::TransferDst,
         Access::Present => ImageAccess::Present,
+        Access::StorageRead | Access::StorageWrite => ImageAccess::StorageCompute,
+        // Buffer-only accesses: the graph rejects them on images.
+        Access::Uniform | Access::Indirect => ImageAccess::SampledShaders,
     }
 }
 

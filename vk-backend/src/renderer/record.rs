@@ -1,11 +1,11 @@
 //! Recording one display-list chunk into a secondary command buffer on a worker thread, and
 //! the helpers the primary uses around each pass (attachments, rendering scopes).
 
+use super::sets::FrameSets;
 use super::slots::WorkerPools;
 use super::GpuScene;
 use crate::context::Device;
 use crate::error::{VkError, VkResult};
-use crate::passes::post::PostConstants;
 use crate::passes::{DeferredLighting, ForwardPass, PostPass, PostShader, ShadowPass};
 use ash::vk;
 use coal_engine::display_list::Chunk;
@@ -141,13 +141,11 @@ pub(super) struct Recorder<'a> {
     pub(super) frame: &'a FrameScene,
     pub(super) images: &'a HashMap<ResourceId, FrameImage>,
     pub(super) pipelines: &'a HashMap<usize, vk::Pipeline>,
-    pub(super) post_sets: &'a HashMap<usize, (vk::DescriptorSet, PostConstants)>,
-    pub(super) frame_set: vk::DescriptorSet,
+    pub(super) sets: &'a FrameSets,
     pub(super) forward: &'a ForwardPass,
     pub(super) shadow: &'a ShadowPass,
     pub(super) post: &'a PostPass,
     pub(super) deferred: &'a DeferredLighting,
-    pub(super) gbuffer_sets: &'a HashMap<usize, vk::DescriptorSet>,
     pub(super) world_from_clip: glam::Mat4,
     pub(super) gpu: Option<&'a GpuScene>,
     pub(super) pools: &'a [std::sync::Mutex<WorkerPools>],
@@ -198,7 +196,7 @@ impl Recorder<'_> {
                     self.forward.record_chunk(
                         cmd,
                         pipeline,
-                        self.frame_set,
+                        self.sets.frame,
                         gpu,
                         self.frame,
                         list,
@@ -209,9 +207,15 @@ impl Recorder<'_> {
             }
             (PassKind::Lighting | PassKind::Skybox, _) => {
                 if let (Some(&pipeline), Some(&set)) =
-                    (self.pipelines.get(&index), self.gbuffer_sets.get(&index))
+                    (self.pipelines.get(&index), self.sets.gbuffer.get(&index))
                 {
-                    self.deferred.record(cmd, pipeline, [self.frame_set, set], &self.world_from_clip, extent);
+                    self.deferred.record(
+                        cmd,
+                        pipeline,
+                        [self.sets.frame, set],
+                        &self.world_from_clip,
+                        extent,
+                    );
                 }
             }
             (PassKind::Shadow { light, face }, Some(gpu)) => {
@@ -222,7 +226,7 @@ impl Recorder<'_> {
             }
             _ => {
                 if let (Some(&pipeline), Some((set, constants))) =
-                    (self.pipelines.get(&index), self.post_sets.get(&index))
+                    (self.pipelines.get(&index), self.sets.post.get(&index))
                 {
                     self.post.record(cmd, pipeline, *set, constants, extent);
                 }

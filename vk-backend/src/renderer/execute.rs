@@ -1,0 +1,340 @@
+//! Executing a planned frame: resolve the graph's images, write uniforms and descriptor sets,
+//! record every pass's display-list chunks into secondaries on the workers, then record the
+//! primary (one batched barrier per pass boundary, each pass's rendering scope and
+//! secondaries) and submit it.
+
+use super::record::{
+    attachment_formats, begin_rendering, has_attachments, post_shader, FrameImage, Recorder,
+};
+use super::sets::FrameSets;
+use super::uniforms::frame_uniforms;
+use super::{record_shadow_copies, slots, FrameStats, FrameTarget, Renderer, FRAMES_IN_FLIGHT};
+use crate::context::Device;
+use crate::error::{VkError, VkResult};
+use crate::graph::barriers::transition;
+use crate::graph::map_format;
+use crate::sync::ImageAccess;
+use ash::vk;
+use coal_engine::display_list::Chunk;
+use coal_engine::frame::FrameScene;
+use coal_engine::graph::{CompiledPass, PassKind, ResourceId};
+use coal_engine::plan::FramePlan;
+use rayon::prelude::*;
+use std::collections::HashMap;
+
+/// What this frame's recording reads besides the plan: resolved images, pipelines, descriptor
+/// sets, and the inverse camera matrix the deferred passes reconstruct positions with.
+struct FrameResources<'a> {
+    images: &'a HashMap<ResourceId, FrameImage>,
+    pipelines: &'a HashMap<usize, vk::Pipeline>,
+    sets: &'a FrameSets,
+    world_from_clip: glam::Mat4,
+}
+
+/// One recorded secondary: the pass index, the command buffer, the worker that recorded it.
+type Recorded = (usize, vk::CommandBuffer, usize);
+
+impl Renderer {
+    /// Records and submits a planned frame.
+    pub fn execute(&mut self, frame: &FrameScene, plan: &FramePlan, target: &FrameTarget) -> VkResult<u64> {
+        let slot = (self.frame % FRAMES_IN_FLIGHT as u64) as usize;
+        let output = (target.color.extent.width, target.color.extent.height);
+        let images = self.resolve_images(slot, plan, target)?;
+        let aspect = output.0 as f32 / output.1.max(1) as f32;
+        let skybox = self.scene.as_ref().is_some_and(|s| s.skybox.is_some());
+        let uniforms = frame_uniforms(frame, plan, aspect, skybox);
+        self.slots[slot].uniforms.write(0, bytemuck::bytes_of(&uniforms));
+        let sets = self.frame_sets(slot, plan, &images)?;
+        let pipelines = self.pass_pipelines(plan, &images)?;
+        let resources = FrameResources {
+            images: &images,
+            pipelines: &pipelines,
+            sets: &sets,
+            world_from_clip: frame.camera.view_projection(aspect).inverse(),
+        };
+        let (recorded, record_time) = self.record_secondaries(slot, frame, plan, &resources)?;
+        let mut stats = FrameStats { record_time, ..FrameStats::default() };
+        let mut workers: Vec<usize> = recorded.iter().map(|r| r.2).collect();
+        workers.sort_unstable();
+        workers.dedup();
+        stats.workers_used = workers.len();
+        let cmd = self.record_primary(slot, plan, &images, &recorded, target, &mut stats)?;
+        let value = self.submit(cmd, plan, target)?;
+        self.slots[slot].submitted = value;
+        self.frame += 1;
+        self.stats = stats;
+        self.last_outputs = Some(super::last_outputs(plan, slot, output));
+        Ok(value)
+    }
+
+    /// Every graph image of `plan`: the target for the imported output, the slot's transients
+    /// otherwise.
+    fn resolve_images(
+        &mut self,
+        slot_index: usize,
+        plan: &FramePlan,
+        target: &FrameTarget,
+    ) -> VkResult<HashMap<ResourceId, FrameImage>> {
+        let output = (target.color.extent.width, target.color.extent.height);
+        let slot = &mut self.slots[slot_index];
+        slot.transients.begin();
+        let mut images = HashMap::new();
+        for (id, desc, imported) in &plan.graph.images {
+            let image = if *imported {
+                FrameImage {
+                    image: target.color.image,
+                    view: target.color.view,
+                    extent: target.color.extent,
+                    format: target.color.format,
+                    imported: true,
+                }
+            } else {
+                let (image, view, extent) = slot.transients.get(&self.device, desc, output, slot_index)?;
+                FrameImage { image, view, extent, format: map_format(desc.format), imported: false }
+            };
+            images.insert(*id, image);
+        }
+        slot.transients.end();
+        Ok(images)
+    }
+
+    /// Each drawing pass's pipeline, created before recording (the workers only read them); the
+    /// lit ones in the shader variant with just this frame's shadow filters.
+    fn pass_pipelines(
+        &mut self,
+        plan: &FramePlan,
+        images: &HashMap<ResourceId, FrameImage>,
+    ) -> VkResult<HashMap<usize, vk::Pipeline>> {
+        let filters = crate::passes::forward::shadow_variant(plan);
+        let mut pipelines = HashMap::new();
+        for (i, pass) in plan.graph.passes.iter().enumerate() {
+            let (colors, _) = attachment_formats(pass, images);
+            let (shaders, cache) = (&self.shaders, &self.pipeline_cache);
+            let pipeline = match (&pass.kind, post_shader(&pass.kind), colors.first().copied()) {
+                (PassKind::Forward, _, Some(f)) => Some(self.forward.pipeline(shaders, cache, f, filters)?),
+                (PassKind::Transparent, _, Some(f)) => {
+                    Some(self.forward.transparent_pipeline(shaders, cache, f, filters)?)
+                }
+                (PassKind::GBuffer, _, _) => Some(self.forward.gbuffer_pipeline(shaders, cache, &colors)?),
+                (PassKind::Lighting, _, Some(f)) => Some(self.deferred.pipeline(shaders, cache, f, filters)?),
+                (PassKind::Skybox, _, Some(f)) => Some(self.deferred.sky_pipeline(shaders, cache, f)?),
+                (_, Some(shader), Some(f)) => Some(self.post.pipeline(cache, shader, f)?),
+                _ => None,
+            };
+            if let Some(p) = pipeline {
+                pipelines.insert(i, p);
+            }
+        }
+        Ok(pipelines)
+    }
+
+    /// Records every pass's chunks into secondaries on the workers, passes concurrently; returns
+    /// them with the wall time of the recording itself.
+    fn record_secondaries(
+        &self,
+        slot: usize,
+        frame: &FrameScene,
+        plan: &FramePlan,
+        resources: &FrameResources,
+    ) -> VkResult<(Vec<Recorded>, std::time::Duration)> {
+        let workers = self.workers.current_num_threads();
+        let mut jobs: Vec<(usize, Chunk)> = Vec::new();
+        for (i, (pass, list)) in plan.graph.passes.iter().zip(&plan.lists).enumerate() {
+            if !has_attachments(pass) {
+                continue;
+            }
+            match pass.kind {
+                PassKind::Forward | PassKind::GBuffer | PassKind::Transparent | PassKind::Shadow { .. } => {
+                    jobs.extend(list.chunks(list.chunk_count(workers)).into_iter().map(|c| (i, c)))
+                }
+                _ => jobs.push((i, Chunk { commands: 0..list.commands.len(), initial: Default::default() })),
+            }
+        }
+        for pools in &self.worker_pools[slot] {
+            pools.lock().unwrap_or_else(|e| e.into_inner()).reset(&self.device)?;
+        }
+        let recorder = Recorder {
+            device: &self.device,
+            plan,
+            frame,
+            images: resources.images,
+            pipelines: resources.pipelines,
+            sets: resources.sets,
+            forward: &self.forward,
+            shadow: &self.shadow,
+            post: &self.post,
+            deferred: &self.deferred,
+            world_from_clip: resources.world_from_clip,
+            gpu: self.scene.as_ref(),
+            pools: &self.worker_pools[slot],
+            profiler: &self.profiler,
+        };
+        let recording = std::time::Instant::now();
+        let recorded = self.workers.install(|| {
+            // One job per task: rayon otherwise runs a few adjacent jobs as one sequential
+            // piece, and the forward pass's chunks, which sit next to each other, ended up
+            // recorded one after the other on the same worker.
+            jobs.par_iter()
+                .with_max_len(1)
+                .map(|(pass, chunk)| recorder.record(*pass, chunk))
+                .collect::<VkResult<Vec<_>>>()
+        })?;
+        Ok((recorded, recording.elapsed()))
+    }
+
+    /// Records the primary command buffer: per pass a timestamp, its barrier batch, its
+    /// rendering scope with its secondaries, and a closing timestamp.
+    fn record_primary(
+        &mut self,
+        slot_index: usize,
+        plan: &FramePlan,
+        images: &HashMap<ResourceId, FrameImage>,
+        recorded: &[Recorded],
+        target: &FrameTarget,
+        stats: &mut FrameStats,
+    ) -> VkResult<vk::CommandBuffer> {
+        let device = self.device.clone();
+        let slot = &mut self.slots[slot_index];
+        let cmd = slot.begin(&device)?;
+        let timed = plan.graph.passes.len().min(slots::MAX_TIMED_PASSES as usize);
+        slot.timed_passes = plan.graph.passes[..timed].iter().map(|p| (p.name.clone(), self.frame)).collect();
+        let timestamps = slot.timestamps;
+        // SAFETY: the slot's previous frame (the last user of these queries) has retired.
+        unsafe { device.raw.cmd_reset_query_pool(cmd, timestamps, 0, slots::MAX_TIMED_PASSES * 2) };
+        let mut output_access = target.before;
+        for (i, pass) in plan.graph.passes.iter().enumerate() {
+            device.begin_label(cmd, &pass.name);
+            let query = (i < timed).then_some(2 * i as u32);
+            write_timestamp(&device, cmd, timestamps, query, vk::PipelineStageFlags2::TOP_OF_PIPE);
+            record_barriers(&device, cmd, pass, images, &mut output_access);
+            let secondaries: Vec<vk::CommandBuffer> =
+                recorded.iter().filter(|r| r.0 == i).map(|r| r.1).collect();
+            if has_attachments(pass) {
+                begin_rendering(&device, cmd, pass, images);
+                // SAFETY: the secondaries were recorded for this pass's attachment formats and
+                // are executed inside its rendering scope, begun with SECONDARY contents.
+                unsafe {
+                    if !secondaries.is_empty() {
+                        device.raw.cmd_execute_commands(cmd, &secondaries);
+                    }
+                    device.raw.cmd_end_rendering(cmd);
+                }
+            }
+            write_timestamp(
+                &device,
+                cmd,
+                timestamps,
+                query.map(|q| q + 1),
+                vk::PipelineStageFlags2::ALL_COMMANDS,
+            );
+            device.end_label(cmd);
+            stats.passes.push(pass.name.clone());
+            stats.secondaries.push(secondaries.len());
+            stats.draws.push(plan.lists.get(i).map_or(0, |l| l.draws));
+        }
+        if std::mem::take(&mut self.capture_requested) {
+            self.captures_in_flight[slot_index] = record_shadow_copies(&device, cmd, plan, images)?;
+        }
+        if output_access != target.after {
+            // The graph leaves the output in its final access; a caller expecting another one
+            // (e.g. sampling it in an editor viewport) gets one more transition.
+            let range = crate::targets::COLOR_RANGE;
+            crate::sync::image_barrier_raw(
+                &device,
+                cmd,
+                target.color.image,
+                range,
+                output_access,
+                target.after,
+            );
+        }
+        // SAFETY: recording state; every scope opened above was closed.
+        unsafe { device.raw.end_command_buffer(cmd) }.map_err(VkError::call("vkEndCommandBuffer"))?;
+        Ok(cmd)
+    }
+
+    /// Submits the frame's primary, waiting on and signalling the target's semaphores.
+    fn submit(&mut self, cmd: vk::CommandBuffer, plan: &FramePlan, target: &FrameTarget) -> VkResult<u64> {
+        let waits: Vec<_> = (target.wait.iter())
+            .map(|&s| {
+                vk::SemaphoreSubmitInfo::default()
+                    .semaphore(s)
+                    .stage_mask(vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT)
+            })
+            .collect();
+        let signals: Vec<_> = (target.signal.iter())
+            .map(|&s| {
+                vk::SemaphoreSubmitInfo::default()
+                    .semaphore(s)
+                    .stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)
+            })
+            .collect();
+        let last_pass = plan.graph.passes.last().map_or("frame", |p| p.name.as_str());
+        let _span = self.profiler.span("submit");
+        self.device.submit(&[cmd], &waits, &signals, last_pass)
+    }
+}
+
+/// Writes timestamp `query` (if the pass is timed) after `stage`.
+fn write_timestamp(
+    device: &Device,
+    cmd: vk::CommandBuffer,
+    pool: vk::QueryPool,
+    query: Option<u32>,
+    stage: vk::PipelineStageFlags2,
+) {
+    if let Some(query) = query {
+        // SAFETY: the query was reset at the start of this command buffer.
+        unsafe { device.raw.cmd_write_timestamp2(cmd, stage, pool, query) };
+    }
+}
+
+/// Records every barrier of `pass` as one `vkCmdPipelineBarrier2`. `output_access` tracks the
+/// imported output image's real previous use (the caller's `before`, then each pass's).
+fn record_barriers(
+    device: &Device,
+    cmd: vk::CommandBuffer,
+    pass: &CompiledPass,
+    images: &HashMap<ResourceId, FrameImage>,
+    output_access: &mut ImageAccess,
+) {
+    if crate::test_hooks::named("COAL_TEST_DROP_BARRIER", &pass.name) {
+        // Proves the gate: the pass reads what an earlier one wrote, unsynchronized.
+        return;
+    }
+    let mut image_barriers = Vec::new();
+    for barrier in &pass.barriers {
+        let Some(image) = images.get(&barrier.resource) else { continue };
+        let outside = image.imported.then_some(*output_access);
+        let t = transition(pass, barrier, true, outside);
+        if image.imported {
+            *output_access = crate::graph::map_access(barrier.to);
+        }
+        let range = vk::ImageSubresourceRange {
+            aspect_mask: crate::resources::format_aspect(image.format),
+            base_mip_level: 0,
+            level_count: vk::REMAINING_MIP_LEVELS,
+            base_array_layer: 0,
+            layer_count: vk::REMAINING_ARRAY_LAYERS,
+        };
+        image_barriers.push(
+            vk::ImageMemoryBarrier2::default()
+                .src_stage_mask(t.src_stages)
+                .src_access_mask(t.src_access)
+                .dst_stage_mask(t.dst_stages)
+                .dst_access_mask(t.dst_access)
+                .old_layout(t.old_layout)
+                .new_layout(t.new_layout)
+                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .image(image.image)
+                .subresource_range(range),
+        );
+    }
+    if image_barriers.is_empty() {
+        return;
+    }
+    let dependency = vk::DependencyInfo::default().image_memory_barriers(&image_barriers);
+    // SAFETY: outside any rendering scope; the barriers name images of this frame.
+    unsafe { device.raw.cmd_pipeline_barrier2(cmd, &dependency) };
+}
