@@ -4,10 +4,10 @@
 //! refers to them by index and carries everything that changes per frame.
 
 use crate::camera::Camera;
+use crate::light::{LightKind, ShadowSettings};
 use crate::material::Material;
 use crate::math::Aabb;
 use crate::mesh::MeshData;
-use crate::scene::components::{LightKind, ShadowSettings};
 use crate::texture::TextureData;
 use glam::{Mat4, Vec3};
 

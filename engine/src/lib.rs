@@ -30,6 +30,7 @@ pub mod error;
 pub mod frame;
 pub mod frustum;
 pub mod graph;
+pub mod light;
 pub mod material;
 pub mod math;
 pub mod mesh;

@@ -1,7 +1,7 @@
 //! Render settings: every quality knob of a frame, set from the command line (`--set KEY=VALUE`)
 //! and, later, the editor.
 
-use crate::scene::ShadowFilter;
+use crate::light::ShadowFilter;
 
 /// Forward shading of everything, or a G-buffer then a lighting pass.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]

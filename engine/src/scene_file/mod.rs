@@ -18,8 +18,8 @@ pub use save::{
 };
 pub use source::{apply_settings, settings_map, LoadedScene, SaveExtras, SceneSource, ScriptAttachment};
 
+use crate::light::{LightKind, ShadowFilter};
 use crate::material::LightModel;
-use crate::scene::{LightKind, ShadowFilter};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::PathBuf;

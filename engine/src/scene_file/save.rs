@@ -7,7 +7,7 @@ use super::{
     SceneFileError, ScriptDoc, ShadowDoc, TransformDoc, SCENE_VERSION,
 };
 use crate::frame::ModelSource;
-use crate::scene::ShadowSettings;
+use crate::light::ShadowSettings;
 use crate::scene::{CameraComponent, Light, Name, Parent, Render, Scene, Transform, TrsAnimation};
 use std::collections::HashMap;
 use std::path::{Component, Path, PathBuf};
