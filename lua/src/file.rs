@@ -5,7 +5,7 @@
 //! is prepended on the first line, so line numbers stay the same), and each instance runs it
 //! with its own globals table: that table is the instance's state, and it survives reloads.
 
-use crate::api::entity::entity_value;
+use crate::api::handles::entity_value;
 use crate::context::{FrameSlot, ScriptInfo};
 use crate::error::{Phase, ScriptError};
 use crate::limits::ScriptLimits;

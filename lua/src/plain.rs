@@ -1,8 +1,7 @@
 //! Plain data copied between script states: a script's parameters travel from the script that
 //! attached it (one Lua state) to the script itself (another).
 
-use crate::api::assets::{LuaMaterial, LuaModel};
-use crate::api::entity::{entity_of, entity_value};
+use crate::api::handles::{entity_of, entity_value, LuaMaterial, LuaModel};
 use mlua::{Lua, Value};
 
 /// Nested tables deeper than this are refused (they are almost surely a cycle).

@@ -2,6 +2,7 @@
 //! the scene's assets, handed to scripts as model and material handles.
 
 use super::convert;
+use super::handles::{LuaMaterial, LuaModel};
 use crate::context::{Frame, FrameSlot, HostState, ScriptInfo};
 use crate::sandbox::Budget;
 use coal_engine::frame::{MaterialAsset, MaterialId, ModelId, ModelSource, SceneAssets};
@@ -13,14 +14,6 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
-
-/// A model handle (an index into the scene's models).
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct LuaModel(pub ModelId);
-
-/// A material handle (an index into the scene's materials).
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct LuaMaterial(pub MaterialId);
 
 impl UserData for LuaModel {
     fn add_fields<F: UserDataFields<Self>>(fields: &mut F) {

@@ -5,7 +5,7 @@
 //! value (or the default, for an entity that lacks the component). An unknown field is an
 //! error, so a typo does not pass silently.
 
-use super::assets::{LuaMaterial, LuaModel};
+use super::handles::{LuaMaterial, LuaModel};
 use coal_engine::scene::{
     CameraComponent, Light, LightKind, Render, ShadowFilter, ShadowSettings, Transform, TrsAnimation,
 };

@@ -2,6 +2,7 @@
 //! gone. Component fields read through the stage and write into it (see `staging`).
 
 use super::convert;
+use super::handles::{entity_of, entity_value, handles};
 use crate::context::{Frame, FrameSlot};
 use crate::host::Script;
 use crate::plain::PlainValue;
@@ -11,23 +12,21 @@ use coal_engine::scene::{
 use glam::{Mat3, Quat, Vec3};
 use hecs::Entity;
 use mlua::{Function, LightUserData, Lua, Table, Value};
-use std::ffi::c_void;
 use std::sync::Arc;
 
-/// Turns an entity into the value scripts hold: a light userdata whose pointer bits are the
-/// entity's bits. Handles are plain values, so the same entity is always the same handle
-/// (`==` and table keys work without a cache), and making one allocates nothing.
-pub(crate) fn entity_value(entity: Entity) -> Value {
-    Value::LightUserData(LightUserData(entity.to_bits().get() as usize as *mut c_void))
-}
-
-/// The entity a handle names. Light userdata never reach scripts any other way, so every one
-/// is a handle.
-pub(crate) fn entity_of(value: &Value) -> Option<Entity> {
-    match value {
-        Value::LightUserData(p) => Entity::from_bits(p.0 as usize as u64),
-        _ => None,
-    }
+/// Entities whose parent (as scripts see it this update) is `parent`.
+pub(crate) fn children(frame: &Frame<'_>, parent: Entity) -> Vec<Entity> {
+    let (staging, world) = (&frame.state.staging, frame.world);
+    let mut kids: Vec<Entity> = world
+        .query::<&Parent>()
+        .iter()
+        .map(|(e, _)| e)
+        .chain(staging.staged::<Parent>().map(|(e, _)| e))
+        .filter(|&e| staging.alive(world, e) && staging.get::<Parent>(world, e) == Some(Parent(parent)))
+        .collect();
+    kids.sort_unstable();
+    kids.dedup();
+    kids
 }
 
 fn this(handle: LightUserData) -> mlua::Result<Entity> {
@@ -425,9 +424,9 @@ fn add_methods(lua: &Lua, methods: &Table, slot: &Arc<FrameSlot>) -> mlua::Resul
     method(lua, methods, "children", move |lua, e, ()| {
         let kids = s.with(|f| {
             live(f, e)?;
-            Ok(super::scene::children(f, e))
+            Ok(children(f, e))
         })?;
-        super::scene::handles(lua, kids)
+        handles(lua, kids)
     })?;
     let s = slot.clone();
     method(lua, methods, "has", move |_, e, component: String| {

@@ -4,6 +4,7 @@
 pub(crate) mod assets;
 mod convert;
 pub(crate) mod entity;
+pub(crate) mod handles;
 mod scene;
 
 use crate::context::{FrameSlot, ScriptInfo};

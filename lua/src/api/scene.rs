@@ -1,7 +1,8 @@
 //! `scene`: spawning, finding and despawning entities, and the environment.
 
 use super::convert;
-use super::entity::{entity_of, entity_value, live, set_field};
+use super::entity::{live, set_field};
+use super::handles::{entity_of, entity_value, handles};
 use crate::context::{Frame, FrameSlot};
 use crate::host::Script;
 use crate::plain::PlainValue;
@@ -38,30 +39,6 @@ fn named(frame: &Frame<'_>, name: &str, first_only: bool) -> Vec<Entity> {
         }
     }
     found
-}
-
-/// Entities whose parent (as scripts see it this update) is `parent`.
-pub(crate) fn children(frame: &Frame<'_>, parent: Entity) -> Vec<Entity> {
-    let (staging, world) = (&frame.state.staging, frame.world);
-    let mut kids: Vec<Entity> = world
-        .query::<&Parent>()
-        .iter()
-        .map(|(e, _)| e)
-        .chain(staging.staged::<Parent>().map(|(e, _)| e))
-        .filter(|&e| staging.alive(world, e) && staging.get::<Parent>(world, e) == Some(Parent(parent)))
-        .collect();
-    kids.sort_unstable();
-    kids.dedup();
-    kids
-}
-
-/// A list of handles.
-pub(crate) fn handles(lua: &Lua, entities: Vec<Entity>) -> mlua::Result<Table> {
-    let list = lua.create_table_with_capacity(entities.len(), 0)?;
-    for (i, e) in entities.into_iter().enumerate() {
-        list.raw_set(i + 1, entity_value(e))?;
-    }
-    Ok(list)
 }
 
 /// `scene.spawn(def)`: `def` is nil, a name, or a table of component fields (as on entities,
