@@ -1,9 +1,9 @@
 //! The `coal` command line.
 
 use clap::{Parser, Subcommand};
-use coal::{bench, headless, parse_size, view, CliError};
+use coal::{bench, headless, parse_size, validation, view, CliError};
 use coal_engine::settings::RenderSettings;
-use coal_vk::{vk, Validation};
+use coal_vk::vk;
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -286,14 +286,6 @@ enum Bench {
         #[arg(long, default_value_t = coal_engine::scene::bench::DEFAULT_RUNS)]
         rounds: usize,
     },
-}
-
-fn validation(validate: bool) -> Validation {
-    if validate {
-        Validation::Required
-    } else {
-        Validation::from_env()
-    }
 }
 
 fn settings(assignments: &[String]) -> Result<RenderSettings, CliError> {

@@ -74,9 +74,12 @@ impl LoadedScene {
 
 /// The project's `assets/` folder: `COAL_ASSETS` if set, else the one in the source tree.
 pub fn assets_dir() -> PathBuf {
-    std::env::var_os("COAL_ASSETS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("assets"))
+    std::env::var_os("COAL_ASSETS").map(PathBuf::from).unwrap_or_else(|| {
+        // This crate sits one folder below the workspace root; `parent` rather than `..` keeps
+        // the paths printed and stored (recent files, scene paths) what they were.
+        let crate_dir = Path::new(env!("CARGO_MANIFEST_DIR"));
+        crate_dir.parent().unwrap_or(crate_dir).join("assets")
+    })
 }
 
 /// The shipped demo scene file.
