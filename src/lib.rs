@@ -2,13 +2,6 @@
 //! integration tests drive the same code paths as the binary.
 #![warn(missing_docs)]
 
-pub mod bench;
-pub mod bench_frame;
-pub mod bench_hierarchy;
-pub mod bench_quality;
-pub mod bench_record;
-pub mod bench_soak;
-pub use coal_engine::bench_stats;
 pub mod view;
 
 pub use coal_runtime::{check_validation, headless, parse_size, pipelining, scenes, validation, CliError};

@@ -3,8 +3,8 @@
 
 mod common;
 
-use coal::bench_quality::metrics::{compare, psnr};
-use coal::bench_quality::plot::{plot, Series};
+use coal_bench::quality::metrics::{compare, psnr};
+use coal_bench::quality::plot::{plot, Series};
 use common::run::{assert_clean_run, assert_exit, coal};
 use image::{GenericImageView, Rgba, RgbaImage};
 use std::path::PathBuf;
@@ -77,7 +77,7 @@ fn bench_quality_writes_a_table_row_per_setting_and_a_plot() {
     assert_clean_run(&o);
     let table = std::fs::read_to_string(dir.join("quality.md")).expect("quality.md");
     let rows: Vec<&str> = table.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| knob")).collect();
-    let knobs = coal::bench_quality::knobs();
+    let knobs = coal_bench::quality::knobs();
     assert_eq!(rows.len(), knobs.iter().map(|k| k.settings.len()).sum::<usize>(), "{table}");
     for knob in &knobs {
         for (setting, _) in &knob.settings {

@@ -10,7 +10,7 @@
 
 mod common;
 
-use coal::bench_soak::{run_headless, SoakOptions, SoakReport};
+use coal_bench::soak::{run_headless, SoakOptions, SoakReport};
 use coal_vk::context::Validation;
 
 fn small_soak(frames: u32, leak_per_frame: bool) -> SoakReport {

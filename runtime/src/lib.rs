@@ -4,8 +4,8 @@
 //! to an image; [`CliError`] is how any of that fails, with the exit status it maps to.
 //!
 //! It must not parse command lines beyond single values ([`parse_size`]) nor open windows: the
-//! `coal` crate owns the commands, the viewer and the benchmarks, and depends on this crate,
-//! never the other way round.
+//! `coal` crate owns the commands and the viewer, `coal-bench` the benchmarks, and both depend
+//! on this crate, never the other way round.
 #![warn(missing_docs)]
 
 pub mod headless;

@@ -99,7 +99,7 @@ pub const GOLDEN_CHANNEL_TOLERANCE: u8 = 8;
 /// (FLIP mean, fraction of pixels off by more than the tolerance) of `test` against `golden`.
 pub fn golden_score(golden: &image::RgbaImage, test: &image::RgbaImage) -> (f64, f64) {
     (
-        coal::bench_quality::metrics::flip_mean(golden, test),
+        coal_bench::quality::metrics::flip_mean(golden, test),
         fraction_differing(golden.as_raw(), test.as_raw(), GOLDEN_CHANNEL_TOLERANCE),
     )
 }

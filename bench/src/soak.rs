@@ -10,13 +10,13 @@
 //! sample is the largest value over a window of frames, which covers the shadow-map panel's
 //! periodic captures (their staging buffers come and go every few frames).
 
-use crate::headless::load_scene;
-use crate::pipelining::UpdateThread;
-use crate::scenes::{assets_dir, LoadedScene};
-use crate::CliError;
 use coal_engine::glam::Vec3;
 use coal_engine::profile::Profiler;
 use coal_engine::scene::{Name, Transform};
+use coal_runtime::headless::load_scene;
+use coal_runtime::pipelining::UpdateThread;
+use coal_runtime::scenes::{assets_dir, LoadedScene};
+use coal_runtime::CliError;
 use coal_vk::context::{
     resident_bytes, Device, DeviceDesc, Instance, InstanceDesc, MessageLog, ResourceCounts, Validation,
 };
@@ -369,7 +369,7 @@ pub fn run_editor(options: &SoakOptions) -> Result<SoakReport, CliError> {
         })
     };
     let result = coal_editor::run(&coal_editor::EditOptions {
-        scene: Some(crate::scenes::demo_scene_path()),
+        scene: Some(coal_runtime::scenes::demo_scene_path()),
         size: options.size,
         frames: Some(frames),
         screenshot: None,

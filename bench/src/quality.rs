@@ -6,11 +6,11 @@
 pub mod metrics;
 pub mod plot;
 
-use crate::bench_frame::session::Session;
-use crate::bench_frame::trace::{fmt_ms, rounds, RunStats, Trace};
-use crate::headless::load_scene;
-use crate::CliError;
+use crate::session::Session;
+use crate::trace::{fmt_ms, rounds, RunStats, Trace};
 use coal_engine::settings::{RenderSettings, SETTING_KEYS};
+use coal_runtime::headless::load_scene;
+use coal_runtime::CliError;
 use image::RgbaImage;
 use metrics::{compare, ImageError};
 use std::collections::HashMap;

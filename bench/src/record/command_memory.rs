@@ -4,7 +4,7 @@
 //! measures it exactly. The process's resident-set growth is printed beside it as a check.
 
 use super::{call, forward_list, grid_frame, CommandPool, ForwardRig};
-use crate::CliError;
+use coal_runtime::CliError;
 use coal_vk::vk;
 use std::alloc::Layout;
 use std::ffi::c_void;

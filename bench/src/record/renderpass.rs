@@ -4,8 +4,8 @@
 //! 70,000 textures, 20,000 vertex buffers and 10,000 index buffers in shuffled order.
 
 use super::{begin_secondary, call, end, ms, thread_pool, CommandPool};
-use crate::CliError;
 use coal_engine::bench_stats::{ratio, Spread};
+use coal_runtime::CliError;
 use coal_vk::context::Device;
 use coal_vk::pipelines::PipelineLayout;
 use coal_vk::pipelines::{

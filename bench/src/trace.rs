@@ -145,7 +145,7 @@ pub struct RunStats {
     pub frame_ms: f64,
     /// Min, median and max over rounds of each round's median frame time, ms: the spread a
     /// comparison with another row must clear.
-    pub frame_rounds: crate::bench_stats::Spread,
+    pub frame_rounds: coal_engine::bench_stats::Spread,
     /// Rounds measured (a spread needs at least two).
     pub rounds: usize,
     /// Per CPU stage, the median over frames of its time per frame, ms.
@@ -155,7 +155,7 @@ pub struct RunStats {
     /// Median over frames of the sum of every pass's GPU time, ms.
     pub gpu_total_ms: f64,
     /// Min, median and max over rounds of each round's median GPU total, ms.
-    pub gpu_rounds: crate::bench_stats::Spread,
+    pub gpu_rounds: coal_engine::bench_stats::Spread,
 }
 
 impl RunStats {
@@ -219,7 +219,7 @@ impl RunStats {
             })
             .collect();
         // No rounds (an empty capture): zeros, as the medians give.
-        let spread = |v: &[f64]| crate::bench_stats::Spread::of(if v.is_empty() { &[0.0] } else { v });
+        let spread = |v: &[f64]| coal_engine::bench_stats::Spread::of(if v.is_empty() { &[0.0] } else { v });
         RunStats {
             frames: gpu.len(),
             frame_ms: median(&mut frame_ms),

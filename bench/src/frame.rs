@@ -4,18 +4,16 @@
 //! scene with every pass culling would drop forced on. Prints what it measured; asserts nothing.
 
 pub mod lights;
-pub mod session;
-pub mod trace;
 
-use crate::headless::load_scene;
-use crate::scenes::LoadedScene;
-use crate::CliError;
+use crate::session::{self, Session};
+use crate::trace::{self, fmt_ms, RunStats};
 use coal_engine::settings::RenderSettings;
-use session::Session;
+use coal_runtime::headless::load_scene;
+use coal_runtime::scenes::LoadedScene;
+use coal_runtime::CliError;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
-use trace::{fmt_ms, RunStats};
 
 /// What `coal bench frame` was asked to do.
 #[derive(Clone, Debug)]
@@ -221,7 +219,7 @@ fn report(options: &FrameOptions, device: &str, rows: &[Row], seconds: f64) -> S
             };
             let bound = forced.frame_ms - own_ms;
             let f = forced.frame_rounds;
-            let bound_rounds = crate::bench_stats::Spread {
+            let bound_rounds = coal_engine::bench_stats::Spread {
                 min: f.min - own_ms,
                 median: f.median - own_ms,
                 max: f.max - own_ms,
@@ -253,13 +251,13 @@ fn report(options: &FrameOptions, device: &str, rows: &[Row], seconds: f64) -> S
 
 /// Whether `fast` beats `slow`: yes or no with the ratio and its range, or "within noise" when
 /// their rounds' spreads overlap.
-fn verdict(fast: &crate::bench_stats::Spread, slow: &crate::bench_stats::Spread) -> String {
-    let ratio = crate::bench_stats::ratio(fast, slow);
+fn verdict(fast: &coal_engine::bench_stats::Spread, slow: &coal_engine::bench_stats::Spread) -> String {
+    let ratio = coal_engine::bench_stats::ratio(fast, slow);
     if fast.overlaps(slow) {
         ratio
     } else if fast.median < slow.median {
         format!("yes, the other is {ratio}")
     } else {
-        format!("no, it is {}", crate::bench_stats::ratio(slow, fast))
+        format!("no, it is {}", coal_engine::bench_stats::ratio(slow, fast))
     }
 }

@@ -1,8 +1,8 @@
 //! Scenes with a given number of lights, for the forward-against-deferred comparison.
 
-use crate::scenes::LoadedScene;
 use coal_engine::glam::Vec3;
 use coal_engine::scene::{Light, LightKind, Transform};
+use coal_runtime::scenes::LoadedScene;
 
 /// Makes the scene hold exactly `count` lights. Fewer than it has: the first ones are kept,
 /// shadow-casting directional lights first (the sun keeps its shadow map). More: every light

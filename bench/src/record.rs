@@ -9,7 +9,6 @@
 mod command_memory;
 mod renderpass;
 
-use crate::CliError;
 use coal_engine::bench_stats::{ratio, Spread};
 use coal_engine::display_list::{DisplayList, PipelineKey};
 use coal_engine::frame::{DrawItem, FrameLight, FrameScene, MaterialAsset, MaterialId, MeshId, SceneAssets};
@@ -17,6 +16,7 @@ use coal_engine::frustum::Frustum;
 use coal_engine::glam::{Mat4, Vec3};
 use coal_engine::plan::MAX_SHADOW_MAPS;
 use coal_engine::{Aabb, Camera, MeshData};
+use coal_runtime::CliError;
 use coal_vk::context::{Device, DeviceDesc, Instance, InstanceDesc, Validation};
 use coal_vk::passes::ForwardPass;
 use coal_vk::pipelines::{DescriptorPool, PipelineCache};
@@ -695,7 +695,7 @@ fn execute_in_primary(
 
 /// Table 5, first half: the demo scene's transient images after one 1920x1080 frame.
 fn demo_transients(device: &Arc<Device>) -> Result<String, CliError> {
-    let loaded = crate::scenes::demo_scene()?;
+    let loaded = coal_runtime::scenes::demo_scene()?;
     let mut renderer = Renderer::with_default_caches(device)?;
     renderer.upload(&loaded.scene.assets)?;
     let (width, height) = (1920, 1080);
@@ -756,7 +756,7 @@ pub fn record(rounds: usize, scale: usize) -> Result<String, CliError> {
     drop(rig);
     drop(device);
     if validated {
-        crate::check_validation(&messages)?;
+        coal_runtime::check_validation(&messages)?;
     }
     Ok(out)
 }

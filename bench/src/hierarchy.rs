@@ -3,10 +3,10 @@
 //! The entities sit at the same world positions in both, so whatever differs is the cost of
 //! depth. The goal is a chain within 2x of the siblings; this prints what it measured.
 
-use crate::headless::{render_scene, RenderOptions};
-use crate::scenes::scene_file;
-use crate::CliError;
 use coal_engine::bench_stats::Spread;
+use coal_runtime::headless::{render_scene, RenderOptions};
+use coal_runtime::scenes::scene_file;
+use coal_runtime::CliError;
 use coal_vk::context::Validation;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -95,7 +95,7 @@ fn one_round(path: &Path, options: &RenderOptions) -> Result<Round, CliError> {
     let loaded = Instant::now();
     let output = render_scene(&mut scene, options)?;
     if output.validated {
-        crate::check_validation(&output.messages)?;
+        coal_runtime::check_validation(&output.messages)?;
     }
     Ok(Round { load: loaded - start, render: loaded.elapsed() })
 }

@@ -2,12 +2,12 @@
 //! N+1 while the main thread plans, records and submits frame N, two frames in flight) with the
 //! profiler recording only the timed frames.
 
-use super::trace::Trace;
-use crate::pipelining::UpdateThread;
-use crate::scenes::LoadedScene;
-use crate::CliError;
+use crate::trace::Trace;
 use coal_engine::profile::Profiler;
 use coal_engine::settings::RenderSettings;
+use coal_runtime::pipelining::UpdateThread;
+use coal_runtime::scenes::LoadedScene;
+use coal_runtime::CliError;
 use coal_vk::context::{Device, DeviceDesc, Instance, InstanceDesc, MessageLog, Validation};
 use coal_vk::pipelines::PipelineCache;
 use coal_vk::readback::ReadbackImage;
@@ -153,6 +153,6 @@ impl Session {
         if !validated {
             return Ok(());
         }
-        crate::check_validation(&messages)
+        coal_runtime::check_validation(&messages)
     }
 }

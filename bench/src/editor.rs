@@ -1,0 +1,49 @@
+//! `coal bench editor`: the editor's frame time and the share of it its UI takes.
+
+use coal_runtime::CliError;
+use coal_vk::context::Validation;
+
+/// `coal bench editor`: the editor on `scene` (the demo) at `size`, `frames` frames after
+/// [`coal_editor::BENCH_WARM_UP`] warm-up ones, with the first entity that draws selected (so its gizmo and bounds are drawn);
+/// prints the mean time of every stage and the UI's share of the frame.
+pub fn editor(scene: Option<std::path::PathBuf>, size: (u32, u32), frames: u32) -> Result<String, CliError> {
+    let config = std::env::temp_dir().join(format!("coal-bench-editor-{}", std::process::id()));
+    let report = coal_editor::run(&coal_editor::EditOptions {
+        scene: Some(scene.unwrap_or_else(coal_runtime::scenes::demo_scene_path)),
+        size,
+        frames: Some(frames + coal_editor::BENCH_WARM_UP),
+        screenshot: None,
+        validation: Validation::from_env(),
+        settings: Default::default(),
+        vsync: false,
+        trace: None,
+        report: None,
+        config_dir: Some(config.clone()),
+        bench: true,
+        select: None,
+    })
+    .map_err(|e| match e {
+        coal_editor::EditError::Validation(n) => CliError::Validation(n),
+        e => CliError::Input(format!("coal bench editor: {e}")),
+    })?;
+    let _ = std::fs::remove_dir_all(&config);
+    let get = |name: &str| report.timings.iter().find(|(n, _)| n == name).map_or(0.0, |(_, ms)| ms.median);
+    let frame = get("frame");
+    let ui: f64 = report.timings.iter().filter(|(n, _)| n.starts_with("ui:")).map(|(_, ms)| ms.median).sum();
+    let mut out = format!(
+        "editor at {}x{}, {} frames after {} warm-up ones, the first drawing entity selected; ms: median (min-max) over the frames\n",
+        size.0,
+        size.1,
+        frames,
+        coal_editor::BENCH_WARM_UP
+    );
+    for (name, ms) in &report.timings {
+        out += &format!("  {name:<40} {:>24} ms\n", ms.to_string());
+    }
+    out += &format!(
+        "UI (egui run + tessellation + UI pass record/submit + UI pass on the GPU), medians: {ui:.2} ms of {frame:.2} ms = {:.1}% (goal < 10%: {})\n",
+        100.0 * ui / frame.max(1e-9),
+        if ui < 0.1 * frame { "met" } else { "NOT met" }
+    );
+    Ok(out)
+}
