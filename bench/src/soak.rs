@@ -458,12 +458,6 @@ fn window_maxima(seen: &[Sample], checkpoints: &[u32], window: u32) -> Vec<Sampl
         .collect()
 }
 
-/// `coal bench soak`: runs the soak and prints the samples and a FLAT or GROWING verdict per
-/// counter.
-pub fn soak(options: &SoakOptions) -> Result<String, CliError> {
-    Ok(run(options)?.to_string())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
