@@ -32,6 +32,7 @@ pub fn graph_command(
     out +=
         "barriers (one vkCmdPipelineBarrier2 per pass boundary; src stages access -> dst stages access):\n";
     out += &coal_vk::graph::barriers::describe(&plan.graph);
+    out += &plan.graph.describe_aliasing(size);
     out += "display lists:\n";
     for list in &plan.lists {
         out += &format!(

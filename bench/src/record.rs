@@ -705,12 +705,17 @@ fn demo_transients(device: &Arc<Device>) -> Result<String, CliError> {
     device.wait_for(value)?;
     target.rendered();
     let passes = renderer.stats().passes.len();
-    let bytes = renderer.transient_bytes();
+    let memory = renderer.transient_memory().into_iter().max_by_key(|m| m.images).unwrap_or_default();
     renderer.finish()?;
+    let mib = |bytes: u64| bytes as f64 / (1 << 20) as f64;
     Ok(format!(
-        "   transient images of the demo scene at {width}x{height} after one frame ({passes} passes): \
-         {:.1} MiB (one frame slot in use; a second frame in flight would add its own set)\n",
-        bytes as f64 / (1 << 20) as f64
+        "   transient images of the demo scene at {width}x{height} after one frame ({passes} passes, one frame \
+         slot; a second frame in flight has its own set): transient {:.1} MiB, aliased {:.1} MiB \
+         ({} images, {} groups sharing memory)\n",
+        mib(memory.unaliased_bytes),
+        mib(memory.bytes),
+        memory.images,
+        memory.groups,
     ))
 }
 

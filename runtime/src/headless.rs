@@ -121,6 +121,8 @@ pub fn render_scene(scene: &mut LoadedScene, options: &RenderOptions) -> Result<
         renderer.upload(&scene.scene.assets)?;
         renderer.settings = crate::scenes::effective_settings(&scene.settings, &options.settings);
         renderer.profiler = profiler.clone();
+        // Every pass's output is read back after the frame: no image may reuse another's memory.
+        renderer.alias_transients = !options.check_finite;
         let (width, height) = options.size;
         let aspect = width as f32 / height as f32;
         let mut target = HeadlessTarget::new(&device, width, height, options.format)?;

@@ -26,6 +26,9 @@
 //! assert_eq!(frame.culled[0].reason, "nothing reads its outputs");
 //! ```
 
+pub mod alias;
+#[cfg(test)]
+mod alias_tests;
 mod builder;
 mod compile;
 mod error;

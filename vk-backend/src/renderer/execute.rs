@@ -12,7 +12,7 @@ use super::{record_shadow_copies, slots, FrameStats, FrameTarget, Renderer, FRAM
 use crate::context::Device;
 use crate::error::{VkError, VkResult};
 use crate::graph::barriers::transition;
-use crate::graph::map_format;
+use crate::graph::{map_format, TransientImages};
 use crate::sync::ImageAccess;
 use ash::vk;
 use coal_engine::display_list::Chunk;
@@ -63,7 +63,7 @@ impl Renderer {
         self.slots[slot].submitted = value;
         self.frame += 1;
         self.stats = stats;
-        self.last_outputs = Some(super::last_outputs(plan, slot, output));
+        self.last_outputs = Some(super::last_outputs(plan, slot));
         Ok(value)
     }
 
@@ -76,8 +76,17 @@ impl Renderer {
         target: &FrameTarget,
     ) -> VkResult<HashMap<ResourceId, FrameImage>> {
         let output = (target.color.extent.width, target.color.extent.height);
-        let slot = &mut self.slots[slot_index];
-        slot.transients.begin();
+        // A capture copies the shadow maps after the frame: their memory must not be reused.
+        let keep_alive = if self.capture_requested { plan.shadow_maps.clone() } else { Vec::new() };
+        let transients = &mut self.slots[slot_index].transients;
+        transients.prepare(
+            &self.device,
+            &plan.graph,
+            output,
+            slot_index,
+            self.alias_transients,
+            &keep_alive,
+        )?;
         let mut images = HashMap::new();
         for (id, desc, imported) in &plan.graph.images {
             let image = if *imported {
@@ -89,12 +98,17 @@ impl Renderer {
                     imported: true,
                 }
             } else {
-                let (image, view, extent) = slot.transients.get(&self.device, desc, output, slot_index)?;
-                FrameImage { image, view, extent, format: map_format(desc.format), imported: false }
+                let Some(image) = transients.get(*id) else { continue };
+                FrameImage {
+                    image: image.raw,
+                    view: image.view,
+                    extent: image.extent(),
+                    format: map_format(desc.format),
+                    imported: false,
+                }
             };
             images.insert(*id, image);
         }
-        slot.transients.end();
         Ok(images)
     }
 
@@ -206,7 +220,8 @@ impl Renderer {
             device.begin_label(cmd, &pass.name);
             let query = (i < timed).then_some(2 * i as u32);
             write_timestamp(&device, cmd, timestamps, query, vk::PipelineStageFlags2::TOP_OF_PIPE);
-            record_barriers(&device, cmd, pass, images, &mut output_access);
+            let transients = &self.slots[slot_index].transients;
+            record_barriers(&device, cmd, (plan, pass), images, transients, &mut output_access);
             let secondaries: Vec<vk::CommandBuffer> =
                 recorded.iter().filter(|r| r.0 == i).map(|r| r.1).collect();
             if has_attachments(pass) {
@@ -290,12 +305,14 @@ fn write_timestamp(
 }
 
 /// Records every barrier of `pass` as one `vkCmdPipelineBarrier2`. `output_access` tracks the
-/// imported output image's real previous use (the caller's `before`, then each pass's).
+/// imported output image's real previous use (the caller's `before`, then each pass's). The
+/// first use of a transient waits for the last uses of the images that held its memory before.
 fn record_barriers(
     device: &Device,
     cmd: vk::CommandBuffer,
-    pass: &CompiledPass,
+    (plan, pass): (&FramePlan, &CompiledPass),
     images: &HashMap<ResourceId, FrameImage>,
+    transients: &TransientImages,
     output_access: &mut ImageAccess,
 ) {
     if crate::test_hooks::named("COAL_TEST_DROP_BARRIER", &pass.name) {
@@ -306,7 +323,13 @@ fn record_barriers(
     for barrier in &pass.barriers {
         let Some(image) = images.get(&barrier.resource) else { continue };
         let outside = image.imported.then_some(*output_access);
-        let t = transition(pass, barrier, true, outside);
+        let t = if barrier.from.is_none() {
+            let mut first_use = barrier.clone();
+            first_use.after.extend(transients.alias_waits(&plan.graph, barrier.resource));
+            transition(pass, &first_use, true, outside)
+        } else {
+            transition(pass, barrier, true, outside)
+        };
         if image.imported {
             *output_access = crate::graph::map_access(barrier.to);
         }

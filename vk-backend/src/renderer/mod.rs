@@ -71,7 +71,8 @@ pub struct FrameStats {
     pub record_time: std::time::Duration,
 }
 
-type LastOutputs = Vec<(String, usize, coal_engine::graph::ImageDesc, (u32, u32), ImageAccess)>;
+/// Per transient colour image of the last frame: (last writer, slot, image, last access).
+type LastOutputs = Vec<(String, usize, ResourceId, ImageAccess)>;
 
 /// Renders [`FrameScene`]s of one uploaded [`SceneAssets`] into colour targets.
 pub struct Renderer {
@@ -107,6 +108,10 @@ pub struct Renderer {
     dfg: DfgLut,
     /// GPU milliseconds per pass of the latest retired frame.
     gpu_times: Vec<(String, f64)>,
+    /// Whether transient images with disjoint lifetimes share memory (on by default). Off for
+    /// reading every pass's output back after the frame (`coal render --check-finite`): aliased
+    /// images hold the contents of a later pass by then.
+    pub alias_transients: bool,
     /// Set by [`Renderer::capture_shadow_maps`]: the next frame copies its shadow maps out.
     capture_requested: bool,
     /// Copies in flight, per frame slot: read when the slot's frame has retired.
@@ -270,6 +275,7 @@ impl Renderer {
             clock: GpuClock::measure(device)?,
             dfg,
             gpu_times: Vec::new(),
+            alias_transients: true,
             capture_requested: false,
             captures_in_flight: (0..FRAMES_IN_FLIGHT).map(|_| Vec::new()).collect(),
             captured: None,
@@ -293,8 +299,8 @@ impl Renderer {
         self.device.wait_idle()?;
         let Some(last) = self.last_outputs.take() else { return Ok(Vec::new()) };
         let mut images = Vec::new();
-        for (pass, slot, desc, output, access) in last {
-            let Some(image) = self.slots[slot].transients.find(&desc, output) else { continue };
+        for (pass, slot, id, access) in last {
+            let Some(image) = self.slots[slot].transients.get(id) else { continue };
             if crate::readback::texel_size(image.desc.format).is_none() {
                 continue;
             }
@@ -331,9 +337,9 @@ impl Renderer {
         self.workers.current_num_threads()
     }
 
-    /// Bytes held by the transient images of every frame slot.
-    pub fn transient_bytes(&self) -> u64 {
-        self.slots.iter().map(|s| s.transients.bytes()).sum()
+    /// The memory the transient images of each frame slot take, with and without aliasing.
+    pub fn transient_memory(&self) -> Vec<crate::graph::TransientMemory> {
+        self.slots.iter().map(|s| s.transients.memory()).collect()
     }
 
     /// Uploads the meshes, textures and materials frames will refer to, replacing any previous
@@ -513,19 +519,21 @@ fn record_shadow_copies(
 
 /// Each transient colour image a pass of `plan` wrote, with the access its last use left it in,
 /// in the order of their last writers.
-fn last_outputs(plan: &FramePlan, slot: usize, output: (u32, u32)) -> LastOutputs {
+fn last_outputs(plan: &FramePlan, slot: usize) -> LastOutputs {
     let mut outputs = Vec::new();
     for pass in &plan.graph.passes {
         for (id, access) in &pass.writes {
             if *access != Access::ColorAttachment {
                 continue;
             }
-            let Some((_, desc, false)) = plan.graph.images.iter().find(|(i, _, _)| i == id) else { continue };
+            if !plan.graph.images.iter().any(|(i, _, imported)| i == id && !imported) {
+                continue;
+            }
             let last = last_access(plan, *id).unwrap_or(*access);
             // An image several passes write (the sky over the lit image) is read back once, for
             // its last writer: only its final contents exist after the frame.
-            outputs.retain(|(_, _, d, _, _)| d != desc);
-            outputs.push((pass.name.clone(), slot, desc.clone(), output, map_access(last)));
+            outputs.retain(|(_, _, r, _)| r != id);
+            outputs.push((pass.name.clone(), slot, *id, map_access(last)));
         }
     }
     outputs

@@ -113,55 +113,9 @@ pub struct Image {
 }
 
 impl Image {
-    /// Creates an image in the `UNDEFINED` layout.
+    /// Creates an image in the `UNDEFINED` layout, in memory of its own.
     pub fn new(device: &Arc<Device>, desc: ImageDesc) -> VkResult<Image> {
-        let info = vk::ImageCreateInfo::default()
-            .image_type(vk::ImageType::TYPE_2D)
-            .format(desc.format)
-            .extent(vk::Extent3D { width: desc.width.max(1), height: desc.height.max(1), depth: 1 })
-            .mip_levels(desc.mip_levels.max(1))
-            .array_layers(desc.layers.max(1))
-            .samples(vk::SampleCountFlags::TYPE_1)
-            .tiling(vk::ImageTiling::OPTIMAL)
-            .usage(desc.usage)
-            .flags(if desc.cube {
-                vk::ImageCreateFlags::CUBE_COMPATIBLE
-            } else {
-                vk::ImageCreateFlags::empty()
-            })
-            .initial_layout(vk::ImageLayout::UNDEFINED);
-        // SAFETY: valid create info on a live device.
-        let raw = unsafe { device.raw.create_image(&info, None) }.map_err(VkError::call("vkCreateImage"))?;
-        let requirements = unsafe { device.raw.get_image_memory_requirements(raw) };
-        let allocation = device
-            .allocator()
-            .allocate(&AllocationCreateDesc {
-                name: &desc.name,
-                requirements,
-                location: MemoryLocation::GpuOnly,
-                linear: false,
-                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-            })
-            .map_err(|e| {
-                // SAFETY: never bound or used.
-                unsafe { device.raw.destroy_image(raw, None) };
-                VkError::Allocation { name: desc.name.clone(), message: e.to_string() }
-            })?;
-        // SAFETY: the allocation satisfies the image's requirements.
-        unsafe { device.raw.bind_image_memory(raw, allocation.memory(), allocation.offset()) }
-            .map_err(VkError::call("vkBindImageMemory"))?;
-        let view_info = vk::ImageViewCreateInfo::default()
-            .image(raw)
-            .view_type(if desc.cube { vk::ImageViewType::CUBE } else { vk::ImageViewType::TYPE_2D })
-            .format(desc.format)
-            .subresource_range(full_range(&desc));
-        let view = unsafe { device.raw.create_image_view(&view_info, None) }
-            .map_err(VkError::call("vkCreateImageView"))?;
-        device.set_name(raw, &desc.name);
-        device.set_name(view, &format!("{} view", desc.name));
-        LiveObjects::add(&device.live().images, 1);
-        LiveObjects::add(&device.live().bytes, allocation.size() as i64);
-        Ok(Image { raw, view, desc, allocation: Some(allocation), device: device.clone() })
+        UnboundImage::new(device, desc)?.own_memory(device)
     }
 
     /// Creates a sampled texture and uploads `mips` (tightly packed texels, level 0 first), leaving
@@ -216,6 +170,184 @@ impl Image {
     /// Width and height as an extent.
     pub fn extent(&self) -> vk::Extent2D {
         vk::Extent2D { width: self.desc.width, height: self.desc.height }
+    }
+}
+
+/// An image created without memory: its requirements are known, and [`UnboundImage::bind`] or
+/// [`UnboundImage::place`] gives it memory and a view. Destroyed at once if dropped unbound
+/// (no submission can have used it).
+pub struct UnboundImage {
+    raw: vk::Image,
+    /// What it was created from.
+    pub desc: ImageDesc,
+    /// Size, alignment and memory types it needs.
+    pub requirements: vk::MemoryRequirements,
+    device: Arc<Device>,
+}
+
+impl UnboundImage {
+    /// Creates the image (no memory yet).
+    pub fn new(device: &Arc<Device>, desc: ImageDesc) -> VkResult<UnboundImage> {
+        let info = vk::ImageCreateInfo::default()
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(desc.format)
+            .extent(vk::Extent3D { width: desc.width.max(1), height: desc.height.max(1), depth: 1 })
+            .mip_levels(desc.mip_levels.max(1))
+            .array_layers(desc.layers.max(1))
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .usage(desc.usage)
+            .flags(if desc.cube {
+                vk::ImageCreateFlags::CUBE_COMPATIBLE
+            } else {
+                vk::ImageCreateFlags::empty()
+            })
+            .initial_layout(vk::ImageLayout::UNDEFINED);
+        // SAFETY: valid create info on a live device.
+        let raw = unsafe { device.raw.create_image(&info, None) }.map_err(VkError::call("vkCreateImage"))?;
+        // SAFETY: `raw` was just created on this device.
+        let requirements = unsafe { device.raw.get_image_memory_requirements(raw) };
+        Ok(UnboundImage { raw, desc, requirements, device: device.clone() })
+    }
+
+    /// Gives the image memory of its own (freed with it).
+    pub fn own_memory(self, device: &Arc<Device>) -> VkResult<Image> {
+        let allocation = device
+            .allocator()
+            .allocate(&AllocationCreateDesc {
+                name: &self.desc.name,
+                requirements: self.requirements,
+                location: MemoryLocation::GpuOnly,
+                linear: false,
+                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+            })
+            .map_err(|e| VkError::Allocation { name: self.desc.name.clone(), message: e.to_string() })?;
+        // SAFETY: the memory handle stays valid while the allocation lives, which the image owns.
+        let memory = unsafe { allocation.memory() };
+        let offset = allocation.offset();
+        self.bind(memory, offset, Some(allocation))
+    }
+
+    /// Places the image at `offset` in `block` (shared with other images whose lifetimes do not
+    /// overlap); the block must outlive it.
+    pub fn place(self, block: &MemoryBlock, offset: u64) -> VkResult<Image> {
+        self.bind(block.memory, block.offset + offset, None)
+    }
+
+    /// Binds `memory` at `offset` and creates the view; `allocation`, if any, is owned (freed
+    /// with the image).
+    fn bind(self, memory: vk::DeviceMemory, offset: u64, allocation: Option<Allocation>) -> VkResult<Image> {
+        let this = std::mem::ManuallyDrop::new(self);
+        // SAFETY: moved out of a ManuallyDrop that is never used again, so each field is taken once.
+        let (raw, desc, device) =
+            unsafe { (this.raw, std::ptr::read(&this.desc), std::ptr::read(&this.device)) };
+        let destroy = |device: &Device| {
+            // SAFETY: never used by any submission.
+            unsafe { device.raw.destroy_image(raw, None) };
+        };
+        // SAFETY: the memory satisfies the image's requirements at this offset (the caller's
+        // allocation or placement).
+        if let Err(e) = unsafe { device.raw.bind_image_memory(raw, memory, offset) } {
+            destroy(&device);
+            if let Some(allocation) = allocation {
+                let _ = device.allocator().free(allocation);
+            }
+            return Err(VkError::call("vkBindImageMemory")(e));
+        }
+        let view_info = vk::ImageViewCreateInfo::default()
+            .image(raw)
+            .view_type(if desc.cube { vk::ImageViewType::CUBE } else { vk::ImageViewType::TYPE_2D })
+            .format(desc.format)
+            .subresource_range(full_range(&desc));
+        // SAFETY: the image is bound; the range is its whole resource.
+        let view = match unsafe { device.raw.create_image_view(&view_info, None) } {
+            Ok(view) => view,
+            Err(e) => {
+                destroy(&device);
+                if let Some(allocation) = allocation {
+                    let _ = device.allocator().free(allocation);
+                }
+                return Err(VkError::call("vkCreateImageView")(e));
+            }
+        };
+        device.set_name(raw, &desc.name);
+        device.set_name(view, &format!("{} view", desc.name));
+        LiveObjects::add(&device.live().images, 1);
+        if let Some(a) = &allocation {
+            LiveObjects::add(&device.live().bytes, a.size() as i64);
+        }
+        Ok(Image { raw, view, desc, allocation, device })
+    }
+}
+
+impl Drop for UnboundImage {
+    fn drop(&mut self) {
+        // SAFETY: an unbound image cannot have been used by any command.
+        unsafe { self.device.raw.destroy_image(self.raw, None) };
+    }
+}
+
+/// One block of device memory that several images are placed in (transient aliasing); freed
+/// once no submission can use it, after the images placed in it.
+pub struct MemoryBlock {
+    memory: vk::DeviceMemory,
+    offset: u64,
+    size: u64,
+    allocation: Option<Allocation>,
+    device: Arc<Device>,
+}
+
+impl MemoryBlock {
+    /// Allocates `size` bytes aligned to `alignment` in a memory type of `type_bits`.
+    pub fn new(
+        device: &Arc<Device>,
+        name: &str,
+        size: u64,
+        alignment: u64,
+        type_bits: u32,
+    ) -> VkResult<MemoryBlock> {
+        let requirements = vk::MemoryRequirements {
+            size: size.max(1),
+            alignment: alignment.max(1),
+            memory_type_bits: type_bits,
+        };
+        let allocation = device
+            .allocator()
+            .allocate(&AllocationCreateDesc {
+                name,
+                requirements,
+                location: MemoryLocation::GpuOnly,
+                linear: false,
+                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+            })
+            .map_err(|e| VkError::Allocation { name: name.into(), message: e.to_string() })?;
+        LiveObjects::add(&device.live().bytes, allocation.size() as i64);
+        // SAFETY: the memory handle stays valid while the allocation lives (until our Drop).
+        let memory = unsafe { allocation.memory() };
+        Ok(MemoryBlock {
+            memory,
+            offset: allocation.offset(),
+            size: allocation.size(),
+            allocation: Some(allocation),
+            device: device.clone(),
+        })
+    }
+
+    /// Its size in bytes.
+    pub fn size(&self) -> u64 {
+        self.size
+    }
+}
+
+impl Drop for MemoryBlock {
+    fn drop(&mut self) {
+        let allocation = self.allocation.take();
+        self.device.retire(move |device| {
+            if let Some(allocation) = allocation {
+                LiveObjects::add(&device.live().bytes, -(allocation.size() as i64));
+                let _ = device.allocator().free(allocation);
+            }
+        });
     }
 }
 

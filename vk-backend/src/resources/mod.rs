@@ -5,5 +5,5 @@ mod image;
 mod sampler;
 
 pub use buffer::{Buffer, BufferDesc, MemoryLocation};
-pub use image::{format_aspect, full_range, Image, ImageDesc};
+pub use image::{format_aspect, full_range, Image, ImageDesc, MemoryBlock, UnboundImage};
 pub use sampler::{Sampler, SamplerDesc};

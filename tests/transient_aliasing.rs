@@ -1,0 +1,99 @@
+//! Transient images placed by lifetime on a real device: images alive in a common pass never
+//! share memory, an image that reuses memory waits for the last use of the one before it, and
+//! the demo's transients take less memory aliased than not.
+
+mod common;
+
+use coal::scenes::demo_scene;
+use coal_engine::plan::{plan_frame, FramePlan, OutputDesc, OutputKind};
+use coal_vk::graph::TransientImages;
+
+const SIZE: (u32, u32) = (1920, 1080);
+
+fn demo_plan() -> FramePlan {
+    let loaded = demo_scene().expect("demo scene");
+    let frame = loaded.frame(SIZE.0 as f32 / SIZE.1 as f32);
+    let output = OutputDesc {
+        width: SIZE.0,
+        height: SIZE.1,
+        format: coal_engine::graph::Format::Rgba8Srgb,
+        kind: OutputKind::Readback,
+    };
+    let settings = coal::scenes::effective_settings(&loaded.settings, &Default::default());
+    plan_frame(&frame, &settings, output).expect("plan")
+}
+
+#[test]
+fn images_alive_together_never_share_memory_and_reusers_wait_for_the_previous_occupant() {
+    let (device, log, _) = common::validated_compute_device();
+    let plan = demo_plan();
+    let mut transients = TransientImages::default();
+    transients.prepare(&device, &plan.graph, SIZE, 0, true, &[]).expect("transients");
+    let placements = transients.placements();
+    assert_eq!(placements.len(), plan.graph.images.iter().filter(|i| !i.2).count());
+    let mut reusers = 0;
+    for (i, (block_a, a)) in placements.iter().enumerate() {
+        for (block_b, b) in &placements[i + 1..] {
+            if block_a == block_b && a.shares_memory(b) {
+                assert!(!a.request.lifetime.overlaps(&b.request.lifetime), "{a:?} and {b:?} alive together");
+            }
+        }
+        let earlier: Vec<_> = (placements.iter())
+            .filter(|(block, p)| {
+                block == block_a && p.shares_memory(a) && p.request.lifetime.last < a.request.lifetime.first
+            })
+            .collect();
+        if earlier.is_empty() {
+            continue;
+        }
+        reusers += 1;
+        let waits = transients.alias_waits(&plan.graph, a.request.lifetime.resource);
+        for (_, before) in earlier {
+            let last = &plan.graph.passes[before.request.lifetime.last];
+            let access = (last.reads.iter().chain(&last.writes))
+                .find(|(r, _)| *r == before.request.lifetime.resource)
+                .map(|(_, access)| *access)
+                .unwrap();
+            assert!(
+                waits.iter().any(|w| w.access == access && w.pass_type == last.pass_type),
+                "{:?} must wait for {access} in {}",
+                a.request.lifetime.resource,
+                last.name
+            );
+        }
+    }
+    assert!(reusers > 0, "the demo's bloom chain reuses the memory of a shadow map");
+    let memory = transients.memory();
+    assert!(memory.bytes < memory.unaliased_bytes, "{memory:?}");
+    assert!(memory.groups > 0);
+    drop(transients);
+    device.wait_idle().expect("idle");
+    drop(device);
+    common::assert_clean(&log);
+}
+
+#[test]
+fn without_aliasing_every_image_has_memory_of_its_own() {
+    let (device, log, _) = common::validated_compute_device();
+    let plan = demo_plan();
+    let mut transients = TransientImages::default();
+    transients.prepare(&device, &plan.graph, SIZE, 0, false, &[]).expect("transients");
+    let memory = transients.memory();
+    assert_eq!((memory.bytes, memory.groups), (memory.unaliased_bytes, 0));
+    assert!(transients.placements().is_empty());
+    // A capture keeps the shadow maps alive to the end of the frame: nothing reuses them.
+    transients.prepare(&device, &plan.graph, SIZE, 0, true, &plan.shadow_maps).expect("transients");
+    for map in &plan.shadow_maps {
+        assert!(transients.alias_waits(&plan.graph, *map).is_empty());
+        let later = transients.placements().into_iter().filter(|(_, p)| p.request.lifetime.resource != *map);
+        let mine =
+            transients.placements().into_iter().find(|(_, p)| p.request.lifetime.resource == *map).unwrap();
+        for (block, p) in later {
+            assert!(block != mine.0 || !p.shares_memory(&mine.1), "{p:?} reuses a captured shadow map");
+        }
+    }
+    drop(transients);
+    device.wait_idle().expect("idle");
+    drop(device);
+    common::assert_clean(&log);
+}

@@ -1,0 +1,207 @@
+//! The transient images of one frame slot, placed in shared memory blocks by lifetime: images
+//! whose lifetimes in the compiled graph do not overlap alias the same bytes (see
+//! `coal_engine::graph::alias`). The layout is kept while frames keep the same images and
+//! lifetimes, and rebuilt (the old one retired once its frames are done) when they change.
+
+use super::map_format;
+use crate::context::Device;
+use crate::error::VkResult;
+use crate::resources::{Image, ImageDesc, MemoryBlock, UnboundImage};
+use ash::vk;
+use coal_engine::graph::alias::{place, AliasPlan, AliasRequest, Lifetime, Placement};
+use coal_engine::graph::{CompiledGraph, PriorUse, ResourceId};
+use std::collections::HashMap;
+use std::sync::Arc;
+
+/// What one transient image is and when it lives: two frames with equal lists share a layout.
+#[derive(Clone, Debug, PartialEq, Eq)]
+struct Slot {
+    resource: ResourceId,
+    name: String,
+    width: u32,
+    height: u32,
+    format: vk::Format,
+    lifetime: (usize, usize),
+}
+
+/// Memory the transient images of a slot take, with and without aliasing.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TransientMemory {
+    /// Images in the layout.
+    pub images: usize,
+    /// Their memory requirements summed: what they would take each in its own memory.
+    pub unaliased_bytes: u64,
+    /// The memory they take (the blocks' sizes when aliased).
+    pub bytes: u64,
+    /// Groups of images that share memory.
+    pub groups: usize,
+}
+
+/// The transient images of one frame slot and the memory they live in.
+///
+/// Each frame slot has its own set, so frame N+1 never writes memory frame N still reads.
+#[derive(Default)]
+pub struct TransientImages {
+    layout: Vec<Slot>,
+    aliased: bool,
+    images: HashMap<ResourceId, Image>,
+    /// Placements per block (one block per memory-type set), to find earlier occupants.
+    plans: Vec<AliasPlan>,
+    /// Declared after `images`: dropped (retired) after the images placed in them.
+    blocks: Vec<MemoryBlock>,
+    memory: TransientMemory,
+}
+
+impl TransientImages {
+    /// Makes sure every transient image of `graph` at `output` exists, keeping the current
+    /// layout if nothing changed. With `alias`, images with disjoint lifetimes share memory;
+    /// `keep_alive` images live to the end of the frame (they are read after it).
+    pub fn prepare(
+        &mut self,
+        device: &Arc<Device>,
+        graph: &CompiledGraph,
+        output: (u32, u32),
+        slot: usize,
+        alias: bool,
+        keep_alive: &[ResourceId],
+    ) -> VkResult<()> {
+        let layout = layout(graph, output, keep_alive);
+        if layout == self.layout && alias == self.aliased && !self.images.is_empty() {
+            return Ok(());
+        }
+        // The slot's previous frame has retired; the old images and blocks are destroyed once
+        // every submission so far is done (device.retire).
+        self.images.clear();
+        self.plans.clear();
+        self.blocks.clear();
+        let mut unbound = Vec::with_capacity(layout.len());
+        for s in &layout {
+            unbound.push(UnboundImage::new(device, image_desc(s, slot))?);
+        }
+        let unaliased_bytes = unbound.iter().map(|u| u.requirements.size).sum();
+        if alias {
+            self.place_in_blocks(device, &layout, unbound, slot)?;
+        } else {
+            for (s, u) in layout.iter().zip(unbound) {
+                let image = u.own_memory(device)?;
+                self.images.insert(s.resource, image);
+            }
+        }
+        let bytes = if alias { self.blocks.iter().map(MemoryBlock::size).sum() } else { unaliased_bytes };
+        let groups = self.plans.iter().map(|p| p.groups().len()).sum();
+        self.memory = TransientMemory { images: layout.len(), unaliased_bytes, bytes, groups };
+        self.layout = layout;
+        self.aliased = alias;
+        Ok(())
+    }
+
+    /// Places the images in one block per distinct set of memory types they accept.
+    fn place_in_blocks(
+        &mut self,
+        device: &Arc<Device>,
+        layout: &[Slot],
+        unbound: Vec<UnboundImage>,
+        slot: usize,
+    ) -> VkResult<()> {
+        let mut by_types: Vec<(u32, Vec<(usize, UnboundImage)>)> = Vec::new();
+        for (i, u) in unbound.into_iter().enumerate() {
+            let bits = u.requirements.memory_type_bits;
+            match by_types.iter_mut().find(|(b, _)| *b == bits) {
+                Some((_, list)) => list.push((i, u)),
+                None => by_types.push((bits, vec![(i, u)])),
+            }
+        }
+        for (bits, list) in by_types {
+            let requests: Vec<AliasRequest> = (list.iter())
+                .map(|(i, u)| AliasRequest {
+                    lifetime: Lifetime {
+                        resource: layout[*i].resource,
+                        first: layout[*i].lifetime.0,
+                        last: layout[*i].lifetime.1,
+                    },
+                    size: u.requirements.size,
+                    align: u.requirements.alignment,
+                })
+                .collect();
+            let plan = place(&requests);
+            let alignment = requests.iter().map(|r| r.align).max().unwrap_or(1);
+            let name = format!("transients (slot {slot}, memory types {bits:#x})");
+            let block = MemoryBlock::new(device, &name, plan.bytes, alignment, bits)?;
+            for ((i, u), placement) in list.into_iter().zip(&plan.placements) {
+                self.images.insert(layout[i].resource, u.place(&block, placement.offset)?);
+            }
+            self.blocks.push(block);
+            self.plans.push(plan);
+        }
+        Ok(())
+    }
+
+    /// The image of graph resource `id`, once [`TransientImages::prepare`]d.
+    pub fn get(&self, id: ResourceId) -> Option<&Image> {
+        self.images.get(&id)
+    }
+
+    /// The last uses of the images that occupied `id`'s memory earlier in the frame: its first
+    /// use must wait for them (their writes and reads of the same bytes).
+    pub fn alias_waits(&self, graph: &CompiledGraph, id: ResourceId) -> Vec<PriorUse> {
+        let mut waits = Vec::new();
+        for plan in &self.plans {
+            for p in plan.predecessors(id) {
+                let Some(pass) = graph.passes.get(p.request.lifetime.last) else { continue };
+                let resource = p.request.lifetime.resource;
+                let uses = pass.reads.iter().chain(&pass.writes).filter(|(r, _)| *r == resource);
+                waits.extend(uses.map(|&(_, access)| PriorUse { access, pass_type: pass.pass_type }));
+            }
+        }
+        waits.dedup();
+        waits
+    }
+
+    /// Where each image lives: its block (index), its placement (offset, size, lifetime).
+    pub fn placements(&self) -> Vec<(usize, Placement)> {
+        (self.plans.iter().enumerate())
+            .flat_map(|(block, plan)| plan.placements.iter().map(move |p| (block, *p)))
+            .collect()
+    }
+
+    /// The memory the current layout takes.
+    pub fn memory(&self) -> TransientMemory {
+        self.memory
+    }
+}
+
+/// Every transient image of `graph` with its size, format and lifetime, in graph order.
+fn layout(graph: &CompiledGraph, output: (u32, u32), keep_alive: &[ResourceId]) -> Vec<Slot> {
+    (graph.transient_lifetimes(keep_alive).into_iter())
+        .filter_map(|l| {
+            let (_, desc, _) = graph.images.iter().find(|(id, _, _)| *id == l.resource)?;
+            let (width, height) = desc.size.resolve(output);
+            Some(Slot {
+                resource: l.resource,
+                name: desc.name.clone(),
+                width,
+                height,
+                format: map_format(desc.format),
+                lifetime: (l.first, l.last),
+            })
+        })
+        .collect()
+}
+
+/// The Vulkan description of a transient image.
+fn image_desc(s: &Slot, slot: usize) -> ImageDesc {
+    let desc = if s.format == vk::Format::D32_SFLOAT {
+        let mut d = ImageDesc::depth(s.width, s.height, s.format);
+        // TRANSFER_SRC: the editor's shadow-map viewer reads shadow maps back.
+        d.usage |= vk::ImageUsageFlags::TRANSFER_SRC;
+        d
+    } else {
+        let mut d = ImageDesc::color_target(s.width, s.height, s.format);
+        // TRANSFER_SRC: `coal render --check-finite` reads every pass's output back.
+        d.usage = vk::ImageUsageFlags::COLOR_ATTACHMENT
+            | vk::ImageUsageFlags::SAMPLED
+            | vk::ImageUsageFlags::TRANSFER_SRC;
+        d
+    };
+    desc.name(format!("{} (slot {slot})", s.name))
+}
