@@ -1,0 +1,169 @@
+//! The passes after the shadow maps, each declared only when the scene and settings call for
+//! it: the opaque scene, the sky, transparent draws, bloom, blur and grayscale, tonemapping and
+//! the output's consumer.
+
+use super::{ListSpec, OutputDesc, OutputKind, Planner, FAR_DEPTH};
+use crate::display_list::PipelineKey;
+use crate::frustum::Frustum;
+use crate::graph::{Access, Format, Handle, Image, ImageDesc, PassKind};
+use crate::settings::RenderPath;
+
+/// The opaque scene into `hdr` and `depth`: one forward pass, or the G-buffer then the
+/// deferred lighting pass (which samples the G-buffer and the depth).
+pub(super) fn opaque(
+    p: &mut Planner,
+    shadow_maps: &[Handle<Image>],
+    hdr: &mut Handle<Image>,
+    depth: &mut Handle<Image>,
+) {
+    let background = p.background();
+    match p.settings.path {
+        RenderPath::Forward => {
+            let spec = p.camera_geometry(true);
+            let mut pass = p.pass("forward", PassKind::Forward, spec);
+            for map in shadow_maps {
+                pass.read(map, Access::DepthSampled);
+            }
+            pass.write_clear(hdr, Access::ColorAttachment, background).write_clear(
+                depth,
+                Access::DepthAttachment,
+                FAR_DEPTH,
+            );
+        }
+        RenderPath::Deferred => {
+            let mut albedo = p.graph.create_image(ImageDesc::output("gbuffer albedo", Format::Rgba8Srgb));
+            let mut normal = p.graph.create_image(ImageDesc::output("gbuffer normal", Format::Rgba16Float));
+            let spec = p.camera_geometry(true);
+            p.pass("gbuffer", PassKind::GBuffer, spec)
+                .write_clear(&mut albedo, Access::ColorAttachment, background)
+                .write_clear(&mut normal, Access::ColorAttachment, background)
+                .write_clear(depth, Access::DepthAttachment, FAR_DEPTH);
+            let mut pass = p.pass("lighting", PassKind::Lighting, ListSpec::Fullscreen(PipelineKey::Forward));
+            pass.read(&albedo, Access::Sampled).read(&normal, Access::Sampled).read(depth, Access::Sampled);
+            for map in shadow_maps {
+                pass.read(map, Access::DepthSampled);
+            }
+            // Full screen: every texel is written (the background where nothing was drawn).
+            pass.write(hdr, Access::ColorAttachment);
+        }
+    }
+}
+
+/// The sky fills what no surface covered (depth still at the far plane), over the lit image.
+pub(super) fn sky(p: &mut Planner, depth: &Handle<Image>, hdr: &mut Handle<Image>) {
+    if p.settings.sky_pass(p.frame.skybox) {
+        p.pass("sky", PassKind::Skybox, ListSpec::Fullscreen(PipelineKey::Forward))
+            .read(depth, Access::Sampled)
+            .write(hdr, Access::ColorAttachment);
+    }
+}
+
+/// Transparent draws blend over the opaque image and the sky, back to front, lit like the
+/// forward pass; they test the opaque depth (loaded: an earlier pass wrote it) but do not
+/// write it.
+pub(super) fn transparent(
+    p: &mut Planner,
+    shadow_maps: &[Handle<Image>],
+    hdr: &mut Handle<Image>,
+    depth: &mut Handle<Image>,
+) {
+    let frustum = Frustum::from_clip(&p.camera_clip);
+    if !p.frame.draws.iter().any(|d| d.transparent && frustum.intersects(&d.world_aabb)) {
+        return;
+    }
+    let spec = ListSpec::Transparent { clip: p.camera_clip };
+    let mut pass = p.pass("transparent", PassKind::Transparent, spec);
+    for map in shadow_maps {
+        pass.read(map, Access::DepthSampled);
+    }
+    pass.write(hdr, Access::ColorAttachment).write(depth, Access::DepthAttachment);
+}
+
+/// Bloom: a bright pass at half size, a down chain, then an up chain that adds each level
+/// back; the last up level, or `None` without bloom.
+pub(super) fn bloom(p: &mut Planner, hdr: &Handle<Image>) -> Option<Handle<Image>> {
+    let settings = p.settings;
+    // Forced, zero-strength bloom still runs the chain (what `coal bench frame` compares).
+    let forced = settings.force_passes && settings.bloom && settings.bloom_levels > 0;
+    if !(settings.bloom_active() || forced) {
+        return None;
+    }
+    let fullscreen = || ListSpec::Fullscreen(PipelineKey::Forward);
+    let levels = settings.bloom_levels;
+    let mut down = Vec::with_capacity(levels as usize);
+    let mut bright = p.graph.create_image(ImageDesc::hdr("bloom 0").scaled(1, 2));
+    p.pass("bloom bright", PassKind::BloomBright, fullscreen())
+        .read(hdr, Access::Sampled)
+        .write(&mut bright, Access::ColorAttachment);
+    down.push(bright);
+    for level in 1..levels {
+        let mut next = p.graph.create_image(ImageDesc::hdr(format!("bloom {level}")).scaled(1, 2 << level));
+        p.pass(format!("bloom down {level}"), PassKind::BloomDown { level }, fullscreen())
+            .read(&down[level as usize - 1], Access::Sampled)
+            .write(&mut next, Access::ColorAttachment);
+        down.push(next);
+    }
+    let mut up = down.pop()?;
+    for level in (0..levels - 1).rev() {
+        let mut sum = p.graph.create_image(ImageDesc::hdr(format!("bloom up {level}")).scaled(1, 2 << level));
+        p.pass(format!("bloom up {level}"), PassKind::BloomUp { level }, fullscreen())
+            .read(&up, Access::Sampled)
+            .read(&down[level as usize], Access::Sampled)
+            .write(&mut sum, Access::ColorAttachment);
+        up = sum;
+    }
+    Some(up)
+}
+
+/// Blur (two separable passes) and grayscale, on the HDR image before tonemapping; the image
+/// the tonemapper reads.
+pub(super) fn effects(p: &mut Planner, mut hdr: Handle<Image>) -> Handle<Image> {
+    let blur = p.settings.blur;
+    if blur > 0.0 {
+        for (name, dir) in [("blur horizontal", [1.0, 0.0]), ("blur vertical", [0.0, 1.0])] {
+            let mut blurred = p.graph.create_image(ImageDesc::hdr(name));
+            p.pass(name, PassKind::Blur, ListSpec::Post([dir[0], dir[1], blur, 0.0]))
+                .read(&hdr, Access::Sampled)
+                .write(&mut blurred, Access::ColorAttachment);
+            hdr = blurred;
+        }
+    }
+    if p.settings.grayscale {
+        let mut grey = p.graph.create_image(ImageDesc::hdr("grayscale"));
+        p.pass("grayscale", PassKind::Grayscale, ListSpec::Post([0.0; 4]))
+            .read(&hdr, Access::Sampled)
+            .write(&mut grey, Access::ColorAttachment);
+        hdr = grey;
+    }
+    hdr
+}
+
+/// Tonemapping into the imported output, and the output's consumer: a readback, a present, or
+/// the editor's UI pass that samples it.
+pub(super) fn output(
+    p: &mut Planner,
+    hdr: &Handle<Image>,
+    bloom: Option<&Handle<Image>>,
+    output: OutputDesc,
+) {
+    let initial = match output.kind {
+        OutputKind::Readback => Access::HostRead,
+        OutputKind::Present => Access::Present,
+        OutputKind::Ui => Access::Sampled,
+    };
+    let mut out = p.graph.import_image(ImageDesc::output("output", output.format), initial);
+    let mut tonemap = p.pass("tonemap", PassKind::Tonemap, ListSpec::Fullscreen(PipelineKey::Forward));
+    tonemap.read(hdr, Access::Sampled);
+    if let Some(bloom) = bloom {
+        tonemap.read(bloom, Access::Sampled);
+    }
+    tonemap.write(&mut out, Access::ColorAttachment);
+    let (name, kind, access) = match output.kind {
+        OutputKind::Readback => ("readback", PassKind::Readback, Access::TransferSrc),
+        OutputKind::Present => ("present", PassKind::Present, Access::Present),
+        // The editor records its UI pass itself, after this frame's submission on the same
+        // queue; the graph declares it so the output ends ready for sampling.
+        OutputKind::Ui => ("ui", PassKind::Ui, Access::Sampled),
+    };
+    p.pass(name, kind, ListSpec::None).read(&out, access).side_effect();
+}

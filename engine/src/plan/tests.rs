@@ -1,0 +1,328 @@
+//! What the planner declares per scene: the passes each scene calls for, and the shadow views.
+
+use super::shadow::cube_face_axes;
+use super::*;
+use crate::camera::Camera;
+use crate::frame::{DrawItem, FrameLight, MaterialId, MeshId};
+use crate::graph::Access;
+use crate::math::Aabb;
+use crate::scene::{LightKind, ShadowFilter};
+use crate::settings::RenderPath;
+use glam::{Vec2, Vec3, Vec4};
+
+fn draw(at: Vec3, casts: bool) -> DrawItem {
+    DrawItem {
+        mesh: MeshId(0),
+        material: MaterialId(0),
+        world: Mat4::from_translation(at),
+        world_aabb: Aabb::new(at - Vec3::splat(0.5), at + Vec3::splat(0.5)),
+        casts_shadows: casts,
+        receives_shadows: true,
+        transparent: false,
+        entity: None,
+    }
+}
+
+fn sun(casts: bool) -> FrameLight {
+    FrameLight { casts_shadows: casts, ..FrameLight::directional(Vec3::new(0.3, -1.0, 0.2), Vec3::ONE, 2.0) }
+}
+
+fn spot_at(position: Vec3, direction: Vec3) -> FrameLight {
+    FrameLight {
+        kind: LightKind::Spot,
+        position,
+        direction: direction.normalize(),
+        range: 10.0,
+        cos_inner: 0.3f32.cos(),
+        cos_outer: 0.4f32.cos(),
+        casts_shadows: true,
+        ..FrameLight::directional(Vec3::NEG_Y, Vec3::ONE, 5.0)
+    }
+}
+
+fn scene(lights: Vec<FrameLight>, draws: Vec<DrawItem>) -> FrameScene {
+    FrameScene {
+        camera: Camera {
+            eye: Vec3::new(0.0, 2.0, 8.0),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            fov_y: 0.8,
+            near: 0.1,
+        },
+        lights,
+        sky_ambient: Vec3::splat(0.1),
+        ground_ambient: Vec3::splat(0.05),
+        background: Vec3::ZERO,
+        skybox: false,
+        draws,
+    }
+}
+
+const HEADLESS: OutputDesc =
+    OutputDesc { width: 256, height: 256, format: Format::Rgba8Srgb, kind: OutputKind::Readback };
+
+fn passes(frame: &FrameScene, settings: &[&str], output: OutputDesc) -> Vec<String> {
+    let settings = RenderSettings::from_assignments(settings).unwrap();
+    plan_frame(frame, &settings, output).unwrap().graph.pass_names().into_iter().map(String::from).collect()
+}
+
+#[test]
+fn shadowed_scene_with_bloom_has_every_pass_in_order() {
+    let frame = scene(vec![sun(true)], vec![draw(Vec3::ZERO, true), draw(Vec3::X * 2.0, true)]);
+    assert_eq!(
+        passes(&frame, &["bloom_levels=3"], HEADLESS),
+        [
+            "shadow 0",
+            "forward",
+            "bloom bright",
+            "bloom down 1",
+            "bloom down 2",
+            "bloom up 1",
+            "bloom up 0",
+            "tonemap",
+            "readback"
+        ]
+    );
+}
+
+#[test]
+fn shadows_off_means_no_shadow_pass() {
+    let frame = scene(vec![sun(true)], vec![draw(Vec3::ZERO, true)]);
+    assert_eq!(passes(&frame, &["shadows=off", "bloom=off"], HEADLESS), ["forward", "tonemap", "readback"]);
+}
+
+#[test]
+fn light_that_casts_no_shadows_gets_no_shadow_pass() {
+    let frame = scene(vec![sun(false), spot_at(Vec3::Y * 4.0, Vec3::NEG_Y)], vec![draw(Vec3::ZERO, true)]);
+    let mut spot_off = frame.clone();
+    spot_off.lights[1].casts_shadows = false;
+    assert_eq!(passes(&spot_off, &["bloom=off"], HEADLESS), ["forward", "tonemap", "readback"]);
+    assert_eq!(passes(&frame, &["bloom=off"], HEADLESS), ["shadow 0", "forward", "tonemap", "readback"]);
+}
+
+#[test]
+fn spot_light_without_casters_in_its_cone_has_no_shadow_pass() {
+    // Aimed away from the only object, and the object casts anyway.
+    let away = scene(vec![spot_at(Vec3::Y * 4.0, Vec3::Y)], vec![draw(Vec3::ZERO, true)]);
+    assert_eq!(passes(&away, &["bloom=off"], HEADLESS), ["forward", "tonemap", "readback"]);
+    // Aimed at an object that does not cast.
+    let non_caster = scene(vec![spot_at(Vec3::Y * 4.0, Vec3::NEG_Y)], vec![draw(Vec3::ZERO, false)]);
+    assert_eq!(passes(&non_caster, &["bloom=off"], HEADLESS), ["forward", "tonemap", "readback"]);
+}
+
+#[test]
+fn bloom_off_or_zero_strength_has_no_bloom_pass() {
+    let frame = scene(vec![sun(false)], vec![draw(Vec3::ZERO, true)]);
+    assert_eq!(passes(&frame, &["bloom=off"], HEADLESS), ["forward", "tonemap", "readback"]);
+    assert_eq!(passes(&frame, &["bloom_intensity=0"], HEADLESS), ["forward", "tonemap", "readback"]);
+}
+
+#[test]
+fn blur_and_grayscale_exist_only_when_asked_for() {
+    let frame = scene(vec![sun(false)], vec![draw(Vec3::ZERO, true)]);
+    assert_eq!(passes(&frame, &["bloom=off"], HEADLESS), ["forward", "tonemap", "readback"]);
+    assert_eq!(
+        passes(&frame, &["bloom=off", "blur=2", "grayscale=on"], HEADLESS),
+        ["forward", "blur horizontal", "blur vertical", "grayscale", "tonemap", "readback"]
+    );
+}
+
+#[test]
+fn sky_pass_exists_only_when_on_and_draws_over_the_lit_image() {
+    let frame = scene(vec![sun(false)], vec![draw(Vec3::ZERO, true)]);
+    assert_eq!(passes(&frame, &["bloom=off"], HEADLESS), ["forward", "tonemap", "readback"]);
+    assert_eq!(passes(&frame, &["bloom=off", "sky=on"], HEADLESS), ["forward", "sky", "tonemap", "readback"]);
+    assert_eq!(
+        passes(&frame, &["bloom=off", "sky=on", "path=deferred"], HEADLESS),
+        ["gbuffer", "lighting", "sky", "tonemap", "readback"]
+    );
+}
+
+#[test]
+fn window_output_presents_instead_of_reading_back() {
+    let frame = scene(vec![sun(false)], vec![draw(Vec3::ZERO, true)]);
+    let window = OutputDesc { format: Format::Bgra8Srgb, kind: OutputKind::Present, ..HEADLESS };
+    assert_eq!(passes(&frame, &["bloom=off"], window), ["forward", "tonemap", "present"]);
+}
+
+#[test]
+fn editor_viewport_output_ends_in_the_ui_pass_that_samples_it() {
+    let frame = scene(vec![sun(false)], vec![draw(Vec3::ZERO, true)]);
+    let viewport = OutputDesc { kind: OutputKind::Ui, ..HEADLESS };
+    assert_eq!(passes(&frame, &["bloom=off"], viewport), ["forward", "tonemap", "ui"]);
+    let plan = plan_frame(&frame, &RenderSettings::default(), viewport).unwrap();
+    let ui = plan.graph.passes.last().unwrap();
+    assert_eq!(ui.kind, PassKind::Ui);
+    assert_eq!(ui.reads.len(), 1);
+    assert_eq!(ui.reads[0].1, Access::Sampled);
+}
+
+#[test]
+fn deferred_path_has_gbuffer_and_lighting_instead_of_forward() {
+    let frame = scene(vec![sun(true)], vec![draw(Vec3::ZERO, true)]);
+    assert_eq!(
+        passes(&frame, &["path=deferred", "bloom=off"], HEADLESS),
+        ["shadow 0", "gbuffer", "lighting", "tonemap", "readback"]
+    );
+}
+
+#[test]
+fn at_most_four_shadow_maps() {
+    let lights = (0..6).map(|_| sun(true)).collect();
+    let frame = scene(lights, vec![draw(Vec3::ZERO, true)]);
+    let plan = plan_frame(&frame, &RenderSettings::default(), HEADLESS).unwrap();
+    assert_eq!(plan.shadow_views.len(), MAX_SHADOW_MAPS);
+}
+
+#[test]
+fn display_lists_match_their_passes_and_cull_per_frustum() {
+    // One object far outside the camera's view, behind it.
+    let frame = scene(vec![sun(true)], vec![draw(Vec3::ZERO, true), draw(Vec3::new(0.0, 0.0, 30.0), true)]);
+    let plan =
+        plan_frame(&frame, &RenderSettings::from_assignments(&["bloom=off"]).unwrap(), HEADLESS).unwrap();
+    assert_eq!(plan.lists.len(), plan.graph.passes.len());
+    for (list, pass) in plan.lists.iter().zip(&plan.graph.passes) {
+        assert_eq!(list.pass, pass.name);
+    }
+    // The sun's map covers what the camera sees: the object behind it casts nowhere visible.
+    assert_eq!((plan.lists[0].draws, plan.lists[0].culled), (1, 1), "the sun's map fits the view");
+    assert_eq!((plan.lists[1].draws, plan.lists[1].culled), (1, 1), "the camera culls the far object");
+}
+
+#[test]
+fn shadow_views_are_finite_for_lights_looking_straight_down() {
+    let down = FrameLight { casts_shadows: true, ..FrameLight::directional(Vec3::NEG_Y, Vec3::ONE, 1.0) };
+    let bounds = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
+    let camera = scene(vec![], vec![]).camera;
+    let settings = RenderSettings::default();
+    let view = shadow_view(0, &down, &bounds, &camera, 1.0, &settings).unwrap();
+    assert!(view.clip_from_world().is_finite());
+    let spot = spot_at(Vec3::Y * 3.0, Vec3::NEG_Y);
+    assert!(shadow_view(0, &spot, &bounds, &camera, 1.0, &settings).unwrap().clip_from_world().is_finite());
+}
+
+fn point_at(position: Vec3) -> FrameLight {
+    FrameLight { kind: LightKind::Point, position, range: 10.0, ..spot_at(position, Vec3::NEG_Y) }
+}
+
+#[test]
+fn point_light_renders_only_the_cube_faces_that_see_a_caster() {
+    // The caster lies below the light: only the -Y face sees it.
+    let frame = scene(vec![point_at(Vec3::Y * 3.0)], vec![draw(Vec3::ZERO, true)]);
+    assert_eq!(passes(&frame, &["bloom=off"], HEADLESS), ["shadow 0 -y", "forward", "tonemap", "readback"]);
+    // Casters all around: six faces, one map of 3 x 2 tiles.
+    let around = [Vec3::X, Vec3::NEG_X, Vec3::Y, Vec3::NEG_Y, Vec3::Z, Vec3::NEG_Z]
+        .map(|d| draw(d * 3.0, true))
+        .to_vec();
+    let frame = scene(vec![point_at(Vec3::ZERO)], around);
+    let plan =
+        plan_frame(&frame, &RenderSettings::from_assignments(&["bloom=off"]).unwrap(), HEADLESS).unwrap();
+    let shadow_passes: Vec<_> =
+        plan.graph.passes.iter().filter(|p| matches!(p.kind, PassKind::Shadow { .. })).collect();
+    assert_eq!(shadow_passes.len(), 6);
+    let view = &plan.shadow_views[0];
+    assert_eq!(view.faces.len(), 6);
+    assert_eq!(view.extent, (3 * 1024, 2 * 1024), "faces of half the default 2048 texels");
+    // Each face's lists hold exactly the caster on its axis.
+    for (list, pass) in plan.lists.iter().zip(&plan.graph.passes).take(6) {
+        assert_eq!(list.draws, 1, "{}", pass.name);
+    }
+    // A point on each axis projects inside its own face's frustum, and the tiles tile the map.
+    for (f, face) in view.faces.iter().enumerate() {
+        let (forward, _) = cube_face_axes(f);
+        let clip = face.clip_from_world * (forward * 2.0).extend(1.0);
+        let ndc = clip.truncate() / clip.w;
+        assert!(ndc.x.abs() < 1e-4 && ndc.y.abs() < 1e-4 && (0.0..1.0).contains(&ndc.z), "face {f}");
+        let [x, y, w, h] = face.viewport;
+        assert_eq!((x, y, w, h), ((f as u32 % 3) * 1024, (f as u32 / 3) * 1024, 1024, 1024));
+    }
+}
+
+#[test]
+fn transparent_draws_get_their_own_pass_after_the_sky_back_to_front() {
+    let mut near = draw(Vec3::new(0.0, 0.0, 4.0), true);
+    near.transparent = true;
+    let mut far = draw(Vec3::new(0.0, 0.0, -4.0), true);
+    far.transparent = true;
+    let frame = scene(vec![sun(false)], vec![draw(Vec3::ZERO, true), near, far]);
+    let settings = RenderSettings::from_assignments(&["bloom=off", "sky=on"]).unwrap();
+    let plan = plan_frame(&frame, &settings, HEADLESS).unwrap();
+    assert_eq!(plan.graph.pass_names(), ["forward", "sky", "transparent", "tonemap", "readback"]);
+    assert_eq!(plan.lists[0].draws, 1, "the forward pass draws only the opaque object");
+    let order: Vec<u32> = plan.lists[2]
+        .commands
+        .iter()
+        .filter_map(|c| match c {
+            crate::display_list::DrawCommand::DrawMesh { draw } => Some(*draw),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(order, [2, 1], "the farther draw first");
+    // Deferred: the G-buffer leaves them out too; an opaque scene has no transparent pass.
+    let deferred = RenderSettings { path: RenderPath::Deferred, ..settings.clone() };
+    let plan = plan_frame(&frame, &deferred, HEADLESS).unwrap();
+    assert_eq!(plan.lists[0].draws, 1);
+    assert!(plan.graph.pass_names().contains(&"transparent"));
+    let opaque = scene(vec![sun(false)], vec![draw(Vec3::ZERO, true)]);
+    assert!(!passes(&opaque, &["bloom=off"], HEADLESS).contains(&"transparent".to_string()));
+}
+
+#[test]
+fn the_shadow_filter_mask_names_the_filters_the_frame_uses() {
+    let frame = scene(vec![sun(true), spot_at(Vec3::Y * 4.0, Vec3::NEG_Y)], vec![draw(Vec3::ZERO, true)]);
+    let plan = plan_frame(&frame, &RenderSettings::default(), HEADLESS).unwrap();
+    assert_eq!(plan.shadow_filters(), 1 << 2, "both maps use the default PCF 3x3");
+    let mut mixed = frame.clone();
+    mixed.lights[1].shadow.filter = ShadowFilter::Pcss;
+    let plan = plan_frame(&mixed, &RenderSettings::default(), HEADLESS).unwrap();
+    assert_eq!(plan.shadow_filters(), 1 << 2 | 1 << 5);
+    let plan = plan_frame(&frame, &RenderSettings::from_assignments(&["shadows=off"]).unwrap(), HEADLESS);
+    assert_eq!(plan.unwrap().shadow_filters(), 0, "no maps, no shadow code");
+}
+
+#[test]
+fn a_scene_with_a_skybox_calls_for_the_sky_pass() {
+    let mut frame = scene(vec![sun(false)], vec![draw(Vec3::ZERO, true)]);
+    frame.skybox = true;
+    assert_eq!(passes(&frame, &["bloom=off"], HEADLESS), ["forward", "sky", "tonemap", "readback"]);
+    assert_eq!(passes(&frame, &["bloom=off", "sky=off"], HEADLESS), ["forward", "tonemap", "readback"]);
+}
+
+#[test]
+fn forced_passes_keep_what_culling_drops() {
+    let away = scene(vec![spot_at(Vec3::Y * 4.0, Vec3::Y)], vec![draw(Vec3::ZERO, true)]);
+    assert_eq!(passes(&away, &["bloom_intensity=0"], HEADLESS), ["forward", "tonemap", "readback"]);
+    let forced = passes(&away, &["bloom_intensity=0", "bloom_levels=1", "force_passes=on"], HEADLESS);
+    assert_eq!(forced, ["shadow 0", "forward", "sky", "bloom bright", "tonemap", "readback"]);
+}
+
+/// Where the world origin lands in shadow-map texels.
+fn origin_texel(view: &ShadowView) -> Vec2 {
+    let clip = view.clip_from_world() * Vec4::W;
+    (clip.truncate().truncate() / clip.w) * 0.5 * view.extent.0 as f32
+}
+
+#[test]
+fn directional_map_moves_in_whole_texels_and_keeps_its_size_as_the_camera_moves() {
+    let sun = FrameLight { casts_shadows: true, ..sun(true) };
+    // A large scene the camera sees only part of: the map follows the camera.
+    let bounds = Aabb::new(Vec3::new(-200.0, 0.0, -200.0), Vec3::new(200.0, 5.0, 200.0));
+    let settings = RenderSettings::default();
+    let mut camera = scene(vec![], vec![]).camera;
+    camera.near = 0.5;
+    let first = shadow_view(0, &sun, &bounds, &camera, 1.5, &settings).unwrap();
+    assert!(first.params.x < 400.0 / 2048.0, "fitted to the view, not the whole scene");
+    let mut moved = 0;
+    for step in 1..40 {
+        let offset = Vec3::new(0.013 * step as f32, 0.0, -0.007 * step as f32);
+        let mut c = camera;
+        c.eye += offset;
+        c.target += offset + Vec3::new(0.0, 0.0, 0.01 * step as f32);
+        let view = shadow_view(0, &sun, &bounds, &c, 1.5, &settings).unwrap();
+        assert_eq!(view.params.x, first.params.x, "texel size unchanged by small moves");
+        let shift = origin_texel(&view) - origin_texel(&first);
+        assert!((shift - shift.round()).abs().max_element() < 2e-2, "shift {shift} is not whole texels");
+        moved += (shift.abs().max_element() > 0.5) as i32;
+    }
+    assert!(moved > 0, "the map followed the camera");
+}
