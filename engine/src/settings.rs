@@ -79,6 +79,9 @@ pub struct RenderSettings {
     /// Keep the passes culling would drop as having no visible effect (shadow maps that see no
     /// caster, zero-strength bloom, the sky): what `coal bench frame` compares culling against.
     pub force_passes: bool,
+    /// Count each colour image's NaN and infinite texels on the device after its last writer
+    /// (`coal render --check-finite`). Not a setting files or `--set` change: a diagnostic.
+    pub check_finite: bool,
 }
 
 impl Default for RenderSettings {
@@ -101,6 +104,7 @@ impl Default for RenderSettings {
             light_model: None,
             energy_compensation: true,
             force_passes: false,
+            check_finite: false,
         }
     }
 }

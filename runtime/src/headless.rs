@@ -39,7 +39,8 @@ pub struct RenderOptions {
     pub trace: Option<PathBuf>,
     /// Threads recording secondary command buffers.
     pub workers: usize,
-    /// Read back every pass's output and fail with [`CliError::NotFinite`] on a NaN or infinity.
+    /// Count each colour image's NaN and infinite texels on the device after its last writer (a
+    /// compute pass each), and fail with [`CliError::NotFinite`] naming that writer.
     pub check_finite: bool,
 }
 
@@ -121,8 +122,8 @@ pub fn render_scene(scene: &mut LoadedScene, options: &RenderOptions) -> Result<
         renderer.upload(&scene.scene.assets)?;
         renderer.settings = crate::scenes::effective_settings(&scene.settings, &options.settings);
         renderer.profiler = profiler.clone();
-        // Every pass's output is read back after the frame: no image may reuse another's memory.
-        renderer.alias_transients = !options.check_finite;
+        // Each colour image is checked on the device right after its last writer.
+        renderer.settings.check_finite = options.check_finite;
         let (width, height) = options.size;
         let aspect = width as f32 / height as f32;
         let mut target = HeadlessTarget::new(&device, width, height, options.format)?;
@@ -147,10 +148,9 @@ pub fn render_scene(scene: &mut LoadedScene, options: &RenderOptions) -> Result<
             }
             renderer.finish()?;
             if options.check_finite {
-                for (pass, image) in renderer.read_pass_outputs()? {
-                    let count = non_finite_pixels(&image);
+                for (pass, count) in renderer.finite_counts()? {
                     if count > 0 {
-                        return Err(CliError::NotFinite { pass, count });
+                        return Err(CliError::NotFinite { pass, count: count as usize });
                     }
                 }
             }

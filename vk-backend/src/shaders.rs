@@ -40,6 +40,7 @@ const EMBEDDED: &[(&str, &str)] = &[
     ("shadow_test.comp", include_str!("../../shaders-glsl/shadow_test.comp")),
     ("dfg_lut.comp", include_str!("../../shaders-glsl/dfg_lut.comp")),
     ("furnace_test.comp", include_str!("../../shaders-glsl/furnace_test.comp")),
+    ("finite_check.comp", include_str!("../../shaders-glsl/finite_check.comp")),
 ];
 
 /// Bumped when anything that changes the SPIR-V for the same source changes (compiler options).

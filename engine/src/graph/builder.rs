@@ -57,13 +57,21 @@ pub enum PassKind {
     Readback,
     /// Copies the shadow maps into host-visible buffers (the editor's shadow-map viewer).
     ShadowCapture,
+    /// Fills a buffer with zeros.
+    ClearBuffer,
+    /// Counts an image's NaN and infinite texels into slot `index` of a buffer (compute).
+    FiniteCheck {
+        /// The counter written.
+        index: u32,
+    },
 }
 
 impl PassKind {
     /// Where a pass of this kind runs unless its builder says otherwise.
     pub fn default_type(&self) -> PassType {
         match self {
-            PassKind::Readback | PassKind::ShadowCapture => PassType::Transfer,
+            PassKind::Readback | PassKind::ShadowCapture | PassKind::ClearBuffer => PassType::Transfer,
+            PassKind::FiniteCheck { .. } => PassType::Compute,
             _ => PassType::Graphics,
         }
     }
@@ -75,6 +83,7 @@ impl fmt::Display for PassKind {
             PassKind::Shadow { light, face } => write!(f, "Shadow(light {light}, face {face})"),
             PassKind::BloomDown { level } => write!(f, "BloomDown(level {level})"),
             PassKind::BloomUp { level } => write!(f, "BloomUp(level {level})"),
+            PassKind::FiniteCheck { index } => write!(f, "FiniteCheck(counter {index})"),
             other => fmt::Debug::fmt(other, f),
         }
     }

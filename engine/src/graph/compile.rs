@@ -311,6 +311,9 @@ struct ResourceState {
     write: Option<PriorUse>,
     /// Distinct reads since the latest write.
     reads: Vec<PriorUse>,
+    /// The read whose barrier last changed the image's layout since the write: the transition
+    /// is ordered only before that read's stage, so another stage's read waits for it too.
+    transition: Option<PriorUse>,
 }
 
 impl Schedule {
@@ -342,12 +345,17 @@ impl Schedule {
         if writes {
             after.append(&mut state.reads);
             state.write = Some(use_);
+            state.transition = None;
         } else {
-            if same_layout && (state.reads.contains(&use_) || state.write.is_none()) {
+            let nothing_to_wait_for = state.write.is_none() && state.transition.is_none();
+            if same_layout && (state.reads.contains(&use_) || nothing_to_wait_for) {
                 return None;
             }
-            if !same_layout {
+            if same_layout {
+                after.extend(state.transition);
+            } else {
                 after.extend(state.reads.iter().copied());
+                state.transition = (!is_buffer).then_some(use_);
             }
             if !state.reads.contains(&use_) {
                 state.reads.push(use_);

@@ -452,11 +452,14 @@ fn a_read_on_another_pass_type_waits_for_the_write_again() {
     let frame = graph.compile().unwrap();
     let tonemap = pass(&frame, "tonemap");
     assert_eq!(tonemap.pass_type, PassType::Graphics);
-    // Same layout as the compute read, but the fragment stage has not waited for the write yet.
+    // Same layout as the compute read, but the fragment stage has not waited for the write yet,
+    // nor for the layout transition the compute read's barrier made (ordered before compute
+    // only).
     let on_hdr = tonemap.barriers.iter().find(|b| b.resource == hdr.id()).unwrap();
+    let compute_read = PriorUse { access: Access::Sampled, pass_type: PassType::Compute };
     assert_eq!(
         (on_hdr.from, on_hdr.after.clone()),
-        (Some(Access::Sampled), vec![graphics(Access::ColorAttachment)])
+        (Some(Access::Sampled), vec![graphics(Access::ColorAttachment), compute_read])
     );
     let on_histogram = tonemap.barriers.iter().find(|b| b.resource == histogram.id()).unwrap();
     assert_eq!(on_histogram.after, [PriorUse { access: Access::StorageWrite, pass_type: PassType::Compute }]);

@@ -16,8 +16,8 @@ use crate::display_list::{DisplayList, PipelineKey};
 use crate::frame::FrameScene;
 use crate::frustum::Frustum;
 use crate::graph::{
-    ClearValue, CompiledGraph, CompiledPass, Format, GraphError, ImageDesc, PassBuilder, PassId, PassKind,
-    RenderGraph,
+    Access, Buffer, BufferDesc, ClearValue, CompiledGraph, CompiledPass, Format, GraphError, Handle, Image,
+    ImageDesc, PassBuilder, PassId, PassKind, RenderGraph, ResourceId,
 };
 use crate::profile::Profiler;
 use crate::settings::RenderSettings;
@@ -77,7 +77,13 @@ pub struct FramePlan {
     pub shadow_maps: Vec<crate::graph::ResourceId>,
     /// The settings the plan was made with.
     pub settings: RenderSettings,
+    /// With `check_finite`: the buffer of NaN/infinity counters and, per counter, the image
+    /// it counts (checked after its last writer).
+    pub finite_checks: Option<(ResourceId, Vec<ResourceId>)>,
 }
+
+/// Counters a frame's finite checks can fill (one per colour image).
+pub const MAX_FINITE_CHECKS: usize = 64;
 
 /// What a pass's display list holds; built after compiling, in parallel, for kept passes only.
 enum ListSpec {
@@ -109,12 +115,37 @@ struct Planner<'a> {
     camera_clip: Mat4,
     graph: RenderGraph,
     specs: Vec<(PassId, ListSpec)>,
+    /// The counters' buffer and the images checked so far, with `check_finite`.
+    finite: Option<(Handle<Buffer>, Vec<ResourceId>)>,
 }
 
 impl<'a> Planner<'a> {
     fn new(frame: &'a FrameScene, settings: &'a RenderSettings, aspect: f32) -> Self {
         let camera_clip = frame.camera.view_projection(aspect);
-        Self { frame, settings, aspect, camera_clip, graph: RenderGraph::new(), specs: Vec::new() }
+        let mut graph = RenderGraph::new();
+        let finite = settings.check_finite.then(|| {
+            let size = 4 * MAX_FINITE_CHECKS as u64;
+            let mut counts = graph.import_buffer(BufferDesc::new("finite counts", size), Access::HostRead);
+            graph
+                .add_pass("clear finite counts", PassKind::ClearBuffer)
+                .write(&mut counts, Access::TransferDst);
+            (counts, Vec::new())
+        });
+        Self { frame, settings, aspect, camera_clip, graph, specs: Vec::new(), finite }
+    }
+
+    /// With `check_finite`, a compute pass counting `image`'s NaN and infinite texels: call it
+    /// once the image's last writer is declared.
+    fn check_finite(&mut self, image: &Handle<Image>) {
+        let Some((counts, images)) = self.finite.as_mut() else { return };
+        if images.len() == MAX_FINITE_CHECKS {
+            return;
+        }
+        let index = images.len() as u32;
+        images.push(image.id());
+        let mut pass = self.graph.add_pass(format!("finite check {index}"), PassKind::FiniteCheck { index });
+        self.specs.push((pass.id(), ListSpec::None));
+        pass.read(image, Access::Sampled).write(counts, Access::StorageWrite);
     }
 
     /// Declares a pass whose display list `spec` describes (kept by pass id, not name).
@@ -175,6 +206,13 @@ pub fn plan_frame_profiled(
     let hdr = passes::effects(&mut p, hdr);
     passes::output(&mut p, &hdr, bloom.as_ref(), output);
     let shadow_maps = shadow_maps.iter().map(|m| m.id()).collect();
+    let finite_checks = p.finite.take().map(|(counts, images)| {
+        let id = counts.id();
+        p.pass("finite readback", PassKind::Readback, ListSpec::None)
+            .read(&counts, Access::HostRead)
+            .side_effect();
+        (id, images)
+    });
     let Planner { graph, specs, .. } = p;
     let compiled = graph.compile()?;
     drop(graph_span);
@@ -187,7 +225,14 @@ pub fn plan_frame_profiled(
             display_list(frame, pass, spec)
         })
         .collect();
-    Ok(FramePlan { graph: compiled, lists, shadow_views, shadow_maps, settings: settings.clone() })
+    Ok(FramePlan {
+        graph: compiled,
+        lists,
+        shadow_views,
+        shadow_maps,
+        settings: settings.clone(),
+        finite_checks,
+    })
 }
 
 /// The display list of a kept pass from its spec.

@@ -38,6 +38,8 @@ pub(super) fn opaque(
                 .write_clear(&mut albedo, Access::ColorAttachment, background)
                 .write_clear(&mut normal, Access::ColorAttachment, background)
                 .write_clear(depth, Access::DepthAttachment, FAR_DEPTH);
+            p.check_finite(&albedo);
+            p.check_finite(&normal);
             let mut pass = p.pass("lighting", PassKind::Lighting, ListSpec::Fullscreen(PipelineKey::Forward));
             pass.read(&albedo, Access::Sampled).read(&normal, Access::Sampled).read(depth, Access::Sampled);
             for map in shadow_maps {
@@ -68,15 +70,16 @@ pub(super) fn transparent(
     depth: &mut Handle<Image>,
 ) {
     let frustum = Frustum::from_clip(&p.camera_clip);
-    if !p.frame.draws.iter().any(|d| d.transparent && frustum.intersects(&d.world_aabb)) {
-        return;
+    if p.frame.draws.iter().any(|d| d.transparent && frustum.intersects(&d.world_aabb)) {
+        let spec = ListSpec::Transparent { clip: p.camera_clip };
+        let mut pass = p.pass("transparent", PassKind::Transparent, spec);
+        for map in shadow_maps {
+            pass.read(map, Access::DepthSampled);
+        }
+        pass.write(hdr, Access::ColorAttachment).write(depth, Access::DepthAttachment);
     }
-    let spec = ListSpec::Transparent { clip: p.camera_clip };
-    let mut pass = p.pass("transparent", PassKind::Transparent, spec);
-    for map in shadow_maps {
-        pass.read(map, Access::DepthSampled);
-    }
-    pass.write(hdr, Access::ColorAttachment).write(depth, Access::DepthAttachment);
+    // The lit image is complete: forward or lighting, the sky and transparent draws wrote it.
+    p.check_finite(hdr);
 }
 
 /// Bloom: a bright pass at half size, a down chain, then an up chain that adds each level
@@ -95,12 +98,14 @@ pub(super) fn bloom(p: &mut Planner, hdr: &Handle<Image>) -> Option<Handle<Image
     p.pass("bloom bright", PassKind::BloomBright, fullscreen())
         .read(hdr, Access::Sampled)
         .write(&mut bright, Access::ColorAttachment);
+    p.check_finite(&bright);
     down.push(bright);
     for level in 1..levels {
         let mut next = p.graph.create_image(ImageDesc::hdr(format!("bloom {level}")).scaled(1, 2 << level));
         p.pass(format!("bloom down {level}"), PassKind::BloomDown { level }, fullscreen())
             .read(&down[level as usize - 1], Access::Sampled)
             .write(&mut next, Access::ColorAttachment);
+        p.check_finite(&next);
         down.push(next);
     }
     let mut up = down.pop()?;
@@ -110,6 +115,7 @@ pub(super) fn bloom(p: &mut Planner, hdr: &Handle<Image>) -> Option<Handle<Image
             .read(&up, Access::Sampled)
             .read(&down[level as usize], Access::Sampled)
             .write(&mut sum, Access::ColorAttachment);
+        p.check_finite(&sum);
         up = sum;
     }
     Some(up)
@@ -125,6 +131,7 @@ pub(super) fn effects(p: &mut Planner, mut hdr: Handle<Image>) -> Handle<Image> 
             p.pass(name, PassKind::Blur, ListSpec::Post([dir[0], dir[1], blur, 0.0]))
                 .read(&hdr, Access::Sampled)
                 .write(&mut blurred, Access::ColorAttachment);
+            p.check_finite(&blurred);
             hdr = blurred;
         }
     }
@@ -133,6 +140,7 @@ pub(super) fn effects(p: &mut Planner, mut hdr: Handle<Image>) -> Handle<Image> 
         p.pass("grayscale", PassKind::Grayscale, ListSpec::Post([0.0; 4]))
             .read(&hdr, Access::Sampled)
             .write(&mut grey, Access::ColorAttachment);
+        p.check_finite(&grey);
         hdr = grey;
     }
     hdr

@@ -4,7 +4,7 @@ use super::shadow::cube_face_axes;
 use super::*;
 use crate::camera::Camera;
 use crate::frame::{DrawItem, FrameLight, MaterialId, MeshId};
-use crate::graph::Access;
+use crate::graph::{Access, PassType, PriorUse};
 use crate::math::Aabb;
 use crate::scene::{LightKind, ShadowFilter};
 use crate::settings::RenderPath;
@@ -325,4 +325,49 @@ fn directional_map_moves_in_whole_texels_and_keeps_its_size_as_the_camera_moves(
         moved += (shift.abs().max_element() > 0.5) as i32;
     }
     assert!(moved > 0, "the map followed the camera");
+}
+
+#[test]
+fn finite_checks_are_compute_passes_after_each_colour_images_last_writer_and_only_when_asked() {
+    let frame = scene(vec![sun(false)], vec![draw(Vec3::ZERO, true)]);
+    let mut settings = RenderSettings::from_assignments(&["bloom=off", "path=deferred"]).unwrap();
+    let plain = plan_frame(&frame, &settings, HEADLESS).unwrap();
+    assert!(plain.finite_checks.is_none());
+    assert!(plain
+        .graph
+        .passes
+        .iter()
+        .all(|p| p.pass_type == PassType::Graphics || p.kind == PassKind::Readback));
+    settings.check_finite = true;
+    let plan = plan_frame(&frame, &settings, HEADLESS).unwrap();
+    assert_eq!(
+        plan.graph.pass_names(),
+        [
+            "clear finite counts",
+            "gbuffer",
+            "finite check 0",
+            "finite check 1",
+            "lighting",
+            "finite check 2",
+            "tonemap",
+            "readback",
+            "finite readback"
+        ]
+    );
+    let (counts, images) = plan.finite_checks.clone().unwrap();
+    assert_eq!(images.len(), 3, "albedo, normal and the lit image");
+    let check = plan.graph.passes.iter().find(|p| p.name == "finite check 2").unwrap();
+    assert_eq!(check.pass_type, PassType::Compute);
+    assert_eq!(check.reads, [(images[2], Access::Sampled)]);
+    // The counters go from the transfer clear through each compute check to the host, each
+    // step a buffer barrier that waits for the one before.
+    let on_counts = |name: &str| {
+        let pass = plan.graph.passes.iter().find(|p| p.name == name).unwrap();
+        pass.barriers.iter().find(|b| b.resource == counts).cloned().unwrap()
+    };
+    let first = on_counts("finite check 0");
+    assert_eq!(first.after, [PriorUse { access: Access::TransferDst, pass_type: PassType::Transfer }]);
+    let host = on_counts("finite readback");
+    assert_eq!(host.to, Access::HostRead);
+    assert_eq!(host.after, [PriorUse { access: Access::StorageWrite, pass_type: PassType::Compute }]);
 }

@@ -1,11 +1,13 @@
 //! The passes: pipelines and layouts per pass kind, and how each records a display-list chunk.
 
 pub mod deferred;
+pub mod finite;
 pub mod forward;
 pub mod post;
 pub mod shadow;
 
 pub use deferred::DeferredLighting;
+pub use finite::FiniteCheck;
 pub use forward::ForwardPass;
 pub use post::{PostPass, PostShader};
 pub use shadow::ShadowPass;

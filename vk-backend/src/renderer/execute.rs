@@ -13,12 +13,14 @@ use crate::context::Device;
 use crate::error::{VkError, VkResult};
 use crate::graph::barriers::transition;
 use crate::graph::{map_format, TransientImages};
+use crate::passes::FiniteCheck;
+use crate::resources::{Buffer, BufferDesc};
 use crate::sync::ImageAccess;
 use ash::vk;
 use coal_engine::display_list::Chunk;
 use coal_engine::frame::FrameScene;
 use coal_engine::graph::{CompiledPass, PassKind, ResourceId};
-use coal_engine::plan::FramePlan;
+use coal_engine::plan::{FramePlan, MAX_FINITE_CHECKS};
 use rayon::prelude::*;
 use std::collections::HashMap;
 
@@ -26,6 +28,7 @@ use std::collections::HashMap;
 /// sets, and the inverse camera matrix the deferred passes reconstruct positions with.
 struct FrameResources<'a> {
     images: &'a HashMap<ResourceId, FrameImage>,
+    buffers: &'a HashMap<ResourceId, vk::Buffer>,
     pipelines: &'a HashMap<usize, vk::Pipeline>,
     sets: &'a FrameSets,
     world_from_clip: glam::Mat4,
@@ -44,10 +47,15 @@ impl Renderer {
         let skybox = self.scene.as_ref().is_some_and(|s| s.skybox.is_some());
         let uniforms = frame_uniforms(frame, plan, aspect, skybox);
         self.slots[slot].uniforms.write(0, bytemuck::bytes_of(&uniforms));
+        if plan.finite_checks.is_some() {
+            self.prepare_finite_checks(slot)?;
+        }
+        let buffers = self.resolve_buffers(slot, plan);
         let sets = self.frame_sets(slot, plan, &images)?;
         let pipelines = self.pass_pipelines(plan, &images)?;
         let resources = FrameResources {
             images: &images,
+            buffers: &buffers,
             pipelines: &pipelines,
             sets: &sets,
             world_from_clip: frame.camera.view_projection(aspect).inverse(),
@@ -58,12 +66,13 @@ impl Renderer {
         workers.sort_unstable();
         workers.dedup();
         stats.workers_used = workers.len();
-        let cmd = self.record_primary(slot, plan, &images, &recorded, target, &mut stats)?;
+        let cmd = self.record_primary(slot, plan, &resources, &recorded, target, &mut stats)?;
         let value = self.submit(cmd, plan, target)?;
         self.slots[slot].submitted = value;
         self.frame += 1;
         self.stats = stats;
-        self.last_outputs = Some(super::last_outputs(plan, slot));
+        self.last_finite =
+            plan.finite_checks.as_ref().map(|(_, images)| (finite_writers(plan, images), slot));
         Ok(value)
     }
 
@@ -110,6 +119,29 @@ impl Renderer {
             images.insert(*id, image);
         }
         Ok(images)
+    }
+
+    /// The finite check's pipeline and the slot's counters, made on first use.
+    fn prepare_finite_checks(&mut self, slot: usize) -> VkResult<()> {
+        if self.finite.is_none() {
+            self.finite = Some(FiniteCheck::new(&self.device, &self.shaders, &self.pipeline_cache)?);
+        }
+        if self.slots[slot].finite_counts.is_none() {
+            let mut desc = BufferDesc::readback(4 * MAX_FINITE_CHECKS as u64)
+                .name(format!("finite counts (slot {slot})"));
+            desc.usage |= vk::BufferUsageFlags::STORAGE_BUFFER;
+            self.slots[slot].finite_counts = Some(Buffer::new(&self.device, desc)?);
+        }
+        Ok(())
+    }
+
+    /// Every graph buffer of `plan`: the slot's finite-check counters are the one imported.
+    fn resolve_buffers(&self, slot: usize, plan: &FramePlan) -> HashMap<ResourceId, vk::Buffer> {
+        let counts = plan.finite_checks.as_ref().map(|(id, _)| *id);
+        (plan.graph.buffers.iter())
+            .filter(|(id, _)| Some(*id) == counts)
+            .filter_map(|(id, _)| Some((*id, self.slots[slot].finite_counts.as_ref()?.raw)))
+            .collect()
     }
 
     /// Each drawing pass's pipeline, created before recording (the workers only read them); the
@@ -202,12 +234,13 @@ impl Renderer {
         &mut self,
         slot_index: usize,
         plan: &FramePlan,
-        images: &HashMap<ResourceId, FrameImage>,
+        resources: &FrameResources,
         recorded: &[Recorded],
         target: &FrameTarget,
         stats: &mut FrameStats,
     ) -> VkResult<vk::CommandBuffer> {
         let device = self.device.clone();
+        let images = resources.images;
         let slot = &mut self.slots[slot_index];
         let cmd = slot.begin(&device)?;
         let timed = plan.graph.passes.len().min(slots::MAX_TIMED_PASSES as usize);
@@ -221,7 +254,9 @@ impl Renderer {
             let query = (i < timed).then_some(2 * i as u32);
             write_timestamp(&device, cmd, timestamps, query, vk::PipelineStageFlags2::TOP_OF_PIPE);
             let transients = &self.slots[slot_index].transients;
-            record_barriers(&device, cmd, (plan, pass), images, transients, &mut output_access);
+            let targets = (images, resources.buffers);
+            record_barriers(&device, cmd, (plan, pass), targets, transients, &mut output_access);
+            self.record_inline(cmd, i, pass, resources);
             let secondaries: Vec<vk::CommandBuffer> =
                 recorded.iter().filter(|r| r.0 == i).map(|r| r.1).collect();
             if has_attachments(pass) {
@@ -290,6 +325,54 @@ impl Renderer {
     }
 }
 
+impl Renderer {
+    /// Records the work of a pass that runs in the primary rather than in secondaries: transfer
+    /// and compute passes (clearing the counters, the finite checks).
+    fn record_inline(
+        &self,
+        cmd: vk::CommandBuffer,
+        index: usize,
+        pass: &CompiledPass,
+        resources: &FrameResources,
+    ) {
+        match pass.kind {
+            PassKind::ClearBuffer => {
+                for (id, _) in &pass.writes {
+                    let Some(&buffer) = resources.buffers.get(id) else { continue };
+                    // SAFETY: outside any rendering scope; the buffer is a transfer destination.
+                    unsafe { self.device.raw.cmd_fill_buffer(cmd, buffer, 0, vk::WHOLE_SIZE, 0) };
+                }
+            }
+            PassKind::FiniteCheck { index: counter } => {
+                let image = pass.reads.iter().find_map(|(id, _)| resources.images.get(id));
+                if let (Some(check), Some(&set), Some(image)) =
+                    (&self.finite, resources.sets.finite.get(&index), image)
+                {
+                    check.record(&self.device, cmd, set, counter, image.extent);
+                }
+            }
+            _ => {}
+        }
+    }
+}
+
+/// For each finite check of `plan` (counter i checks `images[i]`), the image's last writer
+/// before the check, and the counter.
+fn finite_writers(plan: &FramePlan, images: &[ResourceId]) -> Vec<(String, usize)> {
+    let passes = &plan.graph.passes;
+    (passes.iter().enumerate())
+        .filter_map(|(at, p)| match p.kind {
+            PassKind::FiniteCheck { index } => Some((at, index as usize)),
+            _ => None,
+        })
+        .filter_map(|(at, index)| {
+            let image = *images.get(index)?;
+            let writer = passes[..at].iter().rev().find(|w| w.writes.iter().any(|(r, _)| *r == image))?;
+            Some((writer.name.clone(), index))
+        })
+        .collect()
+}
+
 /// Writes timestamp `query` (if the pass is timed) after `stage`.
 fn write_timestamp(
     device: &Device,
@@ -311,7 +394,7 @@ fn record_barriers(
     device: &Device,
     cmd: vk::CommandBuffer,
     (plan, pass): (&FramePlan, &CompiledPass),
-    images: &HashMap<ResourceId, FrameImage>,
+    (images, buffers): (&HashMap<ResourceId, FrameImage>, &HashMap<ResourceId, vk::Buffer>),
     transients: &TransientImages,
     output_access: &mut ImageAccess,
 ) {
@@ -320,7 +403,23 @@ fn record_barriers(
         return;
     }
     let mut image_barriers = Vec::new();
+    let mut buffer_barriers = Vec::new();
     for barrier in &pass.barriers {
+        if let Some(&buffer) = buffers.get(&barrier.resource) {
+            let t = transition(pass, barrier, false, None);
+            buffer_barriers.push(
+                vk::BufferMemoryBarrier2::default()
+                    .src_stage_mask(t.src_stages)
+                    .src_access_mask(t.src_access)
+                    .dst_stage_mask(t.dst_stages)
+                    .dst_access_mask(t.dst_access)
+                    .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                    .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                    .buffer(buffer)
+                    .size(vk::WHOLE_SIZE),
+            );
+            continue;
+        }
         let Some(image) = images.get(&barrier.resource) else { continue };
         let outside = image.imported.then_some(*output_access);
         let t = if barrier.from.is_none() {
@@ -354,10 +453,12 @@ fn record_barriers(
                 .subresource_range(range),
         );
     }
-    if image_barriers.is_empty() {
+    if image_barriers.is_empty() && buffer_barriers.is_empty() {
         return;
     }
-    let dependency = vk::DependencyInfo::default().image_memory_barriers(&image_barriers);
+    let dependency = vk::DependencyInfo::default()
+        .image_memory_barriers(&image_barriers)
+        .buffer_memory_barriers(&buffer_barriers);
     // SAFETY: outside any rendering scope; the barriers name images of this frame.
     unsafe { device.raw.cmd_pipeline_barrier2(cmd, &dependency) };
 }

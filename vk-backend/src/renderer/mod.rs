@@ -71,9 +71,6 @@ pub struct FrameStats {
     pub record_time: std::time::Duration,
 }
 
-/// Per transient colour image of the last frame: (last writer, slot, image, last access).
-type LastOutputs = Vec<(String, usize, ResourceId, ImageAccess)>;
-
 /// Renders [`FrameScene`]s of one uploaded [`SceneAssets`] into colour targets.
 pub struct Renderer {
     device: Arc<Device>,
@@ -87,6 +84,8 @@ pub struct Renderer {
     shadow: ShadowPass,
     post: PostPass,
     deferred: DeferredLighting,
+    /// The finite check's pipeline, made on the first frame that checks.
+    finite: Option<crate::passes::FiniteCheck>,
     scene: Option<GpuScene>,
     slots: Vec<FrameSlot>,
     workers: rayon::ThreadPool,
@@ -99,8 +98,8 @@ pub struct Renderer {
     dummy_color: Image,
     frame: u64,
     stats: FrameStats,
-    /// Colour outputs of the last frame's passes: (pass, slot, image, output size, last access).
-    last_outputs: Option<LastOutputs>,
+    /// The last frame's finite checks: (last writer of the image, counter), and its slot.
+    last_finite: Option<(Vec<(String, usize)>, usize)>,
     /// Where CPU spans of planning, recording and submission and the GPU time of every pass
     /// go; idle (and nearly free) until started.
     pub profiler: Profiler,
@@ -108,9 +107,8 @@ pub struct Renderer {
     dfg: DfgLut,
     /// GPU milliseconds per pass of the latest retired frame.
     gpu_times: Vec<(String, f64)>,
-    /// Whether transient images with disjoint lifetimes share memory (on by default). Off for
-    /// reading every pass's output back after the frame (`coal render --check-finite`): aliased
-    /// images hold the contents of a later pass by then.
+    /// Whether transient images with disjoint lifetimes share memory (on by default; off gives
+    /// every image memory of its own, for comparing the two).
     pub alias_transients: bool,
     /// Set by [`Renderer::capture_shadow_maps`]: the next frame copies its shadow maps out.
     capture_requested: bool,
@@ -249,6 +247,7 @@ impl Renderer {
             shadow,
             post,
             deferred,
+            finite: None,
             scene: None,
             slots,
             workers: pool,
@@ -270,7 +269,7 @@ impl Renderer {
             pipeline_cache,
             frame: 0,
             stats: FrameStats::default(),
-            last_outputs: None,
+            last_finite: None,
             profiler: Profiler::new(),
             clock: GpuClock::measure(device)?,
             dfg,
@@ -292,21 +291,16 @@ impl Renderer {
         &self.stats
     }
 
-    /// Reads back the colour image every pass of the last frame wrote (transient images only;
-    /// the output is the caller's), in execution order, after waiting for the device. For
-    /// finding the pass where a NaN or an infinity first appears.
-    pub fn read_pass_outputs(&mut self) -> VkResult<Vec<(String, crate::readback::ReadbackImage)>> {
+    /// The finite checks of the last frame, in execution order: the image's last writer before
+    /// the check and the NaN and infinite texels counted in it. Waits for the device; empty
+    /// unless the frame was planned with `check_finite`.
+    pub fn finite_counts(&mut self) -> VkResult<Vec<(String, u32)>> {
         self.device.wait_idle()?;
-        let Some(last) = self.last_outputs.take() else { return Ok(Vec::new()) };
-        let mut images = Vec::new();
-        for (pass, slot, id, access) in last {
-            let Some(image) = self.slots[slot].transients.get(id) else { continue };
-            if crate::readback::texel_size(image.desc.format).is_none() {
-                continue;
-            }
-            images.push((pass, crate::readback::read_image(&self.device, image, access)?));
-        }
-        Ok(images)
+        let Some((plan, slot)) = self.last_finite.take() else { return Ok(Vec::new()) };
+        let Some(buffer) = self.slots[slot].finite_counts.as_ref() else { return Ok(Vec::new()) };
+        let counts: Vec<u32> =
+            buffer.mapped().chunks_exact(4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
+        Ok(plan.into_iter().map(|(pass, index)| (pass, counts.get(index).copied().unwrap_or(0))).collect())
     }
 
     /// GPU milliseconds of each pass of the latest frame that has finished (for profiler panels;
@@ -515,28 +509,6 @@ fn record_shadow_copies(
         );
     }
     Ok(copies)
-}
-
-/// Each transient colour image a pass of `plan` wrote, with the access its last use left it in,
-/// in the order of their last writers.
-fn last_outputs(plan: &FramePlan, slot: usize) -> LastOutputs {
-    let mut outputs = Vec::new();
-    for pass in &plan.graph.passes {
-        for (id, access) in &pass.writes {
-            if *access != Access::ColorAttachment {
-                continue;
-            }
-            if !plan.graph.images.iter().any(|(i, _, imported)| i == id && !imported) {
-                continue;
-            }
-            let last = last_access(plan, *id).unwrap_or(*access);
-            // An image several passes write (the sky over the lit image) is read back once, for
-            // its last writer: only its final contents exist after the frame.
-            outputs.retain(|(_, _, r, _)| r != id);
-            outputs.push((pass.name.clone(), slot, *id, map_access(last)));
-        }
-    }
-    outputs
 }
 
 impl Drop for Renderer {

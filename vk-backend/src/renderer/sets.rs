@@ -19,6 +19,8 @@ pub(super) struct FrameSets {
     pub(super) post: HashMap<usize, (vk::DescriptorSet, PostConstants)>,
     /// The deferred lighting and sky passes' G-buffer inputs.
     pub(super) gbuffer: HashMap<usize, vk::DescriptorSet>,
+    /// Each finite check's image and counters.
+    pub(super) finite: HashMap<usize, vk::DescriptorSet>,
 }
 
 impl Renderer {
@@ -42,14 +44,24 @@ impl Renderer {
         )?;
         let mut post = HashMap::new();
         let mut gbuffer = HashMap::new();
+        let mut finite = HashMap::new();
         for (i, pass) in plan.graph.passes.iter().enumerate() {
-            if let Some(shader) = post_shader(&pass.kind) {
+            if let (PassKind::FiniteCheck { .. }, Some(check)) = (&pass.kind, &self.finite) {
+                let image = pass.reads.iter().find_map(|(id, _)| images.get(id));
+                let view = image.map_or(self.dummy_color.view, |i| i.view);
+                let set = self.slots[slot].finite_set(
+                    &self.device,
+                    check.set_layout.raw,
+                    (view, self.nearest_clamp.raw),
+                )?;
+                finite.insert(i, set);
+            } else if let Some(shader) = post_shader(&pass.kind) {
                 post.insert(i, self.post_set(slot, plan, i, shader, images)?);
             } else if let Some(set) = self.gbuffer_set(slot, pass, images)? {
                 gbuffer.insert(i, set);
             }
         }
-        Ok(FrameSets { frame, post, gbuffer })
+        Ok(FrameSets { frame, post, gbuffer, finite })
     }
 
     /// A post-processing pass's inputs (up to two images) and its push constants.

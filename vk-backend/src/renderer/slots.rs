@@ -38,6 +38,8 @@ pub(super) struct FrameSlot {
     pub uniforms: Buffer,
     descriptors: SetCache,
     pub transients: TransientImages,
+    /// The finite checks' counters (host-visible), made on the first frame that checks.
+    pub finite_counts: Option<Buffer>,
     pub submitted: u64,
     /// Two timestamps per pass (begin, end) of the slot's last frame.
     pub timestamps: vk::QueryPool,
@@ -77,6 +79,10 @@ impl FrameSlot {
             &[
                 vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 4 },
                 vk::DescriptorPoolSize {
+                    ty: vk::DescriptorType::STORAGE_BUFFER,
+                    descriptor_count: coal_engine::plan::MAX_FINITE_CHECKS as u32,
+                },
+                vk::DescriptorPoolSize {
                     ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
                     descriptor_count: SETS_PER_FRAME * 2,
                 },
@@ -101,6 +107,7 @@ impl FrameSlot {
             uniforms,
             descriptors,
             transients: TransientImages::default(),
+            finite_counts: None,
             submitted: 0,
             timestamps,
             timed_passes: Vec::new(),
@@ -164,6 +171,38 @@ impl FrameSlot {
             );
         }
         // SAFETY: the set is new; the views and sampler are alive for the frame.
+        unsafe { device.raw.update_descriptor_sets(&writes, &[]) };
+        Ok(set)
+    }
+
+    /// The finite check's set: the image (binding 0) and the slot's counters (binding 1).
+    pub fn finite_set(
+        &self,
+        device: &Device,
+        layout: vk::DescriptorSetLayout,
+        image: (vk::ImageView, vk::Sampler),
+    ) -> VkResult<vk::DescriptorSet> {
+        let counts = self.finite_counts.as_ref().map_or(vk::Buffer::null(), |b| b.raw);
+        let set = self.descriptors.take(layout, &format!("finite check set (slot {})", self.index))?;
+        let image = [vk::DescriptorImageInfo {
+            sampler: image.1,
+            image_view: image.0,
+            image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+        }];
+        let buffer = [vk::DescriptorBufferInfo { buffer: counts, offset: 0, range: vk::WHOLE_SIZE }];
+        let writes = [
+            vk::WriteDescriptorSet::default()
+                .dst_set(set)
+                .dst_binding(0)
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                .image_info(&image),
+            vk::WriteDescriptorSet::default()
+                .dst_set(set)
+                .dst_binding(1)
+                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                .buffer_info(&buffer),
+        ];
+        // SAFETY: the set is new; the view, sampler and buffer are alive for the frame.
         unsafe { device.raw.update_descriptor_sets(&writes, &[]) };
         Ok(set)
     }
