@@ -116,6 +116,43 @@ fn directional_coverage(
     }
 }
 
+/// The one face of a directional light's orthographic map, fitted to what the camera can see
+/// and moved in whole texels, with its texel size, half width and depth span.
+fn directional_face(
+    light: &FrameLight,
+    bounds: &Aabb,
+    camera: &crate::camera::Camera,
+    aspect: f32,
+    settings: &RenderSettings,
+    resolution: u32,
+) -> Option<(ShadowFace, f32, f32, f32)> {
+    if bounds.is_empty() || !bounds.min.is_finite() || !bounds.max.is_finite() {
+        return None;
+    }
+    let dir = light.direction.try_normalize()?;
+    let up = if dir.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
+    let right = dir.cross(up).normalize();
+    let up = right.cross(dir);
+    let (center, radius) = directional_coverage(bounds, camera, aspect, settings.shadow_distance);
+    // The radius in steps of an eighth of its octave: small camera moves keep the texel size,
+    // so the grid below stays the same.
+    let step = 2f32.powf(radius.log2().floor()) / 8.0;
+    let radius = (radius / step).ceil() * step;
+    let texel = 2.0 * radius / resolution as f32;
+    let snap = |x: f32| (x / texel).round() * texel;
+    let (x, y) = (snap(center.dot(right)), snap(center.dot(up)));
+    // Depth covers every caster of the scene along the light, not just the visible part.
+    let corners = bounds.corners().map(|c| c.dot(dir));
+    let (zmin, zmax) = corners.into_iter().fold((f32::MAX, f32::MIN), |(a, b), z| (a.min(z), b.max(z)));
+    let margin = (zmax - zmin).max(1e-3) * 0.05;
+    let eye = right * x + up * y + dir * (zmin - margin);
+    let depth = zmax - zmin + 2.0 * margin;
+    let view = Mat4::look_to_rh(eye, dir, up);
+    let proj = Mat4::orthographic_rh(-radius, radius, -radius, radius, 0.0, depth);
+    let face = ShadowFace { clip_from_world: proj * view, viewport: [0, 0, resolution, resolution] };
+    Some((face, texel, radius, depth))
+}
+
 /// The shadow map of `light`: for a directional light fitted to what `camera` (at `aspect`)
 /// can see of the scene's draws (`bounds`) and moved in whole texels, so shadow edges keep
 /// still while the camera moves; a perspective map for a spot light; six faces for a point
@@ -136,34 +173,11 @@ pub fn shadow_view(
     let mut extra = Vec4::new(1.0, 0.0, near, far);
     let (faces, extent, texel, perspective) = match light.kind {
         LightKind::Directional => {
-            if bounds.is_empty() || !bounds.min.is_finite() || !bounds.max.is_finite() {
-                return None;
-            }
-            let dir = light.direction.try_normalize()?;
-            let up = if dir.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
-            let right = dir.cross(up).normalize();
-            let up = right.cross(dir);
-            let (center, radius) = directional_coverage(bounds, camera, aspect, settings.shadow_distance);
-            // The radius in steps of an eighth of its octave: small camera moves keep the
-            // texel size, so the grid below stays the same.
-            let step = 2f32.powf(radius.log2().floor()) / 8.0;
-            let radius = (radius / step).ceil() * step;
-            let texel = 2.0 * radius / resolution as f32;
-            let snap = |x: f32| (x / texel).round() * texel;
-            let (x, y) = (snap(center.dot(right)), snap(center.dot(up)));
-            // Depth covers every caster of the scene along the light, not just the visible part.
-            let corners = bounds.corners().map(|c| c.dot(dir));
-            let (zmin, zmax) =
-                corners.into_iter().fold((f32::MAX, f32::MIN), |(a, b), z| (a.min(z), b.max(z)));
-            let margin = (zmax - zmin).max(1e-3) * 0.05;
-            let eye = right * x + up * y + dir * (zmin - margin);
-            let depth = zmax - zmin + 2.0 * margin;
-            let view = Mat4::look_to_rh(eye, dir, up);
-            let proj = Mat4::orthographic_rh(-radius, radius, -radius, radius, 0.0, depth);
+            let (face, texel, radius, depth) =
+                directional_face(light, bounds, camera, aspect, settings, resolution)?;
             // Penumbra in map units per unit of depth: depth span times tan(angular size), over
             // the map's width.
             extra = Vec4::new(1.0, depth * size.to_radians().tan() / (2.0 * radius), 0.0, depth);
-            let face = ShadowFace { clip_from_world: proj * view, viewport: [0, 0, resolution, resolution] };
             (vec![face], (resolution, resolution), texel, 0.0)
         }
         LightKind::Spot => {

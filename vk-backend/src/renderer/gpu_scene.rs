@@ -72,46 +72,8 @@ impl GpuScene {
         assets: &SceneAssets,
         material_layout: vk::DescriptorSetLayout,
     ) -> VkResult<GpuScene> {
-        let mut meshes = Vec::with_capacity(assets.meshes.len());
-        for mesh in &assets.meshes {
-            // An empty buffer is invalid: a mesh with no triangles gets one dummy vertex and
-            // index, and draws nothing (index_count 0).
-            let vertices: &[u8] = bytemuck::cast_slice(&mesh.vertices);
-            let indices: &[u8] = bytemuck::cast_slice(&mesh.indices);
-            let zeros = [0u8; 64];
-            meshes.push(GpuMesh {
-                vertices: Buffer::with_data(
-                    device,
-                    BufferDesc::gpu(0, vk::BufferUsageFlags::VERTEX_BUFFER)
-                        .name(format!("{} vertices", mesh.name)),
-                    if vertices.is_empty() { &zeros } else { vertices },
-                )?,
-                indices: Buffer::with_data(
-                    device,
-                    BufferDesc::gpu(0, vk::BufferUsageFlags::INDEX_BUFFER)
-                        .name(format!("{} indices", mesh.name)),
-                    if indices.is_empty() { &zeros[..4] } else { indices },
-                )?,
-                index_count: mesh.indices.len() as u32,
-            });
-        }
-
-        let mut textures = Vec::with_capacity(assets.textures.len() + 1);
-        // Two fallbacks after the scene's textures: white (no base colour map) and a flat normal.
-        let (white, flat) = (TextureData::solid([255; 4]), TextureData::solid([128, 128, 255, 255]));
-        for texture in assets.textures.iter().chain([&white, &flat]) {
-            let format = match texture.color_space {
-                ColorSpace::Srgb => vk::Format::R8G8B8A8_SRGB,
-                ColorSpace::Linear => vk::Format::R8G8B8A8_UNORM,
-            };
-            textures.push(Image::with_mips(
-                device,
-                ImageDesc::texture(texture.width, texture.height, format, texture.mips.len() as u32)
-                    .name(texture.name.clone()),
-                &texture.mips,
-            )?);
-        }
-        let (white, flat_normal) = (textures.len() - 2, textures.len() - 1);
+        let meshes = upload_meshes(device, assets)?;
+        let textures = upload_textures(device, assets)?;
         let skybox = match &assets.skybox {
             Some(sky) => {
                 let bytes: Vec<u8> =
@@ -123,88 +85,34 @@ impl GpuScene {
             None => None,
         };
         let sampler = Sampler::new(device, SamplerDesc::MATERIAL, "material sampler")?;
-
+        let (white, flat_normal) = (textures.len() - 2, textures.len() - 1);
         let align = device.properties.limits.min_uniform_buffer_offset_alignment.max(16) as usize;
         let stride = std::mem::size_of::<MaterialUniforms>().next_multiple_of(align);
-        let count = assets.materials.len().max(1);
-        let mut bytes = vec![0u8; stride * count];
-        for (i, m) in assets.materials.iter().enumerate() {
-            let light_model = match m.material.light_model {
-                coal_engine::material::LightModel::Pbr => 0.0,
-                coal_engine::material::LightModel::BlinnPhong => 1.0,
-            };
-            let uniforms = MaterialUniforms {
-                base_color: m.material.base_color,
-                params: [
-                    m.material.metallic,
-                    m.material.roughness,
-                    light_model,
-                    if m.normal_texture.is_some_and(|t| t < white) { 1.0 } else { 0.0 },
-                ],
-            };
-            bytes[i * stride..i * stride + std::mem::size_of::<MaterialUniforms>()]
-                .copy_from_slice(bytemuck::bytes_of(&uniforms));
-        }
         let material_buffer = Buffer::with_data(
             device,
             BufferDesc::gpu(0, vk::BufferUsageFlags::UNIFORM_BUFFER).name("material uniforms"),
-            &bytes,
+            &material_bytes(assets, stride, white),
         )?;
-
+        let count = assets.materials.len().max(1) as u32;
         let pool = DescriptorPool::new(
             device,
-            count as u32,
+            count,
             &[
                 vk::DescriptorPoolSize {
                     ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                    descriptor_count: 2 * count as u32,
+                    descriptor_count: 2 * count,
                 },
-                vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::UNIFORM_BUFFER,
-                    descriptor_count: count as u32,
-                },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: count },
             ],
             "material descriptor pool",
         )?;
         let mut material_sets = Vec::with_capacity(assets.materials.len());
         for (i, m) in assets.materials.iter().enumerate() {
             let set = pool.allocate(material_layout, &format!("material {}", m.material.name))?;
-            let texture = m.base_color_texture.filter(|&t| t < white).unwrap_or(white);
-            let image_info = [vk::DescriptorImageInfo {
-                sampler: sampler.raw,
-                image_view: textures[texture].view,
-                image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-            }];
-            let normal = m.normal_texture.filter(|&t| t < white).unwrap_or(flat_normal);
-            let normal_info = [vk::DescriptorImageInfo {
-                sampler: sampler.raw,
-                image_view: textures[normal].view,
-                image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-            }];
-            let buffer_info = [vk::DescriptorBufferInfo {
-                buffer: material_buffer.raw,
-                offset: (i * stride) as u64,
-                range: std::mem::size_of::<MaterialUniforms>() as u64,
-            }];
-            let writes = [
-                vk::WriteDescriptorSet::default()
-                    .dst_set(set)
-                    .dst_binding(0)
-                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                    .image_info(&image_info),
-                vk::WriteDescriptorSet::default()
-                    .dst_set(set)
-                    .dst_binding(1)
-                    .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-                    .buffer_info(&buffer_info),
-                vk::WriteDescriptorSet::default()
-                    .dst_set(set)
-                    .dst_binding(2)
-                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                    .image_info(&normal_info),
-            ];
-            // SAFETY: the set is freshly allocated and not in use by any command buffer.
-            unsafe { device.raw.update_descriptor_sets(&writes, &[]) };
+            let base = textures[m.base_color_texture.filter(|&t| t < white).unwrap_or(white)].view;
+            let normal = textures[m.normal_texture.filter(|&t| t < white).unwrap_or(flat_normal)].view;
+            let uniforms = (material_buffer.raw, (i * stride) as u64);
+            write_material_set(device, set, (base, normal), sampler.raw, uniforms);
             material_sets.push(set);
         }
         Ok(GpuScene {
@@ -217,6 +125,111 @@ impl GpuScene {
             _pool: pool,
         })
     }
+}
+
+/// Vertex and index buffers of every mesh. An empty buffer is invalid: a mesh with no triangles
+/// gets one dummy vertex and index, and draws nothing (index_count 0).
+fn upload_meshes(device: &Arc<Device>, assets: &SceneAssets) -> VkResult<Vec<GpuMesh>> {
+    let zeros = [0u8; 64];
+    let mut meshes = Vec::with_capacity(assets.meshes.len());
+    for mesh in &assets.meshes {
+        let vertices: &[u8] = bytemuck::cast_slice(&mesh.vertices);
+        let indices: &[u8] = bytemuck::cast_slice(&mesh.indices);
+        meshes.push(GpuMesh {
+            vertices: Buffer::with_data(
+                device,
+                BufferDesc::gpu(0, vk::BufferUsageFlags::VERTEX_BUFFER)
+                    .name(format!("{} vertices", mesh.name)),
+                if vertices.is_empty() { &zeros } else { vertices },
+            )?,
+            indices: Buffer::with_data(
+                device,
+                BufferDesc::gpu(0, vk::BufferUsageFlags::INDEX_BUFFER).name(format!("{} indices", mesh.name)),
+                if indices.is_empty() { &zeros[..4] } else { indices },
+            )?,
+            index_count: mesh.indices.len() as u32,
+        });
+    }
+    Ok(meshes)
+}
+
+/// The scene's textures with their mips, then two fallbacks: white (no base colour map) and a
+/// flat normal.
+fn upload_textures(device: &Arc<Device>, assets: &SceneAssets) -> VkResult<Vec<Image>> {
+    let (white, flat) = (TextureData::solid([255; 4]), TextureData::solid([128, 128, 255, 255]));
+    let mut textures = Vec::with_capacity(assets.textures.len() + 2);
+    for texture in assets.textures.iter().chain([&white, &flat]) {
+        let format = match texture.color_space {
+            ColorSpace::Srgb => vk::Format::R8G8B8A8_SRGB,
+            ColorSpace::Linear => vk::Format::R8G8B8A8_UNORM,
+        };
+        let desc = ImageDesc::texture(texture.width, texture.height, format, texture.mips.len() as u32)
+            .name(texture.name.clone());
+        textures.push(Image::with_mips(device, desc, &texture.mips)?);
+    }
+    Ok(textures)
+}
+
+/// Every material's uniforms, `stride` bytes apart (textures at or past `white` are fallbacks).
+fn material_bytes(assets: &SceneAssets, stride: usize, white: usize) -> Vec<u8> {
+    let mut bytes = vec![0u8; stride * assets.materials.len().max(1)];
+    for (i, m) in assets.materials.iter().enumerate() {
+        let light_model = match m.material.light_model {
+            coal_engine::material::LightModel::Pbr => 0.0,
+            coal_engine::material::LightModel::BlinnPhong => 1.0,
+        };
+        let normal_mapped = if m.normal_texture.is_some_and(|t| t < white) { 1.0 } else { 0.0 };
+        let uniforms = MaterialUniforms {
+            base_color: m.material.base_color,
+            params: [m.material.metallic, m.material.roughness, light_model, normal_mapped],
+        };
+        bytes[i * stride..i * stride + std::mem::size_of::<MaterialUniforms>()]
+            .copy_from_slice(bytemuck::bytes_of(&uniforms));
+    }
+    bytes
+}
+
+/// Writes a material's set: base colour (binding 0), uniforms at `uniforms.1` in buffer
+/// `uniforms.0` (binding 1), normal map (binding 2).
+fn write_material_set(
+    device: &Device,
+    set: vk::DescriptorSet,
+    (base, normal): (vk::ImageView, vk::ImageView),
+    sampler: vk::Sampler,
+    uniforms: (vk::Buffer, u64),
+) {
+    let image = |view| {
+        [vk::DescriptorImageInfo {
+            sampler,
+            image_view: view,
+            image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+        }]
+    };
+    let (base_info, normal_info) = (image(base), image(normal));
+    let buffer_info = [vk::DescriptorBufferInfo {
+        buffer: uniforms.0,
+        offset: uniforms.1,
+        range: std::mem::size_of::<MaterialUniforms>() as u64,
+    }];
+    let writes = [
+        vk::WriteDescriptorSet::default()
+            .dst_set(set)
+            .dst_binding(0)
+            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+            .image_info(&base_info),
+        vk::WriteDescriptorSet::default()
+            .dst_set(set)
+            .dst_binding(1)
+            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+            .buffer_info(&buffer_info),
+        vk::WriteDescriptorSet::default()
+            .dst_set(set)
+            .dst_binding(2)
+            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+            .image_info(&normal_info),
+    ];
+    // SAFETY: the set is freshly allocated and not in use by any command buffer.
+    unsafe { device.raw.update_descriptor_sets(&writes, &[]) };
 }
 
 /// The nearest half float to `x` (round to nearest even), saturating to the largest finite one;

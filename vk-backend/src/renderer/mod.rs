@@ -193,44 +193,7 @@ impl Renderer {
             }
             worker_pools.push(per_worker);
         }
-        let mut depth_desc = ImageDesc::depth(1, 1, vk::Format::D32_SFLOAT).name("no shadow map");
-        depth_desc.usage |= vk::ImageUsageFlags::TRANSFER_DST;
-        let dummy_depth = Image::new(device, depth_desc)?;
-        let mut color_desc = ImageDesc::color_target(1, 1, vk::Format::R16G16B16A16_SFLOAT).name("black");
-        color_desc.usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST;
-        let dummy_color = Image::new(device, color_desc)?;
-        // Dummies: a shadow map that is "far" everywhere (1.0 = lit) and a black texture.
-        device.one_shot("dummy images", |cmd| {
-            image_barrier(device, cmd, &dummy_depth, ImageAccess::Undefined, ImageAccess::TransferDst);
-            image_barrier(device, cmd, &dummy_color, ImageAccess::Undefined, ImageAccess::TransferDst);
-            let depth_range = crate::resources::full_range(&dummy_depth.desc);
-            let color_range = crate::resources::full_range(&dummy_color.desc);
-            // SAFETY: both images are in TRANSFER_DST_OPTIMAL.
-            unsafe {
-                device.raw.cmd_clear_depth_stencil_image(
-                    cmd,
-                    dummy_depth.raw,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 },
-                    &[depth_range],
-                );
-                device.raw.cmd_clear_color_image(
-                    cmd,
-                    dummy_color.raw,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &vk::ClearColorValue { float32: [0.0; 4] },
-                    &[color_range],
-                );
-            }
-            image_barrier(
-                device,
-                cmd,
-                &dummy_depth,
-                ImageAccess::TransferDst,
-                ImageAccess::DepthSampledFragment,
-            );
-            image_barrier(device, cmd, &dummy_color, ImageAccess::TransferDst, ImageAccess::SampledFragment);
-        })?;
+        let (dummy_depth, dummy_color) = dummy_images(device)?;
         let shadow_desc = SamplerDesc {
             filter: vk::Filter::LINEAR,
             mipmap: vk::SamplerMipmapMode::NEAREST,
@@ -439,6 +402,44 @@ impl Renderer {
         };
         self.execute(scene, &plan, target)
     }
+}
+
+/// A shadow map that is "far" everywhere (1.0 = lit) and a black texture: what unbound slots
+/// of the passes' sets point at.
+fn dummy_images(device: &Arc<Device>) -> VkResult<(Image, Image)> {
+    let mut depth_desc = ImageDesc::depth(1, 1, vk::Format::D32_SFLOAT).name("no shadow map");
+    depth_desc.usage |= vk::ImageUsageFlags::TRANSFER_DST;
+    let dummy_depth = Image::new(device, depth_desc)?;
+    let mut color_desc = ImageDesc::color_target(1, 1, vk::Format::R16G16B16A16_SFLOAT).name("black");
+    color_desc.usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST;
+    let dummy_color = Image::new(device, color_desc)?;
+    // Dummies: a shadow map that is "far" everywhere (1.0 = lit) and a black texture.
+    device.one_shot("dummy images", |cmd| {
+        image_barrier(device, cmd, &dummy_depth, ImageAccess::Undefined, ImageAccess::TransferDst);
+        image_barrier(device, cmd, &dummy_color, ImageAccess::Undefined, ImageAccess::TransferDst);
+        let depth_range = crate::resources::full_range(&dummy_depth.desc);
+        let color_range = crate::resources::full_range(&dummy_color.desc);
+        // SAFETY: both images are in TRANSFER_DST_OPTIMAL.
+        unsafe {
+            device.raw.cmd_clear_depth_stencil_image(
+                cmd,
+                dummy_depth.raw,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 },
+                &[depth_range],
+            );
+            device.raw.cmd_clear_color_image(
+                cmd,
+                dummy_color.raw,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &vk::ClearColorValue { float32: [0.0; 4] },
+                &[color_range],
+            );
+        }
+        image_barrier(device, cmd, &dummy_depth, ImageAccess::TransferDst, ImageAccess::DepthSampledFragment);
+        image_barrier(device, cmd, &dummy_color, ImageAccess::TransferDst, ImageAccess::SampledFragment);
+    })?;
+    Ok((dummy_depth, dummy_color))
 }
 
 /// How the last pass of `plan` that touches `id` uses it: the state the frame leaves it in.

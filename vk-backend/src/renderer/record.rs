@@ -134,6 +134,27 @@ pub(super) fn begin_rendering(
     unsafe { device.raw.cmd_begin_rendering(cmd, &info) };
 }
 
+/// Begins a secondary that continues a rendering scope with these attachment formats.
+fn begin_secondary(
+    device: &Device,
+    cmd: vk::CommandBuffer,
+    colors: &[vk::Format],
+    depth: vk::Format,
+) -> VkResult<()> {
+    let mut inheritance_rendering = vk::CommandBufferInheritanceRenderingInfo::default()
+        .color_attachment_formats(colors)
+        .depth_attachment_format(depth)
+        .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+    let inheritance = vk::CommandBufferInheritanceInfo::default().push_next(&mut inheritance_rendering);
+    let begin = vk::CommandBufferBeginInfo::default()
+        .flags(
+            vk::CommandBufferUsageFlags::RENDER_PASS_CONTINUE | vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT,
+        )
+        .inheritance_info(&inheritance);
+    // SAFETY: the buffer comes from this worker's pool, reset for this frame.
+    unsafe { device.raw.begin_command_buffer(cmd, &begin) }.map_err(VkError::call("vkBeginCommandBuffer"))
+}
+
 /// Everything a worker needs to record a chunk; shared read-only by all workers.
 pub(super) struct Recorder<'a> {
     pub(super) device: &'a Arc<Device>,
@@ -176,20 +197,8 @@ impl Recorder<'_> {
             .next()
             .unwrap_or_default();
         let cmd = pools.secondary(self.device, &pass.name)?;
-        let mut inheritance_rendering = vk::CommandBufferInheritanceRenderingInfo::default()
-            .color_attachment_formats(&colors)
-            .depth_attachment_format(depth)
-            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
-        let inheritance = vk::CommandBufferInheritanceInfo::default().push_next(&mut inheritance_rendering);
-        let begin = vk::CommandBufferBeginInfo::default()
-            .flags(
-                vk::CommandBufferUsageFlags::RENDER_PASS_CONTINUE
-                    | vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT,
-            )
-            .inheritance_info(&inheritance);
+        begin_secondary(self.device, cmd, &colors, depth)?;
         let d = &self.device.raw;
-        // SAFETY: the buffer comes from this worker's pool, reset for this frame.
-        unsafe { d.begin_command_buffer(cmd, &begin) }.map_err(VkError::call("vkBeginCommandBuffer"))?;
         match (&pass.kind, self.gpu) {
             (PassKind::Forward | PassKind::GBuffer | PassKind::Transparent, Some(gpu)) => {
                 if let Some(&pipeline) = self.pipelines.get(&index) {
