@@ -30,7 +30,10 @@ fn images_alive_together_never_share_memory_and_reusers_wait_for_the_previous_oc
     let mut transients = TransientImages::default();
     transients.prepare(&device, &plan.graph, SIZE, 0, true, &[]).expect("transients");
     let placements = transients.placements();
-    assert_eq!(placements.len(), plan.graph.images.iter().filter(|i| !i.2).count());
+    // Subresource handles (the bloom chain's mips) live in their image's memory.
+    let is_view = |id| plan.graph.subresources.iter().any(|(v, _)| *v == id);
+    let parent_of = |id| plan.graph.subresources.iter().find(|(v, _)| *v == id).map_or(id, |(_, s)| s.image);
+    assert_eq!(placements.len(), plan.graph.images.iter().filter(|i| !i.2 && !is_view(i.0)).count());
     let mut reusers = 0;
     for (i, (block_a, a)) in placements.iter().enumerate() {
         for (block_b, b) in &placements[i + 1..] {
@@ -51,7 +54,7 @@ fn images_alive_together_never_share_memory_and_reusers_wait_for_the_previous_oc
         for (_, before) in earlier {
             let last = &plan.graph.passes[before.request.lifetime.last];
             let access = (last.reads.iter().chain(&last.writes))
-                .find(|(r, _)| *r == before.request.lifetime.resource)
+                .find(|(r, _)| parent_of(*r) == before.request.lifetime.resource)
                 .map(|(_, access)| *access)
                 .unwrap();
             assert!(

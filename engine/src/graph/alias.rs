@@ -174,16 +174,23 @@ pub fn estimated_bytes(desc: &ImageDesc, output: (u32, u32)) -> u64 {
 }
 
 impl CompiledGraph {
-    /// Lifetimes of the transient images, in the order of [`CompiledGraph::images`].
+    /// Lifetimes of the transient images, in the order of [`CompiledGraph::images`] (an image
+    /// used through subresource handles lives from the first to the last use of any of them;
+    /// the handles themselves get no lifetime of their own).
     /// `keep_alive` images stay alive to the end of the frame (read after it: a capture).
     pub fn transient_lifetimes(&self, keep_alive: &[ResourceId]) -> Vec<Lifetime> {
         let end = self.passes.len().saturating_sub(1);
+        let is_view = |id: &ResourceId| self.subresources.iter().any(|(v, _)| v == id);
         (self.images.iter())
-            .filter(|(_, _, imported)| !imported)
+            .filter(|(id, _, imported)| !imported && !is_view(id))
             .filter_map(|(id, _, _)| {
+                // The image or any of its subresources.
+                let mine = |r: &ResourceId| {
+                    r == id || self.subresources.iter().any(|(v, s)| v == r && s.image == *id)
+                };
                 let uses = |p: &super::CompiledPass| {
-                    p.reads.iter().chain(&p.writes).any(|(r, _)| r == id)
-                        || p.barriers.iter().any(|b| b.resource == *id)
+                    p.reads.iter().chain(&p.writes).any(|(r, _)| mine(r))
+                        || p.barriers.iter().any(|b| mine(&b.resource))
                 };
                 let first = self.passes.iter().position(uses)?;
                 let last = self.passes.iter().rposition(uses)?;

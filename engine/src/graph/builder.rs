@@ -5,7 +5,9 @@
 //! builder methods chain and return `&mut Self`.
 
 use super::error::GraphError;
-use super::resources::{Access, BufferDesc, ClearValue, Handle, ImageDesc, PassType, ResourceId};
+use super::resources::{
+    Access, BufferDesc, ClearValue, Handle, ImageDesc, PassType, ResourceId, Subresource,
+};
 use serde::Serialize;
 use std::fmt;
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -117,6 +119,10 @@ pub(super) struct ResourceEntry {
     pub(super) imported: Option<Access>,
     /// `producers[v - 1]` is the pass that produced version `v`.
     pub(super) producers: Vec<usize>,
+    /// For a subresource handle: which mip and layer of which image it is.
+    pub(super) view_of: Option<Subresource>,
+    /// For an image: whether subresource handles of it exist (then only those may be used).
+    pub(super) has_views: bool,
 }
 
 /// One pass's use of one resource; a read and a write with the same access merge into one use
@@ -179,7 +185,13 @@ impl RenderGraph {
 
     fn add_resource<T>(&mut self, desc: ResourceDesc, imported: Option<Access>) -> Handle<T> {
         let id = ResourceId(u32::try_from(self.resources.len()).unwrap_or_else(|_| too_many("resources")));
-        self.resources.push(ResourceEntry { desc, imported, producers: Vec::new() });
+        self.resources.push(ResourceEntry {
+            desc,
+            imported,
+            producers: Vec::new(),
+            view_of: None,
+            has_views: false,
+        });
         Handle::new(id, self.id)
     }
 
@@ -193,6 +205,62 @@ impl RenderGraph {
     /// from outside, last used as `initial`; reading it before any write is allowed.
     pub fn import_image(&mut self, desc: ImageDesc, initial: Access) -> Handle<super::Image> {
         self.add_resource(ResourceDesc::Image(normalized(desc)), Some(initial))
+    }
+
+    /// A handle to mip `mip`, layer `layer` of `image`, with its own versions: passes read and
+    /// write single mips (a downsampling chain in one image) and each gets its own barriers.
+    /// Once an image has subresource handles, only they may be used. A level or layer past the
+    /// image's, or an imported image, is an error reported by `compile`.
+    pub fn subresource(
+        &mut self,
+        image: &Handle<super::Image>,
+        mip: u32,
+        layer: u32,
+    ) -> Handle<super::Image> {
+        let Some(parent) = self.resources.get(image.id.0 as usize).filter(|_| image.graph == self.id) else {
+            self.errors.push(GraphError::ForeignHandle { pass: "(subresource)".into(), resource: image.id });
+            return Handle::new(image.id, self.id);
+        };
+        let ResourceDesc::Image(desc) = &parent.desc else {
+            let reason = "buffers have no mips or layers".into();
+            let resource = parent.desc.name().to_owned();
+            self.errors.push(GraphError::InvalidAccess {
+                pass: "(subresource)".into(),
+                resource,
+                access: Access::Sampled,
+                reason,
+            });
+            return Handle::new(image.id, self.id);
+        };
+        let out_of_range = mip >= desc.mips || layer >= desc.layers;
+        if out_of_range || parent.imported.is_some() {
+            let reason = if out_of_range {
+                format!(
+                    "mip {mip}, layer {layer} of an image with {} mips and {} layers",
+                    desc.mips, desc.layers
+                )
+            } else {
+                "only transient images have subresource handles".into()
+            };
+            let resource = desc.name.clone();
+            self.errors.push(GraphError::InvalidAccess {
+                pass: "(subresource)".into(),
+                resource,
+                access: Access::Sampled,
+                reason,
+            });
+        }
+        let view = ImageDesc {
+            name: format!("{} mip {mip}", desc.name),
+            size: desc.size.mip(mip),
+            mips: 1,
+            layers: 1,
+            ..desc.clone()
+        };
+        self.resources[image.id.0 as usize].has_views = true;
+        let handle = self.add_resource(ResourceDesc::Image(view), None);
+        self.resources[handle.id.0 as usize].view_of = Some(Subresource { image: image.id, mip, layer });
+        handle
     }
 
     /// A transient buffer, undefined until written.
@@ -336,6 +404,12 @@ impl PassBuilder<'_> {
             self.fail(|pass| GraphError::ForeignHandle { pass, resource });
             return None;
         };
+        if entry.has_views {
+            let reason = "the image is used through its subresource handles".into();
+            let resource = entry.desc.name().to_owned();
+            self.fail(|pass| GraphError::InvalidAccess { pass, resource, access, reason });
+            return None;
+        }
         let found = Found {
             name: entry.desc.name().to_owned(),
             imported: entry.imported.is_some(),

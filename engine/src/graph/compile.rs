@@ -3,7 +3,7 @@
 
 use super::builder::{PassDecl, PassId, PassKind, RenderGraph, ResourceDesc, Use};
 use super::error::GraphError;
-use super::resources::{Access, BufferDesc, ImageDesc, LoadOp, PassType, ResourceId, StoreOp};
+use super::resources::{Access, BufferDesc, ImageDesc, LoadOp, PassType, ResourceId, StoreOp, Subresource};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
@@ -92,6 +92,8 @@ pub struct CompiledGraph {
     pub images: Vec<(ResourceId, ImageDesc, bool)>,
     /// Buffers used by a kept pass, plus every imported buffer.
     pub buffers: Vec<(ResourceId, BufferDesc)>,
+    /// The images in `images` that are subresources (one mip and layer) of another image there.
+    pub subresources: Vec<(ResourceId, Subresource)>,
     /// Each imported resource's access at the end of the frame (its initial access if no kept
     /// pass touches it), so the executor knows the layout it leaves it in.
     pub final_accesses: Vec<(ResourceId, Access)>,
@@ -276,13 +278,24 @@ impl RenderGraph {
         let mut images = Vec::new();
         let mut buffers = Vec::new();
         let mut final_accesses = Vec::new();
+        let mut subresources = Vec::new();
+        // An image is used when any of its subresources is.
+        let mut used = schedule.used.clone();
+        for (i, r) in self.resources.iter().enumerate() {
+            if let Some(view) = r.view_of.filter(|_| schedule.used[i]) {
+                used[view.image.0 as usize] = true;
+            }
+        }
         for (i, r) in self.resources.iter().enumerate() {
             let id = ResourceId(i as u32);
             if let Some(initial) = r.imported {
                 final_accesses.push((id, schedule.states[i].latest.unwrap_or(initial)));
             }
-            if !schedule.used[i] && r.imported.is_none() {
+            if !used[i] && r.imported.is_none() {
                 continue;
+            }
+            if let Some(view) = r.view_of {
+                subresources.push((id, view));
             }
             match &r.desc {
                 ResourceDesc::Image(desc) => images.push((id, desc.clone(), r.imported.is_some())),
@@ -290,7 +303,7 @@ impl RenderGraph {
             }
         }
         let names = self.resources.iter().map(|r| r.desc.name().to_owned()).collect();
-        CompiledGraph { passes, culled, images, buffers, final_accesses, names }
+        CompiledGraph { passes, culled, images, buffers, subresources, final_accesses, names }
     }
 }
 

@@ -203,6 +203,35 @@ impl ImageDesc {
     }
 }
 
+/// One mip level and array layer of a graph image, used through its own handle (the bloom chain
+/// renders each level into a mip of one image).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+pub struct Subresource {
+    /// The image it belongs to.
+    pub image: ResourceId,
+    /// Mip level.
+    pub mip: u32,
+    /// Array layer.
+    pub layer: u32,
+}
+
+impl ImageSize {
+    /// The size of mip `level` of an image of this size (halved per level, rounding down, as
+    /// Vulkan sizes mips; [`ImageSize::resolve`] keeps it at least 1).
+    pub fn mip(self, level: u32) -> ImageSize {
+        let shift = level.min(31);
+        match self {
+            ImageSize::Output => ImageSize::OutputScaled { num: 1, den: 1 << shift },
+            ImageSize::OutputScaled { num, den } => {
+                ImageSize::OutputScaled { num, den: den.max(1).saturating_mul(1 << shift) }
+            }
+            ImageSize::Fixed { width, height } => {
+                ImageSize::Fixed { width: width >> shift, height: height >> shift }
+            }
+        }
+    }
+}
+
 /// Description of a graph buffer.
 #[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize)]
 pub struct BufferDesc {

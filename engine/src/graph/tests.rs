@@ -496,3 +496,68 @@ fn uniform_and_indirect_reads_of_an_image_are_rejected() {
     graph.add_pass("bad", PassKind::Ui).read(&image, Access::Uniform).side_effect();
     assert!(matches!(graph.compile(), Err(GraphError::InvalidAccess { .. })));
 }
+
+/// A downsampling chain in the mips of one image: each pass reads one mip and writes the next.
+fn mip_chain() -> (CompiledGraph, ResourceId, Vec<ResourceId>) {
+    let mut graph = RenderGraph::new();
+    let mut out = swapchain(&mut graph);
+    let chain = graph.create_image(ImageDesc::hdr("chain").scaled(1, 2).with_mips(3));
+    let mut mips: Vec<Handle<Image>> = (0..3).map(|m| graph.subresource(&chain, m, 0)).collect();
+    graph.add_pass("first", PassKind::BloomBright).write(&mut mips[0], Access::ColorAttachment);
+    for level in 1..3 {
+        let (before, rest) = mips.split_at_mut(level);
+        graph
+            .add_pass(format!("down {level}"), PassKind::BloomDown { level: level as u32 })
+            .read(&before[level - 1], Access::Sampled)
+            .write(&mut rest[0], Access::ColorAttachment);
+    }
+    graph
+        .add_pass("tonemap", PassKind::Tonemap)
+        .read(&mips[2], Access::Sampled)
+        .write(&mut out, Access::ColorAttachment);
+    present(&mut graph, &out);
+    let ids = mips.iter().map(|m| m.id()).collect();
+    (graph.compile().unwrap(), chain.id(), ids)
+}
+
+#[test]
+fn each_mip_of_a_chain_has_its_own_versions_and_barriers() {
+    let (frame, chain, mips) = mip_chain();
+    assert_eq!(frame.pass_names(), ["first", "down 1", "down 2", "tonemap", "present"]);
+    let down1 = pass(&frame, "down 1");
+    // Mip 0 goes to sampled while mip 1 becomes an attachment, in the same pass.
+    let on = |id| down1.barriers.iter().find(|b| b.resource == id).map(|b| (b.from, b.to));
+    assert_eq!(on(mips[0]), Some((Some(Access::ColorAttachment), Access::Sampled)));
+    assert_eq!(on(mips[1]), Some((None, Access::ColorAttachment)));
+    assert_eq!(frame.subresources.len(), 3);
+    assert!(frame.subresources.iter().all(|(_, s)| s.image == chain));
+    assert_eq!(frame.subresources.iter().map(|(_, s)| s.mip).collect::<Vec<_>>(), [0, 1, 2]);
+    let size = |id| frame.images.iter().find(|i| i.0 == id).unwrap().1.size.resolve((640, 360));
+    assert_eq!((size(mips[0]), size(mips[2])), ((320, 180), (80, 45)));
+}
+
+#[test]
+fn a_chain_lives_as_one_image_from_its_first_to_its_last_mip_use() {
+    let (frame, chain, _) = mip_chain();
+    let lifetimes = frame.transient_lifetimes(&[]);
+    assert_eq!(lifetimes.len(), 1, "the mips get no memory of their own: {lifetimes:?}");
+    assert_eq!((lifetimes[0].resource, lifetimes[0].first, lifetimes[0].last), (chain, 0, 3));
+}
+
+#[test]
+fn an_image_with_subresource_handles_is_used_only_through_them() {
+    let mut graph = RenderGraph::new();
+    let mut image = graph.create_image(ImageDesc::hdr("chain").with_mips(2));
+    let _mip = graph.subresource(&image, 0, 0);
+    graph.add_pass("whole", PassKind::Blur).write(&mut image, Access::ColorAttachment).side_effect();
+    assert!(
+        matches!(graph.compile(), Err(GraphError::InvalidAccess { reason, .. }) if reason.contains("subresource"))
+    );
+    let mut graph = RenderGraph::new();
+    let image = graph.create_image(ImageDesc::hdr("chain").with_mips(2));
+    let mut past = graph.subresource(&image, 2, 0);
+    graph.add_pass("past", PassKind::Blur).write(&mut past, Access::ColorAttachment).side_effect();
+    assert!(
+        matches!(graph.compile(), Err(GraphError::InvalidAccess { reason, .. }) if reason.contains("2 mips"))
+    );
+}

@@ -93,24 +93,29 @@ pub(super) fn bloom(p: &mut Planner, hdr: &Handle<Image>) -> Option<Handle<Image
     }
     let fullscreen = || ListSpec::Fullscreen(PipelineKey::Forward);
     let levels = settings.bloom_levels;
-    let mut down = Vec::with_capacity(levels as usize);
-    let mut bright = p.graph.create_image(ImageDesc::hdr("bloom 0").scaled(1, 2));
+    // The down chain is the mips of one half-size image, the up chain the mips of another: a
+    // pass reads one mip and writes the next, each mip with its own handle and barriers.
+    let chain = |p: &mut Planner, name: &str, mips: u32| {
+        let image = p.graph.create_image(ImageDesc::hdr(name).scaled(1, 2).with_mips(mips));
+        (0..mips).map(|mip| p.graph.subresource(&image, mip, 0)).collect::<Vec<_>>()
+    };
+    let mut down = chain(p, "bloom", levels);
+    let mut up_chain = chain(p, "bloom up", levels.saturating_sub(1));
     p.pass("bloom bright", PassKind::BloomBright, fullscreen())
         .read(hdr, Access::Sampled)
-        .write(&mut bright, Access::ColorAttachment);
-    p.check_finite(&bright);
-    down.push(bright);
-    for level in 1..levels {
-        let mut next = p.graph.create_image(ImageDesc::hdr(format!("bloom {level}")).scaled(1, 2 << level));
-        p.pass(format!("bloom down {level}"), PassKind::BloomDown { level }, fullscreen())
-            .read(&down[level as usize - 1], Access::Sampled)
-            .write(&mut next, Access::ColorAttachment);
-        p.check_finite(&next);
-        down.push(next);
+        .write(&mut down[0], Access::ColorAttachment);
+    p.check_finite(&down[0]);
+    for level in 1..levels as usize {
+        let (before, rest) = down.split_at_mut(level);
+        p.pass(format!("bloom down {level}"), PassKind::BloomDown { level: level as u32 }, fullscreen())
+            .read(&before[level - 1], Access::Sampled)
+            .write(&mut rest[0], Access::ColorAttachment);
+        p.check_finite(&rest[0]);
     }
     let mut up = down.pop()?;
-    for level in (0..levels - 1).rev() {
-        let mut sum = p.graph.create_image(ImageDesc::hdr(format!("bloom up {level}")).scaled(1, 2 << level));
+    for level in (0..levels.saturating_sub(1)).rev() {
+        // Mip `level` of the up chain: popped from the end, as the levels count down.
+        let Some(mut sum) = up_chain.pop() else { break };
         p.pass(format!("bloom up {level}"), PassKind::BloomUp { level }, fullscreen())
             .read(&up, Access::Sampled)
             .read(&down[level as usize], Access::Sampled)

@@ -21,7 +21,24 @@ struct Slot {
     width: u32,
     height: u32,
     format: vk::Format,
+    mips: u32,
+    layers: u32,
     lifetime: (usize, usize),
+}
+
+/// A view of one mip and layer of a transient image, for a subresource handle.
+struct SubresourceView {
+    view: vk::ImageView,
+    extent: vk::Extent2D,
+    device: Arc<Device>,
+}
+
+impl Drop for SubresourceView {
+    fn drop(&mut self) {
+        let view = self.view;
+        // SAFETY: retire runs once no submission can use the view.
+        self.device.retire(move |device| unsafe { device.raw.destroy_image_view(view, None) });
+    }
 }
 
 /// Memory the transient images of a slot take, with and without aliasing.
@@ -44,6 +61,8 @@ pub struct TransientMemory {
 pub struct TransientImages {
     layout: Vec<Slot>,
     aliased: bool,
+    /// Views of single mips and layers, per subresource handle (dropped before the images).
+    views: HashMap<ResourceId, SubresourceView>,
     images: HashMap<ResourceId, Image>,
     /// Placements per block (one block per memory-type set), to find earlier occupants.
     plans: Vec<AliasPlan>,
@@ -67,8 +86,9 @@ impl TransientImages {
     ) -> VkResult<()> {
         let layout = layout(graph, output, keep_alive);
         if layout == self.layout && alias == self.aliased && !self.images.is_empty() {
-            return Ok(());
+            return self.prepare_views(device, graph);
         }
+        self.views.clear();
         // The slot's previous frame has retired; the old images and blocks are destroyed once
         // every submission so far is done (device.retire).
         self.images.clear();
@@ -92,7 +112,44 @@ impl TransientImages {
         self.memory = TransientMemory { images: layout.len(), unaliased_bytes, bytes, groups };
         self.layout = layout;
         self.aliased = alias;
+        self.prepare_views(device, graph)
+    }
+
+    /// Makes a view for every subresource handle of `graph` that has none yet (the ids follow
+    /// the images, so an unchanged layout keeps its views).
+    fn prepare_views(&mut self, device: &Arc<Device>, graph: &CompiledGraph) -> VkResult<()> {
+        self.views.retain(|id, _| graph.subresources.iter().any(|(v, _)| v == id));
+        for (id, sub) in &graph.subresources {
+            let Some(image) = self.images.get(&sub.image) else { continue };
+            let stale = self.views.get(id).is_some_and(|v| v.extent != mip_extent(image, sub.mip));
+            if self.views.contains_key(id) && !stale {
+                continue;
+            }
+            let range = vk::ImageSubresourceRange {
+                aspect_mask: image.desc.aspect(),
+                base_mip_level: sub.mip,
+                level_count: 1,
+                base_array_layer: sub.layer,
+                layer_count: 1,
+            };
+            let info = vk::ImageViewCreateInfo::default()
+                .image(image.raw)
+                .view_type(vk::ImageViewType::TYPE_2D)
+                .format(image.desc.format)
+                .subresource_range(range);
+            // SAFETY: the image is live and bound; the range lies inside it.
+            let view = unsafe { device.raw.create_image_view(&info, None) }
+                .map_err(crate::error::VkError::call("vkCreateImageView"))?;
+            device.set_name(view, &format!("{} mip {} view", image.desc.name, sub.mip));
+            let extent = mip_extent(image, sub.mip);
+            self.views.insert(*id, SubresourceView { view, extent, device: device.clone() });
+        }
         Ok(())
+    }
+
+    /// The view and extent of subresource handle `id`.
+    pub fn subresource(&self, id: ResourceId) -> Option<(vk::ImageView, vk::Extent2D)> {
+        self.views.get(&id).map(|v| (v.view, v.extent))
     }
 
     /// Places the images in one block per distinct set of memory types they accept.
@@ -144,12 +201,16 @@ impl TransientImages {
     /// The last uses of the images that occupied `id`'s memory earlier in the frame: its first
     /// use must wait for them (their writes and reads of the same bytes).
     pub fn alias_waits(&self, graph: &CompiledGraph, id: ResourceId) -> Vec<PriorUse> {
+        // A subresource handle's memory is its image's.
+        let parent_of =
+            |r: ResourceId| graph.subresources.iter().find(|(v, _)| *v == r).map_or(r, |(_, s)| s.image);
+        let id = parent_of(id);
         let mut waits = Vec::new();
         for plan in &self.plans {
             for p in plan.predecessors(id) {
                 let Some(pass) = graph.passes.get(p.request.lifetime.last) else { continue };
                 let resource = p.request.lifetime.resource;
-                let uses = pass.reads.iter().chain(&pass.writes).filter(|(r, _)| *r == resource);
+                let uses = pass.reads.iter().chain(&pass.writes).filter(|(r, _)| parent_of(*r) == resource);
                 waits.extend(uses.map(|&(_, access)| PriorUse { access, pass_type: pass.pass_type }));
             }
         }
@@ -182,6 +243,8 @@ fn layout(graph: &CompiledGraph, output: (u32, u32), keep_alive: &[ResourceId]) 
                 width,
                 height,
                 format: map_format(desc.format),
+                mips: desc.mips.max(1),
+                layers: desc.layers.max(1),
                 lifetime: (l.first, l.last),
             })
         })
@@ -203,5 +266,13 @@ fn image_desc(s: &Slot, slot: usize) -> ImageDesc {
             | vk::ImageUsageFlags::TRANSFER_SRC;
         d
     };
-    desc.name(format!("{} (slot {slot})", s.name))
+    let mut desc = desc.name(format!("{} (slot {slot})", s.name));
+    desc.mip_levels = s.mips;
+    desc.layers = s.layers;
+    desc
+}
+
+/// The extent of mip `mip` of `image`.
+fn mip_extent(image: &Image, mip: u32) -> vk::Extent2D {
+    vk::Extent2D { width: (image.desc.width >> mip).max(1), height: (image.desc.height >> mip).max(1) }
 }

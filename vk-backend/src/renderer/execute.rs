@@ -105,6 +105,21 @@ impl Renderer {
                     extent: target.color.extent,
                     format: target.color.format,
                     imported: true,
+                    subresource: None,
+                }
+            } else if let Some((_, sub)) = plan.graph.subresources.iter().find(|(v, _)| v == id) {
+                let (Some(image), Some((view, extent))) =
+                    (transients.get(sub.image), transients.subresource(*id))
+                else {
+                    continue;
+                };
+                FrameImage {
+                    image: image.raw,
+                    view,
+                    extent,
+                    format: map_format(desc.format),
+                    imported: false,
+                    subresource: Some((sub.mip, sub.layer)),
                 }
             } else {
                 let Some(image) = transients.get(*id) else { continue };
@@ -114,6 +129,7 @@ impl Renderer {
                     extent: image.extent(),
                     format: map_format(desc.format),
                     imported: false,
+                    subresource: None,
                 }
             };
             images.insert(*id, image);
@@ -432,12 +448,16 @@ fn record_barriers(
         if image.imported {
             *output_access = crate::graph::map_access(barrier.to);
         }
+        let (base_mip_level, level_count, base_array_layer, layer_count) = match image.subresource {
+            Some((mip, layer)) => (mip, 1, layer, 1),
+            None => (0, vk::REMAINING_MIP_LEVELS, 0, vk::REMAINING_ARRAY_LAYERS),
+        };
         let range = vk::ImageSubresourceRange {
             aspect_mask: crate::resources::format_aspect(image.format),
-            base_mip_level: 0,
-            level_count: vk::REMAINING_MIP_LEVELS,
-            base_array_layer: 0,
-            layer_count: vk::REMAINING_ARRAY_LAYERS,
+            base_mip_level,
+            level_count,
+            base_array_layer,
+            layer_count,
         };
         image_barriers.push(
             vk::ImageMemoryBarrier2::default()

@@ -24,6 +24,8 @@ pub(super) struct FrameImage {
     pub(super) extent: vk::Extent2D,
     pub(super) format: vk::Format,
     pub(super) imported: bool,
+    /// For a subresource handle: its mip and layer (the view and extent are that mip's).
+    pub(super) subresource: Option<(u32, u32)>,
 }
 
 /// The tonemapping curve's code in shaders-glsl/color.glsl.
