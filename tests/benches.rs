@@ -116,4 +116,11 @@ fn bench_record_prints_its_five_tables_scaled_down() {
     {
         assert!(text.contains(table), "no '{table}' in:\n{text}");
     }
+    // One line gives the demo's transient memory with and without aliasing.
+    let memory =
+        text.lines().find(|l| l.contains("transient") && l.contains("aliased")).expect("memory line");
+    let mib: Vec<f64> =
+        (memory.split(" MiB").filter_map(|part| part.rsplit(' ').next()?.parse().ok())).collect();
+    assert_eq!(mib.len(), 2, "{memory}");
+    assert!(mib[1] > 0.0 && mib[1] <= mib[0], "aliased must not exceed unaliased: {memory}");
 }

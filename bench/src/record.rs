@@ -711,7 +711,7 @@ fn demo_transients(device: &Arc<Device>) -> Result<String, CliError> {
     Ok(format!(
         "   transient images of the demo scene at {width}x{height} after one frame ({passes} passes, one frame \
          slot; a second frame in flight has its own set): transient {:.1} MiB, aliased {:.1} MiB \
-         ({} images, {} groups sharing memory)\n",
+         ({} images; groups sharing memory: {})\n",
         mib(memory.unaliased_bytes),
         mib(memory.bytes),
         memory.images,
