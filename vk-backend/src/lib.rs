@@ -15,6 +15,7 @@
 pub mod context;
 pub mod dfg;
 pub mod error;
+pub mod gpu_scene;
 pub mod graph;
 pub mod harness;
 pub mod passes;

@@ -5,7 +5,7 @@ use crate::context::Device;
 use crate::error::VkResult;
 use crate::passes::set_viewport;
 use crate::pipelines::{DescriptorSetLayout, GraphicsPipelineDesc, Pipeline, PipelineCache, PipelineLayout};
-use crate::renderer::GpuScene;
+use crate::gpu_scene::GpuScene;
 use crate::shaders::{ShaderLibrary, ShaderModule};
 use crate::targets::DEPTH_FORMAT;
 use ash::vk;

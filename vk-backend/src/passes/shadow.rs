@@ -3,7 +3,7 @@
 use crate::context::Device;
 use crate::error::VkResult;
 use crate::pipelines::{GraphicsPipelineDesc, Pipeline, PipelineCache, PipelineLayout};
-use crate::renderer::GpuScene;
+use crate::gpu_scene::GpuScene;
 use crate::shaders::{ShaderLibrary, ShaderModule};
 use crate::targets::DEPTH_FORMAT;
 use ash::vk;

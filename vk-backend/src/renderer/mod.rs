@@ -6,14 +6,13 @@
 
 mod clock;
 mod execute;
-mod gpu_scene;
 mod record;
 mod set_cache;
 mod sets;
 mod slots;
 mod uniforms;
 
-pub use gpu_scene::{GpuMesh, GpuScene};
+pub use crate::gpu_scene::{GpuMesh, GpuScene};
 
 use crate::context::Device;
 use crate::dfg::DfgLut;
