@@ -3,6 +3,7 @@
 
 use super::counts::LiveObjects;
 use super::instance::Instance;
+use super::retire::RetireQueue;
 use crate::error::{VkError, VkResult};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
@@ -35,7 +36,7 @@ pub struct Device {
     timeline: vk::Semaphore,
     submitted: AtomicU64,
     last_pass: Mutex<String>,
-    retired: Mutex<Vec<(u64, Retirement)>>,
+    retired: Mutex<RetireQueue<Retirement>>,
     one_shot_pool: Mutex<vk::CommandPool>,
     max_anisotropy: f32,
     live: LiveObjects,
@@ -186,7 +187,7 @@ impl Device {
             timeline,
             submitted: AtomicU64::new(0),
             last_pass: Mutex::new(String::from("(none)")),
-            retired: Mutex::new(Vec::new()),
+            retired: Mutex::new(RetireQueue::default()),
             one_shot_pool: Mutex::new(pool),
             max_anisotropy: max_anisotropy(&properties, supported.sampler_anisotropy == vk::TRUE),
             live: LiveObjects::default(),
@@ -362,26 +363,26 @@ impl Device {
         self.collect_garbage()
     }
 
-    /// Defers destroying something the device may still be using: `destroy` runs once every
-    /// submission made so far, and the one being recorded now, has finished.
+    /// Defers destroying something the device may still be using: `destroy` runs once the
+    /// device has finished every submission made so far (polled at each frame's start by
+    /// [`Device::wait_for`], and run at the latest when the device drops).
+    ///
+    /// Call it only after the last submission that records the object has been made (drop an
+    /// object between frames, never between recording it and submitting that recording): the
+    /// key is the latest submitted value, see `context/retire.rs`.
     pub fn retire(&self, destroy: impl FnOnce(&Device) + Send + 'static) {
-        let after = self.submitted() + 1;
+        let after = self.submitted();
         if let Ok(mut retired) = self.retired.lock() {
-            retired.push((after, Box::new(destroy)));
+            retired.push(after, Box::new(destroy));
         }
     }
 
     /// Runs the destructions whose submissions have finished.
     pub fn collect_garbage(&self) -> VkResult<()> {
         let completed = self.completed()?;
-        // An idle queue with nothing recording cannot use anything: free all retired objects.
-        let all = completed == self.submitted();
-        let ready: Vec<Retirement> = {
-            let Ok(mut retired) = self.retired.lock() else { return Ok(()) };
-            let (ready, keep): (Vec<_>, Vec<_>) =
-                retired.drain(..).partition(|(after, _)| all || *after <= completed);
-            *retired = keep;
-            ready.into_iter().map(|(_, f)| f).collect()
+        let ready = match self.retired.lock() {
+            Ok(mut retired) => retired.take_ready(completed),
+            Err(_) => return Ok(()),
         };
         for destroy in ready {
             destroy(self);
@@ -553,8 +554,8 @@ impl Drop for Device {
             tracing::error!("waiting for the device at shutdown: {e}");
         }
         // Everything still retired must go now, before the allocator and the device.
-        let rest: Vec<_> = self.retired.lock().map(|mut r| r.drain(..).collect()).unwrap_or_default();
-        for (_, destroy) in rest {
+        let rest = self.retired.lock().map(|mut r| r.take_all()).unwrap_or_default();
+        for destroy in rest {
             destroy(self);
         }
         // SAFETY: the device is idle, every resource holding an Arc<Device> is gone (we are in

@@ -4,6 +4,7 @@ mod counts;
 mod debug;
 mod device;
 mod instance;
+mod retire;
 
 pub(crate) use counts::LiveObjects;
 pub use counts::{resident_bytes, ResourceCounts};
