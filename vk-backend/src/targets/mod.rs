@@ -1,6 +1,7 @@
 //! Where frames go: an offscreen image (headless) or a window's swapchain.
 
 mod headless;
+mod retired;
 mod swapchain;
 
 pub use headless::HeadlessTarget;

@@ -1,6 +1,12 @@
 //! A window surface and its swapchain: resize, minimise (zero extent), out-of-date and
 //! suboptimal handling, vsync on or off.
+//!
+//! Lifetimes: an acquire semaphore per frame slot (reused once the slot's previous frame
+//! retired); a present semaphore per swapchain image (reused when that image comes back from
+//! the presentation engine); a rebuild hands the old swapchain, its views and its present
+//! semaphores to [`RetiredSwapchains`], and waits for nothing.
 
+use super::retired::{OldSwapchain, RetiredSwapchains, MAX_PENDING};
 use super::ColorTarget;
 use crate::context::{Device, Instance};
 use crate::error::{VkError, VkResult};
@@ -77,12 +83,16 @@ pub struct AcquiredImage {
     pub target: ColorTarget,
     /// Signalled when the image may be written: the frame's submission waits on it.
     pub acquired: vk::Semaphore,
-    /// The frame's submission signals it; presentation waits on it.
+    /// The frame's submission signals it; presentation waits on it. It belongs to the image:
+    /// signal it only in the submission that waits on `acquired`, which orders the signal
+    /// after the presentation engine has finished the image's previous present (and its wait
+    /// on this same semaphore).
     pub rendered: vk::Semaphore,
 }
 
 /// A swapchain over a surface. Recreated on resize and when out of date or suboptimal; a zero
-/// extent (a minimised window) leaves it without images until the window is restored.
+/// extent (a minimised window) hands out no images until the window is restored, and the
+/// swapchain is kept meanwhile, to be rebuilt from on restore.
 pub struct Swapchain {
     device: Arc<Device>,
     surface: Surface,
@@ -100,6 +110,8 @@ pub struct Swapchain {
     stale: bool,
     created: bool,
     recreations: u32,
+    surface_reports: u32,
+    retired: RetiredSwapchains,
 }
 
 impl Swapchain {
@@ -155,6 +167,8 @@ impl Swapchain {
             stale: true,
             created: false,
             recreations: 0,
+            surface_reports: 0,
+            retired: RetiredSwapchains::default(),
         };
         swapchain.rebuild()?;
         Ok(swapchain)
@@ -175,6 +189,12 @@ impl Swapchain {
         self.recreations
     }
 
+    /// How many times acquire or present reported the swapchain out of date or suboptimal
+    /// (the surface changed without a [`Swapchain::resize`] saying so first).
+    pub fn surface_reports(&self) -> u32 {
+        self.surface_reports
+    }
+
     /// Asks for a new size (a window resize); rebuilt before the next acquire.
     pub fn resize(&mut self, width: u32, height: u32) {
         if (width, height) != (self.desc.width, self.desc.height) {
@@ -182,6 +202,16 @@ impl Swapchain {
             self.desc.height = height;
             self.stale = true;
         }
+    }
+
+    fn surface_capabilities(&self) -> VkResult<vk::SurfaceCapabilitiesKHR> {
+        // SAFETY: surface and physical device belong to the same instance.
+        unsafe {
+            self.surface
+                .loader
+                .get_physical_device_surface_capabilities(self.device.physical, self.surface.raw)
+        }
+        .map_err(VkError::call("vkGetPhysicalDeviceSurfaceCapabilitiesKHR"))
     }
 
     /// Switches vsync; rebuilt before the next acquire.
@@ -200,7 +230,7 @@ impl Swapchain {
         if self.stale {
             self.rebuild()?;
         }
-        if self.raw == vk::SwapchainKHR::null() {
+        if self.raw == vk::SwapchainKHR::null() || self.extent.width == 0 {
             return Ok(None);
         }
         let acquired = self.acquired[slot % self.acquired.len()];
@@ -211,11 +241,13 @@ impl Swapchain {
             // Suboptimal still acquired an image and signals the semaphore: draw this frame,
             // rebuild before the next one.
             Ok((index, suboptimal)) => {
-                self.stale |= suboptimal;
+                if suboptimal {
+                    self.note_surface_report("acquire", vk::Result::SUBOPTIMAL_KHR);
+                }
                 index
             }
             Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => {
-                self.stale = true;
+                self.note_surface_report("acquire", vk::Result::ERROR_OUT_OF_DATE_KHR);
                 return Ok(None);
             }
             Err(e) => return Err(VkError::Call { call: "vkAcquireNextImageKHR", result: e }),
@@ -235,6 +267,7 @@ impl Swapchain {
     }
 
     /// Presents an image acquired by [`Swapchain::acquire`] once its `rendered` semaphore fires.
+    /// Call it after the submission that signals `rendered`.
     pub fn present(&mut self, image: &AcquiredImage) -> VkResult<()> {
         let swapchains = [self.raw];
         let indices = [image.index];
@@ -243,29 +276,42 @@ impl Swapchain {
             .wait_semaphores(&waits)
             .swapchains(&swapchains)
             .image_indices(&indices);
+        // An out-of-date present still enqueues its semaphore wait (vkQueuePresentKHR's
+        // description says so), so it counts as a present below.
         match self.device.present(&info) {
-            Ok(suboptimal) => self.stale |= suboptimal,
-            Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => self.stale = true,
+            Ok(false) => {}
+            Ok(true) => self.note_surface_report("present", vk::Result::SUBOPTIMAL_KHR),
+            Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => {
+                self.note_surface_report("present", vk::Result::ERROR_OUT_OF_DATE_KHR)
+            }
             Err(e) => return Err(VkError::Call { call: "vkQueuePresentKHR", result: e }),
         }
+        let proven = self.retired.presented(image.index);
+        if !proven.is_empty() {
+            tracing::debug!("{} retired swapchains proven done with presentation", proven.len());
+            // Keyed to the latest submission, which is at least the one that waited on this
+            // image's acquire: see `retired.rs`.
+            self.device.retire(move |device| proven.into_iter().for_each(|old| old.destroy(device)));
+        }
         Ok(())
+    }
+
+    /// The surface changed under the swapchain: rebuilt before the next acquire.
+    fn note_surface_report(&mut self, call: &str, result: vk::Result) {
+        tracing::debug!("swapchain {call}: {result:?}");
+        self.stale = true;
+        self.surface_reports += 1;
     }
 
     fn swapchain_fn(&self) -> &ash::khr::swapchain::Device {
         self.device.swapchain_fn.as_ref().expect("a swapchain needs a device created with surface extensions")
     }
 
-    /// Rebuilds for the current surface extent: after the device is idle, so no frame still
-    /// uses the old images or semaphores.
+    /// Rebuilds for the current surface extent. Nothing is waited for: what the old swapchain
+    /// used goes to [`RetiredSwapchains`], except when [`MAX_PENDING`] of them are waiting
+    /// already (a resize on every frame), where the device is waited for once.
     fn rebuild(&mut self) -> VkResult<()> {
-        self.device.wait_idle()?;
-        // SAFETY: surface and physical device belong to the same instance.
-        let caps = unsafe {
-            self.surface
-                .loader
-                .get_physical_device_surface_capabilities(self.device.physical, self.surface.raw)
-        }
-        .map_err(VkError::call("vkGetPhysicalDeviceSurfaceCapabilitiesKHR"))?;
+        let caps = self.surface_capabilities()?;
         // u32::MAX means the surface takes the size of the swapchain.
         let extent = if caps.current_extent.width != u32::MAX {
             caps.current_extent
@@ -275,11 +321,10 @@ impl Swapchain {
                 height: self.desc.height.clamp(caps.min_image_extent.height, caps.max_image_extent.height),
             }
         };
-        let old = std::mem::replace(&mut self.raw, vk::SwapchainKHR::null());
         // A window reported at 0x0 (minimised) has nothing to present to, whatever the surface
-        // still says about its last size.
+        // still says about its last size. The swapchain stays (no image is acquired from it
+        // meanwhile) and the restore is rebuilt from it.
         if extent.width == 0 || extent.height == 0 || self.desc.width == 0 || self.desc.height == 0 {
-            self.destroy_images(old);
             self.extent = vk::Extent2D::default();
             // Stay stale: poll the surface again on every acquire until it has an area.
             self.stale = true;
@@ -299,6 +344,7 @@ impl Swapchain {
                 .find(|m| modes.contains(m))
                 .unwrap_or(vk::PresentModeKHR::FIFO)
         };
+        let old = self.raw;
         let mut image_count = caps.min_image_count + 1;
         if caps.max_image_count > 0 {
             image_count = image_count.min(caps.max_image_count);
@@ -318,9 +364,24 @@ impl Swapchain {
             .clipped(true)
             .old_swapchain(old);
         let loader = self.swapchain_fn().clone();
-        // SAFETY: valid create info; `old` is retired by this call and destroyed just below.
+        // SAFETY: valid create info; `old` is the current, non-retired swapchain of this surface.
         let created = unsafe { loader.create_swapchain(&info, None) };
-        self.destroy_images(old);
+        // `old` is retired by the call whether or not it succeeded: no image is acquired from
+        // it again, and what it used waits for its presents.
+        self.raw = vk::SwapchainKHR::null();
+        if old != vk::SwapchainKHR::null() {
+            let views = std::mem::take(&mut self.views);
+            let rendered = std::mem::take(&mut self.rendered);
+            self.images.clear();
+            self.retired.retire(OldSwapchain { raw: old, views, rendered });
+            if self.retired.len() > MAX_PENDING {
+                // No presentation feedback will come in time (see `MAX_PENDING`): an idle queue
+                // has executed every present's semaphore wait.
+                tracing::debug!("{} retired swapchains unproven: waiting for the device", self.retired.len());
+                self.device.wait_idle()?;
+                self.retired.destroy_all(&self.device);
+            }
+        }
         self.raw = created.map_err(VkError::call("vkCreateSwapchainKHR"))?;
         self.device.set_name(self.raw, "swapchain");
         self.images = unsafe { loader.get_swapchain_images(self.raw) }
@@ -355,24 +416,6 @@ impl Swapchain {
         );
         Ok(())
     }
-
-    /// Destroys the views and semaphores of the current images, and `old` if not null. The
-    /// device is idle (see `rebuild` and `drop`).
-    fn destroy_images(&mut self, old: vk::SwapchainKHR) {
-        // SAFETY: the device is idle, so nothing uses these objects.
-        unsafe {
-            for view in self.views.drain(..) {
-                self.device.raw.destroy_image_view(view, None);
-            }
-            for semaphore in self.rendered.drain(..) {
-                self.device.raw.destroy_semaphore(semaphore, None);
-            }
-            if old != vk::SwapchainKHR::null() {
-                self.swapchain_fn().destroy_swapchain(old, None);
-            }
-        }
-        self.images.clear();
-    }
 }
 
 fn create_semaphore(device: &Device) -> VkResult<vk::Semaphore> {
@@ -383,9 +426,16 @@ fn create_semaphore(device: &Device) -> VkResult<vk::Semaphore> {
 
 impl Drop for Swapchain {
     fn drop(&mut self) {
+        // No present comes after the last one to prove it processed: an idle queue is the
+        // bound left. The wait also runs the retirements of proven old swapchains, which must
+        // go before the surface (dropped after this).
         let _ = self.device.wait_idle();
-        let raw = std::mem::replace(&mut self.raw, vk::SwapchainKHR::null());
-        self.destroy_images(raw);
+        if self.raw != vk::SwapchainKHR::null() {
+            let views = std::mem::take(&mut self.views);
+            let rendered = std::mem::take(&mut self.rendered);
+            OldSwapchain { raw: self.raw, views, rendered }.destroy(&self.device);
+        }
+        self.retired.destroy_all(&self.device);
         // SAFETY: idle device; the acquire semaphores have no pending operations.
         for semaphore in self.acquired.drain(..) {
             unsafe { self.device.raw.destroy_semaphore(semaphore, None) };
