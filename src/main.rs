@@ -105,6 +105,10 @@ enum Command {
         /// Select the entity with this name once the scene has loaded.
         #[arg(long)]
         select: Option<String>,
+        /// Resize and minimise the window at given frames, as `coal view --exercise` does
+        /// (frames count from the first, loading ones included); prints the swapchain's figures.
+        #[arg(long, hide = true, value_parser = coal::view::parse_exercise)]
+        exercise: Option<coal_vk::targets::ExerciseScript>,
     },
     /// Open a window on the scene with an orbit camera (the demo scene unless a file is given).
     View {
@@ -132,7 +136,7 @@ enum Command {
         /// FRAME:WxH or FRAME:min, comma-separated; without a value, three resizes, a minimise
         /// and a restore.
         #[arg(long, hide = true, num_args = 0..=1, default_missing_value = coal::view::DEFAULT_EXERCISE, value_parser = coal::view::parse_exercise)]
-        exercise: Option<coal::view::ExerciseScript>,
+        exercise: Option<coal_vk::targets::ExerciseScript>,
         /// Override a render setting, KEY=VALUE (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
@@ -226,6 +230,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             report,
             config_dir,
             select,
+            exercise,
         } => {
             let scene = if empty { None } else { Some(scene.unwrap_or_else(coal::scenes::demo_scene_path)) };
             let report = coal_editor::run(&coal_editor::EditOptions {
@@ -241,12 +246,19 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 config_dir,
                 bench: false,
                 select,
+                exercise: exercise.clone().unwrap_or_default(),
             })
             .map_err(edit_error)?;
             println!(
                 "edited for {} frames, {} validation errors, {} warnings",
                 report.frames, report.validation_errors, report.validation_warnings
             );
+            if exercise.is_some() {
+                println!(
+                    "swapchain: {} rebuilds, {} out of date or suboptimal, skipped {} frames with no window area",
+                    report.swapchain_rebuilds, report.surface_reports, report.skipped
+                );
+            }
             Ok(())
         }
         Command::View { obj, scene, script, size, frames, no_vsync, validate, exercise, set, trace } => {
@@ -263,8 +275,13 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 trace,
             })?;
             println!(
-                "presented {} frames, skipped {} with no window area, {} swapchain rebuilds, {} validation errors, {} warnings",
-                report.presented, report.skipped, report.recreations, report.validation_errors, report.validation_warnings
+                "presented {} frames, skipped {} with no window area, {} swapchain rebuilds, {} out of date or suboptimal, {} validation errors, {} warnings",
+                report.presented,
+                report.skipped,
+                report.recreations,
+                report.surface_reports,
+                report.validation_errors,
+                report.validation_warnings
             );
             Ok(())
         }

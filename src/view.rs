@@ -11,7 +11,10 @@ use coal_engine::OrbitController;
 use coal_vk::context::{MessageLog, Validation};
 use coal_vk::renderer::{FrameTarget, Renderer};
 use coal_vk::sync::ImageAccess;
-use coal_vk::targets::{create_window_device, Swapchain, SwapchainDesc, WindowDevice};
+use coal_vk::targets::{
+    create_window_device, resize_before_present, Exercise, ExerciseScript, ExerciseStep, Swapchain,
+    SwapchainDesc, WindowChange, WindowDevice,
+};
 use std::path::PathBuf;
 use std::sync::Arc;
 use winit::application::ApplicationHandler;
@@ -55,6 +58,8 @@ pub struct ViewReport {
     pub skipped: u32,
     /// Swapchain rebuilds after the first creation.
     pub recreations: u32,
+    /// Times acquire or present reported the swapchain out of date or suboptimal.
+    pub surface_reports: u32,
     /// Validation errors.
     pub validation_errors: usize,
     /// Validation warnings.
@@ -102,7 +107,7 @@ pub fn run(options: &ViewOptions) -> Result<ViewReport, CliError> {
         messages: None,
         mouse: MouseState::default(),
         input: coal_lua::Input::default(),
-        exercise_step: 0,
+        exercise: Exercise::new(&options.exercise),
     };
     if options.trace.is_some() {
         app.profiler.start();
@@ -165,7 +170,7 @@ struct Viewer {
     mouse: MouseState,
     /// What scripts see of the keyboard and mouse; the per-frame parts reset after each frame.
     input: coal_lua::Input,
-    exercise_step: u32,
+    exercise: Exercise,
     /// The scene camera's field of view and near plane, kept while the orbit camera moves.
     fov_near: Option<(f32, f32)>,
     last_frame: Option<std::time::Instant>,
@@ -242,77 +247,69 @@ impl Viewer {
                 signal: Some(image.rendered),
             },
         )?;
+        let frame = self.report.presented + self.report.skipped;
+        if let Some(size) = self.exercise.before_present(frame) {
+            resize_before_present(&state.swapchain, size, |size| request_size(&state.window, Some(size)))?;
+        }
         {
             let _span = self.profiler.span("present");
             state.swapchain.present(&image)?;
         }
         self.report.presented += 1;
         self.report.recreations = state.swapchain.recreations();
+        self.report.surface_reports = state.swapchain.surface_reports();
         Ok(())
     }
 
     /// The `--exercise` script's next step, once its frame has come.
     fn exercise(&mut self) {
         let Some(state) = &mut self.state else { return };
-        let frame = self.report.presented + self.report.skipped;
-        let Some(&ExerciseStep { at, size }) = self.options.exercise.0.get(self.exercise_step as usize)
-        else {
-            return;
-        };
-        if frame < at {
-            return;
-        }
-        self.exercise_step += 1;
-        match size {
-            Some((w, h)) => {
-                state.window.set_minimized(false);
-                let _ = state.window.request_inner_size(PhysicalSize::new(w, h));
-                // Restoring from a minimise gives the window its area back.
-                state.swapchain.resize(w, h);
-            }
-            None => {
-                state.window.set_minimized(true);
-                // X11 without a window manager ignores iconify requests and never reports a
-                // zero size; feed the viewer the 0x0 resize that Windows and Wayland deliver
-                // on minimise, so the zero-extent path runs the same code it runs there.
-                state.swapchain.resize(0, 0);
-            }
+        if let Some(change) = self.exercise.at_frame_start(self.report.presented + self.report.skipped) {
+            change.apply(&mut state.swapchain, |size| request_size(&state.window, size));
         }
     }
 }
 
-/// One step of `coal view --exercise`: at frame `at` (presented or skipped), resize the window
-/// to `size`, or minimise it (`None`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct ExerciseStep {
-    /// The frame the step happens at.
-    pub at: u32,
-    /// The new inner size, or `None` to minimise.
-    pub size: Option<(u32, u32)>,
+/// Asks the window system for an `--exercise` size (`None`: minimise).
+fn request_size(window: &Window, size: Option<(u32, u32)>) {
+    window.set_minimized(size.is_none());
+    if let Some((w, h)) = size {
+        let _ = window.request_inner_size(PhysicalSize::new(w, h));
+    }
 }
-
-/// The steps of `--exercise`, in frame order.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
-pub struct ExerciseScript(pub Vec<ExerciseStep>);
 
 /// `--exercise` without a value: three resizes, then a minimise and a restore.
 pub const DEFAULT_EXERCISE: &str = "8:320x200,16:200x300,24:288x256,32:min,40:256x256";
 
-/// Parses `FRAME:WxH` or `FRAME:min` steps, comma-separated, frames increasing.
+/// Parses `FRAME:WxH` (resize), `FRAME:min` (minimise) or `FRAME:late:WxH` (resize between
+/// the frame's acquire and present) steps, comma-separated, frames increasing.
 pub fn parse_exercise(s: &str) -> Result<ExerciseScript, String> {
     let mut steps: Vec<ExerciseStep> = Vec::new();
     for part in s.split(',') {
-        let (at, what) =
-            part.split_once(':').ok_or_else(|| format!("'{part}' is not FRAME:WxH or FRAME:min"))?;
+        let (at, what) = part
+            .split_once(':')
+            .ok_or_else(|| format!("'{part}' is not FRAME:WxH, FRAME:min or FRAME:late:WxH"))?;
         let at: u32 = at.trim().parse().map_err(|_| format!("'{at}' is not a frame number"))?;
         if steps.last().is_some_and(|last| last.at >= at) {
             return Err(format!("frame {at} does not come after the step before it"));
         }
-        let size = match what.trim() {
-            "min" => None,
-            size => Some(crate::parse_size(size)?),
+        let after_minimise = steps.last().is_some_and(|last| last.change == WindowChange::Minimise);
+        let change = match what.trim() {
+            "min" => WindowChange::Minimise,
+            late if late.starts_with("late:") => {
+                if after_minimise {
+                    // A minimised window presents nothing, so the step would never come.
+                    return Err(format!("frame {at}: restore with FRAME:WxH before a late resize"));
+                }
+                let (w, h) = crate::parse_size(&late["late:".len()..])?;
+                WindowChange::ResizeBeforePresent(w, h)
+            }
+            size => {
+                let (w, h) = crate::parse_size(size)?;
+                WindowChange::Resize(w, h)
+            }
         };
-        steps.push(ExerciseStep { at, size });
+        steps.push(ExerciseStep { at, change });
     }
     Ok(ExerciseScript(steps))
 }
@@ -356,7 +353,9 @@ impl ApplicationHandler for Viewer {
             WindowEvent::ModifiersChanged(m) => self.mouse.shift = m.state().shift_key(),
             WindowEvent::Resized(size) => {
                 if let Some(state) = &mut self.state {
-                    state.swapchain.resize(size.width, size.height);
+                    if !self.exercise.withholds_resize((size.width, size.height)) {
+                        state.swapchain.resize(size.width, size.height);
+                    }
                 }
             }
             WindowEvent::MouseInput { state, button, .. } => {

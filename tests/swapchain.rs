@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::run::{assert_clean_run, coal_command};
+use common::run::{assert_clean_run, coal_command, summary_numbers};
 use common::Xvfb;
 
 /// Runs `coal view --frames 60 --exercise SCRIPT` at 256x256 and returns (presented, skipped,
@@ -16,15 +16,12 @@ fn view_with(xvfb: &Xvfb, script: &str) -> (u32, u32, u32) {
         .output()
         .expect("run coal view");
     assert_clean_run(&output);
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    let line = stdout.lines().find(|l| l.starts_with("presented ")).unwrap_or_else(|| panic!("{stdout}"));
-    let numbers: Vec<u32> = line
-        .split(|c: char| !c.is_ascii_digit())
-        .filter(|s| !s.is_empty())
-        .map(|s| s.parse().unwrap())
-        .collect();
-    // "presented P frames, skipped S with no window area, R swapchain rebuilds, E validation errors, W warnings"
-    let [presented, skipped, rebuilds, _, _] = numbers[..] else { panic!("unexpected summary: {line}") };
+    // "presented P frames, skipped S with no window area, R swapchain rebuilds, O out of date or
+    // suboptimal, E validation errors, W warnings"
+    let numbers = summary_numbers(&output, "presented ");
+    let [presented, skipped, rebuilds, _, _, _] = numbers[..] else {
+        panic!("unexpected summary: {numbers:?}")
+    };
     (presented, skipped, rebuilds)
 }
 

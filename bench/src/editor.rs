@@ -21,6 +21,7 @@ pub fn editor(scene: Option<std::path::PathBuf>, size: (u32, u32), frames: u32) 
         config_dir: Some(config.clone()),
         bench: true,
         select: None,
+        exercise: Default::default(),
     })
     .map_err(|e| match e {
         coal_editor::EditError::Validation(n) => CliError::Validation(n),

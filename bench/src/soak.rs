@@ -381,6 +381,7 @@ pub fn run_editor(options: &SoakOptions) -> Result<SoakReport, CliError> {
         config_dir: Some(config),
         bench: false,
         select: None,
+        exercise: Default::default(),
     });
     done.store(true, Ordering::Release);
     let seen = poller.join().unwrap_or_default();

@@ -19,7 +19,8 @@ use coal_vk::renderer::{FrameTarget, Renderer, FRAMES_IN_FLIGHT};
 use coal_vk::resources::{Buffer, BufferDesc, Sampler, SamplerDesc};
 use coal_vk::sync::{image_barrier_raw, ImageAccess};
 use coal_vk::targets::{
-    create_window_device, HeadlessTarget, Swapchain, SwapchainDesc, WindowDevice, COLOR_RANGE,
+    create_window_device, resize_before_present, Exercise, ExerciseScript, HeadlessTarget, Swapchain,
+    SwapchainDesc, WindowDevice, COLOR_RANGE,
 };
 use coal_vk::VkError;
 use std::path::PathBuf;
@@ -62,6 +63,9 @@ pub struct EditOptions {
     pub bench: bool,
     /// Select the entity with this name once the scene has loaded.
     pub select: Option<String>,
+    /// Window changes at given frames (the swapchain tests, as `coal view --exercise`);
+    /// empty: none.
+    pub exercise: ExerciseScript,
 }
 
 /// What an editor session did.
@@ -73,6 +77,12 @@ pub struct EditReport {
     pub validation_errors: usize,
     /// Validation warnings.
     pub validation_warnings: usize,
+    /// Frames that drew nothing because the window had no area.
+    pub skipped: u32,
+    /// Swapchain rebuilds after the first creation.
+    pub swapchain_rebuilds: u32,
+    /// Times acquire or present reported the swapchain out of date or suboptimal.
+    pub surface_reports: u32,
     /// Milliseconds per frame and per stage: min, median and max over the timed frames (with
     /// `bench`).
     pub timings: Vec<(String, coal_engine::bench_stats::Spread)>,
@@ -176,6 +186,10 @@ pub fn run(options: &EditOptions) -> Result<EditReport, EditError> {
         failures: 0,
         presenting: false,
         recovery: recovery.clone(),
+        exercise: Exercise::new(&options.exercise),
+        presented: 0,
+        skipped: 0,
+        swapchain: (0, 0),
     };
     app.ctx.set_visuals(egui::Visuals::dark());
     event_loop
@@ -193,7 +207,13 @@ pub fn run(options: &EditOptions) -> Result<EditReport, EditError> {
             .write_chrome_trace(path)
             .map_err(|e| EditError::Io(format!("{}: {e}", path.display())))?;
     }
-    let mut report = EditReport { frames: app.frames, ..EditReport::default() };
+    let mut report = EditReport {
+        frames: app.frames,
+        skipped: app.skipped,
+        swapchain_rebuilds: app.swapchain.0,
+        surface_reports: app.swapchain.1,
+        ..EditReport::default()
+    };
     if app.bench_frames > 0 {
         report.timings = app
             .stage_samples
@@ -335,6 +355,14 @@ struct Host {
     presenting: bool,
     /// Where the open scene goes if the editor has to stop (the recovery file).
     recovery: PathBuf,
+    /// The `--exercise` script's window changes.
+    exercise: Exercise,
+    /// Frames presented (loading ones included) and frames skipped with no window area: the
+    /// frame count `--exercise` steps are at.
+    presented: u32,
+    skipped: u32,
+    /// The swapchain's (rebuilds, surface reports), kept for the report after it is gone.
+    swapchain: (u32, u32),
 }
 
 impl Host {
@@ -487,6 +515,9 @@ impl Host {
         if size.width == 0 || size.height == 0 {
             std::thread::sleep(std::time::Duration::from_millis(16));
             return Ok(());
+        }
+        if let Some(change) = self.exercise.at_frame_start(self.presented + self.skipped) {
+            change.apply(&mut gpu.swapchain, |size| request_size(&gpu.window, size));
         }
         let start = Instant::now();
         let dt = self.last.map_or(1.0 / 60.0, |t| (start - t).as_secs_f32().min(0.25));
@@ -659,6 +690,7 @@ impl Host {
         let Some(image) = acquired else {
             gpu.pending_free.push((gpu.device.submitted(), freed));
             retire_previews(gpu);
+            self.skipped += 1;
             return Ok(());
         };
         let cmd = gpu.cmds[slot];
@@ -696,6 +728,9 @@ impl Host {
         gpu.pending_free.push((value, freed));
         retire_previews(gpu);
         mark(&mut stages, "ui: pass record + submit", t);
+        if let Some(size) = self.exercise.before_present(self.presented + self.skipped) {
+            resize_before_present(&gpu.swapchain, size, |size| request_size(&gpu.window, Some(size)))?;
+        }
         let t = Instant::now();
         {
             let _span = self.profiler.span("present");
@@ -703,6 +738,8 @@ impl Host {
             self.presenting = false;
             presented?;
         }
+        self.presented += 1;
+        self.swapchain = (gpu.swapchain.recreations(), gpu.swapchain.surface_reports());
         mark(&mut stages, "present", t);
         if let (Some(path), Some(buffer)) = (screenshot, readback) {
             gpu.device.wait_for(value)?;
@@ -1249,6 +1286,14 @@ impl Host {
     }
 }
 
+/// Asks the window system for an `--exercise` size (`None`: minimise).
+fn request_size(window: &Window, size: Option<(u32, u32)>) {
+    window.set_minimized(size.is_none());
+    if let Some((w, h)) = size {
+        let _ = window.request_inner_size(PhysicalSize::new(w, h));
+    }
+}
+
 /// The text of a caught panic's payload.
 fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
     payload
@@ -1277,7 +1322,9 @@ impl ApplicationHandler for Host {
             WindowEvent::CloseRequested => self.editor.state.request_quit(),
             WindowEvent::Resized(size) => {
                 if let Some(gpu) = &mut self.gpu {
-                    gpu.swapchain.resize(size.width, size.height);
+                    if !self.exercise.withholds_resize((size.width, size.height)) {
+                        gpu.swapchain.resize(size.width, size.height);
+                    }
                 }
             }
             WindowEvent::RedrawRequested => {

@@ -33,6 +33,17 @@ pub fn validation_counts(o: &Output) -> Option<(usize, usize, usize)> {
     }
 }
 
+/// The numbers in the first stdout line of a run that starts with `prefix` (a summary line),
+/// in order; panics with the output when there is no such line.
+pub fn summary_numbers(o: &Output, prefix: &str) -> Vec<u32> {
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with(prefix))
+        .unwrap_or_else(|| panic!("no '{prefix}' line\n{}", output_text(o)));
+    line.split(|c: char| !c.is_ascii_digit()).filter(|s| !s.is_empty()).map(|s| s.parse().unwrap()).collect()
+}
+
 /// Stdout and stderr of a run, for failure messages.
 pub fn output_text(o: &Output) -> String {
     format!(

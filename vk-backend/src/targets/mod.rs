@@ -1,9 +1,11 @@
 //! Where frames go: an offscreen image (headless) or a window's swapchain.
 
+mod exercise;
 mod headless;
 mod retired;
 mod swapchain;
 
+pub use exercise::{resize_before_present, Exercise, ExerciseScript, ExerciseStep, WindowChange};
 pub use headless::HeadlessTarget;
 pub use swapchain::{create_window_device, AcquiredImage, Surface, Swapchain, SwapchainDesc, WindowDevice};
 

@@ -204,6 +204,28 @@ impl Swapchain {
         }
     }
 
+    /// Waits, for at most `timeout`, until the surface reports a `width` x `height` extent (a
+    /// window resize the window system applies on its own time); whether it did. A surface that
+    /// takes the swapchain's size (Wayland) reports none: false at once.
+    pub fn wait_for_surface_size(
+        &self,
+        width: u32,
+        height: u32,
+        timeout: std::time::Duration,
+    ) -> VkResult<bool> {
+        let start = std::time::Instant::now();
+        loop {
+            let extent = self.surface_capabilities()?.current_extent;
+            if (extent.width, extent.height) == (width, height) {
+                return Ok(true);
+            }
+            if extent.width == u32::MAX || start.elapsed() >= timeout {
+                return Ok(false);
+            }
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
+    }
+
     fn surface_capabilities(&self) -> VkResult<vk::SurfaceCapabilitiesKHR> {
         // SAFETY: surface and physical device belong to the same instance.
         unsafe {
