@@ -40,6 +40,9 @@ pub struct Device {
     one_shot_pool: Mutex<vk::CommandPool>,
     max_anisotropy: f32,
     live: LiveObjects,
+    /// With the `COAL_TEST_SLOW_GPU` test hook: the latest value a wait returned for, which
+    /// [`Device::completed`] reports instead of asking the driver.
+    waited: Option<AtomicU64>,
 }
 
 /// How the physical device is chosen.
@@ -191,6 +194,7 @@ impl Device {
             one_shot_pool: Mutex::new(pool),
             max_anisotropy: max_anisotropy(&properties, supported.sampler_anisotropy == vk::TRUE),
             live: LiveObjects::default(),
+            waited: crate::test_hooks::flag("COAL_TEST_SLOW_GPU").then(|| AtomicU64::new(0)),
         });
         device.set_name(device.timeline, "frame timeline");
         device.set_name(pool, "one-shot command pool");
@@ -334,6 +338,13 @@ impl Device {
 
     /// The value of the latest submission the device has finished.
     pub fn completed(&self) -> VkResult<u64> {
+        // The test hook's device looks as slow as a GPU behind the CPU: a submission is known
+        // finished only once a wait has returned for it, to the program and to the validation
+        // layer alike (which judges destructions by the submissions it has seen finish; lavapipe
+        // finishes small frames before the next one begins).
+        if let Some(waited) = &self.waited {
+            return Ok(waited.load(Ordering::Acquire));
+        }
         // SAFETY: the timeline semaphore lives as long as the device.
         unsafe { self.raw.get_semaphore_counter_value(self.timeline) }
             .map_err(|e| self.map_lost(e, "vkGetSemaphoreCounterValue"))
@@ -347,6 +358,9 @@ impl Device {
         // SAFETY: waiting on our own timeline semaphore.
         unsafe { self.raw.wait_semaphores(&info, u64::MAX) }
             .map_err(|e| self.map_lost(e, "vkWaitSemaphores"))?;
+        if let Some(waited) = &self.waited {
+            waited.fetch_max(value, Ordering::AcqRel);
+        }
         self.collect_garbage()
     }
 
