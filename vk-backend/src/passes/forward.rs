@@ -3,9 +3,9 @@
 
 use crate::context::Device;
 use crate::error::VkResult;
+use crate::gpu_scene::GpuScene;
 use crate::passes::set_viewport;
 use crate::pipelines::{DescriptorSetLayout, GraphicsPipelineDesc, Pipeline, PipelineCache, PipelineLayout};
-use crate::gpu_scene::GpuScene;
 use crate::shaders::{ShaderLibrary, ShaderModule};
 use crate::targets::DEPTH_FORMAT;
 use ash::vk;

@@ -2,8 +2,8 @@
 
 use crate::context::Device;
 use crate::error::VkResult;
-use crate::pipelines::{GraphicsPipelineDesc, Pipeline, PipelineCache, PipelineLayout};
 use crate::gpu_scene::GpuScene;
+use crate::pipelines::{GraphicsPipelineDesc, Pipeline, PipelineCache, PipelineLayout};
 use crate::shaders::{ShaderLibrary, ShaderModule};
 use crate::targets::DEPTH_FORMAT;
 use ash::vk;
