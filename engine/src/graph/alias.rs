@@ -70,9 +70,9 @@ pub struct AliasPlan {
 }
 
 impl AliasPlan {
-    /// Groups of resources that share memory (each group's members have disjoint lifetimes,
-    /// chained through overlapping placements), largest first; resources alone in their memory
-    /// are left out.
+    /// Groups of resources that share memory, chained through overlapping placements (two
+    /// members whose bytes overlap are never alive together; two that only share a third
+    /// member's bytes may be), largest first; resources alone in their memory are left out.
     pub fn groups(&self) -> Vec<Vec<Placement>> {
         let n = self.placements.len();
         let mut group: Vec<usize> = (0..n).collect();

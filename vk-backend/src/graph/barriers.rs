@@ -114,6 +114,11 @@ pub fn transition(
             let (layout, stages, access) = access.info();
             (layout, stages, writes_only(access))
         }
+        // An imported resource's first use waits for what the outside last did with it.
+        (None, Some(from)) if barrier.after.is_empty() => {
+            let before = use_info(from, PassType::Graphics, image);
+            (before.layout, before.stages, writes_only(before.access))
+        }
         (None, Some(from)) => (
             use_info(from, pass.pass_type, image).layout,
             vk::PipelineStageFlags2::NONE,
