@@ -13,6 +13,7 @@ mod slots;
 mod uniforms;
 
 pub use crate::gpu_scene::{GpuMesh, GpuScene};
+pub use crate::targets::FrameTarget;
 
 use crate::context::Device;
 use crate::dfg::DfgLut;
@@ -23,7 +24,6 @@ use crate::pipelines::PipelineCache;
 use crate::resources::{Image, ImageDesc, Sampler, SamplerDesc};
 use crate::shaders::ShaderLibrary;
 use crate::sync::{image_barrier, image_barrier_raw, ImageAccess};
-use crate::targets::ColorTarget;
 use ash::vk;
 use clock::GpuClock;
 use coal_engine::frame::{FrameScene, SceneAssets};
@@ -38,21 +38,6 @@ use std::sync::Arc;
 
 /// Frames that may be in flight at once: the CPU records frame N+1 while the device runs N.
 pub const FRAMES_IN_FLIGHT: usize = 2;
-
-/// Where one frame goes and how it is synchronised with its surroundings.
-#[derive(Clone, Copy, Debug)]
-pub struct FrameTarget {
-    /// The colour image.
-    pub color: ColorTarget,
-    /// How the image was used before this frame.
-    pub before: ImageAccess,
-    /// How it is used after: `TransferSrc` (readback) or `Present`.
-    pub after: ImageAccess,
-    /// A binary semaphore to wait on before writing colour (a swapchain acquire).
-    pub wait: Option<vk::Semaphore>,
-    /// A binary semaphore to signal when done (for presentation).
-    pub signal: Option<vk::Semaphore>,
-}
 
 /// What the last frame did, for tests, `coal graph` and benchmarks.
 #[derive(Clone, Debug, Default)]

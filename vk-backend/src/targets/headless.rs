@@ -44,8 +44,8 @@ impl HeadlessTarget {
 
     /// This frame's target for [`crate::renderer::Renderer::render`]: from the image's last
     /// use, left ready for readback. Call [`HeadlessTarget::rendered`] after rendering.
-    pub fn frame_target(&self) -> crate::renderer::FrameTarget {
-        crate::renderer::FrameTarget {
+    pub fn frame_target(&self) -> super::FrameTarget {
+        super::FrameTarget {
             color: self.target(),
             before: self.access,
             after: ImageAccess::TransferSrc,

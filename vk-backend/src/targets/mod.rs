@@ -9,6 +9,7 @@ pub use exercise::{resize_before_present, Exercise, ExerciseScript, ExerciseStep
 pub use headless::HeadlessTarget;
 pub use swapchain::{create_window_device, AcquiredImage, Surface, Swapchain, SwapchainDesc, WindowDevice};
 
+use crate::sync::ImageAccess;
 use ash::vk;
 
 /// The colour image a frame renders into, whatever owns it.
@@ -22,6 +23,21 @@ pub struct ColorTarget {
     pub format: vk::Format,
     /// Its size.
     pub extent: vk::Extent2D,
+}
+
+/// Where one frame goes and how it is synchronised with its surroundings.
+#[derive(Clone, Copy, Debug)]
+pub struct FrameTarget {
+    /// The colour image.
+    pub color: ColorTarget,
+    /// How the image was used before this frame.
+    pub before: ImageAccess,
+    /// How it is used after: `TransferSrc` (readback) or `Present`.
+    pub after: ImageAccess,
+    /// A binary semaphore to wait on before writing colour (a swapchain acquire).
+    pub wait: Option<vk::Semaphore>,
+    /// A binary semaphore to signal when done (for presentation).
+    pub signal: Option<vk::Semaphore>,
 }
 
 /// The depth format of every target: universally supported, and reversed Z needs float depth
