@@ -72,8 +72,10 @@ fn missing_scene_file_exits_2_naming_it() {
 #[test]
 fn bench_quality_writes_a_table_row_per_setting_and_a_plot() {
     let dir = temp_dir("e2e");
+    // 64x64: the bloom chain starts at 32x32, whose full mip chain has the six levels the bloom
+    // knob's reference uses (a smaller image caps the levels, and 5 would equal 6).
     let o =
-        coal(&["bench", "quality", "--size", "32x32", "--frames", "1", "--out-dir", dir.to_str().unwrap()]);
+        coal(&["bench", "quality", "--size", "64x64", "--frames", "1", "--out-dir", dir.to_str().unwrap()]);
     assert_clean_run(&o);
     let table = std::fs::read_to_string(dir.join("quality.md")).expect("quality.md");
     let rows: Vec<&str> = table.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| knob")).collect();

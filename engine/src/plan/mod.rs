@@ -111,6 +111,8 @@ struct Planner<'a> {
     settings: &'a RenderSettings,
     /// Output width over height.
     aspect: f32,
+    /// The output's size in pixels.
+    output: (u32, u32),
     /// The camera's clip-from-world at that aspect.
     camera_clip: Mat4,
     graph: RenderGraph,
@@ -120,7 +122,8 @@ struct Planner<'a> {
 }
 
 impl<'a> Planner<'a> {
-    fn new(frame: &'a FrameScene, settings: &'a RenderSettings, aspect: f32) -> Self {
+    fn new(frame: &'a FrameScene, settings: &'a RenderSettings, output: (u32, u32)) -> Self {
+        let aspect = output.0 as f32 / output.1.max(1) as f32;
         let camera_clip = frame.camera.view_projection(aspect);
         let mut graph = RenderGraph::new();
         let finite = settings.check_finite.then(|| {
@@ -131,7 +134,7 @@ impl<'a> Planner<'a> {
                 .write(&mut counts, Access::TransferDst);
             (counts, Vec::new())
         });
-        Self { frame, settings, aspect, camera_clip, graph, specs: Vec::new(), finite }
+        Self { frame, settings, aspect, output, camera_clip, graph, specs: Vec::new(), finite }
     }
 
     /// With `check_finite`, a compute pass counting `image`'s NaN and infinite texels: call it
@@ -194,8 +197,7 @@ pub fn plan_frame_profiled(
     profiler: &Profiler,
 ) -> Result<FramePlan, GraphError> {
     let graph_span = profiler.span("plan graph");
-    let aspect = output.width as f32 / output.height.max(1) as f32;
-    let mut p = Planner::new(frame, settings, aspect);
+    let mut p = Planner::new(frame, settings, (output.width, output.height));
     let (shadow_views, shadow_maps) = shadow::declare(&mut p);
     let mut hdr = p.graph.create_image(ImageDesc::hdr("hdr colour"));
     let mut depth = p.graph.create_image(ImageDesc::depth("depth"));

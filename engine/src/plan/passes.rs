@@ -5,7 +5,7 @@
 use super::{ListSpec, OutputDesc, OutputKind, Planner, FAR_DEPTH};
 use crate::display_list::PipelineKey;
 use crate::frustum::Frustum;
-use crate::graph::{Access, Format, Handle, Image, ImageDesc, PassKind};
+use crate::graph::{Access, Format, Handle, Image, ImageDesc, ImageSize, PassKind};
 use crate::settings::RenderPath;
 
 /// The opaque scene into `hdr` and `depth`: one forward pass, or the G-buffer then the
@@ -92,7 +92,9 @@ pub(super) fn bloom(p: &mut Planner, hdr: &Handle<Image>) -> Option<Handle<Image
         return None;
     }
     let fullscreen = || ListSpec::Fullscreen(PipelineKey::Forward);
-    let levels = settings.bloom_levels;
+    // At most the half-size image's full mip chain: past 1x1 a level has nothing to add.
+    let (w, h) = ImageSize::Output.mip(1).resolve(p.output);
+    let levels = settings.bloom_levels.min(32 - w.max(h).leading_zeros());
     // The down chain is the mips of one half-size image, the up chain the mips of another: a
     // pass reads one mip and writes the next, each mip with its own handle and barriers.
     let chain = |p: &mut Planner, name: &str, mips: u32| {

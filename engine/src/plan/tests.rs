@@ -371,3 +371,30 @@ fn finite_checks_are_compute_passes_after_each_colour_images_last_writer_and_onl
     assert_eq!(host.to, Access::HostRead);
     assert_eq!(host.after, [PriorUse { access: Access::StorageWrite, pass_type: PassType::Compute }]);
 }
+
+#[test]
+fn bloom_levels_stop_at_the_half_size_images_full_mip_chain() {
+    let frame = scene(vec![sun(false)], vec![draw(Vec3::ZERO, true)]);
+    // 16x16: the chain is 8x8, 4x4, 2x2, 1x1; a fifth and sixth level would be 1x1 again.
+    let tiny = OutputDesc { width: 16, height: 16, ..HEADLESS };
+    let names = passes(&frame, &["bloom_levels=6", "bloom_intensity=0.5"], tiny);
+    let bloom: Vec<&str> = names.iter().map(String::as_str).filter(|n| n.starts_with("bloom")).collect();
+    assert_eq!(
+        bloom,
+        [
+            "bloom bright",
+            "bloom down 1",
+            "bloom down 2",
+            "bloom down 3",
+            "bloom up 2",
+            "bloom up 1",
+            "bloom up 0"
+        ]
+    );
+    let full = passes(&frame, &["bloom_levels=6", "bloom_intensity=0.5"], HEADLESS);
+    assert_eq!(
+        full.iter().filter(|n| n.starts_with("bloom down")).count(),
+        5,
+        "256x256 has room for 6 levels"
+    );
+}
