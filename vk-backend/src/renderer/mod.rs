@@ -6,6 +6,7 @@
 
 mod clock;
 mod execute;
+mod primary;
 mod record;
 mod set_cache;
 mod sets;
