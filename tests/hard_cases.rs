@@ -59,7 +59,8 @@ fn check_finite_names_the_pass_that_wrote_a_nan() {
 
     let o = render(&["--set", "bloom=off"], Some(&dir));
     let stderr = String::from_utf8_lossy(&o.stderr);
-    assert_exit(&o, 4, false);
+    // The run fails on the NaN, and still prints the validation summary (clean).
+    assert_exit(&o, 4, true);
     assert!(stderr.contains("pass 'forward'") && stderr.contains("non-finite"), "{stderr}");
     let _ = std::fs::remove_dir_all(&dir);
 }

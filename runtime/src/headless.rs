@@ -112,7 +112,9 @@ pub fn render_scene(scene: &mut LoadedScene, options: &RenderOptions) -> Result<
     let device = Device::new(instance, &DeviceDesc::from_env())?;
     coal_vk::test_hooks::leak_if("COAL_TEST_LEAK", &device);
     coal_vk::test_hooks::warn_if("COAL_TEST_WARNING", &device);
-    let (image, stats) = {
+    // A failed render still reports what the layer saw (after the device is gone, so leaks are
+    // counted): every command that opened a device prints the validation summary.
+    let rendered = (|| -> Result<(ReadbackImage, coal_vk::renderer::FrameStats), CliError> {
         let mut renderer = Renderer::with_workers(
             &device,
             ShaderLibrary::builtin(),
@@ -167,9 +169,16 @@ pub fn render_scene(scene: &mut LoadedScene, options: &RenderOptions) -> Result<
                 return Err(CliError::NotFinite { pass: "output".into(), count });
             }
         }
-        (image, stats)
-    };
+        Ok((image, stats))
+    })();
     drop(device);
+    let (image, stats) = match rendered {
+        Ok(rendered) => rendered,
+        Err(e) => {
+            messages.report_to_stderr();
+            return Err(e);
+        }
+    };
     if let Some(path) = &options.trace {
         profiler.stop();
         profiler
