@@ -100,3 +100,46 @@ fn without_aliasing_every_image_has_memory_of_its_own() {
     drop(device);
     common::assert_clean(&log);
 }
+
+/// The demo's shadow maps as the editor's viewer captures them, from one frame at 256x144.
+fn captured_maps(alias: bool) -> Vec<Vec<f32>> {
+    use coal_vk::renderer::Renderer;
+    use coal_vk::targets::HeadlessTarget;
+    let (device, log, shaders) = common::validated_compute_device();
+    let loaded = demo_scene().expect("demo scene");
+    let mut maps = {
+        let cache = coal_vk::pipelines::PipelineCache::new(&device, None).expect("pipeline cache");
+        let mut renderer = Renderer::new(&device, shaders, cache).expect("renderer");
+        renderer.alias_transients = alias;
+        renderer.settings = coal::scenes::effective_settings(&loaded.settings, &Default::default());
+        renderer.upload(&loaded.scene.assets).expect("upload");
+        let target =
+            HeadlessTarget::new(&device, 256, 144, coal_vk::vk::Format::R8G8B8A8_SRGB).expect("target");
+        let frame = loaded.frame(256.0 / 144.0);
+        renderer.capture_shadow_maps();
+        for _ in 0..2 {
+            renderer.begin_frame().expect("frame slot");
+            renderer.render(&frame, &target.frame_target()).expect("render");
+        }
+        renderer.finish().expect("finish");
+        renderer.take_shadow_maps().expect("a capture")
+    };
+    device.wait_idle().expect("idle");
+    drop(device);
+    common::assert_clean(&log);
+    maps.sort_by_key(|m| m.light);
+    maps.into_iter().map(|m| m.depth).collect()
+}
+
+#[test]
+fn captured_shadow_maps_are_read_before_their_memory_is_reused() {
+    // The capture runs right after the maps' last use; the bloom chain takes a map's memory
+    // after that. With aliasing the copies must still equal those of a frame without it.
+    let aliased = captured_maps(true);
+    let alone = captured_maps(false);
+    assert_eq!(aliased.len(), 4);
+    for (k, (a, b)) in aliased.iter().zip(&alone).enumerate() {
+        assert!(a.iter().any(|d| *d < 1.0), "map {k} has no caster in it");
+        assert!(a == b, "map {k} differs with aliasing on");
+    }
+}

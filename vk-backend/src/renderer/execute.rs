@@ -80,17 +80,8 @@ impl Renderer {
         target: &FrameTarget,
     ) -> VkResult<HashMap<ResourceId, FrameImage>> {
         let output = (target.color.extent.width, target.color.extent.height);
-        // A capture copies the shadow maps after the frame: their memory must not be reused.
-        let keep_alive = if self.capture_requested { plan.shadow_maps.clone() } else { Vec::new() };
         let transients = &mut self.slots[slot_index].transients;
-        transients.prepare(
-            &self.device,
-            &plan.graph,
-            output,
-            slot_index,
-            self.alias_transients,
-            &keep_alive,
-        )?;
+        transients.prepare(&self.device, &plan.graph, output, slot_index, self.alias_transients, &[])?;
         let mut images = HashMap::new();
         for (id, desc, imported) in &plan.graph.images {
             let image = if *imported {

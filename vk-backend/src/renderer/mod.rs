@@ -436,8 +436,9 @@ fn last_access(plan: &FramePlan, id: ResourceId) -> Option<Access> {
         .next_back()
 }
 
-/// Records copies of every shadow map of `plan` (after its last use in the frame) into new
-/// readback buffers, each followed by a barrier making it visible to the host.
+/// Records copies of every shadow map of `plan` (right after their last use in the frame) into
+/// new readback buffers, then one barrier that makes them visible to the host and holds the
+/// rest of the frame until the copies are done.
 fn record_shadow_copies(
     device: &Arc<Device>,
     cmd: vk::CommandBuffer,
@@ -487,12 +488,17 @@ fn record_shadow_copies(
         });
     }
     if !copies.is_empty() {
-        crate::sync::host_read_barrier(
-            device,
-            cmd,
-            vk::PipelineStageFlags2::COPY,
-            vk::AccessFlags2::TRANSFER_WRITE,
-        );
+        // The host reads the copies once the frame is done; and the rest of the frame, which
+        // may reuse the maps' memory for other images, waits for the copies to finish reading.
+        let barrier = [vk::MemoryBarrier2::default()
+            .src_stage_mask(vk::PipelineStageFlags2::COPY)
+            .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
+            .dst_stage_mask(vk::PipelineStageFlags2::HOST | vk::PipelineStageFlags2::ALL_COMMANDS)
+            .dst_access_mask(vk::AccessFlags2::HOST_READ)];
+        // SAFETY: outside any rendering scope; the dependency info lives for the call.
+        unsafe {
+            device.raw.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().memory_barriers(&barrier))
+        };
     }
     Ok(copies)
 }
