@@ -52,7 +52,7 @@ pub(crate) struct HostState {
     /// This frame's input.
     pub input: Input,
     /// Models, materials and textures scripts loaded, by source.
-    pub asset_cache: crate::api::assets::AssetCache,
+    pub asset_cache: crate::asset_cache::AssetCache,
     /// Script log lines not yet taken by the host's owner.
     pub log: Vec<crate::host::LogLine>,
     /// Problems that did not stop a script (missing textures).

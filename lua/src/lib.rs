@@ -30,6 +30,7 @@
 #![warn(unsafe_op_in_unsafe_fn)]
 
 mod api;
+mod asset_cache;
 mod attachment;
 pub mod bench;
 mod context;

@@ -3,15 +3,14 @@
 
 use super::convert;
 use super::handles::{LuaMaterial, LuaModel};
+use crate::asset_cache::ModelKey;
 use crate::context::{Frame, FrameSlot, HostState, ScriptInfo};
 use crate::sandbox::Budget;
 use coal_engine::frame::{MaterialAsset, MaterialId, ModelId, ModelSource, SceneAssets};
 use coal_engine::load_obj;
 use coal_engine::material::{LightModel, Material};
-use coal_engine::texture::{fallback_texture, load_texture, ColorSpace};
 use mlua::{Lua, Table, UserData, UserDataFields, UserDataMethods, Value};
-use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -59,57 +58,6 @@ fn model<'f>(frame: &'f Frame<'_>, id: ModelId) -> mlua::Result<&'f coal_engine:
         .models
         .get(id.0 as usize)
         .ok_or_else(|| mlua::Error::runtime(format!("model {} does not exist in this scene", id.0)))
-}
-
-/// Where a model came from, as the cache keys it.
-#[derive(Clone, Debug, PartialEq, Eq, Hash)]
-enum ModelKey {
-    Plane,
-    Cube,
-    Sphere,
-    File(PathBuf),
-}
-
-/// What scripts loaded into the scene's assets, so each source is loaded once per host.
-#[derive(Default)]
-pub(crate) struct AssetCache {
-    models: HashMap<ModelKey, ModelId>,
-    textures: HashMap<(PathBuf, bool), usize>,
-}
-
-impl AssetCache {
-    /// The model already in `assets` for `key`: loaded by a script, or by the scene file.
-    fn find(&self, assets: &SceneAssets, key: &ModelKey) -> Option<ModelId> {
-        if let Some(id) = self.models.get(key) {
-            return Some(*id);
-        }
-        let source = match key {
-            ModelKey::Plane => ModelSource::Plane,
-            ModelKey::Cube => ModelSource::Cube,
-            ModelKey::Sphere => ModelSource::Sphere,
-            ModelKey::File(p) => ModelSource::File(p.clone()),
-        };
-        assets.models.iter().position(|m| m.source == source).map(|i| ModelId(i as u32))
-    }
-
-    /// The texture for `path`, loaded once; a missing one is the checker, with a warning.
-    fn texture(
-        &mut self,
-        assets: &mut SceneAssets,
-        warnings: &mut Vec<String>,
-        path: &Path,
-        linear: bool,
-    ) -> usize {
-        *self.textures.entry((path.to_owned(), linear)).or_insert_with(|| {
-            let space = if linear { ColorSpace::Linear } else { ColorSpace::Srgb };
-            let texture = load_texture(path, space).unwrap_or_else(|e| {
-                warnings.push(format!("{e} (using the fallback texture)"));
-                fallback_texture()
-            });
-            assets.textures.push(texture);
-            assets.textures.len() - 1
-        })
-    }
 }
 
 /// The texture index for an optional path (sRGB colour or `linear` data).
