@@ -1,8 +1,8 @@
 //! Scripts in scene files: a [`Script`] component to and from the attachment a scene file
 //! holds (its file and its parameters, with entities named by their file ids).
 
-use crate::host::Script;
 use crate::plain::PlainValue;
+use crate::script::Script;
 use coal_engine::scene::Scene;
 use coal_engine::scene_file::{ParamDoc, ScriptAttachment};
 use hecs::Entity;

@@ -54,14 +54,14 @@ pub(crate) struct HostState {
     /// Models, materials and textures scripts loaded, by source.
     pub asset_cache: crate::asset_cache::AssetCache,
     /// Script log lines not yet taken by the host's owner.
-    pub log: Vec<crate::host::LogLine>,
+    pub log: Vec<crate::script_log::LogLine>,
     /// Problems that did not stop a script (missing textures).
     pub warnings: Vec<String>,
     /// A script added models or materials since the host's owner last looked.
     pub assets_changed: bool,
     /// Set while a scene script's top level runs: its spawns are recorded (and, on a re-run,
     /// replayed onto the entities of the previous run).
-    pub spawn_log: Option<crate::host::SpawnLog>,
+    pub spawn_log: Option<crate::script_log::SpawnLog>,
 }
 
 /// The script file a state runs, for resolving paths and naming log lines.

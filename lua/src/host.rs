@@ -6,66 +6,15 @@ use crate::error::ScriptError;
 use crate::file::{FileKind, ScriptFile};
 use crate::input::Input;
 use crate::limits::ScriptLimits;
-use crate::plain::PlainValue;
+pub use crate::script::Script;
+use crate::script_log::SpawnLog;
+pub use crate::script_log::{LogLevel, LogLine};
 use coal_engine::scene::commands::{SceneCommands, UpdateReport};
 use coal_engine::scene::Scene;
 use hecs::Entity;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-
-/// The component that attaches a script file to an entity: the host runs the file's top level
-/// and `start()` once for the entity, then `update(dt)` every frame.
-#[derive(Clone, Debug)]
-pub struct Script {
-    path: Arc<Path>,
-    params: Arc<PlainValue>,
-}
-
-impl Script {
-    /// A script component for the file at `path` (relative paths are relative to the process's
-    /// working directory; scripts attaching scripts resolve against their own folder).
-    pub fn new(path: impl Into<PathBuf>) -> Script {
-        Script::with_params(path.into(), PlainValue::Table(Vec::new()))
-    }
-
-    pub(crate) fn with_params(path: PathBuf, params: PlainValue) -> Script {
-        Script { path: Arc::from(path), params: Arc::new(params) }
-    }
-
-    /// The script file.
-    pub fn path(&self) -> &Path {
-        &self.path
-    }
-
-    pub(crate) fn params(&self) -> &PlainValue {
-        &self.params
-    }
-}
-
-/// How serious a script log line is.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum LogLevel {
-    /// `log.debug`.
-    Debug,
-    /// `log.info` and `print`.
-    Info,
-    /// `log.warn`.
-    Warn,
-    /// `log.error`.
-    Error,
-}
-
-/// One line a script logged, kept for a console (see [`ScriptHost::take_log`]).
-#[derive(Clone, Debug, PartialEq)]
-pub struct LogLine {
-    /// The script file.
-    pub script: PathBuf,
-    /// Its level.
-    pub level: LogLevel,
-    /// The text.
-    pub message: String,
-}
 
 /// What one [`ScriptHost::update`] did.
 #[derive(Debug, Default)]
@@ -76,26 +25,6 @@ pub struct ScriptUpdate {
     pub report: UpdateReport,
     /// Scripts added models or materials: a renderer must upload the scene's assets again.
     pub assets_changed: bool,
-}
-
-/// The spawns of a scene script's top level, so a re-run after a reload gives each spawn the
-/// entity the previous run made for it: the one of the same name, or for unnamed spawns the
-/// next unnamed one in order.
-#[derive(Default)]
-pub(crate) struct SpawnLog {
-    /// What the previous run spawned, in order, and whether this run has reused it.
-    pub previous: Vec<(Entity, Option<String>, bool)>,
-    /// What this run spawned (or reused), in order.
-    pub spawned: Vec<(Entity, Option<String>)>,
-}
-
-impl SpawnLog {
-    /// The previous run's entity for a spawn named `name`, marked as reused.
-    pub fn reuse(&mut self, name: Option<&str>) -> Option<Entity> {
-        let slot = self.previous.iter_mut().find(|(_, n, used)| !*used && n.as_deref() == name)?;
-        slot.2 = true;
-        Some(slot.0)
-    }
 }
 
 /// Runs a scene's scripts. Each script file gets its own sandboxed Lua state; see the crate

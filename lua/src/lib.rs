@@ -33,6 +33,7 @@ mod api;
 mod asset_cache;
 mod attachment;
 pub mod bench;
+mod budget;
 mod context;
 mod error;
 mod file;
@@ -41,6 +42,8 @@ mod input;
 mod limits;
 mod plain;
 mod sandbox;
+mod script;
+mod script_log;
 mod staging;
 
 pub use attachment::{attach_scene_scripts, script_attachment};

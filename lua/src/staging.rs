@@ -7,7 +7,7 @@
 //! scripts are done, [`Staging::flush`] turns every staged write into a [`SceneCommands`] edit,
 //! applied at the end of the update with every other system's.
 
-use crate::host::Script;
+use crate::script::Script;
 use coal_engine::scene::commands::SceneCommands;
 use coal_engine::scene::{CameraComponent, Light, Name, Parent, Render, Transform, TrsAnimation};
 use hecs::{Entity, World};

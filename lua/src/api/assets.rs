@@ -4,8 +4,8 @@
 use super::convert;
 use super::handles::{LuaMaterial, LuaModel};
 use crate::asset_cache::ModelKey;
+use crate::budget::Budget;
 use crate::context::{Frame, FrameSlot, HostState, ScriptInfo};
-use crate::sandbox::Budget;
 use coal_engine::frame::{MaterialAsset, MaterialId, ModelId, ModelSource, SceneAssets};
 use coal_engine::load_obj;
 use coal_engine::material::{LightModel, Material};

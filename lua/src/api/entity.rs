@@ -4,8 +4,8 @@
 use super::convert;
 use super::handles::{entity_of, entity_value, handles};
 use crate::context::{Frame, FrameSlot};
-use crate::host::Script;
 use crate::plain::PlainValue;
+use crate::script::Script;
 use coal_engine::scene::{
     CameraComponent, Light, Name, Parent, Render, Transform, TrsAnimation, WorldTransform,
 };

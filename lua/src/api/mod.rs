@@ -8,8 +8,8 @@ pub(crate) mod handles;
 mod scene;
 
 use crate::context::{FrameSlot, ScriptInfo};
-use crate::host::{LogLevel, LogLine};
 use crate::input::holds;
+use crate::script_log::{LogLevel, LogLine};
 use glam::{EulerRot, Quat, Vec3};
 use mlua::{Function, Lua, Table};
 use std::sync::Arc;
