@@ -162,18 +162,7 @@ fn record_barriers(
     let mut buffer_barriers = Vec::new();
     for barrier in &pass.barriers {
         if let Some(&buffer) = buffers.get(&barrier.resource) {
-            let t = transition(pass, barrier, false, None);
-            buffer_barriers.push(
-                vk::BufferMemoryBarrier2::default()
-                    .src_stage_mask(t.src_stages)
-                    .src_access_mask(t.src_access)
-                    .dst_stage_mask(t.dst_stages)
-                    .dst_access_mask(t.dst_access)
-                    .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                    .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                    .buffer(buffer)
-                    .size(vk::WHOLE_SIZE),
-            );
+            buffer_barriers.push(transition(pass, barrier, false, None).buffer_barrier(buffer));
             continue;
         }
         let Some(image) = images.get(&barrier.resource) else { continue };
@@ -199,19 +188,7 @@ fn record_barriers(
             base_array_layer,
             layer_count,
         };
-        image_barriers.push(
-            vk::ImageMemoryBarrier2::default()
-                .src_stage_mask(t.src_stages)
-                .src_access_mask(t.src_access)
-                .dst_stage_mask(t.dst_stages)
-                .dst_access_mask(t.dst_access)
-                .old_layout(t.old_layout)
-                .new_layout(t.new_layout)
-                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .image(image.image)
-                .subresource_range(range),
-        );
+        image_barriers.push(t.image_barrier(image.image, range));
     }
     if image_barriers.is_empty() && buffer_barriers.is_empty() {
         return;
