@@ -245,6 +245,7 @@ impl Viewer {
                 after: ImageAccess::Present,
                 wait: Some(image.acquired),
                 signal: Some(image.rendered),
+                window: None,
             },
         )?;
         let frame = self.report.presented + self.report.skipped;

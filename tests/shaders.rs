@@ -48,6 +48,8 @@ fn every_builtin_shader_compiles() {
         "gbuffer.frag",
         "deferred_lighting.frag",
         "sky.frag",
+        "ui.vert",
+        "ui.frag",
     ] {
         let words = lib.compile(name, &[]).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(words[0], 0x0723_0203, "{name} is not SPIR-V");

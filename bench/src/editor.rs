@@ -42,7 +42,7 @@ pub fn editor(scene: Option<std::path::PathBuf>, size: (u32, u32), frames: u32) 
         out += &format!("  {name:<40} {:>24} ms\n", ms.to_string());
     }
     out += &format!(
-        "UI (egui run + tessellation + UI pass record/submit + UI pass on the GPU), medians: {ui:.2} ms of {frame:.2} ms = {:.1}% (goal < 10%: {})\n",
+        "UI (egui run + tessellation + the UI passes on the GPU), medians: {ui:.2} ms of {frame:.2} ms = {:.1}% (goal < 10%: {})\n",
         100.0 * ui / frame.max(1e-9),
         if ui < 0.1 * frame { "met" } else { "NOT met" }
     );

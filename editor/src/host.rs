@@ -1,26 +1,21 @@
-//! The editor window: winit and a swapchain; each frame the render graph draws the scene into
-//! the viewport image, then the UI pass (egui through egui-ash-renderer) draws the panels onto
-//! the swapchain image, sampling the viewport image as a texture.
-//!
-//! Both go to the one graphics queue in order: the graph's submission ends with the viewport
-//! image transitioned for fragment-shader sampling (its "ui" pass), and the UI submission,
-//! which waits on the swapchain's acquire semaphore, comes after it.
+//! The editor window: winit and a swapchain. Each frame is one render graph, one submission:
+//! the scene into the viewport image, the UI's texture uploads, and the UI pass (egui's output
+//! as Coal's UI display list, `ui_frame.rs`) drawing the panels onto the acquired window image
+//! while sampling the viewport image, then the present. Everything on the device goes through
+//! coal-vk: this crate names no Vulkan call.
 
 use crate::console::Level;
 use crate::document::Document;
 use crate::files;
-use crate::ui::{Editor, FrameInfo, PassRow, Request, ShadowCapture, Tab};
-use ash::vk;
+use crate::ui::{Editor, Request, Tab};
 use coal_engine::profile::Profiler;
 use coal_engine::settings::RenderSettings;
 use coal_vk::context::{Device, MessageLog, Validation};
-use coal_vk::readback::whole_image_region;
 use coal_vk::renderer::{FrameTarget, Renderer, FRAMES_IN_FLIGHT};
-use coal_vk::resources::{Buffer, BufferDesc, Sampler, SamplerDesc};
-use coal_vk::sync::{image_barrier_raw, ImageAccess};
+use coal_vk::sync::ImageAccess;
 use coal_vk::targets::{
-    create_window_device, resize_before_present, Exercise, ExerciseScript, HeadlessTarget, Swapchain,
-    SwapchainDesc, WindowDevice, COLOR_RANGE,
+    create_window_device, resize_before_present, AcquiredImage, Exercise, ExerciseScript, HeadlessTarget,
+    Swapchain, SwapchainDesc, WindowDevice,
 };
 use coal_vk::VkError;
 use std::path::PathBuf;
@@ -33,7 +28,7 @@ use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
 use winit::window::{Window, WindowId};
 
 /// Frames `coal bench editor` leaves out at the start: egui adds glyphs to its font atlas in the
-/// first frames (each update waits for the queue to drain), and the shadow-map previews start.
+/// first frames, the pipelines are made, and the shadow-map previews start.
 pub const BENCH_WARM_UP: u32 = 30;
 
 /// What `coal edit` was asked to do.
@@ -114,7 +109,7 @@ impl EditError {
     /// could not be written), as opposed to a lost device or a window system that went away.
     fn recoverable(&self) -> bool {
         match self {
-            EditError::Vulkan(VkError::Call { result, .. }) => *result != vk::Result::ERROR_DEVICE_LOST,
+            EditError::Vulkan(e @ VkError::Call { .. }) => !e.is_device_lost(),
             EditError::Vulkan(
                 VkError::DeviceLost { .. } | VkError::Loading(_) | VkError::NoDevice(_) | VkError::Surface(_),
             ) => false,
@@ -262,53 +257,17 @@ fn save_layout(config: &std::path::Path, dock: &egui_dock::DockState<Tab>) {
     }
 }
 
-/// The offscreen image the graph renders into and the descriptor set the UI samples it with.
-struct ViewportImage {
-    target: HeadlessTarget,
-    set: vk::DescriptorSet,
-    texture: egui::TextureId,
-    access: ImageAccess,
-    size: [u32; 2],
-}
-
-/// One shadow-map preview image and the set egui samples it through.
-struct Preview {
-    image: coal_vk::resources::Image,
-    set: vk::DescriptorSet,
-    texture: egui::TextureId,
-    access: ImageAccess,
-}
-
-/// Device-side state. Field order is drop order: everything before the swapchain, the swapchain
-/// (and its surface) before the window.
+/// Device-side state. Field order is drop order: the renderer before the swapchain, the
+/// swapchain (and its surface) before the window.
 struct Gpu {
-    egui: egui_ash_renderer::Renderer<egui_ash_renderer::allocator::DefaultAllocator>,
-    viewport: Option<ViewportImage>,
-    /// The shadow-map panel's images, uploaded by the UI pass (egui's own uploads wait for the
-    /// whole queue to drain).
-    previews: Vec<Preview>,
+    /// The offscreen image the graph renders the scene into; the UI pass samples it.
+    viewport: Option<HeadlessTarget>,
+    /// The shadow-map panel's images, as egui textures (uploaded by the frame's UI upload pass).
+    previews: Vec<egui::TextureHandle>,
     /// Which captures and range the previews show.
     previews_of: Option<(u64, Option<(f32, f32)>)>,
-    /// Staging buffers of this frame's preview uploads, dropped (retired) after its submission.
-    staging: Vec<(Buffer, usize)>,
-    /// Previews replaced this frame: the UI built this frame may still draw them, so their
-    /// texture ids stay registered until its UI pass has been submitted (see [`retire_previews`]).
-    replaced: Vec<Preview>,
-    sampler: Sampler,
-    set_layout: vk::DescriptorSetLayout,
-    set_pool: vk::DescriptorPool,
-    cmd_pool: vk::CommandPool,
-    upload_pool: vk::CommandPool,
-    cmds: Vec<vk::CommandBuffer>,
-    submitted: Vec<u64>,
-    /// Two timestamps per frame slot around the UI pass.
-    queries: vk::QueryPool,
-    timed: Vec<bool>,
-    pending_free: Vec<(u64, Vec<egui::TextureId>)>,
-    /// egui's textures the UI renderer holds.
-    uploaded: std::collections::HashSet<egui::TextureId>,
-    swapchain: Swapchain,
     renderer: Renderer,
+    swapchain: Swapchain,
     device: Arc<Device>,
     window: Arc<Window>,
     generation: (u64, u64),
@@ -316,16 +275,8 @@ struct Gpu {
 
 impl Drop for Gpu {
     fn drop(&mut self) {
+        // Frames in flight finish before the images they use go.
         let _ = self.device.wait_idle();
-        let raw = &self.device.raw;
-        // SAFETY: the device is idle; these objects are ours and used by nothing else.
-        unsafe {
-            raw.destroy_query_pool(self.queries, None);
-            raw.destroy_command_pool(self.cmd_pool, None);
-            raw.destroy_command_pool(self.upload_pool, None);
-            raw.destroy_descriptor_pool(self.set_pool, None);
-            raw.destroy_descriptor_set_layout(self.set_layout, None);
-        }
     }
 }
 
@@ -389,87 +340,6 @@ impl Host {
             SwapchainDesc { width: size.width, height: size.height, vsync: self.options.vsync },
             FRAMES_IN_FLIGHT,
         )?;
-        let format = swapchain.format();
-        let srgb = matches!(format, vk::Format::B8G8R8A8_SRGB | vk::Format::R8G8B8A8_SRGB);
-        let egui = egui_ash_renderer::Renderer::with_default_allocator(
-            &device.instance.raw,
-            device.physical,
-            device.raw.clone(),
-            egui_ash_renderer::RenderMode::DynamicRendering(egui_ash_renderer::DynamicRendering {
-                color_attachment_format: format,
-                depth_attachment_format: None,
-                stencil_attachment_format: None,
-            }),
-            egui_ash_renderer::Options {
-                in_flight_frames: FRAMES_IN_FLIGHT,
-                srgb_framebuffer: srgb,
-                ..Default::default()
-            },
-        )
-        .map_err(|e| EditError::Window(format!("coal edit: the UI renderer failed: {e}")))?;
-        let raw = &device.raw;
-        // The viewport's set uses the same layout as egui's textures (one combined sampler).
-        let binding = [vk::DescriptorSetLayoutBinding::default()
-            .binding(0)
-            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-            .descriptor_count(1)
-            .stage_flags(vk::ShaderStageFlags::FRAGMENT)];
-        let call = |c: &'static str| move |e| VkError::Call { call: c, result: e };
-        // SAFETY: plain object creation on a live device.
-        let (set_layout, set_pool, cmd_pool, upload_pool) = unsafe {
-            let set_layout = raw
-                .create_descriptor_set_layout(
-                    &vk::DescriptorSetLayoutCreateInfo::default().bindings(&binding),
-                    None,
-                )
-                .map_err(call("vkCreateDescriptorSetLayout"))?;
-            let sizes = [vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                descriptor_count: 8,
-            }];
-            let set_pool = raw
-                .create_descriptor_pool(
-                    &vk::DescriptorPoolCreateInfo::default()
-                        .flags(vk::DescriptorPoolCreateFlags::FREE_DESCRIPTOR_SET)
-                        .max_sets(32)
-                        .pool_sizes(&sizes),
-                    None,
-                )
-                .map_err(call("vkCreateDescriptorPool"))?;
-            let pool_info = vk::CommandPoolCreateInfo::default()
-                .queue_family_index(device.queue_family)
-                .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
-            let cmd_pool = raw.create_command_pool(&pool_info, None).map_err(call("vkCreateCommandPool"))?;
-            let upload_pool =
-                raw.create_command_pool(&pool_info, None).map_err(call("vkCreateCommandPool"))?;
-            (set_layout, set_pool, cmd_pool, upload_pool)
-        };
-        // SAFETY: plain object creation.
-        let queries = unsafe {
-            raw.create_query_pool(
-                &vk::QueryPoolCreateInfo::default()
-                    .query_type(vk::QueryType::TIMESTAMP)
-                    .query_count(2 * FRAMES_IN_FLIGHT as u32),
-                None,
-            )
-        }
-        .map_err(call("vkCreateQueryPool"))?;
-        device.set_name(queries, "ui pass timestamps");
-        device.set_name(cmd_pool, "ui pass command pool");
-        device.set_name(upload_pool, "ui texture upload pool");
-        let cmds = unsafe {
-            raw.allocate_command_buffers(
-                &vk::CommandBufferAllocateInfo::default()
-                    .command_pool(cmd_pool)
-                    .level(vk::CommandBufferLevel::PRIMARY)
-                    .command_buffer_count(FRAMES_IN_FLIGHT as u32),
-            )
-        }
-        .map_err(call("vkAllocateCommandBuffers"))?;
-        for (i, c) in cmds.iter().enumerate() {
-            device.set_name(*c, &format!("ui pass (slot {i})"));
-        }
-        let sampler = Sampler::new(&device, SamplerDesc::LINEAR_CLAMP, "viewport sampler")?;
         let max_side = device.properties.limits.max_image_dimension2_d as usize;
         self.egui_state = Some(egui_winit::State::new(
             self.ctx.clone(),
@@ -481,25 +351,11 @@ impl Host {
         ));
         self.editor.state.frame.device = device.name();
         self.gpu = Some(Gpu {
-            egui,
             viewport: None,
             previews: Vec::new(),
             previews_of: None,
-            staging: Vec::new(),
-            replaced: Vec::new(),
-            sampler,
-            set_layout,
-            set_pool,
-            cmd_pool,
-            upload_pool,
-            cmds,
-            submitted: vec![0; FRAMES_IN_FLIGHT],
-            queries,
-            timed: vec![false; FRAMES_IN_FLIGHT],
-            pending_free: Vec::new(),
-            uploaded: Default::default(),
-            swapchain,
             renderer,
+            swapchain,
             device,
             window,
             generation: (u64::MAX, u64::MAX),
@@ -507,10 +363,12 @@ impl Host {
         Ok(())
     }
 
+    /// One editor frame: the UI (egui run and tessellation), the scene's update and upload,
+    /// then one render graph that draws the scene into the viewport image and the UI over it
+    /// onto the window, submitted once and presented.
     fn frame(&mut self) -> Result<(), EditError> {
         let screenshot = self.pending_screenshot();
         let Some(gpu) = self.gpu.as_mut() else { return Ok(()) };
-        let Some(egui_state) = self.egui_state.as_mut() else { return Ok(()) };
         let size = gpu.window.inner_size();
         if size.width == 0 || size.height == 0 {
             std::thread::sleep(std::time::Duration::from_millis(16));
@@ -523,28 +381,69 @@ impl Host {
         let dt = self.last.map_or(1.0 / 60.0, |t| (start - t).as_secs_f32().min(0.25));
         self.last = Some(start);
         self.profiler.frame_marker(u64::from(self.frames));
-        let mut stages: Vec<(String, f64)> = Vec::new();
-        let mark = |stages: &mut Vec<(String, f64)>, name: &str, since: Instant| {
-            stages.push((name.to_string(), since.elapsed().as_secs_f64() * 1e3));
-        };
+        let mut stages = Stages::default();
 
         let t = Instant::now();
         let slot = gpu.renderer.begin_frame()?;
-        gpu.device.wait_for(gpu.submitted[slot])?;
-        let ui_gpu_ms = read_ui_time(gpu, slot);
-        let completed = gpu.device.completed()?;
-        let (done, waiting): (Vec<_>, Vec<_>) =
-            std::mem::take(&mut gpu.pending_free).into_iter().partition(|(v, _)| *v <= completed);
-        gpu.pending_free = waiting;
-        for id in done.into_iter().flat_map(|(_, ids)| ids) {
-            gpu.uploaded.remove(&id);
-            gpu.egui.free_texture(id).map_err(|e| EditError::Window(format!("UI texture: {e}")))?;
-        }
-        mark(&mut stages, "wait for frame slot", t);
+        // The slot's previous frame has finished: its UI passes' GPU time is known.
+        let ui_gpu_ms = (gpu.renderer.gpu_times().iter())
+            .filter(|(name, _)| name == "ui" || name == "ui uploads")
+            .map(|(_, ms)| *ms)
+            .reduce(|a, b| a + b);
+        stages.mark("wait for frame slot", t);
         self.attempts += 1;
         coal_vk::test_hooks::fail_at("COAL_TEST_FAIL_FRAME", self.attempts)?;
         coal_vk::test_hooks::panic_at("COAL_TEST_PANIC", self.attempts);
+        self.apply_startup_selection();
+        let want = self.editor.state.viewport_size;
+        let Some(gpu) = self.gpu.as_mut() else { return Ok(()) };
+        if gpu.viewport.as_ref().is_none_or(|v| viewport_size(v) != want) {
+            // The old image is destroyed once the frames in flight that sample it finish.
+            let [w, h] = [want[0].clamp(1, 8192), want[1].clamp(1, 8192)];
+            gpu.viewport = Some(HeadlessTarget::srgb(&gpu.device, w, h)?);
+        }
+        self.editor.state.viewport_texture = Some(crate::ui_frame::VIEWPORT_TEXTURE);
 
+        let output = self.run_ui(&mut stages)?;
+        let scene = self.update_scene(dt, &mut stages)?;
+        self.shadow_previews(&scene)?;
+        let t = Instant::now();
+        let ui = {
+            let _span = self.profiler.span("egui tessellate");
+            let primitives = self.ctx.tessellate(output.shapes, output.pixels_per_point);
+            crate::ui_frame::ui_frame(&primitives, output.pixels_per_point)
+        };
+        stages.mark("ui: tessellate", t);
+        let Some(gpu) = self.gpu.as_mut() else { return Ok(()) };
+        // Merged with the texture changes handed over above: kept until a frame draws them.
+        gpu.renderer.set_ui(ui);
+        let t = Instant::now();
+        let acquired = gpu.swapchain.acquire(slot)?;
+        self.presenting = acquired.is_some();
+        let Some(image) = acquired else {
+            self.skipped += 1;
+            return Ok(());
+        };
+        if screenshot.is_some() {
+            gpu.renderer.request_screenshot();
+        }
+        self.render(&scene, &image)?;
+        stages.mark("render graph (plan, record, submit: scene and UI)", t);
+        self.present(image, &mut stages)?;
+        if let (Some(path), Some(gpu)) = (screenshot, self.gpu.as_mut()) {
+            if let Some(shot) = gpu.renderer.take_screenshot()? {
+                crate::report::save_screenshot(&path, &shot)?;
+                let text = format!("Screenshot saved to {}", path.display());
+                self.editor.state.console.push(Level::Info, text, None);
+            }
+        }
+        self.finish_frame(start, stages, ui_gpu_ms);
+        Ok(())
+    }
+
+    /// `--select`'s entity once the scene has loaded, and with `--bench` the first drawing
+    /// entity (the benchmark measures the editor as used: something selected, its gizmo drawn).
+    fn apply_startup_selection(&mut self) {
         let loaded = !self.editor.state.is_loading();
         if let Some(name) = self.options.select.take_if(|_| loaded) {
             if !self.editor.state.select_by_name(&name) {
@@ -556,20 +455,18 @@ impl Host {
             }
         }
         if self.options.bench && self.editor.state.doc.selection.is_none() && loaded {
-            // The benchmark measures the editor as used: something selected, its gizmo drawn.
             let world = &self.editor.state.doc.scene.world;
             let first =
                 world.query::<&coal_engine::scene::Render>().iter().map(|(e, _)| e).min_by_key(|e| e.id());
             self.editor.state.doc.selection = first;
         }
-        // The viewport follows the panel's size as laid out last frame.
-        let want = self.editor.state.viewport_size;
-        if gpu.viewport.as_ref().is_none_or(|v| v.size != want) {
-            resize_viewport(gpu, want)?;
-        }
-        self.editor.state.viewport_texture = gpu.viewport.as_ref().map(|v| v.texture);
+    }
 
-        // The UI: egui run and tessellation.
+    /// Runs egui over the editor's panels; its shapes and texture changes are the UI pass's.
+    fn run_ui(&mut self, stages: &mut Stages) -> Result<egui::FullOutput, EditError> {
+        let (Some(gpu), Some(egui_state)) = (self.gpu.as_ref(), self.egui_state.as_mut()) else {
+            return Err(EditError::Window("the window is gone".into()));
+        };
         let t = Instant::now();
         let input = egui_state.take_egui_input(&gpu.window);
         let mut output = {
@@ -577,157 +474,113 @@ impl Host {
             let editor = &mut self.editor;
             self.ctx.run_ui(input, |ui| editor.ui(ui))
         };
-        egui_state.handle_platform_output(&gpu.window, output.platform_output);
-        // Taken now so that no early return drops them unapplied.
-        let texture_sets = std::mem::take(&mut output.textures_delta.set);
-        let freed: Vec<egui::TextureId> =
-            std::mem::take(&mut output.textures_delta.free).into_iter().collect();
-        mark(&mut stages, "ui: egui run", t);
+        egui_state.handle_platform_output(&gpu.window, std::mem::take(&mut output.platform_output));
+        let textures = crate::ui_frame::texture_changes(&mut output.textures_delta);
+        stages.mark("ui: egui run", t);
+        let Some(gpu) = self.gpu.as_mut() else { return Err(EditError::Window("the window is gone".into())) };
+        gpu.renderer.set_ui(textures);
         let title = self.editor.state.title();
         if title != self.title {
             gpu.window.set_title(&title);
             self.title = title;
         }
+        Ok(output)
+    }
 
-        // The scene: update (play mode), upload what changed, render into the viewport.
+    /// Play mode's update, the upload of what the scene changed, and the frame scene to draw.
+    fn update_scene(
+        &mut self,
+        dt: f32,
+        stages: &mut Stages,
+    ) -> Result<coal_engine::frame::FrameScene, EditError> {
         let t = Instant::now();
         self.editor.state.update(dt);
         if coal_vk::test_hooks::flag("COAL_TEST_SAVE_LOOP") && !self.editor.state.is_loading() {
             self.editor.state.save_and_autosave_in_a_loop();
         }
+        let Some(gpu) = self.gpu.as_mut() else { return Err(EditError::Window("the window is gone".into())) };
         let generation = (self.editor.state.scene_generation, self.editor.state.doc.assets_version);
         if generation != gpu.generation {
             gpu.renderer.upload(&self.editor.state.doc.scene.assets)?;
             gpu.generation = generation;
         }
-        mark(&mut stages, "update", t);
-        let t = Instant::now();
+        gpu.renderer.settings = self.editor.state.settings.clone();
+        let [w, h] = gpu.viewport.as_ref().map_or([1, 1], viewport_size);
+        let scene = self.editor.state.frame_scene(w as f32 / h.max(1) as f32);
+        stages.mark("update", t);
+        Ok(scene)
+    }
+
+    /// The shadow-map panel's images: copied out by a frame every half second or so while the
+    /// panel is on screen, read when that frame has finished, and shown as egui textures.
+    fn shadow_previews(&mut self, scene: &coal_engine::frame::FrameScene) -> Result<(), EditError> {
+        let Some(gpu) = self.gpu.as_mut() else { return Ok(()) };
+        let state = &mut self.editor.state;
+        if let Some(maps) = gpu.renderer.take_shadow_maps() {
+            state.frame.shadow_maps = maps.iter().map(|m| crate::report::capture(m, scene)).collect();
+            state.frame.shadow_generation += 1;
+        }
+        if state.shadows.wanted && self.frames % 30 == 0 {
+            gpu.renderer.capture_shadow_maps();
+        }
+        let shown = (state.frame.shadow_generation, state.shadows.range);
+        if gpu.previews_of != Some(shown) {
+            let options = egui::TextureOptions::NEAREST;
+            let images =
+                state.frame.shadow_maps.iter().map(|m| crate::ui::shadow_image(m, state.shadows.range));
+            let mut previews = std::mem::take(&mut gpu.previews).into_iter();
+            gpu.previews = images
+                .enumerate()
+                .map(|(i, image)| match previews.next() {
+                    Some(mut handle) => {
+                        handle.set(image, options);
+                        handle
+                    }
+                    None => self.ctx.load_texture(format!("shadow map preview {i}"), image, options),
+                })
+                .collect();
+            gpu.previews_of = Some(shown);
+        }
+        state.frame.shadow_textures = gpu.previews.iter().map(|p| p.id()).collect();
+        state.shadows.wanted = false;
+        Ok(())
+    }
+
+    /// Plans, records and submits the frame's one graph: the scene into the viewport image, the
+    /// UI's uploads and the UI pass onto the acquired window image.
+    fn render(
+        &mut self,
+        scene: &coal_engine::frame::FrameScene,
+        image: &AcquiredImage,
+    ) -> Result<(), EditError> {
+        let Some(gpu) = self.gpu.as_mut() else { return Ok(()) };
         let Some(viewport) = gpu.viewport.as_mut() else {
             return Err(EditError::Window("the viewport image was not created".into()));
         };
-        gpu.renderer.settings = self.editor.state.settings.clone();
-        let aspect = viewport.size[0] as f32 / viewport.size[1].max(1) as f32;
-        let scene = self.editor.state.frame_scene(aspect);
         let target = FrameTarget {
-            color: viewport.target.target(),
+            color: viewport.target(),
             before: viewport.access,
             after: ImageAccess::SampledFragment,
-            wait: None,
-            signal: None,
+            wait: Some(image.acquired),
+            signal: Some(image.rendered),
+            window: Some(image.target),
         };
         let plan = {
             let _span = self.profiler.span("plan");
-            gpu.renderer.plan(&scene, &target)?
+            gpu.renderer.plan(scene, &target)?
         };
-        gpu.renderer.execute(&scene, &plan, &target)?;
+        gpu.renderer.execute(scene, &plan, &target)?;
         viewport.access = ImageAccess::SampledFragment;
-        mark(&mut stages, "render graph (plan, record, submit)", t);
-        fill_frame_info(&mut self.editor.state.frame, &plan, &gpu.renderer);
+        crate::report::fill_frame_info(&mut self.editor.state.frame, &plan, &gpu.renderer);
         if std::mem::take(&mut self.editor.state.graph_wanted) && self.frames % 30 == 0 {
-            // What this scene does not need: the passes a plan with every pass forced has beyond
-            // this frame's (the planner leaves them out rather than declaring them).
-            let mut forced = gpu.renderer.settings.clone();
-            forced.force_passes = true;
-            let kept = std::mem::replace(&mut gpu.renderer.settings, forced);
-            let all = gpu.renderer.plan(&scene, &target);
-            gpu.renderer.settings = kept;
-            if let Ok(all) = all {
-                let names: Vec<String> = plan.graph.passes.iter().map(|p| p.name.clone()).collect();
-                self.editor.state.frame.omitted = all
-                    .graph
-                    .passes
-                    .iter()
-                    .filter(|p| !names.contains(&p.name))
-                    .map(|p| (p.name.clone(), omitted_reason(&p.kind).to_string()))
-                    .collect();
-            }
+            self.editor.state.frame.omitted = omitted_passes(&mut gpu.renderer, scene, &target, &plan);
         }
-        // The shadow-map panel's images: copied out by a frame every half second or so while the
-        // panel is on screen, read when that frame has finished.
-        if let Some(maps) = gpu.renderer.take_shadow_maps() {
-            self.editor.state.frame.shadow_maps = maps.iter().map(|m| capture(m, &scene)).collect();
-            self.editor.state.frame.shadow_generation += 1;
-        }
-        if self.editor.state.shadows.wanted && self.frames % 30 == 0 {
-            gpu.renderer.capture_shadow_maps();
-        }
-        let shown = (self.editor.state.frame.shadow_generation, self.editor.state.shadows.range);
-        if gpu.previews_of != Some(shown) && !self.editor.state.frame.shadow_maps.is_empty() {
-            stage_previews(gpu, &self.editor.state.frame.shadow_maps, self.editor.state.shadows.range)?;
-            gpu.previews_of = Some(shown);
-        }
-        self.editor.state.frame.shadow_textures = gpu.previews.iter().map(|p| p.texture).collect();
-        self.editor.state.shadows.wanted = false;
+        Ok(())
+    }
 
-        // UI textures (the font atlas, shadow-map images) and the UI pass.
-        let t = Instant::now();
-        if !texture_sets.is_empty() {
-            // A new texture is a new image; an update rewrites (or replaces) one that frames in
-            // flight may sample, so only then wait for them (the font atlas, now and then).
-            if texture_sets.keys().any(|id| gpu.uploaded.contains(id)) {
-                gpu.device.wait_idle()?;
-            }
-            gpu.uploaded.extend(texture_sets.keys().copied());
-            let (egui, pool) = (&mut gpu.egui, gpu.upload_pool);
-            for (id, deltas) in &texture_sets {
-                for delta in deltas {
-                    gpu.device
-                        .with_queue(|queue| egui.set_texture(queue, pool, *id, delta))
-                        .map_err(|e| EditError::Window(format!("UI texture upload: {e}")))?;
-                }
-            }
-        }
-        mark(&mut stages, "ui: texture uploads", t);
-        let t = Instant::now();
-        let primitives = {
-            let _span = self.profiler.span("egui tessellate");
-            self.ctx.tessellate(output.shapes, output.pixels_per_point)
-        };
-        mark(&mut stages, "ui: tessellate", t);
-        let t = Instant::now();
-        let acquired = gpu.swapchain.acquire(slot)?;
-        self.presenting = acquired.is_some();
-        let Some(image) = acquired else {
-            gpu.pending_free.push((gpu.device.submitted(), freed));
-            retire_previews(gpu);
-            self.skipped += 1;
-            return Ok(());
-        };
-        let cmd = gpu.cmds[slot];
-        let extent = image.target.extent;
-        let readback = match &screenshot {
-            Some(_) => Some(Buffer::new(
-                &gpu.device,
-                BufferDesc::readback(u64::from(extent.width) * u64::from(extent.height) * 4)
-                    .name("screenshot"),
-            )?),
-            None => None,
-        };
-        record_ui_pass(
-            gpu,
-            cmd,
-            slot,
-            &image.target,
-            output.pixels_per_point,
-            &primitives,
-            readback.as_ref(),
-        )?;
-        let waits = [vk::SemaphoreSubmitInfo::default()
-            .semaphore(image.acquired)
-            .stage_mask(vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT)];
-        let signals = [vk::SemaphoreSubmitInfo::default()
-            .semaphore(image.rendered)
-            .stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)];
-        let value = {
-            let _span = self.profiler.span("submit ui");
-            gpu.device.submit(&[cmd], &waits, &signals, "ui")?
-        };
-        gpu.submitted[slot] = value;
-        // Retired: freed once this submission has finished.
-        gpu.staging.clear();
-        gpu.pending_free.push((value, freed));
-        retire_previews(gpu);
-        mark(&mut stages, "ui: pass record + submit", t);
+    /// Presents the window image (after an `--exercise` resize due now).
+    fn present(&mut self, image: AcquiredImage, stages: &mut Stages) -> Result<(), EditError> {
+        let Some(gpu) = self.gpu.as_mut() else { return Ok(()) };
         if let Some(size) = self.exercise.before_present(self.presented + self.skipped) {
             resize_before_present(&gpu.swapchain, size, |size| request_size(&gpu.window, Some(size)))?;
         }
@@ -740,18 +593,14 @@ impl Host {
         }
         self.presented += 1;
         self.swapchain = (gpu.swapchain.recreations(), gpu.swapchain.surface_reports());
-        mark(&mut stages, "present", t);
-        if let (Some(path), Some(buffer)) = (screenshot, readback) {
-            gpu.device.wait_for(value)?;
-            save_screenshot(&path, extent, image.target.format, buffer.mapped())?;
-            self.editor.state.console.push(
-                Level::Info,
-                format!("Screenshot saved to {}", path.display()),
-                None,
-            );
-        }
+        stages.mark("present", t);
+        Ok(())
+    }
 
-        let window_size = gpu.window.inner_size();
+    /// The frame's timings into the profiler panel and `--bench`'s samples; the trace and the
+    /// report.
+    fn finish_frame(&mut self, start: Instant, stages: Stages, ui_gpu_ms: Option<f64>) {
+        let mut stages = stages.0;
         let total = start.elapsed().as_secs_f64() * 1e3;
         let info = &mut self.editor.state.frame;
         info.frame_ms.push_back(total as f32);
@@ -759,13 +608,12 @@ impl Host {
             info.frame_ms.pop_front();
         }
         if let Some(ms) = ui_gpu_ms {
-            // The UI pass of this slot's previous frame, which has just finished on the device.
-            stages.push(("ui: pass on the GPU".into(), ms));
-            info.gpu_ms.push(("ui".into(), ms));
+            // The UI passes of this slot's previous frame, which has just finished on the device.
+            stages.push(("ui: passes on the GPU".into(), ms));
         }
         info.cpu_ms = stages.clone();
         if self.editor.state.is_loading() {
-            return Ok(());
+            return;
         }
         self.frames += 1;
         if self.options.bench && self.frames > BENCH_WARM_UP {
@@ -784,11 +632,16 @@ impl Host {
                 self.finish_trace();
             }
         }
-        if let Some(path) = &self.options.report {
-            let counts = self.gpu.as_ref().map(|g| g.device.resource_counts());
-            write_report(path, &self.editor, window_size, self.frames, counts);
+        if let (Some(path), Some(gpu)) = (&self.options.report, self.gpu.as_ref()) {
+            let counts = gpu.device.resource_counts();
+            crate::report::write_report(
+                path,
+                &self.editor,
+                gpu.window.inner_size(),
+                self.frames,
+                Some(counts),
+            );
         }
-        Ok(())
     }
 
     /// The screenshot this frame must take: F12's, or `--screenshot` on the last frame.
@@ -820,6 +673,43 @@ impl Host {
     }
 }
 
+/// Milliseconds of each stage of a frame, in order.
+#[derive(Default)]
+struct Stages(Vec<(String, f64)>);
+
+impl Stages {
+    fn mark(&mut self, name: &str, since: Instant) {
+        self.0.push((name.to_string(), since.elapsed().as_secs_f64() * 1e3));
+    }
+}
+
+/// The viewport image's size.
+fn viewport_size(target: &HeadlessTarget) -> [u32; 2] {
+    let e = target.target().extent;
+    [e.width, e.height]
+}
+
+/// What this scene does not need: the passes a plan with every pass forced has beyond this
+/// frame's (the planner leaves them out rather than declaring them), with the reason.
+fn omitted_passes(
+    renderer: &mut Renderer,
+    scene: &coal_engine::frame::FrameScene,
+    target: &FrameTarget,
+    plan: &coal_engine::plan::FramePlan,
+) -> Vec<(String, String)> {
+    let mut forced = renderer.settings.clone();
+    forced.force_passes = true;
+    let kept = std::mem::replace(&mut renderer.settings, forced);
+    let all = renderer.plan(scene, target);
+    renderer.settings = kept;
+    let Ok(all) = all else { return Vec::new() };
+    let names: Vec<&str> = plan.graph.passes.iter().map(|p| p.name.as_str()).collect();
+    (all.graph.passes.iter())
+        .filter(|p| !names.contains(&p.name.as_str()))
+        .map(|p| (p.name.clone(), crate::report::omitted_reason(&p.kind).to_string()))
+        .collect()
+}
+
 impl Host {
     fn finish_trace(&mut self) {
         self.editor.state.frame.tracing = false;
@@ -836,426 +726,6 @@ impl Host {
             Err(e) => self.editor.state.console.push(Level::Error, format!("{}: {e}", path.display()), None),
         }
     }
-}
-
-/// Replaces the viewport image by one of `size` (the old one is retired with its set).
-fn resize_viewport(gpu: &mut Gpu, size: [u32; 2]) -> Result<(), EditError> {
-    let [w, h] = [size[0].clamp(1, 8192), size[1].clamp(1, 8192)];
-    if let Some(old) = gpu.viewport.take() {
-        gpu.egui.remove_user_texture(old.texture);
-        retire_set(gpu, old.set);
-        drop(old.target);
-    }
-    let target = HeadlessTarget::new(&gpu.device, w, h, vk::Format::R8G8B8A8_SRGB)?;
-    let set = texture_set(gpu, target.target().view, &format!("viewport {w}x{h}"))?;
-    let texture = gpu.egui.add_user_texture(set);
-    gpu.viewport = Some(ViewportImage { target, set, texture, access: ImageAccess::Undefined, size: [w, h] });
-    Ok(())
-}
-
-/// A set of the egui layout sampling `view`.
-fn texture_set(gpu: &Gpu, view: vk::ImageView, name: &str) -> Result<vk::DescriptorSet, EditError> {
-    let layouts = [gpu.set_layout];
-    // SAFETY: the pool and layout are live.
-    let set = unsafe {
-        gpu.device.raw.allocate_descriptor_sets(
-            &vk::DescriptorSetAllocateInfo::default().descriptor_pool(gpu.set_pool).set_layouts(&layouts),
-        )
-    }
-    .map_err(|e| VkError::Call { call: "vkAllocateDescriptorSets", result: e })?[0];
-    gpu.device.count_descriptor_sets(1);
-    let image_info = [vk::DescriptorImageInfo::default()
-        .sampler(gpu.sampler.raw)
-        .image_view(view)
-        .image_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)];
-    let write = [vk::WriteDescriptorSet::default()
-        .dst_set(set)
-        .dst_binding(0)
-        .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-        .image_info(&image_info)];
-    // SAFETY: the set is new and unused.
-    unsafe { gpu.device.raw.update_descriptor_sets(&write, &[]) };
-    gpu.device.set_name(set, name);
-    Ok(set)
-}
-
-/// Frees a set once no submission can use it.
-fn retire_set(gpu: &Gpu, set: vk::DescriptorSet) {
-    let pool = gpu.set_pool;
-    // SAFETY (in the closure): retired sets are freed once no submission can use them, on the
-    // thread that owns the pool (the main thread collects garbage).
-    gpu.device.retire(move |d| unsafe {
-        let _ = d.raw.free_descriptor_sets(pool, &[set]);
-        d.count_descriptor_sets(-1);
-    });
-}
-
-/// Makes the preview images match `maps` (same sizes) and stages their texels for this
-/// frame's UI pass.
-fn stage_previews(gpu: &mut Gpu, maps: &[ShadowCapture], range: Option<(f32, f32)>) -> Result<(), EditError> {
-    for (i, map) in maps.iter().enumerate() {
-        let (w, h) = (map.width as u32, map.height as u32);
-        let fits = gpu.previews.get(i).is_some_and(|p| p.image.desc.width == w && p.image.desc.height == h);
-        if !fits {
-            if i < gpu.previews.len() {
-                let old = gpu.previews.remove(i);
-                gpu.replaced.push(old);
-            }
-            let image = coal_vk::resources::Image::new(
-                &gpu.device,
-                coal_vk::resources::ImageDesc::texture(w, h, vk::Format::R8G8B8A8_SRGB, 1)
-                    .name(format!("shadow map preview {i}")),
-            )?;
-            let set = texture_set(gpu, image.view, &format!("shadow map preview {i}"))?;
-            let texture = gpu.egui.add_user_texture(set);
-            gpu.previews.insert(i, Preview { image, set, texture, access: ImageAccess::Undefined });
-        }
-        let pixels: Vec<u8> =
-            crate::ui::shadow_image(map, range).pixels.iter().flat_map(|c| c.to_array()).collect();
-        let buffer = Buffer::with_data(
-            &gpu.device,
-            BufferDesc::upload(pixels.len() as u64, vk::BufferUsageFlags::TRANSFER_SRC)
-                .name("shadow preview staging"),
-            &pixels,
-        )?;
-        gpu.staging.push((buffer, i));
-    }
-    while gpu.previews.len() > maps.len() {
-        if let Some(old) = gpu.previews.pop() {
-            gpu.replaced.push(old);
-        }
-    }
-    Ok(())
-}
-
-/// Unregisters the previews replaced this frame, once this frame's UI (which was built before
-/// they were replaced and may draw them) has been recorded; their sets and images are retired,
-/// so they are destroyed only when no submission in flight can sample them.
-fn retire_previews(gpu: &mut Gpu) {
-    for old in std::mem::take(&mut gpu.replaced) {
-        gpu.egui.remove_user_texture(old.texture);
-        retire_set(gpu, old.set);
-    }
-}
-
-/// Records the UI pass onto the swapchain image (and, for a screenshot, a copy of it).
-fn record_ui_pass(
-    gpu: &mut Gpu,
-    cmd: vk::CommandBuffer,
-    slot: usize,
-    target: &coal_vk::targets::ColorTarget,
-    pixels_per_point: f32,
-    primitives: &[egui::ClippedPrimitive],
-    readback: Option<&Buffer>,
-) -> Result<(), EditError> {
-    let device = gpu.device.clone();
-    let raw = &device.raw;
-    let range = COLOR_RANGE;
-    let call = |c: &'static str| move |e| VkError::Call { call: c, result: e };
-    // SAFETY: the slot's previous submission finished, so the buffer can be reset and recorded.
-    unsafe {
-        raw.reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
-            .map_err(call("vkResetCommandBuffer"))?;
-        raw.begin_command_buffer(
-            cmd,
-            &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
-        )
-        .map_err(call("vkBeginCommandBuffer"))?;
-    }
-    device.begin_label(cmd, "ui");
-    for (buffer, i) in &gpu.staging {
-        let Some(preview) = gpu.previews.get_mut(*i) else { continue };
-        let image = &preview.image;
-        coal_vk::sync::image_barrier(&device, cmd, image, preview.access, ImageAccess::TransferDst);
-        let region = whole_image_region(vk::ImageAspectFlags::COLOR, image.desc.width, image.desc.height);
-        // SAFETY: the image is a transfer destination now; the buffer holds every texel.
-        unsafe {
-            raw.cmd_copy_buffer_to_image(
-                cmd,
-                buffer.raw,
-                image.raw,
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                &[region],
-            )
-        };
-        coal_vk::sync::image_barrier(
-            &device,
-            cmd,
-            image,
-            ImageAccess::TransferDst,
-            ImageAccess::SampledFragment,
-        );
-        preview.access = ImageAccess::SampledFragment;
-    }
-    let q = 2 * slot as u32;
-    // SAFETY: the slot's queries were read (or never written) after its last frame finished.
-    unsafe {
-        raw.cmd_reset_query_pool(cmd, gpu.queries, q, 2);
-        raw.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::TOP_OF_PIPE, gpu.queries, q);
-    }
-    image_barrier_raw(&device, cmd, target.image, range, ImageAccess::Acquired, ImageAccess::ColorAttachment);
-    let attachment = [vk::RenderingAttachmentInfo::default()
-        .image_view(target.view)
-        .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-        .load_op(vk::AttachmentLoadOp::CLEAR)
-        .store_op(vk::AttachmentStoreOp::STORE)
-        .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: [0.02, 0.02, 0.025, 1.0] } })];
-    let info = vk::RenderingInfo::default()
-        .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent: target.extent })
-        .layer_count(1)
-        .color_attachments(&attachment);
-    // SAFETY: the image is in COLOR_ATTACHMENT_OPTIMAL (barrier above).
-    unsafe { raw.cmd_begin_rendering(cmd, &info) };
-    gpu.egui
-        .cmd_draw(cmd, target.extent, pixels_per_point, primitives)
-        .map_err(|e| EditError::Window(format!("UI pass: {e}")))?;
-    // SAFETY: the rendering scope begun above.
-    unsafe { raw.cmd_end_rendering(cmd) };
-    match readback {
-        Some(buffer) => {
-            image_barrier_raw(
-                &device,
-                cmd,
-                target.image,
-                range,
-                ImageAccess::ColorAttachment,
-                ImageAccess::TransferSrc,
-            );
-            let region =
-                whole_image_region(vk::ImageAspectFlags::COLOR, target.extent.width, target.extent.height);
-            // SAFETY: the image is a transfer source now; the buffer holds every texel.
-            unsafe {
-                raw.cmd_copy_image_to_buffer(
-                    cmd,
-                    target.image,
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    buffer.raw,
-                    &[region],
-                )
-            };
-            coal_vk::sync::host_read_barrier(
-                &device,
-                cmd,
-                vk::PipelineStageFlags2::COPY,
-                vk::AccessFlags2::TRANSFER_WRITE,
-            );
-            image_barrier_raw(
-                &device,
-                cmd,
-                target.image,
-                range,
-                ImageAccess::TransferSrc,
-                ImageAccess::Present,
-            );
-        }
-        None => image_barrier_raw(
-            &device,
-            cmd,
-            target.image,
-            range,
-            ImageAccess::ColorAttachment,
-            ImageAccess::Present,
-        ),
-    }
-    // SAFETY: query q + 1 was reset above.
-    unsafe { raw.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, gpu.queries, q + 1) };
-    gpu.timed[slot] = true;
-    device.end_label(cmd);
-    // SAFETY: every scope opened above was closed.
-    unsafe { raw.end_command_buffer(cmd) }.map_err(call("vkEndCommandBuffer"))?;
-    Ok(())
-}
-
-/// Milliseconds the slot's last UI pass took on the device (it has finished).
-fn read_ui_time(gpu: &mut Gpu, slot: usize) -> Option<f64> {
-    if !std::mem::take(&mut gpu.timed[slot]) {
-        return None;
-    }
-    let mut ticks = [0u64; 2];
-    // SAFETY: the submission that wrote these queries has finished (waited for by the caller).
-    unsafe {
-        gpu.device.raw.get_query_pool_results(
-            gpu.queries,
-            2 * slot as u32,
-            &mut ticks,
-            vk::QueryResultFlags::TYPE_64,
-        )
-    }
-    .ok()?;
-    let period = f64::from(gpu.device.properties.limits.timestamp_period);
-    Some(ticks[1].saturating_sub(ticks[0]) as f64 * period / 1e6)
-}
-
-fn save_screenshot(
-    path: &std::path::Path,
-    extent: vk::Extent2D,
-    format: vk::Format,
-    bytes: &[u8],
-) -> Result<(), EditError> {
-    let n = extent.width as usize * extent.height as usize * 4;
-    let bgra = matches!(format, vk::Format::B8G8R8A8_SRGB | vk::Format::B8G8R8A8_UNORM);
-    let rgba: Vec<u8> = bytes[..n]
-        .chunks_exact(4)
-        .flat_map(|c| if bgra { [c[2], c[1], c[0], 255] } else { [c[0], c[1], c[2], 255] })
-        .collect();
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| EditError::Io(format!("{}: {e}", dir.display())))?;
-    }
-    image::save_buffer(path, &rgba, extent.width, extent.height, image::ExtendedColorType::Rgba8)
-        .map_err(|e| EditError::Io(format!("{}: {e}", path.display())))
-}
-
-fn fill_frame_info(info: &mut FrameInfo, plan: &coal_engine::plan::FramePlan, renderer: &Renderer) {
-    let graph = &plan.graph;
-    let name = |id| graph.resource_name(id).unwrap_or("?").to_string();
-    info.passes = graph
-        .passes
-        .iter()
-        .zip(&plan.lists)
-        .map(|(p, l)| PassRow {
-            name: p.name.clone(),
-            reads: p.reads.iter().map(|(r, a)| format!("{} ({a:?})", name(*r))).collect(),
-            writes: p.writes.iter().map(|(r, a)| format!("{} ({a:?})", name(*r))).collect(),
-            barriers: p.barriers.len(),
-            draws: l.draws,
-        })
-        .collect();
-    info.culled = graph.culled.iter().map(|c| (c.name.clone(), c.reason.clone())).collect();
-    info.gpu_ms = renderer.gpu_times().to_vec();
-}
-
-/// Why the planner leaves a pass of `kind` out of a frame that does not force every pass.
-fn omitted_reason(kind: &coal_engine::graph::PassKind) -> &'static str {
-    use coal_engine::graph::PassKind;
-    match kind {
-        PassKind::Shadow { .. } => "no shadow caster in this map's (or cube face's) view",
-        PassKind::Skybox => "the scene has no skybox (sky=auto)",
-        PassKind::Transparent => "nothing transparent is drawn",
-        PassKind::BloomBright | PassKind::BloomDown { .. } | PassKind::BloomUp { .. } => "bloom is off",
-        _ => "not needed by this scene",
-    }
-}
-
-/// A shadow map as depth fractions of its near-to-far range (what the panel shows).
-fn capture(
-    map: &coal_vk::renderer::ShadowMapReadback,
-    scene: &coal_engine::frame::FrameScene,
-) -> ShadowCapture {
-    let (near, far) = map.near_far;
-    let depth: Vec<f32> = map
-        .depth
-        .iter()
-        .map(|&d| {
-            if !d.is_finite() || d >= 1.0 {
-                return f32::NAN;
-            }
-            if map.perspective {
-                let (n, f) = (near.max(1e-6), far.max(near * 1.0001));
-                let z = n * f / (f - d.clamp(0.0, 1.0) * (f - n)).max(n);
-                ((z - n) / (f - n)).clamp(0.0, 1.0)
-            } else {
-                d.clamp(0.0, 1.0)
-            }
-        })
-        .collect();
-    // Shown at most 512 texels wide: each shown texel keeps the nearest depth of its block, so
-    // thin casters stay visible, and the UI texture stays small (a 3072x2048 cube atlas would
-    // be a 25 MB upload).
-    let step = (map.width.max(map.height) as usize).div_ceil(512).max(1);
-    let (w, h) = (map.width as usize, map.height as usize);
-    let (sw, sh) = (w.div_ceil(step), h.div_ceil(step));
-    let mut shown = vec![f32::NAN; sw * sh];
-    for (i, d) in depth.iter().enumerate() {
-        let (x, y) = (i % w / step, i / w / step);
-        let s = &mut shown[y * sw + x];
-        if d.is_finite() && (s.is_nan() || *d < *s) {
-            *s = *d;
-        }
-    }
-    let depth = shown;
-    let kind = scene.lights.get(map.light).map_or_else(|| "light".to_string(), |l| format!("{:?}", l.kind));
-    let label = if map.faces > 1 {
-        format!("light {} ({kind}, {} cube faces)", map.light, map.faces)
-    } else {
-        format!("light {} ({kind})", map.light)
-    };
-    ShadowCapture { label: format!("{label} ({w}x{h})"), width: sw, height: sh, depth }
-}
-
-/// The editor's state for tests that drive the window from outside: where the viewport is,
-/// where each named entity appears in it, the selection and the undo depth.
-/// `counts`: the device's live objects (`coal bench soak --editor` and tests/soak.rs watch them
-/// for growth), written with the process's resident memory.
-fn write_report(
-    path: &std::path::Path,
-    editor: &Editor,
-    window: PhysicalSize<u32>,
-    frames: u32,
-    counts: Option<coal_vk::context::ResourceCounts>,
-) {
-    let s = &editor.state;
-    let rect = s.viewport_rect;
-    let camera = s.camera.camera();
-    let aspect = rect.width() / rect.height().max(1.0);
-    let view_proj = camera.view_projection(aspect);
-    let mut entities = Vec::new();
-    for (e, name) in s.doc.scene.world.query::<&coal_engine::scene::Name>().iter() {
-        let Some(world) = s.doc.world_transform(e) else { continue };
-        let p = world.w_axis.truncate();
-        let clip = view_proj * p.extend(1.0);
-        let screen = (clip.w > 1e-6).then(|| {
-            let ndc = clip.truncate() / clip.w;
-            [
-                rect.min.x + (ndc.x * 0.5 + 0.5) * rect.width(),
-                rect.min.y + (ndc.y * 0.5 + 0.5) * rect.height(),
-            ]
-        });
-        let bounds = s.doc.scene.world.get::<&coal_engine::scene::WorldBounds>(e).ok().map(|b| b.0);
-        let centre = bounds.filter(|b| !b.is_empty()).map(|b| {
-            let c = (b.min + b.max) * 0.5;
-            let clip = view_proj * c.extend(1.0);
-            let ndc = clip.truncate() / clip.w.max(1e-6);
-            [
-                rect.min.x + (ndc.x * 0.5 + 0.5) * rect.width(),
-                rect.min.y + (ndc.y * 0.5 + 0.5) * rect.height(),
-            ]
-        });
-        let intensity = s.doc.scene.world.get::<&coal_engine::scene::Light>(e).ok().map(|l| l.intensity);
-        entities.push(format!(
-            "{{\"name\":{:?},\"translation\":[{},{},{}],\"screen\":{},\"bounds_centre\":{},\"intensity\":{}}}",
-            name.0,
-            p.x,
-            p.y,
-            p.z,
-            screen.map_or("null".into(), |s| format!("[{},{}]", s[0], s[1])),
-            centre.map_or("null".into(), |s| format!("[{},{}]", s[0], s[1])),
-            intensity.map_or("null".into(), |i| i.to_string()),
-        ));
-    }
-    let selection = s
-        .doc
-        .selection
-        .and_then(|e| s.doc.scene.world.get::<&coal_engine::scene::Name>(e).ok().map(|n| n.0.clone()));
-    let text = format!(
-        "{{\"frames\":{frames},\"window\":[{},{}],\"pixels_per_point\":1,\"viewport\":[{},{},{},{}],\"selection\":{},\"undo\":{},\"dirty\":{},\"loading\":{},\"title\":{:?},\"modal\":{},\"widgets\":{{{}}},\"entities\":[{}],\"counts\":{},\"resident_bytes\":{}}}\n",
-        window.width,
-        window.height,
-        rect.min.x,
-        rect.min.y,
-        rect.width(),
-        rect.height(),
-        selection.map_or("null".into(), |n| format!("{n:?}")),
-        s.doc.undo_len(),
-        s.unsaved(),
-        s.is_loading(),
-        s.title(),
-        s.modal_name().map_or("null".into(), |m| format!("{m:?}")),
-        s.frame.widgets.iter().map(|(k, p)| format!("{k:?}:[{},{}]", p.x, p.y)).collect::<Vec<_>>().join(","),
-        entities.join(","),
-        counts.map_or("null".into(), |c| c.to_json()),
-        coal_vk::context::resident_bytes().map_or("null".into(), |b| b.to_string()),
-    );
-    let _ = files::write_atomic(path, text.as_bytes());
 }
 
 impl Host {

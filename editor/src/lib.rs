@@ -10,7 +10,9 @@ pub mod console;
 pub mod document;
 pub mod files;
 pub mod host;
+mod report;
 pub mod ui;
+pub mod ui_frame;
 
 pub use document::Document;
 pub use host::{run, EditError, EditOptions, EditReport, BENCH_WARM_UP};

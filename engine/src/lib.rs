@@ -44,6 +44,7 @@ pub mod scene_file;
 pub mod settings;
 pub mod skybox;
 pub mod texture;
+pub mod ui;
 
 pub use glam;
 

@@ -57,6 +57,14 @@ impl VkError {
         move |result| VkError::Call { call, result }
     }
 
+    /// Whether the device is lost (nothing on it can go on).
+    pub fn is_device_lost(&self) -> bool {
+        matches!(
+            self,
+            VkError::DeviceLost { .. } | VkError::Call { result: vk::Result::ERROR_DEVICE_LOST, .. }
+        )
+    }
+
     /// A descriptor pool had no room left for the set asked of it (another pool may).
     pub(crate) fn is_pool_exhausted(&self) -> bool {
         matches!(

@@ -207,6 +207,18 @@ impl Drop for DescriptorPool {
     }
 }
 
+/// How a pipeline's fragments combine with its colour attachments.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Blend {
+    /// The fragment replaces the texel.
+    Replace,
+    /// Colour over the attachment by the fragment's alpha: src * a + dst * (1 - a); alpha
+    /// itself accumulates coverage.
+    Alpha,
+    /// Colour already multiplied by its alpha (a UI's): src + dst * (1 - a).
+    Premultiplied,
+}
+
 /// Fixed-function state and formats of a graphics pipeline for dynamic rendering.
 ///
 /// Viewport, scissor, cull mode and front face are dynamic state: a mirrored object flips its
@@ -231,9 +243,8 @@ pub struct GraphicsPipelineDesc<'a> {
     pub depth_write: bool,
     /// Depth bias set per draw as dynamic state (shadow maps).
     pub depth_bias: bool,
-    /// Blend colour over the attachment by the fragment's alpha (premultiplied by the
-    /// blend: src * a + dst * (1 - a)); alpha itself accumulates coverage.
-    pub alpha_blend: bool,
+    /// How fragments combine with the attachment.
+    pub blend: Blend,
     /// Debug name.
     pub name: &'a str,
 }
@@ -288,17 +299,20 @@ impl Pipeline {
             .map(|_| {
                 let state = vk::PipelineColorBlendAttachmentState::default()
                     .color_write_mask(vk::ColorComponentFlags::RGBA);
-                if desc.alpha_blend {
+                let src = match desc.blend {
+                    Blend::Replace => return state,
+                    Blend::Alpha => vk::BlendFactor::SRC_ALPHA,
+                    Blend::Premultiplied => vk::BlendFactor::ONE,
+                };
+                {
                     state
                         .blend_enable(true)
-                        .src_color_blend_factor(vk::BlendFactor::SRC_ALPHA)
+                        .src_color_blend_factor(src)
                         .dst_color_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
                         .color_blend_op(vk::BlendOp::ADD)
                         .src_alpha_blend_factor(vk::BlendFactor::ONE)
                         .dst_alpha_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
                         .alpha_blend_op(vk::BlendOp::ADD)
-                } else {
-                    state
                 }
             })
             .collect();

@@ -27,6 +27,8 @@ const EMBEDDED: &[(&str, &str)] = &[
     ("post.glsl", include_str!("../../shaders-glsl/post.glsl")),
     ("fullscreen.vert", include_str!("../../shaders-glsl/fullscreen.vert")),
     ("tonemap.frag", include_str!("../../shaders-glsl/tonemap.frag")),
+    ("ui.vert", include_str!("../../shaders-glsl/ui.vert")),
+    ("ui.frag", include_str!("../../shaders-glsl/ui.frag")),
     ("bloom_bright.frag", include_str!("../../shaders-glsl/bloom_bright.frag")),
     ("bloom_down.frag", include_str!("../../shaders-glsl/bloom_down.frag")),
     ("bloom_up.frag", include_str!("../../shaders-glsl/bloom_up.frag")),

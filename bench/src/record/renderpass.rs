@@ -368,7 +368,7 @@ impl RenderpassWorkload {
                 depth_compare: vk::CompareOp::ALWAYS,
                 depth_write: false,
                 depth_bias: false,
-                alpha_blend: false,
+                blend: coal_vk::pipelines::Blend::Replace,
                 name: "renderpass workload pipeline",
             },
         )?;

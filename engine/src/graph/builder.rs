@@ -51,8 +51,12 @@ pub enum PassKind {
     Grayscale,
     /// HDR to display tonemapping and output transfer.
     Tonemap,
-    /// The editor or overlay UI.
+    /// The editor or overlay UI, drawn onto the window over the viewport image.
     Ui,
+    /// Uploads the UI's new texels into its textures (transfer).
+    UiUpload,
+    /// Copies the image it reads into the buffer it writes (transfer; a window screenshot).
+    CopyToBuffer,
     /// Hands the final image to the swapchain.
     Present,
     /// Copies an image back to the CPU.
@@ -72,7 +76,11 @@ impl PassKind {
     /// Where a pass of this kind runs unless its builder says otherwise.
     pub fn default_type(&self) -> PassType {
         match self {
-            PassKind::Readback | PassKind::ShadowCapture | PassKind::ClearBuffer => PassType::Transfer,
+            PassKind::Readback
+            | PassKind::ShadowCapture
+            | PassKind::ClearBuffer
+            | PassKind::UiUpload
+            | PassKind::CopyToBuffer => PassType::Transfer,
             PassKind::FiniteCheck { .. } => PassType::Compute,
             _ => PassType::Graphics,
         }

@@ -9,6 +9,7 @@ mod passes;
 mod shadow;
 #[cfg(test)]
 mod tests;
+mod ui;
 
 pub use shadow::{shadow_view, ShadowFace, ShadowView, CUBE_FACES, CUBE_GUARD_TEXELS};
 
@@ -35,8 +36,20 @@ pub enum OutputKind {
     Readback,
     /// Presented to a window.
     Present,
-    /// Sampled by the editor's UI pass (the viewport panel's image).
-    Ui,
+    /// Sampled by the editor's UI pass (the viewport panel's image), which the frame draws
+    /// onto a window and presents.
+    Ui(UiOutput),
+}
+
+/// The window the editor's UI pass draws onto, and what the pass does besides drawing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct UiOutput {
+    /// The window image's format.
+    pub format: Format,
+    /// Textures the UI updates this frame (each imported as an image the upload pass writes).
+    pub uploads: u32,
+    /// Whether the finished window image is copied into a buffer (a screenshot).
+    pub screenshot: bool,
 }
 
 /// The frame's output image.
@@ -80,6 +93,19 @@ pub struct FramePlan {
     /// With `check_finite`: the buffer of NaN/infinity counters and, per counter, the image
     /// it counts (checked after its last writer).
     pub finite_checks: Option<(ResourceId, Vec<ResourceId>)>,
+    /// With a UI output: the images and buffer the UI's passes import.
+    pub ui: Option<UiImports>,
+}
+
+/// What the UI's passes import besides the viewport (the graph's output).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct UiImports {
+    /// The window image the UI pass draws onto and the present hands over.
+    pub window: ResourceId,
+    /// The textures the upload pass writes, one per updated texture in first-update order.
+    pub textures: Vec<ResourceId>,
+    /// The buffer a screenshot copies the window into.
+    pub screenshot: Option<ResourceId>,
 }
 
 /// Counters a frame's finite checks can fill (one per colour image).
@@ -206,7 +232,7 @@ pub fn plan_frame_profiled(
     passes::transparent(&mut p, &shadow_maps, &mut hdr, &mut depth);
     let bloom = passes::bloom(&mut p, &hdr);
     let hdr = passes::effects(&mut p, hdr);
-    passes::output(&mut p, &hdr, bloom.as_ref(), output);
+    let ui = passes::output(&mut p, &hdr, bloom.as_ref(), output);
     let shadow_maps = shadow_maps.iter().map(|m| m.id()).collect();
     let finite_checks = p.finite.take().map(|(counts, images)| {
         let id = counts.id();
@@ -234,6 +260,7 @@ pub fn plan_frame_profiled(
         shadow_maps,
         settings: settings.clone(),
         finite_checks,
+        ui,
     })
 }
 

@@ -154,31 +154,36 @@ pub(super) fn effects(p: &mut Planner, mut hdr: Handle<Image>) -> Handle<Image> 
 }
 
 /// Tonemapping into the imported output, and the output's consumer: a readback, a present, or
-/// the editor's UI pass that samples it.
+/// the editor's UI pass that samples it (`super::ui`).
 pub(super) fn output(
     p: &mut Planner,
     hdr: &Handle<Image>,
     bloom: Option<&Handle<Image>>,
     output: OutputDesc,
-) {
-    let initial = match output.kind {
-        OutputKind::Readback => Access::HostRead,
-        OutputKind::Present => Access::Present,
-        OutputKind::Ui => Access::Sampled,
+) -> Option<super::UiImports> {
+    let (name, initial) = match output.kind {
+        OutputKind::Readback => ("output", Access::HostRead),
+        OutputKind::Present => ("output", Access::Present),
+        OutputKind::Ui(_) => ("viewport", Access::Sampled),
     };
-    let mut out = p.graph.import_image(ImageDesc::output("output", output.format), initial);
+    let mut out = p.graph.import_image(ImageDesc::output(name, output.format), initial);
     let mut tonemap = p.pass("tonemap", PassKind::Tonemap, ListSpec::Fullscreen(PipelineKey::Forward));
     tonemap.read(hdr, Access::Sampled);
     if let Some(bloom) = bloom {
         tonemap.read(bloom, Access::Sampled);
     }
     tonemap.write(&mut out, Access::ColorAttachment);
-    let (name, kind, access) = match output.kind {
-        OutputKind::Readback => ("readback", PassKind::Readback, Access::TransferSrc),
-        OutputKind::Present => ("present", PassKind::Present, Access::Present),
-        // The editor records its UI pass itself, after this frame's submission on the same
-        // queue; the graph declares it so the output ends ready for sampling.
-        OutputKind::Ui => ("ui", PassKind::Ui, Access::Sampled),
-    };
-    p.pass(name, kind, ListSpec::None).read(&out, access).side_effect();
+    match output.kind {
+        OutputKind::Readback => {
+            p.pass("readback", PassKind::Readback, ListSpec::None)
+                .read(&out, Access::TransferSrc)
+                .side_effect();
+            None
+        }
+        OutputKind::Present => {
+            p.pass("present", PassKind::Present, ListSpec::None).read(&out, Access::Present).side_effect();
+            None
+        }
+        OutputKind::Ui(ui) => Some(super::ui::declare(p, &out, ui)),
+    }
 }

@@ -4,7 +4,7 @@ use super::shadow::cube_face_axes;
 use super::*;
 use crate::camera::Camera;
 use crate::frame::{DrawItem, FrameLight, MaterialId, MeshId};
-use crate::graph::{Access, PassType, PriorUse};
+use crate::graph::{Access, LoadOp, PassType, PriorUse, StoreOp};
 use crate::math::Aabb;
 use crate::scene::{LightKind, ShadowFilter};
 use crate::settings::RenderPath;
@@ -145,16 +145,60 @@ fn window_output_presents_instead_of_reading_back() {
     assert_eq!(passes(&frame, &["bloom=off"], window), ["forward", "tonemap", "present"]);
 }
 
+fn editor(uploads: u32, screenshot: bool) -> OutputDesc {
+    let ui = UiOutput { format: Format::Bgra8Srgb, uploads, screenshot };
+    OutputDesc { kind: OutputKind::Ui(ui), ..HEADLESS }
+}
+
 #[test]
-fn editor_viewport_output_ends_in_the_ui_pass_that_samples_it() {
+fn editor_frame_draws_the_ui_over_the_viewport_onto_the_window_and_presents_it() {
     let frame = scene(vec![sun(false)], vec![draw(Vec3::ZERO, true)]);
-    let viewport = OutputDesc { kind: OutputKind::Ui, ..HEADLESS };
-    assert_eq!(passes(&frame, &["bloom=off"], viewport), ["forward", "tonemap", "ui"]);
-    let plan = plan_frame(&frame, &RenderSettings::default(), viewport).unwrap();
-    let ui = plan.graph.passes.last().unwrap();
-    assert_eq!(ui.kind, PassKind::Ui);
-    assert_eq!(ui.reads.len(), 1);
-    assert_eq!(ui.reads[0].1, Access::Sampled);
+    assert_eq!(passes(&frame, &["bloom=off"], editor(0, false)), ["forward", "tonemap", "ui", "present"]);
+    let plan = plan_frame(&frame, &RenderSettings::default(), editor(0, false)).unwrap();
+    let graph = &plan.graph;
+    let ui = graph.passes.iter().find(|p| p.kind == PassKind::Ui).unwrap();
+    let name = |id| graph.resource_name(id).unwrap();
+    assert_eq!(
+        ui.reads.iter().map(|(id, a)| (name(*id), *a)).collect::<Vec<_>>(),
+        [("viewport", Access::Sampled)]
+    );
+    assert_eq!(
+        ui.writes.iter().map(|(id, a)| (name(*id), *a)).collect::<Vec<_>>(),
+        [("window", Access::ColorAttachment)]
+    );
+    // The window is cleared (the UI's first writer), and kept for the present.
+    assert!(matches!(ui.attachments[0].load, LoadOp::Clear(_)));
+    assert_eq!(ui.attachments[0].store, StoreOp::Store);
+}
+
+#[test]
+fn ui_texture_updates_are_a_transfer_pass_before_the_ui_pass_that_samples_them() {
+    let frame = scene(vec![sun(false)], vec![draw(Vec3::ZERO, true)]);
+    assert_eq!(
+        passes(&frame, &["bloom=off"], editor(2, false)),
+        ["forward", "tonemap", "ui uploads", "ui", "present"]
+    );
+    let plan = plan_frame(&frame, &RenderSettings::default(), editor(2, false)).unwrap();
+    let graph = &plan.graph;
+    let upload = graph.passes.iter().find(|p| p.kind == PassKind::UiUpload).unwrap();
+    assert_eq!(upload.pass_type, PassType::Transfer);
+    assert_eq!(upload.writes.len(), 2);
+    let ui = graph.passes.iter().find(|p| p.kind == PassKind::Ui).unwrap();
+    for (texture, _) in &upload.writes {
+        assert!(ui.reads.contains(&(*texture, Access::Sampled)));
+        // The UI pass waits for the upload's write in its fragment shader.
+        let barrier = ui.barriers.iter().find(|b| b.resource == *texture).unwrap();
+        assert_eq!((barrier.from, barrier.to), (Some(Access::TransferDst), Access::Sampled));
+    }
+}
+
+#[test]
+fn a_screenshot_copies_the_finished_window_before_the_present() {
+    let frame = scene(vec![sun(false)], vec![draw(Vec3::ZERO, true)]);
+    assert_eq!(
+        passes(&frame, &["bloom=off"], editor(0, true)),
+        ["forward", "tonemap", "ui", "screenshot", "screenshot readback", "present"]
+    );
 }
 
 #[test]

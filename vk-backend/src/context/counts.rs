@@ -20,7 +20,7 @@ pub struct ResourceCounts {
     /// Their bytes.
     pub block_bytes: u64,
     /// Descriptor sets allocated by Coal's code and not yet freed, reset or destroyed with their
-    /// pool (egui-ash-renderer's own sets are not counted: they live in its private pool).
+    /// pool.
     pub descriptor_sets: u64,
     /// Live [`crate::resources::Image`]s.
     pub images: u64,
@@ -101,7 +101,7 @@ impl Device {
 
 /// The process's resident set size in bytes (VmRSS of /proc/self/status); `None` where there is
 /// no procfs. On a CPU device (lavapipe) device memory is process memory, so this also covers
-/// what no counter above sees: egui-ash-renderer's memory and the driver's own.
+/// what no counter above sees: the driver's own memory.
 pub fn resident_bytes() -> Option<u64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
     let line = status.lines().find(|l| l.starts_with("VmRSS:"))?;

@@ -367,9 +367,9 @@ impl Device {
     /// Blocks until everything submitted has finished.
     pub fn wait_idle(&self) -> VkResult<()> {
         self.wait_for(self.submitted())?;
-        // Presentation and submissions made outside `submit` (egui-ash-renderer's texture
-        // uploads) are not on the timeline: a device-wide wait covers them too, so that what is
-        // destroyed next (swapchain semaphores) is idle for the validation layer as well.
+        // Presentation and one-shot submissions are not on the timeline: a device-wide wait
+        // covers them too, so that what is destroyed next (swapchain semaphores) is idle for the
+        // validation layer as well.
         let queue = self.queue.lock().unwrap_or_else(|e| e.into_inner());
         // SAFETY: the queue lock is held, so no other thread submits meanwhile.
         unsafe { self.raw.device_wait_idle() }.map_err(|e| self.map_lost(e, "vkDeviceWaitIdle"))?;

@@ -304,7 +304,11 @@ impl ForwardPass {
                 depth_compare: vk::CompareOp::GREATER_OR_EQUAL,
                 depth_write: !transparent,
                 depth_bias: false,
-                alpha_blend: transparent,
+                blend: if transparent {
+                    crate::pipelines::Blend::Alpha
+                } else {
+                    crate::pipelines::Blend::Replace
+                },
                 name: &name,
             },
         )?;

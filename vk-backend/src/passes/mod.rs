@@ -5,12 +5,14 @@ pub mod finite;
 pub mod forward;
 pub mod post;
 pub mod shadow;
+pub mod ui;
 
 pub use deferred::DeferredLighting;
 pub use finite::FiniteCheck;
 pub use forward::ForwardPass;
 pub use post::{PostPass, PostShader};
 pub use shadow::ShadowPass;
+pub use ui::UiPass;
 
 use ash::vk;
 
@@ -52,7 +54,7 @@ pub(crate) fn fullscreen_desc<'a>(
         depth_compare: vk::CompareOp::ALWAYS,
         depth_write: false,
         depth_bias: false,
-        alpha_blend: false,
+        blend: crate::pipelines::Blend::Replace,
         name,
     }
 }

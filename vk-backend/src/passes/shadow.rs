@@ -53,7 +53,7 @@ impl ShadowPass {
                 depth_compare: vk::CompareOp::LESS_OR_EQUAL,
                 depth_write: true,
                 depth_bias: true,
-                alpha_blend: false,
+                blend: crate::pipelines::Blend::Replace,
                 name: "shadow pipeline",
             },
         )?;

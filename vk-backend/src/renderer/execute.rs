@@ -1,16 +1,19 @@
-//! Executing a planned frame: resolve the graph's images, write uniforms and descriptor sets,
-//! record every pass's display-list chunks into secondaries on the workers, then record the
-//! primary (`primary.rs`: one batched barrier per pass boundary, each pass's rendering scope and
-//! secondaries) and submit it.
+//! Executing a planned frame: resolve the graph's images and buffers, let each pass's kind
+//! prepare it (`kinds/`: pipelines, descriptor sets), record the drawing passes into
+//! secondaries on the workers, then the primary (`primary.rs`: one batched barrier per pass
+//! boundary, each pass's rendering scope with its secondaries, or its inline commands) and
+//! submit it.
 
-use super::record::{attachment_formats, has_attachments, post_shader, FrameImage, Recorder};
-use super::sets::FrameSets;
+use super::kinds::{kind_of, PrepareFrame, Prepared, Recording};
+use super::record::{has_attachments, FrameImage, Recorder};
+use super::ui::FrameUi;
 use super::uniforms::frame_uniforms;
 use super::{FrameStats, FrameTarget, Renderer, FRAMES_IN_FLIGHT};
 use crate::error::VkResult;
 use crate::graph::map_format;
 use crate::passes::FiniteCheck;
 use crate::resources::{Buffer, BufferDesc};
+use crate::sync::ImageAccess;
 use ash::vk;
 use coal_engine::display_list::Chunk;
 use coal_engine::frame::FrameScene;
@@ -19,16 +22,6 @@ use coal_engine::plan::{FramePlan, MAX_FINITE_CHECKS};
 use rayon::prelude::*;
 use std::collections::HashMap;
 
-/// What this frame's recording reads besides the plan: resolved images, pipelines, descriptor
-/// sets, and the inverse camera matrix the deferred passes reconstruct positions with.
-pub(super) struct FrameResources<'a> {
-    pub(super) images: &'a HashMap<ResourceId, FrameImage>,
-    pub(super) buffers: &'a HashMap<ResourceId, vk::Buffer>,
-    pub(super) pipelines: &'a HashMap<usize, vk::Pipeline>,
-    pub(super) sets: &'a FrameSets,
-    pub(super) world_from_clip: glam::Mat4,
-}
-
 /// One recorded secondary: the pass index, the command buffer, the worker that recorded it.
 pub(super) type Recorded = (usize, vk::CommandBuffer, usize);
 
@@ -36,9 +29,10 @@ impl Renderer {
     /// Records and submits a planned frame.
     pub fn execute(&mut self, frame: &FrameScene, plan: &FramePlan, target: &FrameTarget) -> VkResult<u64> {
         let slot = (self.frame % FRAMES_IN_FLIGHT as u64) as usize;
-        let output = (target.color.extent.width, target.color.extent.height);
-        let images = self.resolve_images(slot, plan, target)?;
-        let aspect = output.0 as f32 / output.1.max(1) as f32;
+        let size = (target.color.extent.width, target.color.extent.height);
+        let ui = self.prepare_ui(slot, plan, target)?;
+        let (images, imported_before) = self.resolve_images(slot, plan, target)?;
+        let aspect = size.0 as f32 / size.1.max(1) as f32;
         let skybox = self.scene.as_ref().is_some_and(|s| s.skybox.is_some());
         let uniforms = frame_uniforms(frame, plan, aspect, skybox);
         self.slots[slot].uniforms.write(0, bytemuck::bytes_of(&uniforms));
@@ -46,24 +40,48 @@ impl Renderer {
             self.prepare_finite_checks(slot)?;
         }
         let buffers = self.resolve_buffers(slot, plan);
-        let sets = self.frame_sets(slot, plan, &images)?;
-        let pipelines = self.pass_pipelines(plan, &images)?;
-        let resources = FrameResources {
+        let output = output_image(plan);
+        let prepared = self.prepare_passes(slot, plan, &images, output, ui.as_ref())?;
+        let capture = std::mem::take(&mut self.capture_requested);
+        let recorder = Recorder {
+            device: &self.device,
+            plan,
+            frame,
             images: &images,
             buffers: &buffers,
-            pipelines: &pipelines,
-            sets: &sets,
+            prepared: &prepared,
+            forward: &self.forward,
+            shadow: &self.shadow,
+            post: &self.post,
+            deferred: &self.deferred,
+            finite: self.finite.as_ref(),
             world_from_clip: frame.camera.view_projection(aspect).inverse(),
+            ui: ui.as_ref().zip(self.ui.pass()),
+            gpu: self.scene.as_ref(),
+            pools: &self.worker_pools[slot],
+            profiler: &self.profiler,
         };
-        let (recorded, record_time) = self.record_secondaries(slot, frame, plan, &resources)?;
+        let (recorded, record_time) = record_secondaries(&self.workers, &recorder)?;
         let mut stats = FrameStats { record_time, ..FrameStats::default() };
         let mut workers: Vec<usize> = recorded.iter().map(|r| r.2).collect();
         workers.sort_unstable();
         workers.dedup();
         stats.workers_used = workers.len();
-        let cmd = self.record_primary(slot, plan, &resources, &recorded, target, &mut stats)?;
+        let primary = super::primary::Primary {
+            recorder: &recorder,
+            recorded: &recorded,
+            imported_before: &imported_before,
+            output,
+            capture,
+            frame: self.frame,
+        };
+        let (cmd, captures) = primary.record(&mut self.slots[slot], target, &mut stats)?;
+        if capture {
+            self.captures_in_flight[slot] = captures;
+        }
         let value = self.submit(cmd, plan, target)?;
         self.slots[slot].submitted = value;
+        self.ui_submitted(value, target);
         self.frame += 1;
         self.stats = stats;
         self.last_finite =
@@ -71,20 +89,50 @@ impl Renderer {
         Ok(value)
     }
 
-    /// Every graph image of `plan`: the target for the imported output, the slot's transients
-    /// otherwise.
+    /// Every pass's pipeline, sets and constants, from its kind, on this thread before any
+    /// recording (the workers only read them).
+    fn prepare_passes(
+        &mut self,
+        slot: usize,
+        plan: &FramePlan,
+        images: &HashMap<ResourceId, FrameImage>,
+        output: Option<ResourceId>,
+        ui: Option<&FrameUi>,
+    ) -> VkResult<Vec<Prepared>> {
+        self.slots[slot].reset_descriptors();
+        let frame_set = self.frame_set(slot, plan, images)?;
+        let f =
+            PrepareFrame { slot, plan, images, frame_set, output: output.and_then(|o| images.get(&o)), ui };
+        (plan.graph.passes.iter().enumerate())
+            .map(|(i, pass)| kind_of(&pass.kind).prepare(self, &f, i))
+            .collect()
+    }
+
+    /// Every graph image of `plan`: the UI's imports (window, textures), the target for the
+    /// imported output, the slot's transients otherwise; and each imported image's use before
+    /// the frame.
     fn resolve_images(
         &mut self,
         slot_index: usize,
         plan: &FramePlan,
         target: &FrameTarget,
-    ) -> VkResult<HashMap<ResourceId, FrameImage>> {
+    ) -> VkResult<ImagesAndAccesses> {
+        let mut before = HashMap::new();
+        let ui = self.ui_images(plan, target);
         let output = (target.color.extent.width, target.color.extent.height);
         let transients = &mut self.slots[slot_index].transients;
         transients.prepare(&self.device, &plan.graph, output, slot_index, self.alias_transients, &[])?;
         let mut images = HashMap::new();
+        for (id, image, access) in ui {
+            images.insert(id, image);
+            before.insert(id, access);
+        }
         for (id, desc, imported) in &plan.graph.images {
+            if images.contains_key(id) {
+                continue;
+            }
             let image = if *imported {
+                before.insert(*id, target.before);
                 FrameImage {
                     image: target.color.image,
                     view: target.color.view,
@@ -120,7 +168,7 @@ impl Renderer {
             };
             images.insert(*id, image);
         }
-        Ok(images)
+        Ok((images, before))
     }
 
     /// The finite check's pipeline and the slot's counters, made on first use.
@@ -140,94 +188,12 @@ impl Renderer {
     /// Every graph buffer of `plan`: the slot's finite-check counters are the one imported.
     fn resolve_buffers(&self, slot: usize, plan: &FramePlan) -> HashMap<ResourceId, vk::Buffer> {
         let counts = plan.finite_checks.as_ref().map(|(id, _)| *id);
-        (plan.graph.buffers.iter())
+        let mut buffers: HashMap<ResourceId, vk::Buffer> = (plan.graph.buffers.iter())
             .filter(|(id, _)| Some(*id) == counts)
             .filter_map(|(id, _)| Some((*id, self.slots[slot].finite_counts.as_ref()?.raw)))
-            .collect()
-    }
-
-    /// Each drawing pass's pipeline, created before recording (the workers only read them); the
-    /// lit ones in the shader variant with just this frame's shadow filters.
-    fn pass_pipelines(
-        &mut self,
-        plan: &FramePlan,
-        images: &HashMap<ResourceId, FrameImage>,
-    ) -> VkResult<HashMap<usize, vk::Pipeline>> {
-        let filters = crate::passes::forward::shadow_variant(plan);
-        let mut pipelines = HashMap::new();
-        for (i, pass) in plan.graph.passes.iter().enumerate() {
-            let (colors, _) = attachment_formats(pass, images);
-            let (shaders, cache) = (&self.shaders, &self.pipeline_cache);
-            let pipeline = match (&pass.kind, post_shader(&pass.kind), colors.first().copied()) {
-                (PassKind::Forward, _, Some(f)) => Some(self.forward.pipeline(shaders, cache, f, filters)?),
-                (PassKind::Transparent, _, Some(f)) => {
-                    Some(self.forward.transparent_pipeline(shaders, cache, f, filters)?)
-                }
-                (PassKind::GBuffer, _, _) => Some(self.forward.gbuffer_pipeline(shaders, cache, &colors)?),
-                (PassKind::Lighting, _, Some(f)) => Some(self.deferred.pipeline(shaders, cache, f, filters)?),
-                (PassKind::Skybox, _, Some(f)) => Some(self.deferred.sky_pipeline(shaders, cache, f)?),
-                (_, Some(shader), Some(f)) => Some(self.post.pipeline(cache, shader, f)?),
-                _ => None,
-            };
-            if let Some(p) = pipeline {
-                pipelines.insert(i, p);
-            }
-        }
-        Ok(pipelines)
-    }
-
-    /// Records every pass's chunks into secondaries on the workers, passes concurrently; returns
-    /// them with the wall time of the recording itself.
-    fn record_secondaries(
-        &self,
-        slot: usize,
-        frame: &FrameScene,
-        plan: &FramePlan,
-        resources: &FrameResources,
-    ) -> VkResult<(Vec<Recorded>, std::time::Duration)> {
-        let workers = self.workers.current_num_threads();
-        let mut jobs: Vec<(usize, Chunk)> = Vec::new();
-        for (i, (pass, list)) in plan.graph.passes.iter().zip(&plan.lists).enumerate() {
-            if !has_attachments(pass) {
-                continue;
-            }
-            match pass.kind {
-                PassKind::Forward | PassKind::GBuffer | PassKind::Transparent | PassKind::Shadow { .. } => {
-                    jobs.extend(list.chunks(list.chunk_count(workers)).into_iter().map(|c| (i, c)))
-                }
-                _ => jobs.push((i, Chunk { commands: 0..list.commands.len(), initial: Default::default() })),
-            }
-        }
-        for pools in &self.worker_pools[slot] {
-            pools.lock().unwrap_or_else(|e| e.into_inner()).reset(&self.device)?;
-        }
-        let recorder = Recorder {
-            device: &self.device,
-            plan,
-            frame,
-            images: resources.images,
-            pipelines: resources.pipelines,
-            sets: resources.sets,
-            forward: &self.forward,
-            shadow: &self.shadow,
-            post: &self.post,
-            deferred: &self.deferred,
-            world_from_clip: resources.world_from_clip,
-            gpu: self.scene.as_ref(),
-            pools: &self.worker_pools[slot],
-            profiler: &self.profiler,
-        };
-        let recording = std::time::Instant::now();
-        let recorded = self.workers.install(|| {
-            // One job per task: rayon otherwise runs a few adjacent jobs as one sequential
-            // piece, and the forward pass's chunks, which sit next to each other, ended up
-            // recorded one after the other on the same worker.
-            jobs.par_iter()
-                .with_max_len(1)
-                .map(|(pass, chunk)| recorder.record(*pass, chunk))
-                .collect::<VkResult<Vec<_>>>()
-        })?;
-        Ok((recorded, recording.elapsed()))
+            .collect();
+        buffers.extend(self.ui_buffers(plan));
+        buffers
     }
 
     /// Submits the frame's primary, waiting on and signalling the target's semaphores.
@@ -250,6 +216,58 @@ impl Renderer {
         let _span = self.profiler.span("submit");
         self.device.submit(&[cmd], &waits, &signals, last_pass)
     }
+}
+
+/// Records every drawing pass into secondaries on the workers, passes concurrently (a
+/// `Chunked` kind's display list in chunks); returns them with the wall time of the recording.
+fn record_secondaries(
+    workers: &rayon::ThreadPool,
+    recorder: &Recorder,
+) -> VkResult<(Vec<Recorded>, std::time::Duration)> {
+    let plan = recorder.plan;
+    let mut jobs: Vec<(usize, Chunk)> = Vec::new();
+    for (i, (pass, list)) in plan.graph.passes.iter().zip(&plan.lists).enumerate() {
+        if !has_attachments(pass) {
+            continue;
+        }
+        match kind_of(&pass.kind).recording() {
+            Recording::Chunked => {
+                let chunks = list.chunks(list.chunk_count(workers.current_num_threads()));
+                jobs.extend(chunks.into_iter().map(|c| (i, c)));
+            }
+            Recording::Secondary => jobs.push((i, whole_list(list))),
+            Recording::Inline | Recording::Nothing => {}
+        }
+    }
+    for pools in recorder.pools {
+        pools.lock().unwrap_or_else(|e| e.into_inner()).reset(recorder.device)?;
+    }
+    let recording = std::time::Instant::now();
+    let recorded = workers.install(|| {
+        // One job per task: rayon otherwise runs a few adjacent jobs as one sequential piece,
+        // and the forward pass's chunks, which sit next to each other, ended up recorded one
+        // after the other on the same worker.
+        jobs.par_iter()
+            .with_max_len(1)
+            .map(|(pass, chunk)| recorder.record(*pass, chunk))
+            .collect::<VkResult<Vec<_>>>()
+    })?;
+    Ok((recorded, recording.elapsed()))
+}
+
+/// The whole of a display list as one chunk.
+pub(super) fn whole_list(list: &coal_engine::display_list::DisplayList) -> Chunk {
+    Chunk { commands: 0..list.commands.len(), initial: Default::default() }
+}
+
+/// A frame's images by graph id, and how each imported one was used before the frame.
+type ImagesAndAccesses = (HashMap<ResourceId, FrameImage>, HashMap<ResourceId, ImageAccess>);
+
+/// The graph's imported output: the imported image that is not one of the UI's.
+fn output_image(plan: &FramePlan) -> Option<ResourceId> {
+    let ui = plan.ui.as_ref();
+    let is_ui = |id: &ResourceId| ui.is_some_and(|u| u.window == *id || u.textures.contains(id));
+    plan.graph.images.iter().find(|(id, _, imported)| *imported && !is_ui(id)).map(|(id, _, _)| *id)
 }
 
 /// For each finite check of `plan` (counter i checks `images[i]`), the image's last writer

@@ -6,11 +6,13 @@
 
 mod clock;
 mod execute;
+mod kinds;
 mod primary;
 mod record;
 mod set_cache;
 mod sets;
 mod slots;
+mod ui;
 mod uniforms;
 
 pub use crate::gpu_scene::{GpuMesh, GpuScene};
@@ -101,6 +103,8 @@ pub struct Renderer {
     captures_in_flight: Vec<Vec<PendingCapture>>,
     /// Copies whose frame has finished, until taken.
     captured: Option<Vec<ShadowMapReadback>>,
+    /// The UI pass and what it draws next.
+    ui: ui::UiState,
 }
 
 /// A shadow map being copied into host memory by a frame in flight.
@@ -226,6 +230,7 @@ impl Renderer {
             capture_requested: false,
             captures_in_flight: (0..FRAMES_IN_FLIGHT).map(|_| Vec::new()).collect(),
             captured: None,
+            ui: ui::UiState::default(),
         })
     }
 
@@ -368,10 +373,10 @@ impl Renderer {
             width: target.color.extent.width,
             height: target.color.extent.height,
             format: unmap_format(target.color.format),
-            kind: match target.after {
-                ImageAccess::Present => OutputKind::Present,
-                ImageAccess::SampledFragment => OutputKind::Ui,
-                _ => OutputKind::Readback,
+            kind: match (target.window, target.after) {
+                (Some(window), _) => OutputKind::Ui(self.ui_output(window.format)),
+                (None, ImageAccess::Present) => OutputKind::Present,
+                (None, _) => OutputKind::Readback,
             },
         };
         plan_frame_profiled(frame, &self.settings, output, &self.profiler)

@@ -1,16 +1,16 @@
 //! Recording one display-list chunk into a secondary command buffer on a worker thread, and
 //! the helpers the primary uses around each pass (attachments, rendering scopes).
 
-use super::sets::FrameSets;
+use super::kinds::{kind_of, Prepared};
 use super::slots::WorkerPools;
 use super::GpuScene;
 use crate::context::Device;
 use crate::error::{VkError, VkResult};
-use crate::passes::{DeferredLighting, ForwardPass, PostPass, PostShader, ShadowPass};
+use crate::passes::{DeferredLighting, ForwardPass, PostPass, ShadowPass};
 use ash::vk;
 use coal_engine::display_list::Chunk;
 use coal_engine::frame::FrameScene;
-use coal_engine::graph::{Access, ClearValue, LoadOp, PassKind, ResourceId, StoreOp};
+use coal_engine::graph::{Access, ClearValue, LoadOp, ResourceId, StoreOp};
 use coal_engine::plan::FramePlan;
 use coal_engine::profile::Profiler;
 use std::collections::HashMap;
@@ -36,19 +36,6 @@ pub(super) fn tonemapper_code(t: coal_engine::settings::Tonemapper) -> f32 {
         Tonemapper::Agx => 1.0,
         Tonemapper::Reinhard => 2.0,
         Tonemapper::None => 3.0,
-    }
-}
-
-/// The fragment shader of a post-processing pass kind.
-pub(super) fn post_shader(kind: &PassKind) -> Option<PostShader> {
-    match kind {
-        PassKind::Tonemap => Some(PostShader::Tonemap),
-        PassKind::BloomBright => Some(PostShader::BloomBright),
-        PassKind::BloomDown { .. } => Some(PostShader::BloomDown),
-        PassKind::BloomUp { .. } => Some(PostShader::BloomUp),
-        PassKind::Blur => Some(PostShader::Blur),
-        PassKind::Grayscale => Some(PostShader::Grayscale),
-        _ => None,
     }
 }
 
@@ -157,26 +144,41 @@ fn begin_secondary(
     unsafe { device.raw.begin_command_buffer(cmd, &begin) }.map_err(VkError::call("vkBeginCommandBuffer"))
 }
 
-/// Everything a worker needs to record a chunk; shared read-only by all workers.
+/// Everything a pass kind reads while recording; shared read-only by all workers and the
+/// primary.
 pub(super) struct Recorder<'a> {
     pub(super) device: &'a Arc<Device>,
     pub(super) plan: &'a FramePlan,
     pub(super) frame: &'a FrameScene,
     pub(super) images: &'a HashMap<ResourceId, FrameImage>,
-    pub(super) pipelines: &'a HashMap<usize, vk::Pipeline>,
-    pub(super) sets: &'a FrameSets,
+    pub(super) buffers: &'a HashMap<ResourceId, vk::Buffer>,
+    /// Per pass, what its kind prepared.
+    pub(super) prepared: &'a [Prepared],
     pub(super) forward: &'a ForwardPass,
     pub(super) shadow: &'a ShadowPass,
     pub(super) post: &'a PostPass,
     pub(super) deferred: &'a DeferredLighting,
+    pub(super) finite: Option<&'a crate::passes::FiniteCheck>,
     pub(super) world_from_clip: glam::Mat4,
+    pub(super) ui: Option<(&'a super::ui::FrameUi, &'a crate::passes::UiPass)>,
     pub(super) gpu: Option<&'a GpuScene>,
     pub(super) pools: &'a [std::sync::Mutex<WorkerPools>],
     pub(super) profiler: &'a Profiler,
 }
 
 impl Recorder<'_> {
-    /// Records one chunk of pass `index` into a secondary from this worker's pool; returns the
+    /// The size pass `index` renders at: its first written image's.
+    pub(super) fn extent(&self, index: usize) -> vk::Extent2D {
+        let pass = &self.plan.graph.passes[index];
+        pass.writes
+            .iter()
+            .filter_map(|(id, _)| self.images.get(id))
+            .map(|i| i.extent)
+            .next()
+            .unwrap_or_default()
+    }
+
+    /// Records `chunk` of pass `index` into a secondary from this worker's pool; returns the
     /// pass, the command buffer and the worker.
     pub(super) fn record(&self, index: usize, chunk: &Chunk) -> VkResult<(usize, vk::CommandBuffer, usize)> {
         let pass = &self.plan.graph.passes[index];
@@ -191,60 +193,11 @@ impl Recorder<'_> {
         // makes the command pool externally synchronised as Vulkan requires.
         let mut pools = self.pools[worker].lock().unwrap_or_else(|e| e.into_inner());
         let (colors, depth) = attachment_formats(pass, self.images);
-        let extent = pass
-            .writes
-            .iter()
-            .filter_map(|(id, _)| self.images.get(id))
-            .map(|i| i.extent)
-            .next()
-            .unwrap_or_default();
         let cmd = pools.secondary(self.device, &pass.name)?;
         begin_secondary(self.device, cmd, &colors, depth)?;
-        let d = &self.device.raw;
-        match (&pass.kind, self.gpu) {
-            (PassKind::Forward | PassKind::GBuffer | PassKind::Transparent, Some(gpu)) => {
-                if let Some(&pipeline) = self.pipelines.get(&index) {
-                    self.forward.record_chunk(
-                        cmd,
-                        pipeline,
-                        self.sets.frame,
-                        gpu,
-                        self.frame,
-                        list,
-                        chunk,
-                        extent,
-                    );
-                }
-            }
-            (PassKind::Lighting | PassKind::Skybox, _) => {
-                if let (Some(&pipeline), Some(&set)) =
-                    (self.pipelines.get(&index), self.sets.gbuffer.get(&index))
-                {
-                    self.deferred.record(
-                        cmd,
-                        pipeline,
-                        [self.sets.frame, set],
-                        &self.world_from_clip,
-                        extent,
-                    );
-                }
-            }
-            (PassKind::Shadow { light, face }, Some(gpu)) => {
-                let view = self.plan.shadow_views.iter().find(|v| v.light == *light);
-                if let Some((view, face)) = view.and_then(|v| Some((v, v.faces.get(*face as usize)?))) {
-                    self.shadow.record_chunk(cmd, gpu, self.frame, view, face, list, chunk);
-                }
-            }
-            _ => {
-                if let (Some(&pipeline), Some((set, constants))) =
-                    (self.pipelines.get(&index), self.sets.post.get(&index))
-                {
-                    self.post.record(cmd, pipeline, *set, constants, extent);
-                }
-            }
-        }
+        kind_of(&pass.kind).record(self, cmd, index, &self.prepared[index], chunk);
         // SAFETY: recording state.
-        unsafe { d.end_command_buffer(cmd) }.map_err(VkError::call("vkEndCommandBuffer"))?;
+        unsafe { self.device.raw.end_command_buffer(cmd) }.map_err(VkError::call("vkEndCommandBuffer"))?;
         Ok((index, cmd, worker))
     }
 }

@@ -51,7 +51,13 @@ impl HeadlessTarget {
             after: ImageAccess::TransferSrc,
             wait: None,
             signal: None,
+            window: None,
         }
+    }
+
+    /// An 8-bit sRGB target of `width` x `height` (what the editor's viewport samples).
+    pub fn srgb(device: &Arc<Device>, width: u32, height: u32) -> VkResult<HeadlessTarget> {
+        HeadlessTarget::new(device, width, height, vk::Format::R8G8B8A8_SRGB)
     }
 
     /// Records that a frame rendered into the image (it is now ready for readback).

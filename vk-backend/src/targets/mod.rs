@@ -38,6 +38,9 @@ pub struct FrameTarget {
     pub wait: Option<vk::Semaphore>,
     /// A binary semaphore to signal when done (for presentation).
     pub signal: Option<vk::Semaphore>,
+    /// A window image just acquired, when the frame draws its UI onto one over `color` (the
+    /// editor): then the frame presents this image, and `color` is the viewport it samples.
+    pub window: Option<ColorTarget>,
 }
 
 /// The depth format of every target: universally supported, and reversed Z needs float depth

@@ -1,0 +1,181 @@
+//! What a frame tells the panels and the tests that drive the window: the graph's passes and
+//! timings, the shadow-map captures as the panel shows them, the JSON report, and screenshots.
+
+use crate::files;
+use crate::host::EditError;
+use crate::ui::{Editor, FrameInfo, PassRow, ShadowCapture};
+use coal_vk::renderer::Renderer;
+use winit::dpi::PhysicalSize;
+
+/// Writes a window screenshot as an opaque PNG at `path` (making its folder).
+pub(crate) fn save_screenshot(
+    path: &std::path::Path,
+    shot: &coal_vk::readback::ReadbackImage,
+) -> Result<(), EditError> {
+    let mut rgba = shot.to_rgba8();
+    for texel in rgba.chunks_exact_mut(4) {
+        texel[3] = 255;
+    }
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| EditError::Io(format!("{}: {e}", dir.display())))?;
+    }
+    image::save_buffer(path, &rgba, shot.width, shot.height, image::ExtendedColorType::Rgba8)
+        .map_err(|e| EditError::Io(format!("{}: {e}", path.display())))
+}
+
+pub(crate) fn fill_frame_info(
+    info: &mut FrameInfo,
+    plan: &coal_engine::plan::FramePlan,
+    renderer: &Renderer,
+) {
+    let graph = &plan.graph;
+    let name = |id| graph.resource_name(id).unwrap_or("?").to_string();
+    info.passes = graph
+        .passes
+        .iter()
+        .zip(&plan.lists)
+        .map(|(p, l)| PassRow {
+            name: p.name.clone(),
+            reads: p.reads.iter().map(|(r, a)| format!("{} ({a:?})", name(*r))).collect(),
+            writes: p.writes.iter().map(|(r, a)| format!("{} ({a:?})", name(*r))).collect(),
+            barriers: p.barriers.len(),
+            draws: l.draws,
+        })
+        .collect();
+    info.culled = graph.culled.iter().map(|c| (c.name.clone(), c.reason.clone())).collect();
+    info.gpu_ms = renderer.gpu_times().to_vec();
+}
+
+/// Why the planner leaves a pass of `kind` out of a frame that does not force every pass.
+pub(crate) fn omitted_reason(kind: &coal_engine::graph::PassKind) -> &'static str {
+    use coal_engine::graph::PassKind;
+    match kind {
+        PassKind::Shadow { .. } => "no shadow caster in this map's (or cube face's) view",
+        PassKind::Skybox => "the scene has no skybox (sky=auto)",
+        PassKind::Transparent => "nothing transparent is drawn",
+        PassKind::BloomBright | PassKind::BloomDown { .. } | PassKind::BloomUp { .. } => "bloom is off",
+        _ => "not needed by this scene",
+    }
+}
+
+/// A shadow map as depth fractions of its near-to-far range (what the panel shows).
+pub(crate) fn capture(
+    map: &coal_vk::renderer::ShadowMapReadback,
+    scene: &coal_engine::frame::FrameScene,
+) -> ShadowCapture {
+    let (near, far) = map.near_far;
+    let depth: Vec<f32> = map
+        .depth
+        .iter()
+        .map(|&d| {
+            if !d.is_finite() || d >= 1.0 {
+                return f32::NAN;
+            }
+            if map.perspective {
+                let (n, f) = (near.max(1e-6), far.max(near * 1.0001));
+                let z = n * f / (f - d.clamp(0.0, 1.0) * (f - n)).max(n);
+                ((z - n) / (f - n)).clamp(0.0, 1.0)
+            } else {
+                d.clamp(0.0, 1.0)
+            }
+        })
+        .collect();
+    // Shown at most 512 texels wide: each shown texel keeps the nearest depth of its block, so
+    // thin casters stay visible, and the UI texture stays small (a 3072x2048 cube atlas would
+    // be a 25 MB upload).
+    let step = (map.width.max(map.height) as usize).div_ceil(512).max(1);
+    let (w, h) = (map.width as usize, map.height as usize);
+    let (sw, sh) = (w.div_ceil(step), h.div_ceil(step));
+    let mut shown = vec![f32::NAN; sw * sh];
+    for (i, d) in depth.iter().enumerate() {
+        let (x, y) = (i % w / step, i / w / step);
+        let s = &mut shown[y * sw + x];
+        if d.is_finite() && (s.is_nan() || *d < *s) {
+            *s = *d;
+        }
+    }
+    let depth = shown;
+    let kind = scene.lights.get(map.light).map_or_else(|| "light".to_string(), |l| format!("{:?}", l.kind));
+    let label = if map.faces > 1 {
+        format!("light {} ({kind}, {} cube faces)", map.light, map.faces)
+    } else {
+        format!("light {} ({kind})", map.light)
+    };
+    ShadowCapture { label: format!("{label} ({w}x{h})"), width: sw, height: sh, depth }
+}
+
+/// The editor's state for tests that drive the window from outside: where the viewport is,
+/// where each named entity appears in it, the selection and the undo depth.
+/// `counts`: the device's live objects (`coal bench soak --editor` and tests/soak.rs watch them
+/// for growth), written with the process's resident memory.
+pub(crate) fn write_report(
+    path: &std::path::Path,
+    editor: &Editor,
+    window: PhysicalSize<u32>,
+    frames: u32,
+    counts: Option<coal_vk::context::ResourceCounts>,
+) {
+    let s = &editor.state;
+    let rect = s.viewport_rect;
+    let camera = s.camera.camera();
+    let aspect = rect.width() / rect.height().max(1.0);
+    let view_proj = camera.view_projection(aspect);
+    let mut entities = Vec::new();
+    for (e, name) in s.doc.scene.world.query::<&coal_engine::scene::Name>().iter() {
+        let Some(world) = s.doc.world_transform(e) else { continue };
+        let p = world.w_axis.truncate();
+        let clip = view_proj * p.extend(1.0);
+        let screen = (clip.w > 1e-6).then(|| {
+            let ndc = clip.truncate() / clip.w;
+            [
+                rect.min.x + (ndc.x * 0.5 + 0.5) * rect.width(),
+                rect.min.y + (ndc.y * 0.5 + 0.5) * rect.height(),
+            ]
+        });
+        let bounds = s.doc.scene.world.get::<&coal_engine::scene::WorldBounds>(e).ok().map(|b| b.0);
+        let centre = bounds.filter(|b| !b.is_empty()).map(|b| {
+            let c = (b.min + b.max) * 0.5;
+            let clip = view_proj * c.extend(1.0);
+            let ndc = clip.truncate() / clip.w.max(1e-6);
+            [
+                rect.min.x + (ndc.x * 0.5 + 0.5) * rect.width(),
+                rect.min.y + (ndc.y * 0.5 + 0.5) * rect.height(),
+            ]
+        });
+        let intensity = s.doc.scene.world.get::<&coal_engine::scene::Light>(e).ok().map(|l| l.intensity);
+        entities.push(format!(
+            "{{\"name\":{:?},\"translation\":[{},{},{}],\"screen\":{},\"bounds_centre\":{},\"intensity\":{}}}",
+            name.0,
+            p.x,
+            p.y,
+            p.z,
+            screen.map_or("null".into(), |s| format!("[{},{}]", s[0], s[1])),
+            centre.map_or("null".into(), |s| format!("[{},{}]", s[0], s[1])),
+            intensity.map_or("null".into(), |i| i.to_string()),
+        ));
+    }
+    let selection = s
+        .doc
+        .selection
+        .and_then(|e| s.doc.scene.world.get::<&coal_engine::scene::Name>(e).ok().map(|n| n.0.clone()));
+    let text = format!(
+        "{{\"frames\":{frames},\"window\":[{},{}],\"pixels_per_point\":1,\"viewport\":[{},{},{},{}],\"selection\":{},\"undo\":{},\"dirty\":{},\"loading\":{},\"title\":{:?},\"modal\":{},\"widgets\":{{{}}},\"entities\":[{}],\"counts\":{},\"resident_bytes\":{}}}\n",
+        window.width,
+        window.height,
+        rect.min.x,
+        rect.min.y,
+        rect.width(),
+        rect.height(),
+        selection.map_or("null".into(), |n| format!("{n:?}")),
+        s.doc.undo_len(),
+        s.unsaved(),
+        s.is_loading(),
+        s.title(),
+        s.modal_name().map_or("null".into(), |m| format!("{m:?}")),
+        s.frame.widgets.iter().map(|(k, p)| format!("{k:?}:[{},{}]", p.x, p.y)).collect::<Vec<_>>().join(","),
+        entities.join(","),
+        counts.map_or("null".into(), |c| c.to_json()),
+        coal_vk::context::resident_bytes().map_or("null".into(), |b| b.to_string()),
+    );
+    let _ = files::write_atomic(path, text.as_bytes());
+}
