@@ -131,6 +131,9 @@ pub(super) struct ResourceEntry {
     pub(super) view_of: Option<Subresource>,
     /// For an image: whether subresource handles of it exist (then only those may be used).
     pub(super) has_views: bool,
+    /// For the current half of a history image: its previous half (see
+    /// [`RenderGraph::history_image`]).
+    pub(super) history_of: Option<ResourceId>,
 }
 
 /// One pass's use of one resource; a read and a write with the same access merge into one use
@@ -155,6 +158,15 @@ pub(super) struct PassDecl {
     pub(super) pass_type: PassType,
     pub(super) side_effect: bool,
     pub(super) uses: Vec<Use>,
+}
+
+/// The two halves of a history image ([`RenderGraph::history_image`]).
+#[derive(Debug)]
+pub struct History {
+    /// Last frame's contents: read it.
+    pub previous: Handle<super::Image>,
+    /// This frame's contents, for the next frame: write it.
+    pub current: Handle<super::Image>,
 }
 
 /// Gives each graph an identity so a handle from another graph is caught, not aliased.
@@ -199,6 +211,7 @@ impl RenderGraph {
             producers: Vec::new(),
             view_of: None,
             has_views: false,
+            history_of: None,
         });
         Handle::new(id, self.id)
     }
@@ -207,6 +220,21 @@ impl RenderGraph {
     /// pass writes it.
     pub fn create_image(&mut self, desc: ImageDesc) -> Handle<super::Image> {
         self.add_resource(ResourceDesc::Image(normalized(desc)), None)
+    }
+
+    /// An image that lives across frames, as two halves: `previous`, what the last frame wrote
+    /// (read it), and `current`, what this frame writes for the next one. Both are imported: the
+    /// executor keeps two images and swaps them every frame, so a temporal effect reads one while
+    /// writing the other. A pass that writes `current` is never culled (the next frame reads it).
+    /// `written_as` is how `current` is written, so the first read of `previous` waits for that
+    /// write (made last frame).
+    pub fn history_image(&mut self, desc: ImageDesc, written_as: Access) -> History {
+        let name = desc.name.clone();
+        let half = |suffix: &str| ImageDesc { name: format!("{name} ({suffix})"), ..desc.clone() };
+        let previous = self.import_image(half("previous"), written_as);
+        let current = self.import_image(half("current"), Access::Sampled);
+        self.resources[current.id().0 as usize].history_of = Some(previous.id());
+        History { previous, current }
     }
 
     /// An external image (swapchain image, readback target) whose contents and layout come in

@@ -97,8 +97,19 @@ pub struct CompiledGraph {
     /// Each imported resource's access at the end of the frame (its initial access if no kept
     /// pass touches it), so the executor knows the layout it leaves it in.
     pub final_accesses: Vec<(ResourceId, Access)>,
+    /// The history images: each one's two halves, which the executor swaps every frame.
+    pub histories: Vec<HistoryPair>,
     /// Every resource's name, indexed by id, for printing.
     pub(super) names: Vec<String>,
+}
+
+/// A history image of a compiled graph.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct HistoryPair {
+    /// What the last frame wrote.
+    pub previous: ResourceId,
+    /// What this frame writes.
+    pub current: ResourceId,
 }
 
 impl CompiledGraph {
@@ -125,7 +136,8 @@ impl RenderGraph {
         if let Some(error) = self.errors.first() {
             return Err(error.clone());
         }
-        if !self.passes.iter().any(|p| p.side_effect) {
+        let writes_history = self.resources.iter().any(|r| r.history_of.is_some() && !r.producers.is_empty());
+        if !self.passes.iter().any(|p| p.side_effect) && !writes_history {
             return Err(GraphError::NoOutput);
         }
         let needs = self.dependencies();
@@ -174,6 +186,10 @@ impl RenderGraph {
     fn kept(&self, needs: &[Vec<usize>]) -> Vec<bool> {
         let mut kept = vec![false; self.passes.len()];
         let mut stack: Vec<usize> = (0..self.passes.len()).filter(|&p| self.passes[p].side_effect).collect();
+        // The next frame reads a history image's current half: its last writer is an output.
+        for r in self.resources.iter().filter(|r| r.history_of.is_some()) {
+            stack.extend(r.producers.last().copied());
+        }
         while let Some(p) = stack.pop() {
             if !std::mem::replace(&mut kept[p], true) {
                 stack.extend(needs[p].iter().copied().filter(|&q| !kept[q]));
@@ -303,7 +319,10 @@ impl RenderGraph {
             }
         }
         let names = self.resources.iter().map(|r| r.desc.name().to_owned()).collect();
-        CompiledGraph { passes, culled, images, buffers, subresources, final_accesses, names }
+        let histories = (self.resources.iter().enumerate())
+            .filter_map(|(i, r)| Some(HistoryPair { previous: r.history_of?, current: ResourceId(i as u32) }))
+            .collect();
+        CompiledGraph { passes, culled, images, buffers, subresources, final_accesses, histories, names }
     }
 }
 

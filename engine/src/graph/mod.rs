@@ -39,8 +39,8 @@ mod resources;
 #[cfg(test)]
 mod tests;
 
-pub use builder::{PassBuilder, PassId, PassKind, RenderGraph};
-pub use compile::{Attachment, Barrier, CompiledGraph, CompiledPass, CulledPass, PriorUse};
+pub use builder::{History, PassBuilder, PassId, PassKind, RenderGraph};
+pub use compile::{Attachment, Barrier, CompiledGraph, CompiledPass, CulledPass, HistoryPair, PriorUse};
 pub use error::GraphError;
 pub use resources::{
     Access, Buffer, BufferDesc, ClearValue, Format, Handle, Image, ImageDesc, ImageSize, LoadOp, PassType,

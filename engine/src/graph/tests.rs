@@ -561,3 +561,47 @@ fn an_image_with_subresource_handles_is_used_only_through_them() {
         matches!(graph.compile(), Err(GraphError::InvalidAccess { reason, .. }) if reason.contains("2 mips"))
     );
 }
+
+#[test]
+fn a_history_write_is_kept_for_the_next_frame_and_its_previous_half_comes_from_outside() {
+    let mut graph = RenderGraph::new();
+    let mut out = swapchain(&mut graph);
+    let mut history = graph.history_image(ImageDesc::hdr("accumulation"), Access::ColorAttachment);
+    // Reads last frame's half, writes this frame's: kept though nothing this frame reads it.
+    graph
+        .add_pass("accumulate", PassKind::BloomUp { level: 0 })
+        .read(&history.previous, Access::Sampled)
+        .write(&mut history.current, Access::ColorAttachment);
+    graph.add_pass("ui", PassKind::Ui).write(&mut out, Access::ColorAttachment);
+    present(&mut graph, &out);
+    let frame = graph.compile().unwrap();
+    assert_eq!(frame.pass_names(), ["accumulate", "ui", "present"]);
+    assert_eq!(
+        frame.histories,
+        [HistoryPair { previous: history.previous.id(), current: history.current.id() }]
+    );
+    let accumulate = pass(&frame, "accumulate");
+    let read = accumulate.barriers.iter().find(|b| b.resource == history.previous.id()).unwrap();
+    assert_eq!((read.from, read.to), (Some(Access::ColorAttachment), Access::Sampled));
+    // Last frame's contents of this half are two frames old: not loaded; stored for the next.
+    let attachment = &accumulate.attachments[0];
+    assert_eq!(
+        (attachment.resource, attachment.load, attachment.store),
+        (history.current.id(), LoadOp::DontCare, StoreOp::Store)
+    );
+    assert!(frame.images.iter().any(|(id, _, imported)| *id == history.current.id() && *imported));
+}
+
+#[test]
+fn a_graph_whose_only_output_is_a_history_compiles() {
+    let mut graph = RenderGraph::new();
+    let mut history = graph.history_image(
+        ImageDesc::hdr("average luminance").with_size(ImageSize::Fixed { width: 1, height: 1 }),
+        Access::ColorAttachment,
+    );
+    graph
+        .add_pass("adapt", PassKind::BloomUp { level: 0 })
+        .read(&history.previous, Access::Sampled)
+        .write(&mut history.current, Access::ColorAttachment);
+    assert_eq!(graph.compile().unwrap().pass_names(), ["adapt"]);
+}

@@ -82,6 +82,7 @@ impl Renderer {
         let value = self.submit(cmd, plan, target)?;
         self.slots[slot].submitted = value;
         self.ui_submitted(value, target);
+        self.histories_submitted(plan);
         self.frame += 1;
         self.stats = stats;
         self.last_finite =
@@ -118,12 +119,13 @@ impl Renderer {
         target: &FrameTarget,
     ) -> VkResult<ImagesAndAccesses> {
         let mut before = HashMap::new();
-        let ui = self.ui_images(plan, target);
+        let mut outside = self.ui_images(plan, target);
+        outside.extend(self.history_images(plan, (target.color.extent.width, target.color.extent.height))?);
         let output = (target.color.extent.width, target.color.extent.height);
         let transients = &mut self.slots[slot_index].transients;
         transients.prepare(&self.device, &plan.graph, output, slot_index, self.alias_transients, &[])?;
         let mut images = HashMap::new();
-        for (id, image, access) in ui {
+        for (id, image, access) in outside {
             images.insert(id, image);
             before.insert(id, access);
         }
@@ -263,11 +265,15 @@ pub(super) fn whole_list(list: &coal_engine::display_list::DisplayList) -> Chunk
 /// A frame's images by graph id, and how each imported one was used before the frame.
 type ImagesAndAccesses = (HashMap<ResourceId, FrameImage>, HashMap<ResourceId, ImageAccess>);
 
-/// The graph's imported output: the imported image that is not one of the UI's.
+/// The graph's imported output: the imported image that is neither the UI's nor a history.
 fn output_image(plan: &FramePlan) -> Option<ResourceId> {
     let ui = plan.ui.as_ref();
     let is_ui = |id: &ResourceId| ui.is_some_and(|u| u.window == *id || u.textures.contains(id));
-    plan.graph.images.iter().find(|(id, _, imported)| *imported && !is_ui(id)).map(|(id, _, _)| *id)
+    let is_history =
+        |id: &ResourceId| plan.graph.histories.iter().any(|h| h.previous == *id || h.current == *id);
+    (plan.graph.images.iter())
+        .find(|(id, _, imported)| *imported && !is_ui(id) && !is_history(id))
+        .map(|(id, _, _)| *id)
 }
 
 /// For each finite check of `plan` (counter i checks `images[i]`), the image's last writer

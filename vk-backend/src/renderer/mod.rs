@@ -6,6 +6,7 @@
 
 mod clock;
 mod execute;
+mod history;
 mod kinds;
 mod primary;
 mod record;
@@ -105,6 +106,8 @@ pub struct Renderer {
     captured: Option<Vec<ShadowMapReadback>>,
     /// The UI pass and what it draws next.
     ui: ui::UiState,
+    /// The images the graph's histories keep across frames.
+    histories: history::Histories,
 }
 
 /// A shadow map being copied into host memory by a frame in flight.
@@ -231,6 +234,7 @@ impl Renderer {
             captures_in_flight: (0..FRAMES_IN_FLIGHT).map(|_| Vec::new()).collect(),
             captured: None,
             ui: ui::UiState::default(),
+            histories: history::Histories::default(),
         })
     }
 
