@@ -33,6 +33,13 @@ pub fn graph_command(
         "barriers (one vkCmdPipelineBarrier2 per pass boundary; src stages access -> dst stages access):\n";
     out += &coal_vk::graph::barriers::describe(&plan.graph);
     out += &plan.graph.describe_aliasing(size);
+    let slots = coal_vk::renderer::FRAMES_IN_FLIGHT;
+    let mib = plan.graph.estimated_aliasing(size).bytes as f64 / (1 << 20) as f64;
+    out += &format!(
+        "frame slots: {slots} sharing one set of transients (a frame's first use of one waits for the \
+         previous frame): {mib:.1} MiB in all, {:.1} MiB per slot\n",
+        mib / slots as f64
+    );
     out += "display lists:\n";
     for list in &plan.lists {
         out += &format!(

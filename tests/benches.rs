@@ -121,6 +121,9 @@ fn bench_record_prints_its_five_tables_scaled_down() {
         text.lines().find(|l| l.contains("transient") && l.contains("aliased")).expect("memory line");
     let mib: Vec<f64> =
         (memory.split(" MiB").filter_map(|part| part.rsplit(' ').next()?.parse().ok())).collect();
-    assert_eq!(mib.len(), 2, "{memory}");
+    // Per frame unaliased and aliased, then in all and per frame slot.
+    assert_eq!(mib.len(), 4, "{memory}");
     assert!(mib[1] > 0.0 && mib[1] <= mib[0], "aliased must not exceed unaliased: {memory}");
+    // The slots share one set: in all, one frame's memory; per slot, half of it.
+    assert!((mib[2] - mib[1]).abs() < 0.05 && (mib[3] - mib[1] / 2.0).abs() < 0.05, "{memory}");
 }

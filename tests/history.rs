@@ -3,13 +3,9 @@
 
 mod common;
 
-use coal_engine::display_list::DisplayList;
-use coal_engine::frame::FrameScene;
 use coal_engine::graph::{Access, ClearValue, Format, ImageDesc, PassKind, RenderGraph};
-use coal_engine::math::Aabb;
 use coal_engine::plan::FramePlan;
 use coal_engine::settings::{RenderSettings, Tonemapper};
-use coal_engine::{glam::Vec3, Camera};
 use coal_vk::renderer::Renderer;
 use coal_vk::targets::HeadlessTarget;
 use coal_vk::vk;
@@ -40,30 +36,7 @@ fn accumulating_plan(settings: &RenderSettings) -> FramePlan {
         .write(&mut out, Access::ColorAttachment);
     graph.add_pass("readback", PassKind::Readback).read(&out, Access::TransferSrc).side_effect();
     let graph = graph.compile().expect("compiles");
-    let lists =
-        graph.passes.iter().map(|p| DisplayList { pass: p.name.clone(), ..DisplayList::default() }).collect();
-    FramePlan {
-        graph,
-        lists,
-        shadow_views: Vec::new(),
-        shadow_maps: Vec::new(),
-        settings: settings.clone(),
-        finite_checks: None,
-        ui: None,
-    }
-}
-
-fn empty_scene() -> FrameScene {
-    let bounds = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
-    FrameScene {
-        camera: Camera::framing(&bounds, 45f32.to_radians(), Vec3::NEG_Z),
-        lights: Vec::new(),
-        sky_ambient: Vec3::ZERO,
-        ground_ambient: Vec3::ZERO,
-        background: Vec3::ZERO,
-        skybox: false,
-        draws: Vec::new(),
-    }
+    common::graphs::plan_of(graph, settings, None)
 }
 
 /// The output's centre texel after each of `frames` frames at `size`.
@@ -72,7 +45,7 @@ fn render(renderer: &mut Renderer, size: u32, frames: usize) -> Vec<[f32; 4]> {
     let mut target =
         HeadlessTarget::new(&device, size, size, vk::Format::R32G32B32A32_SFLOAT).expect("target");
     let plan = accumulating_plan(&renderer.settings);
-    let scene = empty_scene();
+    let scene = common::graphs::empty_scene();
     let mut centres = Vec::new();
     for _ in 0..frames {
         renderer.begin_frame().expect("frame slot");

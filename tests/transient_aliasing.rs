@@ -28,7 +28,7 @@ fn images_alive_together_never_share_memory_and_reusers_wait_for_the_previous_oc
     let (device, log, _) = common::validated_compute_device();
     let plan = demo_plan();
     let mut transients = TransientImages::default();
-    transients.prepare(&device, &plan.graph, SIZE, 0, true, &[]).expect("transients");
+    transients.prepare(&device, &plan.graph, SIZE, "slot 0", true, &[]).expect("transients");
     let placements = transients.placements();
     // Subresource handles (the bloom chain's mips) live in their image's memory.
     let is_view = |id| plan.graph.subresources.iter().any(|(v, _)| *v == id);
@@ -80,12 +80,12 @@ fn without_aliasing_every_image_has_memory_of_its_own() {
     let (device, log, _) = common::validated_compute_device();
     let plan = demo_plan();
     let mut transients = TransientImages::default();
-    transients.prepare(&device, &plan.graph, SIZE, 0, false, &[]).expect("transients");
+    transients.prepare(&device, &plan.graph, SIZE, "slot 0", false, &[]).expect("transients");
     let memory = transients.memory();
     assert_eq!((memory.bytes, memory.groups), (memory.unaliased_bytes, 0));
     assert!(transients.placements().is_empty());
     // A capture keeps the shadow maps alive to the end of the frame: nothing reuses them.
-    transients.prepare(&device, &plan.graph, SIZE, 0, true, &plan.shadow_maps).expect("transients");
+    transients.prepare(&device, &plan.graph, SIZE, "slot 0", true, &plan.shadow_maps).expect("transients");
     for map in &plan.shadow_maps {
         assert!(transients.alias_waits(&plan.graph, *map).is_empty());
         let later = transients.placements().into_iter().filter(|(_, p)| p.request.lifetime.resource != *map);

@@ -705,17 +705,23 @@ fn demo_transients(device: &Arc<Device>) -> Result<String, CliError> {
     device.wait_for(value)?;
     target.rendered();
     let passes = renderer.stats().passes.len();
-    let memory = renderer.transient_memory().into_iter().max_by_key(|m| m.images).unwrap_or_default();
+    let sets = renderer.transient_memory();
+    let memory = sets.iter().max_by_key(|m| m.images).copied().unwrap_or_default();
     renderer.finish()?;
     let mib = |bytes: u64| bytes as f64 / (1 << 20) as f64;
+    let slots = coal_vk::renderer::FRAMES_IN_FLIGHT;
+    let all: u64 = if renderer.share_transients { memory.bytes } else { memory.bytes * slots as u64 };
     Ok(format!(
-        "   transient images of the demo scene at {width}x{height} after one frame ({passes} passes, one frame \
-         slot; a second frame in flight has its own set): transient {:.1} MiB, aliased {:.1} MiB \
-         ({} images; groups sharing memory: {})\n",
+        "   transient images of the demo scene at {width}x{height} after one frame ({passes} passes): transient \
+         {:.1} MiB, aliased {:.1} MiB per frame ({} images; groups sharing memory: {}); {slots} frame slots {}: \
+         {:.1} MiB in all, {:.1} MiB per slot\n",
         mib(memory.unaliased_bytes),
         mib(memory.bytes),
         memory.images,
         memory.groups,
+        if renderer.share_transients { "sharing one set" } else { "with a set each" },
+        mib(all),
+        mib(all) / slots as f64,
     ))
 }
 

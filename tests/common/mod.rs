@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 pub mod editor;
+pub mod graphs;
 pub mod run;
 
 use coal::headless::{render_scene, RenderOptions, RenderOutput};

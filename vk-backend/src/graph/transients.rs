@@ -54,9 +54,11 @@ pub struct TransientMemory {
     pub groups: usize,
 }
 
-/// The transient images of one frame slot and the memory they live in.
+/// A set of transient images and the memory they live in: one per frame slot, or one that the
+/// slots share (then each frame's first use of an image waits for the previous frame's work:
+/// see `Renderer::share_transients`).
 ///
-/// Each frame slot has its own set, so frame N+1 never writes memory frame N still reads.
+/// `owner` (e.g. "slot 0", "shared") names the images and blocks for debuggers.
 #[derive(Default)]
 pub struct TransientImages {
     layout: Vec<Slot>,
@@ -80,7 +82,7 @@ impl TransientImages {
         device: &Arc<Device>,
         graph: &CompiledGraph,
         output: (u32, u32),
-        slot: usize,
+        owner: &str,
         alias: bool,
         keep_alive: &[ResourceId],
     ) -> VkResult<()> {
@@ -89,18 +91,18 @@ impl TransientImages {
             return self.prepare_views(device, graph);
         }
         self.views.clear();
-        // The slot's previous frame has retired; the old images and blocks are destroyed once
-        // every submission so far is done (device.retire).
+        // The old images and blocks are destroyed once every submission so far is done
+        // (device.retire): a frame still in flight keeps using them until then.
         self.images.clear();
         self.plans.clear();
         self.blocks.clear();
         let mut unbound = Vec::with_capacity(layout.len());
         for s in &layout {
-            unbound.push(UnboundImage::new(device, image_desc(s, slot))?);
+            unbound.push(UnboundImage::new(device, image_desc(s, owner))?);
         }
         let unaliased_bytes = unbound.iter().map(|u| u.requirements.size).sum();
         if alias {
-            self.place_in_blocks(device, &layout, unbound, slot)?;
+            self.place_in_blocks(device, &layout, unbound, owner)?;
         } else {
             for (s, u) in layout.iter().zip(unbound) {
                 let image = u.own_memory(device)?;
@@ -158,7 +160,7 @@ impl TransientImages {
         device: &Arc<Device>,
         layout: &[Slot],
         unbound: Vec<UnboundImage>,
-        slot: usize,
+        owner: &str,
     ) -> VkResult<()> {
         let mut by_types: Vec<(u32, Vec<(usize, UnboundImage)>)> = Vec::new();
         for (i, u) in unbound.into_iter().enumerate() {
@@ -182,7 +184,7 @@ impl TransientImages {
                 .collect();
             let plan = place(&requests);
             let alignment = requests.iter().map(|r| r.align).max().unwrap_or(1);
-            let name = format!("transients (slot {slot}, memory types {bits:#x})");
+            let name = format!("transients ({owner}, memory types {bits:#x})");
             let block = MemoryBlock::new(device, &name, plan.bytes, alignment, bits)?;
             for ((i, u), placement) in list.into_iter().zip(&plan.placements) {
                 self.images.insert(layout[i].resource, u.place(&block, placement.offset)?);
@@ -252,7 +254,7 @@ fn layout(graph: &CompiledGraph, output: (u32, u32), keep_alive: &[ResourceId]) 
 }
 
 /// The Vulkan description of a transient image.
-fn image_desc(s: &Slot, slot: usize) -> ImageDesc {
+fn image_desc(s: &Slot, owner: &str) -> ImageDesc {
     let desc = if s.format == vk::Format::D32_SFLOAT {
         let mut d = ImageDesc::depth(s.width, s.height, s.format);
         // TRANSFER_SRC: the editor's shadow-map viewer reads shadow maps back.
@@ -266,7 +268,7 @@ fn image_desc(s: &Slot, slot: usize) -> ImageDesc {
             | vk::ImageUsageFlags::TRANSFER_SRC;
         d
     };
-    let mut desc = desc.name(format!("{} (slot {slot})", s.name));
+    let mut desc = desc.name(format!("{} ({owner})", s.name));
     desc.mip_levels = s.mips;
     desc.layers = s.layers;
     desc

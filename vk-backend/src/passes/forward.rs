@@ -94,6 +94,23 @@ struct DrawConstants {
     normal: [[f32; 4]; 3],
 }
 
+impl DrawConstants {
+    /// A draw's world matrix, and its normal matrix with whether it receives shadows in the
+    /// first row's fourth component.
+    fn of(item: &coal_engine::frame::DrawItem) -> DrawConstants {
+        let n = item.normal_matrix();
+        let receives = if item.receives_shadows { 1.0 } else { 0.0 };
+        DrawConstants {
+            model: item.world.to_cols_array_2d(),
+            normal: [
+                n.x_axis.extend(receives).into(),
+                n.y_axis.extend(0.0).into(),
+                n.z_axis.extend(0.0).into(),
+            ],
+        }
+    }
+}
+
 /// Pipelines, layouts and shaders of the forward pass.
 pub struct ForwardPass {
     device: Arc<Device>,
@@ -393,24 +410,15 @@ impl ForwardPass {
                 DrawCommand::SetMirrored(m) => set_winding(m),
                 DrawCommand::DrawMesh { draw } => {
                     let Some((item, gpu_mesh)) = gpu.drawable(frame, draw, mesh) else { continue };
-                    let n = item.normal_matrix();
-                    let receives = if item.receives_shadows { 1.0 } else { 0.0 };
-                    let constants = DrawConstants {
-                        model: item.world.to_cols_array_2d(),
-                        normal: [
-                            n.x_axis.extend(receives).into(),
-                            n.y_axis.extend(0.0).into(),
-                            n.z_axis.extend(0.0).into(),
-                        ],
-                    };
-                    // SAFETY: push-constant range declared in the layout for both stages.
+                    // SAFETY: push-constant range declared in the layout for both stages; the
+                    // mesh's buffers are bound.
                     unsafe {
                         d.cmd_push_constants(
                             cmd,
                             self.layout.raw,
                             vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
                             0,
-                            bytemuck::bytes_of(&constants),
+                            bytemuck::bytes_of(&DrawConstants::of(item)),
                         );
                         d.cmd_draw_indexed(cmd, gpu_mesh.index_count, 1, 0, 0, 0);
                     }

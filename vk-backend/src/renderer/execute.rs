@@ -69,6 +69,8 @@ impl Renderer {
         stats.workers_used = workers.len();
         let primary = super::primary::Primary {
             recorder: &recorder,
+            transients: &self.transients[self.transient_set(slot).0],
+            shared_transients: self.share_transients,
             recorded: &recorded,
             imported_before: &imported_before,
             output,
@@ -122,8 +124,13 @@ impl Renderer {
         let mut outside = self.ui_images(plan, target);
         outside.extend(self.history_images(plan, (target.color.extent.width, target.color.extent.height))?);
         let output = (target.color.extent.width, target.color.extent.height);
-        let transients = &mut self.slots[slot_index].transients;
-        transients.prepare(&self.device, &plan.graph, output, slot_index, self.alias_transients, &[])?;
+        let (set, owner) = self.transient_set(slot_index);
+        if self.share_transients {
+            // Per-slot sets left from before sharing was switched on go (retired once unused).
+            self.transients.iter_mut().skip(1).for_each(|t| *t = Default::default());
+        }
+        let transients = &mut self.transients[set];
+        transients.prepare(&self.device, &plan.graph, output, &owner, self.alias_transients, &[])?;
         let mut images = HashMap::new();
         for (id, image, access) in outside {
             images.insert(id, image);

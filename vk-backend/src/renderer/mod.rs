@@ -98,6 +98,14 @@ pub struct Renderer {
     /// Whether transient images with disjoint lifetimes share memory (on by default; off gives
     /// every image memory of its own, for comparing the two).
     pub alias_transients: bool,
+    /// Whether the frame slots share one set of transient images (on by default: half the
+    /// memory with two frames in flight). The cost: each frame's first use of a transient waits
+    /// for all of the previous frame's work on the device, so consecutive frames' passes never
+    /// overlap there. Off: each slot has its own set, and frames overlap freely.
+    pub share_transients: bool,
+    /// The transient sets: `transients[0]` is the shared one; with `share_transients` off,
+    /// `transients[slot]` is each slot's.
+    transients: Vec<crate::graph::TransientImages>,
     /// Set by [`Renderer::capture_shadow_maps`]: the next frame copies its shadow maps out.
     capture_requested: bool,
     /// Copies in flight, per frame slot: read when the slot's frame has retired.
@@ -230,6 +238,8 @@ impl Renderer {
             dfg,
             gpu_times: Vec::new(),
             alias_transients: true,
+            share_transients: true,
+            transients: (0..FRAMES_IN_FLIGHT).map(|_| Default::default()).collect(),
             capture_requested: false,
             captures_in_flight: (0..FRAMES_IN_FLIGHT).map(|_| Vec::new()).collect(),
             captured: None,
@@ -288,9 +298,20 @@ impl Renderer {
         self.workers.current_num_threads()
     }
 
-    /// The memory the transient images of each frame slot take, with and without aliasing.
+    /// The memory each set of transient images takes, with and without aliasing: one set shared
+    /// by the frame slots, or one per slot (see [`Renderer::share_transients`]).
     pub fn transient_memory(&self) -> Vec<crate::graph::TransientMemory> {
-        self.slots.iter().map(|s| s.transients.memory()).collect()
+        let sets = if self.share_transients { 1 } else { FRAMES_IN_FLIGHT };
+        self.transients[..sets].iter().map(|t| t.memory()).collect()
+    }
+
+    /// Which transient set frame slot `slot` uses, and the set's name.
+    fn transient_set(&self, slot: usize) -> (usize, String) {
+        if self.share_transients {
+            (0, "shared".into())
+        } else {
+            (slot, format!("slot {slot}"))
+        }
     }
 
     /// Uploads the meshes, textures and materials frames will refer to, replacing any previous

@@ -20,6 +20,10 @@ use std::collections::HashMap;
 /// imported image's use before the frame, and whether to copy the shadow maps out.
 pub(super) struct Primary<'a> {
     pub(super) recorder: &'a Recorder<'a>,
+    /// The transient set this frame uses.
+    pub(super) transients: &'a TransientImages,
+    /// Whether the previous frame used the same set (its first uses wait for that frame).
+    pub(super) shared_transients: bool,
     pub(super) recorded: &'a [Recorded],
     pub(super) imported_before: &'a HashMap<ResourceId, ImageAccess>,
     /// The graph's output, which ends in the target's `after` access.
@@ -56,7 +60,8 @@ impl Primary<'_> {
             let query = (i < timed).then_some(2 * i as u32);
             write_timestamp(device, cmd, timestamps, query, vk::PipelineStageFlags2::TOP_OF_PIPE);
             let targets = (images, self.recorder.buffers);
-            record_barriers(device, cmd, (plan, pass), targets, &slot.transients, &mut imported);
+            let transients = (self.transients, self.shared_transients);
+            record_barriers(device, cmd, (plan, pass), targets, transients, &mut imported);
             let kind = kind_of(&pass.kind);
             if kind.recording() == Recording::Inline {
                 let list = &plan.lists[i];
@@ -133,7 +138,7 @@ fn record_barriers(
     cmd: vk::CommandBuffer,
     (plan, pass): (&FramePlan, &CompiledPass),
     (images, buffers): (&HashMap<ResourceId, FrameImage>, &HashMap<ResourceId, vk::Buffer>),
-    transients: &TransientImages,
+    (transients, shared): (&TransientImages, bool),
     imported: &mut HashMap<ResourceId, ImageAccess>,
 ) {
     if crate::test_hooks::named("COAL_TEST_DROP_BARRIER", &pass.name) {
@@ -152,7 +157,13 @@ fn record_barriers(
         let t = if barrier.from.is_none() {
             let mut first_use = barrier.clone();
             first_use.after.extend(transients.alias_waits(&plan.graph, barrier.resource));
-            transition(pass, &first_use, true, outside)
+            let mut t = transition(pass, &first_use, true, outside);
+            if shared && !image.imported {
+                // The previous frame used this memory too, in any stage: wait for all of it.
+                t.src_stages |= vk::PipelineStageFlags2::ALL_COMMANDS;
+                t.src_access |= vk::AccessFlags2::MEMORY_WRITE;
+            }
+            t
         } else {
             transition(pass, barrier, true, outside)
         };

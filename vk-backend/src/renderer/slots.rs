@@ -4,7 +4,6 @@
 use super::set_cache::SetCache;
 use crate::context::Device;
 use crate::error::{VkError, VkResult};
-use crate::graph::TransientImages;
 use crate::passes::forward::FrameUniforms;
 use crate::resources::{Buffer, BufferDesc};
 use ash::vk;
@@ -37,7 +36,6 @@ pub(super) struct FrameSlot {
     cmd: vk::CommandBuffer,
     pub uniforms: Buffer,
     descriptors: SetCache,
-    pub transients: TransientImages,
     /// The finite checks' counters (host-visible), made on the first frame that checks.
     pub finite_counts: Option<Buffer>,
     pub submitted: u64,
@@ -106,7 +104,6 @@ impl FrameSlot {
             cmd,
             uniforms,
             descriptors,
-            transients: TransientImages::default(),
             finite_counts: None,
             submitted: 0,
             timestamps,
