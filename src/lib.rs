@@ -31,7 +31,8 @@ pub fn graph_command(
     let mut out = plan.graph.to_string();
     out +=
         "barriers (one vkCmdPipelineBarrier2 per pass boundary; src stages access -> dst stages access):\n";
-    out += &coal_vk::graph::barriers::describe(&plan.graph);
+    // The renderer's default: the frame slots share their transients.
+    out += &coal_vk::graph::barriers::describe(&plan.graph, true);
     out += &plan.graph.describe_aliasing(size);
     let slots = coal_vk::renderer::FRAMES_IN_FLIGHT;
     let mib = plan.graph.estimated_aliasing(size).bytes as f64 / (1 << 20) as f64;

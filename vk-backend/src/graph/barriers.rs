@@ -95,6 +95,15 @@ pub struct Transition {
 }
 
 impl Transition {
+    /// This transition also waiting for every earlier command, the previous frame's included,
+    /// and making its writes available: a transient's first use when the frame slots share
+    /// their transients, whose memory the previous frame may still be using.
+    pub fn after_previous_frame(mut self) -> Transition {
+        self.src_stages |= vk::PipelineStageFlags2::ALL_COMMANDS;
+        self.src_access |= vk::AccessFlags2::MEMORY_WRITE;
+        self
+    }
+
     /// This transition as a barrier on `range` of `image`.
     pub fn image_barrier(
         &self,
@@ -185,7 +194,11 @@ pub fn transition(
 
 /// Every pass's barrier batch as text, one line per pass with barriers and one per barrier:
 /// what `coal graph` prints under "barriers".
-pub fn describe(graph: &CompiledGraph) -> String {
+///
+/// With `shared_transients` (the frame slots share one set), a transient's first use also
+/// waits for the previous frame ([`Transition::after_previous_frame`]). The waits of an image
+/// for the earlier occupants of its memory depend on the placement and are not shown.
+pub fn describe(graph: &CompiledGraph, shared_transients: bool) -> String {
     let is_image = |id| graph.images.iter().any(|(i, _, _)| *i == id);
     let mut out = String::new();
     for pass in graph.passes.iter().filter(|p| !p.barriers.is_empty()) {
@@ -198,7 +211,10 @@ pub fn describe(graph: &CompiledGraph) -> String {
         );
         for barrier in &pass.barriers {
             let image = is_image(barrier.resource);
-            let t = transition(pass, barrier, image, None);
+            let mut t = transition(pass, barrier, image, None);
+            if shared_transients && barrier.from.is_none() {
+                t = t.after_previous_frame();
+            }
             let name = graph.resource_name(barrier.resource).unwrap_or("?");
             let layouts =
                 if image { format!(" {:?} -> {:?};", t.old_layout, t.new_layout) } else { String::new() };

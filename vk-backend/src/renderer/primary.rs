@@ -157,13 +157,13 @@ fn record_barriers(
         let t = if barrier.from.is_none() {
             let mut first_use = barrier.clone();
             first_use.after.extend(transients.alias_waits(&plan.graph, barrier.resource));
-            let mut t = transition(pass, &first_use, true, outside);
+            let t = transition(pass, &first_use, true, outside);
+            // The previous frame used this memory too, in any stage: wait for all of it.
             if shared && !image.imported {
-                // The previous frame used this memory too, in any stage: wait for all of it.
-                t.src_stages |= vk::PipelineStageFlags2::ALL_COMMANDS;
-                t.src_access |= vk::AccessFlags2::MEMORY_WRITE;
+                t.after_previous_frame()
+            } else {
+                t
             }
-            t
         } else {
             transition(pass, barrier, true, outside)
         };
