@@ -4,8 +4,8 @@
 //! boundary, each pass's rendering scope with its secondaries, or its inline commands) and
 //! submit it.
 
-use super::kinds::{kind_of, PrepareFrame, Prepared, Recording};
-use super::record::{has_attachments, FrameImage, Recorder};
+use super::kinds::{kind_of, recording, PrepareFrame, Prepared, Recording};
+use super::record::{FrameImage, Recorder};
 use super::ui::FrameUi;
 use super::uniforms::frame_uniforms;
 use super::{FrameStats, FrameTarget, Renderer, FRAMES_IN_FLIGHT};
@@ -228,7 +228,7 @@ impl Renderer {
 }
 
 /// Records every drawing pass into secondaries on the workers, passes concurrently (a
-/// `Chunked` kind's display list in chunks); returns them with the wall time of the recording.
+/// chunked kind's display list in chunks); returns them with the wall time of the recording.
 fn record_secondaries(
     workers: &rayon::ThreadPool,
     recorder: &Recorder,
@@ -236,10 +236,7 @@ fn record_secondaries(
     let plan = recorder.plan;
     let mut jobs: Vec<(usize, Chunk)> = Vec::new();
     for (i, (pass, list)) in plan.graph.passes.iter().zip(&plan.lists).enumerate() {
-        if !has_attachments(pass) {
-            continue;
-        }
-        match kind_of(&pass.kind).recording() {
+        match recording(pass) {
             Recording::Chunked => {
                 let chunks = list.chunks(list.chunk_count(workers.current_num_threads()));
                 jobs.extend(chunks.into_iter().map(|c| (i, c)));

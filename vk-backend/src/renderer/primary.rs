@@ -2,7 +2,7 @@
 //! pass's rendering scope with its secondaries or its inline commands (compute, transfer).
 
 use super::execute::{whole_list, Recorded};
-use super::kinds::{kind_of, Recording};
+use super::kinds::{kind_of, recording, Recording};
 use super::record::{begin_rendering, has_attachments, FrameImage, Recorder};
 use super::slots::{self, FrameSlot};
 use super::{record_shadow_copies, FrameStats, FrameTarget, PendingCapture};
@@ -62,9 +62,8 @@ impl Primary<'_> {
             let targets = (images, self.recorder.buffers);
             let transients = (self.transients, self.shared_transients);
             record_barriers(device, cmd, (plan, pass), targets, transients, &mut imported);
-            let kind = kind_of(&pass.kind);
-            if kind.recording() == Recording::Inline {
-                let list = &plan.lists[i];
+            if recording(pass) == Recording::Inline {
+                let (kind, list) = (kind_of(&pass.kind), &plan.lists[i]);
                 kind.record(self.recorder, cmd, i, &self.recorder.prepared[i], &whole_list(list));
             }
             let secondaries: Vec<vk::CommandBuffer> =

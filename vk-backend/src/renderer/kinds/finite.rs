@@ -1,7 +1,7 @@
 //! The finite check: a compute pass counting an image's NaN and infinite texels into its slot
 //! of the counters' buffer, recorded in the primary.
 
-use super::{PassExec, PrepareFrame, Prepared, Recording};
+use super::{PassExec, PrepareFrame, Prepared};
 use crate::error::VkResult;
 use crate::renderer::record::Recorder;
 use crate::renderer::Renderer;
@@ -13,10 +13,6 @@ use coal_engine::graph::PassKind;
 pub(super) struct FiniteCheckPass;
 
 impl PassExec for FiniteCheckPass {
-    fn recording(&self) -> Recording {
-        Recording::Inline
-    }
-
     fn prepare(&self, r: &mut Renderer, f: &PrepareFrame, index: usize) -> VkResult<Prepared> {
         let Some(check) = &r.finite else { return Ok(Prepared::default()) };
         let pass = &f.plan.graph.passes[index];

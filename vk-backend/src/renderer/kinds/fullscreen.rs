@@ -1,7 +1,7 @@
 //! Full-screen passes, one secondary each: the post-processing chain (bloom, blur, grayscale,
 //! tonemapping) and the deferred path's lighting and sky, which read the G-buffer.
 
-use super::{PassExec, PrepareFrame, Prepared, Recording};
+use super::{PassExec, PrepareFrame, Prepared};
 use crate::error::VkResult;
 use crate::passes::post::PostConstants;
 use crate::passes::PostShader;
@@ -28,10 +28,6 @@ fn post_shader(kind: &PassKind) -> Option<PostShader> {
 }
 
 impl PassExec for Post {
-    fn recording(&self) -> Recording {
-        Recording::Secondary
-    }
-
     fn prepare(&self, r: &mut Renderer, f: &PrepareFrame, index: usize) -> VkResult<Prepared> {
         let pass = &f.plan.graph.passes[index];
         let (Some(shader), (colors, _)) = (post_shader(&pass.kind), attachment_formats(pass, f.images))
@@ -75,10 +71,6 @@ impl PassExec for Post {
 pub(super) struct DeferredFullscreen;
 
 impl PassExec for DeferredFullscreen {
-    fn recording(&self) -> Recording {
-        Recording::Secondary
-    }
-
     fn prepare(&self, r: &mut Renderer, f: &PrepareFrame, index: usize) -> VkResult<Prepared> {
         let pass = &f.plan.graph.passes[index];
         let Some(&format) = attachment_formats(pass, f.images).0.first() else {

@@ -1,7 +1,7 @@
 //! The passes that draw the scene's meshes from the camera: forward (opaque), transparent
 //! (blended, back to front) and the deferred G-buffer; chunked over the workers.
 
-use super::{PassExec, PrepareFrame, Prepared, Recording};
+use super::{PassExec, PrepareFrame, Prepared};
 use crate::error::VkResult;
 use crate::renderer::record::{attachment_formats, Recorder};
 use crate::renderer::Renderer;
@@ -13,8 +13,8 @@ use coal_engine::graph::PassKind;
 pub(super) struct Geometry;
 
 impl PassExec for Geometry {
-    fn recording(&self) -> Recording {
-        Recording::Chunked
+    fn chunked(&self) -> bool {
+        true
     }
 
     fn prepare(&self, r: &mut Renderer, f: &PrepareFrame, index: usize) -> VkResult<Prepared> {

@@ -2,10 +2,10 @@
 //!
 //! A kind prepares its passes on the main thread before any recording (pipelines, descriptor
 //! sets, constants: [`Prepared`]) and records a pass into the command buffer the executor hands
-//! it. How that buffer is chosen is the kind's [`Recording`]: drawing passes get a secondary on
-//! a worker (one per display-list chunk when the kind is `Chunked`), compute and transfer passes
-//! the frame's primary. Barriers, attachments and their load and store operations come from the
-//! graph: a kind never transitions an image.
+//! it. The compiled graph decides which ([`recording`]): a graphics pass with attachments gets a
+//! secondary on a worker (one per display-list chunk when its kind says it is `chunked`),
+//! compute and transfer passes the frame's primary. Barriers, attachments and their load and
+//! store operations come from the graph too: a kind never transitions an image.
 
 mod finite;
 mod fullscreen;
@@ -14,27 +14,38 @@ mod shadow;
 mod transfer;
 mod ui;
 
-use super::record::{FrameImage, Recorder};
+use super::record::{has_attachments, FrameImage, Recorder};
 use super::ui::FrameUi;
 use super::Renderer;
 use crate::error::VkResult;
 use ash::vk;
 use coal_engine::display_list::Chunk;
-use coal_engine::graph::{PassKind, ResourceId};
+use coal_engine::graph::{CompiledPass, PassKind, PassType, ResourceId};
 use coal_engine::plan::FramePlan;
 use std::collections::HashMap;
 
-/// Where a kind's passes are recorded.
+/// Where a pass is recorded.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) enum Recording {
-    /// Secondaries on the workers, one per chunk of the pass's display list.
+    /// Secondaries on the workers, one per chunk of the pass's display list (a kind whose lists
+    /// are long: the scene's draws).
     Chunked,
     /// One secondary on a worker (a full-screen or UI pass).
     Secondary,
     /// The frame's primary, outside any rendering scope (compute and transfer).
     Inline,
-    /// No commands: the graph's barriers are the whole pass (present, readback).
+    /// No commands: the graph's barriers are the whole pass (a present).
     Nothing,
+}
+
+/// Where the compiled graph puts `pass`: from its pass type and whether it renders.
+pub(super) fn recording(pass: &CompiledPass) -> Recording {
+    match pass.pass_type {
+        PassType::Compute | PassType::Transfer => Recording::Inline,
+        PassType::Graphics if !has_attachments(pass) => Recording::Nothing,
+        PassType::Graphics if kind_of(&pass.kind).chunked() => Recording::Chunked,
+        PassType::Graphics => Recording::Secondary,
+    }
 }
 
 /// What a pass needs to record, made on the main thread before the workers start.
@@ -63,16 +74,19 @@ pub(super) struct PrepareFrame<'a> {
 
 /// What one kind of pass does on the device.
 pub(super) trait PassExec: Sync {
-    /// Where its passes are recorded.
-    fn recording(&self) -> Recording;
+    /// Whether its display lists are split into chunks recorded on several workers.
+    fn chunked(&self) -> bool {
+        false
+    }
 
     /// Pass `index`'s pipeline, sets and constants for this frame.
     fn prepare(&self, _r: &mut Renderer, _f: &PrepareFrame, _index: usize) -> VkResult<Prepared> {
         Ok(Prepared::default())
     }
 
-    /// Records pass `index` (for a `Chunked` kind, `chunk` of its display list) into `cmd`: a
-    /// secondary begun for the pass's attachments, or the primary for an inline kind.
+    /// Records pass `index` (for a chunked kind, `chunk` of its display list) into `cmd`: a
+    /// secondary begun for the pass's attachments, or the primary for a compute or transfer
+    /// pass.
     fn record(&self, cx: &Recorder, cmd: vk::CommandBuffer, index: usize, prepared: &Prepared, chunk: &Chunk);
 }
 
@@ -101,9 +115,5 @@ pub(super) fn kind_of(kind: &PassKind) -> &'static dyn PassExec {
 struct NoCommands;
 
 impl PassExec for NoCommands {
-    fn recording(&self) -> Recording {
-        Recording::Nothing
-    }
-
     fn record(&self, _: &Recorder, _: vk::CommandBuffer, _: usize, _: &Prepared, _: &Chunk) {}
 }

@@ -1,7 +1,7 @@
 //! Shadow-map faces: depth-only draws of the casters a light's face sees, chunked over the
 //! workers (the pipeline is the shadow pass's one).
 
-use super::{PassExec, Prepared, Recording};
+use super::{PassExec, Prepared};
 use crate::renderer::record::Recorder;
 use ash::vk;
 use coal_engine::display_list::Chunk;
@@ -11,8 +11,8 @@ use coal_engine::graph::PassKind;
 pub(super) struct ShadowMap;
 
 impl PassExec for ShadowMap {
-    fn recording(&self) -> Recording {
-        Recording::Chunked
+    fn chunked(&self) -> bool {
+        true
     }
 
     fn record(&self, cx: &Recorder, cmd: vk::CommandBuffer, index: usize, _: &Prepared, chunk: &Chunk) {

@@ -1,6 +1,6 @@
 //! Transfer passes recorded in the primary: zeroing a buffer, copying an image into a buffer.
 
-use super::{PassExec, Prepared, Recording};
+use super::{PassExec, Prepared};
 use crate::readback::whole_image_region;
 use crate::renderer::record::Recorder;
 use ash::vk;
@@ -10,10 +10,6 @@ use coal_engine::display_list::Chunk;
 pub(super) struct ClearBuffer;
 
 impl PassExec for ClearBuffer {
-    fn recording(&self) -> Recording {
-        Recording::Inline
-    }
-
     fn record(&self, cx: &Recorder, cmd: vk::CommandBuffer, index: usize, _: &Prepared, _: &Chunk) {
         for (id, _) in &cx.plan.graph.passes[index].writes {
             let Some(&buffer) = cx.buffers.get(id) else { continue };
@@ -27,10 +23,6 @@ impl PassExec for ClearBuffer {
 pub(super) struct CopyToBuffer;
 
 impl PassExec for CopyToBuffer {
-    fn recording(&self) -> Recording {
-        Recording::Inline
-    }
-
     fn record(&self, cx: &Recorder, cmd: vk::CommandBuffer, index: usize, _: &Prepared, _: &Chunk) {
         let pass = &cx.plan.graph.passes[index];
         let image = pass.reads.iter().find_map(|(id, _)| cx.images.get(id));

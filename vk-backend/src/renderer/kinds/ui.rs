@@ -1,7 +1,7 @@
 //! The editor's UI: the upload of its new texels (transfer, in the primary) and the pass that
 //! draws it onto the window (one secondary).
 
-use super::{PassExec, PrepareFrame, Prepared, Recording};
+use super::{PassExec, PrepareFrame, Prepared};
 use crate::error::VkResult;
 use crate::renderer::record::Recorder;
 use crate::renderer::Renderer;
@@ -12,10 +12,6 @@ use coal_engine::display_list::Chunk;
 pub(super) struct UiUpload;
 
 impl PassExec for UiUpload {
-    fn recording(&self) -> Recording {
-        Recording::Inline
-    }
-
     fn record(&self, cx: &Recorder, cmd: vk::CommandBuffer, _: usize, _: &Prepared, _: &Chunk) {
         if let Some((ui, pass)) = cx.ui {
             pass.record_uploads(cmd, &ui.prepared);
@@ -27,10 +23,6 @@ impl PassExec for UiUpload {
 pub(super) struct UiDraw;
 
 impl PassExec for UiDraw {
-    fn recording(&self) -> Recording {
-        Recording::Secondary
-    }
-
     fn prepare(&self, r: &mut Renderer, f: &PrepareFrame, _: usize) -> VkResult<Prepared> {
         let Some(ui) = f.ui else { return Ok(Prepared::default()) };
         let sets = r.ui_sets(f.slot, ui, f.output)?;
