@@ -116,6 +116,9 @@ impl Renderer {
             self.ui.pending = Some(ui);
             return Err(VkError::Graph("the UI changed between planning and executing the frame".into()));
         }
+        // Kept until the frame is submitted: if anything below fails, the next frame gets them.
+        let (updates, frees) = (ui.updates.clone(), ui.frees.clone());
+        self.ui.unsent = Some(UiFrame { updates, frees, ..UiFrame::default() });
         if self.ui.pass.is_none() {
             self.ui.pass = Some(UiPass::new(&self.device, &self.shaders, super::FRAMES_IN_FLIGHT)?);
         }
@@ -126,8 +129,6 @@ impl Renderer {
         let pipeline = pass.pipeline(&self.pipeline_cache, window.format)?;
         // Freed after this frame: it was built before the UI let go of them.
         self.ui.frees.extend(ui.frees.iter().copied());
-        let (updates, frees) = (ui.updates.clone(), ui.frees.clone());
-        self.ui.unsent = Some(UiFrame { updates, frees, ..UiFrame::default() });
         self.ui.textures = ui.updated_textures();
         if imports.screenshot.is_some() {
             let size = u64::from(window.extent.width) * u64::from(window.extent.height) * 4;
