@@ -111,9 +111,9 @@ impl Renderer {
             .collect()
     }
 
-    /// Every graph image of `plan`: the UI's imports (window, textures), the target for the
-    /// imported output, the slot's transients otherwise; and each imported image's use before
-    /// the frame.
+    /// Every graph image of `plan`: the UI's imports (window, textures) and the histories' halves,
+    /// the target for the imported output, the transients (the slot's set, or the shared one)
+    /// otherwise; and each imported image's use before the frame.
     fn resolve_images(
         &mut self,
         slot_index: usize,
@@ -121,9 +121,9 @@ impl Renderer {
         target: &FrameTarget,
     ) -> VkResult<ImagesAndAccesses> {
         let mut before = HashMap::new();
-        let mut outside = self.ui_images(plan, target);
-        outside.extend(self.history_images(plan, (target.color.extent.width, target.color.extent.height))?);
         let output = (target.color.extent.width, target.color.extent.height);
+        let mut outside = self.ui_images(plan, target);
+        outside.extend(self.history_images(plan, output)?);
         let (set, owner) = self.transient_set(slot_index);
         if self.share_transients {
             // Per-slot sets left from before sharing was switched on go (retired once unused).

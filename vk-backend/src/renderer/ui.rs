@@ -112,7 +112,8 @@ impl Renderer {
     ) -> VkResult<Option<FrameUi>> {
         let (Some(imports), Some(window)) = (plan.ui.as_ref(), target.window) else { return Ok(None) };
         let ui = self.ui.pending.take().unwrap_or_default();
-        if ui.updated_textures().len() != imports.textures.len() {
+        let updated = ui.updated_textures();
+        if updated.len() != imports.textures.len() {
             self.ui.pending = Some(ui);
             return Err(VkError::Graph("the UI changed between planning and executing the frame".into()));
         }
@@ -129,7 +130,7 @@ impl Renderer {
         let pipeline = pass.pipeline(&self.pipeline_cache, window.format)?;
         // Freed after this frame: it was built before the UI let go of them.
         self.ui.frees.extend(ui.frees.iter().copied());
-        self.ui.textures = ui.updated_textures();
+        self.ui.textures = updated;
         if imports.screenshot.is_some() {
             let size = u64::from(window.extent.width) * u64::from(window.extent.height) * 4;
             self.ui.screenshot.buffer =
