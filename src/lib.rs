@@ -14,7 +14,8 @@ pub fn graph_command(
     settings: &coal_engine::settings::RenderSettings,
     json: bool,
 ) -> Result<String, CliError> {
-    use coal_engine::plan::{plan_frame, OutputDesc, OutputKind};
+    use coal_engine::plan::{OutputDesc, OutputKind};
+    use coal_vk::plan_frame;
     let loaded = headless::load_scene(None, scene)?;
     let frame = loaded.frame(size.0 as f32 / size.1 as f32);
     let output = OutputDesc {

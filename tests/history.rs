@@ -6,7 +6,7 @@ mod common;
 use coal_engine::graph::{Access, ClearValue, Format, ImageDesc, PassKind, RenderGraph};
 use coal_engine::plan::FramePlan;
 use coal_engine::settings::{RenderSettings, Tonemapper};
-use coal_vk::renderer::Renderer;
+use coal_vk::renderer::{kinds, Renderer};
 use coal_vk::targets::HeadlessTarget;
 use coal_vk::vk;
 
@@ -20,21 +20,21 @@ fn accumulating_plan(settings: &RenderSettings) -> FramePlan {
     let mut seed = graph.create_image(ImageDesc::hdr("seed"));
     let mut history = graph.history_image(ImageDesc::hdr("accumulation"), Access::ColorAttachment);
     // No draws: the pass only clears its attachment to the seed.
-    graph.add_pass("seed", PassKind::Forward).write_clear(
+    graph.add_pass("seed", PassKind::new(&kinds::FORWARD)).write_clear(
         &mut seed,
         Access::ColorAttachment,
         ClearValue::Color([SEED[0], SEED[1], SEED[2], 1.0]),
     );
     graph
-        .add_pass("accumulate", PassKind::BloomUp { level: 0 })
+        .add_pass("accumulate", PassKind::new(&kinds::BLOOM_UP))
         .read(&history.previous, Access::Sampled)
         .read(&seed, Access::Sampled)
         .write(&mut history.current, Access::ColorAttachment);
     graph
-        .add_pass("tonemap", PassKind::Tonemap)
+        .add_pass("tonemap", PassKind::new(&kinds::TONEMAP))
         .read(&history.current, Access::Sampled)
         .write(&mut out, Access::ColorAttachment);
-    graph.add_pass("readback", PassKind::Readback).read(&out, Access::TransferSrc).side_effect();
+    graph.add_pass("readback", PassKind::new(&kinds::READBACK)).read(&out, Access::TransferSrc).side_effect();
     let graph = graph.compile().expect("compiles");
     common::graphs::plan_of(graph, settings, None)
 }

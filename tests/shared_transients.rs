@@ -9,7 +9,7 @@ mod common;
 use coal_engine::graph::{Access, BufferDesc, ClearValue, Format, ImageDesc, PassKind, RenderGraph};
 use coal_engine::plan::{FramePlan, MAX_FINITE_CHECKS};
 use coal_engine::settings::{RenderSettings, Tonemapper};
-use coal_vk::renderer::Renderer;
+use coal_vk::renderer::{kinds, Renderer};
 use coal_vk::targets::HeadlessTarget;
 use coal_vk::vk;
 
@@ -20,26 +20,31 @@ fn clear_and_sample(settings: &RenderSettings, shade: f32) -> FramePlan {
     let mut out = graph.import_image(ImageDesc::output("output", Format::Rgba32Float), Access::HostRead);
     let mut colour = graph.create_image(ImageDesc::hdr("colour"));
     // No draws: the pass only clears its attachment.
-    graph.add_pass("clear", PassKind::Forward).write_clear(
+    graph.add_pass("clear", PassKind::new(&kinds::FORWARD)).write_clear(
         &mut colour,
         Access::ColorAttachment,
         ClearValue::Color([shade, shade, shade, 1.0]),
     );
     graph
-        .add_pass("tonemap", PassKind::Tonemap)
+        .add_pass("tonemap", PassKind::new(&kinds::TONEMAP))
         .read(&colour, Access::Sampled)
         .write(&mut out, Access::ColorAttachment);
-    graph.add_pass("readback", PassKind::Readback).read(&out, Access::TransferSrc).side_effect();
+    graph.add_pass("readback", PassKind::new(&kinds::READBACK)).read(&out, Access::TransferSrc).side_effect();
     // A finite check reads the transient too, in the primary (the layer's checks across
     // submissions see only primaries' commands, not secondaries').
     let size = 4 * MAX_FINITE_CHECKS as u64;
     let mut counts = graph.import_buffer(BufferDesc::new("finite counts", size), Access::HostRead);
-    graph.add_pass("clear finite counts", PassKind::ClearBuffer).write(&mut counts, Access::TransferDst);
     graph
-        .add_pass("finite check 0", PassKind::FiniteCheck { index: 0 })
+        .add_pass("clear finite counts", PassKind::new(&kinds::CLEAR_BUFFER))
+        .write(&mut counts, Access::TransferDst);
+    graph
+        .add_pass("finite check 0", PassKind::new(&kinds::FINITE_CHECK))
         .read(&colour, Access::Sampled)
         .write(&mut counts, Access::StorageWrite);
-    graph.add_pass("finite readback", PassKind::Readback).read(&counts, Access::HostRead).side_effect();
+    graph
+        .add_pass("finite readback", PassKind::new(&kinds::READBACK))
+        .read(&counts, Access::HostRead)
+        .side_effect();
     let finite_checks = Some((counts.id(), vec![colour.id()]));
     let graph = graph.compile().expect("compiles");
     common::graphs::plan_of(graph, settings, finite_checks)

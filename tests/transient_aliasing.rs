@@ -5,8 +5,9 @@
 mod common;
 
 use coal::scenes::demo_scene;
-use coal_engine::plan::{plan_frame, FramePlan, OutputDesc, OutputKind};
+use coal_engine::plan::{FramePlan, OutputDesc, OutputKind};
 use coal_vk::graph::TransientImages;
+use coal_vk::plan_frame;
 
 const SIZE: (u32, u32) = (1920, 1080);
 

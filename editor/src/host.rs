@@ -706,7 +706,7 @@ fn omitted_passes(
     let names: Vec<&str> = plan.graph.passes.iter().map(|p| p.name.as_str()).collect();
     (all.graph.passes.iter())
         .filter(|p| !names.contains(&p.name.as_str()))
-        .map(|p| (p.name.clone(), crate::report::omitted_reason(&p.kind).to_string()))
+        .map(|p| (p.name.clone(), p.kind.def().omitted.to_string()))
         .collect()
 }
 

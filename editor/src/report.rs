@@ -46,18 +46,6 @@ pub(crate) fn fill_frame_info(
     info.gpu_ms = renderer.gpu_times().to_vec();
 }
 
-/// Why the planner leaves a pass of `kind` out of a frame that does not force every pass.
-pub(crate) fn omitted_reason(kind: &coal_engine::graph::PassKind) -> &'static str {
-    use coal_engine::graph::PassKind;
-    match kind {
-        PassKind::Shadow { .. } => "no shadow caster in this map's (or cube face's) view",
-        PassKind::Skybox => "the scene has no skybox (sky=auto)",
-        PassKind::Transparent => "nothing transparent is drawn",
-        PassKind::BloomBright | PassKind::BloomDown { .. } | PassKind::BloomUp { .. } => "bloom is off",
-        _ => "not needed by this scene",
-    }
-}
-
 /// A shadow map as depth fractions of its near-to-far range (what the panel shows).
 pub(crate) fn capture(
     map: &coal_vk::renderer::ShadowMapReadback,

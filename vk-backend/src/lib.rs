@@ -31,4 +31,5 @@ pub mod test_hooks;
 pub use ash::vk;
 pub use context::{create_device, Device, DeviceDesc, Instance, InstanceDesc, MessageLog, Validation};
 pub use error::{ShaderError, VkError, VkResult};
+pub use renderer::kinds::{plan_frame, plan_frame_profiled};
 pub use shaders::{default_cache_dir, ShaderLibrary};

@@ -1,6 +1,7 @@
 //! Transient lifetimes and the aliasing placement.
 
 use super::alias::{place, AliasRequest, Lifetime};
+use super::kind::test_kinds as kinds;
 use super::*;
 
 fn request(id: u32, first: usize, last: usize, size: u64, align: u64) -> AliasRequest {
@@ -71,24 +72,22 @@ fn small_frame() -> (CompiledGraph, [ResourceId; 4]) {
     let mut hdr = graph.create_image(ImageDesc::hdr("hdr"));
     let mut depth = graph.create_image(ImageDesc::depth("depth"));
     let mut bloom = graph.create_image(ImageDesc::hdr("bloom").scaled(1, 2));
+    graph.add_pass("shadow", kinds::shadow(0, 0)).write(&mut shadow, Access::DepthAttachment);
     graph
-        .add_pass("shadow", PassKind::Shadow { light: 0, face: 0 })
-        .write(&mut shadow, Access::DepthAttachment);
-    graph
-        .add_pass("forward", PassKind::Forward)
+        .add_pass("forward", kinds::FORWARD)
         .read(&shadow, Access::DepthSampled)
         .write(&mut hdr, Access::ColorAttachment)
         .write(&mut depth, Access::DepthAttachment);
     graph
-        .add_pass("bloom", PassKind::BloomBright)
+        .add_pass("bloom", kinds::BLOOM_BRIGHT)
         .read(&hdr, Access::Sampled)
         .write(&mut bloom, Access::ColorAttachment);
     graph
-        .add_pass("tonemap", PassKind::Tonemap)
+        .add_pass("tonemap", kinds::TONEMAP)
         .read(&hdr, Access::Sampled)
         .read(&bloom, Access::Sampled)
         .write(&mut out, Access::ColorAttachment);
-    graph.add_pass("present", PassKind::Present).read(&out, Access::Present).side_effect();
+    graph.add_pass("present", kinds::PRESENT).read(&out, Access::Present).side_effect();
     let ids = [shadow.id(), hdr.id(), depth.id(), bloom.id()];
     (graph.compile().unwrap(), ids)
 }

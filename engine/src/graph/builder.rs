@@ -5,99 +5,12 @@
 //! builder methods chain and return `&mut Self`.
 
 use super::error::GraphError;
+use super::kind::PassKind;
 use super::resources::{
     Access, BufferDesc, ClearValue, Handle, ImageDesc, PassType, ResourceId, Subresource,
 };
 use serde::Serialize;
-use std::fmt;
 use std::sync::atomic::{AtomicU32, Ordering};
-
-/// What a pass does, so tests and tools can assert the pass list per scene.
-#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize)]
-pub enum PassKind {
-    /// Depth-only rendering of one face of a shadow-casting light's map (one face for
-    /// directional and spot lights, six for point lights).
-    Shadow {
-        /// Index of the light in the frame's light list.
-        light: usize,
-        /// The face (0 for directional and spot maps; +X, -X, +Y, -Y, +Z, -Z for point lights).
-        face: u32,
-    },
-    /// Deferred geometry pass: albedo, normal, material, emissive and depth.
-    GBuffer,
-    /// Deferred lighting from the G-buffer.
-    Lighting,
-    /// Forward shading of the opaque scene.
-    Forward,
-    /// Forward shading of transparent draws.
-    Transparent,
-    /// Sky drawn behind the scene.
-    Skybox,
-    /// Extracts bright texels for bloom.
-    BloomBright,
-    /// One downsampling step of the bloom chain.
-    BloomDown {
-        /// Level written (1 = half the output size).
-        level: u32,
-    },
-    /// One upsampling step of the bloom chain.
-    BloomUp {
-        /// Level written.
-        level: u32,
-    },
-    /// Blur post effect.
-    Blur,
-    /// Grayscale post effect.
-    Grayscale,
-    /// HDR to display tonemapping and output transfer.
-    Tonemap,
-    /// The editor or overlay UI, drawn onto the window over the viewport image.
-    Ui,
-    /// Uploads the UI's new texels into its textures (transfer).
-    UiUpload,
-    /// Copies the image it reads into the buffer it writes (transfer; a window screenshot).
-    CopyToBuffer,
-    /// Hands the final image to the swapchain.
-    Present,
-    /// Copies an image back to the CPU.
-    Readback,
-    /// Copies the shadow maps into host-visible buffers (the editor's shadow-map viewer).
-    ShadowCapture,
-    /// Fills a buffer with zeros.
-    ClearBuffer,
-    /// Counts an image's NaN and infinite texels into slot `index` of a buffer (compute).
-    FiniteCheck {
-        /// The counter written.
-        index: u32,
-    },
-}
-
-impl PassKind {
-    /// Where a pass of this kind runs unless its builder says otherwise.
-    pub fn default_type(&self) -> PassType {
-        match self {
-            PassKind::Readback
-            | PassKind::ShadowCapture
-            | PassKind::ClearBuffer
-            | PassKind::UiUpload
-            | PassKind::CopyToBuffer => PassType::Transfer,
-            PassKind::FiniteCheck { .. } => PassType::Compute,
-            _ => PassType::Graphics,
-        }
-    }
-}
-
-impl fmt::Display for PassKind {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            PassKind::Shadow { light, face } => write!(f, "Shadow(light {light}, face {face})"),
-            PassKind::BloomDown { level } => write!(f, "BloomDown(level {level})"),
-            PassKind::BloomUp { level } => write!(f, "BloomUp(level {level})"),
-            PassKind::FiniteCheck { index } => write!(f, "FiniteCheck(counter {index})"),
-            other => fmt::Debug::fmt(other, f),
-        }
-    }
-}
 
 /// Index of a pass in declaration order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]

@@ -1,8 +1,9 @@
 //! Compiling a graph: validate, cull by walking back from the side effects, order, and compute
 //! the barriers before each pass.
 
-use super::builder::{PassDecl, PassId, PassKind, RenderGraph, ResourceDesc, Use};
+use super::builder::{PassDecl, PassId, RenderGraph, ResourceDesc, Use};
 use super::error::GraphError;
+use super::kind::PassKind;
 use super::resources::{Access, BufferDesc, ImageDesc, LoadOp, PassType, ResourceId, StoreOp, Subresource};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -146,7 +147,7 @@ impl RenderGraph {
             .filter(|&p| !kept[p])
             .map(|p| CulledPass {
                 name: self.passes[p].name.clone(),
-                kind: self.passes[p].kind.clone(),
+                kind: self.passes[p].kind,
                 reason: cull_reason(&self.passes, &needs, p),
             })
             .collect();
@@ -248,7 +249,7 @@ impl RenderGraph {
         CompiledPass {
             id: PassId(p as u32),
             name: decl.name.clone(),
-            kind: decl.kind.clone(),
+            kind: decl.kind,
             pass_type: decl.pass_type,
             reads: list(|u| u.read.is_some()),
             writes: list(|u| u.write.is_some()),

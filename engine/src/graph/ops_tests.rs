@@ -1,5 +1,6 @@
 //! The load and store operations the compiled graph derives for each attachment, one rule a test.
 
+use super::kind::test_kinds as kinds;
 use super::*;
 
 const FAR: ClearValue = ClearValue::Depth(0.0);
@@ -19,24 +20,25 @@ fn forward_frame(sky: bool) -> (CompiledGraph, ResourceId, ResourceId, ResourceI
     let mut hdr = graph.create_image(ImageDesc::hdr("hdr"));
     let mut depth = graph.create_image(ImageDesc::depth("depth"));
     graph
-        .add_pass("forward", PassKind::Forward)
+        .add_pass("forward", kinds::FORWARD)
         .write_clear(&mut hdr, Access::ColorAttachment, BLACK)
         .write_clear(&mut depth, Access::DepthAttachment, FAR);
     if sky {
         graph
-            .add_pass("sky", PassKind::Skybox)
+            .add_pass("sky", kinds::SKYBOX)
             .read(&depth, Access::Sampled)
             .write(&mut hdr, Access::ColorAttachment);
     }
+    graph.add_pass("transparent", kinds::TRANSPARENT).write(&mut hdr, Access::ColorAttachment).write_clear(
+        &mut depth,
+        Access::DepthAttachment,
+        FAR,
+    );
     graph
-        .add_pass("transparent", PassKind::Transparent)
-        .write(&mut hdr, Access::ColorAttachment)
-        .write_clear(&mut depth, Access::DepthAttachment, FAR);
-    graph
-        .add_pass("tonemap", PassKind::Tonemap)
+        .add_pass("tonemap", kinds::TONEMAP)
         .read(&hdr, Access::Sampled)
         .write(&mut out, Access::ColorAttachment);
-    graph.add_pass("present", PassKind::Present).read(&out, Access::Present).side_effect();
+    graph.add_pass("present", kinds::PRESENT).read(&out, Access::Present).side_effect();
     let (h, d, o) = (hdr.id(), depth.id(), out.id());
     (graph.compile().unwrap(), h, d, o)
 }
@@ -95,12 +97,12 @@ fn imported_images_are_stored_for_the_outside() {
 fn a_pass_that_reads_its_own_attachment_loads_it() {
     let mut graph = RenderGraph::new();
     let mut out = graph.import_image(ImageDesc::output("target", Format::Rgba8Unorm), Access::HostRead);
-    graph.add_pass("overlay", PassKind::Ui).read(&out, Access::ColorAttachment).write_clear(
+    graph.add_pass("overlay", kinds::UI).read(&out, Access::ColorAttachment).write_clear(
         &mut out,
         Access::ColorAttachment,
         BLACK,
     );
-    graph.add_pass("readback", PassKind::Readback).read(&out, Access::TransferSrc).side_effect();
+    graph.add_pass("readback", kinds::READBACK).read(&out, Access::TransferSrc).side_effect();
     let id = out.id();
     let frame = graph.compile().unwrap();
     assert_eq!(attachment(&frame, "overlay", id).load, LoadOp::Load);

@@ -23,8 +23,8 @@
 //! `"DontCare"` or `{"Clear":{"Color":[r,g,b,a]}}` / `{"Clear":{"Depth":d}}`; `store` is `"Store"`
 //! or `"DontCare"`.
 
-use super::builder::PassKind;
 use super::compile::CompiledGraph;
+use super::kind::PassKind;
 use super::resources::{Access, Format, ImageSize, LoadOp, ResourceId, StoreOp};
 use serde::Serialize;
 use std::fmt;

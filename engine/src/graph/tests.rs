@@ -1,3 +1,4 @@
+use super::kind::test_kinds as kinds;
 use super::*;
 
 fn colour(name: &str) -> ImageDesc {
@@ -9,7 +10,7 @@ fn swapchain(graph: &mut RenderGraph) -> Handle<Image> {
 }
 
 fn present(graph: &mut RenderGraph, image: &Handle<Image>) {
-    graph.add_pass("present", PassKind::Present).read(image, Access::Present).side_effect();
+    graph.add_pass("present", kinds::PRESENT).read(image, Access::Present).side_effect();
 }
 
 fn graphics(access: Access) -> PriorUse {
@@ -25,8 +26,8 @@ fn pass_whose_output_nobody_reads_is_culled() {
     let mut graph = RenderGraph::new();
     let mut out = swapchain(&mut graph);
     let mut unused = graph.create_image(colour("unused"));
-    graph.add_pass("grayscale", PassKind::Grayscale).write(&mut unused, Access::ColorAttachment);
-    graph.add_pass("ui", PassKind::Ui).write(&mut out, Access::ColorAttachment);
+    graph.add_pass("grayscale", kinds::GRAYSCALE).write(&mut unused, Access::ColorAttachment);
+    graph.add_pass("ui", kinds::UI).write(&mut out, Access::ColorAttachment);
     present(&mut graph, &out);
     let frame = graph.compile().unwrap();
     assert_eq!(frame.pass_names(), ["ui", "present"]);
@@ -47,16 +48,16 @@ fn culling_propagates_through_chains() {
         graph.create_image(colour("down")),
         graph.create_image(colour("up")),
     );
-    graph.add_pass("bright", PassKind::BloomBright).write(&mut bright, Access::ColorAttachment);
+    graph.add_pass("bright", kinds::BLOOM_BRIGHT).write(&mut bright, Access::ColorAttachment);
     graph
-        .add_pass("down", PassKind::BloomDown { level: 1 })
+        .add_pass("down", kinds::bloom_down(1))
         .read(&bright, Access::Sampled)
         .write(&mut down, Access::ColorAttachment);
     graph
-        .add_pass("up", PassKind::BloomUp { level: 1 })
+        .add_pass("up", kinds::bloom_up(1))
         .read(&down, Access::Sampled)
         .write(&mut up, Access::ColorAttachment);
-    graph.add_pass("ui", PassKind::Ui).write(&mut out, Access::ColorAttachment);
+    graph.add_pass("ui", kinds::UI).write(&mut out, Access::ColorAttachment);
     present(&mut graph, &out);
     let frame = graph.compile().unwrap();
     assert_eq!(frame.pass_names(), ["ui", "present"]);
@@ -75,7 +76,7 @@ fn culling_propagates_through_chains() {
 fn side_effect_pass_is_kept() {
     let mut graph = RenderGraph::new();
     let mut scratch = graph.create_image(colour("timestamps"));
-    graph.add_pass("timestamps", PassKind::Readback).write(&mut scratch, Access::TransferDst).side_effect();
+    graph.add_pass("timestamps", kinds::READBACK).write(&mut scratch, Access::TransferDst).side_effect();
     assert_eq!(graph.compile().unwrap().pass_names(), ["timestamps"]);
 }
 
@@ -83,7 +84,7 @@ fn side_effect_pass_is_kept() {
 fn graph_without_side_effects_has_no_output() {
     let mut graph = RenderGraph::new();
     let mut image = graph.create_image(colour("hdr"));
-    graph.add_pass("forward", PassKind::Forward).write(&mut image, Access::ColorAttachment);
+    graph.add_pass("forward", kinds::FORWARD).write(&mut image, Access::ColorAttachment);
     assert_eq!(graph.compile(), Err(GraphError::NoOutput));
 }
 
@@ -91,7 +92,7 @@ fn graph_without_side_effects_has_no_output() {
 fn read_of_a_resource_nobody_wrote_names_the_pass() {
     let mut graph = RenderGraph::new();
     let gbuffer = graph.create_image(colour("albedo"));
-    graph.add_pass("lighting", PassKind::Lighting).read(&gbuffer, Access::Sampled).side_effect();
+    graph.add_pass("lighting", kinds::LIGHTING).read(&gbuffer, Access::Sampled).side_effect();
     let error = graph.compile().unwrap_err();
     assert_eq!(error, GraphError::ReadBeforeWrite { pass: "lighting".into(), resource: "albedo".into() });
     let text = error.to_string();
@@ -102,10 +103,7 @@ fn read_of_a_resource_nobody_wrote_names_the_pass() {
 fn depth_attachment_on_colour_format_is_rejected() {
     let mut graph = RenderGraph::new();
     let mut image = graph.create_image(colour("albedo"));
-    graph
-        .add_pass("shadow", PassKind::Shadow { light: 0, face: 0 })
-        .write(&mut image, Access::DepthAttachment)
-        .side_effect();
+    graph.add_pass("shadow", kinds::shadow(0, 0)).write(&mut image, Access::DepthAttachment).side_effect();
     let error = graph.compile().unwrap_err();
     assert!(
         matches!(&error, GraphError::FormatMismatch { pass, access: Access::DepthAttachment, format: Format::Rgba8Unorm, .. } if pass == "shadow")
@@ -117,7 +115,7 @@ fn depth_attachment_on_colour_format_is_rejected() {
 fn colour_attachment_on_depth_format_is_rejected() {
     let mut graph = RenderGraph::new();
     let mut depth = graph.create_image(ImageDesc::depth("depth"));
-    graph.add_pass("forward", PassKind::Forward).write(&mut depth, Access::ColorAttachment).side_effect();
+    graph.add_pass("forward", kinds::FORWARD).write(&mut depth, Access::ColorAttachment).side_effect();
     assert!(matches!(
         graph.compile(),
         Err(GraphError::FormatMismatch { access: Access::ColorAttachment, .. })
@@ -130,19 +128,17 @@ fn shadowed_frame() -> CompiledGraph {
     let mut out = swapchain(&mut graph);
     let mut shadow = graph.create_image(ImageDesc::shadow_map("shadow0", 2048));
     let mut hdr = graph.create_image(ImageDesc::hdr("hdr"));
+    graph.add_pass("shadow", kinds::shadow(0, 0)).write(&mut shadow, Access::DepthAttachment);
     graph
-        .add_pass("shadow", PassKind::Shadow { light: 0, face: 0 })
-        .write(&mut shadow, Access::DepthAttachment);
-    graph
-        .add_pass("lighting", PassKind::Lighting)
+        .add_pass("lighting", kinds::LIGHTING)
         .read(&shadow, Access::DepthSampled)
         .write(&mut hdr, Access::ColorAttachment);
     graph
-        .add_pass("transparent", PassKind::Transparent)
+        .add_pass("transparent", kinds::TRANSPARENT)
         .read(&shadow, Access::DepthSampled)
         .write(&mut hdr, Access::ColorAttachment);
     graph
-        .add_pass("tonemap", PassKind::Tonemap)
+        .add_pass("tonemap", kinds::TONEMAP)
         .read(&hdr, Access::Sampled)
         .write(&mut out, Access::ColorAttachment);
     present(&mut graph, &out);
@@ -193,12 +189,12 @@ fn write_after_read_gets_a_barrier() {
     let mut graph = RenderGraph::new();
     let mut out = swapchain(&mut graph);
     let mut image = graph.create_image(colour("blurred"));
-    graph.add_pass("blur", PassKind::Blur).write(&mut image, Access::ColorAttachment);
+    graph.add_pass("blur", kinds::BLUR).write(&mut image, Access::ColorAttachment);
     graph
-        .add_pass("copy", PassKind::Tonemap)
+        .add_pass("copy", kinds::TONEMAP)
         .read(&image, Access::TransferSrc)
         .write(&mut out, Access::TransferDst);
-    graph.add_pass("clear", PassKind::Grayscale).write(&mut image, Access::TransferDst).side_effect();
+    graph.add_pass("clear", kinds::GRAYSCALE).write(&mut image, Access::TransferDst).side_effect();
     present(&mut graph, &out);
     let frame = graph.compile().unwrap();
     let id = image.id();
@@ -217,19 +213,16 @@ fn order_respects_dependencies_and_declaration_order() {
     let mut graph = RenderGraph::new();
     let mut image = graph.create_image(colour("image"));
     let (mut early, mut last) = (graph.create_image(colour("early")), graph.create_image(colour("last")));
-    graph.add_pass("draw", PassKind::Forward).write(&mut image, Access::ColorAttachment);
+    graph.add_pass("draw", kinds::FORWARD).write(&mut image, Access::ColorAttachment);
     let first_version = image.duplicate();
-    graph.add_pass("overwrite", PassKind::Ui).write(&mut image, Access::ColorAttachment).side_effect();
+    graph.add_pass("overwrite", kinds::UI).write(&mut image, Access::ColorAttachment).side_effect();
     // Reads the version `overwrite` replaces, so it must run before `overwrite`.
     graph
-        .add_pass("early_read", PassKind::Blur)
+        .add_pass("early_read", kinds::BLUR)
         .read(&first_version, Access::Sampled)
         .write(&mut early, Access::ColorAttachment)
         .side_effect();
-    graph
-        .add_pass("independent", PassKind::Grayscale)
-        .write(&mut last, Access::ColorAttachment)
-        .side_effect();
+    graph.add_pass("independent", kinds::GRAYSCALE).write(&mut last, Access::ColorAttachment).side_effect();
     let frame = graph.compile().unwrap();
     assert_eq!(frame.pass_names(), ["draw", "early_read", "overwrite", "independent"]);
     let on_image = |name| pass(&frame, name).barriers.iter().find(|b| b.resource == image.id()).cloned();
@@ -241,7 +234,7 @@ fn order_respects_dependencies_and_declaration_order() {
 fn imported_image_starts_from_its_initial_access() {
     let mut graph = RenderGraph::new();
     let mut out = swapchain(&mut graph);
-    graph.add_pass("ui", PassKind::Ui).write(&mut out, Access::ColorAttachment);
+    graph.add_pass("ui", kinds::UI).write(&mut out, Access::ColorAttachment);
     present(&mut graph, &out);
     let frame = graph.compile().unwrap();
     let id = out.id();
@@ -259,7 +252,7 @@ fn imported_image_may_be_read_before_any_write() {
     let environment = graph.import_image(ImageDesc::hdr("environment"), Access::Sampled);
     let mut readback = graph.import_buffer(BufferDesc::new("readback", 4096), Access::HostRead);
     graph
-        .add_pass("readback", PassKind::Readback)
+        .add_pass("readback", kinds::READBACK)
         .read(&environment, Access::Sampled)
         .write(&mut readback, Access::TransferDst)
         .side_effect();
@@ -283,8 +276,8 @@ fn stale_write_is_rejected() {
     let mut graph = RenderGraph::new();
     let mut image = graph.create_image(colour("hdr"));
     let mut stale = image.duplicate();
-    graph.add_pass("forward", PassKind::Forward).write(&mut image, Access::ColorAttachment).side_effect();
-    graph.add_pass("skybox", PassKind::Skybox).write(&mut stale, Access::ColorAttachment);
+    graph.add_pass("forward", kinds::FORWARD).write(&mut image, Access::ColorAttachment).side_effect();
+    graph.add_pass("skybox", kinds::SKYBOX).write(&mut stale, Access::ColorAttachment);
     assert_eq!(
         graph.compile(),
         Err(GraphError::StaleWrite { pass: "skybox".into(), resource: "hdr".into() })
@@ -295,18 +288,14 @@ fn stale_write_is_rejected() {
 fn cycle_is_reported_with_its_passes() {
     let mut graph = RenderGraph::new();
     let (mut x, mut y) = (graph.create_image(colour("x")), graph.create_image(colour("y")));
-    graph.add_pass("a", PassKind::Forward).write(&mut x, Access::ColorAttachment);
+    graph.add_pass("a", kinds::FORWARD).write(&mut x, Access::ColorAttachment);
     let old_x = x.duplicate();
     graph
-        .add_pass("b", PassKind::Blur)
+        .add_pass("b", kinds::BLUR)
         .write(&mut x, Access::ColorAttachment)
         .write(&mut y, Access::ColorAttachment);
     // Needs b's y but also the x that b overwrites.
-    graph
-        .add_pass("c", PassKind::Tonemap)
-        .read(&old_x, Access::Sampled)
-        .read(&y, Access::Sampled)
-        .side_effect();
+    graph.add_pass("c", kinds::TONEMAP).read(&old_x, Access::Sampled).read(&y, Access::Sampled).side_effect();
     match graph.compile() {
         Err(GraphError::Cycle { mut passes }) => {
             passes.sort();
@@ -321,17 +310,17 @@ fn misused_accesses_are_rejected_naming_the_pass() {
     let mut other = RenderGraph::new();
     let foreign = other.create_image(colour("elsewhere"));
     let mut graph = RenderGraph::new();
-    graph.add_pass("p", PassKind::Ui).read(&foreign, Access::Sampled).side_effect();
+    graph.add_pass("p", kinds::UI).read(&foreign, Access::Sampled).side_effect();
     assert!(matches!(graph.compile(), Err(GraphError::ForeignHandle { pass, .. }) if pass == "p"));
 
     let mut graph = RenderGraph::new();
     let mut image = graph.create_image(colour("img"));
-    graph.add_pass("p", PassKind::Ui).write(&mut image, Access::Sampled).side_effect();
+    graph.add_pass("p", kinds::UI).write(&mut image, Access::Sampled).side_effect();
     assert!(matches!(graph.compile(), Err(GraphError::InvalidAccess { access: Access::Sampled, .. })));
 
     let mut graph = RenderGraph::new();
     let mut buffer = graph.create_buffer(BufferDesc::new("buf", 16));
-    graph.add_pass("p", PassKind::Ui).write(&mut buffer, Access::ColorAttachment).side_effect();
+    graph.add_pass("p", kinds::UI).write(&mut buffer, Access::ColorAttachment).side_effect();
     assert!(matches!(
         graph.compile(),
         Err(GraphError::InvalidAccess { access: Access::ColorAttachment, .. })
@@ -339,9 +328,9 @@ fn misused_accesses_are_rejected_naming_the_pass() {
 
     let mut graph = RenderGraph::new();
     let mut image = graph.create_image(colour("img"));
-    graph.add_pass("draw", PassKind::Forward).write(&mut image, Access::ColorAttachment);
+    graph.add_pass("draw", kinds::FORWARD).write(&mut image, Access::ColorAttachment);
     graph
-        .add_pass("feedback", PassKind::Blur)
+        .add_pass("feedback", kinds::BLUR)
         .read(&image, Access::Sampled)
         .write(&mut image, Access::ColorAttachment)
         .side_effect();
@@ -353,9 +342,9 @@ fn misused_accesses_are_rejected_naming_the_pass() {
 fn blending_reads_and_writes_one_attachment_in_one_pass() {
     let mut graph = RenderGraph::new();
     let mut hdr = graph.create_image(ImageDesc::hdr("hdr"));
-    graph.add_pass("forward", PassKind::Forward).write(&mut hdr, Access::ColorAttachment);
+    graph.add_pass("forward", kinds::FORWARD).write(&mut hdr, Access::ColorAttachment);
     graph
-        .add_pass("transparent", PassKind::Transparent)
+        .add_pass("transparent", kinds::TRANSPARENT)
         .read(&hdr, Access::ColorAttachment)
         .write(&mut hdr, Access::ColorAttachment)
         .side_effect();
@@ -369,8 +358,8 @@ fn display_lists_passes_in_order_then_culled() {
     let mut graph = RenderGraph::new();
     let mut out = swapchain(&mut graph);
     let mut unused = graph.create_image(colour("bloom"));
-    graph.add_pass("bloom", PassKind::BloomBright).write(&mut unused, Access::ColorAttachment);
-    graph.add_pass("ui", PassKind::Ui).write(&mut out, Access::ColorAttachment);
+    graph.add_pass("bloom", kinds::BLOOM_BRIGHT).write(&mut unused, Access::ColorAttachment);
+    graph.add_pass("ui", kinds::UI).write(&mut out, Access::ColorAttachment);
     present(&mut graph, &out);
     let text = graph.compile().unwrap().to_string();
     assert_eq!(
@@ -437,14 +426,14 @@ fn a_read_on_another_pass_type_waits_for_the_write_again() {
     let mut out = swapchain(&mut graph);
     let mut hdr = graph.create_image(ImageDesc::hdr("hdr"));
     let mut histogram = graph.create_buffer(BufferDesc::new("histogram", 1024));
-    graph.add_pass("forward", PassKind::Forward).write(&mut hdr, Access::ColorAttachment);
+    graph.add_pass("forward", kinds::FORWARD).write(&mut hdr, Access::ColorAttachment);
     graph
-        .add_pass("histogram", PassKind::Blur)
+        .add_pass("histogram", kinds::BLUR)
         .on(PassType::Compute)
         .read(&hdr, Access::Sampled)
         .write(&mut histogram, Access::StorageWrite);
     graph
-        .add_pass("tonemap", PassKind::Tonemap)
+        .add_pass("tonemap", kinds::TONEMAP)
         .read(&hdr, Access::Sampled)
         .read(&histogram, Access::StorageRead)
         .write(&mut out, Access::ColorAttachment);
@@ -470,15 +459,12 @@ fn buffer_reads_of_different_kinds_share_the_write_barrier() {
     let mut graph = RenderGraph::new();
     let mut args = graph.create_buffer(BufferDesc::new("draw arguments", 64));
     let mut out = swapchain(&mut graph);
-    graph.add_pass("cull", PassKind::Blur).on(PassType::Compute).write(&mut args, Access::StorageWrite);
+    graph.add_pass("cull", kinds::BLUR).on(PassType::Compute).write(&mut args, Access::StorageWrite);
     graph
-        .add_pass("draw", PassKind::Forward)
+        .add_pass("draw", kinds::FORWARD)
         .read(&args, Access::Indirect)
         .write(&mut out, Access::ColorAttachment);
-    graph
-        .add_pass("debug", PassKind::Ui)
-        .read(&args, Access::Uniform)
-        .write(&mut out, Access::ColorAttachment);
+    graph.add_pass("debug", kinds::UI).read(&args, Access::Uniform).write(&mut out, Access::ColorAttachment);
     present(&mut graph, &out);
     let frame = graph.compile().unwrap();
     let on_args = |name| pass(&frame, name).barriers.iter().find(|b| b.resource == args.id()).cloned();
@@ -492,8 +478,8 @@ fn buffer_reads_of_different_kinds_share_the_write_barrier() {
 fn uniform_and_indirect_reads_of_an_image_are_rejected() {
     let mut graph = RenderGraph::new();
     let mut image = graph.create_image(colour("image"));
-    graph.add_pass("draw", PassKind::Forward).write(&mut image, Access::ColorAttachment);
-    graph.add_pass("bad", PassKind::Ui).read(&image, Access::Uniform).side_effect();
+    graph.add_pass("draw", kinds::FORWARD).write(&mut image, Access::ColorAttachment);
+    graph.add_pass("bad", kinds::UI).read(&image, Access::Uniform).side_effect();
     assert!(matches!(graph.compile(), Err(GraphError::InvalidAccess { .. })));
 }
 
@@ -503,16 +489,16 @@ fn mip_chain() -> (CompiledGraph, ResourceId, Vec<ResourceId>) {
     let mut out = swapchain(&mut graph);
     let chain = graph.create_image(ImageDesc::hdr("chain").scaled(1, 2).with_mips(3));
     let mut mips: Vec<Handle<Image>> = (0..3).map(|m| graph.subresource(&chain, m, 0)).collect();
-    graph.add_pass("first", PassKind::BloomBright).write(&mut mips[0], Access::ColorAttachment);
+    graph.add_pass("first", kinds::BLOOM_BRIGHT).write(&mut mips[0], Access::ColorAttachment);
     for level in 1..3 {
         let (before, rest) = mips.split_at_mut(level);
         graph
-            .add_pass(format!("down {level}"), PassKind::BloomDown { level: level as u32 })
+            .add_pass(format!("down {level}"), kinds::bloom_down(level as u32))
             .read(&before[level - 1], Access::Sampled)
             .write(&mut rest[0], Access::ColorAttachment);
     }
     graph
-        .add_pass("tonemap", PassKind::Tonemap)
+        .add_pass("tonemap", kinds::TONEMAP)
         .read(&mips[2], Access::Sampled)
         .write(&mut out, Access::ColorAttachment);
     present(&mut graph, &out);
@@ -549,14 +535,14 @@ fn an_image_with_subresource_handles_is_used_only_through_them() {
     let mut graph = RenderGraph::new();
     let mut image = graph.create_image(ImageDesc::hdr("chain").with_mips(2));
     let _mip = graph.subresource(&image, 0, 0);
-    graph.add_pass("whole", PassKind::Blur).write(&mut image, Access::ColorAttachment).side_effect();
+    graph.add_pass("whole", kinds::BLUR).write(&mut image, Access::ColorAttachment).side_effect();
     assert!(
         matches!(graph.compile(), Err(GraphError::InvalidAccess { reason, .. }) if reason.contains("subresource"))
     );
     let mut graph = RenderGraph::new();
     let image = graph.create_image(ImageDesc::hdr("chain").with_mips(2));
     let mut past = graph.subresource(&image, 2, 0);
-    graph.add_pass("past", PassKind::Blur).write(&mut past, Access::ColorAttachment).side_effect();
+    graph.add_pass("past", kinds::BLUR).write(&mut past, Access::ColorAttachment).side_effect();
     assert!(
         matches!(graph.compile(), Err(GraphError::InvalidAccess { reason, .. }) if reason.contains("2 mips"))
     );
@@ -569,10 +555,10 @@ fn a_history_write_is_kept_for_the_next_frame_and_its_previous_half_comes_from_o
     let mut history = graph.history_image(ImageDesc::hdr("accumulation"), Access::ColorAttachment);
     // Reads last frame's half, writes this frame's: kept though nothing this frame reads it.
     graph
-        .add_pass("accumulate", PassKind::BloomUp { level: 0 })
+        .add_pass("accumulate", kinds::bloom_up(0))
         .read(&history.previous, Access::Sampled)
         .write(&mut history.current, Access::ColorAttachment);
-    graph.add_pass("ui", PassKind::Ui).write(&mut out, Access::ColorAttachment);
+    graph.add_pass("ui", kinds::UI).write(&mut out, Access::ColorAttachment);
     present(&mut graph, &out);
     let frame = graph.compile().unwrap();
     assert_eq!(frame.pass_names(), ["accumulate", "ui", "present"]);
@@ -600,7 +586,7 @@ fn a_graph_whose_only_output_is_a_history_compiles() {
         Access::ColorAttachment,
     );
     graph
-        .add_pass("adapt", PassKind::BloomUp { level: 0 })
+        .add_pass("adapt", kinds::bloom_up(0))
         .read(&history.previous, Access::Sampled)
         .write(&mut history.current, Access::ColorAttachment);
     assert_eq!(graph.compile().unwrap().pass_names(), ["adapt"]);

@@ -1,29 +1,30 @@
 //! Frame planning: from a [`FrameScene`] and the [`RenderSettings`], the render graph of the
 //! passes this scene calls for, and one display list per pass, built in parallel.
 //!
-//! Passes exist only when needed: a light gets a shadow pass only if it casts shadows, shadows
-//! are on, and some caster lies inside its frustum; bloom only when it has a visible effect;
-//! the output pass is a readback for headless frames and a present for windows.
+//! The passes themselves are declared by whoever runs them (`coal-vk` lists the frame's passes,
+//! each in its own file): [`plan_frame`] hands each declaration a [`Planner`], which holds the
+//! graph being built, the frame's named resources ([`FrameResources`]) and what each pass's
+//! display list is to hold ([`ListSpec`]). Nothing here touches a GPU, so a frame's graph can be
+//! planned and inspected without a device.
 
-mod passes;
 mod shadow;
-#[cfg(test)]
-mod tests;
-mod ui;
 
-pub use shadow::{shadow_view, ShadowFace, ShadowView, CUBE_FACES, CUBE_GUARD_TEXELS};
+pub use shadow::{
+    cube_face_axes, filter_code, shadow_view, ShadowFace, ShadowView, CUBE_FACES, CUBE_GUARD_TEXELS,
+};
 
 use crate::display_list::{DisplayList, PipelineKey};
 use crate::frame::FrameScene;
 use crate::frustum::Frustum;
 use crate::graph::{
     Access, Buffer, BufferDesc, ClearValue, CompiledGraph, CompiledPass, Format, GraphError, Handle, Image,
-    ImageDesc, PassBuilder, PassId, PassKind, RenderGraph, ResourceId,
+    ImageDesc, PassBuilder, PassDef, PassId, PassKind, RenderGraph, ResourceId,
 };
 use crate::profile::Profiler;
 use crate::settings::RenderSettings;
 use glam::Mat4;
 use rayon::prelude::*;
+use std::ops::{Deref, DerefMut};
 
 /// Shadow maps a frame can have: the forward shader binds this many (lavapipe cannot index
 /// sampler arrays dynamically, so each is its own binding).
@@ -66,7 +67,7 @@ pub struct OutputDesc {
 }
 
 /// The main depth buffer's far plane: reversed Z puts it at 0.
-const FAR_DEPTH: ClearValue = ClearValue::Depth(0.0);
+pub const FAR_DEPTH: ClearValue = ClearValue::Depth(0.0);
 
 impl FramePlan {
     /// The shadow filters the frame's maps use, bit n for filter code n (`COAL_SHADOW_FILTERS`
@@ -112,85 +113,177 @@ pub struct UiImports {
 pub const MAX_FINITE_CHECKS: usize = 64;
 
 /// What a pass's display list holds; built after compiling, in parallel, for kept passes only.
-enum ListSpec {
+#[derive(Clone, Debug)]
+pub enum ListSpec {
+    /// The draws a view sees.
     Geometry {
+        /// The pipeline the draws are sorted for.
         pipeline: PipelineKey,
+        /// The view's clip-from-world (its frustum culls the draws).
         clip: Mat4,
+        /// Whether the draws bind their materials.
         materials: bool,
+        /// Only draws that cast shadows.
         casters_only: bool,
         /// Leave transparent draws to the transparent pass.
         opaque_only: bool,
     },
     /// The transparent draws, back to front from the camera.
     Transparent {
+        /// The camera's clip-from-world.
         clip: Mat4,
     },
+    /// One full-screen triangle.
     Fullscreen(PipelineKey),
     /// A post step with its parameters.
     Post([f32; 4]),
+    /// No draws (transfer, compute, present).
     None,
 }
 
-/// The graph being declared for one frame, with the display list each pass will get.
-struct Planner<'a> {
-    frame: &'a FrameScene,
-    settings: &'a RenderSettings,
-    /// Output width over height.
-    aspect: f32,
-    /// The output's size in pixels.
-    output: (u32, u32),
-    /// The camera's clip-from-world at that aspect.
-    camera_clip: Mat4,
-    graph: RenderGraph,
-    specs: Vec<(PassId, ListSpec)>,
-    /// The counters' buffer and the images checked so far, with `check_finite`.
-    finite: Option<(Handle<Buffer>, Vec<ResourceId>)>,
+/// The resources the frame's passes hand on to later ones, by role; a pass declared later
+/// reads what an earlier one left here.
+pub struct FrameResources {
+    /// The lit HDR image (forward or lighting writes it, the sky and transparent draws add to
+    /// it, post effects replace it with their result).
+    pub hdr: Handle<Image>,
+    /// The camera's depth (reversed Z).
+    pub depth: Handle<Image>,
+    /// The G-buffer's colour images (deferred path): albedo, then normal.
+    pub gbuffer: Vec<Handle<Image>>,
+    /// One map per shadow view, like `shadow_views`.
+    pub shadow_maps: Vec<Handle<Image>>,
+    /// Shadow views, `shadow_views[k]` is shadow map k of the forward shader.
+    pub shadow_views: Vec<ShadowView>,
+    /// The last level of the bloom chain, when bloom runs.
+    pub bloom: Option<Handle<Image>>,
+    /// The imported output image, once tonemapping has written it.
+    pub output: Option<Handle<Image>>,
+    /// With a UI output: what the UI's passes imported.
+    pub ui: Option<UiImports>,
 }
 
-impl<'a> Planner<'a> {
-    fn new(frame: &'a FrameScene, settings: &'a RenderSettings, output: (u32, u32)) -> Self {
-        let aspect = output.0 as f32 / output.1.max(1) as f32;
-        let camera_clip = frame.camera.view_projection(aspect);
-        let mut graph = RenderGraph::new();
-        let finite = settings.check_finite.then(|| {
-            let size = 4 * MAX_FINITE_CHECKS as u64;
-            let mut counts = graph.import_buffer(BufferDesc::new("finite counts", size), Access::HostRead);
-            graph
-                .add_pass("clear finite counts", PassKind::ClearBuffer)
-                .write(&mut counts, Access::TransferDst);
-            (counts, Vec::new())
-        });
-        Self { frame, settings, aspect, output, camera_clip, graph, specs: Vec::new(), finite }
-    }
+/// The NaN and infinity counters of a frame with `check_finite`.
+struct FiniteChecks {
+    counts: Handle<Buffer>,
+    /// The kind of a check pass.
+    check: &'static PassDef,
+    /// The image each counter counts.
+    images: Vec<ResourceId>,
+}
 
-    /// With `check_finite`, a compute pass counting `image`'s NaN and infinite texels: call it
-    /// once the image's last writer is declared.
-    fn check_finite(&mut self, image: &Handle<Image>) {
-        let Some((counts, images)) = self.finite.as_mut() else { return };
-        if images.len() == MAX_FINITE_CHECKS {
-            return;
-        }
-        let index = images.len() as u32;
-        images.push(image.id());
-        let mut pass = self.graph.add_pass(format!("finite check {index}"), PassKind::FiniteCheck { index });
-        self.specs.push((pass.id(), ListSpec::None));
-        pass.read(image, Access::Sampled).write(counts, Access::StorageWrite);
-    }
+/// The graph being declared for one frame, with the display list each pass will get; derefs
+/// to the [`RenderGraph`] for creating and importing resources.
+pub struct PlanGraph {
+    graph: RenderGraph,
+    specs: Vec<(PassId, ListSpec)>,
+    finite: Option<FiniteChecks>,
+}
 
+impl Deref for PlanGraph {
+    type Target = RenderGraph;
+    fn deref(&self) -> &RenderGraph {
+        &self.graph
+    }
+}
+
+impl DerefMut for PlanGraph {
+    fn deref_mut(&mut self) -> &mut RenderGraph {
+        &mut self.graph
+    }
+}
+
+impl PlanGraph {
     /// Declares a pass whose display list `spec` describes (kept by pass id, not name).
-    fn pass(&mut self, name: impl Into<String>, kind: PassKind, spec: ListSpec) -> PassBuilder<'_> {
+    pub fn pass(&mut self, name: impl Into<String>, kind: PassKind, spec: ListSpec) -> PassBuilder<'_> {
         let builder = self.graph.add_pass(name, kind);
         self.specs.push((builder.id(), spec));
         builder
     }
 
+    /// Starts the frame's finite checks: imports the counters' buffer and declares `clear`, the
+    /// pass zeroing it; [`Self::check_finite`] then adds passes of kind `check`.
+    pub fn start_finite_checks(&mut self, clear: PassKind, check: &'static PassDef) {
+        let size = 4 * MAX_FINITE_CHECKS as u64;
+        let mut counts = self.graph.import_buffer(BufferDesc::new("finite counts", size), Access::HostRead);
+        self.pass("clear finite counts", clear, ListSpec::None).write(&mut counts, Access::TransferDst);
+        self.finite = Some(FiniteChecks { counts, check, images: Vec::new() });
+    }
+
+    /// With finite checks started, a pass counting `image`'s NaN and infinite texels: call it
+    /// once the image's last writer is declared.
+    pub fn check_finite(&mut self, image: &Handle<Image>) {
+        let Some(finite) = self.finite.as_mut() else { return };
+        if finite.images.len() == MAX_FINITE_CHECKS {
+            return;
+        }
+        let index = finite.images.len() as u32;
+        finite.images.push(image.id());
+        let kind = PassKind::with(finite.check, [index, 0]);
+        let mut pass = self.graph.add_pass(format!("finite check {index}"), kind);
+        self.specs.push((pass.id(), ListSpec::None));
+        pass.read(image, Access::Sampled).write(&mut finite.counts, Access::StorageWrite);
+    }
+
+    /// With finite checks started, a pass of kind `readback` reading the counters back.
+    pub fn read_back_finite_checks(&mut self, readback: PassKind) {
+        let Some(finite) = self.finite.as_ref() else { return };
+        let mut pass = self.graph.add_pass("finite readback", readback);
+        self.specs.push((pass.id(), ListSpec::None));
+        pass.read(&finite.counts, Access::HostRead).side_effect();
+    }
+}
+
+/// What a pass's declaration sees: the scene, the settings, the output, the graph so far and
+/// the resources earlier passes left.
+pub struct Planner<'a> {
+    /// The scene being drawn.
+    pub frame: &'a FrameScene,
+    /// The settings the frame is drawn with.
+    pub settings: &'a RenderSettings,
+    /// Output width over height.
+    pub aspect: f32,
+    /// The frame's output image and where it goes.
+    pub output: OutputDesc,
+    /// The camera's clip-from-world at that aspect.
+    pub camera_clip: Mat4,
+    /// The graph being declared.
+    pub graph: PlanGraph,
+    /// What earlier passes left for later ones.
+    pub res: FrameResources,
+}
+
+impl<'a> Planner<'a> {
+    fn new(frame: &'a FrameScene, settings: &'a RenderSettings, output: OutputDesc) -> Self {
+        let aspect = output.width as f32 / output.height.max(1) as f32;
+        let camera_clip = frame.camera.view_projection(aspect);
+        let mut graph = RenderGraph::new();
+        let res = FrameResources {
+            hdr: graph.create_image(ImageDesc::hdr("hdr colour")),
+            depth: graph.create_image(ImageDesc::depth("depth")),
+            gbuffer: Vec::new(),
+            shadow_maps: Vec::new(),
+            shadow_views: Vec::new(),
+            bloom: None,
+            output: None,
+            ui: None,
+        };
+        let graph = PlanGraph { graph, specs: Vec::new(), finite: None };
+        Self { frame, settings, aspect, output, camera_clip, graph, res }
+    }
+
+    /// The output's size in pixels.
+    pub fn output_size(&self) -> (u32, u32) {
+        (self.output.width, self.output.height)
+    }
+
     /// The frame's background as a colour clear.
-    fn background(&self) -> ClearValue {
+    pub fn background(&self) -> ClearValue {
         ClearValue::Color(self.frame.background.extend(1.0).to_array())
     }
 
     /// A geometry list of the camera's view.
-    fn camera_geometry(&self, opaque_only: bool) -> ListSpec {
+    pub fn camera_geometry(&self, opaque_only: bool) -> ListSpec {
         ListSpec::Geometry {
             pipeline: PipelineKey::Forward,
             clip: self.camera_clip,
@@ -201,47 +294,20 @@ impl<'a> Planner<'a> {
     }
 }
 
-/// Plans `frame`: declares the passes the scene calls for, compiles (culling what nothing needs),
-/// and builds the kept passes' display lists in parallel.
+/// Plans `frame`: runs `declare` to declare the passes the scene calls for (in the order they
+/// run), compiles (culling what nothing needs), and builds the kept passes' display lists in
+/// parallel, with a span for building the graph and one per display list in `profiler`.
 pub fn plan_frame(
     frame: &FrameScene,
     settings: &RenderSettings,
     output: OutputDesc,
-) -> Result<FramePlan, GraphError> {
-    plan_frame_profiled(frame, settings, output, &Profiler::new())
-}
-
-/// [`plan_frame`], with a span for building the graph and one per display list in `profiler`.
-///
-/// The passes, in the order they are declared: shadow maps, the opaque scene (forward, or the
-/// G-buffer and lighting), the sky, transparent draws, bloom, blur and grayscale, tonemapping
-/// into the output, and the output's consumer (readback, present, or the editor's UI).
-pub fn plan_frame_profiled(
-    frame: &FrameScene,
-    settings: &RenderSettings,
-    output: OutputDesc,
     profiler: &Profiler,
+    declare: impl FnOnce(&mut Planner),
 ) -> Result<FramePlan, GraphError> {
     let graph_span = profiler.span("plan graph");
-    let mut p = Planner::new(frame, settings, (output.width, output.height));
-    let (shadow_views, shadow_maps) = shadow::declare(&mut p);
-    let mut hdr = p.graph.create_image(ImageDesc::hdr("hdr colour"));
-    let mut depth = p.graph.create_image(ImageDesc::depth("depth"));
-    passes::opaque(&mut p, &shadow_maps, &mut hdr, &mut depth);
-    passes::sky(&mut p, &depth, &mut hdr);
-    passes::transparent(&mut p, &shadow_maps, &mut hdr, &mut depth);
-    let bloom = passes::bloom(&mut p, &hdr);
-    let hdr = passes::effects(&mut p, hdr);
-    let ui = passes::output(&mut p, &hdr, bloom.as_ref(), output);
-    let shadow_maps = shadow_maps.iter().map(|m| m.id()).collect();
-    let finite_checks = p.finite.take().map(|(counts, images)| {
-        let id = counts.id();
-        p.pass("finite readback", PassKind::Readback, ListSpec::None)
-            .read(&counts, Access::HostRead)
-            .side_effect();
-        (id, images)
-    });
-    let Planner { graph, specs, .. } = p;
+    let mut p = Planner::new(frame, settings, output);
+    declare(&mut p);
+    let Planner { graph: PlanGraph { graph, specs, finite }, res, .. } = p;
     let compiled = graph.compile()?;
     drop(graph_span);
     // Display lists of the kept passes, built in parallel (the shadow and camera lists are the
@@ -256,11 +322,11 @@ pub fn plan_frame_profiled(
     Ok(FramePlan {
         graph: compiled,
         lists,
-        shadow_views,
-        shadow_maps,
+        shadow_maps: res.shadow_maps.iter().map(|m| m.id()).collect(),
+        shadow_views: res.shadow_views,
         settings: settings.clone(),
-        finite_checks,
-        ui,
+        finite_checks: finite.map(|f| (f.counts.id(), f.images)),
+        ui: res.ui,
     })
 }
 

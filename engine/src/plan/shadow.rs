@@ -1,11 +1,7 @@
-//! Shadow maps: one view per shadow-casting light (a 3 x 2 atlas of cube faces for point
-//! lights), and a depth pass per face that sees a caster.
+//! Shadow views: one per shadow-casting light (a 3 x 2 atlas of cube faces for point lights),
+//! the projections its depth passes render with and the constants its shaders read.
 
-use super::{ListSpec, Planner, MAX_SHADOW_MAPS};
-use crate::display_list::PipelineKey;
 use crate::frame::FrameLight;
-use crate::frustum::Frustum;
-use crate::graph::{Access, ClearValue, Format, Handle, Image, ImageDesc, PassKind};
 use crate::math::Aabb;
 use crate::scene::{LightKind, ShadowFilter};
 use crate::settings::RenderSettings;
@@ -63,7 +59,7 @@ impl ShadowView {
 }
 
 /// The filter's code in shaders-glsl/shadow.glsl (and its bit in `COAL_SHADOW_FILTERS`).
-pub(super) fn filter_code(filter: ShadowFilter) -> u32 {
+pub fn filter_code(filter: ShadowFilter) -> u32 {
     match filter {
         ShadowFilter::Off => 0,
         ShadowFilter::Hardware2x2 => 1,
@@ -75,7 +71,7 @@ pub(super) fn filter_code(filter: ShadowFilter) -> u32 {
 }
 
 /// The view direction and an up vector of cube face `face` (see [`CUBE_FACES`]).
-pub(super) fn cube_face_axes(face: usize) -> (Vec3, Vec3) {
+pub fn cube_face_axes(face: usize) -> (Vec3, Vec3) {
     match face {
         0 => (Vec3::X, Vec3::Y),
         1 => (Vec3::NEG_X, Vec3::Y),
@@ -225,57 +221,4 @@ pub fn shadow_view(
         filter,
         extra,
     })
-}
-
-/// Declares the shadow maps and their face passes: one map per shadow-casting light that sees
-/// a caster, up to [`MAX_SHADOW_MAPS`]; a pass per face, and only faces that see a caster (the
-/// map is cleared to "lit" anyway).
-pub(super) fn declare(p: &mut Planner) -> (Vec<ShadowView>, Vec<Handle<Image>>) {
-    let mut views = Vec::new();
-    let mut maps = Vec::new();
-    if !p.settings.shadows {
-        return (views, maps);
-    }
-    let (frame, settings) = (p.frame, p.settings);
-    let bounds = frame.bounds();
-    for (i, light) in frame.lights.iter().enumerate().filter(|(_, l)| l.casts_shadows) {
-        if views.len() == MAX_SHADOW_MAPS {
-            tracing::warn!("more than {MAX_SHADOW_MAPS} shadow-casting lights; light {i} casts none");
-            break;
-        }
-        let Some(view) = shadow_view(i, light, &bounds, &frame.camera, p.aspect, settings) else { continue };
-        let sees_caster = |face: &ShadowFace| {
-            let frustum = Frustum::from_clip(&face.clip_from_world);
-            frame.draws.iter().any(|d| d.casts_shadows && frustum.intersects(&d.world_aabb))
-        };
-        let faces: Vec<usize> =
-            (0..view.faces.len()).filter(|&f| settings.force_passes || sees_caster(&view.faces[f])).collect();
-        if faces.is_empty() {
-            continue;
-        }
-        let k = views.len();
-        let (w, h) = view.extent;
-        let mut map =
-            p.graph.create_image(ImageDesc::fixed(format!("shadow map {k}"), w, h, Format::Depth32Float));
-        for face in faces {
-            let name = if view.faces.len() == 1 {
-                format!("shadow {k}")
-            } else {
-                format!("shadow {k} {}", ["+x", "-x", "+y", "-y", "+z", "-z"][face])
-            };
-            let spec = ListSpec::Geometry {
-                pipeline: PipelineKey::ShadowDepth,
-                clip: view.faces[face].clip_from_world,
-                materials: false,
-                casters_only: true,
-                opaque_only: false,
-            };
-            p.pass(name, PassKind::Shadow { light: i, face: face as u32 }, spec)
-                // Standard Z: 1 is the far plane, "lit" for faces no caster reaches.
-                .write_clear(&mut map, Access::DepthAttachment, ClearValue::Depth(1.0));
-        }
-        maps.push(map);
-        views.push(view);
-    }
-    (views, maps)
 }

@@ -4,12 +4,12 @@
 //! boundary, each pass's rendering scope with its secondaries, or its inline commands) and
 //! submit it.
 
-use super::kinds::{kind_of, recording, PrepareFrame, Prepared, Recording};
+use super::kinds::{check_kinds, kind_of, recording, PrepareFrame, Prepared, Recording, FINITE_CHECK};
 use super::record::{FrameImage, Recorder};
 use super::ui::FrameUi;
 use super::uniforms::frame_uniforms;
 use super::{FrameStats, FrameTarget, Renderer, FRAMES_IN_FLIGHT};
-use crate::error::VkResult;
+use crate::error::{VkError, VkResult};
 use crate::graph::map_format;
 use crate::passes::FiniteCheck;
 use crate::resources::{Buffer, BufferDesc};
@@ -17,7 +17,7 @@ use crate::sync::ImageAccess;
 use ash::vk;
 use coal_engine::display_list::Chunk;
 use coal_engine::frame::FrameScene;
-use coal_engine::graph::{PassKind, ResourceId};
+use coal_engine::graph::ResourceId;
 use coal_engine::plan::{FramePlan, MAX_FINITE_CHECKS};
 use rayon::prelude::*;
 use std::collections::HashMap;
@@ -102,6 +102,7 @@ impl Renderer {
         output: Option<ResourceId>,
         ui: Option<&FrameUi>,
     ) -> VkResult<Vec<Prepared>> {
+        check_kinds(plan).map_err(VkError::Graph)?;
         self.slots[slot].reset_descriptors();
         let frame_set = self.frame_set(slot, plan, images)?;
         let f =
@@ -285,10 +286,8 @@ fn output_image(plan: &FramePlan) -> Option<ResourceId> {
 fn finite_writers(plan: &FramePlan, images: &[ResourceId]) -> Vec<(String, usize)> {
     let passes = &plan.graph.passes;
     (passes.iter().enumerate())
-        .filter_map(|(at, p)| match p.kind {
-            PassKind::FiniteCheck { index } => Some((at, index as usize)),
-            _ => None,
-        })
+        .filter(|(_, p)| p.kind.is(&FINITE_CHECK))
+        .map(|(at, p)| (at, p.kind.param(0) as usize))
         .filter_map(|(at, index)| {
             let image = *images.get(index)?;
             let writer = passes[..at].iter().rev().find(|w| w.writes.iter().any(|(r, _)| *r == image))?;

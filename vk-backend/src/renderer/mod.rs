@@ -7,7 +7,7 @@
 mod clock;
 mod execute;
 mod history;
-mod kinds;
+pub mod kinds;
 mod primary;
 mod record;
 mod set_cache;
@@ -32,7 +32,7 @@ use ash::vk;
 use clock::GpuClock;
 use coal_engine::frame::{FrameScene, SceneAssets};
 use coal_engine::graph::{Access, ResourceId};
-use coal_engine::plan::{plan_frame_profiled, FramePlan, OutputDesc, OutputKind};
+use coal_engine::plan::{FramePlan, OutputDesc, OutputKind};
 use coal_engine::profile::Profiler;
 use coal_engine::settings::RenderSettings;
 use record::FrameImage;
@@ -404,7 +404,7 @@ impl Renderer {
                 (None, _) => OutputKind::Readback,
             },
         };
-        plan_frame_profiled(frame, &self.settings, output, &self.profiler)
+        kinds::plan_frame_profiled(frame, &self.settings, output, &self.profiler)
             .map_err(|e| VkError::Graph(e.to_string()))
     }
 

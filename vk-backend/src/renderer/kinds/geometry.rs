@@ -1,36 +1,59 @@
-//! The passes that draw the scene's meshes from the camera: forward (opaque), transparent
-//! (blended, back to front) and the deferred G-buffer; chunked over the workers.
+//! The passes that draw the scene's meshes from the camera, chunked over the workers: forward
+//! (the opaque scene, lit), the deferred G-buffer, and transparent draws (blended, back to
+//! front, lit like forward).
 
-use super::{PassExec, PrepareFrame, Prepared};
+use super::{FramePass, PrepareFrame, Prepared};
 use crate::error::VkResult;
 use crate::renderer::record::{attachment_formats, Recorder};
 use crate::renderer::Renderer;
 use ash::vk;
 use coal_engine::display_list::Chunk;
-use coal_engine::graph::PassKind;
+use coal_engine::frustum::Frustum;
+use coal_engine::graph::{Access, Format, ImageDesc, PassDef, PassKind};
+use coal_engine::plan::{ListSpec, Planner, FAR_DEPTH};
+use coal_engine::settings::RenderPath;
 
-/// Forward, transparent and G-buffer passes.
-pub(super) struct Geometry;
+/// Forward shading of the opaque scene.
+pub static FORWARD: PassDef = PassDef::graphics("Forward");
 
-impl PassExec for Geometry {
+/// The deferred geometry pass: albedo, normal and depth.
+pub static GBUFFER: PassDef = PassDef::graphics("GBuffer");
+
+/// Forward shading of transparent draws over the finished opaque image.
+pub static TRANSPARENT: PassDef =
+    PassDef::graphics("Transparent").omitted_when("nothing transparent is drawn");
+
+/// The opaque scene on the forward path, into `hdr` and `depth` (cleared).
+pub(super) struct Forward;
+
+impl FramePass for Forward {
+    fn kinds(&self) -> &'static [&'static PassDef] {
+        static KINDS: &[&PassDef] = &[&FORWARD];
+        KINDS
+    }
+
+    fn declare(&self, p: &mut Planner) {
+        if p.settings.path != RenderPath::Forward {
+            return;
+        }
+        let (spec, background) = (p.camera_geometry(true), p.background());
+        let mut pass = p.graph.pass("forward", PassKind::new(&FORWARD), spec);
+        for map in &p.res.shadow_maps {
+            pass.read(map, Access::DepthSampled);
+        }
+        pass.write_clear(&mut p.res.hdr, Access::ColorAttachment, background).write_clear(
+            &mut p.res.depth,
+            Access::DepthAttachment,
+            FAR_DEPTH,
+        );
+    }
+
     fn chunked(&self) -> bool {
         true
     }
 
     fn prepare(&self, r: &mut Renderer, f: &PrepareFrame, index: usize) -> VkResult<Prepared> {
-        let pass = &f.plan.graph.passes[index];
-        let (colors, _) = attachment_formats(pass, f.images);
-        let filters = crate::passes::forward::shadow_variant(f.plan);
-        let (shaders, cache) = (&r.shaders, &r.pipeline_cache);
-        let pipeline = match (&pass.kind, colors.first().copied()) {
-            (PassKind::GBuffer, _) => Some(r.forward.gbuffer_pipeline(shaders, cache, &colors)?),
-            (PassKind::Transparent, Some(f)) => {
-                Some(r.forward.transparent_pipeline(shaders, cache, f, filters)?)
-            }
-            (_, Some(f)) => Some(r.forward.pipeline(shaders, cache, f, filters)?),
-            (_, None) => None,
-        };
-        Ok(Prepared { pipeline, sets: vec![Some(f.frame_set)], constants: Vec::new() })
+        prepare_lit(r, f, index, false)
     }
 
     fn record(
@@ -41,12 +64,126 @@ impl PassExec for Geometry {
         prepared: &Prepared,
         chunk: &Chunk,
     ) {
-        let (Some(pipeline), Some(Some(frame_set)), Some(gpu)) =
-            (prepared.pipeline, prepared.sets.first(), cx.gpu)
-        else {
-            return;
-        };
-        let list = &cx.plan.lists[index];
-        cx.forward.record_chunk(cmd, pipeline, *frame_set, gpu, cx.frame, list, chunk, cx.extent(index));
+        record_draws(cx, cmd, index, prepared, chunk);
     }
+}
+
+/// The opaque scene on the deferred path: the G-buffer's albedo and normal (left in
+/// `p.res.gbuffer` for the lighting pass) and `depth`.
+pub(super) struct GBuffer;
+
+impl FramePass for GBuffer {
+    fn kinds(&self) -> &'static [&'static PassDef] {
+        static KINDS: &[&PassDef] = &[&GBUFFER];
+        KINDS
+    }
+
+    fn declare(&self, p: &mut Planner) {
+        if p.settings.path != RenderPath::Deferred {
+            return;
+        }
+        let mut albedo = p.graph.create_image(ImageDesc::output("gbuffer albedo", Format::Rgba8Srgb));
+        let mut normal = p.graph.create_image(ImageDesc::output("gbuffer normal", Format::Rgba16Float));
+        let (spec, background) = (p.camera_geometry(true), p.background());
+        p.graph
+            .pass("gbuffer", PassKind::new(&GBUFFER), spec)
+            .write_clear(&mut albedo, Access::ColorAttachment, background)
+            .write_clear(&mut normal, Access::ColorAttachment, background)
+            .write_clear(&mut p.res.depth, Access::DepthAttachment, FAR_DEPTH);
+        p.graph.check_finite(&albedo);
+        p.graph.check_finite(&normal);
+        p.res.gbuffer = vec![albedo, normal];
+    }
+
+    fn chunked(&self) -> bool {
+        true
+    }
+
+    fn prepare(&self, r: &mut Renderer, f: &PrepareFrame, index: usize) -> VkResult<Prepared> {
+        let pass = &f.plan.graph.passes[index];
+        let (colors, _) = attachment_formats(pass, f.images);
+        let pipeline = r.forward.gbuffer_pipeline(&r.shaders, &r.pipeline_cache, &colors)?;
+        Ok(Prepared { pipeline: Some(pipeline), sets: vec![Some(f.frame_set)], constants: Vec::new() })
+    }
+
+    fn record(
+        &self,
+        cx: &Recorder,
+        cmd: vk::CommandBuffer,
+        index: usize,
+        prepared: &Prepared,
+        chunk: &Chunk,
+    ) {
+        record_draws(cx, cmd, index, prepared, chunk);
+    }
+}
+
+/// Transparent draws blend over the opaque image and the sky, back to front; they test the
+/// opaque depth (loaded: an earlier pass wrote it) but do not write it.
+pub(super) struct Transparent;
+
+impl FramePass for Transparent {
+    fn kinds(&self) -> &'static [&'static PassDef] {
+        static KINDS: &[&PassDef] = &[&TRANSPARENT];
+        KINDS
+    }
+
+    fn declare(&self, p: &mut Planner) {
+        let frustum = Frustum::from_clip(&p.camera_clip);
+        if p.frame.draws.iter().any(|d| d.transparent && frustum.intersects(&d.world_aabb)) {
+            let spec = ListSpec::Transparent { clip: p.camera_clip };
+            let mut pass = p.graph.pass("transparent", PassKind::new(&TRANSPARENT), spec);
+            for map in &p.res.shadow_maps {
+                pass.read(map, Access::DepthSampled);
+            }
+            pass.write(&mut p.res.hdr, Access::ColorAttachment)
+                .write(&mut p.res.depth, Access::DepthAttachment);
+        }
+        // The lit image is complete: forward or lighting, the sky and transparent draws wrote it.
+        p.graph.check_finite(&p.res.hdr);
+    }
+
+    fn chunked(&self) -> bool {
+        true
+    }
+
+    fn prepare(&self, r: &mut Renderer, f: &PrepareFrame, index: usize) -> VkResult<Prepared> {
+        prepare_lit(r, f, index, true)
+    }
+
+    fn record(
+        &self,
+        cx: &Recorder,
+        cmd: vk::CommandBuffer,
+        index: usize,
+        prepared: &Prepared,
+        chunk: &Chunk,
+    ) {
+        record_draws(cx, cmd, index, prepared, chunk);
+    }
+}
+
+/// The forward or transparent pipeline for pass `index`'s colour format and the frame's shadow
+/// filters, with the frame's set.
+fn prepare_lit(r: &mut Renderer, f: &PrepareFrame, index: usize, blended: bool) -> VkResult<Prepared> {
+    let pass = &f.plan.graph.passes[index];
+    let Some(&format) = attachment_formats(pass, f.images).0.first() else { return Ok(Prepared::default()) };
+    let filters = crate::passes::forward::shadow_variant(f.plan);
+    let (shaders, cache) = (&r.shaders, &r.pipeline_cache);
+    let pipeline = match blended {
+        true => r.forward.transparent_pipeline(shaders, cache, format, filters)?,
+        false => r.forward.pipeline(shaders, cache, format, filters)?,
+    };
+    Ok(Prepared { pipeline: Some(pipeline), sets: vec![Some(f.frame_set)], constants: Vec::new() })
+}
+
+/// Records `chunk` of pass `index`'s draws.
+fn record_draws(cx: &Recorder, cmd: vk::CommandBuffer, index: usize, prepared: &Prepared, chunk: &Chunk) {
+    let (Some(pipeline), Some(Some(frame_set)), Some(gpu)) =
+        (prepared.pipeline, prepared.sets.first(), cx.gpu)
+    else {
+        return;
+    };
+    let list = &cx.plan.lists[index];
+    cx.forward.record_chunk(cmd, pipeline, *frame_set, gpu, cx.frame, list, chunk, cx.extent(index));
 }

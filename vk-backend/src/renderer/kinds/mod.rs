@@ -1,18 +1,41 @@
-//! Every kind of pass the executor runs, one file each, listed once in [`kind_of`].
+//! The frame's passes, one file each, listed once in [`PASSES`] in the order they are
+//! declared.
 //!
-//! A kind prepares its passes on the main thread before any recording (pipelines, descriptor
-//! sets, constants: [`Prepared`]) and records a pass into the command buffer the executor hands
-//! it. The compiled graph decides which ([`recording`]): a graphics pass with attachments gets a
-//! secondary on a worker (one per display-list chunk when its kind says it is `chunked`),
-//! compute and transfer passes the frame's primary. Barriers, attachments and their load and
-//! store operations come from the graph too: a kind never transitions an image.
+//! A pass declares what it reads and writes into the frame's graph ([`FramePass::declare`]:
+//! GPU-free, so `coal graph` and the planner's tests need no device), prepares its graph passes
+//! on the main thread before any recording (pipelines, descriptor sets, constants:
+//! [`Prepared`]) and records each into the command buffer the executor hands it. The compiled
+//! graph decides which ([`recording`]): a graphics pass with attachments gets a secondary on a
+//! worker (one per display-list chunk when its kind says it is `chunked`), compute and transfer
+//! passes the frame's primary. Barriers, attachments and their load and store operations come
+//! from the graph too: a pass never transitions an image.
+//!
+//! A graph pass is run by the entry whose [`FramePass::kinds`] lists its kind: the kind is a
+//! static in the entry's file ([`PassDef`]), so kinds are typed and never matched by name.
 
+mod bloom;
+mod deferred;
 mod finite;
-mod fullscreen;
 mod geometry;
+mod grayscale;
+mod output;
+mod post;
 mod shadow;
+#[cfg(test)]
+mod tests;
 mod transfer;
 mod ui;
+
+pub use bloom::{BLOOM_BRIGHT, BLOOM_DOWN, BLOOM_UP};
+pub use deferred::{LIGHTING, SKYBOX};
+pub use finite::FINITE_CHECK;
+pub use geometry::{FORWARD, GBUFFER, TRANSPARENT};
+pub use grayscale::GRAYSCALE;
+pub use output::{PRESENT, READBACK};
+pub use post::{BLUR, TONEMAP};
+pub use shadow::SHADOW;
+pub use transfer::{CLEAR_BUFFER, COPY_TO_BUFFER};
+pub use ui::{UI, UI_UPLOAD};
 
 use super::record::{has_attachments, FrameImage, Recorder};
 use super::ui::FrameUi;
@@ -20,9 +43,58 @@ use super::Renderer;
 use crate::error::VkResult;
 use ash::vk;
 use coal_engine::display_list::Chunk;
-use coal_engine::graph::{CompiledPass, PassKind, PassType, ResourceId};
-use coal_engine::plan::FramePlan;
+use coal_engine::frame::FrameScene;
+use coal_engine::graph::{CompiledPass, GraphError, PassDef, PassKind, PassType, ResourceId};
+use coal_engine::plan::{FramePlan, OutputDesc, Planner};
+use coal_engine::profile::Profiler;
+use coal_engine::settings::RenderSettings;
 use std::collections::HashMap;
+
+/// Every pass a frame can hold, in the order they are declared (and so run): adding a pass is
+/// a new file and a line here.
+static PASSES: &[&dyn FramePass] = &[
+    &finite::FiniteChecks,
+    &shadow::ShadowMaps,
+    &geometry::Forward,
+    &geometry::GBuffer,
+    &deferred::Lighting,
+    &deferred::Sky,
+    &geometry::Transparent,
+    &bloom::Bloom,
+    &post::Blur,
+    &grayscale::Grayscale,
+    &post::Tonemap,
+    &output::Readback,
+    &output::Present,
+    &ui::UiUpload,
+    &ui::UiDraw,
+    &transfer::ClearBuffer,
+    &transfer::CopyToBuffer,
+];
+
+/// Plans `frame` with the frame's passes ([`PASSES`]): the graph of the passes the scene calls
+/// for, compiled, and their display lists; no device needed.
+pub fn plan_frame(
+    frame: &FrameScene,
+    settings: &RenderSettings,
+    output: OutputDesc,
+) -> Result<FramePlan, GraphError> {
+    plan_frame_profiled(frame, settings, output, &Profiler::new())
+}
+
+/// [`plan_frame`], with spans for building the graph and each display list in `profiler`.
+pub fn plan_frame_profiled(
+    frame: &FrameScene,
+    settings: &RenderSettings,
+    output: OutputDesc,
+    profiler: &Profiler,
+) -> Result<FramePlan, GraphError> {
+    coal_engine::plan::plan_frame(frame, settings, output, profiler, |p| {
+        for pass in PASSES {
+            pass.declare(p);
+        }
+    })
+}
 
 /// Where a pass is recorded.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -72,8 +144,15 @@ pub(super) struct PrepareFrame<'a> {
     pub(super) ui: Option<&'a FrameUi>,
 }
 
-/// What one kind of pass does on the device.
-pub(super) trait PassExec: Sync {
+/// One of the frame's passes: what it declares into the graph, and how its graph passes run.
+pub(super) trait FramePass: Sync {
+    /// The kinds of the graph passes it runs.
+    fn kinds(&self) -> &'static [&'static PassDef];
+
+    /// Declares its graph passes, if the scene and settings call for them (none by default: a
+    /// kind other passes declare, like a buffer clear).
+    fn declare(&self, _p: &mut Planner) {}
+
     /// Whether its display lists are split into chunks recorded on several workers.
     fn chunked(&self) -> bool {
         false
@@ -90,30 +169,34 @@ pub(super) trait PassExec: Sync {
     fn record(&self, cx: &Recorder, cmd: vk::CommandBuffer, index: usize, prepared: &Prepared, chunk: &Chunk);
 }
 
-/// The kind that runs passes of `kind`: the one list of what the executor can run.
-pub(super) fn kind_of(kind: &PassKind) -> &'static dyn PassExec {
-    match kind {
-        PassKind::Shadow { .. } => &shadow::ShadowMap,
-        PassKind::Forward | PassKind::GBuffer | PassKind::Transparent => &geometry::Geometry,
-        PassKind::Lighting | PassKind::Skybox => &fullscreen::DeferredFullscreen,
-        PassKind::BloomBright
-        | PassKind::BloomDown { .. }
-        | PassKind::BloomUp { .. }
-        | PassKind::Blur
-        | PassKind::Grayscale
-        | PassKind::Tonemap => &fullscreen::Post,
-        PassKind::FiniteCheck { .. } => &finite::FiniteCheckPass,
-        PassKind::ClearBuffer => &transfer::ClearBuffer,
-        PassKind::CopyToBuffer => &transfer::CopyToBuffer,
-        PassKind::UiUpload => &ui::UiUpload,
-        PassKind::Ui => &ui::UiDraw,
-        PassKind::Present | PassKind::Readback | PassKind::ShadowCapture => &NoCommands,
+/// The entry of [`PASSES`] that runs passes of `kind`, if any lists it.
+fn runner(kind: &PassKind) -> Option<&'static dyn FramePass> {
+    PASSES.iter().copied().find(|pass| pass.kinds().iter().any(|def| kind.is(def)))
+}
+
+/// The pass that runs graph passes of `kind`; one of a kind no entry lists records nothing
+/// ([`check_kinds`] refuses such a plan before any recording).
+pub(super) fn kind_of(kind: &PassKind) -> &'static dyn FramePass {
+    runner(kind).unwrap_or(&NoCommands)
+}
+
+/// An error naming the first pass of `plan` whose kind no entry of [`PASSES`] runs (a graph
+/// built by hand with a kind of its own).
+pub(super) fn check_kinds(plan: &FramePlan) -> Result<(), String> {
+    match plan.graph.passes.iter().find(|p| runner(&p.kind).is_none()) {
+        Some(p) => Err(format!("pass \"{}\" is of kind {}, which no frame pass runs", p.name, p.kind)),
+        None => Ok(()),
     }
 }
 
-/// Passes whose barriers are all they do (the graph leaves the image as the outside needs it).
+/// A pass of a kind nothing runs: it records nothing.
 struct NoCommands;
 
-impl PassExec for NoCommands {
+impl FramePass for NoCommands {
+    fn kinds(&self) -> &'static [&'static PassDef] {
+        static KINDS: &[&PassDef] = &[];
+        KINDS
+    }
+
     fn record(&self, _: &Recorder, _: vk::CommandBuffer, _: usize, _: &Prepared, _: &Chunk) {}
 }

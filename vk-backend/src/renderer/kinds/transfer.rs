@@ -1,15 +1,28 @@
-//! Transfer passes recorded in the primary: zeroing a buffer, copying an image into a buffer.
+//! Transfer passes recorded in the primary, declared by the passes that need them: zeroing a
+//! buffer (the finite checks' counters), copying an image into a buffer (a screenshot).
 
-use super::{PassExec, Prepared};
+use super::{FramePass, Prepared};
 use crate::readback::whole_image_region;
 use crate::renderer::record::Recorder;
 use ash::vk;
 use coal_engine::display_list::Chunk;
+use coal_engine::graph::PassDef;
 
-/// Fills every buffer the pass writes with zeros (the finite checks' counters).
+/// Fills every buffer the pass writes with zeros.
+pub static CLEAR_BUFFER: PassDef = PassDef::transfer("ClearBuffer");
+
+/// Copies the image the pass reads into the buffer it writes.
+pub static COPY_TO_BUFFER: PassDef = PassDef::transfer("CopyToBuffer");
+
+/// Runs [`CLEAR_BUFFER`] passes.
 pub(super) struct ClearBuffer;
 
-impl PassExec for ClearBuffer {
+impl FramePass for ClearBuffer {
+    fn kinds(&self) -> &'static [&'static PassDef] {
+        static KINDS: &[&PassDef] = &[&CLEAR_BUFFER];
+        KINDS
+    }
+
     fn record(&self, cx: &Recorder, cmd: vk::CommandBuffer, index: usize, _: &Prepared, _: &Chunk) {
         for (id, _) in &cx.plan.graph.passes[index].writes {
             let Some(&buffer) = cx.buffers.get(id) else { continue };
@@ -19,10 +32,15 @@ impl PassExec for ClearBuffer {
     }
 }
 
-/// Copies the image the pass reads into the buffer it writes, tightly packed (a screenshot).
+/// Runs [`COPY_TO_BUFFER`] passes: the copy is tightly packed.
 pub(super) struct CopyToBuffer;
 
-impl PassExec for CopyToBuffer {
+impl FramePass for CopyToBuffer {
+    fn kinds(&self) -> &'static [&'static PassDef] {
+        static KINDS: &[&PassDef] = &[&COPY_TO_BUFFER];
+        KINDS
+    }
+
     fn record(&self, cx: &Recorder, cmd: vk::CommandBuffer, index: usize, _: &Prepared, _: &Chunk) {
         let pass = &cx.plan.graph.passes[index];
         let image = pass.reads.iter().find_map(|(id, _)| cx.images.get(id));

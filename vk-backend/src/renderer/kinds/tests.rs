@@ -1,14 +1,15 @@
-//! What the planner declares per scene: the passes each scene calls for, and the shadow views.
+//! What the frame's passes declare per scene: the passes each scene calls for, and the shadow
+//! views (GPU-free: planning needs no device).
 
-use super::shadow::cube_face_axes;
 use super::*;
-use crate::camera::Camera;
-use crate::frame::{DrawItem, FrameLight, MaterialId, MeshId};
-use crate::graph::{Access, LoadOp, PassType, PriorUse, StoreOp};
-use crate::math::Aabb;
-use crate::scene::{LightKind, ShadowFilter};
-use crate::settings::RenderPath;
-use glam::{Vec2, Vec3, Vec4};
+use coal_engine::camera::Camera;
+use coal_engine::frame::{DrawItem, FrameLight, MaterialId, MeshId};
+use coal_engine::graph::{Access, Format, LoadOp, PassType, PriorUse, StoreOp};
+use coal_engine::math::Aabb;
+use coal_engine::plan::{cube_face_axes, shadow_view, OutputKind, ShadowView, UiOutput, MAX_SHADOW_MAPS};
+use coal_engine::scene::{LightKind, ShadowFilter};
+use coal_engine::settings::RenderPath;
+use glam::{Mat4, Vec2, Vec3, Vec4};
 
 fn draw(at: Vec3, casts: bool) -> DrawItem {
     DrawItem {
@@ -156,7 +157,7 @@ fn editor_frame_draws_the_ui_over_the_viewport_onto_the_window_and_presents_it()
     assert_eq!(passes(&frame, &["bloom=off"], editor(0, false)), ["forward", "tonemap", "ui", "present"]);
     let plan = plan_frame(&frame, &RenderSettings::default(), editor(0, false)).unwrap();
     let graph = &plan.graph;
-    let ui = graph.passes.iter().find(|p| p.kind == PassKind::Ui).unwrap();
+    let ui = graph.passes.iter().find(|p| p.kind.is(&UI)).unwrap();
     let name = |id| graph.resource_name(id).unwrap();
     assert_eq!(
         ui.reads.iter().map(|(id, a)| (name(*id), *a)).collect::<Vec<_>>(),
@@ -180,10 +181,10 @@ fn ui_texture_updates_are_a_transfer_pass_before_the_ui_pass_that_samples_them()
     );
     let plan = plan_frame(&frame, &RenderSettings::default(), editor(2, false)).unwrap();
     let graph = &plan.graph;
-    let upload = graph.passes.iter().find(|p| p.kind == PassKind::UiUpload).unwrap();
+    let upload = graph.passes.iter().find(|p| p.kind.is(&UI_UPLOAD)).unwrap();
     assert_eq!(upload.pass_type, PassType::Transfer);
     assert_eq!(upload.writes.len(), 2);
-    let ui = graph.passes.iter().find(|p| p.kind == PassKind::Ui).unwrap();
+    let ui = graph.passes.iter().find(|p| p.kind.is(&UI)).unwrap();
     for (texture, _) in &upload.writes {
         assert!(ui.reads.contains(&(*texture, Access::Sampled)));
         // The UI pass waits for the upload's write in its fragment shader.
@@ -261,8 +262,7 @@ fn point_light_renders_only_the_cube_faces_that_see_a_caster() {
     let frame = scene(vec![point_at(Vec3::ZERO)], around);
     let plan =
         plan_frame(&frame, &RenderSettings::from_assignments(&["bloom=off"]).unwrap(), HEADLESS).unwrap();
-    let shadow_passes: Vec<_> =
-        plan.graph.passes.iter().filter(|p| matches!(p.kind, PassKind::Shadow { .. })).collect();
+    let shadow_passes: Vec<_> = plan.graph.passes.iter().filter(|p| p.kind.is(&SHADOW)).collect();
     assert_eq!(shadow_passes.len(), 6);
     let view = &plan.shadow_views[0];
     assert_eq!(view.faces.len(), 6);
@@ -297,7 +297,7 @@ fn transparent_draws_get_their_own_pass_after_the_sky_back_to_front() {
         .commands
         .iter()
         .filter_map(|c| match c {
-            crate::display_list::DrawCommand::DrawMesh { draw } => Some(*draw),
+            coal_engine::display_list::DrawCommand::DrawMesh { draw } => Some(*draw),
             _ => None,
         })
         .collect();
@@ -377,11 +377,7 @@ fn finite_checks_are_compute_passes_after_each_colour_images_last_writer_and_onl
     let mut settings = RenderSettings::from_assignments(&["bloom=off", "path=deferred"]).unwrap();
     let plain = plan_frame(&frame, &settings, HEADLESS).unwrap();
     assert!(plain.finite_checks.is_none());
-    assert!(plain
-        .graph
-        .passes
-        .iter()
-        .all(|p| p.pass_type == PassType::Graphics || p.kind == PassKind::Readback));
+    assert!(plain.graph.passes.iter().all(|p| p.pass_type == PassType::Graphics || p.kind.is(&READBACK)));
     settings.check_finite = true;
     let plan = plan_frame(&frame, &settings, HEADLESS).unwrap();
     assert_eq!(
@@ -441,4 +437,54 @@ fn bloom_levels_stop_at_the_half_size_images_full_mip_chain() {
         5,
         "256x256 has room for 6 levels"
     );
+}
+
+/// Every frame shape: both paths, every effect on and off, passes forced or not, and each
+/// output (readback, present, the editor's UI with uploads and a screenshot).
+fn every_frame_shape() -> Vec<FramePlan> {
+    let mut translucent = draw(Vec3::new(0.0, 0.0, 2.0), false);
+    translucent.transparent = true;
+    let lights = vec![sun(true), spot_at(Vec3::new(0.0, 4.0, 0.0), Vec3::NEG_Y), point_at(Vec3::Y * 3.0)];
+    let frame = FrameScene { skybox: true, ..scene(lights, vec![draw(Vec3::ZERO, true), translucent]) };
+    let present = OutputDesc { kind: OutputKind::Present, ..HEADLESS };
+    let effects = ["bloom_levels=3", "blur=2", "grayscale=on", "sky=on"];
+    let mut plans = Vec::new();
+    for path in ["path=forward", "path=deferred"] {
+        for (on, forced) in [(&[][..], "force_passes=off"), (&effects[..], "force_passes=on")] {
+            let mut all: Vec<&str> = vec![path, forced];
+            all.extend_from_slice(on);
+            let mut settings = RenderSettings::from_assignments(&all).unwrap();
+            settings.check_finite = !on.is_empty();
+            for output in [HEADLESS, present, editor(2, true)] {
+                plans.push(plan_frame(&frame, &settings, output).unwrap());
+            }
+        }
+    }
+    plans
+}
+
+#[test]
+fn every_planned_pass_is_run_by_an_entry_and_every_entry_is_planned() {
+    let plans = every_frame_shape();
+    for plan in &plans {
+        assert_eq!(check_kinds(plan), Ok(()), "{:?}", plan.graph.pass_names());
+    }
+    for pass in PASSES {
+        for def in pass.kinds() {
+            let planned = plans.iter().flat_map(|p| &p.graph.passes).any(|p| p.kind.is(def));
+            assert!(planned, "no frame shape plans a pass of kind {}", def.name);
+        }
+    }
+}
+
+#[test]
+fn a_pass_of_a_kind_no_entry_runs_is_refused_by_name() {
+    static FOREIGN: PassDef = PassDef::graphics("Forward");
+    let frame = scene(vec![sun(false)], vec![draw(Vec3::ZERO, false)]);
+    let mut plan = plan_frame(&frame, &RenderSettings::default(), HEADLESS).unwrap();
+    assert_eq!(check_kinds(&plan), Ok(()));
+    let forward = plan.graph.passes.iter_mut().find(|p| p.kind.is(&FORWARD)).unwrap();
+    forward.kind = PassKind::new(&FOREIGN);
+    let err = check_kinds(&plan).unwrap_err();
+    assert!(err.contains("\"forward\"") && err.contains("Forward"), "{err}");
 }
