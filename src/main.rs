@@ -247,6 +247,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 bench: false,
                 select,
                 exercise: exercise.clone().unwrap_or_default(),
+                bench_idle: None,
             })
             .map_err(edit_error)?;
             println!(

@@ -97,13 +97,20 @@ fn bench_quality_has_a_control_row_of_the_defaults() {
 fn bench_editor_runs_in_a_window() {
     let xvfb = common::Xvfb::start("800x600x24");
     let o = coal_command()
-        .args(["bench", "editor", "--size", "640x400", "--frames", "2"])
+        .args(["bench", "editor", "--size", "640x400", "--frames", "2", "--idle-secs", "2"])
         .env("DISPLAY", &xvfb.display)
         .output()
         .expect("run coal bench editor");
     assert_exit(&o, 0, true);
     let text = stdout(&o);
     assert!(row(&text, "frame").contains("ms") && text.contains("UI ("), "{text}");
+    let idle =
+        text.lines().find(|l| l.starts_with("idle: ")).unwrap_or_else(|| panic!("no idle line:\n{text}"));
+    let percent: f64 = idle["idle: ".len()..].split('%').next().unwrap().parse().expect("a CPU percentage");
+    assert!(percent.is_finite() && percent >= 0.0, "{idle}");
+    let seconds: f64 =
+        idle.split(" over ").nth(1).and_then(|t| t.split(" s").next()).unwrap().parse().unwrap();
+    assert!(seconds >= 2.0, "measured over at least the time asked for: {idle}");
 }
 
 #[test]

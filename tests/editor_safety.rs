@@ -81,8 +81,11 @@ fn typing_a_light_intensity_and_enter_keeps_the_editor_running() {
         entity(r, "Warm lamp")["intensity"] == 15.0
     });
     assert_eq!(r["undo"], 1, "{r}");
-    // The shadow-map previews are refreshed every 30 frames: run past two refreshes.
-    settle(&mut child, &report, 70);
+    // The shadow-map previews follow the change (refreshed at most twice a second).
+    let captures = r["shadow_captures"].as_u64().unwrap();
+    wait_for(&mut child, &report, 60, "the shadow maps of the edit", |r| {
+        r["shadow_captures"].as_u64().unwrap() > captures
+    });
     xdotool(d, &["key", "ctrl+z"]);
     wait_for(&mut child, &report, 60, "undo", |r| r["undo"] == 0 && r["dirty"] == false);
     xdotool(d, &["key", "ctrl+q"]);

@@ -12,6 +12,7 @@ use common::run::{assert_clean_run, assert_exit};
 use common::Xvfb;
 use serde_json::Value;
 use std::process::Command;
+use std::time::Duration;
 
 fn translation(r: &Value, name: &str) -> [f64; 3] {
     let t = &entity(r, name)["translation"];
@@ -148,5 +149,38 @@ fn a_validation_error_makes_coal_edit_exit_with_status_3() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_exit(&out, 3, true);
     assert!(stderr.contains("VUID-VkSamplerCreateInfo-anisotropy"), "the error is named: {stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn an_idle_editor_draws_nothing_until_input_comes() {
+    let xvfb = Xvfb::start("1280x800x24");
+    let dir = temp("idle");
+    let report = dir.join("report.json");
+    let mut child = spawn_editor(&xvfb, &dir, &["--size", "1280x800"], &[]);
+    let d = xvfb.display.as_str();
+    // Once the last frames after loading are drawn, the editor says it is idle, and then
+    // nothing happens: no frame for seconds.
+    let r = wait_for(&mut child, &report, 300, "the loaded editor to go idle", |r| {
+        r["loading"] == false && r["idle"] == true
+    });
+    let idle = frames(&r);
+    std::thread::sleep(Duration::from_secs(3));
+    let r = common::editor::read_report(&report).unwrap();
+    assert_eq!((frames(&r), r["idle"].clone()), (idle, true.into()), "an idle editor draws no frames");
+    // Moving the pointer over the viewport is input: the editor draws again, then rests.
+    let window = xdotool(d, &["search", "--name", "Coal$"]).lines().next().unwrap().to_string();
+    xdotool(d, &["mousemove", "--window", &window, "600", "300"]);
+    let r = wait_for(&mut child, &report, 60, "frames for the input, then rest", |r| {
+        frames(r) > idle && r["idle"] == true
+    });
+    assert!(
+        frames(&r) - idle <= 20,
+        "a pointer move draws a few frames, not a stream: {idle} -> {}",
+        frames(&r)
+    );
+    focus_window(d);
+    xdotool(d, &["key", "ctrl+q"]);
+    assert_clean_run(&wait_exit(child, 60, "Ctrl+Q"));
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -92,6 +92,9 @@ pub enum BenchCommand {
         /// Frames to time (after 30 warm-up frames).
         #[arg(long, default_value_t = 60)]
         frames: u32,
+        /// Seconds to leave the editor idle afterwards, measuring the CPU it uses.
+        #[arg(long, default_value_t = 10.0)]
+        idle_secs: f64,
     },
     /// A deep parent chain against as many siblings: each loaded from a scene file and rendered
     /// headless, alternating, with min/median/max and the chain's ratio to the siblings.
@@ -178,7 +181,9 @@ impl BenchCommand {
                 })?
             }
             BenchCommand::Lua { entities, frames } => coal_lua::bench::bench_lua(entities, frames),
-            BenchCommand::Editor { scene, size, frames } => crate::editor::editor(scene, size, frames)?,
+            BenchCommand::Editor { scene, size, frames, idle_secs } => {
+                crate::editor::editor(scene, size, frames, idle_secs)?
+            }
             BenchCommand::Hierarchy { entities, rounds, size } => {
                 crate::hierarchy::hierarchy(entities, rounds, size)?
             }

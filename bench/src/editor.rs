@@ -1,12 +1,21 @@
-//! `coal bench editor`: the editor's frame time and the share of it its UI takes.
+//! `coal bench editor`: the editor's frame time, the share of it its UI takes, and what the
+//! editor costs when nothing happens.
 
 use coal_runtime::CliError;
 use coal_vk::context::Validation;
 
 /// `coal bench editor`: the editor on `scene` (the demo) at `size`, `frames` frames after
 /// [`coal_editor::BENCH_WARM_UP`] warm-up ones, with the first entity that draws selected (so its gizmo and bounds are drawn);
-/// prints the mean time of every stage and the UI's share of the frame.
-pub fn editor(scene: Option<std::path::PathBuf>, size: (u32, u32), frames: u32) -> Result<String, CliError> {
+/// prints the mean time of every stage and the UI's share of the frame; then leaves it idle for
+/// `idle_secs` and prints the CPU it used meanwhile.
+pub fn editor(
+    scene: Option<std::path::PathBuf>,
+    size: (u32, u32),
+    frames: u32,
+    idle_secs: f64,
+) -> Result<String, CliError> {
+    let idle = std::time::Duration::try_from_secs_f64(idle_secs)
+        .map_err(|_| CliError::Input(format!("--idle-secs {idle_secs}: not a number of seconds")))?;
     let config = std::env::temp_dir().join(format!("coal-bench-editor-{}", std::process::id()));
     let report = coal_editor::run(&coal_editor::EditOptions {
         scene: Some(scene.unwrap_or_else(coal_runtime::scenes::demo_scene_path)),
@@ -22,6 +31,7 @@ pub fn editor(scene: Option<std::path::PathBuf>, size: (u32, u32), frames: u32) 
         bench: true,
         select: None,
         exercise: Default::default(),
+        bench_idle: (!idle.is_zero()).then_some(idle),
     })
     .map_err(|e| match e {
         coal_editor::EditError::Validation(n) => CliError::Validation(n),
@@ -46,5 +56,14 @@ pub fn editor(scene: Option<std::path::PathBuf>, size: (u32, u32), frames: u32) 
         100.0 * ui / frame.max(1e-9),
         if ui < 0.1 * frame { "met" } else { "NOT met" }
     );
+    if let Some(idle) = report.idle {
+        out += &format!(
+            "idle: {:.1}% of one core over {:.1} s (all threads; from when the last timed frame's tail was drawn), {} frames drawn (goal < 5%: {})\n",
+            idle.cpu_percent,
+            idle.seconds,
+            idle.frames,
+            if idle.cpu_percent < 5.0 { "met" } else { "NOT met" }
+        );
+    }
     Ok(out)
 }

@@ -382,6 +382,7 @@ pub fn run_editor(options: &SoakOptions) -> Result<SoakReport, CliError> {
         bench: false,
         select: None,
         exercise: Default::default(),
+        bench_idle: None,
     });
     done.store(true, Ordering::Release);
     let seen = poller.join().unwrap_or_default();

@@ -7,7 +7,8 @@
 use crate::console::Level;
 use crate::document::Document;
 use crate::files;
-use crate::ui::{Editor, Request, Tab};
+use crate::redraw::{IdleBench, Redraw, Throttle, PANEL_REFRESH};
+use crate::ui::{Editor, PlayState, Request, Tab};
 use coal_engine::profile::Profiler;
 use coal_engine::settings::RenderSettings;
 use coal_vk::context::{Device, MessageLog, Validation};
@@ -20,7 +21,7 @@ use coal_vk::targets::{
 use coal_vk::VkError;
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 use winit::application::ApplicationHandler;
 use winit::dpi::PhysicalSize;
 use winit::event::WindowEvent;
@@ -61,6 +62,9 @@ pub struct EditOptions {
     /// Window changes at given frames (the swapchain tests, as `coal view --exercise`);
     /// empty: none.
     pub exercise: ExerciseScript,
+    /// With `bench`: after the timed frames, leave the editor idle this long and measure the
+    /// CPU it uses ([`EditReport::idle`]).
+    pub bench_idle: Option<Duration>,
 }
 
 /// What an editor session did.
@@ -81,6 +85,8 @@ pub struct EditReport {
     /// Milliseconds per frame and per stage: min, median and max over the timed frames (with
     /// `bench`).
     pub timings: Vec<(String, coal_engine::bench_stats::Spread)>,
+    /// With `bench_idle`: what the idle editor cost.
+    pub idle: Option<crate::redraw::IdleFigure>,
 }
 
 /// Why the editor could not run.
@@ -185,6 +191,11 @@ pub fn run(options: &EditOptions) -> Result<EditReport, EditError> {
         presented: 0,
         skipped: 0,
         swapchain: (0, 0),
+        redraw: Redraw::default(),
+        egui_delay: Duration::MAX,
+        shadow_refresh: Throttle::new(PANEL_REFRESH),
+        graph_refresh: Throttle::new(PANEL_REFRESH),
+        idle: None,
     };
     app.ctx.set_visuals(egui::Visuals::dark());
     event_loop
@@ -207,6 +218,7 @@ pub fn run(options: &EditOptions) -> Result<EditReport, EditError> {
         skipped: app.skipped,
         swapchain_rebuilds: app.swapchain.0,
         surface_reports: app.swapchain.1,
+        idle: app.idle.and_then(|i| i.figure()),
         ..EditReport::default()
     };
     if app.bench_frames > 0 {
@@ -314,6 +326,15 @@ struct Host {
     skipped: u32,
     /// The swapchain's (rebuilds, surface reports), kept for the report after it is gone.
     swapchain: (u32, u32),
+    /// When the next frame is drawn (an idle editor draws none).
+    redraw: Redraw,
+    /// egui's wish for the next frame after the last one (`Duration::MAX`: none).
+    egui_delay: Duration,
+    /// The shadow-map panel's and the graph panel's refreshes (each draws a second time).
+    shadow_refresh: Throttle,
+    graph_refresh: Throttle,
+    /// With `bench_idle`: the idle measurement once the timed frames are done.
+    idle: Option<IdleBench>,
 }
 
 impl Host {
@@ -475,6 +496,8 @@ impl Host {
             self.ctx.run_ui(input, |ui| editor.ui(ui))
         };
         egui_state.handle_platform_output(&gpu.window, std::mem::take(&mut output.platform_output));
+        self.egui_delay =
+            output.viewport_output.get(&egui::ViewportId::ROOT).map_or(Duration::MAX, |v| v.repaint_delay);
         let textures = crate::ui_frame::texture_changes(&mut output.textures_delta);
         stages.mark("ui: egui run", t);
         let Some(gpu) = self.gpu.as_mut() else { return Err(EditError::Window("the window is gone".into())) };
@@ -520,8 +543,15 @@ impl Host {
             state.frame.shadow_maps = maps.iter().map(|m| crate::report::capture(m, scene)).collect();
             state.frame.shadow_generation += 1;
         }
-        if state.shadows.wanted && self.frames % 30 == 0 {
-            gpu.renderer.capture_shadow_maps();
+        if state.shadows.wanted {
+            match self.shadow_refresh.take(Instant::now()) {
+                Ok(()) => {
+                    gpu.renderer.capture_shadow_maps();
+                    // The copies are read back when this frame's slot comes round again.
+                    self.redraw.event();
+                }
+                Err(later) => later.into_iter().for_each(|t| self.redraw.at(t)),
+            }
         }
         let shown = (state.frame.shadow_generation, state.shadows.range);
         if gpu.previews_of != Some(shown) {
@@ -572,8 +602,13 @@ impl Host {
         gpu.renderer.execute(scene, &plan, &target)?;
         viewport.access = ImageAccess::SampledFragment;
         crate::report::fill_frame_info(&mut self.editor.state.frame, &plan, &gpu.renderer);
-        if std::mem::take(&mut self.editor.state.graph_wanted) && self.frames % 30 == 0 {
-            self.editor.state.frame.omitted = omitted_passes(&mut gpu.renderer, scene, &target, &plan);
+        if std::mem::take(&mut self.editor.state.graph_wanted) {
+            match self.graph_refresh.take(Instant::now()) {
+                Ok(()) => {
+                    self.editor.state.frame.omitted = omitted_passes(&mut gpu.renderer, scene, &target, &plan)
+                }
+                Err(later) => later.into_iter().for_each(|t| self.redraw.at(t)),
+            }
         }
         Ok(())
     }
@@ -632,15 +667,25 @@ impl Host {
                 self.finish_trace();
             }
         }
+    }
+
+    /// The `--report` file after a frame, saying whether the editor is now idle (no frame due,
+    /// none scheduled): what tests driving the window wait on.
+    fn write_report(&self) {
+        if self.editor.state.is_loading() {
+            return;
+        }
         if let (Some(path), Some(gpu)) = (&self.options.report, self.gpu.as_ref()) {
+            let idle =
+                !self.redraw.due(Instant::now(), self.continuous()) && self.redraw.deadline().is_none();
             let counts = gpu.device.resource_counts();
-            crate::report::write_report(
-                path,
-                &self.editor,
-                gpu.window.inner_size(),
-                self.frames,
-                Some(counts),
-            );
+            let facts = crate::report::HostFacts {
+                window: gpu.window.inner_size(),
+                frames: self.frames,
+                counts: Some(counts),
+                idle,
+            };
+            crate::report::write_report(path, &self.editor, &facts);
         }
     }
 
@@ -711,6 +756,40 @@ fn omitted_passes(
 }
 
 impl Host {
+    /// Whether something runs that needs every frame: a `--frames` run (timed frames included,
+    /// until the idle measurement), play mode, a scene loading, a trace being recorded, frames
+    /// failing, a window-change script, or a request waiting for a frame.
+    fn continuous(&self) -> bool {
+        let s = &self.editor.state;
+        (self.options.frames.is_some() && self.idle.is_none())
+            || s.play == PlayState::Playing
+            || s.is_loading()
+            || self.trace_frames > 0
+            || self.failures > 0
+            || !self.options.exercise.0.is_empty()
+            || !s.requests.is_empty()
+    }
+
+    /// Something the window shows may have changed: draw, and let the panels refresh.
+    fn changed(&mut self) {
+        self.redraw.event();
+        self.shadow_refresh.change();
+        self.graph_refresh.change();
+    }
+
+    /// After `--bench`'s timed frames, begins the idle measurement if one is asked for (it
+    /// starts once nothing is left to draw); false when the editor is done.
+    fn start_idle_bench(&mut self) -> bool {
+        match (self.options.bench, self.options.bench_idle, &self.idle) {
+            (true, Some(length), None) => {
+                self.idle = Some(IdleBench::Settling(length));
+                true
+            }
+            (_, _, Some(idle)) => idle.figure().is_none(),
+            _ => false,
+        }
+    }
+
     fn finish_trace(&mut self) {
         self.editor.state.frame.tracing = false;
         let Some(path) = self.trace_path.take() else { return };
@@ -786,11 +865,16 @@ impl ApplicationHandler for Host {
 
     fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
         if let (Some(state), Some(gpu)) = (self.egui_state.as_mut(), self.gpu.as_ref()) {
-            let _ = state.on_window_event(&gpu.window, &event);
+            // egui asks to repaint on a redraw request too: that one is the frame itself.
+            let repaint = state.on_window_event(&gpu.window, &event).repaint;
+            if repaint && !matches!(event, WindowEvent::RedrawRequested) {
+                self.changed();
+            }
         }
         match event {
             WindowEvent::CloseRequested => self.editor.state.request_quit(),
             WindowEvent::Resized(size) => {
+                self.changed();
                 if let Some(gpu) = &mut self.gpu {
                     if !self.exercise.withholds_resize((size.width, size.height)) {
                         gpu.swapchain.resize(size.width, size.height);
@@ -816,7 +900,9 @@ impl ApplicationHandler for Host {
                         return;
                     }
                 }
-                if self.options.frames.is_some_and(|n| self.frames >= n) {
+                self.redraw.drawn(Instant::now(), self.egui_delay);
+                self.write_report();
+                if self.options.frames.is_some_and(|n| self.frames >= n) && !self.start_idle_bench() {
                     event_loop.exit();
                 }
             }
@@ -828,9 +914,31 @@ impl ApplicationHandler for Host {
     }
 
     fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
-        event_loop.set_control_flow(ControlFlow::Poll);
-        if let Some(gpu) = &self.gpu {
+        let now = Instant::now();
+        let continuous = self.continuous();
+        if continuous {
+            self.changed();
+        }
+        if let Some(autosave) = self.editor.state.autosave_due() {
+            self.redraw.at(autosave);
+        }
+        let due = self.redraw.due(now, continuous);
+        if let Some(idle) = self.idle.as_mut() {
+            if idle.step(now, due, self.frames) {
+                event_loop.exit();
+                return;
+            }
+            idle.end().into_iter().for_each(|t| self.redraw.at(t));
+        }
+        let Some(gpu) = &self.gpu else { return };
+        if self.redraw.due(now, continuous) {
+            event_loop.set_control_flow(ControlFlow::Poll);
             gpu.window.request_redraw();
+        } else {
+            event_loop.set_control_flow(match self.redraw.deadline() {
+                Some(t) => ControlFlow::WaitUntil(t),
+                None => ControlFlow::Wait,
+            });
         }
     }
 

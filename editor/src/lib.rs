@@ -10,10 +10,12 @@ pub mod console;
 pub mod document;
 pub mod files;
 pub mod host;
+mod redraw;
 mod report;
 pub mod ui;
 pub mod ui_frame;
 
 pub use document::Document;
 pub use host::{run, EditError, EditOptions, EditReport, BENCH_WARM_UP};
+pub use redraw::IdleFigure;
 pub use ui::{Editor, EditorState, PlayState, Tab};

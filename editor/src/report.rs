@@ -92,17 +92,24 @@ pub(crate) fn capture(
     ShadowCapture { label: format!("{label} ({w}x{h})"), width: sw, height: sh, depth }
 }
 
+/// What the host knows that the editor's state does not, for the report.
+pub(crate) struct HostFacts {
+    /// The window's size.
+    pub(crate) window: PhysicalSize<u32>,
+    /// Frames drawn with the scene loaded.
+    pub(crate) frames: u32,
+    /// Live device objects.
+    pub(crate) counts: Option<coal_vk::context::ResourceCounts>,
+    /// No frame due and none scheduled.
+    pub(crate) idle: bool,
+}
+
 /// The editor's state for tests that drive the window from outside: where the viewport is,
-/// where each named entity appears in it, the selection and the undo depth.
-/// `counts`: the device's live objects (`coal bench soak --editor` and tests/soak.rs watch them
-/// for growth), written with the process's resident memory.
-pub(crate) fn write_report(
-    path: &std::path::Path,
-    editor: &Editor,
-    window: PhysicalSize<u32>,
-    frames: u32,
-    counts: Option<coal_vk::context::ResourceCounts>,
-) {
+/// where each named entity appears in it, the selection and the undo depth, and whether the
+/// editor is idle. `counts`: the device's live objects (`coal bench soak --editor` and
+/// tests/soak.rs watch them for growth), written with the process's resident memory.
+pub(crate) fn write_report(path: &std::path::Path, editor: &Editor, facts: &HostFacts) {
+    let HostFacts { window, frames, counts, idle } = facts;
     let s = &editor.state;
     let rect = s.viewport_rect;
     let camera = s.camera.camera();
@@ -147,7 +154,7 @@ pub(crate) fn write_report(
         .selection
         .and_then(|e| s.doc.scene.world.get::<&coal_engine::scene::Name>(e).ok().map(|n| n.0.clone()));
     let text = format!(
-        "{{\"frames\":{frames},\"window\":[{},{}],\"pixels_per_point\":1,\"viewport\":[{},{},{},{}],\"selection\":{},\"undo\":{},\"dirty\":{},\"loading\":{},\"title\":{:?},\"modal\":{},\"widgets\":{{{}}},\"entities\":[{}],\"counts\":{},\"resident_bytes\":{}}}\n",
+        "{{\"frames\":{frames},\"window\":[{},{}],\"pixels_per_point\":1,\"viewport\":[{},{},{},{}],\"selection\":{},\"undo\":{},\"dirty\":{},\"loading\":{},\"title\":{:?},\"modal\":{},\"widgets\":{{{}}},\"entities\":[{}],\"shadow_captures\":{},\"idle\":{idle},\"counts\":{},\"resident_bytes\":{}}}\n",
         window.width,
         window.height,
         rect.min.x,
@@ -162,7 +169,8 @@ pub(crate) fn write_report(
         s.modal_name().map_or("null".into(), |m| format!("{m:?}")),
         s.frame.widgets.iter().map(|(k, p)| format!("{k:?}:[{},{}]", p.x, p.y)).collect::<Vec<_>>().join(","),
         entities.join(","),
-        counts.map_or("null".into(), |c| c.to_json()),
+        s.frame.shadow_generation,
+        counts.as_ref().map_or("null".into(), |c| c.to_json()),
         coal_vk::context::resident_bytes().map_or("null".into(), |b| b.to_string()),
     );
     let _ = files::write_atomic(path, text.as_bytes());

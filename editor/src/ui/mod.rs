@@ -907,6 +907,15 @@ impl EditorState {
         }
     }
 
+    /// When the next autosave is due, if there is something to save (an idle editor wakes for
+    /// it).
+    pub fn autosave_due(&self) -> Option<std::time::Instant> {
+        self.recovery_path.as_ref()?;
+        let last = self.last_autosave?;
+        let interval = std::time::Duration::try_from_secs_f32(self.autosave_interval).ok()?;
+        (self.unsaved() && self.play == PlayState::Stopped).then(|| last.checked_add(interval)).flatten()
+    }
+
     fn autosave(&mut self) {
         let Some(path) = self.recovery_path.clone() else { return };
         let now = std::time::Instant::now();

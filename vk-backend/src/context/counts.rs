@@ -109,9 +109,30 @@ pub fn resident_bytes() -> Option<u64> {
     Some(kib * 1024)
 }
 
+/// CPU time the process has used so far, all its threads together (CLOCK_PROCESS_CPUTIME_ID):
+/// what an idle figure divides by wall time.
+pub fn process_cpu_time() -> Option<std::time::Duration> {
+    let mut now = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: clock_gettime writes the timespec it is given.
+    if unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut now) } != 0 {
+        return None;
+    }
+    Some(std::time::Duration::new(now.tv_sec as u64, now.tv_nsec as u32))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn process_cpu_time_grows_with_work() {
+        let before = process_cpu_time().expect("a process CPU clock");
+        let mut x = 0u64;
+        while process_cpu_time().unwrap() <= before {
+            x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
+        }
+        assert!(process_cpu_time().unwrap() > before);
+    }
 
     #[test]
     fn resident_bytes_reads_a_plausible_size_on_linux() {

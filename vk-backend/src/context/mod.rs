@@ -7,7 +7,7 @@ mod instance;
 mod retire;
 
 pub(crate) use counts::LiveObjects;
-pub use counts::{resident_bytes, ResourceCounts};
+pub use counts::{process_cpu_time, resident_bytes, ResourceCounts};
 pub use debug::{AllowedMessage, DebugMessage, MessageLog, Severity, ALLOWED};
 pub use device::{Device, DeviceDesc};
 pub use instance::{Instance, InstanceDesc, Validation};
