@@ -6,8 +6,8 @@
 mod common;
 
 use common::editor::{
-    click_at, entity, focus_window, point, read_report, settle, spawn_editor, temp, wait_exit, wait_for,
-    xdotool,
+    click_at, entity, focus_window, point, read_report, settle, spawn_editor, spawn_with_the_lamp_selected,
+    temp, wait_exit, wait_for, xdotool,
 };
 use common::run::assert_clean_run;
 use common::Xvfb;
@@ -64,12 +64,8 @@ fn assert_clean_exit(out: &std::process::Output) {
 fn typing_a_light_intensity_and_enter_keeps_the_editor_running() {
     let xvfb = Xvfb::start("1280x800x24");
     let dir = temp("intensity");
-    let report = dir.join("report.json");
-    let mut child = spawn_editor(&xvfb, &dir, &["--size", "1280x800", "--select", "Warm lamp"], &[]);
+    let (mut child, report, r) = spawn_with_the_lamp_selected(&xvfb, &dir);
     let d = xvfb.display.as_str();
-    let r = wait_for(&mut child, &report, 300, "the lamp's intensity field", |r| {
-        r["selection"] == "Warm lamp" && r["widgets"]["light.intensity"].is_array()
-    });
     let window = focus_window(d);
     // A click on a number field starts typing into it.
     click_at(d, &window, point(&r["widgets"]["light.intensity"]));

@@ -6,7 +6,8 @@
 mod common;
 
 use common::editor::{
-    entity, focus_window, frames, point, settle, spawn_editor, temp, wait_exit, wait_for, xdotool,
+    entity, focus_window, frames, point, settle, spawn_editor, spawn_with_the_lamp_selected, temp, wait_exit,
+    wait_for, xdotool,
 };
 use common::run::{assert_clean_run, assert_exit};
 use common::Xvfb;
@@ -180,6 +181,42 @@ fn an_idle_editor_draws_nothing_until_input_comes() {
         frames(&r)
     );
     focus_window(d);
+    xdotool(d, &["key", "ctrl+q"]);
+    assert_clean_run(&wait_exit(child, 60, "Ctrl+Q"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_drag_on_a_field_that_ends_where_it_started_leaves_no_undo_step() {
+    let xvfb = Xvfb::start("1280x800x24");
+    let dir = temp("no-change-drag");
+    let (mut child, report, r) = spawn_with_the_lamp_selected(&xvfb, &dir);
+    let d = xvfb.display.as_str();
+    let window = focus_window(d);
+    let start = entity(&r, "Warm lamp")["intensity"].as_f64().unwrap();
+    let (x, y) = point(&r["widgets"]["light.intensity"]);
+    let at = |dx: f64| [format!("{}", (x + dx).round()), format!("{}", y.round())];
+    let [px, py] = at(0.0);
+    xdotool(d, &["mousemove", "--window", &window, &px, &py]);
+    settle(&mut child, &report, 2);
+    xdotool(d, &["mousedown", "1"]);
+    settle(&mut child, &report, 2);
+    let mut seen = Vec::new();
+    for step in [1.0, 2.0, 3.0, 2.0, 1.0, 0.0] {
+        let [mx, my] = at(10.0 * step);
+        xdotool(d, &["mousemove", "--window", &window, &mx, &my]);
+        let r = settle(&mut child, &report, 2);
+        seen.push(entity(&r, "Warm lamp")["intensity"].as_f64().unwrap());
+    }
+    assert!(
+        seen.iter().any(|&i| (i - start).abs() > 1e-3),
+        "the drag changed the field on the way: {seen:?}"
+    );
+    xdotool(d, &["mouseup", "1"]);
+    let r = settle(&mut child, &report, 2);
+    let end = entity(&r, "Warm lamp")["intensity"].as_f64().unwrap();
+    assert!((end - start).abs() < 1e-4, "back where it started: {start} -> {seen:?} -> {end}");
+    assert_eq!((r["undo"].clone(), r["dirty"].clone()), (0.into(), false.into()), "no undo step: {seen:?}");
     xdotool(d, &["key", "ctrl+q"]);
     assert_clean_run(&wait_exit(child, 60, "Ctrl+Q"));
     let _ = std::fs::remove_dir_all(&dir);

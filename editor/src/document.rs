@@ -177,6 +177,29 @@ struct Edit {
     id: u64,
     /// Material assets changed: (index, before, after).
     materials: Vec<(usize, MaterialAsset, MaterialAsset)>,
+    /// The selection before the step and after it: undo and redo put it back.
+    selection: [Option<Entity>; 2],
+}
+
+impl Edit {
+    /// Whether the step changes nothing the user could see (a drag back to where it started).
+    fn is_empty(&self) -> bool {
+        let same = |(e, a): &(Entity, Option<EntityState>), (f, b): &(Entity, Option<EntityState>)| {
+            e == f
+                && match (a, b) {
+                    (Some(a), Some(b)) => crate::step_name::same_to_the_eye(a, b),
+                    (a, b) => a.is_none() && b.is_none(),
+                }
+        };
+        let states = self.before.len() == self.after.len()
+            && self.before.iter().zip(&self.after).all(|(a, b)| same(a, b));
+        let same_material = |a: &MaterialAsset, b: &MaterialAsset| {
+            a.material == b.material
+                && a.base_color_texture == b.base_color_texture
+                && a.normal_texture == b.normal_texture
+        };
+        states && self.materials.iter().all(|(_, before, after)| same_material(before, after))
+    }
 }
 
 /// Why an edit was refused; nothing changed.
@@ -271,13 +294,23 @@ impl Document {
         self.undo.back().map(|e| e.label.as_str())
     }
 
+    /// The name shown for `entity` (its name, or its id).
+    pub fn display_name(&self, entity: Entity) -> String {
+        match self.scene.world.get::<&Name>(entity) {
+            Ok(n) if !n.0.is_empty() => n.0.clone(),
+            _ => format!("Entity {}", entity.id()),
+        }
+    }
+
     /// The state of `entity`.
     pub fn state(&self, entity: Entity) -> Option<EntityState> {
         EntityState::capture(&self.scene.world, entity)
     }
 
     /// Runs `f` on the scene as one undo step touching `entities` (every entity whose state `f`
-    /// may change, including ones it creates). Nothing is recorded when nothing changed.
+    /// may change, including ones it creates). Nothing is recorded when nothing changed, and a
+    /// merged run that ends where it started (a drag let go at its start) takes its step back.
+    /// A one-entity step is named after what changed ([`crate::step_name`]), else `label`.
     pub fn change<R>(
         &mut self,
         label: &str,
@@ -295,14 +328,35 @@ impl Document {
         if let (false, Some(key), Some(top)) = (self.sealed, &merge, self.undo.back_mut()) {
             if top.merge.as_ref() == Some(key) && same_entities(&top.after, &after) {
                 top.after = after;
+                top.selection[1] = self.selection;
+                if top.is_empty() {
+                    self.undo.pop_back();
+                    return Ok(result);
+                }
                 // A merged step is a new state: it must not compare equal to a save point.
                 top.id = self.next_id;
                 self.next_id += 1;
                 return Ok(result);
             }
         }
-        self.push(Edit { label: label.to_string(), before, after, merge, id: 0, materials: Vec::new() });
+        let label = match (before.as_slice(), after.as_slice()) {
+            ([(e, Some(b))], [(_, Some(a))]) => {
+                crate::step_name::step_name(&b.display_name(*e), b, a).unwrap_or_else(|| label.to_string())
+            }
+            _ => label.to_string(),
+        };
+        let selection = [self.selection; 2];
+        self.push(Edit { label, before, after, merge, id: 0, materials: Vec::new(), selection });
         Ok(result)
+    }
+
+    /// Selects `entity` as part of the step just recorded (a spawn or a duplicate selects what
+    /// it made): redo selects it again.
+    fn select_in_step(&mut self, entity: Option<Entity>) {
+        self.selection = entity;
+        if let Some(top) = self.undo.back_mut().filter(|_| !self.sealed) {
+            top.selection[1] = entity;
+        }
     }
 
     fn push(&mut self, mut edit: Edit) {
@@ -334,18 +388,24 @@ impl Document {
         if let (false, Some(key), Some(top)) = (self.sealed, &merge, self.undo.back_mut()) {
             if top.merge.as_ref() == Some(key) && top.materials.len() == 1 && top.materials[0].0 == index {
                 top.materials[0].2 = material;
+                if top.is_empty() {
+                    self.undo.pop_back();
+                    return Ok(());
+                }
                 top.id = self.next_id;
                 self.next_id += 1;
                 return Ok(());
             }
         }
+        let label = format!("Edit material {}", old.material.name);
         self.push(Edit {
-            label: "Edit material".into(),
+            label,
             before: Vec::new(),
             after: Vec::new(),
             merge,
             id: 0,
             materials: vec![(index, old, material)],
+            selection: [self.selection; 2],
         });
         Ok(())
     }
@@ -372,6 +432,7 @@ impl Document {
             self.scene.assets.materials[*i] = before.clone();
             self.assets_version += 1;
         }
+        self.selection = edit.selection[0];
         self.fix_selection();
         self.redo.push(edit);
         self.sealed = true;
@@ -386,6 +447,7 @@ impl Document {
             self.scene.assets.materials[*i] = after.clone();
             self.assets_version += 1;
         }
+        self.selection = edit.selection[1];
         self.fix_selection();
         self.undo.push_back(edit);
         self.sealed = true;
@@ -429,7 +491,7 @@ impl Document {
             state.restore(&mut scene.world, entity);
             Ok(())
         })?;
-        self.selection = Some(entity);
+        self.select_in_step(Some(entity));
         Ok(entity)
     }
 
@@ -469,13 +531,14 @@ impl Document {
         if let Some(root) = states.first_mut() {
             root.name = Some(format!("{} copy", root.display_name(entity)));
         }
-        self.change("Duplicate", None, &handles, |scene| {
+        let label = format!("Duplicate {}", self.display_name(entity));
+        self.change(&label, None, &handles, |scene| {
             for (s, &h) in states.iter().zip(&handles) {
                 s.restore(&mut scene.world, h);
             }
             Ok(())
         })?;
-        self.selection = Some(handles[0]);
+        self.select_in_step(Some(handles[0]));
         Ok(handles[0])
     }
 
@@ -485,13 +548,15 @@ impl Document {
         if subtree.is_empty() {
             return Err(SceneError::NoSuchEntity(entity).into());
         }
-        self.change("Delete", None, &subtree, |scene| {
+        let label = format!("Delete {}", self.display_name(entity));
+        self.change(&label, None, &subtree, |scene| {
             for &e in &subtree {
                 let _ = scene.world.despawn(e);
             }
             Ok(())
         })?;
-        self.fix_selection();
+        let kept = self.selection.filter(|e| self.scene.world.contains(*e));
+        self.select_in_step(kept);
         Ok(())
     }
 
@@ -512,7 +577,8 @@ impl Document {
             ComponentKind::Camera => s.camera = Some(CameraComponent::default()),
             ComponentKind::Script => s.script = Some(Script::new("script.lua")),
         }
-        self.set_state(entity, s, &format!("Add {}", kind.label()), None)
+        let label = format!("Add {} to {}", kind.label(), self.display_name(entity));
+        self.set_state(entity, s, &label, None)
     }
 
     /// Removes `kind` from `entity`.
@@ -526,7 +592,8 @@ impl Document {
             ComponentKind::Camera => s.camera = None,
             ComponentKind::Script => s.script = None,
         }
-        self.set_state(entity, s, &format!("Remove {}", kind.label()), None)
+        let label = format!("Remove {} from {}", kind.label(), self.display_name(entity));
+        self.set_state(entity, s, &label, None)
     }
 
     /// `entity` and every descendant, parents before children; empty if it doesn't exist.
@@ -730,6 +797,38 @@ mod tests {
         d.undo();
         d.undo();
         assert!(world(&d, parent).abs_diff_eq(start, 1e-5));
+    }
+
+    #[test]
+    fn a_drag_that_ends_where_it_started_leaves_no_step() {
+        let (mut d, parent, _) = doc();
+        let start = world(&d, parent);
+        for i in [1, 2, 3, 2, 1, 0] {
+            let m = Mat4::from_translation(Vec3::new(i as f32 * 0.1, 0.0, 0.0)) * start;
+            d.set_world_transform(parent, m, Some("gizmo 1".into())).unwrap();
+        }
+        assert_eq!(d.undo_len(), 0, "back at the start (decomposed and composed again): no step");
+        assert!(!d.dirty());
+        d.seal();
+        let mut s = d.state(parent).unwrap();
+        s.name = Some("Box".into());
+        d.set_state(parent, s, "Edit component", None).unwrap();
+        assert_eq!(d.undo_label(), Some("Rename Parent to Box"));
+    }
+
+    #[test]
+    fn undo_and_redo_put_the_selection_back() {
+        let (mut d, parent, child) = doc();
+        d.selection = Some(child);
+        let copy = d.duplicate(parent).unwrap();
+        assert_eq!((d.selection, d.undo_label()), (Some(copy), Some("Duplicate Parent")));
+        d.selection = Some(parent);
+        d.undo();
+        assert_eq!(d.selection, Some(child), "as it was before the duplicate");
+        d.redo();
+        assert_eq!(d.selection, Some(copy), "as the duplicate left it");
+        d.set_world_transform(child, Mat4::IDENTITY, None).unwrap();
+        assert_eq!(d.undo_label(), Some("Transform Child"));
     }
 
     #[test]

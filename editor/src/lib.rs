@@ -12,6 +12,7 @@ pub mod files;
 pub mod host;
 mod redraw;
 mod report;
+mod step_name;
 pub mod ui;
 pub mod ui_frame;
 

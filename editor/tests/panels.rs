@@ -145,7 +145,7 @@ fn dragging_a_row_onto_another_reparents_keeping_the_world_transform() {
     assert_eq!(doc.scene.world.get::<&Parent>(crate_).map(|p| p.0).ok(), Some(pillar));
     let world_after = doc.world_transform(crate_).unwrap();
     assert!(world_after.abs_diff_eq(world_before, 1e-4), "{world_before} -> {world_after}");
-    assert_eq!(doc.undo_label(), Some("Reparent"));
+    assert_eq!(doc.undo_label(), Some("Reparent Crate"));
 
     // Pillar onto its own child: a cycle, refused with a console line, nothing changed.
     let small_box = entity(&h, "Small box");
