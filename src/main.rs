@@ -306,6 +306,7 @@ fn main() {
         // Warnings and errors also go to the editor's console (`coal edit`).
         .with(coal_editor::console::ConsoleLayer.with_filter(tracing_subscriber::filter::LevelFilter::WARN))
         .init();
+    coal_engine::profile::name_global_pool_threads();
     // Clap exits with status 2 on bad arguments, like bad input files.
     let cli = Cli::parse();
     if let Err(e) = run(cli) {

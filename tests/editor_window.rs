@@ -221,3 +221,25 @@ fn a_drag_on_a_field_that_ends_where_it_started_leaves_no_undo_step() {
     assert_clean_run(&wait_exit(child, 60, "Ctrl+Q"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn turning_shadows_off_empties_the_shadow_map_panel_and_on_brings_the_maps_back() {
+    let xvfb = Xvfb::start("1280x800x24");
+    let dir = temp("shadows-off");
+    let report = dir.join("report.json");
+    let mut child = spawn_editor(&xvfb, &dir, &["--size", "1280x800"], &[]);
+    let d = xvfb.display.as_str();
+    let r = wait_for(&mut child, &report, 300, "the demo's four shadow maps in the panel", |r| {
+        r["shadow_maps"] == 4 && r["widgets"]["shadows.enabled"].is_array()
+    });
+    let window = focus_window(d);
+    common::editor::click_at(d, &window, point(&r["widgets"]["shadows.enabled"]));
+    let r = wait_for(&mut child, &report, 60, "the panel to empty", |r| r["shadow_maps"] == 0);
+    assert_eq!(r["dirty"], true, "a settings change is an unsaved change");
+    // On again: the maps come back, and the settings are as saved.
+    common::editor::click_at(d, &window, point(&r["widgets"]["shadows.enabled"]));
+    wait_for(&mut child, &report, 60, "the maps back", |r| r["shadow_maps"] == 4 && r["dirty"] == false);
+    xdotool(d, &["key", "ctrl+q"]);
+    assert_clean_run(&wait_exit(child, 60, "Ctrl+Q"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,5 +1,6 @@
 //! `coal render --frames N --trace FILE`: one Chrome trace with named CPU lanes (update, the
-//! main thread, at least two recording workers) and a GPU lane with a span per pass per frame.
+//! main thread, at least two recording workers) and a GPU lane with a span per pass per frame;
+//! `coal edit --trace` names every lane too.
 
 mod common;
 
@@ -7,6 +8,59 @@ use common::run::assert_clean_run;
 use serde_json::Value;
 use std::collections::HashMap;
 use std::process::Command;
+
+/// Every lane with spans is named for what runs there, not numbered ("thread 4").
+fn assert_every_lane_named(lanes: &Lanes, spans: &[(&str, &str, f64, f64)]) {
+    for name in lanes.values().filter(|n| spans.iter().any(|s| s.0 == n.as_str())) {
+        assert!(!name.starts_with("thread "), "an unnamed lane: {name} in {lanes:?}");
+    }
+}
+
+/// A trace's lane names by (pid, tid).
+type Lanes = HashMap<(u64, u64), String>;
+
+/// The trace's lanes, and its spans as (lane, name, start, duration).
+fn lanes_and_spans(events: &[Value]) -> (Lanes, Vec<(String, String, f64, f64)>) {
+    let mut lanes: HashMap<(u64, u64), String> = HashMap::new();
+    for e in events.iter().filter(|e| e["ph"] == "M" && e["name"] == "thread_name") {
+        lanes.insert(
+            (e["pid"].as_u64().unwrap(), e["tid"].as_u64().unwrap()),
+            e["args"]["name"].as_str().unwrap().into(),
+        );
+    }
+    let spans = (events.iter().filter(|e| e["ph"] == "X"))
+        .map(|e| {
+            let lane = &lanes[&(e["pid"].as_u64().unwrap(), e["tid"].as_u64().unwrap())];
+            let (ts, dur) = (e["ts"].as_f64().unwrap(), e["dur"].as_f64().unwrap());
+            (lane.clone(), e["name"].as_str().unwrap().to_string(), ts, dur)
+        })
+        .collect();
+    (lanes, spans)
+}
+
+#[test]
+fn editor_trace_names_every_lane() {
+    let xvfb = common::Xvfb::start("1024x768x24");
+    let dir = std::env::temp_dir().join(format!("coal-edit-trace-{}", std::process::id()));
+    let path = dir.join("trace.json");
+    let o = Command::new(env!("CARGO_BIN_EXE_coal"))
+        .args(["edit", "--validate", "--frames", "6", "--size", "800x600", "--config-dir"])
+        .arg(dir.join("config"))
+        .arg("--trace")
+        .arg(&path)
+        .env("DISPLAY", &xvfb.display)
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .expect("run coal edit");
+    assert_clean_run(&o);
+    let trace: Value = serde_json::from_str(&std::fs::read_to_string(&path).expect("trace")).expect("JSON");
+    let (lanes, spans) = lanes_and_spans(trace["traceEvents"].as_array().expect("traceEvents"));
+    let spans: Vec<(&str, &str, f64, f64)> =
+        spans.iter().map(|s| (s.0.as_str(), s.1.as_str(), s.2, s.3)).collect();
+    assert!(spans.iter().any(|s| s.1 == "display-list build"), "the planner's lanes are in the trace");
+    assert_every_lane_named(&lanes, &spans);
+    let _ = std::fs::remove_dir_all(&dir);
+}
 
 #[test]
 fn render_trace_has_worker_lanes_and_gpu_pass_spans() {
@@ -20,25 +74,12 @@ fn render_trace_has_worker_lanes_and_gpu_pass_spans() {
     assert_clean_run(&o);
     let trace: Value =
         serde_json::from_str(&std::fs::read_to_string(&path).expect("trace written")).expect("JSON");
-    let events = trace["traceEvents"].as_array().expect("traceEvents");
-
-    let mut lanes: HashMap<(u64, u64), String> = HashMap::new();
-    for e in events.iter().filter(|e| e["ph"] == "M" && e["name"] == "thread_name") {
-        lanes.insert(
-            (e["pid"].as_u64().unwrap(), e["tid"].as_u64().unwrap()),
-            e["args"]["name"].as_str().unwrap().into(),
-        );
+    let (lanes, spans) = lanes_and_spans(trace["traceEvents"].as_array().expect("traceEvents"));
+    let spans: Vec<(&str, &str, f64, f64)> =
+        spans.iter().map(|s| (s.0.as_str(), s.1.as_str(), s.2, s.3)).collect();
+    for s in &spans {
+        assert!(s.3 >= 0.0 && s.2 >= 0.0, "{s:?}");
     }
-    let spans: Vec<(&str, &str, f64, f64)> = events
-        .iter()
-        .filter(|e| e["ph"] == "X")
-        .map(|e| {
-            let lane = &lanes[&(e["pid"].as_u64().unwrap(), e["tid"].as_u64().unwrap())];
-            let (ts, dur) = (e["ts"].as_f64().unwrap(), e["dur"].as_f64().unwrap());
-            assert!(dur >= 0.0 && ts >= 0.0, "{e}");
-            (lane.as_str(), e["name"].as_str().unwrap(), ts, dur)
-        })
-        .collect();
 
     let workers: Vec<&String> = lanes
         .values()
@@ -52,6 +93,8 @@ fn render_trace_has_worker_lanes_and_gpu_pass_spans() {
     {
         assert!(spans.iter().any(|s| s.1 == name), "no '{name}' span");
     }
+
+    assert_every_lane_named(&lanes, &spans);
 
     let gpu: Vec<_> = spans.iter().filter(|s| s.0.contains("GPU")).collect();
     for pass in ["shadow 0", "forward", "tonemap"] {

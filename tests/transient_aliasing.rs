@@ -102,8 +102,9 @@ fn without_aliasing_every_image_has_memory_of_its_own() {
     common::assert_clean(&log);
 }
 
-/// The demo's shadow maps as the editor's viewer captures them, from one frame at 256x144.
-fn captured_maps(alias: bool) -> Vec<Vec<f32>> {
+/// The demo's shadow maps as the editor's viewer captures them, from one frame at 256x144
+/// (with `shadows` off: none).
+fn captured_maps(alias: bool, shadows: bool) -> Vec<Vec<f32>> {
     use coal_vk::renderer::Renderer;
     use coal_vk::targets::HeadlessTarget;
     let (device, log, shaders) = common::validated_compute_device();
@@ -113,6 +114,7 @@ fn captured_maps(alias: bool) -> Vec<Vec<f32>> {
         let mut renderer = Renderer::new(&device, shaders, cache).expect("renderer");
         renderer.alias_transients = alias;
         renderer.settings = coal::scenes::effective_settings(&loaded.settings, &Default::default());
+        renderer.settings.shadows = shadows;
         renderer.upload(&loaded.scene.assets).expect("upload");
         let target =
             HeadlessTarget::new(&device, 256, 144, coal_vk::vk::Format::R8G8B8A8_SRGB).expect("target");
@@ -136,11 +138,18 @@ fn captured_maps(alias: bool) -> Vec<Vec<f32>> {
 fn captured_shadow_maps_are_read_before_their_memory_is_reused() {
     // The capture runs right after the maps' last use; the bloom chain takes a map's memory
     // after that. With aliasing the copies must still equal those of a frame without it.
-    let aliased = captured_maps(true);
-    let alone = captured_maps(false);
+    let aliased = captured_maps(true, true);
+    let alone = captured_maps(false, true);
     assert_eq!(aliased.len(), 4);
     for (k, (a, b)) in aliased.iter().zip(&alone).enumerate() {
         assert!(a.iter().any(|d| *d < 1.0), "map {k} has no caster in it");
         assert!(a == b, "map {k} differs with aliasing on");
     }
+}
+
+#[test]
+fn a_capture_of_a_frame_without_shadow_maps_is_empty_not_missing() {
+    // The editor's viewer shows the latest capture: with shadows off it must be told there
+    // are no maps, or it keeps showing the last ones.
+    assert!(captured_maps(true, false).is_empty());
 }

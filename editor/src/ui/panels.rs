@@ -50,6 +50,10 @@ pub(crate) fn shadow_maps(state: &mut EditorState, ui: &mut egui::Ui) {
     let mut auto = state.shadows.range.is_none();
     let (mut lo, mut hi) = state.shadows.range.unwrap_or((0.0, 1.0));
     ui.horizontal(|ui| {
+        let shadows = ui
+            .checkbox(&mut state.settings.shadows, "Shadows")
+            .on_hover_text("Shadows on or off (also in Render settings)");
+        state.frame.widgets.push(("shadows.enabled", shadows.rect.center()));
         ui.checkbox(&mut auto, "Auto range")
             .on_hover_text("Each map from its nearest to its farthest caster");
         ui.add_enabled_ui(!auto, |ui| {
@@ -61,7 +65,7 @@ pub(crate) fn shadow_maps(state: &mut EditorState, ui: &mut egui::Ui) {
     state.shadows.range = (!auto).then_some((lo, hi));
     let captures = &state.frame.shadow_maps;
     if captures.is_empty() {
-        ui.label("No shadow maps this frame: no light casts shadows onto anything, or shadows are off.");
+        ui.label(no_shadow_maps_reason(state));
         return;
     }
     // The window host uploads the images itself; without one (tests) they become egui textures.
@@ -94,6 +98,18 @@ pub(crate) fn shadow_maps(state: &mut EditorState, ui: &mut egui::Ui) {
             }
         });
     });
+}
+
+/// Why this frame has no shadow map, most likely reason first.
+fn no_shadow_maps_reason(state: &EditorState) -> &'static str {
+    let world = &state.doc.scene.world;
+    if !state.settings.shadows {
+        "No shadow maps: shadows are off (Render settings)."
+    } else if !world.query::<&coal_engine::scene::Light>().iter().any(|(_, l)| l.casts_shadows) {
+        "No shadow maps: no light casts shadows (a light's Shadows box in the inspector)."
+    } else {
+        "No shadow maps this frame: no shadow caster is in a shadow-casting light's view."
+    }
 }
 
 fn combo<T: PartialEq + Copy>(ui: &mut egui::Ui, label: &str, value: &mut T, options: &[(T, &str)]) {

@@ -33,6 +33,15 @@
 mod chrome;
 mod lane;
 mod summary;
+/// Names the threads of rayon's global pool ("rayon worker N"), which builds the display lists
+/// and loads assets, so they have named lanes in traces. Call it before anything uses the pool;
+/// once the pool exists this does nothing.
+pub fn name_global_pool_threads() {
+    let _ = rayon::ThreadPoolBuilder::new()
+        .thread_name(|i| format!("rayon worker {i} (display lists, assets)"))
+        .build_global();
+}
+
 #[cfg(test)]
 mod tests;
 

@@ -79,7 +79,7 @@ impl Renderer {
         };
         let (cmd, captures) = primary.record(&mut self.slots[slot], target, &mut stats)?;
         if capture {
-            self.captures_in_flight[slot] = captures;
+            self.captures_in_flight[slot] = Some(captures);
         }
         let value = self.submit(cmd, plan, target)?;
         self.slots[slot].submitted = value;

@@ -108,8 +108,9 @@ pub struct Renderer {
     transients: Vec<crate::graph::TransientImages>,
     /// Set by [`Renderer::capture_shadow_maps`]: the next frame copies its shadow maps out.
     capture_requested: bool,
-    /// Copies in flight, per frame slot: read when the slot's frame has retired.
-    captures_in_flight: Vec<Vec<PendingCapture>>,
+    /// Copies in flight, per frame slot (`Some` for a frame that captured, with no copies when
+    /// it had no shadow map): read when the slot's frame has retired.
+    captures_in_flight: Vec<Option<Vec<PendingCapture>>>,
     /// Copies whose frame has finished, until taken.
     captured: Option<Vec<ShadowMapReadback>>,
     /// The UI pass and what it draws next.
@@ -241,7 +242,7 @@ impl Renderer {
             share_transients: true,
             transients: (0..FRAMES_IN_FLIGHT).map(|_| Default::default()).collect(),
             capture_requested: false,
-            captures_in_flight: (0..FRAMES_IN_FLIGHT).map(|_| Vec::new()).collect(),
+            captures_in_flight: (0..FRAMES_IN_FLIGHT).map(|_| None).collect(),
             captured: None,
             ui: ui::UiState::default(),
             histories: history::Histories::default(),
@@ -346,8 +347,8 @@ impl Renderer {
             self.device.wait_for(self.slots[slot].submitted)?;
         }
         // The slot's last frame has finished: its pass timings and shadow-map copies are ready.
-        let copies = std::mem::take(&mut self.captures_in_flight[slot]);
-        if !copies.is_empty() {
+        // A capture of a frame without shadow maps is an empty one: the maps are gone, not stale.
+        if let Some(copies) = self.captures_in_flight[slot].take() {
             self.captured = Some(
                 copies
                     .into_iter()
