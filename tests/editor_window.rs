@@ -243,3 +243,131 @@ fn turning_shadows_off_empties_the_shadow_map_panel_and_on_brings_the_maps_back(
     assert_clean_run(&wait_exit(child, 60, "Ctrl+Q"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The report's camera eye and fly speed.
+fn camera(r: &Value) -> ([f64; 3], f64) {
+    let e = &r["camera"]["eye"];
+    (
+        [e[0].as_f64().unwrap(), e[1].as_f64().unwrap(), e[2].as_f64().unwrap()],
+        r["camera"]["fly_speed"].as_f64().unwrap(),
+    )
+}
+
+#[test]
+fn the_wheel_sets_the_fly_speed_while_flying_and_the_camera_is_the_users_across_restarts() {
+    let xvfb = Xvfb::start("1280x800x24");
+    let dir = temp("camera");
+    let report = dir.join("report.json");
+    let idle = |r: &Value| r["loading"] == false && r["idle"] == true;
+    let mut child = spawn_editor(&xvfb, &dir, &["--size", "1280x800"], &[]);
+    let d = xvfb.display.as_str();
+    wait_for(&mut child, &report, 300, "the loaded editor to rest", idle);
+    let window = focus_window(d);
+    xdotool(d, &["mousemove", "--window", &window, "600", "300"]);
+    settle(&mut child, &report, 2);
+    let r = wait_for(&mut child, &report, 60, "the pointer over the viewport", idle);
+    let (eye, speed) = camera(&r);
+    // Right button held: flying; the wheel makes it faster and does not zoom.
+    xdotool(d, &["mousedown", "3"]);
+    settle(&mut child, &report, 2);
+    for _ in 0..3 {
+        xdotool(d, &["click", "4"]);
+    }
+    settle(&mut child, &report, 2);
+    let r = wait_for(&mut child, &report, 60, "the wheel's smoothing to end", idle);
+    xdotool(d, &["mouseup", "3"]);
+    let (flown_eye, faster) = camera(&r);
+    assert!(faster > speed * 1.5, "three steps up: {speed} -> {faster}");
+    assert!(distance(eye, flown_eye) < 1e-3, "no zoom while flying: {eye:?} -> {flown_eye:?}");
+    // Without the button the wheel zooms, and the fly speed stays.
+    settle(&mut child, &report, 2);
+    xdotool(d, &["click", "4"]);
+    xdotool(d, &["click", "4"]);
+    let r = wait_for(&mut child, &report, 60, "the zoom", |r| idle(r) && distance(camera(r).0, eye) > 1e-2);
+    let (zoomed, kept) = camera(&r);
+    assert_eq!(kept, faster);
+    xdotool(d, &["key", "ctrl+q"]);
+    assert_clean_run(&wait_exit(child, 60, "Ctrl+Q"));
+    assert!(dir.join("config/editor-cameras.ron").exists(), "kept in the user's settings folder");
+
+    // The next session on the same scene starts from that camera.
+    let mut child = spawn_editor(&xvfb, &dir, &["--size", "1280x800"], &[]);
+    let r =
+        wait_for(&mut child, &report, 300, "the editor again", |r| idle(r) && r["frames"].as_u64() > Some(0));
+    let (again, speed_again) = camera(&r);
+    assert!(distance(again, zoomed) < 1e-3, "{zoomed:?} -> {again:?}");
+    assert_eq!(speed_again, faster);
+    focus_window(d);
+    xdotool(d, &["key", "ctrl+q"]);
+    assert_clean_run(&wait_exit(child, 60, "Ctrl+Q"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// How far the report's panel `tab` reaches past its right edge (points; negative: it fits).
+fn overflow(r: &Value, tab: &str) -> f64 {
+    r["overflow"][tab].as_f64().unwrap_or_else(|| panic!("no {tab} in {}", r["overflow"]))
+}
+
+#[test]
+fn the_default_layout_fits_1280x800_keeps_through_resizes_and_comes_back_from_the_menu() {
+    let xvfb = Xvfb::start("1280x800x24");
+    let dir = temp("layout");
+    let (mut child, report, r) = spawn_with_the_lamp_selected(&xvfb, &dir);
+    let d = xvfb.display.as_str();
+    let idle = |r: &Value| r["idle"] == true;
+    let r = if idle(&r) { r } else { wait_for(&mut child, &report, 60, "rest", idle) };
+    for tab in ["Inspector", "Scene", "Shadow maps"] {
+        assert!(overflow(&r, tab) <= 0.0, "{tab} is cut off at 1280x800: {}", r["overflow"]);
+    }
+    let viewport = r["viewport"].clone();
+    let window = focus_window(d);
+    // Smaller and back: the panels are where they were.
+    xdotool(d, &["windowsize", &window, "1000", "700"]);
+    wait_for(&mut child, &report, 60, "the smaller window", |r| r["window"][0] == 1000 && idle(r));
+    xdotool(d, &["windowsize", &window, "1280", "800"]);
+    let r = wait_for(&mut child, &report, 60, "the window back", |r| r["window"][0] == 1280 && idle(r));
+    assert_eq!(r["viewport"], viewport, "the layout survives resizes");
+    assert!(overflow(&r, "Inspector") <= 0.0);
+    // Dragging the viewport's right edge squeezes the inspector until it is cut off...
+    // The separator lies just right of the viewport panel's image (its frame, then the gap).
+    let edge = r["viewport"][0].as_f64().unwrap() + r["viewport"][2].as_f64().unwrap() + 5.0;
+    let y = r["viewport"][1].as_f64().unwrap() + 200.0;
+    xdotool(d, &["mousemove", "--window", &window, &format!("{}", edge.round()), &format!("{}", y.round())]);
+    settle(&mut child, &report, 2);
+    xdotool(d, &["mousedown", "1"]);
+    settle(&mut child, &report, 2);
+    for x in [1000.0, 1100.0, 1180.0] {
+        xdotool(d, &["mousemove", "--window", &window, &format!("{x}"), &format!("{}", y.round())]);
+        settle(&mut child, &report, 2);
+    }
+    xdotool(d, &["mouseup", "1"]);
+    let r = wait_for(&mut child, &report, 60, "the narrow inspector", |r| {
+        idle(r) && overflow(r, "Inspector") > 0.0
+    });
+    // ... and Window > Reset layout puts everything back.
+    common::editor::click_at(d, &window, point(&r["widgets"]["menu.window"]));
+    let r = wait_for(&mut child, &report, 60, "the Window menu", |r| {
+        r["widgets"]["menu.reset_layout"].is_array()
+    });
+    common::editor::click_at(d, &window, point(&r["widgets"]["menu.reset_layout"]));
+    let r = wait_for(&mut child, &report, 60, "the default layout", |r| idle(r) && r["viewport"] == viewport);
+    assert!(overflow(&r, "Inspector") <= 0.0, "{}", r["overflow"]);
+    xdotool(d, &["key", "ctrl+q"]);
+    assert_clean_run(&wait_exit(child, 60, "Ctrl+Q"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_default_layout_fits_1920x1080() {
+    let xvfb = Xvfb::start("1920x1080x24");
+    let dir = temp("layout-1080");
+    let (mut child, report, _) = common::editor::spawn_with_the_lamp_selected_at(&xvfb, &dir, "1920x1080");
+    let r = wait_for(&mut child, &report, 60, "rest", |r| r["idle"] == true && r["window"][0] == 1920);
+    for tab in ["Inspector", "Scene", "Shadow maps"] {
+        assert!(overflow(&r, tab) <= 0.0, "{tab} is cut off at 1920x1080: {}", r["overflow"]);
+    }
+    focus_window(xvfb.display.as_str());
+    xdotool(xvfb.display.as_str(), &["key", "ctrl+q"]);
+    assert_clean_run(&wait_exit(child, 60, "Ctrl+Q"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -143,25 +143,7 @@ pub fn run(options: &EditOptions) -> Result<EditReport, EditError> {
     let config = options.config_dir.clone().unwrap_or_else(files::config_dir);
     let event_loop = EventLoop::new()
         .map_err(|e| EditError::Window(format!("coal edit: cannot open the display ({e})")))?;
-    let mut editor = Editor::new(Document::new(Default::default(), None), options.settings.clone());
-    editor.state.recent = files::Recent::load(config.join("recent.txt"));
-    // Autosaves go to the data folder (the config folder too when a test gives one).
-    let data = options.config_dir.clone().unwrap_or_else(files::data_dir);
-    let recovery = data.join("recovery.scene.ron");
-    if recovery.exists() {
-        editor.state.offer_recovery(recovery.clone());
-    }
-    editor.state.recovery_path = Some(recovery.clone());
-    if let Some(layout) = load_layout(&config) {
-        editor.dock = layout;
-    }
-    // Every panel the layout lost (an older layout file) comes back.
-    for tab in Tab::ALL {
-        editor.open_tab(tab);
-    }
-    if let Some(scene) = &options.scene {
-        editor.state.open(scene.clone());
-    }
+    let (editor, recovery) = prepare_editor(options, &config);
     let profiler = Profiler::new();
     if options.trace.is_some() {
         profiler.start();
@@ -203,6 +185,8 @@ pub fn run(options: &EditOptions) -> Result<EditReport, EditError> {
         .map_err(|e| EditError::Window(format!("coal edit: event loop failed: {e}")))?;
     app.gpu = None;
     save_layout(&config, &app.editor.dock);
+    app.editor.state.remember_camera();
+    app.editor.state.cameras.save();
     if app.error.is_none() {
         // A clean exit leaves no recovery file behind (unsaved changes were asked about).
         files::remove_recovery(&recovery);
@@ -244,6 +228,32 @@ pub fn run(options: &EditOptions) -> Result<EditReport, EditError> {
         Some(failures @ 1..) => Err(EditError::Validation(failures)),
         _ => Ok(report),
     }
+}
+
+/// The editor with the user's recent files, cameras and layout, a recovery file offered if the
+/// last session left one, and `options.scene` loading; with the recovery file's path.
+fn prepare_editor(options: &EditOptions, config: &std::path::Path) -> (Editor, PathBuf) {
+    let mut editor = Editor::new(Document::new(Default::default(), None), options.settings.clone());
+    editor.state.recent = files::Recent::load(config.join("recent.txt"));
+    editor.state.cameras = crate::ui::SavedCameras::load(config.join("editor-cameras.ron"));
+    // Autosaves go to the data folder (the config folder too when a test gives one).
+    let data = options.config_dir.clone().unwrap_or_else(files::data_dir);
+    let recovery = data.join("recovery.scene.ron");
+    if recovery.exists() {
+        editor.state.offer_recovery(recovery.clone());
+    }
+    editor.state.recovery_path = Some(recovery.clone());
+    if let Some(layout) = load_layout(config) {
+        editor.dock = layout;
+    }
+    // Every panel the layout lost (an older layout file) comes back.
+    for tab in Tab::ALL {
+        editor.open_tab(tab);
+    }
+    if let Some(scene) = &options.scene {
+        editor.state.open(scene.clone());
+    }
+    (editor, recovery)
 }
 
 fn layout_path(config: &std::path::Path) -> PathBuf {

@@ -154,7 +154,7 @@ pub(crate) fn write_report(path: &std::path::Path, editor: &Editor, facts: &Host
         .selection
         .and_then(|e| s.doc.scene.world.get::<&coal_engine::scene::Name>(e).ok().map(|n| n.0.clone()));
     let text = format!(
-        "{{\"frames\":{frames},\"window\":[{},{}],\"pixels_per_point\":1,\"viewport\":[{},{},{},{}],\"selection\":{},\"undo\":{},\"dirty\":{},\"loading\":{},\"title\":{:?},\"modal\":{},\"widgets\":{{{}}},\"entities\":[{}],\"shadow_captures\":{},\"shadow_maps\":{},\"idle\":{idle},\"counts\":{},\"resident_bytes\":{}}}\n",
+        "{{\"frames\":{frames},\"window\":[{},{}],\"pixels_per_point\":1,\"viewport\":[{},{},{},{}],\"selection\":{},\"undo\":{},\"dirty\":{},\"loading\":{},\"title\":{:?},\"modal\":{},\"widgets\":{{{}}},\"overflow\":{{{}}},\"entities\":[{}],\"camera\":{{\"eye\":[{},{},{}],\"fly_speed\":{}}},\"shadow_captures\":{},\"shadow_maps\":{},\"idle\":{idle},\"counts\":{},\"resident_bytes\":{}}}\n",
         window.width,
         window.height,
         rect.min.x,
@@ -168,7 +168,12 @@ pub(crate) fn write_report(path: &std::path::Path, editor: &Editor, facts: &Host
         s.title(),
         s.modal_name().map_or("null".into(), |m| format!("{m:?}")),
         s.frame.widgets.iter().map(|(k, p)| format!("{k:?}:[{},{}]", p.x, p.y)).collect::<Vec<_>>().join(","),
+        s.frame.overflow.iter().map(|(k, x)| format!("{k:?}:{x}")).collect::<Vec<_>>().join(","),
         entities.join(","),
+        camera.eye.x,
+        camera.eye.y,
+        camera.eye.z,
+        s.camera.fly_speed,
         s.frame.shadow_generation,
         s.frame.shadow_maps.len(),
         counts.as_ref().map_or("null".into(), |c| c.to_json()),

@@ -136,8 +136,13 @@ pub fn wait_exit(mut child: Child, secs: u64, what: &str) -> Output {
 /// `coal edit` at 1280x800 with the demo's Warm lamp selected, once its intensity field is on
 /// screen: the editor, its report's path, and that report.
 pub fn spawn_with_the_lamp_selected(xvfb: &Xvfb, dir: &Path) -> (Child, PathBuf, Value) {
+    spawn_with_the_lamp_selected_at(xvfb, dir, "1280x800")
+}
+
+/// [`spawn_with_the_lamp_selected`] with a window of `size` (WIDTHxHEIGHT).
+pub fn spawn_with_the_lamp_selected_at(xvfb: &Xvfb, dir: &Path, size: &str) -> (Child, PathBuf, Value) {
     let report = dir.join("report.json");
-    let mut child = spawn_editor(xvfb, dir, &["--size", "1280x800", "--select", "Warm lamp"], &[]);
+    let mut child = spawn_editor(xvfb, dir, &["--size", size, "--select", "Warm lamp"], &[]);
     let r = wait_for(&mut child, &report, 300, "the lamp's intensity field", |r| {
         r["selection"] == "Warm lamp" && r["widgets"]["light.intensity"].is_array()
     });

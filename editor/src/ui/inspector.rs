@@ -312,11 +312,17 @@ fn section(
         .body(body);
 }
 
+/// Three fields sharing the width there is (never narrower than a short number), so a narrow
+/// panel shows them whole rather than cutting the last one off.
 fn vec3(ui: &mut egui::Ui, v: &mut Vec3, speed: f32) -> bool {
     let mut changed = false;
     ui.horizontal(|ui| {
+        let gap = ui.spacing().item_spacing.x;
+        let width = ((ui.available_width() - 2.0 * gap) / 3.0).clamp(52.0, 90.0);
+        let height = ui.spacing().interact_size.y;
         for (c, label) in [(&mut v.x, "x"), (&mut v.y, "y"), (&mut v.z, "z")] {
-            changed |= ui.add(DragValue::new(c).speed(speed).prefix(format!("{label} "))).changed();
+            let field = DragValue::new(c).speed(speed).prefix(format!("{label} "));
+            changed |= ui.add_sized([width, height], field).changed();
         }
     });
     changed

@@ -7,10 +7,12 @@
 mod inspector;
 mod panels;
 mod scene_tree;
+mod view_camera;
 mod viewport;
 
 pub use panels::shadow_image;
-pub use viewport::{GizmoSpace, ViewCamera};
+pub use view_camera::{SavedCameras, ViewCamera};
+pub use viewport::GizmoSpace;
 
 use crate::console::{Console, Level};
 use crate::document::Document;
@@ -83,8 +85,9 @@ pub fn default_layout() -> DockState<Tab> {
     let mut dock = DockState::new(vec![Tab::Viewport]);
     let tree = dock.main_surface_mut();
     let [center, _left] = tree.split_left(NodeIndex::root(), 0.18, vec![Tab::Scene, Tab::Assets]);
+    // The inspector's column is wide enough at 1280 points for a transform's three fields.
     let [center, _right] =
-        tree.split_right(center, 0.74, vec![Tab::Inspector, Tab::RenderSettings, Tab::RenderGraph]);
+        tree.split_right(center, 0.68, vec![Tab::Inspector, Tab::RenderSettings, Tab::RenderGraph]);
     let [_center, _bottom] =
         tree.split_below(center, 0.70, vec![Tab::ShadowMaps, Tab::Console, Tab::Profiler]);
     dock
@@ -110,6 +113,8 @@ pub enum Request {
     RecordTrace(PathBuf),
     /// Close the window (after any unsaved-changes prompt).
     Quit,
+    /// Put every panel back where the default layout has it.
+    ResetLayout,
 }
 
 /// One pass of the last frame, for the render graph and profiler panels.
@@ -145,6 +150,8 @@ pub struct ShadowCapture {
 pub struct FrameInfo {
     /// Where some fields were drawn this frame (for the `--report` tests driving the window).
     pub widgets: Vec<(&'static str, egui::Pos2)>,
+    /// Points each shown panel's content reaches past its right edge (negative: room to spare).
+    pub overflow: Vec<(&'static str, f32)>,
     /// Kept passes in execution order.
     pub passes: Vec<PassRow>,
     /// Culled passes and why.
@@ -201,6 +208,8 @@ pub struct EditorState {
     pub saved_settings: std::collections::BTreeMap<String, String>,
     /// The viewport's camera.
     pub camera: ViewCamera,
+    /// The user's editor camera for each scene opened before (restored when it opens again).
+    pub cameras: SavedCameras,
     /// Play mode.
     pub play: PlayState,
     play_snapshot: Option<Vec<(Entity, crate::document::EntityState)>>,
@@ -271,6 +280,7 @@ impl Editor {
                 launch_settings: settings.clone(),
                 settings,
                 camera,
+                cameras: SavedCameras::default(),
                 play: PlayState::Stopped,
                 play_snapshot: None,
                 step_once: false,
@@ -306,6 +316,7 @@ impl Editor {
     pub fn ui(&mut self, ui: &mut egui::Ui) {
         let state = &mut self.state;
         state.frame.widgets.clear();
+        state.frame.overflow.clear();
         state.console.drain_incoming();
         state.input = lua_input(ui.ctx(), &state.input);
         state.poll_loading();
@@ -325,6 +336,10 @@ impl Editor {
             });
         }
         self.state.modals(ui.ctx());
+        if let Some(at) = self.state.requests.iter().position(|r| *r == Request::ResetLayout) {
+            self.state.requests.remove(at);
+            self.dock = default_layout();
+        }
         // One slider or gizmo drag is one undo step: the run ends when the pointer lets go.
         if !ui.ctx().input(|i| i.pointer.any_down()) {
             self.state.doc.seal();
@@ -360,6 +375,7 @@ impl egui_dock::TabViewer for Viewer<'_> {
 
     fn ui(&mut self, ui: &mut egui::Ui, tab: &mut Tab) {
         let state = &mut *self.state;
+        let visible = ui.clip_rect();
         match tab {
             Tab::Viewport => viewport::show(state, ui),
             Tab::Scene => scene_tree::show(state, ui),
@@ -370,6 +386,11 @@ impl egui_dock::TabViewer for Viewer<'_> {
             Tab::Profiler => panels::profiler(state, ui),
             Tab::Console => panels::console(state, ui),
             Tab::Assets => panels::assets(state, ui),
+        }
+        // How far the panel's content reaches past its right edge (what a user sees cut off
+        // unless they scroll): the report carries it for the layout tests.
+        if *tab != Tab::Viewport {
+            state.frame.overflow.push((tab.title(), ui.min_rect().max.x - visible.max.x));
         }
     }
 
@@ -574,6 +595,15 @@ impl EditorState {
                     self.request_quit();
                 }
             });
+            let window = ui.menu_button("Window", |ui| {
+                let reset = ui.button("Reset layout").on_hover_text("Every panel back where it starts");
+                self.frame.widgets.push(("menu.reset_layout", reset.rect.center()));
+                if reset.clicked() {
+                    self.requests.push(Request::ResetLayout);
+                    ui.close();
+                }
+            });
+            self.frame.widgets.push(("menu.window", window.response.rect.center()));
             ui.menu_button("Edit", |ui| {
                 let undo = self.doc.undo_label().map_or("Undo".to_string(), |l| format!("Undo {l}"));
                 if ui.add_enabled(self.doc.undo_len() > 0, egui::Button::new(undo)).clicked() {
@@ -813,12 +843,23 @@ impl EditorState {
         }
     }
 
-    /// Makes `doc` the edited document.
+    /// Keeps the editor camera of the open scene with the user's settings (written by
+    /// [`SavedCameras::save`]).
+    pub fn remember_camera(&mut self) {
+        if let Some(key) = camera_key(&self.doc) {
+            self.cameras.put(key, &self.camera);
+        }
+    }
+
+    /// Makes `doc` the edited document, seen from the camera the user left it with.
     pub fn replace_document(&mut self, doc: Document) {
         if let Some(dir) = doc.path.as_deref().or(doc.template.as_deref()).and_then(Path::parent) {
             self.assets_root = dir.to_path_buf();
         }
-        self.camera = ViewCamera::framing(&doc.scene);
+        self.remember_camera();
+        let fresh = ViewCamera::framing(&doc.scene);
+        self.camera =
+            camera_key(&doc).and_then(|key| self.cameras.get(&key, fresh.fov_y, fresh.near)).unwrap_or(fresh);
         self.doc = doc;
         self.scene_generation += 1;
         self.bvh = BvhCache::default();
@@ -1084,4 +1125,11 @@ impl EditorState {
     pub fn offer_recovery(&mut self, recovery: PathBuf) {
         self.modal = Some(Modal::Recover(recovery));
     }
+}
+
+/// What a scene's editor camera is kept under: its file, or the template it was opened from.
+fn camera_key(doc: &Document) -> Option<String> {
+    let path = doc.path.as_deref().or(doc.template.as_deref())?;
+    let path = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+    Some(path.display().to_string())
 }

@@ -88,10 +88,14 @@ pub(crate) fn shadow_maps(state: &mut EditorState, ui: &mut egui::Ui) {
     };
     egui::ScrollArea::both().show(ui, |ui| {
         ui.horizontal_wrapped(|ui| {
+            // As many side by side as fit, down to a size that still shows the casters.
+            let n = captures.len() as f32;
+            let gap = ui.spacing().item_spacing.x;
+            let w = ((ui.available_width() - gap * (n - 1.0)) / n).clamp(120.0, 220.0);
             for (capture, texture) in captures.iter().zip(textures) {
                 ui.vertical(|ui| {
-                    ui.label(&capture.label);
-                    let w = 220.0f32;
+                    ui.set_max_width(w);
+                    ui.add(egui::Label::new(&capture.label).truncate());
                     let h = w * capture.height as f32 / capture.width.max(1) as f32;
                     ui.image((texture, egui::vec2(w, h)));
                 });

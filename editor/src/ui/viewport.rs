@@ -1,74 +1,16 @@
-//! The viewport panel: the render graph's image, the camera controls, picking, the selection's
-//! bounds, the transform gizmo, and OBJ files dropped from the assets panel.
+//! The viewport panel: the render graph's image, picking, the selection's bounds, the transform
+//! gizmo, and OBJ files dropped from the assets panel (the camera controls: `view_camera.rs`).
 
 use super::EditorState;
 use crate::console::Level;
 use crate::document::EntityState;
 use coal_engine::math::Aabb;
 use coal_engine::picking::{pick, Ray};
-use coal_engine::scene::{Render, Scene, Transform, WorldBounds};
-use coal_engine::{Camera, OrbitController};
+use coal_engine::scene::{Render, Transform, WorldBounds};
 use egui::{Color32, Key, PointerButton, Pos2, Rect, Sense, Stroke};
 use glam::{Mat4, Quat, Vec3};
 use std::path::PathBuf;
 use transform_gizmo_egui::{Gizmo, GizmoConfig, GizmoExt, GizmoMode, GizmoOrientation, GizmoVisuals};
-
-/// The editor camera: an orbit around a target, flown with the right button and WASD/QE.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ViewCamera {
-    /// Orbit state.
-    pub orbit: OrbitController,
-    /// Vertical field of view, radians.
-    pub fov_y: f32,
-    /// Near plane.
-    pub near: f32,
-}
-
-impl ViewCamera {
-    /// The scene's own camera if it has one, else a view framing its bounds.
-    pub fn framing(scene: &Scene) -> ViewCamera {
-        let frame = scene.extract(16.0 / 9.0);
-        let has_camera = scene.world.query::<&coal_engine::scene::CameraComponent>().iter().next().is_some();
-        let camera = if has_camera {
-            frame.camera
-        } else {
-            let bounds = frame.bounds();
-            if bounds.is_empty() {
-                Camera::default()
-            } else {
-                Camera::framing(&bounds, 0.8, Vec3::new(-0.5, -0.4, -1.0))
-            }
-        };
-        ViewCamera { orbit: OrbitController::from_camera(&camera), fov_y: camera.fov_y, near: camera.near }
-    }
-
-    /// The camera frames are rendered from.
-    pub fn camera(&self) -> Camera {
-        self.orbit.camera(self.fov_y, self.near)
-    }
-
-    /// Frames `bounds` (the F key).
-    pub fn focus(&mut self, bounds: &Aabb) {
-        if bounds.is_empty() || !bounds.min.is_finite() || !bounds.max.is_finite() {
-            return;
-        }
-        let radius = (bounds.max - bounds.min).length().max(1e-3) * 0.5;
-        self.orbit.target = (bounds.min + bounds.max) * 0.5;
-        self.orbit.distance = (radius / (self.fov_y * 0.5).sin()).clamp(1e-3, 1e6);
-    }
-
-    /// Moves eye and target together (fly mode): `forward`, `right`, `up` in units per second.
-    pub fn fly(&mut self, forward: f32, right: f32, up: f32, dt: f32) {
-        let camera = self.camera();
-        let f = camera.forward();
-        let r = f.cross(Vec3::Y).normalize_or(Vec3::X);
-        let speed = self.orbit.distance.max(0.5);
-        let step = (f * forward + r * right + Vec3::Y * up) * speed * dt;
-        if step.is_finite() {
-            self.orbit.target += step;
-        }
-    }
-}
 
 /// Which transform the gizmo edits.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -161,15 +103,7 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
     // The pointer is read from the raw input: the gizmo lays a widget under the cursor each
     // frame, which would take the viewport's clicks and drags from its response.
     let over = ui.rect_contains_pointer(rect);
-    let (alt, delta, scroll, dt, pos) = ui.input(|i| {
-        (
-            i.modifiers.alt,
-            i.pointer.delta(),
-            i.smooth_scroll_delta.y,
-            i.stable_dt.min(0.1),
-            i.pointer.interact_pos(),
-        )
-    });
+    let (alt, pos) = ui.input(|i| (i.modifiers.alt, i.pointer.interact_pos()));
     let pressed = |b| ui.input(|i| i.pointer.button_pressed(b));
     let down = |b| ui.input(|i| i.pointer.button_down(b));
     // A drag belongs to the viewport when its button went down over it (and, for the primary
@@ -181,28 +115,10 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
     }
     let drag = state.gizmo.viewport_drag;
     let moved = drag.zip(pos).is_some_and(|((_, start, _), p)| start.distance(p) > 4.0);
-    // Camera: orbit (right drag, or Alt + left), pan (middle), zoom (wheel), fly (right held +
-    // WASD/QE), focus (F).
-    let right = matches!(drag, Some((PointerButton::Secondary, _, _))) && down(PointerButton::Secondary);
-    let alt_left = matches!(drag, Some((PointerButton::Primary, _, true))) && down(PointerButton::Primary);
-    if right || alt_left {
-        state.camera.orbit.orbit(delta.x, delta.y);
-    }
-    if matches!(drag, Some((PointerButton::Middle, _, _))) && down(PointerButton::Middle) {
-        state.camera.orbit.pan(delta.x, delta.y, rect.height());
-    }
-    if over && scroll != 0.0 {
-        state.camera.orbit.zoom(scroll / 50.0);
-    }
+    let flying = super::view_camera::controls(state, ui, rect, drag, over);
     let typing = ui.ctx().text_edit_focused();
-    if right && !typing {
-        let axis = |a: Key, b: Key| ui.input(|i| i.key_down(a) as i32 as f32 - i.key_down(b) as i32 as f32);
-        let (forward, side, up) = (axis(Key::W, Key::S), axis(Key::D, Key::A), axis(Key::E, Key::Q));
-        if forward != 0.0 || side != 0.0 || up != 0.0 {
-            state.camera.fly(forward, side, up, dt);
-            ui.ctx().request_repaint();
-        }
-    } else if over && !typing {
+    // W/E/R pick the gizmo, unless they fly the camera.
+    if over && !typing && !flying {
         ui.input(|i| {
             if i.key_pressed(Key::W) {
                 state.gizmo.kind = GizmoKind::Translate;

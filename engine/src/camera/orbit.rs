@@ -1,7 +1,7 @@
 //! Mouse-driven orbiting around a target point, as pure state updates.
 
 use super::Camera;
-use glam::Vec3;
+use glam::{Quat, Vec3};
 use std::f32::consts::FRAC_PI_2;
 
 /// Radians of rotation per pixel dragged.
@@ -68,6 +68,45 @@ impl OrbitController {
             .clamp(-PITCH_LIMIT, PITCH_LIMIT);
     }
 
+    /// The rotation taking +Z to the target-to-eye direction.
+    fn rotation(&self) -> Quat {
+        Quat::from_rotation_y(self.yaw) * Quat::from_rotation_x(-self.pitch)
+    }
+
+    /// The eye position.
+    pub fn eye(&self) -> Vec3 {
+        self.target + self.offset_dir() * self.distance
+    }
+
+    /// [`Self::orbit`] about `pivot` instead of the target (the editor's selection): eye and
+    /// target turn around it together, so the pivot stays where it is on screen.
+    pub fn orbit_about(&mut self, dx_pixels: f32, dy_pixels: f32, pivot: Vec3) {
+        let (eye, before) = (self.eye(), self.rotation());
+        self.orbit(dx_pixels, dy_pixels);
+        let eye = pivot + (self.rotation() * before.inverse()) * (eye - pivot);
+        let target = eye - self.offset_dir() * self.distance;
+        if target.is_finite() {
+            self.target = target;
+        }
+    }
+
+    /// [`Self::zoom`] towards `pivot` instead of the target: the view scales about it (the
+    /// direction stays, the pivot keeps its place on screen).
+    pub fn zoom_about(&mut self, wheel_steps: f32, pivot: Vec3) {
+        let before = self.distance;
+        self.zoom(wheel_steps);
+        let factor = self.distance / before;
+        let target = pivot + (self.target - pivot) * factor;
+        if target.is_finite() {
+            self.target = target;
+        }
+    }
+
+    /// How far `point` lies in front of the eye, along the view (for panning at its depth).
+    pub fn depth_of(&self, point: Vec3) -> f32 {
+        (point - self.eye()).dot(-self.offset_dir())
+    }
+
     /// Moves towards the target by `wheel_steps` (positive = closer), each
     /// step a constant factor, so zoom feels the same at every scale.
     pub fn zoom(&mut self, wheel_steps: f32) {
@@ -83,10 +122,16 @@ impl OrbitController {
     /// `viewport_height` moves by `distance`, which tracks the cursor exactly
     /// at a vertical field of view of about 53 degrees.
     pub fn pan(&mut self, dx: f32, dy: f32, viewport_height: f32) {
-        if !(viewport_height.is_finite() && viewport_height > 0.0) {
+        self.pan_at_depth(dx, dy, viewport_height, self.distance);
+    }
+
+    /// [`Self::pan`] so that what lies `depth` in front of the eye follows the cursor (the
+    /// selection, rather than the target).
+    pub fn pan_at_depth(&mut self, dx: f32, dy: f32, viewport_height: f32, depth: f32) {
+        if !(viewport_height.is_finite() && viewport_height > 0.0 && depth.is_finite() && depth > 0.0) {
             return;
         }
-        let per_pixel = self.distance / viewport_height;
+        let per_pixel = depth / viewport_height;
         let (right, up) = self.right_up();
         self.target += (up * finite_or_zero(dy) - right * finite_or_zero(dx)) * per_pixel;
     }

@@ -190,3 +190,29 @@ fn orbit_collapsed_onto_its_target_keeps_the_previous_view() {
     assert!(ordinary.update_camera(&mut cam));
     assert!((cam.eye - cam.target).length() > 4.9);
 }
+
+/// Where `p` lands in normalised device coordinates seen by `o` at aspect 1.
+fn on_screen(o: &OrbitController, p: Vec3) -> Vec3 {
+    ndc(o.camera(0.8, 0.1).view_projection(1.0), p)
+}
+
+#[test]
+fn orbiting_and_zooming_about_a_pivot_keep_it_in_place_on_screen() {
+    let mut o = OrbitController { target: Vec3::new(1.0, 0.0, 0.0), yaw: 0.3, pitch: 0.2, distance: 8.0 };
+    let pivot = Vec3::new(-1.0, 0.5, 0.5);
+    let before = on_screen(&o, pivot);
+    let distance_before = (o.eye() - pivot).length();
+    o.orbit_about(120.0, -40.0, pivot);
+    assert!((o.yaw - 0.3).abs() > 0.1, "it turned");
+    assert!((on_screen(&o, pivot).truncate() - before.truncate()).length() < 1e-3, "the pivot stays put");
+    assert!(((o.eye() - pivot).length() - distance_before).abs() < 1e-3, "at the same distance");
+    let before = on_screen(&o, pivot);
+    let depth = o.depth_of(pivot);
+    o.zoom_about(3.0, pivot);
+    assert!(o.depth_of(pivot) < depth * 0.8, "closer to the pivot");
+    assert!((on_screen(&o, pivot).truncate() - before.truncate()).length() < 1e-3);
+    let (x, y) = (on_screen(&o, pivot).x, on_screen(&o, pivot).y);
+    o.pan_at_depth(50.0, 0.0, 500.0, o.depth_of(pivot));
+    let moved = on_screen(&o, pivot);
+    assert!(moved.x > x && (moved.y - y).abs() < 1e-3, "panning drags the pivot with the cursor");
+}
