@@ -384,7 +384,7 @@ fn a_recovery_file_is_offered_and_restores_the_unsaved_scene() {
 }
 
 #[test]
-fn an_obj_dragged_from_the_assets_panel_spawns_where_the_cursor_ray_meets_the_scene() {
+fn an_obj_dragged_from_the_assets_panel_rests_on_the_surface_under_the_cursor() {
     let mut e = editor();
     // The assets panel shares its leaf with the scene tree: bring it to the front.
     e.show_tab(coal_editor::Tab::Assets);
@@ -398,9 +398,31 @@ fn an_obj_dragged_from_the_assets_panel_spawns_where_the_cursor_ray_meets_the_sc
     let spawned = state.doc.selection.expect("the new entity is selected");
     assert_eq!(state.doc.state(spawned).unwrap().name.as_deref(), Some("spot_triangulated"));
     let p = state.doc.world_transform(spawned).unwrap().w_axis.truncate();
-    assert!(p.y.abs() < 1e-3, "placed on the ground plane (y = 0): {p}");
     assert!(p.is_finite());
-    assert_eq!(state.doc.undo_label(), Some("Spawn model"));
+    // Its bounds' lowest point is on the ground (y = 0): resting on it, not sunk into it.
+    let render = state.doc.state(spawned).unwrap().render.unwrap();
+    let bounds = state.doc.scene.assets.models[render.model.0 as usize].aabb;
+    assert!(bounds.min.y < -0.05, "the model reaches below its origin (the case that used to sink)");
+    assert!((p.y + bounds.min.y).abs() < 1e-3, "resting on the ground: origin {p}, bounds {bounds:?}");
+    assert_eq!(state.doc.undo_label(), Some("Add spot_triangulated"));
+}
+
+#[test]
+fn an_obj_dropped_over_nothing_goes_in_front_of_the_camera() {
+    let mut e = editor();
+    e.show_tab(coal_editor::Tab::Assets);
+    let mut h = harness(e);
+    let from = h.get_by_label_contains("spot_triangulated.obj").rect().center();
+    // The top of the viewport shows the sky above the ground.
+    let rect = h.state().state.viewport_rect;
+    let to = rect.center_top() + egui::vec2(0.0, 8.0);
+    drag(&mut h, from, to);
+    let state = &h.state().state;
+    let spawned = state.doc.selection.expect("the new entity is selected");
+    let p = state.doc.world_transform(spawned).unwrap().w_axis.truncate();
+    let eye = state.camera.camera().eye;
+    // Along the cursor's ray, which starts on the near plane (0.1 in front of the eye).
+    assert!((p.distance(eye) - 5.0).abs() < 0.2, "5 units in front of the camera: {p} from {eye}");
 }
 
 #[test]

@@ -6,6 +6,7 @@
 
 mod inspector;
 mod panels;
+mod placement;
 mod scene_tree;
 mod view_camera;
 mod viewport;

@@ -169,7 +169,7 @@ pub(crate) fn pick_at(
     Some((hit.entity, hit.point))
 }
 
-fn screen_ray(state: &EditorState, rect: Rect, pos: Pos2) -> Option<Ray> {
+pub(crate) fn screen_ray(state: &EditorState, rect: Rect, pos: Pos2) -> Option<Ray> {
     let camera = state.camera.camera();
     let aspect = rect.width() / rect.height().max(1.0);
     Ray::from_screen(
@@ -328,31 +328,25 @@ fn spawn_dropped(state: &mut EditorState, rect: Rect, pos: Pos2, path: &std::pat
         state.console.push(Level::Warn, format!("{}: only OBJ files can be dropped", path.display()), None);
         return;
     }
-    let point = match pick_at(state, rect, pos) {
-        Some((_, p)) => p,
-        // Nothing under the cursor: on the ground plane, or in front of the camera.
-        None => screen_ray(state, rect, pos)
-            .and_then(|ray| {
-                let t = -ray.origin().y / ray.direction().y;
-                (t.is_finite() && t > 0.0).then(|| ray.at(t))
-            })
-            .unwrap_or(state.camera.orbit.target),
+    let model = match load_model(state, path) {
+        Ok(model) => model,
+        Err(e) => return state.console.push(Level::Error, e, None),
     };
-    match load_model(state, path) {
-        Ok(model) => {
-            let name = path.file_stem().map(|s| s.to_string_lossy().into_owned());
-            let entity_state = EntityState {
-                name,
-                transform: Some(Transform::from_translation(point)),
-                render: Some(Render::new(model)),
-                ..EntityState::default()
-            };
-            let result = state.doc.spawn("Spawn model", entity_state).map(|_| ());
-            state.report(result, "Spawn");
-            state.console.push(Level::Info, format!("Spawned {} at {:.2?}", path.display(), point), None);
-        }
-        Err(e) => state.console.push(Level::Error, e, None),
-    }
+    let bounds = state.doc.scene.assets.models.get(model.0 as usize).map_or(Aabb::EMPTY, |m| m.aabb);
+    // Resting on what is under the cursor, or in front of the camera.
+    let point =
+        super::placement::drop_translation(state, rect, pos, &bounds).unwrap_or(state.camera.orbit.target);
+    let name = path.file_stem().map(|s| s.to_string_lossy().into_owned());
+    let label = format!("Add {}", name.as_deref().unwrap_or("model"));
+    let entity_state = EntityState {
+        name,
+        transform: Some(Transform::from_translation(point)),
+        render: Some(Render::new(model)),
+        ..EntityState::default()
+    };
+    let result = state.doc.spawn(&label, entity_state).map(|_| ());
+    state.report(result, "Spawn");
+    state.console.push(Level::Info, format!("Spawned {} at {:.2?}", path.display(), point), None);
 }
 
 /// Loads an OBJ into the scene's assets (its textures too), reusing one already loaded.
