@@ -371,3 +371,27 @@ fn the_default_layout_fits_1920x1080() {
     assert_clean_run(&wait_exit(child, 60, "Ctrl+Q"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_click_on_a_lights_icon_selects_the_light() {
+    let xvfb = Xvfb::start("1280x800x24");
+    let dir = temp("light-icon");
+    let report = dir.join("report.json");
+    let mut child = spawn_editor(&xvfb, &dir, &["--size", "1280x800"], &[]);
+    let d = xvfb.display.as_str();
+    let r = wait_for(&mut child, &report, 300, "the loaded editor", |r| {
+        r["loading"] == false && r["idle"] == true && r["entities"].as_array().is_some_and(|e| e.len() == 10)
+    });
+    assert_eq!(r["selection"], Value::Null);
+    let window = focus_window(d);
+    for name in ["Warm lamp", "Cool lamp"] {
+        let at = point(&entity(&r, name)["screen"]);
+        common::editor::click_at(d, &window, at);
+        wait_for(&mut child, &report, 60, &format!("{name} selected by its icon"), |r| {
+            r["selection"] == name
+        });
+    }
+    xdotool(d, &["key", "ctrl+q"]);
+    assert_clean_run(&wait_exit(child, 60, "Ctrl+Q"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

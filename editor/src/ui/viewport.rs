@@ -98,6 +98,7 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
     if let Some(selected) = state.doc.selection {
         draw_selection(state, &painter, rect, &view_proj, selected);
     }
+    super::icons::draw(state, &painter, rect, &view_proj);
     let gizmo_active = gizmo(state, ui, rect, aspect);
 
     // The pointer is read from the raw input: the gizmo lays a widget under the cursor each
@@ -140,8 +141,11 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
     let released = ui.input(|i| i.pointer.button_released(PointerButton::Primary));
     if released {
         if let (Some((PointerButton::Primary, start, false)), false) = (drag, moved) {
-            let hit = pick_at(state, rect, start);
-            state.doc.selection = hit.and_then(|(e, _)| e);
+            // A light's or camera's icon is in front of whatever mesh is behind it.
+            state.doc.selection = match super::icons::pick(state, rect, &view_proj, start) {
+                Some(e) => Some(e),
+                None => pick_at(state, rect, start).and_then(|(e, _)| e),
+            };
         }
     }
     if drag.is_some_and(|(b, _, _)| !down(b)) {
@@ -195,7 +199,7 @@ fn focus_selection(state: &mut EditorState) {
 }
 
 /// Screen position (points) of a world point, or None behind the camera.
-fn project(view_proj: &Mat4, rect: Rect, p: Vec3) -> Option<Pos2> {
+pub(crate) fn project(view_proj: &Mat4, rect: Rect, p: Vec3) -> Option<Pos2> {
     let clip = *view_proj * p.extend(1.0);
     if clip.w <= 1e-6 || !clip.is_finite() {
         return None;
