@@ -395,3 +395,29 @@ fn a_click_on_a_lights_icon_selects_the_light() {
     assert_clean_run(&wait_exit(child, 60, "Ctrl+Q"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_axis_widget_looks_from_above_and_a_second_click_from_below() {
+    let xvfb = Xvfb::start("1280x800x24");
+    let dir = temp("axis-widget");
+    let report = dir.join("report.json");
+    let mut child = spawn_editor(&xvfb, &dir, &["--size", "1280x800"], &[]);
+    let d = xvfb.display.as_str();
+    let idle = |r: &Value| r["loading"] == false && r["idle"] == true && r["widgets"]["axis.+y"].is_array();
+    let r = wait_for(&mut child, &report, 300, "the loaded editor", idle);
+    let window = focus_window(d);
+    let view_dir = |r: &Value| {
+        let (e, t) = (&r["camera"]["eye"], &r["camera"]["target"]);
+        let d: Vec<f64> = (0..3).map(|i| e[i].as_f64().unwrap() - t[i].as_f64().unwrap()).collect();
+        let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        [d[0] / n, d[1] / n, d[2] / n]
+    };
+    common::editor::click_at(d, &window, point(&r["widgets"]["axis.+y"]));
+    let r = wait_for(&mut child, &report, 60, "the view from above", |r| idle(r) && view_dir(r)[1] > 0.99);
+    assert_eq!(r["selection"], Value::Null, "a click on the widget picks nothing");
+    common::editor::click_at(d, &window, point(&r["widgets"]["axis.+y"]));
+    wait_for(&mut child, &report, 60, "the view from below", |r| idle(r) && view_dir(r)[1] < -0.99);
+    xdotool(d, &["key", "ctrl+q"]);
+    assert_clean_run(&wait_exit(child, 60, "Ctrl+Q"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -154,7 +154,7 @@ pub(crate) fn write_report(path: &std::path::Path, editor: &Editor, facts: &Host
         .selection
         .and_then(|e| s.doc.scene.world.get::<&coal_engine::scene::Name>(e).ok().map(|n| n.0.clone()));
     let text = format!(
-        "{{\"frames\":{frames},\"window\":[{},{}],\"pixels_per_point\":1,\"viewport\":[{},{},{},{}],\"selection\":{},\"undo\":{},\"dirty\":{},\"loading\":{},\"title\":{:?},\"modal\":{},\"widgets\":{{{}}},\"overflow\":{{{}}},\"entities\":[{}],\"camera\":{{\"eye\":[{},{},{}],\"fly_speed\":{}}},\"shadow_captures\":{},\"shadow_maps\":{},\"idle\":{idle},\"counts\":{},\"resident_bytes\":{}}}\n",
+        "{{\"frames\":{frames},\"window\":[{},{}],\"pixels_per_point\":1,\"viewport\":[{},{},{},{}],\"selection\":{},\"undo\":{},\"dirty\":{},\"loading\":{},\"title\":{:?},\"modal\":{},\"widgets\":{{{}}},\"overflow\":{{{}}},\"entities\":[{}],\"camera\":{{\"eye\":[{},{},{}],\"target\":[{},{},{}],\"fly_speed\":{}}},\"shadow_captures\":{},\"shadow_maps\":{},\"idle\":{idle},\"counts\":{},\"resident_bytes\":{}}}\n",
         window.width,
         window.height,
         rect.min.x,
@@ -173,6 +173,9 @@ pub(crate) fn write_report(path: &std::path::Path, editor: &Editor, facts: &Host
         camera.eye.x,
         camera.eye.y,
         camera.eye.z,
+        camera.target.x,
+        camera.target.y,
+        camera.target.z,
         s.camera.fly_speed,
         s.frame.shadow_generation,
         s.frame.shadow_maps.len(),

@@ -4,6 +4,7 @@
 //! runs [`Editor::ui`] each frame, hands it the viewport image as a texture id and last
 //! frame's figures in [`FrameInfo`], and carries out the [`Request`]s it leaves.
 
+mod axis_widget;
 mod icons;
 mod inspector;
 mod panels;

@@ -99,6 +99,9 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
         draw_selection(state, &painter, rect, &view_proj, selected);
     }
     super::icons::draw(state, &painter, rect, &view_proj);
+    super::axis_widget::draw(state, &painter, rect);
+    let axes = super::axis_widget::positions(state, rect);
+    state.frame.widgets.extend(axes);
     let gizmo_active = gizmo(state, ui, rect, aspect);
 
     // The pointer is read from the raw input: the gizmo lays a widget under the cursor each
@@ -141,11 +144,14 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
     let released = ui.input(|i| i.pointer.button_released(PointerButton::Primary));
     if released {
         if let (Some((PointerButton::Primary, start, false)), false) = (drag, moved) {
-            // A light's or camera's icon is in front of whatever mesh is behind it.
-            state.doc.selection = match super::icons::pick(state, rect, &view_proj, start) {
-                Some(e) => Some(e),
-                None => pick_at(state, rect, start).and_then(|(e, _)| e),
-            };
+            // The axis widget is over everything; a light's or camera's icon is in front of
+            // whatever mesh is behind it.
+            if !super::axis_widget::click(state, rect, start) {
+                state.doc.selection = match super::icons::pick(state, rect, &view_proj, start) {
+                    Some(e) => Some(e),
+                    None => pick_at(state, rect, start).and_then(|(e, _)| e),
+                };
+            }
         }
     }
     if drag.is_some_and(|(b, _, _)| !down(b)) {
