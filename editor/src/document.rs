@@ -105,11 +105,28 @@ impl EntityState {
 
     /// The name shown for an entity without one.
     pub fn display_name(&self, entity: Entity) -> String {
-        match &self.name {
-            Some(n) if !n.is_empty() => n.clone(),
-            _ => format!("Entity {}", entity.id()),
-        }
+        shown_name(self.name.as_deref(), entity)
     }
+}
+
+/// The name shown for `entity`: `name`, or its id when it has none (or an empty one).
+pub fn shown_name(name: Option<&str>, entity: Entity) -> String {
+    match name {
+        Some(n) if !n.is_empty() => n.to_string(),
+        _ => format!("Entity {}", entity.id()),
+    }
+}
+
+/// The name shown for `entity` of `world` (see [`shown_name`]).
+pub fn entity_name(world: &World, entity: Entity) -> String {
+    shown_name(world.get::<&Name>(entity).ok().as_deref().map(|n| n.0.as_str()), entity)
+}
+
+/// Whether two material assets are the same: parameters and textures.
+pub(crate) fn same_material(a: &MaterialAsset, b: &MaterialAsset) -> bool {
+    a.material == b.material
+        && a.base_color_texture == b.base_color_texture
+        && a.normal_texture == b.normal_texture
 }
 
 /// A component the inspector can add or remove.
@@ -193,11 +210,6 @@ impl Edit {
         };
         let states = self.before.len() == self.after.len()
             && self.before.iter().zip(&self.after).all(|(a, b)| same(a, b));
-        let same_material = |a: &MaterialAsset, b: &MaterialAsset| {
-            a.material == b.material
-                && a.base_color_texture == b.base_color_texture
-                && a.normal_texture == b.normal_texture
-        };
         states && self.materials.iter().all(|(_, before, after)| same_material(before, after))
     }
 }
@@ -296,10 +308,7 @@ impl Document {
 
     /// The name shown for `entity` (its name, or its id).
     pub fn display_name(&self, entity: Entity) -> String {
-        match self.scene.world.get::<&Name>(entity) {
-            Ok(n) if !n.0.is_empty() => n.0.clone(),
-            _ => format!("Entity {}", entity.id()),
-        }
+        entity_name(&self.scene.world, entity)
     }
 
     /// The state of `entity`.

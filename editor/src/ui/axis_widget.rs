@@ -16,69 +16,71 @@ fn centre(rect: Rect) -> Pos2 {
     rect.right_top() + egui::vec2(-(LENGTH + 16.0), LENGTH + 16.0)
 }
 
-/// Each axis end on screen: where, its direction, its colour, and its depth (larger: farther).
-fn ends(view: &Mat4, rect: Rect) -> Vec<(Pos2, Vec3, Color32, f32)> {
+/// One axis end on screen.
+struct End {
+    at: Pos2,
+    /// The world axis, signed.
+    dir: Vec3,
+    colour: Color32,
+    /// Larger: farther from the viewer.
+    depth: f32,
+    /// The letter on a positive end ("X").
+    label: &'static str,
+    /// Its name in the editor's report ("axis.+x").
+    name: &'static str,
+}
+
+/// The six axis ends on screen, farthest first.
+fn ends(view: &Mat4, rect: Rect) -> Vec<End> {
     let c = centre(rect);
     let axes = [
-        (Vec3::X, Color32::from_rgb(230, 70, 70)),
-        (Vec3::Y, Color32::from_rgb(110, 200, 70)),
-        (Vec3::Z, Color32::from_rgb(70, 130, 240)),
+        (Vec3::X, Color32::from_rgb(230, 70, 70), "X", ["axis.+x", "axis.-x"]),
+        (Vec3::Y, Color32::from_rgb(110, 200, 70), "Y", ["axis.+y", "axis.-y"]),
+        (Vec3::Z, Color32::from_rgb(70, 130, 240), "Z", ["axis.+z", "axis.-z"]),
     ];
     let mut ends = Vec::new();
-    for (axis, colour) in axes {
-        for sign in [1.0, -1.0] {
+    for (axis, colour, label, names) in axes {
+        for (sign, name) in [1.0, -1.0].into_iter().zip(names) {
             let d = view.transform_vector3(axis * sign);
             // View space looks down -Z with +Y up; the screen's y points down.
-            ends.push((c + egui::vec2(d.x, -d.y) * LENGTH, axis * sign, colour, -d.z));
+            let at = c + egui::vec2(d.x, -d.y) * LENGTH;
+            ends.push(End { at, dir: axis * sign, colour, depth: -d.z, label, name });
         }
     }
-    ends.sort_by(|a, b| b.3.total_cmp(&a.3));
+    ends.sort_by(|a, b| b.depth.total_cmp(&a.depth));
     ends
 }
 
-/// Draws the widget over the viewport.
-pub(crate) fn draw(state: &EditorState, painter: &Painter, rect: Rect) {
+/// Draws the widget over the viewport; where each axis end is, by name ("axis.+y"), for the
+/// tests that drive the window.
+pub(crate) fn draw(state: &EditorState, painter: &Painter, rect: Rect) -> Vec<(&'static str, Pos2)> {
     let view = state.camera.camera().view();
     let c = centre(rect);
     painter.circle_filled(c, LENGTH + END_RADIUS + 4.0, Color32::from_black_alpha(70));
-    for (at, dir, colour, _) in ends(&view, rect) {
-        let positive = dir.max_element() > 0.0;
-        if positive {
-            painter.line_segment([c, at], Stroke::new(2.0, colour));
-            painter.circle_filled(at, END_RADIUS, colour);
-            let label = if dir.x > 0.0 {
-                "X"
-            } else if dir.y > 0.0 {
-                "Y"
-            } else {
-                "Z"
-            };
-            painter.text(at, Align2::CENTER_CENTER, label, FontId::proportional(11.0), Color32::BLACK);
+    let ends = ends(&view, rect);
+    for end in &ends {
+        if end.dir.max_element() > 0.0 {
+            painter.line_segment([c, end.at], Stroke::new(2.0, end.colour));
+            painter.circle_filled(end.at, END_RADIUS, end.colour);
+            painter.text(
+                end.at,
+                Align2::CENTER_CENTER,
+                end.label,
+                FontId::proportional(11.0),
+                Color32::BLACK,
+            );
         } else {
-            painter.circle(at, END_RADIUS * 0.7, colour.gamma_multiply(0.35), Stroke::new(1.0, colour));
+            let stroke = Stroke::new(1.0, end.colour);
+            painter.circle(end.at, END_RADIUS * 0.7, end.colour.gamma_multiply(0.35), stroke);
         }
     }
-}
-
-/// Where each axis end is on screen, by name ("axis.+y"), for the tests that drive the window.
-pub(crate) fn positions(state: &EditorState, rect: Rect) -> Vec<(&'static str, Pos2)> {
-    let names = [
-        (Vec3::X, "axis.+x"),
-        (Vec3::NEG_X, "axis.-x"),
-        (Vec3::Y, "axis.+y"),
-        (Vec3::NEG_Y, "axis.-y"),
-        (Vec3::Z, "axis.+z"),
-        (Vec3::NEG_Z, "axis.-z"),
-    ];
-    let view = state.camera.camera().view();
-    let ends = ends(&view, rect);
-    names.iter().filter_map(|(axis, name)| ends.iter().find(|e| e.1 == *axis).map(|e| (*name, e.0))).collect()
+    ends.iter().map(|e| (e.name, e.at)).collect()
 }
 
 /// The axis end under `pos`, if any (the nearest the viewer first).
 fn end_at(state: &EditorState, rect: Rect, pos: Pos2) -> Option<Vec3> {
     let view = state.camera.camera().view();
-    ends(&view, rect).into_iter().rev().find(|(at, ..)| at.distance(pos) <= END_RADIUS + 1.0).map(|e| e.1)
+    ends(&view, rect).into_iter().rev().find(|e| e.at.distance(pos) <= END_RADIUS + 1.0).map(|e| e.dir)
 }
 
 /// Handles a click at `pos`: true when it was on the widget (and the camera now looks along the

@@ -4,7 +4,7 @@
 
 use super::EditorState;
 use crate::console::Level;
-use crate::document::ComponentKind;
+use crate::document::{same_material, ComponentKind};
 use coal_engine::frame::{MaterialAsset, ModelId, ModelSource};
 use coal_engine::scene::{LightKind, ShadowFilter, Transform};
 use coal_engine::LightModel;
@@ -350,12 +350,6 @@ fn transform_fields(ui: &mut egui::Ui, salt: &str, t: &mut Transform) {
         vec3(ui, &mut t.scale, 0.01);
         ui.end_row();
     });
-}
-
-fn same_material(a: &MaterialAsset, b: &MaterialAsset) -> bool {
-    a.material == b.material
-        && a.base_color_texture == b.base_color_texture
-        && a.normal_texture == b.normal_texture
 }
 
 fn material_fields(ui: &mut egui::Ui, m: &mut MaterialAsset, textures: &[coal_engine::TextureData]) {

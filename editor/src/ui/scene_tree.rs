@@ -10,7 +10,7 @@
 
 use super::EditorState;
 use crate::console::Level;
-use coal_engine::scene::{Name, Parent};
+use coal_engine::scene::Parent;
 use egui::{Align, Key, Layout, Rect, Sense, UiBuilder};
 use hecs::{Entity, World};
 use std::collections::{HashMap, HashSet};
@@ -146,12 +146,7 @@ pub(crate) fn build(world: &World) -> Tree {
         .iter()
         .map(|&e| Node {
             entity: e,
-            name: world
-                .get::<&Name>(e)
-                .ok()
-                .map(|n| n.0.clone())
-                .filter(|n| !n.is_empty())
-                .unwrap_or_else(|| format!("Entity {}", e.id())),
+            name: crate::document::entity_name(world, e),
             parent: None,
             children: Vec::new(),
         })
@@ -287,7 +282,7 @@ fn row(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use coal_engine::scene::Transform;
+    use coal_engine::scene::{Name, Transform};
 
     /// A chain `0 <- 1 <- ... <- n-1` of entities named `node {i}`; returns them root first.
     fn chain(world: &mut World, n: usize) -> Vec<Entity> {

@@ -5,7 +5,7 @@
 
 use super::EditorState;
 use coal_engine::math::Aabb;
-use coal_engine::scene::{Scene, WorldBounds};
+use coal_engine::scene::Scene;
 use coal_engine::{Camera, OrbitController};
 use egui::{Color32, Key, PointerButton, Pos2, Rect};
 use glam::Vec3;
@@ -145,12 +145,8 @@ pub(crate) fn controls(
 
 /// What the camera turns and zooms about: the selection's bounds' centre, or its position.
 fn selection_pivot(state: &EditorState) -> Option<Vec3> {
-    let e = state.doc.selection?;
-    let bounds = state.doc.scene.world.get::<&WorldBounds>(e).map(|b| b.0).ok().filter(|b| !b.is_empty());
-    let pivot = match bounds {
-        Some(b) => (b.min + b.max) * 0.5,
-        None => state.doc.world_transform(e)?.w_axis.truncate(),
-    };
+    let b = super::viewport::selection_bounds(state)?;
+    let pivot = (b.min + b.max) * 0.5;
     pivot.is_finite().then_some(pivot)
 }
 

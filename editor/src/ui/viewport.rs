@@ -99,8 +99,7 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
         draw_selection(state, &painter, rect, &view_proj, selected);
     }
     super::icons::draw(state, &painter, rect, &view_proj);
-    super::axis_widget::draw(state, &painter, rect);
-    let axes = super::axis_widget::positions(state, rect);
+    let axes = super::axis_widget::draw(state, &painter, rect);
     state.frame.widgets.extend(axes);
     let gizmo_active = gizmo(state, ui, rect, aspect);
 
@@ -193,15 +192,19 @@ pub(crate) fn screen_ray(state: &EditorState, rect: Rect, pos: Pos2) -> Option<R
 }
 
 fn focus_selection(state: &mut EditorState) {
-    let Some(e) = state.doc.selection else { return };
-    let bounds = state.doc.scene.world.get::<&WorldBounds>(e).map(|b| b.0).ok().filter(|b| !b.is_empty());
-    let bounds = bounds.or_else(|| {
-        let p = state.doc.world_transform(e)?.w_axis.truncate();
-        Some(Aabb { min: p - Vec3::splat(0.5), max: p + Vec3::splat(0.5) })
-    });
-    if let Some(b) = bounds {
+    if let Some(b) = selection_bounds(state) {
         state.camera.focus(&b);
     }
+}
+
+/// The selection's world bounds, or a unit box around its position when it draws nothing.
+pub(crate) fn selection_bounds(state: &EditorState) -> Option<Aabb> {
+    let e = state.doc.selection?;
+    let bounds = state.doc.scene.world.get::<&WorldBounds>(e).map(|b| b.0).ok().filter(|b| !b.is_empty());
+    bounds.or_else(|| {
+        let p = state.doc.world_transform(e)?.w_axis.truncate();
+        Some(Aabb { min: p - Vec3::splat(0.5), max: p + Vec3::splat(0.5) })
+    })
 }
 
 /// Screen position (points) of a world point, or None behind the camera.
