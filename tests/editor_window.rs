@@ -6,8 +6,8 @@
 mod common;
 
 use common::editor::{
-    entity, focus_window, frames, point, settle, spawn_editor, spawn_with_the_lamp_selected, temp, wait_exit,
-    wait_for, xdotool,
+    entity, focus_window, frames, point, quit_cleanly, settle, spawn_editor, spawn_with_the_lamp_selected,
+    temp, wait_exit, wait_for, xdotool,
 };
 use common::run::{assert_clean_run, assert_exit};
 use common::Xvfb;
@@ -181,8 +181,7 @@ fn an_idle_editor_draws_nothing_until_input_comes() {
         frames(&r)
     );
     focus_window(d);
-    xdotool(d, &["key", "ctrl+q"]);
-    assert_clean_run(&wait_exit(child, 60, "Ctrl+Q"));
+    quit_cleanly(d, child);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -217,8 +216,7 @@ fn a_drag_on_a_field_that_ends_where_it_started_leaves_no_undo_step() {
     let end = entity(&r, "Warm lamp")["intensity"].as_f64().unwrap();
     assert!((end - start).abs() < 1e-4, "back where it started: {start} -> {seen:?} -> {end}");
     assert_eq!((r["undo"].clone(), r["dirty"].clone()), (0.into(), false.into()), "no undo step: {seen:?}");
-    xdotool(d, &["key", "ctrl+q"]);
-    assert_clean_run(&wait_exit(child, 60, "Ctrl+Q"));
+    quit_cleanly(d, child);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -239,8 +237,7 @@ fn turning_shadows_off_empties_the_shadow_map_panel_and_on_brings_the_maps_back(
     // On again: the maps come back, and the settings are as saved.
     common::editor::click_at(d, &window, point(&r["widgets"]["shadows.enabled"]));
     wait_for(&mut child, &report, 60, "the maps back", |r| r["shadow_maps"] == 4 && r["dirty"] == false);
-    xdotool(d, &["key", "ctrl+q"]);
-    assert_clean_run(&wait_exit(child, 60, "Ctrl+Q"));
+    quit_cleanly(d, child);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -286,8 +283,7 @@ fn the_wheel_sets_the_fly_speed_while_flying_and_the_camera_is_the_users_across_
     let r = wait_for(&mut child, &report, 60, "the zoom", |r| idle(r) && distance(camera(r).0, eye) > 1e-2);
     let (zoomed, kept) = camera(&r);
     assert_eq!(kept, faster);
-    xdotool(d, &["key", "ctrl+q"]);
-    assert_clean_run(&wait_exit(child, 60, "Ctrl+Q"));
+    quit_cleanly(d, child);
     assert!(dir.join("config/editor-cameras.ron").exists(), "kept in the user's settings folder");
 
     // The next session on the same scene starts from that camera.
@@ -298,8 +294,7 @@ fn the_wheel_sets_the_fly_speed_while_flying_and_the_camera_is_the_users_across_
     assert!(distance(again, zoomed) < 1e-3, "{zoomed:?} -> {again:?}");
     assert_eq!(speed_again, faster);
     focus_window(d);
-    xdotool(d, &["key", "ctrl+q"]);
-    assert_clean_run(&wait_exit(child, 60, "Ctrl+Q"));
+    quit_cleanly(d, child);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -352,8 +347,7 @@ fn the_default_layout_fits_1280x800_keeps_through_resizes_and_comes_back_from_th
     common::editor::click_at(d, &window, point(&r["widgets"]["menu.reset_layout"]));
     let r = wait_for(&mut child, &report, 60, "the default layout", |r| idle(r) && r["viewport"] == viewport);
     assert!(overflow(&r, "Inspector") <= 0.0, "{}", r["overflow"]);
-    xdotool(d, &["key", "ctrl+q"]);
-    assert_clean_run(&wait_exit(child, 60, "Ctrl+Q"));
+    quit_cleanly(d, child);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -367,8 +361,7 @@ fn the_default_layout_fits_1920x1080() {
         assert!(overflow(&r, tab) <= 0.0, "{tab} is cut off at 1920x1080: {}", r["overflow"]);
     }
     focus_window(xvfb.display.as_str());
-    xdotool(xvfb.display.as_str(), &["key", "ctrl+q"]);
-    assert_clean_run(&wait_exit(child, 60, "Ctrl+Q"));
+    quit_cleanly(xvfb.display.as_str(), child);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -391,8 +384,7 @@ fn a_click_on_a_lights_icon_selects_the_light() {
             r["selection"] == name
         });
     }
-    xdotool(d, &["key", "ctrl+q"]);
-    assert_clean_run(&wait_exit(child, 60, "Ctrl+Q"));
+    quit_cleanly(d, child);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -417,7 +409,6 @@ fn the_axis_widget_looks_from_above_and_a_second_click_from_below() {
     assert_eq!(r["selection"], Value::Null, "a click on the widget picks nothing");
     common::editor::click_at(d, &window, point(&r["widgets"]["axis.+y"]));
     wait_for(&mut child, &report, 60, "the view from below", |r| idle(r) && view_dir(r)[1] < -0.99);
-    xdotool(d, &["key", "ctrl+q"]);
-    assert_clean_run(&wait_exit(child, 60, "Ctrl+Q"));
+    quit_cleanly(d, child);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -10,29 +10,32 @@ use std::collections::HashMap;
 use std::process::Command;
 
 /// Every lane with spans is named for what runs there, not numbered ("thread 4").
-fn assert_every_lane_named(lanes: &Lanes, spans: &[(&str, &str, f64, f64)]) {
-    for name in lanes.values().filter(|n| spans.iter().any(|s| s.0 == n.as_str())) {
+fn assert_every_lane_named(lanes: &Lanes, spans: &[Span]) {
+    for name in lanes.values().filter(|n| spans.iter().any(|s| s.0 == **n)) {
         assert!(!name.starts_with("thread "), "an unnamed lane: {name} in {lanes:?}");
     }
 }
 
 /// A trace's lane names by (pid, tid).
-type Lanes = HashMap<(u64, u64), String>;
+type Lanes<'a> = HashMap<(u64, u64), &'a str>;
 
-/// The trace's lanes, and its spans as (lane, name, start, duration).
-fn lanes_and_spans(events: &[Value]) -> (Lanes, Vec<(String, String, f64, f64)>) {
-    let mut lanes: HashMap<(u64, u64), String> = HashMap::new();
+/// A span: its lane, name, start and duration.
+type Span<'a> = (&'a str, &'a str, f64, f64);
+
+/// The trace's lanes and spans, borrowed from its events.
+fn lanes_and_spans(events: &[Value]) -> (Lanes<'_>, Vec<Span<'_>>) {
+    let mut lanes = HashMap::new();
     for e in events.iter().filter(|e| e["ph"] == "M" && e["name"] == "thread_name") {
         lanes.insert(
             (e["pid"].as_u64().unwrap(), e["tid"].as_u64().unwrap()),
-            e["args"]["name"].as_str().unwrap().into(),
+            e["args"]["name"].as_str().unwrap(),
         );
     }
     let spans = (events.iter().filter(|e| e["ph"] == "X"))
         .map(|e| {
-            let lane = &lanes[&(e["pid"].as_u64().unwrap(), e["tid"].as_u64().unwrap())];
+            let lane = lanes[&(e["pid"].as_u64().unwrap(), e["tid"].as_u64().unwrap())];
             let (ts, dur) = (e["ts"].as_f64().unwrap(), e["dur"].as_f64().unwrap());
-            (lane.clone(), e["name"].as_str().unwrap().to_string(), ts, dur)
+            (lane, e["name"].as_str().unwrap(), ts, dur)
         })
         .collect();
     (lanes, spans)
@@ -55,8 +58,6 @@ fn editor_trace_names_every_lane() {
     assert_clean_run(&o);
     let trace: Value = serde_json::from_str(&std::fs::read_to_string(&path).expect("trace")).expect("JSON");
     let (lanes, spans) = lanes_and_spans(trace["traceEvents"].as_array().expect("traceEvents"));
-    let spans: Vec<(&str, &str, f64, f64)> =
-        spans.iter().map(|s| (s.0.as_str(), s.1.as_str(), s.2, s.3)).collect();
     assert!(spans.iter().any(|s| s.1 == "display-list build"), "the planner's lanes are in the trace");
     assert_every_lane_named(&lanes, &spans);
     let _ = std::fs::remove_dir_all(&dir);
@@ -75,16 +76,14 @@ fn render_trace_has_worker_lanes_and_gpu_pass_spans() {
     let trace: Value =
         serde_json::from_str(&std::fs::read_to_string(&path).expect("trace written")).expect("JSON");
     let (lanes, spans) = lanes_and_spans(trace["traceEvents"].as_array().expect("traceEvents"));
-    let spans: Vec<(&str, &str, f64, f64)> =
-        spans.iter().map(|s| (s.0.as_str(), s.1.as_str(), s.2, s.3)).collect();
     for s in &spans {
         assert!(s.3 >= 0.0 && s.2 >= 0.0, "{s:?}");
     }
 
-    let workers: Vec<&String> = lanes
+    let workers: Vec<&&str> = lanes
         .values()
         .filter(|name| name.starts_with("record worker"))
-        .filter(|name| spans.iter().any(|s| s.0 == name.as_str() && s.1.starts_with("record ")))
+        .filter(|name| spans.iter().any(|s| s.0 == **name && s.1.starts_with("record ")))
         .collect();
     assert!(workers.len() >= 2, "two worker lanes must record secondaries: {lanes:?}");
     assert!(spans.iter().any(|s| s.1 == "record forward"), "recording spans name their pass");

@@ -148,3 +148,10 @@ pub fn spawn_with_the_lamp_selected_at(xvfb: &Xvfb, dir: &Path, size: &str) -> (
     });
     (child, report, r)
 }
+
+/// Ctrl+Q to the editor (no unsaved changes, so no prompt) and a clean exit: status 0 and
+/// no validation message.
+pub fn quit_cleanly(display: &str, child: Child) {
+    xdotool(display, &["key", "ctrl+q"]);
+    super::run::assert_clean_run(&wait_exit(child, 60, "Ctrl+Q"));
+}
