@@ -6,6 +6,7 @@
 //! [`hecs::Entity`] handle (`spawn_at`), so later steps that name it stay valid. The derived
 //! components (world transform and bounds) are rebuilt by the next transform propagation.
 
+pub use crate::selection::{Pick, Selection};
 use coal_engine::frame::MaterialAsset;
 use coal_engine::math::Aabb;
 use coal_engine::scene::hierarchy::SceneError;
@@ -14,7 +15,7 @@ use coal_engine::scene::{
 };
 use coal_lua::Script;
 use hecs::{Entity, EntityBuilder, World};
-use std::collections::{HashMap, HashSet, VecDeque};
+use std::collections::VecDeque;
 use std::path::PathBuf;
 
 /// Undo steps kept; the oldest go first.
@@ -72,7 +73,7 @@ impl EntityState {
     }
 
     /// Makes `entity` exist with exactly this state (same handle).
-    fn restore(&self, world: &mut World, entity: Entity) {
+    pub(crate) fn restore(&self, world: &mut World, entity: Entity) {
         let mut b = EntityBuilder::new();
         if let Some(n) = &self.name {
             b.add(Name(n.clone()));
@@ -169,6 +170,31 @@ impl ComponentKind {
         }
     }
 
+    /// Gives `state` a default component of this kind; `render_model` is what a new render
+    /// component draws.
+    pub fn add_default_to(self, s: &mut EntityState, render_model: coal_engine::frame::ModelId) {
+        match self {
+            ComponentKind::Transform => s.transform = Some(Transform::IDENTITY),
+            ComponentKind::Animation => s.animation = Some(TrsAnimation::default()),
+            ComponentKind::Render => s.render = Some(Render::new(render_model)),
+            ComponentKind::Light => s.light = Some(Light { intensity: 3.0, ..Light::default() }),
+            ComponentKind::Camera => s.camera = Some(CameraComponent::default()),
+            ComponentKind::Script => s.script = Some(Script::new("script.lua")),
+        }
+    }
+
+    /// Takes this component out of `state`.
+    pub fn remove_from(self, s: &mut EntityState) {
+        match self {
+            ComponentKind::Transform => s.transform = None,
+            ComponentKind::Animation => s.animation = None,
+            ComponentKind::Render => s.render = None,
+            ComponentKind::Light => s.light = None,
+            ComponentKind::Camera => s.camera = None,
+            ComponentKind::Script => s.script = None,
+        }
+    }
+
     /// Whether `state` has this component.
     pub fn present(self, state: &EntityState) -> bool {
         match self {
@@ -195,7 +221,7 @@ struct Edit {
     /// Material assets changed: (index, before, after).
     materials: Vec<(usize, MaterialAsset, MaterialAsset)>,
     /// The selection before the step and after it: undo and redo put it back.
-    selection: [Option<Entity>; 2],
+    selection: [Selection; 2],
 }
 
 impl Edit {
@@ -231,8 +257,8 @@ pub struct Document {
     pub scene: Scene,
     /// Its file, once saved or opened.
     pub path: Option<PathBuf>,
-    /// The selected entity.
-    pub selection: Option<Entity>,
+    /// The selected entities.
+    pub selection: Selection,
     undo: VecDeque<Edit>,
     redo: Vec<Edit>,
     sealed: bool,
@@ -257,7 +283,7 @@ impl Document {
         Document {
             scene,
             path,
-            selection: None,
+            selection: Selection::NONE,
             undo: VecDeque::new(),
             redo: Vec::new(),
             sealed: true,
@@ -337,7 +363,7 @@ impl Document {
         if let (false, Some(key), Some(top)) = (self.sealed, &merge, self.undo.back_mut()) {
             if top.merge.as_ref() == Some(key) && same_entities(&top.after, &after) {
                 top.after = after;
-                top.selection[1] = self.selection;
+                top.selection[1] = self.selection.clone();
                 if top.is_empty() {
                     self.undo.pop_back();
                     return Ok(result);
@@ -348,24 +374,19 @@ impl Document {
                 return Ok(result);
             }
         }
-        let label = match (before.as_slice(), after.as_slice()) {
-            ([(e, Some(b))], [(_, Some(a))]) => {
-                crate::step_name::step_name(&b.display_name(*e), b, a).unwrap_or_else(|| label.to_string())
-            }
-            _ => label.to_string(),
-        };
-        let selection = [self.selection; 2];
+        let label = step_label(&before, &after).unwrap_or_else(|| label.to_string());
+        let selection = [self.selection.clone(), self.selection.clone()];
         self.push(Edit { label, before, after, merge, id: 0, materials: Vec::new(), selection });
         Ok(result)
     }
 
-    /// Selects `entity` as part of the step just recorded (a spawn or a duplicate selects what
-    /// it made): redo selects it again.
-    fn select_in_step(&mut self, entity: Option<Entity>) {
-        self.selection = entity;
+    /// Selects `selection` as part of the step just recorded (a spawn or a duplicate selects
+    /// what it made): redo selects it again.
+    pub(crate) fn select_in_step(&mut self, selection: Selection) {
         if let Some(top) = self.undo.back_mut().filter(|_| !self.sealed) {
-            top.selection[1] = entity;
+            top.selection[1] = selection.clone();
         }
+        self.selection = selection;
     }
 
     fn push(&mut self, mut edit: Edit) {
@@ -414,7 +435,7 @@ impl Document {
             merge,
             id: 0,
             materials: vec![(index, old, material)],
-            selection: [self.selection; 2],
+            selection: [self.selection.clone(), self.selection.clone()],
         });
         Ok(())
     }
@@ -441,7 +462,7 @@ impl Document {
             self.scene.assets.materials[*i] = before.clone();
             self.assets_version += 1;
         }
-        self.selection = edit.selection[0];
+        self.selection = edit.selection[0].clone();
         self.fix_selection();
         self.redo.push(edit);
         self.sealed = true;
@@ -456,7 +477,7 @@ impl Document {
             self.scene.assets.materials[*i] = after.clone();
             self.assets_version += 1;
         }
-        self.selection = edit.selection[1];
+        self.selection = edit.selection[1].clone();
         self.fix_selection();
         self.undo.push_back(edit);
         self.sealed = true;
@@ -464,9 +485,8 @@ impl Document {
     }
 
     fn fix_selection(&mut self) {
-        if self.selection.is_some_and(|e| !self.scene.world.contains(e)) {
-            self.selection = None;
-        }
+        let world = &self.scene.world;
+        self.selection.retain(|e| world.contains(*e));
     }
 
     /// Renames `entity` (an empty name removes it).
@@ -500,73 +520,17 @@ impl Document {
             state.restore(&mut scene.world, entity);
             Ok(())
         })?;
-        self.select_in_step(Some(entity));
+        self.select_in_step(Selection::one(Some(entity)));
         Ok(entity)
     }
 
     /// A handle no live entity uses (spawned and despawned, so its id is free again).
-    fn fresh_handle(&mut self) -> Entity {
+    pub(crate) fn fresh_handle(&mut self) -> Entity {
         let e = self.scene.world.spawn(());
         let _ = self.scene.world.despawn(e);
         // hecs hands the freed id back with a newer generation next time, so spawn_at with
         // this handle cannot collide with an entity spawned later.
         e
-    }
-
-    /// Copies `entity` and its descendants (same parent, names marked) and selects the copy.
-    pub fn duplicate(&mut self, entity: Entity) -> Result<Entity, EditError> {
-        let subtree = self.subtree(entity);
-        if subtree.is_empty() {
-            return Err(SceneError::NoSuchEntity(entity).into());
-        }
-        // Spawned together so the handles are distinct, then freed for `change` to fill.
-        let handles: Vec<Entity> = subtree.iter().map(|_| self.scene.world.spawn(())).collect();
-        for &h in &handles {
-            let _ = self.scene.world.despawn(h);
-        }
-        // Entity -> its copy's handle: looked up once per entity, not searched for.
-        let copy_of: HashMap<Entity, Entity> = subtree.iter().copied().zip(handles.iter().copied()).collect();
-        let states: Vec<EntityState> = subtree
-            .iter()
-            .map(|&e| {
-                let mut s = self.state(e).unwrap_or_default();
-                if let Some(copy) = s.parent.and_then(|p| copy_of.get(&p)) {
-                    s.parent = Some(*copy);
-                }
-                s
-            })
-            .collect();
-        let mut states = states;
-        if let Some(root) = states.first_mut() {
-            root.name = Some(format!("{} copy", root.display_name(entity)));
-        }
-        let label = format!("Duplicate {}", self.display_name(entity));
-        self.change(&label, None, &handles, |scene| {
-            for (s, &h) in states.iter().zip(&handles) {
-                s.restore(&mut scene.world, h);
-            }
-            Ok(())
-        })?;
-        self.select_in_step(Some(handles[0]));
-        Ok(handles[0])
-    }
-
-    /// Deletes `entity` and its descendants.
-    pub fn delete(&mut self, entity: Entity) -> Result<(), EditError> {
-        let subtree = self.subtree(entity);
-        if subtree.is_empty() {
-            return Err(SceneError::NoSuchEntity(entity).into());
-        }
-        let label = format!("Delete {}", self.display_name(entity));
-        self.change(&label, None, &subtree, |scene| {
-            for &e in &subtree {
-                let _ = scene.world.despawn(e);
-            }
-            Ok(())
-        })?;
-        let kept = self.selection.filter(|e| self.scene.world.contains(*e));
-        self.select_in_step(kept);
-        Ok(())
     }
 
     /// Adds a default `kind` component to `entity`; `render_model` is the model a new render
@@ -578,14 +542,7 @@ impl Document {
         render_model: coal_engine::frame::ModelId,
     ) -> Result<(), EditError> {
         let mut s = self.state(entity).ok_or(SceneError::NoSuchEntity(entity))?;
-        match kind {
-            ComponentKind::Transform => s.transform = Some(Transform::IDENTITY),
-            ComponentKind::Animation => s.animation = Some(TrsAnimation::default()),
-            ComponentKind::Render => s.render = Some(Render::new(render_model)),
-            ComponentKind::Light => s.light = Some(Light { intensity: 3.0, ..Light::default() }),
-            ComponentKind::Camera => s.camera = Some(CameraComponent::default()),
-            ComponentKind::Script => s.script = Some(Script::new("script.lua")),
-        }
+        kind.add_default_to(&mut s, render_model);
         let label = format!("Add {} to {}", kind.label(), self.display_name(entity));
         self.set_state(entity, s, &label, None)
     }
@@ -593,44 +550,9 @@ impl Document {
     /// Removes `kind` from `entity`.
     pub fn remove_component(&mut self, entity: Entity, kind: ComponentKind) -> Result<(), EditError> {
         let mut s = self.state(entity).ok_or(SceneError::NoSuchEntity(entity))?;
-        match kind {
-            ComponentKind::Transform => s.transform = None,
-            ComponentKind::Animation => s.animation = None,
-            ComponentKind::Render => s.render = None,
-            ComponentKind::Light => s.light = None,
-            ComponentKind::Camera => s.camera = None,
-            ComponentKind::Script => s.script = None,
-        }
+        kind.remove_from(&mut s);
         let label = format!("Remove {} from {}", kind.label(), self.display_name(entity));
         self.set_state(entity, s, &label, None)
-    }
-
-    /// `entity` and every descendant, parents before children; empty if it doesn't exist.
-    ///
-    /// One pass over the parent links builds the children of every entity, then a breadth-first
-    /// walk with an explicit queue: linear in entity count and with no recursion whatever the
-    /// depth (scanning every link for each entity of a 100,000-deep chain was quadratic).
-    pub fn subtree(&self, entity: Entity) -> Vec<Entity> {
-        if !self.scene.world.contains(entity) {
-            return Vec::new();
-        }
-        let mut children: HashMap<Entity, Vec<Entity>> = HashMap::new();
-        for (child, p) in self.scene.world.query::<&Parent>().iter() {
-            children.entry(p.0).or_default().push(child);
-        }
-        let mut out = vec![entity];
-        // A loop of Parent links (only by inserting them directly) must not be walked forever.
-        let mut seen: HashSet<Entity> = HashSet::from([entity]);
-        let mut i = 0;
-        while i < out.len() {
-            for &child in children.get(&out[i]).map_or(&[][..], Vec::as_slice) {
-                if seen.insert(child) {
-                    out.push(child);
-                }
-            }
-            i += 1;
-        }
-        out
     }
 
     /// Every entity's state (for play mode's restore point).
@@ -661,20 +583,27 @@ impl Document {
         world: glam::Mat4,
         merge: Option<String>,
     ) -> Result<(), EditError> {
-        let parent_world = match self.scene.parent(entity) {
-            Some(p) => self.scene.world_matrix(p)?,
-            None => glam::Mat4::IDENTITY,
-        };
-        let inverse = parent_world.inverse();
-        if !inverse.is_finite() || parent_world.determinant() == 0.0 {
-            return Err(EditError::Other("the parent's transform is singular".into()));
-        }
-        let local = coal_engine::scene::hierarchy::decompose(&(inverse * world))
-            .ok_or_else(|| EditError::Other("the transform is not finite".into()))?;
-        let mut s = self.state(entity).ok_or(SceneError::NoSuchEntity(entity))?;
-        s.transform = Some(local);
-        self.set_state(entity, s, "Transform", merge)
+        self.set_world_transforms(&[(entity, world)], merge)
     }
+}
+
+/// The name of a step that edits entities that exist before and after it, from what changed:
+/// "Move Crate", or for several "Move 2 entities" (named after the first one changed).
+fn step_label(
+    before: &[(Entity, Option<EntityState>)],
+    after: &[(Entity, Option<EntityState>)],
+) -> Option<String> {
+    let mut changed = Vec::new();
+    for ((e, b), (_, a)) in before.iter().zip(after) {
+        match (b, a) {
+            (Some(b), Some(a)) if b != a => changed.push((*e, b, a)),
+            (Some(_), Some(_)) => {}
+            _ => return None,
+        }
+    }
+    let &(e, b, a) = changed.first()?;
+    let name = if before.len() == 1 { b.display_name(e) } else { format!("{} entities", before.len()) };
+    crate::step_name::step_name(&name, b, a)
 }
 
 fn same_entities(a: &[(Entity, Option<EntityState>)], b: &[(Entity, Option<EntityState>)]) -> bool {
@@ -697,6 +626,7 @@ mod tests {
     use super::*;
     use coal_engine::frame::ModelSource;
     use glam::{Mat4, Quat, Vec3};
+    use std::collections::HashSet;
 
     fn doc() -> (Document, Entity, Entity) {
         let mut scene = Scene::default();
@@ -767,10 +697,10 @@ mod tests {
     #[test]
     fn deleting_takes_the_subtree_and_undo_brings_back_the_same_handles() {
         let (mut d, parent, child) = doc();
-        d.selection = Some(child);
+        d.selection.set(Some(child));
         d.delete(parent).unwrap();
         assert!(!d.scene.world.contains(child));
-        assert_eq!(d.selection, None);
+        assert!(d.selection.is_empty());
         d.undo();
         assert!(d.scene.world.contains(parent) && d.scene.world.contains(child));
         assert_eq!(d.scene.parent(child), Some(parent));
@@ -828,14 +758,14 @@ mod tests {
     #[test]
     fn undo_and_redo_put_the_selection_back() {
         let (mut d, parent, child) = doc();
-        d.selection = Some(child);
+        d.selection.set(Some(child));
         let copy = d.duplicate(parent).unwrap();
-        assert_eq!((d.selection, d.undo_label()), (Some(copy), Some("Duplicate Parent")));
-        d.selection = Some(parent);
+        assert_eq!((d.selection.primary(), d.undo_label()), (Some(copy), Some("Duplicate Parent")));
+        d.selection.set(Some(parent));
         d.undo();
-        assert_eq!(d.selection, Some(child), "as it was before the duplicate");
+        assert_eq!(d.selection.primary(), Some(child), "as it was before the duplicate");
         d.redo();
-        assert_eq!(d.selection, Some(copy), "as the duplicate left it");
+        assert_eq!(d.selection.primary(), Some(copy), "as the duplicate left it");
         d.set_world_transform(child, Mat4::IDENTITY, None).unwrap();
         assert_eq!(d.undo_label(), Some("Transform Child"));
     }

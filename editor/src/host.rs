@@ -485,11 +485,11 @@ impl Host {
                 );
             }
         }
-        if self.options.bench && self.editor.state.doc.selection.is_none() && loaded {
+        if self.options.bench && self.editor.state.doc.selection.is_empty() && loaded {
             let world = &self.editor.state.doc.scene.world;
             let first =
                 world.query::<&coal_engine::scene::Render>().iter().map(|(e, _)| e).min_by_key(|e| e.id());
-            self.editor.state.doc.selection = first;
+            self.editor.state.doc.selection.set(first);
         }
     }
 
@@ -498,6 +498,18 @@ impl Host {
         let (Some(gpu), Some(egui_state)) = (self.gpu.as_ref(), self.egui_state.as_mut()) else {
             return Err(EditError::Window("the window is gone".into()));
         };
+        let requests = &mut self.editor.state.requests;
+        if let Some(i) = requests.iter().position(|r| *r == Request::Paste) {
+            requests.remove(i);
+            match egui_state.clipboard_text() {
+                Some(text) => self.editor.state.paste(&text, None),
+                None => self.editor.state.console.push(
+                    Level::Warn,
+                    "Paste: the clipboard holds no text".into(),
+                    None,
+                ),
+            }
+        }
         let t = Instant::now();
         let input = egui_state.take_egui_input(&gpu.window);
         let mut output = {

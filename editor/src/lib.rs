@@ -6,12 +6,16 @@
 //! undoable; [`ui::Editor`] is the whole UI without a window, so egui_kittest drives it in tests.
 #![warn(missing_docs)]
 
+pub mod clipboard;
 pub mod console;
 pub mod document;
 pub mod files;
+mod group_edit;
 pub mod host;
 mod redraw;
 mod report;
+pub mod selection;
+mod shared_edit;
 mod step_name;
 pub mod ui;
 pub mod ui_frame;

@@ -149,12 +149,13 @@ pub(crate) fn write_report(path: &std::path::Path, editor: &Editor, facts: &Host
             intensity.map_or("null".into(), |i| i.to_string()),
         ));
     }
-    let selection = s
-        .doc
-        .selection
-        .and_then(|e| s.doc.scene.world.get::<&coal_engine::scene::Name>(e).ok().map(|n| n.0.clone()));
+    let name =
+        |e: hecs::Entity| s.doc.scene.world.get::<&coal_engine::scene::Name>(e).ok().map(|n| n.0.clone());
+    let selection = s.doc.selection.primary().and_then(name);
+    let selected: Vec<String> =
+        s.doc.selection.entities().iter().map(|&e| format!("{:?}", name(e).unwrap_or_default())).collect();
     let text = format!(
-        "{{\"frames\":{frames},\"window\":[{},{}],\"pixels_per_point\":1,\"viewport\":[{},{},{},{}],\"selection\":{},\"undo\":{},\"dirty\":{},\"loading\":{},\"title\":{:?},\"modal\":{},\"widgets\":{{{}}},\"overflow\":{{{}}},\"entities\":[{}],\"camera\":{{\"eye\":[{},{},{}],\"target\":[{},{},{}],\"fly_speed\":{}}},\"shadow_captures\":{},\"shadow_maps\":{},\"idle\":{idle},\"counts\":{},\"resident_bytes\":{}}}\n",
+        "{{\"frames\":{frames},\"window\":[{},{}],\"pixels_per_point\":1,\"viewport\":[{},{},{},{}],\"selection\":{},\"selected\":[{}],\"undo\":{},\"undo_label\":{},\"dirty\":{},\"loading\":{},\"title\":{:?},\"modal\":{},\"widgets\":{{{}}},\"overflow\":{{{}}},\"entities\":[{}],\"camera\":{{\"eye\":[{},{},{}],\"target\":[{},{},{}],\"fly_speed\":{}}},\"shadow_captures\":{},\"shadow_maps\":{},\"idle\":{idle},\"counts\":{},\"resident_bytes\":{}}}\n",
         window.width,
         window.height,
         rect.min.x,
@@ -162,7 +163,9 @@ pub(crate) fn write_report(path: &std::path::Path, editor: &Editor, facts: &Host
         rect.width(),
         rect.height(),
         selection.map_or("null".into(), |n| format!("{n:?}")),
+        selected.join(","),
         s.doc.undo_len(),
+        s.doc.undo_label().map_or("null".into(), |l| format!("{l:?}")),
         s.unsaved(),
         s.is_loading(),
         s.title(),

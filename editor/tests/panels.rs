@@ -89,7 +89,7 @@ fn clicking_a_tree_row_selects_and_the_inspector_shows_its_components() {
     h.get_by_label("Crate").click();
     h.run_steps(2);
     let crate_ = entity(&h, "Crate");
-    assert_eq!(h.state().state.doc.selection, Some(crate_));
+    assert_eq!(h.state().state.doc.selection.primary(), Some(crate_));
     // The inspector lists the crate's components and offers only what it lacks.
     h.get_by_label("Transform");
     h.get_by_label("Render");
@@ -218,18 +218,22 @@ fn a_click_in_the_viewport_picks_and_a_click_on_nothing_deselects() {
         let pos = on_screen(&h, name);
         assert!(rect.contains(pos), "{name} at {pos:?} is outside the viewport {rect:?}");
         click_at(&mut h, pos);
-        assert_eq!(h.state().state.doc.selection, Some(entity(&h, name)), "click on {name} at {pos:?}");
+        assert_eq!(
+            h.state().state.doc.selection.primary(),
+            Some(entity(&h, name)),
+            "click on {name} at {pos:?}"
+        );
     }
     // The top-left corner of the viewport shows the sky.
     click_at(&mut h, rect.min + egui::vec2(6.0, 6.0));
-    assert_eq!(h.state().state.doc.selection, None);
+    assert_eq!(h.state().state.doc.selection.primary(), None);
 }
 
 #[test]
 fn a_gizmo_drag_moves_the_selection_in_one_undo_step() {
     let mut h = harness(editor());
     let crate_ = entity(&h, "Crate");
-    h.state_mut().state.doc.selection = Some(crate_);
+    h.state_mut().state.doc.selection.set(Some(crate_));
     h.run_steps(2);
     let before = h.state().state.doc.world_transform(crate_).unwrap().w_axis.truncate();
     // The translate gizmo's centre handle (at the entity's origin) moves in the view plane.
@@ -246,7 +250,7 @@ fn a_gizmo_drag_moves_the_selection_in_one_undo_step() {
     let after = h.state().state.doc.world_transform(crate_).unwrap().w_axis.truncate();
     assert!((after - before).length() > 0.05, "the crate moved: {before} -> {after}");
     assert_eq!(h.state().state.doc.undo_len(), steps + 1, "one drag, one step");
-    assert_eq!(h.state().state.doc.selection, Some(crate_), "dragging the gizmo does not pick");
+    assert_eq!(h.state().state.doc.selection.primary(), Some(crate_), "dragging the gizmo does not pick");
     h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
     h.run_steps(2);
     let back = h.state().state.doc.world_transform(crate_).unwrap().w_axis.truncate();
@@ -395,7 +399,7 @@ fn an_obj_dragged_from_the_assets_panel_rests_on_the_surface_under_the_cursor() 
     drag(&mut h, from, to);
     let state = &h.state().state;
     assert_eq!(state.doc.scene.world.len(), count + 1, "{:?}", state.console.entries());
-    let spawned = state.doc.selection.expect("the new entity is selected");
+    let spawned = state.doc.selection.primary().expect("the new entity is selected");
     assert_eq!(state.doc.state(spawned).unwrap().name.as_deref(), Some("spot_triangulated"));
     let p = state.doc.world_transform(spawned).unwrap().w_axis.truncate();
     assert!(p.is_finite());
@@ -418,7 +422,7 @@ fn an_obj_dropped_over_nothing_goes_in_front_of_the_camera() {
     let to = rect.center_top() + egui::vec2(0.0, 8.0);
     drag(&mut h, from, to);
     let state = &h.state().state;
-    let spawned = state.doc.selection.expect("the new entity is selected");
+    let spawned = state.doc.selection.primary().expect("the new entity is selected");
     let p = state.doc.world_transform(spawned).unwrap().w_axis.truncate();
     let eye = state.camera.camera().eye;
     // Along the cursor's ray, which starts on the near plane (0.1 in front of the eye).
@@ -464,7 +468,7 @@ fn a_script_error_in_the_console_selects_its_entity_when_clicked() {
         .unwrap();
     line.click();
     h.run_steps(2);
-    assert_eq!(h.state().state.doc.selection, Some(spot));
+    assert_eq!(h.state().state.doc.selection.primary(), Some(spot));
 }
 
 #[test]
@@ -496,7 +500,7 @@ fn the_camera_orbits_with_the_right_button_zooms_with_the_wheel_and_frames_the_s
     h.run_steps(2);
     let orbited = h.state().state.camera;
     assert!((orbited.orbit.yaw - start.orbit.yaw).abs() > 0.1, "{start:?} -> {orbited:?}");
-    assert_eq!(h.state().state.doc.selection, None, "a right drag does not pick");
+    assert_eq!(h.state().state.doc.selection.primary(), None, "a right drag does not pick");
     // The wheel: zoom in.
     h.event(Event::MouseWheel {
         unit: egui::MouseWheelUnit::Line,
@@ -508,7 +512,7 @@ fn the_camera_orbits_with_the_right_button_zooms_with_the_wheel_and_frames_the_s
     assert!(h.state().state.camera.orbit.distance < orbited.orbit.distance);
     // F frames the selection: the orbit target moves to its bounds' centre.
     let crate_ = entity(&h, "Crate");
-    h.state_mut().state.doc.selection = Some(crate_);
+    h.state_mut().state.doc.selection.set(Some(crate_));
     h.key_press(Key::F);
     h.run_steps(2);
     let b = h.state().state.doc.scene.world.get::<&coal_engine::scene::WorldBounds>(crate_).unwrap().0;
@@ -594,5 +598,49 @@ fn a_hundred_thousand_deep_chain_lists_in_the_tree_laying_out_only_the_rows_on_s
     assert!(h.query_by_label("Deepest").is_none(), "rows far below the panel are not laid out");
     h.get_by_label("Link 3").click();
     h.run_steps(2);
-    assert_eq!(h.state().state.doc.selection, Some(entity(&h, "Link 3")));
+    assert_eq!(h.state().state.doc.selection.primary(), Some(entity(&h, "Link 3")));
+}
+
+fn selected(h: &Harness<'_, Editor>) -> Vec<Option<String>> {
+    h.state().state.doc.selection.entities().iter().map(|&e| name_of(h, e)).collect()
+}
+
+#[test]
+fn ctrl_and_shift_clicks_in_the_tree_select_several_and_the_inspector_edits_them_together() {
+    let mut h = harness(editor());
+    h.get_by_label("Crate").click();
+    h.run_steps(2);
+    h.get_by_label("Pillar").click_modifiers(Modifiers::COMMAND);
+    h.run_steps(2);
+    assert_eq!(selected(&h), [Some("Crate".into()), Some("Pillar".into())]);
+    assert_eq!(
+        h.state().state.doc.selection.primary(),
+        Some(entity(&h, "Pillar")),
+        "the last pick is active"
+    );
+    h.get_by_label("Crate").click_modifiers(Modifiers::COMMAND);
+    h.run_steps(2);
+    assert_eq!(selected(&h), [Some("Pillar".into())], "Ctrl-click takes a selected one out");
+    // Shift selects the rows from the active one to the clicked one: Pillar, its child, Sun.
+    h.get_by_label("Sun").click_modifiers(Modifiers::SHIFT);
+    h.run_steps(2);
+    assert_eq!(selected(&h), [Some("Pillar".into()), Some("Small box".into()), Some("Sun".into())]);
+
+    // Two lamps: a drag on the intensity field sets it in both, one step; their ranges stay.
+    h.get_by_label("Warm lamp").click();
+    h.run_steps(2);
+    h.get_by_label("Cool lamp").click_modifiers(Modifiers::COMMAND);
+    h.run_steps(2);
+    let (warm, cool) = (entity(&h, "Warm lamp"), entity(&h, "Cool lamp"));
+    let light = |h: &Harness<'_, Editor>, e| *h.state().state.doc.scene.world.get::<&Light>(e).unwrap();
+    let ranges = (light(&h, warm).range, light(&h, cool).range);
+    let field = h.state().state.frame.widgets.iter().find(|(k, _)| *k == "light.intensity").map(|w| w.1);
+    let field = field.expect("the intensity field is on screen");
+    let steps = h.state().state.doc.undo_len();
+    drag(&mut h, field, field + egui::vec2(60.0, 0.0));
+    let (w, c) = (light(&h, warm), light(&h, cool));
+    assert_eq!(w.intensity, c.intensity, "the edit reached both lamps");
+    assert_eq!((w.range, c.range), ranges, "what was not touched stays as it was");
+    assert_eq!(h.state().state.doc.undo_len(), steps + 1);
+    assert_eq!(h.state().state.doc.undo_label(), Some("Intensity of 2 entities"));
 }

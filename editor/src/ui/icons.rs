@@ -54,7 +54,7 @@ fn light_colour(c: Vec3) -> Color32 {
 
 /// Draws the icons, and the selected light's reach.
 pub(crate) fn draw(state: &EditorState, painter: &Painter, rect: Rect, view_proj: &Mat4) {
-    if let Some(e) = state.doc.selection {
+    for &e in state.doc.selection.entities() {
         if let (Ok(light), Some(world)) =
             (state.doc.scene.world.get::<&Light>(e), state.doc.world_transform(e))
         {
@@ -63,7 +63,7 @@ pub(crate) fn draw(state: &EditorState, painter: &Painter, rect: Rect, view_proj
     }
     let outline = Stroke::new(1.5, Color32::from_gray(20));
     for icon in icons(state, rect, view_proj) {
-        let selected = state.doc.selection == Some(icon.entity);
+        let selected = state.doc.selection.contains(icon.entity);
         let ring = Stroke::new(
             2.0,
             if selected { Color32::from_rgb(255, 170, 40) } else { Color32::from_gray(235) },

@@ -14,14 +14,17 @@ use glam::{EulerRot, Quat, Vec3};
 
 /// Draws the panel.
 pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
-    let Some(e) = state.doc.selection else {
+    let Some(e) = state.doc.selection.primary() else {
         ui.label("Nothing selected. Click an entity in the viewport or the scene tree.");
         return;
     };
     let Some(before) = state.doc.state(e) else {
-        state.doc.selection = None;
+        let world = &state.doc.scene.world;
+        state.doc.selection.retain(|e| world.contains(*e));
         return;
     };
+    let others: Vec<hecs::Entity> =
+        state.doc.selection.entities().iter().copied().filter(|o| *o != e).collect();
     let mut s = before.clone();
     let key = format!("inspector {:?}", e);
 
@@ -33,6 +36,15 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
         }
     });
     ui.label(format!("Entity {} (generation {})", e.id(), e.to_bits().get() >> 32));
+    if !others.is_empty() {
+        let text = format!(
+            "{} selected. These are {}'s fields; a field changed here changes in every selected entity \
+             that has the component.",
+            others.len() + 1,
+            before.display_name(e)
+        );
+        ui.label(egui::RichText::new(text).italics());
+    }
     let mut remove: Option<ComponentKind> = None;
 
     if let Some(t) = s.transform.as_mut() {
@@ -41,8 +53,8 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
             transform_fields(ui, "local", t);
         });
         // World: edited through the hierarchy, so a parented entity gets the local transform
-        // that lands it there.
-        if let Some(world) = state.doc.world_transform(e) {
+        // that lands it there. One entity's world place is not a field the others share.
+        if let Some(world) = state.doc.world_transform(e).filter(|_| others.is_empty()) {
             if let Some(mut w) = coal_engine::scene::hierarchy::decompose(&world) {
                 let old = w;
                 ui.indent("world", |ui| {
@@ -270,6 +282,17 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
     if let Some((index, asset)) = material_edit {
         let result = state.doc.set_material(index, asset, Some(format!("material {index}")));
         state.report(result, "Material");
+    } else if !others.is_empty() && (s != before || remove.is_some() || add.is_some()) {
+        // Added and removed components carry over like changed fields.
+        if let Some(kind) = remove {
+            kind.remove_from(&mut s);
+        }
+        if let Some(kind) = add {
+            let model = first_model(state);
+            kind.add_default_to(&mut s, model);
+        }
+        let result = state.doc.set_state_shared(e, s, &others, Some(key));
+        state.report(result, "Edit");
     } else if let Some(kind) = remove {
         let result = state.doc.remove_component(e, kind);
         state.report(result, "Remove component");

@@ -5,6 +5,9 @@
 //! frame's figures in [`FrameInfo`], and carries out the [`Request`]s it leaves.
 
 mod axis_widget;
+mod box_select;
+mod edit_selection;
+mod gizmo;
 mod icons;
 mod inspector;
 mod panels;
@@ -13,9 +16,9 @@ mod scene_tree;
 mod view_camera;
 mod viewport;
 
+pub use gizmo::GizmoSpace;
 pub use panels::shadow_image;
 pub use view_camera::{SavedCameras, ViewCamera};
-pub use viewport::GizmoSpace;
 
 use crate::console::{Console, Level};
 use crate::document::Document;
@@ -118,6 +121,8 @@ pub enum Request {
     Quit,
     /// Put every panel back where the default layout has it.
     ResetLayout,
+    /// Paste what the system clipboard holds (Edit > Paste: only the host can read it).
+    Paste,
 }
 
 /// One pass of the last frame, for the render graph and profiler panels.
@@ -238,7 +243,7 @@ pub struct EditorState {
     pub recent: Recent,
     pub(crate) loading: Option<Loading>,
     pub(crate) modal: Option<Modal>,
-    pub(crate) gizmo: viewport::GizmoState,
+    pub(crate) gizmo: gizmo::GizmoState,
     pub(crate) tree: scene_tree::TreeState,
     pub(crate) shadows: panels::ShadowPanel,
     /// Set while the render graph panel is on screen: the host works out the omitted passes
@@ -299,7 +304,7 @@ impl Editor {
                 recent: Recent::default(),
                 loading: None,
                 modal: None,
-                gizmo: viewport::GizmoState::default(),
+                gizmo: gizmo::GizmoState::default(),
                 tree: scene_tree::TreeState::default(),
                 shadows: panels::ShadowPanel::default(),
                 graph_wanted: false,
@@ -529,11 +534,9 @@ impl EditorState {
             self.new_scene();
         }
         if duplicate && !typing {
-            if let Some(e) = self.doc.selection {
-                let result = self.doc.duplicate(e).map(|_| ());
-                self.report(result, "Duplicate");
-            }
+            self.duplicate_selection();
         }
+        self.clipboard_keys(ctx);
         let (f11, f12) = ctx.input(|i| (i.key_pressed(Key::F11), i.key_pressed(Key::F12)));
         if f11 {
             self.fullscreen = !self.fullscreen;
@@ -615,6 +618,26 @@ impl EditorState {
                 if ui.add_enabled(self.doc.redo_len() > 0, egui::Button::new("Redo")).clicked() {
                     self.redo();
                 }
+                ui.separator();
+                let any = !self.doc.selection.is_empty();
+                let item = |ui: &mut egui::Ui, enabled: bool, text: &str, keys: &str| {
+                    ui.add_enabled(enabled, egui::Button::new(text).shortcut_text(keys)).clicked()
+                };
+                if item(ui, any, "Copy", "Ctrl+C") {
+                    self.copy_selection(ui.ctx());
+                }
+                if item(ui, any, "Cut", "Ctrl+X") {
+                    self.cut_selection(ui.ctx());
+                }
+                if item(ui, true, "Paste", "Ctrl+V") {
+                    self.requests.push(Request::Paste);
+                }
+                if item(ui, any, "Duplicate", "Ctrl+D") {
+                    self.duplicate_selection();
+                }
+                if item(ui, any, "Delete", "Del") {
+                    self.delete_selection();
+                }
             });
             ui.separator();
             let label = match self.play {
@@ -633,9 +656,9 @@ impl EditorState {
             }
             ui.separator();
             for (mode, label) in [
-                (viewport::GizmoKind::Translate, "Move (W)"),
-                (viewport::GizmoKind::Rotate, "Rotate (E)"),
-                (viewport::GizmoKind::Scale, "Scale (R)"),
+                (gizmo::GizmoKind::Translate, "Move (W)"),
+                (gizmo::GizmoKind::Rotate, "Rotate (E)"),
+                (gizmo::GizmoKind::Scale, "Scale (R)"),
             ] {
                 ui.selectable_value(&mut self.gizmo.kind, mode, label);
             }
@@ -1120,7 +1143,7 @@ impl EditorState {
         let world = &self.doc.scene.world;
         let found =
             world.query::<&coal_engine::scene::Name>().iter().find(|(_, n)| n.0 == name).map(|(e, _)| e);
-        self.doc.selection = found;
+        self.doc.selection.set(found);
         found.is_some()
     }
 

@@ -317,7 +317,7 @@ pub(crate) fn console(state: &mut EditorState, ui: &mut egui::Ui) {
     });
     if let Some(e) = select {
         if state.doc.scene.world.contains(e) {
-            state.doc.selection = Some(e);
+            state.doc.selection.set(Some(e));
         }
     }
 }

@@ -10,6 +10,7 @@
 
 use super::EditorState;
 use crate::console::Level;
+use crate::selection::Pick;
 use coal_engine::scene::Parent;
 use egui::{Align, Key, Layout, Rect, Sense, UiBuilder};
 use hecs::{Entity, World};
@@ -60,22 +61,16 @@ pub(crate) struct Row {
 pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
     ui.horizontal(|ui| {
         if ui.button("Create empty").clicked() {
-            let parent = state.doc.selection;
+            let parent = state.doc.selection.primary();
             let result = state.doc.create_empty(parent).map(|_| ());
             state.report(result, "Create");
         }
-        let selected = state.doc.selection;
-        if ui.add_enabled(selected.is_some(), egui::Button::new("Duplicate")).clicked() {
-            if let Some(e) = selected {
-                let result = state.doc.duplicate(e).map(|_| ());
-                state.report(result, "Duplicate");
-            }
+        let any = !state.doc.selection.is_empty();
+        if ui.add_enabled(any, egui::Button::new("Duplicate")).clicked() {
+            state.duplicate_selection();
         }
-        if ui.add_enabled(selected.is_some(), egui::Button::new("Delete")).clicked() {
-            if let Some(e) = selected {
-                let result = state.doc.delete(e);
-                state.report(result, "Delete");
-            }
+        if ui.add_enabled(any, egui::Button::new("Delete")).clicked() {
+            state.delete_selection();
         }
     });
     ui.add(
@@ -96,11 +91,11 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
         let width = ui.max_rect().width();
         let first = ((viewport.min.y / step).floor().max(0.0) as usize).min(rows.len());
         let end = ((viewport.max.y / step).ceil().max(0.0) as usize + 1).min(rows.len());
-        for (k, r) in rows[first..end].iter().enumerate() {
+        for k in 0..end - first {
             let top = origin.y + (first + k) as f32 * step;
             let rect = Rect::from_min_size(egui::pos2(origin.x, top), egui::vec2(width, row_height));
             let builder = UiBuilder::new().max_rect(rect).layout(Layout::left_to_right(Align::Center));
-            ui.scope_builder(builder, |ui| row(state, ui, &tree, *r, &mut drop));
+            ui.scope_builder(builder, |ui| row(state, ui, &tree, (&rows, first + k), &mut drop));
         }
         // The empty space below the tree: a drop there makes the entity a root.
         let rest_top = origin.y + rows.len() as f32 * step;
@@ -111,7 +106,7 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
             drop = Some((*child, None));
         }
         if response.clicked() {
-            state.doc.selection = None;
+            state.doc.selection.set(None);
         }
     });
     if let Some((child, parent)) = drop {
@@ -125,10 +120,9 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
     // Keys act on the selection while the pointer is over the panel and nothing is typed into.
     let typing = ui.ctx().text_edit_focused();
     if !typing && ui.ui_contains_pointer() {
-        if let Some(e) = state.doc.selection {
+        if let Some(e) = state.doc.selection.primary() {
             if ui.input(|i| i.key_pressed(Key::Delete)) {
-                let result = state.doc.delete(e);
-                state.report(result, "Delete");
+                state.delete_selection();
             } else if ui.input(|i| i.key_pressed(Key::F2)) {
                 let name = state.doc.state(e).map(|s| s.display_name(e)).unwrap_or_default();
                 state.tree.renaming = Some((e, name, true));
@@ -215,12 +209,13 @@ fn row(
     state: &mut EditorState,
     ui: &mut egui::Ui,
     tree: &Tree,
-    r: Row,
+    (rows, at): (&[Row], usize),
     drop: &mut Option<(Entity, Option<Entity>)>,
 ) {
+    let r = rows[at];
     let node = &tree.nodes[r.node];
     let e = node.entity;
-    let selected = state.doc.selection == Some(e);
+    let selected = state.doc.selection.contains(e);
     let id = ui.make_persistent_id(("tree", e.to_bits()));
     let renaming = state.tree.renaming.as_ref().is_some_and(|(r, _, _)| *r == e);
     let indent = ui.spacing().indent;
@@ -261,7 +256,7 @@ fn row(
         ui.dnd_drag_source(id.with("drag"), e, |ui| ui.selectable_label(selected, &node.name)).response;
     let response = ui.interact(response.rect, id.with("row"), Sense::click());
     if response.clicked() {
-        state.doc.selection = Some(e);
+        click(state, tree, rows, at, ui.input(Pick::of_click));
     }
     if response.double_clicked() {
         state.tree.renaming = Some((e, node.name.clone(), true));
@@ -276,6 +271,25 @@ fn row(
             egui::Stroke::new(1.0, ui.visuals().selection.stroke.color),
             egui::StrokeKind::Outside,
         );
+    }
+}
+
+/// A click on row `at`: Ctrl toggles it, Shift selects the rows from the active entity's row to
+/// it (as file lists do), a plain click selects it alone.
+fn click(state: &mut EditorState, tree: &Tree, rows: &[Row], at: usize, pick: Pick) {
+    let e = tree.nodes[rows[at].node].entity;
+    let anchor =
+        state.doc.selection.primary().and_then(|p| rows.iter().position(|r| tree.nodes[r.node].entity == p));
+    match (pick, anchor) {
+        (Pick::Add, Some(from)) => {
+            // The clicked row ends up active, so a second Shift-click extends from it.
+            let range: Vec<usize> =
+                if from <= at { (from..=at).collect() } else { (at..=from).rev().collect() };
+            for i in range {
+                state.doc.selection.add(tree.nodes[rows[i].node].entity);
+            }
+        }
+        _ => state.doc.selection.click(Some(e), pick),
     }
 }
 

@@ -1,67 +1,18 @@
 //! The viewport panel: the render graph's image, picking, the selection's bounds, the transform
-//! gizmo, and OBJ files dropped from the assets panel (the camera controls: `view_camera.rs`).
+//! gizmo, and OBJ files dropped from the assets panel (the camera controls: `view_camera.rs`; the
+//! gizmo: `gizmo.rs`).
 
+use super::gizmo::GizmoKind;
 use super::EditorState;
 use crate::console::Level;
 use crate::document::EntityState;
+use crate::selection::Pick;
 use coal_engine::math::Aabb;
 use coal_engine::picking::{pick, Ray};
 use coal_engine::scene::{Render, Transform, WorldBounds};
 use egui::{Color32, Key, PointerButton, Pos2, Rect, Sense, Stroke};
-use glam::{Mat4, Quat, Vec3};
+use glam::{Mat4, Vec3};
 use std::path::PathBuf;
-use transform_gizmo_egui::{Gizmo, GizmoConfig, GizmoExt, GizmoMode, GizmoOrientation, GizmoVisuals};
-
-/// Which transform the gizmo edits.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum GizmoKind {
-    /// Move (W).
-    #[default]
-    Translate,
-    /// Rotate (E).
-    Rotate,
-    /// Scale (R).
-    Scale,
-}
-
-/// The gizmo's axes.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum GizmoSpace {
-    /// World axes.
-    #[default]
-    World,
-    /// The entity's own axes.
-    Local,
-}
-
-/// The gizmo and its options.
-pub struct GizmoState {
-    pub(crate) gizmo: Gizmo,
-    /// Translate, rotate or scale.
-    pub kind: GizmoKind,
-    /// World or local axes.
-    pub space: GizmoSpace,
-    /// Snapping steps while Ctrl is held: metres, degrees, scale units.
-    pub snap: (f32, f32, f32),
-    drags: u64,
-    dragging: bool,
-    /// The viewport's own drag: its button, where it started, and whether Alt was held.
-    viewport_drag: Option<(PointerButton, Pos2, bool)>,
-}
-
-impl Default for GizmoState {
-    fn default() -> Self {
-        GizmoState {
-            gizmo: Gizmo::default(),
-            kind: GizmoKind::Translate,
-            space: GizmoSpace::World,
-            snap: (0.25, 15.0, 0.1),
-            drags: 0,
-            dragging: false,
-            viewport_drag: None,
-        }
-    }
-}
 
 /// Draws the viewport and handles its input.
 pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
@@ -95,13 +46,13 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
     let camera = state.camera.camera();
     let view_proj = camera.view_projection(aspect);
 
-    if let Some(selected) = state.doc.selection {
+    for &selected in state.doc.selection.entities() {
         draw_selection(state, &painter, rect, &view_proj, selected);
     }
     super::icons::draw(state, &painter, rect, &view_proj);
     let axes = super::axis_widget::draw(state, &painter, rect);
     state.frame.widgets.extend(axes);
-    let gizmo_active = gizmo(state, ui, rect, aspect);
+    let gizmo_active = super::gizmo::show(state, ui, rect, aspect);
 
     // The pointer is read from the raw input: the gizmo lays a widget under the cursor each
     // frame, which would take the viewport's clicks and drags from its response.
@@ -138,18 +89,28 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
         focus_selection(state);
     }
 
-    // Picking: a click (a press and release without moving) selects what is under the cursor;
-    // a click on nothing deselects.
+    // Picking: a click (a press and release without moving) selects what is under the cursor
+    // (Ctrl toggles it, Shift adds it); a plain click on nothing deselects. A left drag from
+    // empty space draws a box that selects what it holds.
     let released = ui.input(|i| i.pointer.button_released(PointerButton::Primary));
+    let pick = ui.input(Pick::of_click);
+    if let (Some((PointerButton::Primary, start, false)), true, Some(at)) = (drag, moved, pos) {
+        if released {
+            super::box_select::select(state, rect, &view_proj, (start, at), pick);
+        } else {
+            super::box_select::draw(&painter, start, at);
+        }
+    }
     if released {
         if let (Some((PointerButton::Primary, start, false)), false) = (drag, moved) {
             // The axis widget is over everything; a light's or camera's icon is in front of
             // whatever mesh is behind it.
             if !super::axis_widget::click(state, rect, start) {
-                state.doc.selection = match super::icons::pick(state, rect, &view_proj, start) {
+                let hit = match super::icons::pick(state, rect, &view_proj, start) {
                     Some(e) => Some(e),
                     None => pick_at(state, rect, start).and_then(|(e, _)| e),
                 };
+                state.doc.selection.click(hit, pick);
             }
         }
     }
@@ -197,14 +158,17 @@ fn focus_selection(state: &mut EditorState) {
     }
 }
 
-/// The selection's world bounds, or a unit box around its position when it draws nothing.
+/// The selection's world bounds: each selected entity's, or a unit box around its position
+/// when it draws nothing. `None` when nothing selected has a place.
 pub(crate) fn selection_bounds(state: &EditorState) -> Option<Aabb> {
-    let e = state.doc.selection?;
-    let bounds = state.doc.scene.world.get::<&WorldBounds>(e).map(|b| b.0).ok().filter(|b| !b.is_empty());
-    bounds.or_else(|| {
-        let p = state.doc.world_transform(e)?.w_axis.truncate();
-        Some(Aabb { min: p - Vec3::splat(0.5), max: p + Vec3::splat(0.5) })
-    })
+    let one = |e: hecs::Entity| {
+        let bounds = state.doc.scene.world.get::<&WorldBounds>(e).map(|b| b.0).ok().filter(|b| !b.is_empty());
+        bounds.or_else(|| {
+            let p = state.doc.world_transform(e)?.w_axis.truncate();
+            Some(Aabb { min: p - Vec3::splat(0.5), max: p + Vec3::splat(0.5) })
+        })
+    };
+    state.doc.selection.entities().iter().filter_map(|&e| one(e)).reduce(|a, b| a.union(&b))
 }
 
 /// Screen position (points) of a world point, or None behind the camera.
@@ -244,95 +208,6 @@ fn draw_selection(
     {
         painter.circle_stroke(p, 8.0, stroke);
     }
-}
-
-fn row_major(m: Mat4) -> transform_gizmo_egui::mint::RowMatrix4<f64> {
-    let c = m.transpose().to_cols_array_2d();
-    let r = |i: usize| c[i].map(f64::from);
-    [r(0), r(1), r(2), r(3)].into()
-}
-
-/// The gizmo on the selection; true while it is hovered or dragged (the camera and picking
-/// leave the pointer to it).
-fn gizmo(state: &mut EditorState, ui: &mut egui::Ui, rect: Rect, aspect: f32) -> bool {
-    let Some(e) = state.doc.selection else { return false };
-    if state.doc.scene.world.get::<&Transform>(e).is_err() {
-        return false;
-    }
-    let Some(world) = state.doc.world_transform(e) else { return false };
-    let Some(current) = coal_engine::scene::hierarchy::decompose(&world) else { return false };
-    let camera = state.camera.camera();
-    // The gizmo unprojects with OpenGL's conventions (clip y up, depth -1..1, a far plane), so
-    // it gets an ordinary projection of the same view rather than the renderer's reversed-Z one.
-    let projection = Mat4::perspective_rh_gl(camera.fov_y, aspect, camera.near.max(1e-3), 1e5);
-    let snapping = ui.input(|i| i.modifiers.command);
-    let (snap_distance, snap_angle, snap_scale) = state.gizmo.snap;
-    let modes = GizmoMode::all_from_kind(match state.gizmo.kind {
-        GizmoKind::Translate => transform_gizmo_egui::config::GizmoModeKind::Translate,
-        GizmoKind::Rotate => transform_gizmo_egui::config::GizmoModeKind::Rotate,
-        GizmoKind::Scale => transform_gizmo_egui::config::GizmoModeKind::Scale,
-    });
-    state.gizmo.gizmo.update_config(GizmoConfig {
-        view_matrix: row_major(camera.view()),
-        projection_matrix: row_major(projection),
-        viewport: transform_gizmo_egui::Rect::from_min_max(
-            transform_gizmo_egui::math::Pos2::new(rect.min.x, rect.min.y),
-            transform_gizmo_egui::math::Pos2::new(rect.max.x, rect.max.y),
-        ),
-        modes,
-        orientation: match state.gizmo.space {
-            GizmoSpace::World => GizmoOrientation::Global,
-            GizmoSpace::Local => GizmoOrientation::Local,
-        },
-        snapping,
-        snap_distance,
-        snap_angle: snap_angle.to_radians(),
-        snap_scale,
-        visuals: GizmoVisuals { gizmo_size: 90.0, ..GizmoVisuals::default() },
-        ..GizmoConfig::default()
-    });
-    let target = transform_gizmo_egui::math::Transform {
-        scale: [current.scale.x as f64, current.scale.y as f64, current.scale.z as f64].into(),
-        rotation: transform_gizmo_egui::mint::Quaternion {
-            v: [current.rotation.x as f64, current.rotation.y as f64, current.rotation.z as f64].into(),
-            s: current.rotation.w as f64,
-        },
-        translation: [
-            current.translation.x as f64,
-            current.translation.y as f64,
-            current.translation.z as f64,
-        ]
-        .into(),
-    };
-    let hovered =
-        ui.input(|i| i.pointer.hover_pos()).is_some_and(|p| state.gizmo.gizmo.pick_preview((p.x, p.y)));
-    let result = state.gizmo.gizmo.interact(ui, &[target]);
-    let dragging = result.is_some();
-    if dragging && !state.gizmo.dragging {
-        state.gizmo.drags += 1;
-    }
-    state.gizmo.dragging = dragging;
-    if let Some((_, transforms)) = result {
-        if let Some(t) = transforms.first() {
-            let s = Vec3::new(t.scale.x as f32, t.scale.y as f32, t.scale.z as f32);
-            let r = Quat::from_xyzw(
-                t.rotation.v.x as f32,
-                t.rotation.v.y as f32,
-                t.rotation.v.z as f32,
-                t.rotation.s as f32,
-            )
-            .normalize();
-            let p = Vec3::new(t.translation.x as f32, t.translation.y as f32, t.translation.z as f32);
-            let m = Mat4::from_scale_rotation_translation(s, r, p);
-            if m.is_finite() {
-                // A parented entity gets the local transform that puts it where the handle is.
-                let key = format!("gizmo {} {:?}", state.gizmo.drags, e);
-                let result = state.doc.set_world_transform(e, m, Some(key));
-                state.report(result, "Move");
-            }
-        }
-    }
-    hovered || dragging
 }
 
 fn spawn_dropped(state: &mut EditorState, rect: Rect, pos: Pos2, path: &std::path::Path) {

@@ -1,0 +1,128 @@
+//! The editor's commands on the whole selection, one undo step each: duplicate, delete, and
+//! copy, cut and paste through the system clipboard as scene-file text (so they work between
+//! two editor windows).
+
+use super::EditorState;
+use crate::console::Level;
+use coal_engine::math::Aabb;
+use egui::Pos2;
+use glam::Vec3;
+
+impl EditorState {
+    /// Duplicates the selected entities with their children (one step) and selects the copies.
+    pub fn duplicate_selection(&mut self) {
+        let roots = self.doc.selection.roots(&self.doc.scene.world);
+        if roots.is_empty() {
+            return;
+        }
+        let result = self.doc.duplicate_all(&roots).map(|_| ());
+        self.report(result, "Duplicate");
+    }
+
+    /// Deletes the selected entities with their children (one step).
+    pub fn delete_selection(&mut self) {
+        let roots = self.doc.selection.roots(&self.doc.scene.world);
+        if roots.is_empty() {
+            return;
+        }
+        let result = self.doc.delete_all(&roots);
+        self.report(result, "Delete");
+    }
+}
+
+impl EditorState {
+    /// Puts the selected entities with their children on the clipboard as scene-file text.
+    pub fn copy_selection(&mut self, ctx: &egui::Context) -> bool {
+        let roots = self.doc.selection.roots(&self.doc.scene.world);
+        if roots.is_empty() {
+            return false;
+        }
+        match crate::clipboard::copy_text(&self.doc, &roots) {
+            Ok(text) => {
+                ctx.copy_text(text);
+                let what = match roots.as_slice() {
+                    [e] => self.doc.display_name(*e),
+                    _ => format!("{} entities", roots.len()),
+                };
+                self.console.push(Level::Info, format!("Copied {what}"), None);
+                true
+            }
+            Err(e) => {
+                self.console.push(Level::Warn, format!("Copy: {e}"), None);
+                false
+            }
+        }
+    }
+
+    /// Copies the selection, then deletes it (one step).
+    pub fn cut_selection(&mut self, ctx: &egui::Context) {
+        if self.copy_selection(ctx) {
+            self.delete_selection();
+        }
+    }
+
+    /// Pastes the entities of `text` (a copy's scene-file text) as one step and selects them.
+    /// At `at` in the viewport they rest on the surface under it (or stand in front of the
+    /// camera); elsewhere they keep the place they were copied from.
+    pub fn paste(&mut self, text: &str, at: Option<Pos2>) {
+        let mut pasted = match crate::clipboard::read(&mut self.doc, text) {
+            Ok(p) => p,
+            Err(e) => return self.console.push(Level::Error, format!("Paste: {e}"), None),
+        };
+        let roots: Vec<usize> =
+            (0..pasted.states.len()).filter(|&i| pasted.states[i].1.parent.is_none()).collect();
+        if let Some(pos) = at {
+            let anchor = if pasted.bounds.is_empty() {
+                roots
+                    .first()
+                    .and_then(|&i| pasted.states[i].1.transform)
+                    .map_or(Vec3::ZERO, |t| t.translation)
+            } else {
+                pasted.bounds.center()
+            };
+            let local = Aabb { min: pasted.bounds.min - anchor, max: pasted.bounds.max - anchor };
+            let rect = self.viewport_rect;
+            if let Some(to) = super::placement::drop_translation(self, rect, pos, &local) {
+                for &i in &roots {
+                    if let Some(t) = pasted.states[i].1.transform.as_mut() {
+                        t.translation += to - anchor;
+                    }
+                }
+            }
+        }
+        let label = match roots.as_slice() {
+            [i] => format!("Paste {}", pasted.states[*i].1.display_name(pasted.states[*i].0)),
+            _ => format!("Paste {} entities", roots.len()),
+        };
+        let count = pasted.states.len();
+        let result = self.doc.insert_copies(&label, pasted.states).map(|_| ());
+        if result.is_ok() {
+            self.console.push(Level::Info, format!("{label} ({count} with children)"), None);
+        }
+        self.report(result, "Paste");
+    }
+
+    /// Copy, cut and paste from this frame's input (Ctrl+C, Ctrl+X, Ctrl+V), unless a text field
+    /// has the keys.
+    pub(crate) fn clipboard_keys(&mut self, ctx: &egui::Context) {
+        if ctx.text_edit_focused() {
+            return;
+        }
+        let events: Vec<egui::Event> = ctx.input(|i| {
+            let wanted =
+                |e: &&egui::Event| matches!(e, egui::Event::Copy | egui::Event::Cut | egui::Event::Paste(_));
+            i.events.iter().filter(wanted).cloned().collect()
+        });
+        let pointer = ctx.input(|i| i.pointer.hover_pos()).filter(|p| self.viewport_rect.contains(*p));
+        for e in events {
+            match e {
+                egui::Event::Copy => {
+                    self.copy_selection(ctx);
+                }
+                egui::Event::Cut => self.cut_selection(ctx),
+                egui::Event::Paste(text) => self.paste(&text, pointer),
+                _ => {}
+            }
+        }
+    }
+}
