@@ -11,6 +11,8 @@ layout(push_constant) uniform PostConstants {
     vec4 params;
     // xy: texel size of input_a.
     vec4 texel;
+    // The ground grid: world-from-clip.
+    mat4 matrix;
 } post;
 
 #endif

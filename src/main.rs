@@ -239,7 +239,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 frames,
                 screenshot,
                 validation: validation(validate),
-                settings: settings(&set)?,
+                settings: coal_editor::editor_settings(&set).map_err(|e| CliError::Input(e.to_string()))?,
                 vsync: !no_vsync,
                 trace,
                 report,

@@ -163,6 +163,7 @@ goldens! {
     bloom: Golden { name: "demo", scene: "demo", set: &[], off: Off::Set(&["bloom=off"]) };
     grayscale: Golden { name: "grayscale", scene: "demo", set: &["grayscale=on"], off: Off::Set(&["grayscale=off"]) };
     blur: Golden { name: "blur", scene: "demo", set: &["blur=1.5"], off: Off::Set(&["blur=0"]) };
+    ground_grid: Golden { name: "grid", scene: "demo", set: &["grid=on"], off: Off::Set(&["grid=off"]) };
     tonemapping: Golden { name: "demo", scene: "demo", set: &["tonemapper=aces"], off: Off::Set(&["tonemapper=none"]) };
     sky_cube: Golden { name: "sky_cube", scene: "sky_cube", set: &["bloom=off"], off: Off::Set(&["sky=off"]) };
     sky_procedural: Golden {

@@ -45,6 +45,7 @@ fn every_builtin_shader_compiles() {
         "bloom_up.frag",
         "blur.frag",
         "grayscale.frag",
+        "grid.frag",
         "gbuffer.frag",
         "deferred_lighting.frag",
         "sky.frag",

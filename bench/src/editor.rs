@@ -23,7 +23,7 @@ pub fn editor(
         frames: Some(frames + coal_editor::BENCH_WARM_UP),
         screenshot: None,
         validation: Validation::from_env(),
-        settings: Default::default(),
+        settings: coal_editor::editor_settings::<&str>(&[]).unwrap_or_default(),
         vsync: false,
         trace: None,
         report: None,

@@ -374,7 +374,7 @@ pub fn run_editor(options: &SoakOptions) -> Result<SoakReport, CliError> {
         frames: Some(frames),
         screenshot: None,
         validation: options.validation,
-        settings: Default::default(),
+        settings: coal_editor::editor_settings::<&str>(&[]).unwrap_or_default(),
         vsync: false,
         trace: None,
         report: Some(report_path),

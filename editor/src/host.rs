@@ -32,6 +32,18 @@ use winit::window::{Window, WindowId};
 /// first frames, the pipelines are made, and the shadow-map previews start.
 pub const BENCH_WARM_UP: u32 = 30;
 
+/// The editor's render settings for `--set` assignments: the defaults with the ground grid on
+/// (a view option of the editor; `--set grid=off` turns it off), then each assignment.
+pub fn editor_settings<S: AsRef<str>>(
+    assignments: &[S],
+) -> Result<coal_engine::settings::RenderSettings, coal_engine::settings::SettingError> {
+    let mut settings = coal_engine::settings::RenderSettings { grid: true, ..Default::default() };
+    for a in assignments {
+        settings.set(a.as_ref())?;
+    }
+    Ok(settings)
+}
+
 /// What `coal edit` was asked to do.
 #[derive(Clone, Debug)]
 pub struct EditOptions {

@@ -21,6 +21,6 @@ pub mod ui;
 pub mod ui_frame;
 
 pub use document::Document;
-pub use host::{run, EditError, EditOptions, EditReport, BENCH_WARM_UP};
+pub use host::{editor_settings, run, EditError, EditOptions, EditReport, BENCH_WARM_UP};
 pub use redraw::IdleFigure;
 pub use ui::{Editor, EditorState, PlayState, Tab};

@@ -69,6 +69,9 @@ pub struct RenderSettings {
     pub blur: f32,
     /// Convert the image to grey (Rec. 709 luminance).
     pub grayscale: bool,
+    /// The editor's ground grid on the y = 0 plane, fading with distance. A view option, never
+    /// kept with a scene.
+    pub grid: bool,
     /// The sky pass: the scene's skybox when it has one (`Auto`, the default), also a
     /// procedural sky when it has none (`On`), or never (`Off`).
     pub sky: SkyMode,
@@ -100,6 +103,7 @@ impl Default for RenderSettings {
             tonemapper: Tonemapper::Aces,
             blur: 0.0,
             grayscale: false,
+            grid: false,
             sky: SkyMode::Auto,
             light_model: None,
             energy_compensation: true,
@@ -123,7 +127,7 @@ pub struct SettingError {
 pub const SETTING_KEYS: &str = "path=forward|deferred, shadows=on|off, shadow_size=N, \
     shadow_filter=off|hw2x2|pcf3x3|pcf5x5|poisson16|pcss, shadow_distance=X, bloom=on|off, bloom_threshold=X, \
     bloom_intensity=X, bloom_levels=N, exposure=X, tonemapper=aces|agx|reinhard|none, blur=SIGMA, \
-    grayscale=on|off, sky=auto|on|off, light_model=material|pbr|blinn_phong, energy_compensation=on|off, force_passes=on|off";
+    grayscale=on|off, grid=on|off, sky=auto|on|off, light_model=material|pbr|blinn_phong, energy_compensation=on|off, force_passes=on|off";
 
 fn parse_bool(v: &str) -> Option<bool> {
     match v {
@@ -169,6 +173,7 @@ impl RenderSettings {
             "exposure" => self.exposure = positive(value).ok_or_else(bad)?,
             "blur" => self.blur = positive(value).filter(|b| *b <= 64.0).ok_or_else(bad)?,
             "grayscale" => self.grayscale = parse_bool(value).ok_or_else(bad)?,
+            "grid" => self.grid = parse_bool(value).ok_or_else(bad)?,
             "sky" => {
                 self.sky = match value {
                     "auto" => SkyMode::Auto,
@@ -240,6 +245,7 @@ impl RenderSettings {
             ),
             ("blur", self.blur.to_string()),
             ("grayscale", on(self.grayscale)),
+            ("grid", on(self.grid)),
             (
                 "sky",
                 match self.sky {

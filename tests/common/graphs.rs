@@ -39,5 +39,6 @@ pub fn plan_of(
         settings: settings.clone(),
         finite_checks,
         ui: None,
+        camera: (coal_engine::glam::Mat4::IDENTITY, coal_engine::glam::Vec3::ZERO),
     }
 }

@@ -34,6 +34,7 @@ const EMBEDDED: &[(&str, &str)] = &[
     ("bloom_up.frag", include_str!("../../shaders-glsl/bloom_up.frag")),
     ("blur.frag", include_str!("../../shaders-glsl/blur.frag")),
     ("grayscale.frag", include_str!("../../shaders-glsl/grayscale.frag")),
+    ("grid.frag", include_str!("../../shaders-glsl/grid.frag")),
     ("sky.frag", include_str!("../../shaders-glsl/sky.frag")),
     ("brdf.glsl", include_str!("../../shaders-glsl/brdf.glsl")),
     ("brdf_test.comp", include_str!("../../shaders-glsl/brdf_test.comp")),

@@ -843,7 +843,7 @@ impl EditorState {
             return;
         }
         self.stop();
-        self.settings = self.launch_settings.clone();
+        self.settings = RenderSettings { grid: self.settings.grid, ..self.launch_settings.clone() };
         self.saved_settings = coal_engine::scene_file::settings_map(&self.settings);
         self.replace_document(Document::new(coal_engine::scene::Scene::default(), None));
     }
@@ -947,7 +947,7 @@ impl EditorState {
                 for w in &loaded.warnings {
                     self.console.push(Level::Warn, w.clone(), None);
                 }
-                self.settings = self.launch_settings.clone();
+                self.settings = RenderSettings { grid: self.settings.grid, ..self.launch_settings.clone() };
                 for w in coal_engine::scene_file::apply_settings(&mut self.settings, &loaded.settings) {
                     self.console.push(Level::Warn, format!("{}: {w}", path.display()), None);
                 }

@@ -163,6 +163,7 @@ pub(crate) fn render_settings(state: &mut EditorState, ui: &mut egui::Ui) {
     );
     ui.add(egui::Slider::new(&mut s.blur, 0.0..=16.0).text("Blur"));
     ui.checkbox(&mut s.grayscale, "Grayscale");
+    ui.checkbox(&mut s.grid, "Ground grid (editor view, not kept with the scene)");
     combo(ui, "Sky", &mut s.sky, &[(SkyMode::Auto, "auto"), (SkyMode::On, "on"), (SkyMode::Off, "off")]);
     combo(
         ui,
@@ -177,7 +178,8 @@ pub(crate) fn render_settings(state: &mut EditorState, ui: &mut egui::Ui) {
     ui.checkbox(&mut s.energy_compensation, "Energy compensation");
     ui.checkbox(&mut s.force_passes, "Force every pass (no culling)");
     if ui.button("Reset to defaults").clicked() {
-        *s = coal_engine::settings::RenderSettings::default();
+        // The grid is a view option, not a render setting of the scene.
+        *s = coal_engine::settings::RenderSettings { grid: s.grid, ..Default::default() };
     }
 }
 

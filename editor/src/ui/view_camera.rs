@@ -30,18 +30,20 @@ pub struct ViewCamera {
 }
 
 impl ViewCamera {
-    /// The scene's own camera if it has one, else a view framing its bounds; flying crosses
-    /// the scene in about ten seconds.
+    /// The scene's own camera if it has one, else a view framing its bounds from above at an
+    /// angle (an empty scene: a 10 m square about the origin, so the ground grid is in view);
+    /// flying crosses the scene in about ten seconds.
     pub fn framing(scene: &Scene) -> ViewCamera {
         let frame = scene.extract(16.0 / 9.0);
         let has_camera = scene.world.query::<&coal_engine::scene::CameraComponent>().iter().next().is_some();
         let bounds = frame.bounds();
+        let view_dir = Vec3::new(-0.5, -0.4, -1.0);
         let camera = if has_camera {
             frame.camera
         } else if bounds.is_empty() {
-            Camera::default()
+            Camera::framing(&Aabb::new(Vec3::new(-5.0, 0.0, -5.0), Vec3::new(5.0, 1.0, 5.0)), 0.8, view_dir)
         } else {
-            Camera::framing(&bounds, 0.8, Vec3::new(-0.5, -0.4, -1.0))
+            Camera::framing(&bounds, 0.8, view_dir)
         };
         let size = if bounds.is_empty() { 10.0 } else { (bounds.max - bounds.min).length() };
         ViewCamera {

@@ -96,6 +96,9 @@ pub struct FramePlan {
     pub finite_checks: Option<(ResourceId, Vec<ResourceId>)>,
     /// With a UI output: the images and buffer the UI's passes import.
     pub ui: Option<UiImports>,
+    /// The camera's clip-from-world at the output's aspect, and its position: what a
+    /// full-screen pass needs to turn a pixel into a ray (the ground grid).
+    pub camera: (Mat4, glam::Vec3),
 }
 
 /// What the UI's passes import besides the viewport (the graph's output).
@@ -307,7 +310,7 @@ pub fn plan_frame(
     let graph_span = profiler.span("plan graph");
     let mut p = Planner::new(frame, settings, output);
     declare(&mut p);
-    let Planner { graph: PlanGraph { graph, specs, finite }, res, .. } = p;
+    let Planner { graph: PlanGraph { graph, specs, finite }, res, camera_clip, .. } = p;
     let compiled = graph.compile()?;
     drop(graph_span);
     // Display lists of the kept passes, built in parallel (the shadow and camera lists are the
@@ -327,6 +330,7 @@ pub fn plan_frame(
         settings: settings.clone(),
         finite_checks: finite.map(|f| (f.counts.id(), f.images)),
         ui: res.ui,
+        camera: (camera_clip, frame.camera.eye),
     })
 }
 

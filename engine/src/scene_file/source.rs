@@ -77,13 +77,14 @@ impl Default for SaveExtras<'_> {
 }
 
 /// The `--set` keys and values of `settings` that differ from the defaults (the benchmark-only
-/// `force_passes` is never kept with a scene).
+/// `force_passes` and the editor's `grid` are never kept with a scene).
 pub fn settings_map(settings: &RenderSettings) -> BTreeMap<String, String> {
     let defaults = RenderSettings::default().assignments();
+    let kept = |k: &str| k != "force_passes" && k != "grid";
     settings
         .assignments()
         .into_iter()
-        .filter(|(k, v)| k != "force_passes" && defaults.iter().all(|(dk, dv)| dk != k || dv != v))
+        .filter(|(k, v)| kept(k) && defaults.iter().all(|(dk, dv)| dk != k || dv != v))
         .collect()
 }
 

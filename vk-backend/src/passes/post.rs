@@ -25,6 +25,8 @@ pub enum PostShader {
     Blur,
     /// Rec. 709 luminance.
     Grayscale,
+    /// The editor's ground grid over the HDR image.
+    Grid,
 }
 
 impl PostShader {
@@ -36,6 +38,7 @@ impl PostShader {
             PostShader::BloomUp => "bloom_up.frag",
             PostShader::Blur => "blur.frag",
             PostShader::Grayscale => "grayscale.frag",
+            PostShader::Grid => "grid.frag",
         }
     }
 }
@@ -48,6 +51,8 @@ pub struct PostConstants {
     pub params: [f32; 4],
     /// Texel size of the first input.
     pub texel: [f32; 4],
+    /// A matrix for the shaders that need one (the grid's world-from-clip).
+    pub matrix: [[f32; 4]; 4],
 }
 
 /// Layout, shaders and pipelines (per shader and output format) of the post passes.
@@ -86,6 +91,7 @@ impl PostPass {
             PostShader::BloomUp,
             PostShader::Blur,
             PostShader::Grayscale,
+            PostShader::Grid,
         ] {
             fragments.insert(shader, shaders.module(device, shader.file(), &[])?);
         }

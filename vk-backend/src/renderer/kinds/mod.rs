@@ -18,6 +18,7 @@ mod deferred;
 mod finite;
 mod geometry;
 mod grayscale;
+mod grid;
 mod output;
 mod post;
 mod shadow;
@@ -63,6 +64,7 @@ static PASSES: &[&dyn FramePass] = &[
     &bloom::Bloom,
     &post::Blur,
     &grayscale::Grayscale,
+    &grid::Grid,
     &post::Tonemap,
     &output::Readback,
     &output::Present,

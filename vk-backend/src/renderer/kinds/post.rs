@@ -109,13 +109,18 @@ pub(super) fn prepare_post(
     let Some(&format) = attachment_formats(pass, f.images).0.first() else { return Ok(Prepared::default()) };
     let pipeline = r.post.pipeline(&r.pipeline_cache, shader, format)?;
     let inputs: Vec<&FrameImage> = pass.reads.iter().filter_map(|(id, _)| f.images.get(id)).collect();
-    let a = inputs.first().map_or(r.dummy_color.view, |i| i.view);
-    let b = inputs.get(1).map_or(r.dummy_color.view, |i| i.view);
-    let set = r.slots[f.slot].image_set(&r.device, r.post.set_layout.raw, &[a, b], r.linear_clamp.raw)?;
+    // A depth image is read texel by texel: depth formats need not filter linearly.
+    let bind = |i: Option<&&FrameImage>| match i {
+        Some(i) if i.format == crate::targets::DEPTH_FORMAT => (i.view, r.nearest_clamp.raw),
+        Some(i) => (i.view, r.linear_clamp.raw),
+        None => (r.dummy_color.view, r.linear_clamp.raw),
+    };
+    let bindings = [bind(inputs.first()), bind(inputs.get(1))];
+    let set = r.slots[f.slot].image_set_samplers(&r.device, r.post.set_layout.raw, &bindings)?;
     let extent = inputs.first().map_or(vk::Extent2D { width: 1, height: 1 }, |i| i.extent);
     let texel = [1.0 / extent.width as f32, 1.0 / extent.height as f32, 0.0, 0.0];
     let params = params.unwrap_or_else(|| f.plan.lists.get(index).map_or([0.0; 4], |l| l.params));
-    let constants = bytemuck::bytes_of(&PostConstants { params, texel }).to_vec();
+    let constants = bytemuck::bytes_of(&PostConstants { params, texel, ..PostConstants::default() }).to_vec();
     Ok(Prepared { pipeline: Some(pipeline), sets: vec![Some(set)], constants })
 }
 

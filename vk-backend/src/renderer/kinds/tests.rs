@@ -129,6 +129,21 @@ fn blur_and_grayscale_exist_only_when_asked_for() {
 }
 
 #[test]
+fn the_ground_grid_exists_only_when_asked_for_and_reads_the_depth_before_tonemapping() {
+    let frame = scene(vec![sun(false)], vec![draw(Vec3::ZERO, true)]);
+    assert_eq!(passes(&frame, &["bloom=off", "grid=off"], HEADLESS), ["forward", "tonemap", "readback"]);
+    assert_eq!(
+        passes(&frame, &["bloom=off", "grid=on"], HEADLESS),
+        ["forward", "grid", "tonemap", "readback"]
+    );
+    let plan =
+        plan_frame(&frame, &RenderSettings::from_assignments(&["grid=on"]).unwrap(), HEADLESS).unwrap();
+    let grid = plan.graph.passes.iter().find(|p| p.name == "grid").unwrap();
+    let read: Vec<&str> = grid.reads.iter().filter_map(|(id, _)| plan.graph.resource_name(*id)).collect();
+    assert!(read.contains(&"depth"), "{read:?}");
+}
+
+#[test]
 fn sky_pass_exists_only_when_on_and_draws_over_the_lit_image() {
     let frame = scene(vec![sun(false)], vec![draw(Vec3::ZERO, true)]);
     assert_eq!(passes(&frame, &["bloom=off"], HEADLESS), ["forward", "tonemap", "readback"]);
@@ -447,7 +462,7 @@ fn every_frame_shape() -> Vec<FramePlan> {
     let lights = vec![sun(true), spot_at(Vec3::new(0.0, 4.0, 0.0), Vec3::NEG_Y), point_at(Vec3::Y * 3.0)];
     let frame = FrameScene { skybox: true, ..scene(lights, vec![draw(Vec3::ZERO, true), translucent]) };
     let present = OutputDesc { kind: OutputKind::Present, ..HEADLESS };
-    let effects = ["bloom_levels=3", "blur=2", "grayscale=on", "sky=on"];
+    let effects = ["bloom_levels=3", "blur=2", "grayscale=on", "grid=on", "sky=on"];
     let mut plans = Vec::new();
     for path in ["path=forward", "path=deferred"] {
         for (on, forced) in [(&[][..], "force_passes=off"), (&effects[..], "force_passes=on")] {

@@ -1,0 +1,58 @@
+//! The viewport's tools in a real editor window under Xvfb: the ground grid (a pass of the
+//! frame's graph, on by default in the editor and gone with `grid=off`) and the axis widget's
+//! perspective/orthographic toggle.
+
+mod common;
+
+use common::run::assert_clean_run;
+use common::Xvfb;
+use std::path::Path;
+use std::process::Command;
+
+/// `coal edit --empty` for a few frames at 960x600, screenshotted; `set` as `--set`s.
+fn empty_editor_screenshot(xvfb: &Xvfb, dir: &Path, set: &[&str]) -> image::RgbImage {
+    let shot = dir.join("editor.png");
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_coal"));
+    cmd.args(["edit", "--validate", "--empty", "--frames", "4", "--size", "960x600", "--config-dir"])
+        .arg(dir.join("config"))
+        .arg("--screenshot")
+        .arg(&shot);
+    for s in set {
+        cmd.args(["--set", s]);
+    }
+    let out =
+        cmd.env("DISPLAY", &xvfb.display).env_remove("WAYLAND_DISPLAY").output().expect("run coal edit");
+    assert_clean_run(&out);
+    image::open(&shot).expect("the screenshot").to_rgb8()
+}
+
+/// Pixels of the viewport's middle (below and left of the axis widget) that are the grid's red
+/// X axis or blue Z axis.
+fn axis_pixels(image: &image::RgbImage) -> (u32, u32) {
+    let (mut red, mut blue) = (0, 0);
+    for y in 160..400 {
+        for x in 190..600 {
+            let [r, g, b] = image.get_pixel(x, y).0.map(i32::from);
+            red += (r > g + 60 && r > b + 60) as u32;
+            blue += (b > r + 60 && b > g + 40) as u32;
+        }
+    }
+    (red, blue)
+}
+
+#[test]
+fn an_empty_scene_shows_the_ground_grid_with_its_axes_and_grid_off_takes_it_away() {
+    let xvfb = Xvfb::start("1280x800x24");
+    let dir = common::editor::temp("grid");
+    let on = empty_editor_screenshot(&xvfb, &dir, &[]);
+    let (red, blue) = axis_pixels(&on);
+    assert!(red > 40 && blue > 40, "the X and Z axes are drawn: {red} red, {blue} blue pixels");
+    // Grey lines: many pixels brighter than the dark background.
+    let lit = (160..400)
+        .flat_map(|y| (190..600).map(move |x| (x, y)))
+        .filter(|&(x, y)| on.get_pixel(x, y).0.iter().map(|&c| c as u32).sum::<u32>() > 150);
+    assert!(lit.count() > 400, "the grid's lines are drawn");
+    let off = empty_editor_screenshot(&xvfb, &dir, &["grid=off"]);
+    assert_eq!(axis_pixels(&off), (0, 0), "grid=off draws no grid");
+    let _ = std::fs::remove_dir_all(&dir);
+}
