@@ -92,6 +92,7 @@ pub fn grid_frame(n: usize) -> FrameScene {
             up: Vec3::Y,
             fov_y: 0.9,
             near: 0.1,
+            orthographic: false,
         },
         lights: vec![FrameLight::directional(Vec3::new(0.3, -1.0, -0.4), Vec3::ONE, 3.0)],
         sky_ambient: Vec3::splat(0.05),

@@ -155,7 +155,7 @@ pub(crate) fn write_report(path: &std::path::Path, editor: &Editor, facts: &Host
     let selected: Vec<String> =
         s.doc.selection.entities().iter().map(|&e| format!("{:?}", name(e).unwrap_or_default())).collect();
     let text = format!(
-        "{{\"frames\":{frames},\"window\":[{},{}],\"pixels_per_point\":1,\"viewport\":[{},{},{},{}],\"selection\":{},\"selected\":[{}],\"undo\":{},\"undo_label\":{},\"dirty\":{},\"loading\":{},\"title\":{:?},\"modal\":{},\"widgets\":{{{}}},\"overflow\":{{{}}},\"entities\":[{}],\"camera\":{{\"eye\":[{},{},{}],\"target\":[{},{},{}],\"fly_speed\":{}}},\"shadow_captures\":{},\"shadow_maps\":{},\"idle\":{idle},\"counts\":{},\"resident_bytes\":{}}}\n",
+        "{{\"frames\":{frames},\"window\":[{},{}],\"pixels_per_point\":1,\"viewport\":[{},{},{},{}],\"selection\":{},\"selected\":[{}],\"undo\":{},\"undo_label\":{},\"dirty\":{},\"loading\":{},\"title\":{:?},\"modal\":{},\"widgets\":{{{}}},\"overflow\":{{{}}},\"entities\":[{}],\"camera\":{{\"eye\":[{},{},{}],\"target\":[{},{},{}],\"fly_speed\":{},\"orthographic\":{}}},\"shadow_captures\":{},\"shadow_maps\":{},\"idle\":{idle},\"counts\":{},\"resident_bytes\":{}}}\n",
         window.width,
         window.height,
         rect.min.x,
@@ -180,6 +180,7 @@ pub(crate) fn write_report(path: &std::path::Path, editor: &Editor, facts: &Host
         camera.target.y,
         camera.target.z,
         s.camera.fly_speed,
+        s.camera.orthographic,
         s.frame.shadow_generation,
         s.frame.shadow_maps.len(),
         counts.as_ref().map_or("null".into(), |c| c.to_json()),

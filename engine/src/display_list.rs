@@ -237,6 +237,7 @@ mod tests {
                 up: Vec3::Y,
                 fov_y: 1.0,
                 near: 0.1,
+                orthographic: false,
             },
             lights: Vec::new(),
             sky_ambient: Vec3::ZERO,

@@ -60,7 +60,14 @@ mod tests {
     use crate::camera::Camera;
 
     fn camera() -> Camera {
-        Camera { eye: Vec3::new(0.0, 0.0, 5.0), target: Vec3::ZERO, up: Vec3::Y, fov_y: 1.0, near: 0.1 }
+        Camera {
+            eye: Vec3::new(0.0, 0.0, 5.0),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            fov_y: 1.0,
+            near: 0.1,
+            orthographic: false,
+        }
     }
 
     fn cube(center: Vec3) -> Aabb {

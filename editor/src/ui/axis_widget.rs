@@ -1,6 +1,7 @@
 //! The axis widget in the viewport's top-right corner: the world axes as the camera sees them.
 //! A click on an axis end looks along that axis at the orbit target (+Y: from above); a second
-//! click on the same end looks from the opposite side.
+//! click on the same end looks from the opposite side. The label under it ("Persp", "Ortho")
+//! switches between perspective and orthographic.
 
 use super::EditorState;
 use egui::{Align2, Color32, FontId, Painter, Pos2, Rect, Stroke};
@@ -14,6 +15,12 @@ const END_RADIUS: f32 = 8.0;
 /// The widget's centre in a viewport at `rect`.
 fn centre(rect: Rect) -> Pos2 {
     rect.right_top() + egui::vec2(-(LENGTH + 16.0), LENGTH + 16.0)
+}
+
+/// The perspective/orthographic switch under the widget.
+fn projection_switch(rect: Rect) -> Rect {
+    let c = centre(rect) + egui::vec2(0.0, LENGTH + END_RADIUS + 16.0);
+    Rect::from_center_size(c, egui::vec2(46.0, 18.0))
 }
 
 /// One axis end on screen.
@@ -74,7 +81,19 @@ pub(crate) fn draw(state: &EditorState, painter: &Painter, rect: Rect) -> Vec<(&
             painter.circle(end.at, END_RADIUS * 0.7, end.colour.gamma_multiply(0.35), stroke);
         }
     }
-    ends.iter().map(|e| (e.name, e.at)).collect()
+    let switch = projection_switch(rect);
+    painter.rect_filled(switch, 4.0, Color32::from_black_alpha(110));
+    let label = if state.camera.orthographic { "Ortho" } else { "Persp" };
+    painter.text(
+        switch.center(),
+        Align2::CENTER_CENTER,
+        label,
+        FontId::proportional(12.0),
+        Color32::from_gray(230),
+    );
+    let mut widgets: Vec<(&'static str, Pos2)> = ends.iter().map(|e| (e.name, e.at)).collect();
+    widgets.push(("axis.projection", switch.center()));
+    widgets
 }
 
 /// The axis end under `pos`, if any (the nearest the viewer first).
@@ -86,6 +105,10 @@ fn end_at(state: &EditorState, rect: Rect, pos: Pos2) -> Option<Vec3> {
 /// Handles a click at `pos`: true when it was on the widget (and the camera now looks along the
 /// axis clicked, or from its other side when it already did).
 pub(crate) fn click(state: &mut EditorState, rect: Rect, pos: Pos2) -> bool {
+    if projection_switch(rect).contains(pos) {
+        state.camera.orthographic = !state.camera.orthographic;
+        return true;
+    }
     if centre(rect).distance(pos) > LENGTH + END_RADIUS + 4.0 {
         return false;
     }

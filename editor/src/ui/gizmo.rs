@@ -111,7 +111,12 @@ fn configure(state: &mut EditorState, ui: &egui::Ui, rect: Rect, aspect: f32) {
     let camera = state.camera.camera();
     // The gizmo unprojects with OpenGL's conventions (clip y up, depth -1..1, a far plane), so
     // it gets an ordinary projection of the same view rather than the renderer's reversed-Z one.
-    let projection = Mat4::perspective_rh_gl(camera.fov_y, aspect, camera.near.max(1e-3), 1e5);
+    let projection = if camera.orthographic {
+        let (h, depth) = (camera.ortho_half_height(), camera.ortho_depth());
+        Mat4::orthographic_rh_gl(-h * aspect, h * aspect, -h, h, -depth, depth)
+    } else {
+        Mat4::perspective_rh_gl(camera.fov_y, aspect, camera.near.max(1e-3), 1e5)
+    };
     let snapping = ui.input(|i| i.modifiers.command);
     let (snap_distance, snap_angle, snap_scale) = state.gizmo.snap;
     let modes = GizmoMode::all_from_kind(match state.gizmo.kind {

@@ -27,6 +27,8 @@ pub struct ViewCamera {
     pub near: f32,
     /// Flying speed, scene units per second (independent of the orbit's distance).
     pub fly_speed: f32,
+    /// An orthographic view (the axis widget's switch); the orbit distance sets its size.
+    pub orthographic: bool,
 }
 
 impl ViewCamera {
@@ -51,12 +53,13 @@ impl ViewCamera {
             fov_y: camera.fov_y,
             near: camera.near,
             fly_speed: (size / 10.0).clamp(0.1, 1e4),
+            orthographic: false,
         }
     }
 
     /// The camera frames are rendered from.
     pub fn camera(&self) -> Camera {
-        self.orbit.camera(self.fov_y, self.near)
+        Camera { orthographic: self.orthographic, ..self.orbit.camera(self.fov_y, self.near) }
     }
 
     /// Frames `bounds` (the F key).
@@ -160,6 +163,8 @@ struct SavedCamera {
     pitch: f32,
     distance: f32,
     fly_speed: f32,
+    #[serde(default)]
+    orthographic: bool,
 }
 
 /// The editor camera of each scene the user opened, by the scene file's path, kept in the
@@ -199,6 +204,7 @@ impl SavedCameras {
             fov_y,
             near,
             fly_speed: s.fly_speed,
+            orthographic: s.orthographic,
         })
     }
 
@@ -211,6 +217,7 @@ impl SavedCameras {
             pitch: o.pitch,
             distance: o.distance,
             fly_speed: camera.fly_speed,
+            orthographic: camera.orthographic,
         };
         self.cameras.insert(key, saved);
     }
@@ -234,7 +241,7 @@ mod tests {
 
     fn at(distance: f32) -> ViewCamera {
         let orbit = OrbitController { distance, ..OrbitController::default() };
-        ViewCamera { orbit, fov_y: 0.8, near: 0.1, fly_speed: 3.0 }
+        ViewCamera { orbit, fov_y: 0.8, near: 0.1, fly_speed: 3.0, orthographic: false }
     }
 
     #[test]

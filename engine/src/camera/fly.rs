@@ -91,7 +91,14 @@ impl FlyController {
 
     /// The camera for rendering.
     pub fn camera(&self, fov_y: f32, near: f32) -> Camera {
-        Camera { eye: self.position, target: self.position + self.forward(), up: Vec3::Y, fov_y, near }
+        Camera {
+            eye: self.position,
+            target: self.position + self.forward(),
+            up: Vec3::Y,
+            fov_y,
+            near,
+            orthographic: false,
+        }
     }
 }
 

@@ -20,7 +20,8 @@ const MIN_NEAR: f32 = 1e-5;
 /// The field of view stays strictly inside (0, pi).
 const MIN_FOV: f32 = 1e-3;
 
-/// A right-handed, Y-up perspective camera.
+/// A right-handed, Y-up camera: perspective, or orthographic with the view a perspective one
+/// has at the target's distance (so toggling keeps what is framed).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
     /// Position in world space.
@@ -33,6 +34,8 @@ pub struct Camera {
     pub fov_y: f32,
     /// Distance of the near plane; there is no far plane.
     pub near: f32,
+    /// Orthographic: parallel rays, a view `2 * |target - eye| * tan(fov_y / 2)` high.
+    pub orthographic: bool,
 }
 
 impl Default for Camera {
@@ -44,6 +47,7 @@ impl Default for Camera {
             up: Vec3::Y,
             fov_y: 60f32.to_radians(),
             near: 0.01,
+            orthographic: false,
         }
     }
 }
@@ -87,15 +91,44 @@ impl Camera {
     ///
     /// A non-positive or non-finite `aspect` is treated as 1, and `fov_y` and
     /// `near` are clamped to usable values.
+    ///
+    /// Orthographic: reversed-Z too, over [`Camera::ortho_depth`] on both sides of the eye (what
+    /// is behind the eye shows: the eye only says which way is forward).
     pub fn projection(&self, aspect: f32) -> Mat4 {
         let aspect = if aspect.is_finite() && aspect > 0.0 { aspect } else { 1.0 };
         let fov = sanitize_fov(self.fov_y);
         let near = if self.near.is_finite() { self.near.max(MIN_NEAR) } else { MIN_NEAR };
-        let mut m = Mat4::perspective_infinite_reverse_rh(fov, aspect, near);
+        let mut m = if self.orthographic {
+            let half_height = self.ortho_half_height();
+            let (w, h, depth) = (half_height * aspect, half_height, self.ortho_depth());
+            // glam maps -near to depth 0 and -far to 1: near = depth, far = -depth reverses it.
+            Mat4::orthographic_rh(-w, w, -h, h, depth, -depth)
+        } else {
+            Mat4::perspective_infinite_reverse_rh(fov, aspect, near)
+        };
         // Clip y down: negating the y scale flips the image upright on a
         // y-down framebuffer.
         m.y_axis.y = -m.y_axis.y;
         m
+    }
+
+    /// Half the height of the orthographic view: the perspective view's at the target.
+    pub fn ortho_half_height(&self) -> f32 {
+        let distance = self.eye.distance(self.target);
+        let distance = if distance.is_finite() { distance.clamp(MIN_NEAR, 1e7) } else { 1.0 };
+        distance * (sanitize_fov(self.fov_y) * 0.5).tan()
+    }
+
+    /// How far in front of and behind the eye an orthographic view reaches: a thousand times
+    /// the target's distance (at least 1 km), which keeps float depth steps under a
+    /// thousandth of that distance.
+    pub fn ortho_depth(&self) -> f32 {
+        let distance = self.eye.distance(self.target);
+        if distance.is_finite() {
+            (distance * 1000.0).clamp(1000.0, 1e9)
+        } else {
+            1000.0
+        }
     }
 
     /// `projection(aspect) * view()`.
@@ -125,6 +158,7 @@ impl Camera {
             // Infinite reversed-Z keeps precision, so a near plane well in
             // front of the object costs nothing and allows zooming in.
             near: (radius * 0.01).max(MIN_NEAR),
+            orthographic: false,
         }
     }
 }

@@ -144,6 +144,7 @@ impl OrbitController {
             up: Vec3::Y,
             fov_y,
             near,
+            orthographic: false,
         }
     }
 

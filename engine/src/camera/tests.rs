@@ -1,5 +1,5 @@
 use super::*;
-use glam::{Vec4, Vec4Swizzles};
+use glam::{Vec3Swizzles, Vec4, Vec4Swizzles};
 
 fn clip(m: Mat4, p: Vec3) -> Vec4 {
     m * p.extend(1.0)
@@ -215,4 +215,41 @@ fn orbiting_and_zooming_about_a_pivot_keep_it_in_place_on_screen() {
     o.pan_at_depth(50.0, 0.0, 500.0, o.depth_of(pivot));
     let moved = on_screen(&o, pivot);
     assert!(moved.x > x && (moved.y - y).abs() < 1e-3, "panning drags the pivot with the cursor");
+}
+
+#[test]
+fn an_orthographic_view_frames_what_the_perspective_one_does_at_the_target_with_reversed_depth() {
+    let persp = Camera { eye: Vec3::new(0.0, 0.0, 10.0), target: Vec3::ZERO, ..Camera::default() };
+    let ortho = Camera { orthographic: true, ..persp };
+    let (p, o) = (persp.view_projection(1.5), ortho.view_projection(1.5));
+    // At the target's distance both put a point at the same place on screen.
+    let at_target = Vec3::new(2.0, 1.0, 0.0);
+    assert!((ndc(p, at_target).xy() - ndc(o, at_target).xy()).length() < 1e-5);
+    // Orthographic: the same place whatever the depth; nearer is a larger depth value.
+    let near = ndc(o, Vec3::new(2.0, 1.0, 5.0));
+    let far = ndc(o, Vec3::new(2.0, 1.0, -50.0));
+    assert!((near.xy() - far.xy()).length() < 1e-5 && near.z > far.z, "{near} {far}");
+    // Behind the eye still shows (the eye only says which way is forward), in 0..1.
+    let behind = ndc(o, Vec3::new(0.0, 0.0, 20.0));
+    assert!(behind.z > near.z && behind.z <= 1.0 && far.z >= 0.0, "{behind}");
+}
+
+#[test]
+fn orthographic_picking_rays_are_parallel_and_the_projection_stays_finite_in_hard_cases() {
+    let ortho =
+        Camera { eye: Vec3::new(3.0, 4.0, 5.0), target: Vec3::ZERO, orthographic: true, ..Camera::default() };
+    let (view, proj) = (ortho.view(), ortho.projection(1.0));
+    let ray = |x, y| crate::picking::Ray::from_screen(x, y, 200.0, 200.0, &view, &proj).unwrap();
+    let (a, b) = (ray(10.0, 20.0), ray(180.0, 150.0));
+    assert!(a.direction().abs_diff_eq(ortho.forward(), 1e-4), "{:?}", a.direction());
+    assert!(b.direction().abs_diff_eq(a.direction(), 1e-4));
+    for bad in [
+        Camera { eye: Vec3::ZERO, target: Vec3::ZERO, ..ortho },
+        Camera { eye: Vec3::splat(f32::NAN), ..ortho },
+        Camera { eye: Vec3::new(1e9, 0.0, 0.0), fov_y: f32::INFINITY, ..ortho },
+    ] {
+        for aspect in [1.0, 0.0, f32::NAN, 1e4] {
+            assert!(bad.projection(aspect).is_finite(), "{bad:?} at {aspect}");
+        }
+    }
 }

@@ -94,6 +94,10 @@ fn directional_coverage(
     max_distance: f32,
 ) -> (Vec3, f32) {
     let (scene_center, scene_radius) = (bounds.center(), bounds.bounding_radius().max(1e-3));
+    // An orthographic view reaches through the whole scene along its axis: all of it may show.
+    if camera.orthographic {
+        return (scene_center, scene_radius);
+    }
     let far = bounds.corners().iter().map(|c| c.distance(camera.eye)).fold(0.0f32, f32::max);
     let near = camera.near.max(1e-3);
     let far = far.min(max_distance).max(near * 2.0);

@@ -153,7 +153,14 @@ pub fn frame_camera(camera: &CameraComponent, world: &Mat4) -> Option<Camera> {
     let forward = world.transform_vector3(Vec3::NEG_Z).try_normalize()?;
     // Camera::view replaces an up parallel to the view, so a flattened Y axis is harmless.
     let up = world.transform_vector3(Vec3::Y).normalize_or(Vec3::Y);
-    Some(Camera { eye, target: eye + forward, up, fov_y: camera.fov_y, near: camera.near })
+    Some(Camera {
+        eye,
+        target: eye + forward,
+        up,
+        fov_y: camera.fov_y,
+        near: camera.near,
+        orthographic: false,
+    })
 }
 
 /// The camera that frames `bounds` when the scene has none.

@@ -49,6 +49,7 @@ fn scene(lights: Vec<FrameLight>, draws: Vec<DrawItem>) -> FrameScene {
             up: Vec3::Y,
             fov_y: 0.8,
             near: 0.1,
+            orthographic: false,
         },
         lights,
         sky_ambient: Vec3::splat(0.1),
