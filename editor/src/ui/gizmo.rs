@@ -145,6 +145,12 @@ fn configure(state: &mut EditorState, ui: &egui::Ui, rect: Rect, aspect: f32) {
     });
 }
 
+/// Where a scale by `total` along `axes` takes a point that was at `start` before the drag:
+/// away from (or towards) `pivot` as far as the scale says, along each axis.
+fn spread(start: Vec3, pivot: Vec3, total: Vec3, axes: Quat) -> Vec3 {
+    pivot + axes * (total * (axes.inverse() * (start - pivot)))
+}
+
 /// The gizmo on the selection; true while it is hovered or dragged (the camera and picking
 /// leave the pointer to it).
 pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui, rect: Rect, aspect: f32) -> bool {
@@ -199,7 +205,7 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui, rect: Rect, aspec
         {
             let total = Vec3::new(total.x as f32, total.y as f32, total.z as f32);
             let axes = if state.gizmo.space == GizmoSpace::Local { axes } else { Quat::IDENTITY };
-            p = *pivot + axes * (total * (axes.inverse() * (start[i] - *pivot)));
+            p = spread(start[i], *pivot, total, axes);
         }
         let m = Mat4::from_scale_rotation_translation(s, r, p);
         if m.is_finite() {
@@ -210,4 +216,26 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui, rect: Rect, aspec
     let result = state.doc.set_world_transforms(&moves, Some(key));
     state.report(result, "Transform");
     true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_scale_of_several_spreads_them_from_the_pivot_along_the_chosen_axes() {
+        let pivot = Vec3::new(1.0, 0.0, 0.0);
+        // Twice as wide along world X: one metre either side becomes two; Y and Z stay.
+        let world = |p| spread(p, pivot, Vec3::new(2.0, 1.0, 1.0), Quat::IDENTITY);
+        assert!(world(Vec3::new(2.0, 3.0, 0.0)).abs_diff_eq(Vec3::new(3.0, 3.0, 0.0), 1e-6));
+        assert!(world(Vec3::new(0.0, 0.0, 5.0)).abs_diff_eq(Vec3::new(-1.0, 0.0, 5.0), 1e-6));
+        // Local axes turned a quarter about Y: their X is world -Z, so the spread is along Z.
+        let turned = Quat::from_rotation_y(std::f32::consts::FRAC_PI_2);
+        let local = spread(Vec3::new(1.0, 0.0, -1.0), pivot, Vec3::new(3.0, 1.0, 1.0), turned);
+        assert!(local.abs_diff_eq(Vec3::new(1.0, 0.0, -3.0), 1e-5), "{local}");
+        // The pivot itself does not move, and a unit scale moves nothing.
+        assert_eq!(spread(pivot, pivot, Vec3::splat(4.0), turned), pivot);
+        let p = Vec3::new(-2.0, 5.0, 7.0);
+        assert!(spread(p, pivot, Vec3::ONE, turned).abs_diff_eq(p, 1e-5));
+    }
 }
