@@ -2,7 +2,7 @@
 //! copy, cut and paste through the system clipboard as scene-file text (so they work between
 //! two editor windows).
 
-use super::EditorState;
+use super::{EditorState, Request};
 use crate::console::Level;
 use coal_engine::math::Aabb;
 use egui::Pos2;
@@ -123,6 +123,37 @@ impl EditorState {
                 egui::Event::Paste(text) => self.paste(&text, pointer),
                 _ => {}
             }
+        }
+    }
+
+    /// The Edit menu: undo and redo (named after their steps), and the selection's commands.
+    pub(crate) fn edit_menu(&mut self, ui: &mut egui::Ui) {
+        let undo = self.doc.undo_label().map_or("Undo".to_string(), |l| format!("Undo {l}"));
+        if ui.add_enabled(self.doc.undo_len() > 0, egui::Button::new(undo)).clicked() {
+            self.undo();
+        }
+        if ui.add_enabled(self.doc.redo_len() > 0, egui::Button::new("Redo")).clicked() {
+            self.redo();
+        }
+        ui.separator();
+        let any = !self.doc.selection.is_empty();
+        let item = |ui: &mut egui::Ui, enabled: bool, text: &str, keys: &str| {
+            ui.add_enabled(enabled, egui::Button::new(text).shortcut_text(keys)).clicked()
+        };
+        if item(ui, any, "Copy", "Ctrl+C") {
+            self.copy_selection(ui.ctx());
+        }
+        if item(ui, any, "Cut", "Ctrl+X") {
+            self.cut_selection(ui.ctx());
+        }
+        if item(ui, true, "Paste", "Ctrl+V") {
+            self.requests.push(Request::Paste);
+        }
+        if item(ui, any, "Duplicate", "Ctrl+D") {
+            self.duplicate_selection();
+        }
+        if item(ui, any, "Delete", "Del") {
+            self.delete_selection();
         }
     }
 }

@@ -146,80 +146,8 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
         });
     }
     if let Some(l) = s.light.as_mut() {
-        section(ui, "Light", &mut remove, ComponentKind::Light, |ui| {
-            egui::ComboBox::from_label("Type").selected_text(format!("{:?}", l.kind)).show_ui(ui, |ui| {
-                for k in [LightKind::Directional, LightKind::Point, LightKind::Spot] {
-                    ui.selectable_value(&mut l.kind, k, format!("{k:?}"));
-                }
-            });
-            ui.horizontal(|ui| {
-                ui.label("Colour");
-                let mut c = Rgba::from_rgb(l.color.x, l.color.y, l.color.z);
-                if egui::color_picker::color_edit_button_rgba(ui, &mut c, Alpha::Opaque).changed() {
-                    l.color = Vec3::new(c.r(), c.g(), c.b());
-                }
-            });
-            egui::Grid::new("light").num_columns(2).show(ui, |ui| {
-                ui.label("Intensity");
-                let field = ui.add(DragValue::new(&mut l.intensity).speed(0.05).range(0.0..=1e6));
-                state.frame.widgets.push(("light.intensity", field.rect.center()));
-                ui.end_row();
-                if l.kind != LightKind::Directional {
-                    ui.label("Range");
-                    ui.add(DragValue::new(&mut l.range).speed(0.05).range(0.0..=1e6));
-                    ui.end_row();
-                }
-                if l.kind == LightKind::Spot {
-                    ui.label("Inner cone");
-                    ui.drag_angle(&mut l.inner_cone);
-                    ui.end_row();
-                    ui.label("Outer cone");
-                    ui.drag_angle(&mut l.outer_cone);
-                    ui.end_row();
-                    l.inner_cone = l.inner_cone.clamp(0.0, std::f32::consts::FRAC_PI_2);
-                    l.outer_cone = l.outer_cone.clamp(l.inner_cone, std::f32::consts::FRAC_PI_2);
-                }
-            });
-            ui.checkbox(&mut l.casts_shadows, "Casts shadows");
-            if l.casts_shadows {
-                let sh = &mut l.shadow;
-                egui::Grid::new("shadow").num_columns(2).show(ui, |ui| {
-                    ui.label("Resolution");
-                    egui::ComboBox::from_id_salt("res").selected_text(sh.resolution.to_string()).show_ui(
-                        ui,
-                        |ui| {
-                            for r in [256, 512, 1024, 2048, 4096] {
-                                ui.selectable_value(&mut sh.resolution, r, r.to_string());
-                            }
-                        },
-                    );
-                    ui.end_row();
-                    ui.label("Filter");
-                    egui::ComboBox::from_id_salt("filter").selected_text(sh.filter.name()).show_ui(
-                        ui,
-                        |ui| {
-                            for f in ShadowFilter::ALL {
-                                ui.selectable_value(&mut sh.filter, f, f.name());
-                            }
-                        },
-                    );
-                    ui.end_row();
-                    ui.label("Constant bias");
-                    ui.add(DragValue::new(&mut sh.constant_bias).speed(0.05).range(0.0..=100.0));
-                    ui.end_row();
-                    ui.label("Slope bias");
-                    ui.add(DragValue::new(&mut sh.slope_bias).speed(0.05).range(0.0..=100.0));
-                    ui.end_row();
-                    ui.label("Normal offset (texels)");
-                    ui.add(DragValue::new(&mut sh.normal_offset).speed(0.05).range(0.0..=100.0));
-                    ui.end_row();
-                    ui.label("Source size");
-                    ui.add(DragValue::new(&mut sh.source_size).speed(0.01).range(0.0..=100.0));
-                    ui.end_row();
-                });
-                ui.checkbox(&mut sh.cull_front_faces, "Cull front faces");
-            }
-        });
+        let widgets = &mut state.frame.widgets;
+        section(ui, "Light", &mut remove, ComponentKind::Light, |ui| light_fields(ui, l, widgets));
     }
     if let Some(c) = s.camera.as_mut() {
         section(ui, "Camera", &mut remove, ComponentKind::Camera, |ui| {
@@ -305,6 +233,81 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
         state.report(result, "Edit");
     } else if reload {
         state.restart_scripts();
+    }
+}
+
+/// The light's fields: type, colour, intensity, range and cones where the type has them, and
+/// the shadow settings when it casts shadows.
+fn light_fields(
+    ui: &mut egui::Ui,
+    l: &mut coal_engine::scene::Light,
+    widgets: &mut Vec<(&'static str, egui::Pos2)>,
+) {
+    egui::ComboBox::from_label("Type").selected_text(format!("{:?}", l.kind)).show_ui(ui, |ui| {
+        for k in [LightKind::Directional, LightKind::Point, LightKind::Spot] {
+            ui.selectable_value(&mut l.kind, k, format!("{k:?}"));
+        }
+    });
+    ui.horizontal(|ui| {
+        ui.label("Colour");
+        let mut c = Rgba::from_rgb(l.color.x, l.color.y, l.color.z);
+        if egui::color_picker::color_edit_button_rgba(ui, &mut c, Alpha::Opaque).changed() {
+            l.color = Vec3::new(c.r(), c.g(), c.b());
+        }
+    });
+    egui::Grid::new("light").num_columns(2).show(ui, |ui| {
+        ui.label("Intensity");
+        let field = ui.add(DragValue::new(&mut l.intensity).speed(0.05).range(0.0..=1e6));
+        widgets.push(("light.intensity", field.rect.center()));
+        ui.end_row();
+        if l.kind != LightKind::Directional {
+            ui.label("Range");
+            ui.add(DragValue::new(&mut l.range).speed(0.05).range(0.0..=1e6));
+            ui.end_row();
+        }
+        if l.kind == LightKind::Spot {
+            ui.label("Inner cone");
+            ui.drag_angle(&mut l.inner_cone);
+            ui.end_row();
+            ui.label("Outer cone");
+            ui.drag_angle(&mut l.outer_cone);
+            ui.end_row();
+            l.inner_cone = l.inner_cone.clamp(0.0, std::f32::consts::FRAC_PI_2);
+            l.outer_cone = l.outer_cone.clamp(l.inner_cone, std::f32::consts::FRAC_PI_2);
+        }
+    });
+    ui.checkbox(&mut l.casts_shadows, "Casts shadows");
+    if l.casts_shadows {
+        let sh = &mut l.shadow;
+        egui::Grid::new("shadow").num_columns(2).show(ui, |ui| {
+            ui.label("Resolution");
+            egui::ComboBox::from_id_salt("res").selected_text(sh.resolution.to_string()).show_ui(ui, |ui| {
+                for r in [256, 512, 1024, 2048, 4096] {
+                    ui.selectable_value(&mut sh.resolution, r, r.to_string());
+                }
+            });
+            ui.end_row();
+            ui.label("Filter");
+            egui::ComboBox::from_id_salt("filter").selected_text(sh.filter.name()).show_ui(ui, |ui| {
+                for f in ShadowFilter::ALL {
+                    ui.selectable_value(&mut sh.filter, f, f.name());
+                }
+            });
+            ui.end_row();
+            ui.label("Constant bias");
+            ui.add(DragValue::new(&mut sh.constant_bias).speed(0.05).range(0.0..=100.0));
+            ui.end_row();
+            ui.label("Slope bias");
+            ui.add(DragValue::new(&mut sh.slope_bias).speed(0.05).range(0.0..=100.0));
+            ui.end_row();
+            ui.label("Normal offset (texels)");
+            ui.add(DragValue::new(&mut sh.normal_offset).speed(0.05).range(0.0..=100.0));
+            ui.end_row();
+            ui.label("Source size");
+            ui.add(DragValue::new(&mut sh.source_size).speed(0.01).range(0.0..=100.0));
+            ui.end_row();
+        });
+        ui.checkbox(&mut sh.cull_front_faces, "Cull front faces");
     }
 }
 

@@ -610,35 +610,7 @@ impl EditorState {
                 }
             });
             self.frame.widgets.push(("menu.window", window.response.rect.center()));
-            ui.menu_button("Edit", |ui| {
-                let undo = self.doc.undo_label().map_or("Undo".to_string(), |l| format!("Undo {l}"));
-                if ui.add_enabled(self.doc.undo_len() > 0, egui::Button::new(undo)).clicked() {
-                    self.undo();
-                }
-                if ui.add_enabled(self.doc.redo_len() > 0, egui::Button::new("Redo")).clicked() {
-                    self.redo();
-                }
-                ui.separator();
-                let any = !self.doc.selection.is_empty();
-                let item = |ui: &mut egui::Ui, enabled: bool, text: &str, keys: &str| {
-                    ui.add_enabled(enabled, egui::Button::new(text).shortcut_text(keys)).clicked()
-                };
-                if item(ui, any, "Copy", "Ctrl+C") {
-                    self.copy_selection(ui.ctx());
-                }
-                if item(ui, any, "Cut", "Ctrl+X") {
-                    self.cut_selection(ui.ctx());
-                }
-                if item(ui, true, "Paste", "Ctrl+V") {
-                    self.requests.push(Request::Paste);
-                }
-                if item(ui, any, "Duplicate", "Ctrl+D") {
-                    self.duplicate_selection();
-                }
-                if item(ui, any, "Delete", "Del") {
-                    self.delete_selection();
-                }
-            });
+            ui.menu_button("Edit", |ui| self.edit_menu(ui));
             ui.separator();
             let label = match self.play {
                 PlayState::Stopped => "Play",

@@ -89,31 +89,13 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
         focus_selection(state);
     }
 
-    // Picking: a click (a press and release without moving) selects what is under the cursor
-    // (Ctrl toggles it, Shift adds it); a plain click on nothing deselects. A left drag from
-    // empty space draws a box that selects what it holds.
-    let released = ui.input(|i| i.pointer.button_released(PointerButton::Primary));
-    let pick = ui.input(Pick::of_click);
-    if let (Some((PointerButton::Primary, start, false)), true, Some(at)) = (drag, moved, pos) {
-        if released {
-            super::box_select::select(state, rect, &view_proj, (start, at), pick);
-        } else {
-            super::box_select::draw(&painter, start, at);
-        }
-    }
-    if released {
-        if let (Some((PointerButton::Primary, start, false)), false) = (drag, moved) {
-            // The axis widget is over everything; a light's or camera's icon is in front of
-            // whatever mesh is behind it.
-            if !super::axis_widget::click(state, rect, start) {
-                let hit = match super::icons::pick(state, rect, &view_proj, start) {
-                    Some(e) => Some(e),
-                    None => pick_at(state, rect, start).and_then(|(e, _)| e),
-                };
-                state.doc.selection.click(hit, pick);
-            }
-        }
-    }
+    select(
+        state,
+        ui,
+        (rect, &painter, &view_proj),
+        drag.filter(|(b, _, alt)| *b == PointerButton::Primary && !alt),
+        moved,
+    );
     if drag.is_some_and(|(b, _, _)| !down(b)) {
         state.gizmo.viewport_drag = None;
     }
@@ -123,6 +105,35 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
         if let Some(pos) = ui.input(|i| i.pointer.interact_pos()) {
             spawn_dropped(state, rect, pos, &path);
         }
+    }
+}
+
+/// Picking: a click (a press and release without moving) selects what is under the cursor
+/// (Ctrl toggles it, Shift adds it); a plain click on nothing deselects. A left drag from empty
+/// space draws a box that selects what it holds. `drag`: the viewport's left drag without Alt.
+fn select(
+    state: &mut EditorState,
+    ui: &egui::Ui,
+    (rect, painter, view_proj): (Rect, &egui::Painter, &Mat4),
+    drag: Option<(PointerButton, Pos2, bool)>,
+    moved: bool,
+) {
+    let Some((_, start, _)) = drag else { return };
+    let released = ui.input(|i| i.pointer.button_released(PointerButton::Primary));
+    let pick = ui.input(Pick::of_click);
+    match (moved, released, ui.input(|i| i.pointer.interact_pos())) {
+        (true, true, Some(at)) => super::box_select::select(state, rect, view_proj, (start, at), pick),
+        (true, false, Some(at)) => super::box_select::draw(painter, start, at),
+        // The axis widget is over everything; a light's or camera's icon is in front of
+        // whatever mesh is behind it.
+        (false, true, _) if !super::axis_widget::click(state, rect, start) => {
+            let hit = match super::icons::pick(state, rect, view_proj, start) {
+                Some(e) => Some(e),
+                None => pick_at(state, rect, start).and_then(|(e, _)| e),
+            };
+            state.doc.selection.click(hit, pick);
+        }
+        _ => {}
     }
 }
 
