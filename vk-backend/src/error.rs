@@ -78,7 +78,7 @@ impl VkError {
 }
 
 /// A GLSL compile error located in its source file.
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug, PartialEq, thiserror::Error)]
 #[error("{}:{}: {message}", file.display(), line.map_or_else(|| "?".to_string(), |l| l.to_string()))]
 pub struct ShaderError {
     /// The file the error is in (an included file when the error is inside it).

@@ -4,7 +4,7 @@
 use crate::context::Device;
 use crate::error::{ShaderError, VkError, VkResult};
 use ash::vk;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
@@ -49,13 +49,23 @@ const EMBEDDED: &[(&str, &str)] = &[
 /// Bumped when anything that changes the SPIR-V for the same source changes (compiler options).
 const CACHE_VERSION: &str = "coal-spirv-1 shaderc-0.10 vulkan1.3 O-perf g";
 
+/// A shader and the defines it was compiled with: one variant a pipeline may use.
+pub type ShaderVariant = (String, Vec<(String, String)>);
+
 /// A set of GLSL sources, the compiler, and the on-disk SPIR-V cache.
 pub struct ShaderLibrary {
     sources: BTreeMap<String, String>,
+    /// The folder the sources were read from, for live reload; none for embedded sources.
+    source_dir: Option<PathBuf>,
     cache_dir: Option<PathBuf>,
     compiler: Mutex<Option<shaderc::Compiler>>,
     hits: AtomicUsize,
     misses: AtomicUsize,
+    /// Every variant compiled through this library: what a reload must compile again.
+    used: Mutex<BTreeSet<ShaderVariant>>,
+    /// SPIR-V a reload compiled (and checked) already, by cache key, so that rebuilding the
+    /// pipelines does not compile it a second time when the disk cache is off.
+    compiled: Mutex<HashMap<u128, Vec<u32>>>,
 }
 
 impl ShaderLibrary {
@@ -76,28 +86,47 @@ impl ShaderLibrary {
         ShaderLibrary::from_sources(EMBEDDED.iter().map(|(n, s)| (n.to_string(), s.to_string())))
     }
 
-    /// Every `.glsl`, `.vert`, `.frag` and `.comp` file directly under `dir`.
-    pub fn from_dir(dir: &Path) -> std::io::Result<ShaderLibrary> {
-        let mut sources = Vec::new();
-        for entry in std::fs::read_dir(dir)? {
-            let path = entry?.path();
-            let ext = path.extension().and_then(|e| e.to_str()).unwrap_or_default();
-            if matches!(ext, "glsl" | "vert" | "frag" | "comp") {
-                let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-                sources.push((name, std::fs::read_to_string(&path)?));
+    /// Every `.glsl`, `.vert`, `.frag` and `.comp` file directly under `dir`; the library
+    /// remembers `dir` for [`ShaderLibrary::source_dir`].
+    pub fn from_dir(dir: &Path) -> Result<ShaderLibrary, ShaderError> {
+        let mut library = ShaderLibrary::from_sources(read_sources(dir)?);
+        library.source_dir = Some(dir.to_path_buf());
+        Ok(library)
+    }
+
+    /// The shaders under `dir` when one is given (failing if it cannot be read), else
+    /// [`ShaderLibrary::builtin`]; cached in [`default_cache_dir`].
+    pub fn from_dir_or_builtin(dir: Option<&Path>) -> Result<ShaderLibrary, ShaderError> {
+        match dir {
+            Some(dir) => {
+                Ok(ShaderLibrary::from_dir(dir)?.with_cache_dir(default_cache_dir().map(|d| d.join("spirv"))))
             }
+            None => Ok(ShaderLibrary::builtin()),
         }
-        Ok(ShaderLibrary::from_sources(sources))
+    }
+
+    /// The folder the sources were read from (none for the embedded shaders).
+    pub fn source_dir(&self) -> Option<&Path> {
+        self.source_dir.as_deref()
+    }
+
+    /// Whether `name` (a file name) is a shader source this library would read from its folder.
+    pub fn is_source_name(name: &str) -> bool {
+        let ext = Path::new(name).extension().and_then(|e| e.to_str()).unwrap_or_default();
+        matches!(ext, "glsl" | "vert" | "frag" | "comp")
     }
 
     /// A library of in-memory sources (name, text), with no disk cache.
     pub fn from_sources(sources: impl IntoIterator<Item = (String, String)>) -> ShaderLibrary {
         ShaderLibrary {
             sources: sources.into_iter().collect(),
+            source_dir: None,
             cache_dir: None,
             compiler: Mutex::new(None),
             hits: AtomicUsize::new(0),
             misses: AtomicUsize::new(0),
+            used: Mutex::new(BTreeSet::new()),
+            compiled: Mutex::new(HashMap::new()),
         }
     }
 
@@ -123,7 +152,13 @@ impl ShaderLibrary {
             _ => return Err(error("unknown shader stage (expected .vert, .frag or .comp)".into())),
         };
 
+        let variant =
+            (name.to_string(), defines.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect());
+        self.used.lock().unwrap_or_else(|e| e.into_inner()).insert(variant);
         let key = self.cache_key(name, defines);
+        if let Some(words) = self.compiled.lock().unwrap_or_else(|e| e.into_inner()).remove(&key) {
+            return Ok(words);
+        }
         let cached = self.cache_dir.as_ref().map(|d| d.join(format!("{key:032x}.spv")));
         if let Some(words) = cached.as_deref().and_then(read_spirv) {
             self.hits.fetch_add(1, Ordering::Relaxed);
@@ -185,9 +220,8 @@ impl ShaderLibrary {
         Ok(ShaderModule { raw, device: device.clone() })
     }
 
-    /// Hash of the compiler configuration, the shader's name, its defines and every source in
-    /// the library: hashing all includable files is simpler than tracking which ones a shader
-    /// includes, and the library is small.
+    /// Hash of the compiler configuration, the shader's name, its defines and every source it
+    /// can include: an edit to one include changes the key of its includers only.
     fn cache_key(&self, name: &str, defines: &[(&str, &str)]) -> u128 {
         let mut hasher = Fnv128::default();
         hasher.write(CACHE_VERSION.as_bytes());
@@ -196,12 +230,111 @@ impl ShaderLibrary {
             hasher.write(k.as_bytes());
             hasher.write(v.as_bytes());
         }
-        for (file, text) in &self.sources {
+        for file in self.reachable(name) {
             hasher.write(file.as_bytes());
-            hasher.write(text.as_bytes());
+            hasher.write(self.sources.get(&file).map_or("", String::as_str).as_bytes());
         }
         hasher.0
     }
+
+    /// `name` and every file it includes, directly or through other includes (a missing file
+    /// is in the set too: its absence is part of what the compiler sees).
+    pub fn reachable(&self, name: &str) -> BTreeSet<String> {
+        let mut seen = BTreeSet::new();
+        let mut stack = vec![name.to_string()];
+        while let Some(file) = stack.pop() {
+            if let (Some(text), true) = (self.sources.get(&file), seen.insert(file.clone())) {
+                stack.extend(includes(text));
+            } else {
+                seen.insert(file);
+            }
+        }
+        seen
+    }
+
+    /// The sources of `dir` as they are now, and the names whose text differs from this
+    /// library's (changed, added or removed).
+    pub fn changes_on_disk(
+        &self,
+        dir: &Path,
+    ) -> Result<(BTreeMap<String, String>, BTreeSet<String>), ShaderError> {
+        let now = read_sources(dir)?;
+        let names = self.sources.keys().chain(now.keys());
+        let changed = names.filter(|n| self.sources.get(*n) != now.get(*n)).cloned().collect();
+        Ok((now, changed))
+    }
+
+    /// The variants compiled so far whose sources reach one of `changed`.
+    pub fn affected_variants(&self, changed: &BTreeSet<String>) -> Vec<ShaderVariant> {
+        let used = self.used.lock().unwrap_or_else(|e| e.into_inner()).clone();
+        used.into_iter().filter(|(name, _)| !self.reachable(name).is_disjoint(changed)).collect()
+    }
+
+    /// A library of `sources` with this one's folder, cache and record of variants: what a
+    /// reload swaps in once every affected variant compiled.
+    pub fn with_sources(&self, sources: BTreeMap<String, String>) -> ShaderLibrary {
+        let mut library = ShaderLibrary::from_sources(sources);
+        library.source_dir = self.source_dir.clone();
+        library.cache_dir = self.cache_dir.clone();
+        library.used = Mutex::new(self.used.lock().unwrap_or_else(|e| e.into_inner()).clone());
+        library
+    }
+
+    /// Compiles each of `variants` and keeps the SPIR-V for the module calls that follow;
+    /// every failure is returned, none is kept half-way.
+    pub fn precompile(&self, variants: &[ShaderVariant]) -> Result<(), Vec<ShaderError>> {
+        let mut errors = Vec::new();
+        for (name, defines) in variants {
+            let defines: Vec<(&str, &str)> = defines.iter().map(|(k, v)| (k.as_str(), v.as_str())).collect();
+            match self.compile(name, &defines) {
+                Ok(words) => {
+                    let key = self.cache_key(name, &defines);
+                    self.compiled.lock().unwrap_or_else(|e| e.into_inner()).insert(key, words);
+                }
+                Err(e) if !errors.contains(&e) => errors.push(e),
+                Err(_) => {}
+            }
+        }
+        if errors.is_empty() {
+            Ok(())
+        } else {
+            self.compiled.lock().unwrap_or_else(|e| e.into_inner()).clear();
+            Err(errors)
+        }
+    }
+
+    /// Drops SPIR-V [`ShaderLibrary::precompile`] kept that no module call took.
+    pub fn forget_precompiled(&self) {
+        self.compiled.lock().unwrap_or_else(|e| e.into_inner()).clear();
+    }
+}
+
+/// The files `text` names in `#include "file"` lines.
+fn includes(text: &str) -> impl Iterator<Item = String> + '_ {
+    text.lines().filter_map(|line| {
+        let rest = line.trim_start().strip_prefix('#')?.trim_start().strip_prefix("include")?;
+        let rest = rest.trim().strip_prefix('"')?;
+        Some(rest.split('"').next()?.to_string())
+    })
+}
+
+/// Every shader source directly under `dir`, by file name; an unreadable file (gone, not
+/// UTF-8) is an error naming it.
+fn read_sources(dir: &Path) -> Result<BTreeMap<String, String>, ShaderError> {
+    let error = |file: &Path, e: std::io::Error| ShaderError {
+        file: file.to_path_buf(),
+        line: None,
+        message: e.to_string(),
+    };
+    let mut sources = BTreeMap::new();
+    for entry in std::fs::read_dir(dir).map_err(|e| error(dir, e))? {
+        let path = entry.map_err(|e| error(dir, e))?.path();
+        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        if ShaderLibrary::is_source_name(&name) && path.is_file() {
+            sources.insert(name, std::fs::read_to_string(&path).map_err(|e| error(&path, e))?);
+        }
+    }
+    Ok(sources)
 }
 
 /// Turns shaderc's log ("file:line: error: text", possibly in an included file) into a

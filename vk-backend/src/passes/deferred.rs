@@ -60,6 +60,37 @@ impl DeferredLighting {
         })
     }
 
+    /// Compiles again the shaders `changed` names and rebuilds the pipelines made from them
+    /// (the old ones retire once no frame in flight uses them); returns how many.
+    pub(crate) fn reload(
+        &mut self,
+        shaders: &ShaderLibrary,
+        cache: &PipelineCache,
+        changed: &dyn Fn(&str) -> bool,
+    ) -> VkResult<usize> {
+        let vertex = changed("fullscreen.vert");
+        if vertex {
+            self.vertex = shaders.module(&self.device, "fullscreen.vert", &[])?;
+        }
+        if changed("sky.frag") {
+            self.sky_fragment = shaders.module(&self.device, "sky.frag", &[])?;
+        }
+        if changed("deferred_lighting.frag") {
+            self.fragments.clear();
+        }
+        let stale: Vec<_> = (self.pipelines.keys())
+            .filter(|(sky, ..)| vertex || changed(if *sky { "sky.frag" } else { "deferred_lighting.frag" }))
+            .copied()
+            .collect();
+        for key in &stale {
+            self.pipelines.remove(key);
+        }
+        for &(sky, filters, format) in &stale {
+            self.pipeline_for(shaders, cache, sky, filters, format)?;
+        }
+        Ok(stale.len())
+    }
+
     /// The lighting pipeline writing `format` with the shader variant for the frame's shadow
     /// `filters`, created on first use.
     pub fn pipeline(

@@ -228,6 +228,38 @@ impl ForwardPass {
         })
     }
 
+    /// Compiles again the shaders `changed` names (see [`crate::renderer::Renderer::reload_shaders`])
+    /// and rebuilds the pipelines made from them; returns how many. The old pipelines are
+    /// retired: destroyed once the frames in flight that use them have finished.
+    pub(crate) fn reload(
+        &mut self,
+        shaders: &ShaderLibrary,
+        cache: &PipelineCache,
+        changed: &dyn Fn(&str) -> bool,
+    ) -> VkResult<usize> {
+        let vertex = changed("forward.vert");
+        if vertex {
+            self.vertex = shaders.module(&self.device, "forward.vert", &[])?;
+        }
+        if changed("gbuffer.frag") {
+            self.gbuffer_fragment = shaders.module(&self.device, "gbuffer.frag", &[])?;
+        }
+        if changed("forward.frag") {
+            self.fragments.clear();
+        }
+        let stale: Vec<_> = (self.pipelines.keys())
+            .filter(|(gbuffer, ..)| vertex || changed(if *gbuffer { "gbuffer.frag" } else { "forward.frag" }))
+            .cloned()
+            .collect();
+        for key in &stale {
+            self.pipelines.remove(key);
+        }
+        for (gbuffer, transparent, filters, formats) in &stale {
+            self.pipeline_for(shaders, cache, *gbuffer, *transparent, *filters, formats)?;
+        }
+        Ok(stale.len())
+    }
+
     /// The lit forward pipeline for colour `format` with the fragment shader variant for
     /// `filters` (see [`ALL_SHADOW_FILTERS`]), created through `cache` the first time.
     pub fn pipeline(

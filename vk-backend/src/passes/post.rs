@@ -105,6 +105,34 @@ impl PostPass {
         })
     }
 
+    /// Compiles again the shaders `changed` names and rebuilds the pipelines made from them
+    /// (the old ones retire once no frame in flight uses them); returns how many.
+    pub(crate) fn reload(
+        &mut self,
+        shaders: &ShaderLibrary,
+        cache: &PipelineCache,
+        changed: &dyn Fn(&str) -> bool,
+    ) -> VkResult<usize> {
+        let vertex = changed("fullscreen.vert");
+        if vertex {
+            self.vertex = shaders.module(&self.device, "fullscreen.vert", &[])?;
+        }
+        let shaders_changed: Vec<PostShader> =
+            self.fragments.keys().copied().filter(|s| changed(s.file())).collect();
+        for shader in &shaders_changed {
+            self.fragments.insert(*shader, shaders.module(&self.device, shader.file(), &[])?);
+        }
+        let stale: Vec<_> =
+            self.pipelines.keys().filter(|(s, _)| vertex || shaders_changed.contains(s)).copied().collect();
+        for key in &stale {
+            self.pipelines.remove(key);
+        }
+        for &(shader, format) in &stale {
+            self.pipeline(cache, shader, format)?;
+        }
+        Ok(stale.len())
+    }
+
     /// The pipeline of `shader` writing `format`, created on first use.
     pub fn pipeline(
         &mut self,

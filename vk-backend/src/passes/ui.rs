@@ -115,6 +115,26 @@ impl UiPass {
         })
     }
 
+    /// Compiles again ui.vert and ui.frag if `changed` names either and rebuilds the pipelines
+    /// (the old ones retire once no frame in flight uses them); returns how many.
+    pub(crate) fn reload(
+        &mut self,
+        shaders: &ShaderLibrary,
+        cache: &PipelineCache,
+        changed: &dyn Fn(&str) -> bool,
+    ) -> VkResult<usize> {
+        if !changed("ui.vert") && !changed("ui.frag") {
+            return Ok(0);
+        }
+        self.vertex = shaders.module(&self.device, "ui.vert", &[])?;
+        self.fragment = shaders.module(&self.device, "ui.frag", &[])?;
+        let formats: Vec<vk::Format> = self.pipelines.drain().map(|(f, _)| f).collect();
+        for &format in &formats {
+            self.pipeline(cache, format)?;
+        }
+        Ok(formats.len())
+    }
+
     /// The pipeline drawing onto `format`, made on first use.
     pub fn pipeline(&mut self, cache: &PipelineCache, format: vk::Format) -> VkResult<vk::Pipeline> {
         if let Some(p) = self.pipelines.get(&format) {

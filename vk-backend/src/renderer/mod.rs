@@ -10,6 +10,7 @@ mod history;
 pub mod kinds;
 mod primary;
 mod record;
+mod reload;
 mod set_cache;
 mod sets;
 mod slots;
@@ -18,6 +19,7 @@ mod uniforms;
 
 pub use crate::gpu_scene::{GpuMesh, GpuScene};
 pub use crate::targets::FrameTarget;
+pub use reload::ShaderReload;
 
 use crate::context::Device;
 use crate::dfg::DfgLut;

@@ -237,4 +237,9 @@ impl UiState {
     pub(super) fn pass(&self) -> Option<&UiPass> {
         self.pass.as_ref()
     }
+
+    /// The UI pass to rebuild after a shader reload.
+    pub(super) fn pass_mut(&mut self) -> Option<&mut UiPass> {
+        self.pass.as_mut()
+    }
 }
