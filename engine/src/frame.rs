@@ -77,6 +77,20 @@ pub struct SceneAssets {
     pub skybox: Option<crate::skybox::SkyboxImage>,
     /// Models: what render components refer to.
     pub models: Vec<Model>,
+    /// The files textures were decoded from (a texture made in code has none), so that a
+    /// changed file can be decoded again ([`SceneAssets::reload_file`]).
+    pub texture_files: Vec<TextureFile>,
+}
+
+/// Where a texture of [`SceneAssets::textures`] came from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TextureFile {
+    /// Its index in [`SceneAssets::textures`].
+    pub texture: usize,
+    /// The file, as the scene named it (resolved against the scene's folder).
+    pub path: std::path::PathBuf,
+    /// How its texels are decoded (normal maps are linear).
+    pub color_space: crate::texture::ColorSpace,
 }
 
 impl SceneAssets {

@@ -23,6 +23,7 @@
 #![warn(unsafe_op_in_unsafe_fn)]
 
 mod asset_file;
+mod asset_reload;
 pub mod bench_stats;
 pub mod camera;
 pub mod display_list;
@@ -48,6 +49,7 @@ pub mod ui;
 
 pub use glam;
 
+pub use asset_reload::Reloaded;
 pub use camera::{Camera, FlyController, FlyInput, OrbitController};
 pub use error::AssetError;
 pub use material::{LightModel, Material};

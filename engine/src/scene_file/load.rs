@@ -4,7 +4,7 @@ use super::source::{LoadedScene, SaveExtras, SceneSource, ScriptAttachment};
 use super::{
     EntityDoc, MaterialDoc, ModelDoc, SceneDoc, SceneFileError, OLDEST_SCENE_VERSION, SCENE_VERSION,
 };
-use crate::frame::{MaterialAsset, MaterialId, ModelId, ModelSource, SceneAssets};
+use crate::frame::{MaterialAsset, MaterialId, ModelId, ModelSource, SceneAssets, TextureFile};
 use crate::material::Material;
 use crate::obj::{load_obj, ObjModel};
 use crate::scene::{
@@ -102,13 +102,16 @@ pub fn load_scene_source(
 
     let mut assets = SceneAssets::default();
     let mut textures: HashMap<PathBuf, usize> = HashMap::new();
-    for (file, texture) in loaded.textures {
+    for (file, color_space, texture) in loaded.textures {
         let texture = texture.unwrap_or_else(|e| {
             warnings.push(format!("{e} (using the fallback texture)"));
             fallback_texture()
         });
         assets.textures.push(texture);
-        textures.insert(file, assets.textures.len() - 1);
+        let index = assets.textures.len() - 1;
+        // A fallback is kept by path too: fixing the file on disk reloads it.
+        assets.texture_files.push(TextureFile { texture: index, path: file.clone(), color_space });
+        textures.insert(file, index);
     }
     let mut models: HashMap<ModelDoc, ModelId> = HashMap::new();
     for (file, model) in loaded.objs {
@@ -354,7 +357,7 @@ struct AssetFiles {
 
 struct LoadedFiles {
     objs: Vec<(PathBuf, Result<ObjModel, AssetError>)>,
-    textures: Vec<(PathBuf, Result<TextureData, AssetError>)>,
+    textures: Vec<(PathBuf, ColorSpace, Result<TextureData, AssetError>)>,
 }
 
 impl AssetFiles {
@@ -435,7 +438,7 @@ impl AssetFiles {
                 let space = if normal_maps.contains(p) { ColorSpace::Linear } else { ColorSpace::Srgb };
                 let texture = load_texture(p, space);
                 report(p);
-                (p.clone(), texture)
+                (p.clone(), space, texture)
             })
             .collect();
         LoadedFiles { objs, textures }
