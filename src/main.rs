@@ -109,6 +109,11 @@ enum Command {
         /// (frames count from the first, loading ones included); prints the swapchain's figures.
         #[arg(long, hide = true, value_parser = coal::view::parse_exercise)]
         exercise: Option<coal_vk::targets::ExerciseScript>,
+        /// Compile the shaders from this folder (a clone's shaders-glsl) instead of the built-in
+        /// ones, and rebuild the pipelines live when a file there is saved (`COAL_SHADER_DIR`
+        /// does the same).
+        #[arg(long, value_name = "DIR")]
+        shader_dir: Option<PathBuf>,
     },
     /// Open a window on the scene with an orbit camera (the demo scene unless a file is given).
     View {
@@ -231,6 +236,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             config_dir,
             select,
             exercise,
+            shader_dir,
         } => {
             let scene = if empty { None } else { Some(scene.unwrap_or_else(coal::scenes::demo_scene_path)) };
             let report = coal_editor::run(&coal_editor::EditOptions {
@@ -248,6 +254,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 select,
                 exercise: exercise.clone().unwrap_or_default(),
                 bench_idle: None,
+                shader_dir,
             })
             .map_err(edit_error)?;
             println!(

@@ -32,6 +32,7 @@ pub fn editor(
         select: None,
         exercise: Default::default(),
         bench_idle: (!idle.is_zero()).then_some(idle),
+        shader_dir: None,
     })
     .map_err(|e| match e {
         coal_editor::EditError::Validation(n) => CliError::Validation(n),

@@ -383,6 +383,7 @@ pub fn run_editor(options: &SoakOptions) -> Result<SoakReport, CliError> {
         select: None,
         exercise: Default::default(),
         bench_idle: None,
+        shader_dir: None,
     });
     done.store(true, Ordering::Release);
     let seen = poller.join().unwrap_or_default();

@@ -4,6 +4,8 @@
 //! while sampling the viewport image, then the present. Everything on the device goes through
 //! coal-vk: this crate names no Vulkan call.
 
+mod reload;
+
 use crate::console::Level;
 use crate::document::Document;
 use crate::files;
@@ -25,7 +27,7 @@ use std::time::{Duration, Instant};
 use winit::application::ApplicationHandler;
 use winit::dpi::PhysicalSize;
 use winit::event::WindowEvent;
-use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop, EventLoopProxy};
 use winit::window::{Window, WindowId};
 
 /// Frames `coal bench editor` leaves out at the start: egui adds glyphs to its font atlas in the
@@ -77,6 +79,9 @@ pub struct EditOptions {
     /// With `bench`: after the timed frames, leave the editor idle this long and measure the
     /// CPU it uses ([`EditReport::idle`]).
     pub bench_idle: Option<Duration>,
+    /// Compile the shaders from this folder and reload them live when a file there changes
+    /// (`--shader-dir`; `COAL_SHADER_DIR` does the same when this is unset).
+    pub shader_dir: Option<PathBuf>,
 }
 
 /// What an editor session did.
@@ -153,7 +158,8 @@ pub fn run(options: &EditOptions) -> Result<EditReport, EditError> {
         ));
     }
     let config = options.config_dir.clone().unwrap_or_else(files::config_dir);
-    let event_loop = EventLoop::new()
+    let event_loop = EventLoop::<FilesChanged>::with_user_event()
+        .build()
         .map_err(|e| EditError::Window(format!("coal edit: cannot open the display ({e})")))?;
     let (editor, recovery) = prepare_editor(options, &config);
     let profiler = Profiler::new();
@@ -190,6 +196,9 @@ pub fn run(options: &EditOptions) -> Result<EditReport, EditError> {
         shadow_refresh: Throttle::new(PANEL_REFRESH),
         graph_refresh: Throttle::new(PANEL_REFRESH),
         idle: None,
+        watch: None,
+        watched: None,
+        proxy: Some(event_loop.create_proxy()),
     };
     app.ctx.set_visuals(egui::Visuals::dark());
     event_loop
@@ -357,7 +366,17 @@ struct Host {
     graph_refresh: Throttle,
     /// With `bench_idle`: the idle measurement once the timed frames are done.
     idle: Option<IdleBench>,
+    /// Live reload's watcher (none until the window is up, or if it could not start).
+    watch: Option<crate::live_reload::FileWatch>,
+    /// What the watcher's interest was made from: (scene generation, assets version, file).
+    watched: Option<(u64, u64, Option<PathBuf>)>,
+    /// Wakes the event loop from the watcher's thread.
+    proxy: Option<EventLoopProxy<FilesChanged>>,
 }
+
+/// The user event of the editor's event loop: the file watcher has changes ready.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct FilesChanged;
 
 impl Host {
     fn create(&mut self, event_loop: &ActiveEventLoop) -> Result<(), EditError> {
@@ -374,7 +393,16 @@ impl Host {
             unsafe { create_window_device(window.as_ref(), self.options.validation)? };
         // Only a validated run reports (and is judged by) its messages.
         self.messages = device.instance.validation_enabled().then_some(messages);
-        let mut renderer = Renderer::with_default_caches(&device)?;
+        let shaders = match &self.options.shader_dir {
+            Some(dir) => coal_vk::ShaderLibrary::from_dir_or_builtin(Some(dir))
+                .map_err(|e| EditError::Io(format!("--shader-dir: {e}")))?,
+            None => coal_vk::ShaderLibrary::builtin(),
+        };
+        let cache = coal_vk::pipelines::PipelineCache::new(
+            &device,
+            coal_vk::pipelines::PipelineCache::default_path(),
+        )?;
+        let mut renderer = Renderer::new(&device, shaders, cache)?;
         renderer.profiler = self.profiler.clone();
         let size = window.inner_size();
         let swapchain = Swapchain::new(
@@ -449,6 +477,7 @@ impl Host {
 
         let output = self.run_ui(&mut stages)?;
         let scene = self.update_scene(dt, &mut stages)?;
+        self.update_watch();
         self.shadow_previews(&scene)?;
         let t = Instant::now();
         let ui = {
@@ -886,7 +915,11 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
         .unwrap_or_else(|| "a panic with no message".into())
 }
 
-impl ApplicationHandler for Host {
+impl ApplicationHandler<FilesChanged> for Host {
+    fn user_event(&mut self, _event_loop: &ActiveEventLoop, _event: FilesChanged) {
+        self.files_changed();
+    }
+
     fn resumed(&mut self, event_loop: &ActiveEventLoop) {
         if self.gpu.is_some() {
             return;

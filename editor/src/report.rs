@@ -154,8 +154,12 @@ pub(crate) fn write_report(path: &std::path::Path, editor: &Editor, facts: &Host
     let selection = s.doc.selection.primary().and_then(name);
     let selected: Vec<String> =
         s.doc.selection.entities().iter().map(|&e| format!("{:?}", name(e).unwrap_or_default())).collect();
+    // The last error lines, for tests that check what a failed reload said.
+    let console = s.console.entries().iter().rev().filter(|e| e.level == crate::console::Level::Error);
+    let mut errors: Vec<String> = console.take(8).map(|e| format!("{:?}", e.text)).collect();
+    errors.reverse();
     let text = format!(
-        "{{\"frames\":{frames},\"window\":[{},{}],\"pixels_per_point\":1,\"viewport\":[{},{},{},{}],\"selection\":{},\"selected\":[{}],\"undo\":{},\"undo_label\":{},\"dirty\":{},\"loading\":{},\"title\":{:?},\"modal\":{},\"widgets\":{{{}}},\"overflow\":{{{}}},\"entities\":[{}],\"camera\":{{\"eye\":[{},{},{}],\"target\":[{},{},{}],\"fly_speed\":{},\"orthographic\":{}}},\"shadow_captures\":{},\"shadow_maps\":{},\"idle\":{idle},\"counts\":{},\"resident_bytes\":{}}}\n",
+        "{{\"frames\":{frames},\"window\":[{},{}],\"pixels_per_point\":1,\"viewport\":[{},{},{},{}],\"selection\":{},\"selected\":[{}],\"undo\":{},\"undo_label\":{},\"dirty\":{},\"loading\":{},\"title\":{:?},\"modal\":{},\"widgets\":{{{}}},\"overflow\":{{{}}},\"entities\":[{}],\"camera\":{{\"eye\":[{},{},{}],\"target\":[{},{},{}],\"fly_speed\":{},\"orthographic\":{}}},\"shadow_captures\":{},\"shadow_maps\":{},\"idle\":{idle},\"reloads\":{},\"console_errors\":[{}],\"counts\":{},\"resident_bytes\":{}}}\n",
         window.width,
         window.height,
         rect.min.x,
@@ -183,6 +187,8 @@ pub(crate) fn write_report(path: &std::path::Path, editor: &Editor, facts: &Host
         s.camera.orthographic,
         s.frame.shadow_generation,
         s.frame.shadow_maps.len(),
+        s.reloads.to_json(),
+        errors.join(","),
         counts.as_ref().map_or("null".into(), |c| c.to_json()),
         coal_vk::context::resident_bytes().map_or("null".into(), |b| b.to_string()),
     );

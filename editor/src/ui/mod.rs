@@ -193,6 +193,8 @@ pub(crate) enum Modal {
     Unsaved(AfterPrompt),
     /// A recovery file from a session that did not exit cleanly.
     Recover(PathBuf),
+    /// The open scene's file changed on disk under unsaved edits (`scene_reload.rs`).
+    ReloadScene(PathBuf),
 }
 
 /// What waits behind an unsaved-changes prompt.
@@ -261,6 +263,10 @@ pub struct EditorState {
     pub quit_confirmed: bool,
     /// The Lua input scripts see in play mode (the host fills it from the window).
     pub input: coal_lua::Input,
+    /// What live reload has done (for the report).
+    pub reloads: crate::live_reload::ReloadCounts,
+    /// Set while the scene file loads again after it changed on disk: the selection's name.
+    pub(crate) reloading: Option<Option<String>>,
 }
 
 /// The editor: its state and the dock layout.
@@ -315,6 +321,8 @@ impl Editor {
                 autosave_interval: 60.0,
                 quit_confirmed: false,
                 input: coal_lua::Input::default(),
+                reloads: Default::default(),
+                reloading: None,
             },
             dock: default_layout(),
         }
@@ -903,6 +911,7 @@ impl EditorState {
             Modal::File { save: false, .. } => "open",
             Modal::Unsaved(_) => "unsaved",
             Modal::Recover(_) => "recover",
+            Modal::ReloadScene(_) => "reload_scene",
         })
     }
 
@@ -942,6 +951,8 @@ impl EditorState {
         let Some(result) = loading.poll() else { return };
         let path = loading.path.clone();
         self.loading = None;
+        let reload = self.reloading.take();
+        let mut failure = None;
         match result {
             Ok(loaded) => {
                 for w in &loaded.warnings {
@@ -970,7 +981,11 @@ impl EditorState {
                 doc.template = template.then_some(path);
                 self.replace_document(doc);
             }
+            Err(e) if reload.is_some() => failure = Some(e.to_string()),
             Err(e) => self.console.push(Level::Error, format!("Open failed: {e}"), None),
+        }
+        if let Some(selected) = reload {
+            self.reload_finished(selected, failure);
         }
     }
 
@@ -1121,6 +1136,7 @@ impl EditorState {
                     None => {}
                 }
             }
+            Modal::ReloadScene(path) => close = self.reload_prompt(ctx, &path),
         }
         if close {
             self.modal = None;
