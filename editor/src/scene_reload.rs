@@ -157,3 +157,77 @@ impl EditorState {
         choice.is_some()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Editor;
+
+    fn scene_text(x: f32) -> String {
+        format!("(version: 1, entities: [(id: 0, name: Some(\"Box\"), transform: (translation: ({x:.1}, 0.0, 0.0)), render: Some((model: Cube)))])\n")
+    }
+
+    /// An editor on a scene file of its own in a fresh folder, with Box selected.
+    fn editor_on_a_file(name: &str) -> (Editor, PathBuf) {
+        let dir = std::env::temp_dir().join(format!("coal-scene-reload-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("s.scene.ron");
+        std::fs::write(&path, scene_text(0.0)).unwrap();
+        let loaded = coal_engine::scene_file::load_scene_file(&path, &|_| {}).unwrap();
+        let mut editor =
+            Editor::new(crate::files::document_of(loaded, Some(path.clone())), Default::default());
+        assert!(editor.state.select_by_name("Box"));
+        (editor, path)
+    }
+
+    fn wait_for_load(state: &mut EditorState) {
+        for _ in 0..2000 {
+            state.poll_loading();
+            if !state.is_loading() {
+                return;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        panic!("the reload did not finish");
+    }
+
+    #[test]
+    fn an_unchanged_text_is_our_own_save_and_a_clean_document_reloads_keeping_the_selection() {
+        let (mut editor, path) = editor_on_a_file("clean");
+        let state = &mut editor.state;
+        state.file_changed(&watched_form(&path));
+        assert_eq!((state.reloads.ignored, state.is_loading()), (1, false), "the text is ours");
+
+        std::fs::write(&path, scene_text(2.0)).unwrap();
+        state.file_changed(&watched_form(&path));
+        assert!(state.is_loading() && state.modal.is_none(), "nothing to lose: reloads at once");
+        wait_for_load(state);
+        assert_eq!(state.reloads.scenes, 1);
+        let selected = state.doc.selection.expect("the selection comes back by name");
+        let x = state.doc.scene.world.get::<&coal_engine::scene::Transform>(selected).unwrap().translation.x;
+        assert_eq!(x, 2.0);
+
+        // Half a file: an error naming it, and the scene stays.
+        std::fs::write(&path, &scene_text(3.0)[..30]).unwrap();
+        state.file_changed(&watched_form(&path));
+        wait_for_load(state);
+        assert_eq!((state.reloads.scenes, state.reloads.asset_failures), (1, 1));
+        let last = state.console.entries().last().unwrap();
+        assert!(last.level == Level::Error && last.text.contains("s.scene.ron"), "{last:?}");
+        assert_eq!(state.doc.scene.world.len(), 1);
+    }
+
+    #[test]
+    fn a_change_under_unsaved_edits_asks_and_never_loads_by_itself() {
+        let (mut editor, path) = editor_on_a_file("dirty");
+        let state = &mut editor.state;
+        let selected = state.doc.selection.unwrap();
+        state.doc.rename(selected, "Mine").unwrap();
+        std::fs::write(&path, scene_text(2.0)).unwrap();
+        state.file_changed(&watched_form(&path));
+        assert_eq!(state.modal, Some(Modal::ReloadScene(path.clone())));
+        assert!(!state.is_loading(), "the edits are not lost until the user says so");
+        assert!(state.unsaved());
+    }
+}

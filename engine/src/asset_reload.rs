@@ -116,7 +116,7 @@ mod tests {
             path: file.clone(),
             color_space: ColorSpace::Srgb,
         });
-        assert_eq!(assets.source_files(), [file.clone()]);
+        assert_eq!(assets.source_files(), std::slice::from_ref(&file));
 
         png(&file, [0, 255, 0, 255]);
         let reloaded = assets.reload_file(&file).unwrap();

@@ -946,7 +946,7 @@ impl EditorState {
         self.loading.is_some()
     }
 
-    fn poll_loading(&mut self) {
+    pub(crate) fn poll_loading(&mut self) {
         let Some(loading) = &mut self.loading else { return };
         let Some(result) = loading.poll() else { return };
         let path = loading.path.clone();
