@@ -10,6 +10,15 @@ use crate::live_reload::watched_form;
 use crate::ui::{EditorState, Modal, PlayState};
 use std::path::{Path, PathBuf};
 
+/// A reload of the scene file under way.
+#[derive(Debug)]
+pub(crate) struct Reloading {
+    /// The selection's names (the primary last), selected again once the file has loaded.
+    selected: Vec<String>,
+    /// The file changed again while it loaded: what loaded may be out of date.
+    changed_again: bool,
+}
+
 /// The scene file `doc` was opened from (its template's when it opened as one).
 fn scene_file(doc: &Document) -> Option<&Path> {
     doc.path.as_deref().or(doc.template.as_deref())
@@ -55,7 +64,12 @@ impl EditorState {
             self.reloads.ignored += 1;
             return;
         }
+        if let Some(reloading) = &mut self.reloading {
+            reloading.changed_again = true;
+            return;
+        }
         if self.is_loading() {
+            // A scene being opened replaces this one anyway.
             return;
         }
         match &self.modal {
@@ -75,25 +89,32 @@ impl EditorState {
         self.console.push(Level::Info, format!("{} changed on disk: reloading", path.display()), None);
         let world = &self.doc.scene.world;
         let name = |e: &hecs::Entity| world.get::<&coal_engine::scene::Name>(*e).ok().map(|n| n.0.clone());
-        let selected = self.doc.selection.primary().as_ref().and_then(name);
-        self.reloading = Some(selected);
+        let selected = self.doc.selection.entities().iter().filter_map(name).collect();
+        self.reloading = Some(Reloading { selected, changed_again: false });
         self.loading = Some(Loading::start(path));
     }
 
     /// After a reload's load finished: the selection back by name, or the failure reported.
-    pub(crate) fn reload_finished(&mut self, selected: Option<String>, error: Option<String>) {
+    pub(crate) fn reload_finished(&mut self, reload: Reloading, error: Option<String>) {
         match error {
             None => {
                 self.reloads.scenes += 1;
-                if let Some(name) = selected {
-                    self.select_by_name(&name);
-                }
+                let world = &self.doc.scene.world;
+                let named = |name: &String| {
+                    let mut names = world.query::<&coal_engine::scene::Name>();
+                    names.iter().find(|(_, n)| n.0 == *name).map(|(e, _)| e)
+                };
+                let found: Vec<hecs::Entity> = reload.selected.iter().filter_map(named).collect();
+                self.doc.selection = crate::selection::Selection::of(found);
             }
             Some(e) => {
                 self.reloads.asset_failures += 1;
                 let text = format!("Reload failed: {e}; the open scene stays as it was");
                 self.console.push(Level::Error, text, None);
             }
+        }
+        if reload.changed_again {
+            self.scene_file_changed();
         }
     }
 
@@ -204,7 +225,7 @@ mod tests {
         assert!(state.is_loading() && state.modal.is_none(), "nothing to lose: reloads at once");
         wait_for_load(state);
         assert_eq!(state.reloads.scenes, 1);
-        let selected = state.doc.selection.expect("the selection comes back by name");
+        let selected = state.doc.selection.primary().expect("the selection comes back by name");
         let x = state.doc.scene.world.get::<&coal_engine::scene::Transform>(selected).unwrap().translation.x;
         assert_eq!(x, 2.0);
 
@@ -222,7 +243,7 @@ mod tests {
     fn a_change_under_unsaved_edits_asks_and_never_loads_by_itself() {
         let (mut editor, path) = editor_on_a_file("dirty");
         let state = &mut editor.state;
-        let selected = state.doc.selection.unwrap();
+        let selected = state.doc.selection.primary().unwrap();
         state.doc.rename(selected, "Mine").unwrap();
         std::fs::write(&path, scene_text(2.0)).unwrap();
         state.file_changed(&watched_form(&path));

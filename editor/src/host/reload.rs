@@ -101,7 +101,7 @@ impl Host {
                 );
                 state.console.push(Level::Info, text, None);
                 for name in r.at_next_start {
-                    let text = format!("{name} is used once at start-up: the change shows at the next start");
+                    let text = format!("{name} feeds data made once: the change shows at the next start");
                     state.console.push(Level::Warn, text, None);
                 }
             }

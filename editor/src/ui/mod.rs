@@ -265,8 +265,8 @@ pub struct EditorState {
     pub input: coal_lua::Input,
     /// What live reload has done (for the report).
     pub reloads: crate::live_reload::ReloadCounts,
-    /// Set while the scene file loads again after it changed on disk: the selection's name.
-    pub(crate) reloading: Option<Option<String>>,
+    /// Set while the scene file loads again after it changed on disk.
+    pub(crate) reloading: Option<crate::scene_reload::Reloading>,
 }
 
 /// The editor: its state and the dock layout.
