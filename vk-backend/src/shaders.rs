@@ -243,10 +243,11 @@ impl ShaderLibrary {
         let mut seen = BTreeSet::new();
         let mut stack = vec![name.to_string()];
         while let Some(file) = stack.pop() {
-            if let (Some(text), true) = (self.sources.get(&file), seen.insert(file.clone())) {
+            if !seen.insert(file.clone()) {
+                continue;
+            }
+            if let Some(text) = self.sources.get(&file) {
                 stack.extend(includes(text));
-            } else {
-                seen.insert(file);
             }
         }
         seen
@@ -443,10 +444,36 @@ mod tests {
     }
 
     #[test]
-    fn cache_key_changes_with_any_source() {
-        let a = ShaderLibrary::from_sources([("a.frag".into(), "x".into()), ("i.glsl".into(), "1".into())]);
-        let b = ShaderLibrary::from_sources([("a.frag".into(), "x".into()), ("i.glsl".into(), "2".into())]);
-        assert_ne!(a.cache_key("a.frag", &[]), b.cache_key("a.frag", &[]));
-        assert_ne!(a.cache_key("a.frag", &[]), a.cache_key("a.frag", &[("K", "1")]));
+    fn cache_key_changes_with_what_the_shader_includes_and_nothing_else() {
+        let lib = |inc: &str, other: &str| {
+            ShaderLibrary::from_sources([
+                ("a.frag".into(), "#include \"i.glsl\"\nx".into()),
+                ("i.glsl".into(), format!("#include \"j.glsl\"\n{inc}")),
+                ("j.glsl".into(), "2".into()),
+                ("b.frag".into(), other.into()),
+            ])
+        };
+        let key = |l: &ShaderLibrary| l.cache_key("a.frag", &[]);
+        assert_ne!(key(&lib("1", "b")), key(&lib("2", "b")), "a direct include");
+        assert_eq!(key(&lib("1", "b")), key(&lib("1", "c")), "a shader it does not include");
+        assert_ne!(key(&lib("1", "b")), lib("1", "b").cache_key("a.frag", &[("K", "1")]));
+        let reach: Vec<String> = lib("1", "b").reachable("a.frag").into_iter().collect();
+        assert_eq!(reach, ["a.frag", "i.glsl", "j.glsl"], "includes of includes");
+    }
+
+    #[test]
+    fn a_change_to_an_include_affects_only_the_variants_that_reach_it() {
+        let lib = ShaderLibrary::from_sources([
+            ("a.frag".into(), "#include \"i.glsl\"".into()),
+            ("b.frag".into(), "void main() {}".into()),
+            ("i.glsl".into(), "".into()),
+        ]);
+        for name in ["a.frag", "b.frag"] {
+            // Uncompilable text: only the record of variants in use matters here.
+            let _ = lib.compile(name, &[("K", "1")]);
+        }
+        let changed: BTreeSet<String> = ["i.glsl".to_string()].into();
+        let affected = lib.affected_variants(&changed);
+        assert_eq!(affected, [("a.frag".to_string(), vec![("K".to_string(), "1".to_string())])]);
     }
 }
