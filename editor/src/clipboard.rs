@@ -246,4 +246,23 @@ mod tests {
         }
         assert_eq!(into.scene.world.len(), 0);
     }
+
+    #[test]
+    fn a_pasted_parent_loop_or_a_missing_model_never_reaches_the_scene_broken() {
+        let mut into = Document::new(Scene::default(), None);
+        let looped = "(version: 2, entities: [(id: 0, parent: Some(1)), (id: 1, parent: Some(0))])";
+        if let Ok(p) = read(&mut into, looped) {
+            into.insert_copies("Paste", p.states).unwrap();
+            for e in into.scene.world.iter().map(|e| e.entity()).collect::<Vec<_>>() {
+                assert!(into.world_transform(e).is_some_and(|m| m.is_finite()), "a finite place for {e:?}");
+            }
+        }
+        let missing = "(version: 2, entities: [(id: 0, render: Some((model: Obj(\"/no/such.obj\"))))])";
+        match read(&mut into, missing) {
+            Err(e) => assert!(e.contains("such.obj"), "{e}"),
+            Ok(p) => assert!(p.states.iter().all(|(_, s)| s
+                .render
+                .is_none_or(|r| (r.model.0 as usize) < into.scene.assets.models.len()))),
+        }
+    }
 }

@@ -644,3 +644,17 @@ fn ctrl_and_shift_clicks_in_the_tree_select_several_and_the_inspector_edits_them
     assert_eq!(h.state().state.doc.undo_len(), steps + 1);
     assert_eq!(h.state().state.doc.undo_label(), Some("Intensity of 2 entities"));
 }
+
+#[test]
+fn pasting_text_that_is_not_a_scene_file_changes_nothing_and_says_why() {
+    let mut h = harness(editor());
+    let (entities, steps) = (h.state().state.doc.scene.world.len(), h.state().state.doc.undo_len());
+    for text in ["hello", "(version: 2, entities: [(id: 0, parent: Some(0)", "\u{0}\u{ffff}"] {
+        h.event(Event::Paste(text.to_string()));
+        h.run_steps(2);
+    }
+    let state = &h.state().state;
+    assert_eq!((state.doc.scene.world.len(), state.doc.undo_len()), (entities, steps));
+    let errors = state.console.entries().iter().filter(|l| l.text.starts_with("Paste: ")).count();
+    assert_eq!(errors, 3, "one error line per refused paste");
+}
