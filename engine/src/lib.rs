@@ -29,6 +29,7 @@ pub mod display_list;
 pub mod error;
 pub mod frame;
 pub mod frustum;
+pub mod gltf;
 pub mod graph;
 pub mod light;
 pub mod material;
@@ -48,6 +49,7 @@ pub mod ui;
 
 pub use glam;
 
+pub use crate::gltf::{load_gltf, load_gltf_bytes, GltfModel};
 pub use camera::{Camera, FlyController, FlyInput, OrbitController};
 pub use error::AssetError;
 pub use material::{LightModel, Material};

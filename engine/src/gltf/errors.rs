@@ -1,0 +1,31 @@
+//! Which glTF files are refused before anything is read from them, and how the `gltf` crate's
+//! parse and validation errors are worded.
+
+/// Extensions Coal reads. A file that *requires* any other is refused: reading it without the
+/// extension (Draco or meshopt geometry, Basis textures) would draw garbage or nothing.
+pub const IMPLEMENTED_EXTENSIONS: &[&str] = &["KHR_lights_punctual", "KHR_materials_emissive_strength"];
+
+/// The first required extension Coal does not implement, if any.
+pub(super) fn unsupported_required(doc: &gltf::Document) -> Option<String> {
+    doc.extensions_required().find(|e| !IMPLEMENTED_EXTENSIONS.contains(e)).map(str::to_owned)
+}
+
+/// Optional extensions the file uses that Coal ignores, for one warning.
+pub(super) fn ignored_optional(doc: &gltf::Document) -> Vec<String> {
+    doc.extensions_used().filter(|e| !IMPLEMENTED_EXTENSIONS.contains(e)).map(str::to_owned).collect()
+}
+
+/// A parse error in words (the crate's `Display` for validation errors lists no paths).
+pub(super) fn describe(error: &gltf::Error) -> String {
+    match error {
+        gltf::Error::Validation(errors) => {
+            let shown: Vec<String> = errors.iter().take(3).map(|(path, e)| format!("{path}: {e}")).collect();
+            let more = errors.len().saturating_sub(3);
+            let tail = if more > 0 { format!(" (and {more} more)") } else { String::new() };
+            format!("invalid glTF: {}{tail}", shown.join("; "))
+        }
+        gltf::Error::Deserialize(e) => format!("not valid glTF JSON: {e}"),
+        gltf::Error::Binary(e) => format!("not a valid GLB file: {e:?}"),
+        other => format!("not a valid glTF file: {other}"),
+    }
+}

@@ -1,0 +1,129 @@
+use super::*;
+use crate::light::LightKind;
+use crate::texture::ColorSpace;
+use glam::{Quat, Vec3};
+use std::path::PathBuf;
+
+/// The files `tests/data/gltf/make_gltf.py` writes.
+fn data(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/gltf").join(name)
+}
+
+fn load(name: &str) -> GltfModel {
+    load_gltf(&data(name)).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+fn refusal(name: &str) -> String {
+    let message = load_gltf(&data(name)).expect_err(name).to_string();
+    assert!(message.contains(name), "the message must name the file: {message}");
+    message
+}
+
+#[test]
+fn textured_cube_maps_every_slot_coal_has_and_names_the_rest_in_one_warning() {
+    let model = load("textured.gltf");
+    assert_eq!(model.meshes.len(), 1);
+    let mesh = &model.meshes[0];
+    assert_eq!((mesh.vertices.len(), mesh.triangle_count()), (24, 12));
+    crate::mesh::test_support::assert_mesh_valid(mesh);
+    crate::mesh::test_support::assert_counter_clockwise(mesh);
+    let m = &model.materials[0];
+    assert_eq!((m.material.metallic, m.material.roughness), (0.25, 0.75));
+    assert_eq!(
+        m.material.emissive,
+        [0.0, 0.0, 0.1],
+        "the emissive factor times KHR_materials_emissive_strength"
+    );
+    let base = &model.textures[m.base_color_texture.expect("a base colour texture")];
+    assert_eq!((base.width, base.height, base.color_space), (8, 8, ColorSpace::Srgb));
+    assert_eq!(&base.mips[0][..4], &[255, 0, 0, 255], "the top-left texel is red");
+    let normal = &model.textures[m.normal_texture.expect("a normal map")];
+    assert_eq!(normal.color_space, ColorSpace::Linear);
+    let dropped: Vec<&String> = model.warnings.iter().filter(|w| w.contains("material features")).collect();
+    assert_eq!(dropped.len(), 1, "{:?}", model.warnings);
+    for what in ["metallic-roughness textures", "occlusion textures", "emissive textures"] {
+        assert!(dropped[0].contains(what), "{}", dropped[0]);
+    }
+    assert!(model.warnings.iter().all(|w| w.starts_with(&data("textured.gltf").display().to_string())));
+}
+
+#[test]
+fn glb_with_an_embedded_image_and_no_normals_gets_flat_normals() {
+    let model = load("textured.glb");
+    let mesh = &model.meshes[0];
+    // Unwelded: every triangle has its own three corners, all with the face's normal.
+    assert_eq!(mesh.vertices.len(), 36);
+    crate::mesh::test_support::assert_mesh_valid(mesh);
+    for t in mesh.indices.chunks_exact(3) {
+        let [a, b, c] = [t[0], t[1], t[2]].map(|i| Vec3::from(mesh.vertices[i as usize].position));
+        let face = (b - a).cross(c - a).normalize();
+        assert!(Vec3::from(mesh.vertices[t[0] as usize].normal).abs_diff_eq(face, 1e-5));
+    }
+    let base = &model.textures[model.materials[0].base_color_texture.unwrap()];
+    assert_eq!(&base.mips[0][..4], &[255, 0, 0, 255]);
+}
+
+#[test]
+fn hierarchy_keeps_parents_trs_and_matrix_nodes_lights_and_the_camera() {
+    let model = load("hierarchy.gltf");
+    let names: Vec<&str> = model.nodes.iter().map(|n| n.name.as_str()).collect();
+    assert_eq!(names, ["root", "matrix child", "spot", "sun", "eye"]);
+    let parents: Vec<Option<usize>> = model.nodes.iter().map(|n| n.parent).collect();
+    assert_eq!(parents, [None, Some(0), Some(0), Some(2), Some(0)]);
+    let root = &model.nodes[0].transform;
+    assert_eq!(root.translation, Vec3::Y);
+    assert!(root.rotation.abs_diff_eq(Quat::from_rotation_y(std::f32::consts::FRAC_PI_2), 1e-5));
+    let child = &model.nodes[1].transform;
+    assert!(child.translation.abs_diff_eq(Vec3::new(1.0, 2.0, 3.0), 1e-6));
+    assert!(child.scale.abs_diff_eq(Vec3::splat(2.0), 1e-6));
+    assert_eq!(model.nodes[1].meshes, [0]);
+    // A 4-vertex strip is two triangles, both facing +Z.
+    assert_eq!(model.meshes[0].triangle_count(), 2);
+    crate::mesh::test_support::assert_counter_clockwise(&model.meshes[0]);
+
+    let spot = model.nodes[2].light.expect("a spot light");
+    assert_eq!(spot.kind, LightKind::Spot);
+    assert_eq!((spot.intensity, spot.range), (40.0, 12.0), "candela pass through unchanged");
+    assert_eq!((spot.inner_cone, spot.outer_cone), (0.2, 0.6));
+    assert_eq!(spot.color, Vec3::new(1.0, 0.5, 0.25));
+    let sun = model.nodes[3].light.expect("a directional light");
+    assert_eq!((sun.kind, sun.intensity), (LightKind::Directional, 3.0));
+    let camera = model.nodes[4].camera.expect("a camera");
+    assert_eq!((camera.fov_y, camera.near, camera.active), (0.9, 0.1, true));
+
+    let ignored: Vec<&String> =
+        model.warnings.iter().filter(|w| w.contains("EXT_unknown_optional")).collect();
+    assert_eq!(ignored.len(), 1, "{:?}", model.warnings);
+    assert!(!ignored[0].contains("KHR_lights_punctual"), "{}", ignored[0]);
+}
+
+#[test]
+fn a_required_extension_coal_lacks_is_refused_by_name() {
+    let message = refusal("draco.gltf");
+    assert!(message.contains("KHR_draco_mesh_compression"), "{message}");
+}
+
+#[test]
+fn corrupt_files_are_errors_naming_the_file() {
+    let cases = [
+        ("truncated.glb", "GLB"),
+        ("index_out_of_range.gltf", "index 7 out of range"),
+        ("accessor_past_end.gltf", "past the end"),
+        ("node_cycle.gltf", "reached twice"),
+        ("nan_position.gltf", "non-finite position"),
+    ];
+    for (file, expected) in cases {
+        let message = refusal(file);
+        assert!(message.contains(expected), "{file}: {message}");
+    }
+}
+
+#[test]
+fn garbage_bytes_are_errors_not_panics() {
+    let path = Path::new("fuzz.glb");
+    for bytes in
+        [&b""[..], b"glTF", b"glTF\x02\0\0\0\xff\xff\xff\xff", b"{", b"{\"asset\":{\"version\":\"2.0\"}}"]
+    {
+        assert!(load_gltf_bytes(bytes, path).is_err());
+    }
+}
