@@ -15,11 +15,12 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Render headless and write a PNG (the demo scene unless --obj is given).
+    /// Render headless and write a PNG (the demo scene unless --model is given).
     Render {
-        /// Render this OBJ alone, auto-framed, with default lighting.
-        #[arg(long)]
-        obj: Option<PathBuf>,
+        /// Render this model alone (OBJ, or glTF: .gltf/.glb), auto-framed, with default lighting
+        /// unless the glTF brings its own lights and camera.
+        #[arg(long = "model", visible_alias = "obj")]
+        model: Option<PathBuf>,
         /// Render this scene file (RON) instead of the built-in demo.
         #[arg(long)]
         scene: Option<PathBuf>,
@@ -112,8 +113,11 @@ enum Command {
     },
     /// Open a window on the scene with an orbit camera (the demo scene unless a file is given).
     View {
-        /// An OBJ to view alone.
-        obj: Option<PathBuf>,
+        /// A model to view alone (OBJ, or glTF: .gltf/.glb).
+        file: Option<PathBuf>,
+        /// The same as the positional FILE.
+        #[arg(long = "model", visible_alias = "obj", conflicts_with = "file")]
+        model: Option<PathBuf>,
         /// View this scene file (RON) instead of the built-in demo.
         #[arg(long)]
         scene: Option<PathBuf>,
@@ -171,7 +175,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             Ok(())
         }
         Command::Render {
-            obj,
+            model,
             scene,
             script,
             out,
@@ -195,7 +199,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 }
             };
             let output = headless::run(&headless::RenderOptions {
-                obj,
+                model,
                 scene,
                 script,
                 out: Some(out.clone()),
@@ -262,9 +266,21 @@ fn run(cli: Cli) -> Result<(), CliError> {
             }
             Ok(())
         }
-        Command::View { obj, scene, script, size, frames, no_vsync, validate, exercise, set, trace } => {
+        Command::View {
+            file,
+            model,
+            scene,
+            script,
+            size,
+            frames,
+            no_vsync,
+            validate,
+            exercise,
+            set,
+            trace,
+        } => {
             let report = view::run(&view::ViewOptions {
-                obj,
+                model: model.or(file),
                 scene,
                 script,
                 size,

@@ -28,8 +28,8 @@ use winit::window::{Window, WindowId};
 #[derive(Clone, Debug)]
 pub struct ViewOptions {
     /// A model to view alone.
-    pub obj: Option<PathBuf>,
-    /// A scene file to view; the demo scene when neither this nor `obj` is given.
+    pub model: Option<PathBuf>,
+    /// A scene file to view; the demo scene when neither this nor `model` is given.
     pub scene: Option<PathBuf>,
     /// A Lua script that builds the scene and drives it each frame.
     pub script: Option<PathBuf>,
@@ -79,7 +79,7 @@ pub fn run(options: &ViewOptions) -> Result<ViewReport, CliError> {
         ));
     }
     let scene = crate::headless::load_any(
-        options.obj.as_deref(),
+        options.model.as_deref(),
         options.scene.as_deref(),
         options.script.as_deref(),
     )?;

@@ -406,3 +406,61 @@ fn script_errors_name_the_file_and_line_and_a_failing_update_does_not_stop_the_r
     assert_clean_run(&o);
     assert!(stderr(&o).contains("fails.lua:2") && stderr(&o).contains("boom"), "{}", stderr(&o));
 }
+
+/// A glTF file made by `tests/data/gltf/make_gltf.py`.
+fn gltf_data(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/gltf").join(name).to_string_lossy().into_owned()
+}
+
+#[test]
+fn gltf_model_renders_its_base_colour_texture_with_no_validation_messages() {
+    let dir = temp_dir("gltf-textured");
+    for file in ["textured.gltf", "textured.glb"] {
+        let out = dir.join(format!("{file}.png"));
+        let o = coal(&[
+            "render",
+            "--model",
+            &gltf_data(file),
+            "--validate",
+            "--size",
+            "128x128",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_clean_run(&o);
+        // The cube's faces show the texture's red, green, blue and yellow quadrants, lit.
+        let img = image::open(&out).unwrap().to_rgba8();
+        let count = |f: &dyn Fn(u8, u8, u8) -> bool| img.pixels().filter(|p| f(p[0], p[1], p[2])).count();
+        let red = count(&|r, g, b| r > 80 && g < r / 3 && b < r / 3);
+        let green = count(&|r, g, b| g > 80 && r < g / 3 && b < g / 3);
+        let blue = count(&|r, g, b| b > 80 && r < b / 3 && g < b / 3);
+        assert!(
+            red > 100 && green > 100 && blue > 100,
+            "{file}: red {red}, green {green}, blue {blue} pixels"
+        );
+    }
+}
+
+#[test]
+fn gltf_requiring_draco_exits_2_naming_the_extension_and_the_file() {
+    let o = coal(&["render", "--model", &gltf_data("draco.gltf"), "--out", "/dev/null"]);
+    assert_exit(&o, 2, false);
+    let lines = error_lines(&o);
+    assert_eq!(lines.len(), 1, "{}", stderr(&o));
+    assert!(
+        lines[0].contains("draco.gltf") && lines[0].contains("KHR_draco_mesh_compression"),
+        "{}",
+        lines[0]
+    );
+}
+
+#[test]
+fn corrupt_gltf_exits_2_naming_the_file() {
+    for file in ["truncated.glb", "index_out_of_range.gltf", "accessor_past_end.gltf", "node_cycle.gltf"] {
+        let o = coal(&["render", "--model", &gltf_data(file), "--out", "/dev/null"]);
+        assert_exit(&o, 2, false);
+        let lines = error_lines(&o);
+        assert_eq!(lines.len(), 1, "{}", stderr(&o));
+        assert!(lines[0].contains(file), "{}", lines[0]);
+    }
+}

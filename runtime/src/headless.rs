@@ -17,9 +17,9 @@ use std::sync::Arc;
 /// What `coal render` was asked to do.
 #[derive(Clone, Debug)]
 pub struct RenderOptions {
-    /// A model to render alone.
-    pub obj: Option<PathBuf>,
-    /// A scene file to render; the demo scene when neither this, `obj` nor `script` is given.
+    /// A model to render alone (OBJ or glTF, by extension).
+    pub model: Option<PathBuf>,
+    /// A scene file to render; the demo scene when neither this, `model` nor `script` is given.
     pub scene: Option<PathBuf>,
     /// A Lua script that builds the scene and drives it each frame.
     pub script: Option<PathBuf>,
@@ -47,7 +47,7 @@ pub struct RenderOptions {
 impl Default for RenderOptions {
     fn default() -> Self {
         RenderOptions {
-            obj: None,
+            model: None,
             scene: None,
             script: None,
             out: None,
@@ -78,22 +78,22 @@ pub struct RenderOutput {
 }
 
 /// Loads what the options name: a model, a scene file, or the demo scene.
-pub fn load_scene(obj: Option<&Path>, scene: Option<&Path>) -> Result<LoadedScene, CliError> {
-    load_any(obj, scene, None)
+pub fn load_scene(model: Option<&Path>, scene: Option<&Path>) -> Result<LoadedScene, CliError> {
+    load_any(model, scene, None)
 }
 
 /// [`load_scene`], or a scene a Lua script builds: at most one of the three may be given.
 pub fn load_any(
-    obj: Option<&Path>,
+    model: Option<&Path>,
     scene: Option<&Path>,
     script: Option<&Path>,
 ) -> Result<LoadedScene, CliError> {
-    match (obj, scene, script) {
+    match (model, scene, script) {
         (Some(path), None, None) => model_scene(path),
         (None, Some(path), None) => scene_file(path, &|_| {}),
         (None, None, Some(path)) => crate::scenes::script_scene(path),
         (None, None, None) => demo_scene(),
-        _ => Err(CliError::Input("give at most one of --obj, --scene and --script".into())),
+        _ => Err(CliError::Input("give at most one of --model, --scene and --script".into())),
     }
 }
 
@@ -195,7 +195,7 @@ pub fn non_finite_pixels(image: &ReadbackImage) -> usize {
 
 /// The whole `coal render` command: load, render, write the PNG, check validation.
 pub fn run(options: &RenderOptions) -> Result<RenderOutput, CliError> {
-    let mut scene = load_any(options.obj.as_deref(), options.scene.as_deref(), options.script.as_deref())?;
+    let mut scene = load_any(options.model.as_deref(), options.scene.as_deref(), options.script.as_deref())?;
     for w in &scene.warnings {
         eprintln!("warning: {w}");
     }

@@ -121,19 +121,34 @@ fn aim(direction: Vec3) -> Transform {
     Transform { rotation: Quat::from_rotation_arc(Vec3::NEG_Z, direction.normalize()), ..Transform::IDENTITY }
 }
 
-/// One OBJ, seen from its front-left and above (from -Z: Spot and the tinyobjloader models face
-/// that way), lit by a default sun.
+/// One model (OBJ, or glTF by its `.gltf`/`.glb` extension), seen from its front-left and above
+/// (from -Z: Spot and the tinyobjloader models face that way), lit by a default sun. A glTF's
+/// nodes become entities under their parents; its own lights replace the sun and its first
+/// camera the framing.
 pub fn model_scene(path: &Path) -> Result<LoadedScene, CliError> {
+    let absolute = std::env::current_dir().map(|d| d.join(path)).unwrap_or_else(|_| path.to_owned());
+    if coal_engine::gltf::is_gltf_path(path) {
+        return gltf_scene(path, &absolute);
+    }
     // The model goes through the scene-file loader, so it gets the same parallel texture
     // loading, fallbacks and error messages as a scene file.
-    let absolute = std::env::current_dir().map(|d| d.join(path)).unwrap_or_else(|_| path.to_owned());
     let doc = format!(
         "(version: 1, entities: [(id: 0, render: Some((model: Obj({:?}))))])",
         absolute.to_string_lossy()
     );
     let (mut scene, warnings) =
         load_scene_str(&doc, path, Path::new("/"), &|_| {}).map_err(|e| CliError::Input(e.to_string()))?;
-    let view_dir = Vec3::new(0.5, -0.35, 1.0);
+    spawn_default_sun(&mut scene);
+    scene.update(0.0);
+    let bounds = scene.extract(1.0).bounds();
+    Ok(LoadedScene::new(scene, Some(Camera::framing(&bounds, FOV_Y, MODEL_VIEW_DIR)), warnings))
+}
+
+/// Where an auto-framed model is seen from.
+const MODEL_VIEW_DIR: Vec3 = Vec3::new(0.5, -0.35, 1.0);
+
+/// The sun of a model shown on its own: from above, over the viewer's left shoulder.
+fn spawn_default_sun(scene: &mut Scene) {
     scene.spawn_light(
         Light {
             kind: LightKind::Directional,
@@ -141,11 +156,27 @@ pub fn model_scene(path: &Path) -> Result<LoadedScene, CliError> {
             intensity: 3.0,
             ..Light::default()
         },
-        aim(key_light_direction(view_dir)),
+        aim(key_light_direction(MODEL_VIEW_DIR)),
     );
+}
+
+/// A glTF file's node hierarchy as entities (see [`model_scene`]); `absolute` is its path as
+/// the model's source, so a scene saved from it finds it again.
+fn gltf_scene(path: &Path, absolute: &Path) -> Result<LoadedScene, CliError> {
+    let model = coal_engine::load_gltf(path).map_err(|e| CliError::Input(e.to_string()))?;
+    let warnings = model.warnings.clone();
+    let has_lights = model.nodes.iter().any(|n| n.light.is_some());
+    let has_camera = model.nodes.iter().any(|n| n.camera.is_some());
+    // An empty scene document gives the scene-file defaults (ambient, background).
+    let (mut scene, _) = load_scene_str("(version: 1, entities: [])", path, Path::new("/"), &|_| {})
+        .map_err(|e| CliError::Input(e.to_string()))?;
+    coal_engine::gltf::spawn_gltf(&mut scene, absolute, model);
+    if !has_lights {
+        spawn_default_sun(&mut scene);
+    }
     scene.update(0.0);
-    let bounds = scene.extract(1.0).bounds();
-    Ok(LoadedScene::new(scene, Some(Camera::framing(&bounds, FOV_Y, view_dir)), warnings))
+    let camera = (!has_camera).then(|| Camera::framing(&scene.extract(1.0).bounds(), FOV_Y, MODEL_VIEW_DIR));
+    Ok(LoadedScene::new(scene, camera, warnings))
 }
 
 /// One mesh with the default white material at the origin, framed along `view_dir`, lit by a

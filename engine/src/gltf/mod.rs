@@ -10,10 +10,12 @@ mod errors;
 mod materials;
 mod meshes;
 mod nodes;
+mod spawn;
 
 pub use errors::IMPLEMENTED_EXTENSIONS;
 pub use materials::GltfMaterial;
 pub use nodes::{convert_light, GltfNode};
+pub use spawn::{add_gltf_model, is_gltf_path, spawn_gltf};
 
 use crate::error::AssetError;
 use crate::math::Aabb;

@@ -127,3 +127,32 @@ fn garbage_bytes_are_errors_not_panics() {
         assert!(load_gltf_bytes(bytes, path).is_err());
     }
 }
+
+#[test]
+fn a_scene_file_gltf_is_one_model_baked_by_its_nodes_and_saves_back_as_gltf() {
+    let text = "(version: 1, entities: [(id: 0, render: Some((model: Gltf(\"hierarchy.gltf\"))))])";
+    let dir = data("");
+    let (scene, _) =
+        crate::scene_file::load_scene_str(text, Path::new("t.scene.ron"), &dir, &|_| {}).unwrap();
+    assert_eq!(scene.assets.models.len(), 1);
+    // The strip, scaled by 2 and moved to (1, 2, 3) by its matrix, then turned 90 degrees about
+    // Y and lifted by 1 by its parent.
+    let aabb = scene.assets.models[0].aabb;
+    assert!(aabb.min.abs_diff_eq(Vec3::new(3.0, 3.0, -3.0), 1e-4), "{aabb:?}");
+    assert!(aabb.max.abs_diff_eq(Vec3::new(3.0, 5.0, -1.0), 1e-4), "{aabb:?}");
+    let saved = crate::scene_file::scene_to_string(&scene, &dir).unwrap();
+    assert!(saved.contains("Gltf(\"hierarchy.gltf\")"), "{saved}");
+}
+
+#[test]
+fn spawned_nodes_keep_their_parents_names_lights_and_camera() {
+    let mut scene = crate::scene::Scene::default();
+    let entities = spawn_gltf(&mut scene, &data("hierarchy.gltf"), load("hierarchy.gltf"));
+    assert_eq!(entities.len(), 5);
+    assert_eq!(scene.parent(entities[1]), Some(entities[0]));
+    assert_eq!(scene.parent(entities[3]), Some(entities[2]));
+    assert_eq!(scene.world.get::<&crate::scene::Name>(entities[2]).unwrap().0, "spot");
+    assert!(scene.world.get::<&crate::scene::Render>(entities[1]).is_ok());
+    assert!(scene.world.get::<&crate::scene::Light>(entities[3]).is_ok());
+    assert!(scene.world.get::<&crate::scene::CameraComponent>(entities[4]).is_ok());
+}

@@ -5,6 +5,7 @@ use super::{
     EntityDoc, MaterialDoc, ModelDoc, SceneDoc, SceneFileError, OLDEST_SCENE_VERSION, SCENE_VERSION,
 };
 use crate::frame::{MaterialAsset, MaterialId, ModelId, ModelSource, SceneAssets};
+use crate::gltf::{add_gltf_model, load_gltf, GltfModel};
 use crate::material::Material;
 use crate::obj::{load_obj, ObjModel};
 use crate::scene::{
@@ -123,6 +124,12 @@ pub fn load_scene_source(
         let id = assets.add_obj(&file, model, &resolved);
         models.insert(ModelDoc::Obj(file.to_string_lossy().into_owned()), id);
     }
+    for (file, model) in loaded.gltfs {
+        let model = model?;
+        warnings.extend(model.warnings.iter().cloned());
+        let id = add_gltf_model(&mut assets, &file, model);
+        models.insert(ModelDoc::Gltf(file.to_string_lossy().into_owned()), id);
+    }
 
     // A skybox that fails to load is a warning, like a missing texture: the scene renders
     // without it.
@@ -189,6 +196,7 @@ pub fn load_scene_source(
         if let Some(r) = &e.render {
             let model = match &r.model {
                 ModelDoc::Obj(rel) => models[&ModelDoc::Obj(base.join(rel).to_string_lossy().into_owned())],
+                ModelDoc::Gltf(rel) => models[&ModelDoc::Gltf(base.join(rel).to_string_lossy().into_owned())],
                 builtin => *models
                     .entry(builtin.clone())
                     .or_insert_with(|| scene.assets.add_primitive(builtin_source(builtin))),
@@ -344,9 +352,11 @@ pub(super) fn check_hierarchy(entities: &[EntityDoc]) -> Result<usize, String> {
     Ok(steps)
 }
 
-/// Every distinct OBJ and texture file a scene refers to, resolved against the scene's folder.
+/// Every distinct OBJ, glTF and texture file a scene refers to, resolved against the scene's
+/// folder.
 struct AssetFiles {
     objs: Vec<PathBuf>,
+    gltfs: Vec<PathBuf>,
     textures: Vec<PathBuf>,
     /// Textures the scene's own materials use as normal maps (decoded as linear data).
     normal_maps: HashSet<PathBuf>,
@@ -354,20 +364,21 @@ struct AssetFiles {
 
 struct LoadedFiles {
     objs: Vec<(PathBuf, Result<ObjModel, AssetError>)>,
+    gltfs: Vec<(PathBuf, Result<GltfModel, AssetError>)>,
     textures: Vec<(PathBuf, Result<TextureData, AssetError>)>,
 }
 
 impl AssetFiles {
     fn collect(doc: &SceneDoc, base: &Path) -> AssetFiles {
-        let (mut objs, mut textures) = (Vec::new(), Vec::new());
+        let (mut objs, mut gltfs, mut textures) = (Vec::new(), Vec::new(), Vec::new());
         let (mut seen_objs, mut seen_textures) = (HashSet::new(), HashSet::new());
         let mut normal_maps = HashSet::new();
         for r in doc.entities.iter().filter_map(|e| e.render.as_ref()) {
-            if let ModelDoc::Obj(rel) = &r.model {
-                let p = base.join(rel);
-                if seen_objs.insert(p.clone()) {
-                    objs.push(p);
-                }
+            match &r.model {
+                ModelDoc::Obj(rel) if seen_objs.insert(base.join(rel)) => objs.push(base.join(rel)),
+                // A glTF's images are decoded by its own loader, on the same pool.
+                ModelDoc::Gltf(rel) if seen_objs.insert(base.join(rel)) => gltfs.push(base.join(rel)),
+                _ => {}
             }
             for rel in r.material.iter().flat_map(|m| m.base_color_texture.iter().chain(&m.normal_texture)) {
                 let p = base.join(rel);
@@ -378,7 +389,7 @@ impl AssetFiles {
             normal_maps
                 .extend(r.material.iter().filter_map(|m| m.normal_texture.as_ref()).map(|t| base.join(t)));
         }
-        AssetFiles { objs, textures, normal_maps }
+        AssetFiles { objs, gltfs, textures, normal_maps }
     }
 
     /// Loads OBJs, then their textures and the scene's, each file once, on the rayon pool.
@@ -386,8 +397,9 @@ impl AssetFiles {
         let size = |p: &PathBuf| std::fs::metadata(p).map_or(0, |m| m.len());
         let done = AtomicUsize::new(0);
         let bytes_done = AtomicU64::new(0);
-        let bytes_total = AtomicU64::new(self.objs.iter().chain(&self.textures).map(size).sum());
-        let total = AtomicUsize::new(self.objs.len() + self.textures.len());
+        let bytes_total =
+            AtomicU64::new(self.objs.iter().chain(&self.gltfs).chain(&self.textures).map(size).sum());
+        let total = AtomicUsize::new(self.objs.len() + self.gltfs.len() + self.textures.len());
         let report = |file: &PathBuf| {
             let bytes = size(file);
             progress(&LoadProgress {
@@ -405,6 +417,16 @@ impl AssetFiles {
             .with_max_len(1)
             .map(|p| {
                 let model = load_obj(p);
+                report(p);
+                (p.clone(), model)
+            })
+            .collect();
+        let gltfs: Vec<_> = self
+            .gltfs
+            .par_iter()
+            .with_max_len(1)
+            .map(|p| {
+                let model = load_gltf(p);
                 report(p);
                 (p.clone(), model)
             })
@@ -438,11 +460,11 @@ impl AssetFiles {
                 (p.clone(), texture)
             })
             .collect();
-        LoadedFiles { objs, textures }
+        LoadedFiles { objs, gltfs, textures }
     }
 }
 
-/// The model source of a built-in `ModelDoc` (`Obj` never reaches here).
+/// The model source of a built-in `ModelDoc` (`Obj` and `Gltf` never reach here).
 fn builtin_source(model: &ModelDoc) -> ModelSource {
     match model {
         ModelDoc::Plane => ModelSource::Plane,

@@ -266,6 +266,9 @@ pub enum ModelDoc {
     Sphere,
     /// An OBJ file, relative to the scene file.
     Obj(String),
+    /// A glTF file (`.gltf` or `.glb`), relative to the scene file: every mesh of its scene,
+    /// placed by its nodes, as one model.
+    Gltf(String),
 }
 
 /// A render component.

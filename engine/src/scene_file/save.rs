@@ -122,6 +122,7 @@ fn render_doc(scene: &Scene, r: &Render, dir: &Path) -> Result<RenderDoc, String
         ModelSource::Plane => ModelDoc::Plane,
         ModelSource::Cube => ModelDoc::Cube,
         ModelSource::Sphere => ModelDoc::Sphere,
+        ModelSource::File(p) if crate::gltf::is_gltf_path(p) => ModelDoc::Gltf(relative_path(p, dir)),
         ModelSource::File(p) => ModelDoc::Obj(relative_path(p, dir)),
         ModelSource::Generated => {
             return Err(format!("model '{}' was built in code and has no file", model.name))
