@@ -42,6 +42,11 @@ fn obj_mtl_regressions_load_or_fail_naming_the_file() {
 }
 
 #[test]
+fn gltf_regressions_load_or_fail_naming_the_file() {
+    check_all("gltf", checks::gltf);
+}
+
+#[test]
 fn image_regressions_load_or_fail_naming_the_file() {
     check_all("image", checks::image);
 }

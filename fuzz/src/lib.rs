@@ -12,7 +12,7 @@ use coal_engine::scene::Transform;
 use coal_engine::scene_file::{load_scene_source, scene_file_text, SaveExtras, SceneFileError};
 use coal_engine::skybox::{cube_to_equirect, decode_skybox_bytes, SkyboxImage, MAX_SKY_RADIANCE};
 use coal_engine::texture::{load_texture_bytes, MAX_IMAGE_SIDE};
-use coal_engine::{load_obj_bytes, ColorSpace, Material, MeshData, TextureData};
+use coal_engine::{load_gltf_bytes, load_obj_bytes, ColorSpace, Material, MeshData, TextureData};
 use std::path::{Path, PathBuf};
 
 /// Separates the OBJ part of an `obj_mtl` input from its MTL part (the first NUL byte: an
@@ -181,6 +181,48 @@ fn check_frame(frame: &FrameScene) {
     }
     for d in &frame.draws {
         assert!(d.world.is_finite() && d.normal_matrix().is_finite(), "draw {:?}", d.world);
+    }
+}
+
+/// A `.gltf` or `.glb` file (GLB when the input starts with its magic), named `name` in an
+/// empty scratch folder: external buffers and images are missing, so only data URIs and the
+/// GLB chunk load. A model that loads must have finite meshes and materials, indices and
+/// material references in range, and finite node transforms, lights and cameras.
+pub fn gltf(data: &[u8], name: &str) {
+    let path = scratch_dir("gltf").join(name);
+    match load_gltf_bytes(data, &path) {
+        Err(e) => assert_names_file(&e.to_string(), &path),
+        Ok(model) => {
+            assert!(!model.meshes.is_empty(), "an Ok model without meshes");
+            for mesh in &model.meshes {
+                check_mesh(mesh);
+                if let Some(m) = mesh.material {
+                    assert!(m < model.materials.len(), "mesh '{}' names material {m}", mesh.name);
+                }
+            }
+            for m in &model.materials {
+                check_material(&m.material);
+                for t in [m.base_color_texture, m.normal_texture].into_iter().flatten() {
+                    assert!(t < model.textures.len(), "material '{}' names texture {t}", m.material.name);
+                }
+            }
+            model.textures.iter().for_each(check_texture);
+            for (i, node) in model.nodes.iter().enumerate() {
+                assert!(
+                    node.parent.is_none_or(|p| p < i),
+                    "node {i}'s parent {:?} comes after it",
+                    node.parent
+                );
+                assert!(node.transform.matrix().is_finite(), "node {i}: {:?}", node.transform);
+                assert!(node.meshes.iter().all(|&m| m < model.meshes.len()), "node {i}: {:?}", node.meshes);
+                if let Some(l) = node.light {
+                    assert!(l.color.is_finite() && l.intensity.is_finite() && l.range.is_finite(), "{l:?}");
+                }
+                if let Some(c) = node.camera {
+                    assert!(c.fov_y.is_finite() && c.near.is_finite(), "{c:?}");
+                }
+            }
+        }
     }
 }
 

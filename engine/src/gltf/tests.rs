@@ -156,3 +156,39 @@ fn spawned_nodes_keep_their_parents_names_lights_and_camera() {
     assert!(scene.world.get::<&crate::scene::Light>(entities[3]).is_ok());
     assert!(scene.world.get::<&crate::scene::CameraComponent>(entities[4]).is_ok());
 }
+
+#[test]
+fn dangling_references_are_errors_not_panics() {
+    // A valid one-triangle file (its buffer a data URI), then the same with one reference
+    // pointing at nothing.
+    let buffer = "\"buffers\":[{\"uri\":\"data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA\",\"byteLength\":36}],\"bufferViews\":[{\"buffer\":0,\"byteLength\":36}],\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\",\"min\":[0,0,0],\"max\":[1,1,0]}]";
+    let file = |mesh: &str, node: &str, extra: &str| {
+        format!("{{\"asset\":{{\"version\":\"2.0\"}},{buffer},\"meshes\":[{{\"primitives\":[{{\"attributes\":{{\"POSITION\":0}}{mesh}}}]}}],\"nodes\":[{{\"mesh\":0{node}}}]{extra}}}")
+    };
+    let path = Path::new("dangling.gltf");
+    assert!(load_gltf_bytes(file("", "", "").as_bytes(), path).is_ok());
+    let cases = [
+        file(",\"material\":3", "", ""),
+        file(",\"indices\":9", "", ""),
+        file("", ",\"camera\":2", ""),
+        file("", ",\"children\":[7]", ""),
+        file("", ",\"extensions\":{\"KHR_lights_punctual\":{\"light\":4}}", ""),
+        file(
+            "",
+            ",\"extensions\":{\"KHR_lights_punctual\":{\"light\":4}}",
+            ",\"extensions\":{\"KHR_lights_punctual\":{\"lights\":[{\"type\":\"point\"}]}}",
+        ),
+        file(
+            ",\"material\":0",
+            "",
+            ",\"materials\":[{\"pbrMetallicRoughness\":{\"baseColorTexture\":{\"index\":5}}}]",
+        ),
+        file(",\"material\":0", "", ",\"materials\":[{}],\"textures\":[{\"source\":8}]"),
+        file(",\"mode\":99", "", ""),
+        file("", "", ",\"scenes\":[{\"nodes\":[0,0]}]"),
+    ];
+    for text in cases {
+        let e = load_gltf_bytes(text.as_bytes(), path).expect_err(&text);
+        assert!(e.to_string().starts_with("dangling.gltf: "), "{e}");
+    }
+}
