@@ -29,3 +29,21 @@ pub(super) fn describe(error: &gltf::Error) -> String {
         other => format!("not a valid glTF file: {other}"),
     }
 }
+
+/// Refuses a GLB whose header declares a total length shorter than the header itself: the
+/// `gltf` crate subtracts 12 from it unchecked, which overflows (a panic in debug builds).
+pub(super) fn check_glb_header(bytes: &[u8]) -> Result<(), String> {
+    if !bytes.starts_with(b"glTF") {
+        return Ok(());
+    }
+    let Some(length) = bytes.get(8..12) else {
+        return Err(format!("not a valid GLB file: {} bytes, shorter than the 12-byte header", bytes.len()));
+    };
+    let length = u32::from_le_bytes([length[0], length[1], length[2], length[3]]);
+    if length < 12 {
+        return Err(format!(
+            "not a valid GLB file: its header declares {length} bytes in all, fewer than the header's 12"
+        ));
+    }
+    Ok(())
+}

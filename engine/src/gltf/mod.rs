@@ -50,6 +50,7 @@ pub fn load_gltf(path: &Path) -> Result<GltfModel, AssetError> {
 /// its folder is where external buffers and images are looked up.
 pub fn load_gltf_bytes(bytes: &[u8], path: &Path) -> Result<GltfModel, AssetError> {
     let fail = |message: String| AssetError::parse(path, None, message);
+    errors::check_glb_header(bytes).map_err(fail)?;
     let gltf::Gltf { document, blob } =
         gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| fail(errors::describe(&e)))?;
     // Checked before validation: a Draco file's accessors have no buffer views, and the

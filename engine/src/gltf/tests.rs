@@ -119,6 +119,17 @@ fn corrupt_files_are_errors_naming_the_file() {
 }
 
 #[test]
+fn a_glb_header_shorter_than_itself_is_an_error() {
+    // Found by the fuzzer: the gltf crate computes `length - 12` unchecked.
+    let bytes = std::fs::read(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz/regressions/gltf/glb-length-under-12"),
+    )
+    .unwrap();
+    let e = load_gltf_bytes(&bytes, Path::new("short.glb")).unwrap_err().to_string();
+    assert!(e.starts_with("short.glb: ") && e.contains("header"), "{e}");
+}
+
+#[test]
 fn garbage_bytes_are_errors_not_panics() {
     let path = Path::new("fuzz.glb");
     for bytes in
