@@ -47,3 +47,22 @@ pub(super) fn check_glb_header(bytes: &[u8]) -> Result<(), String> {
     }
     Ok(())
 }
+
+/// Refuses a primitive whose `POSITION` names an accessor that does not exist: the `gltf`
+/// crate's validation reads that accessor's bounds by indexing before checking the index.
+pub(super) fn check_position_accessors(root: &gltf::json::Root) -> Result<(), String> {
+    let position = gltf::json::validation::Checked::Valid(gltf::json::mesh::Semantic::Positions);
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            if let Some(index) =
+                primitive.attributes.get(&position).filter(|i| i.value() >= root.accessors.len())
+            {
+                return Err(format!(
+                    "invalid glTF: meshes[{m}].primitives[{p}].attributes[\"POSITION\"]: accessor {} does not exist",
+                    index.value()
+                ));
+            }
+        }
+    }
+    Ok(())
+}

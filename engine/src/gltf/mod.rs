@@ -58,6 +58,7 @@ pub fn load_gltf_bytes(bytes: &[u8], path: &Path) -> Result<GltfModel, AssetErro
     if let Some(ext) = errors::unsupported_required(&document) {
         return Err(fail(format!("requires the glTF extension {ext}, which Coal does not implement")));
     }
+    errors::check_position_accessors(document.as_json()).map_err(fail)?;
     let document = gltf::Document::from_json(document.into_json()).map_err(|e| fail(errors::describe(&e)))?;
     let dir = path.parent().unwrap_or(Path::new(""));
     let buffers = buffers::load_buffers(&document, blob, dir).map_err(fail)?;

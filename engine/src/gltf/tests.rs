@@ -196,6 +196,8 @@ fn dangling_references_are_errors_not_panics() {
         ),
         file(",\"material\":0", "", ",\"materials\":[{}],\"textures\":[{\"source\":8}]"),
         file(",\"mode\":99", "", ""),
+        // Found by the fuzzer: the gltf crate's validation indexes the POSITION accessor.
+        file("", "", "").replace("\"POSITION\":0", "\"POSITION\":5"),
         file("", "", ",\"scenes\":[{\"nodes\":[0,0]}]"),
     ];
     for text in cases {
