@@ -115,14 +115,12 @@ fn decode_images(
     requests: &[(usize, ColorSpace)],
     warnings: &mut Vec<String>,
 ) -> Vec<TextureData> {
-    let images: Vec<gltf::Image> = doc.images().collect();
     let decoded: Vec<Result<TextureData, String>> = requests
         .par_iter()
         // One image per task: sizes differ, and rayon's halving would give one thread the big ones.
         .with_max_len(1)
         .map(|&(index, space)| {
-            let image = images.get(index).ok_or_else(|| format!("image {index} does not exist"))?;
-            let (bytes, label) = image_bytes(image, buffers, file)?;
+            let (bytes, label) = image_bytes(doc, index, buffers, file)?;
             load_texture_bytes(&bytes, &label, space).map_err(|e| e.to_string())
         })
         .collect();
@@ -139,18 +137,27 @@ fn decode_images(
 }
 
 /// An image's encoded bytes and the path that names it in messages (the image file, or the
-/// glTF file with `#image N` for embedded ones).
-fn image_bytes(image: &gltf::Image, buffers: &Buffers, file: &Path) -> Result<(Vec<u8>, PathBuf), String> {
-    let embedded = || PathBuf::from(format!("{}#image{}", file.display(), image.index()));
-    match image.source() {
-        gltf::image::Source::View { view, .. } => Ok((view_bytes(&view, buffers)?.to_vec(), embedded())),
-        gltf::image::Source::Uri { uri, .. } => match data_uri(uri) {
-            Some(bytes) => Ok((bytes?, embedded())),
-            None => {
-                let path = uri_path(file.parent().unwrap_or(Path::new("")), uri)?;
-                let bytes = crate::asset_file::read_asset_file(&path).map_err(|e| e.to_string())?;
-                Ok((bytes, path))
-            }
-        },
+/// glTF file with `#image N` for embedded ones). Read from the JSON rather than through
+/// `Image::source`, which unwraps a missing `mimeType` or `uri` that validation lets through.
+fn image_bytes(
+    doc: &gltf::Document,
+    index: usize,
+    buffers: &Buffers,
+    file: &Path,
+) -> Result<(Vec<u8>, PathBuf), String> {
+    let embedded = || PathBuf::from(format!("{}#image{index}", file.display()));
+    let json = doc.as_json().images.get(index).ok_or_else(|| format!("image {index} does not exist"))?;
+    if let Some(view) = json.buffer_view {
+        let view = doc.views().nth(view.value()).ok_or("its buffer view does not exist")?;
+        return Ok((view_bytes(&view, buffers)?.to_vec(), embedded()));
+    }
+    let uri = json.uri.as_deref().ok_or("it has neither a uri nor a bufferView")?;
+    match data_uri(uri) {
+        Some(bytes) => Ok((bytes?, embedded())),
+        None => {
+            let path = uri_path(file.parent().unwrap_or(Path::new("")), uri)?;
+            let bytes = crate::asset_file::read_asset_file(&path).map_err(|e| e.to_string())?;
+            Ok((bytes, path))
+        }
     }
 }
