@@ -115,7 +115,7 @@ fn convert_primitive(
     let vertices: Vec<Vertex> = (0..n)
         .map(|i| Vertex {
             position: positions[i],
-            normal: normals.as_ref().map_or([0.0; 3], |v| v[i]),
+            normal: normals.as_ref().map_or([0.0; 3], |v| usable_normal(v[i])),
             uv: finite_uv(i),
             tangent: tangents.as_ref().map_or([0.0; 4], |t| t[i]),
         })
@@ -144,6 +144,16 @@ fn convert_primitive(
         }
     }
     Ok(Some(mesh))
+}
+
+/// `n`, or zero (which `repair_normals` replaces by the smooth normal) when it is too short
+/// to normalise exactly: a subnormal normal normalises to a vector of length 0.7, not 1.
+fn usable_normal(n: [f32; 3]) -> [f32; 3] {
+    if Vec3::from(n).length_squared() > 1e-12 {
+        n
+    } else {
+        [0.0; 3]
+    }
 }
 
 /// The mesh unwelded, each triangle's corners carrying its face normal.
