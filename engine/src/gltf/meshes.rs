@@ -162,8 +162,10 @@ fn flat_shaded(mesh: MeshData) -> MeshData {
     for t in mesh.indices.chunks_exact(3) {
         let [a, b, c] = [t[0], t[1], t[2]].map(|i| mesh.vertices[i as usize]);
         let (pa, pb, pc) = (Vec3::from(a.position), Vec3::from(b.position), Vec3::from(c.position));
-        // A degenerate triangle gets +Y rather than NaN; it covers no pixels anyway.
-        let normal = (pb - pa).cross(pc - pa).normalize_or(Vec3::Y).to_array();
+        // Scaled by its largest component first, so a subnormal cross product (a tiny
+        // triangle) still normalises to unit length; a degenerate triangle gets +Y.
+        let face = (pb - pa).cross(pc - pa);
+        let normal = (face / face.abs().max_element()).normalize_or(Vec3::Y).to_array();
         vertices.extend([a, b, c].map(|v| Vertex { normal, ..v }));
     }
     let indices = (0..vertices.len() as u32).collect();

@@ -91,7 +91,13 @@ impl MeshData {
             }
         }
         (0..self.vertices.len())
-            .map(|i| sums.get(&key(i)).and_then(|s| s.try_normalize()).unwrap_or(FALLBACK_NORMAL))
+            // Scaled by the largest component first: a subnormal sum (a triangle of 1e-20 m)
+            // normalises to a vector of length 0.7 otherwise.
+            .map(|i| {
+                sums.get(&key(i))
+                    .and_then(|s| (*s / s.abs().max_element()).try_normalize())
+                    .unwrap_or(FALLBACK_NORMAL)
+            })
             .collect()
     }
 }
