@@ -378,3 +378,17 @@ impl Drop for Pipeline {
         self.device.retire(move |d| unsafe { d.raw.destroy_pipeline(raw, None) });
     }
 }
+
+/// Takes out of `pipelines` every pipeline whose key `stale` picks (dropping it retires it: it
+/// is destroyed once no frame in flight uses it) and returns their keys, for the caller to
+/// build again from reloaded shaders.
+pub(crate) fn take_stale<K: Clone + Eq + std::hash::Hash>(
+    pipelines: &mut std::collections::HashMap<K, Pipeline>,
+    stale: impl Fn(&K) -> bool,
+) -> Vec<K> {
+    let keys: Vec<K> = pipelines.keys().filter(|k| stale(k)).cloned().collect();
+    for key in &keys {
+        pipelines.remove(key);
+    }
+    keys
+}

@@ -32,11 +32,7 @@ impl Host {
             return;
         }
         let interest = Interest {
-            shader_dir: gpu
-                .renderer
-                .shaders
-                .source_dir()
-                .map(|d| d.canonicalize().unwrap_or(d.to_path_buf())),
+            shader_dir: gpu.renderer.shaders.source_dir().map(watched_dir),
             files: crate::scene_reload::watched_files(&state.doc).iter().map(|p| watched_form(p)).collect(),
         };
         for warning in watch.set_interest(interest) {

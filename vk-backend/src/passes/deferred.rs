@@ -78,13 +78,9 @@ impl DeferredLighting {
         if changed("deferred_lighting.frag") {
             self.fragments.clear();
         }
-        let stale: Vec<_> = (self.pipelines.keys())
-            .filter(|(sky, ..)| vertex || changed(if *sky { "sky.frag" } else { "deferred_lighting.frag" }))
-            .copied()
-            .collect();
-        for key in &stale {
-            self.pipelines.remove(key);
-        }
+        let stale = crate::pipelines::take_stale(&mut self.pipelines, |(sky, ..)| {
+            vertex || changed(if *sky { "sky.frag" } else { "deferred_lighting.frag" })
+        });
         for &(sky, filters, format) in &stale {
             self.pipeline_for(shaders, cache, sky, filters, format)?;
         }

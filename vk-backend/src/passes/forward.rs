@@ -247,13 +247,9 @@ impl ForwardPass {
         if changed("forward.frag") {
             self.fragments.clear();
         }
-        let stale: Vec<_> = (self.pipelines.keys())
-            .filter(|(gbuffer, ..)| vertex || changed(if *gbuffer { "gbuffer.frag" } else { "forward.frag" }))
-            .cloned()
-            .collect();
-        for key in &stale {
-            self.pipelines.remove(key);
-        }
+        let stale = crate::pipelines::take_stale(&mut self.pipelines, |(gbuffer, ..)| {
+            vertex || changed(if *gbuffer { "gbuffer.frag" } else { "forward.frag" })
+        });
         for (gbuffer, transparent, filters, formats) in &stale {
             self.pipeline_for(shaders, cache, *gbuffer, *transparent, *filters, formats)?;
         }

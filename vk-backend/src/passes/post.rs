@@ -122,11 +122,8 @@ impl PostPass {
         for shader in &shaders_changed {
             self.fragments.insert(*shader, shaders.module(&self.device, shader.file(), &[])?);
         }
-        let stale: Vec<_> =
-            self.pipelines.keys().filter(|(s, _)| vertex || shaders_changed.contains(s)).copied().collect();
-        for key in &stale {
-            self.pipelines.remove(key);
-        }
+        let stale =
+            crate::pipelines::take_stale(&mut self.pipelines, |(s, _)| vertex || shaders_changed.contains(s));
         for &(shader, format) in &stale {
             self.pipeline(cache, shader, format)?;
         }

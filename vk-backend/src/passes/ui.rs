@@ -128,7 +128,7 @@ impl UiPass {
         }
         self.vertex = shaders.module(&self.device, "ui.vert", &[])?;
         self.fragment = shaders.module(&self.device, "ui.frag", &[])?;
-        let formats: Vec<vk::Format> = self.pipelines.drain().map(|(f, _)| f).collect();
+        let formats = crate::pipelines::take_stale(&mut self.pipelines, |_| true);
         for &format in &formats {
             self.pipeline(cache, format)?;
         }
