@@ -4,7 +4,7 @@
 
 use super::EditorState;
 use crate::selection::Pick;
-use coal_engine::scene::{Transform, WorldBounds};
+use coal_engine::scene::Transform;
 use egui::{Color32, Painter, Pos2, Rect, Stroke};
 use glam::Mat4;
 
@@ -30,11 +30,8 @@ pub(crate) fn select(
         .query::<&Transform>()
         .iter()
         .filter_map(|(e, _)| {
-            let bounds = world.get::<&WorldBounds>(e).ok().map(|b| b.0).filter(|b| !b.is_empty());
-            let centre = match bounds {
-                Some(b) => b.center(),
-                None => state.doc.world_transform(e)?.w_axis.truncate(),
-            };
+            // The centre of an entity that draws nothing is its position.
+            let centre = super::viewport::entity_bounds(state, e)?.center();
             let p = super::viewport::project(view_proj, rect, centre)?;
             area.contains(p).then_some(e)
         })

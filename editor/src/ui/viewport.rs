@@ -169,17 +169,19 @@ fn focus_selection(state: &mut EditorState) {
     }
 }
 
-/// The selection's world bounds: each selected entity's, or a unit box around its position
-/// when it draws nothing. `None` when nothing selected has a place.
+/// The selection's world bounds (see [`entity_bounds`]); `None` when nothing selected has a
+/// place.
 pub(crate) fn selection_bounds(state: &EditorState) -> Option<Aabb> {
-    let one = |e: hecs::Entity| {
-        let bounds = state.doc.scene.world.get::<&WorldBounds>(e).map(|b| b.0).ok().filter(|b| !b.is_empty());
-        bounds.or_else(|| {
-            let p = state.doc.world_transform(e)?.w_axis.truncate();
-            Some(Aabb { min: p - Vec3::splat(0.5), max: p + Vec3::splat(0.5) })
-        })
-    };
-    state.doc.selection.entities().iter().filter_map(|&e| one(e)).reduce(|a, b| a.union(&b))
+    state.doc.selection.entities().iter().filter_map(|&e| entity_bounds(state, e)).reduce(|a, b| a.union(&b))
+}
+
+/// `e`'s world bounds, or a unit box around its position when it draws nothing.
+pub(crate) fn entity_bounds(state: &EditorState, e: hecs::Entity) -> Option<Aabb> {
+    let bounds = state.doc.scene.world.get::<&WorldBounds>(e).map(|b| b.0).ok().filter(|b| !b.is_empty());
+    bounds.or_else(|| {
+        let p = state.doc.world_transform(e)?.w_axis.truncate();
+        Some(Aabb { min: p - Vec3::splat(0.5), max: p + Vec3::splat(0.5) })
+    })
 }
 
 /// Screen position (points) of a world point, or None behind the camera.
