@@ -9,6 +9,10 @@ layout(location = 0) out vec4 out_color;
 layout(set = 1, binding = 0) uniform sampler2D gbuffer_albedo;
 layout(set = 1, binding = 1) uniform sampler2D gbuffer_normal;
 layout(set = 1, binding = 2) uniform sampler2D gbuffer_depth;
+#ifdef COAL_GBUFFER_EMISSION
+// rgb: emitted radiance, a: ambient occlusion (see gbuffer.frag).
+layout(set = 1, binding = 3) uniform sampler2D gbuffer_emission;
+#endif
 
 layout(push_constant) uniform LightingConstants {
     // Inverse of the camera's clip-from-world: reconstructs positions from depth.
@@ -30,6 +34,12 @@ void main() {
     vec2 ndc = (gl_FragCoord.xy / vec2(textureSize(gbuffer_depth, 0))) * 2.0 - 1.0;
     vec4 world = pc.world_from_clip * vec4(ndc, depth, 1.0);
     vec3 world_pos = world.xyz / world.w;
-    out_color = vec4(shade_surface(albedo_metallic.rgb, albedo_metallic.a, s.roughness, light_model, s.n, world_pos,
-                                   s.receives_shadows), 1.0);
+#ifdef COAL_GBUFFER_EMISSION
+    vec4 emission = texelFetch(gbuffer_emission, texel, 0);
+#else
+    vec4 emission = vec4(0.0, 0.0, 0.0, 1.0);
+#endif
+    vec3 color = shade_surface(albedo_metallic.rgb, albedo_metallic.a, s.roughness, light_model, s.n, world_pos,
+                               s.receives_shadows, emission.a);
+    out_color = vec4(color + emission.rgb, 1.0);
 }

@@ -5,12 +5,16 @@ layout(location = 0) in vec3 in_position;
 layout(location = 1) in vec3 in_normal;
 layout(location = 2) in vec2 in_uv;
 layout(location = 3) in vec4 in_tangent;
+layout(location = 4) in vec2 in_uv1;
+layout(location = 5) in vec4 in_color;
 
 layout(location = 0) out vec3 out_world_pos;
 layout(location = 1) out vec3 out_normal;
 layout(location = 2) out vec2 out_uv;
 layout(location = 3) out vec3 out_tangent;
 layout(location = 4) out vec3 out_bitangent;
+layout(location = 5) out vec2 out_uv1;
+layout(location = 6) out vec4 out_color;
 
 void main() {
     vec4 world = draw.model * vec4(in_position, 1.0);
@@ -18,6 +22,8 @@ void main() {
     out_world_pos = world.xyz;
     out_normal = normal_matrix * in_normal;
     out_uv = in_uv;
+    out_uv1 = in_uv1;
+    out_color = in_color;
     // Tangent and bitangent go through the model matrix itself (they lie in the surface), the
     // bitangent built in object space so a mirrored draw keeps the map's handedness.
     mat3 model3 = mat3(draw.model);

@@ -2,24 +2,22 @@
 #include "common.glsl"
 #include "lighting.glsl"
 #include "packing.glsl"
-
-layout(location = 0) in vec3 in_world_pos;
-layout(location = 1) in vec3 in_normal;
-layout(location = 2) in vec2 in_uv;
-layout(location = 3) in vec3 in_tangent;
-layout(location = 4) in vec3 in_bitangent;
+#include "surface_inputs.glsl"
 
 // rgb: base colour (sRGB-encoded by the attachment), a: metallic.
 layout(location = 0) out vec4 out_albedo;
 // See packing.glsl.
 layout(location = 1) out vec4 out_normal;
+#ifdef COAL_GBUFFER_EMISSION
+// rgb: emitted radiance, a: ambient occlusion. Only in frames whose materials emit or occlude.
+layout(location = 2) out vec4 out_emission;
+#endif
 
 void main() {
-    vec4 base = texture(base_color_map, in_uv) * material.base_color;
-    vec3 n = material_normal(in_normal, in_tangent, in_bitangent, in_uv);
-    if (!gl_FrontFacing) {
-        n = -n;
-    }
-    out_albedo = vec4(base.rgb, clamp(material.params.x, 0.0, 1.0));
-    out_normal = pack_gbuffer_normal(n, material.params.y, draw.normal_col0.w > 0.5, material_light_model() == 1);
+    Surface o = fragment_surface();
+    out_albedo = vec4(o.base.rgb, o.metallic);
+    out_normal = pack_gbuffer_normal(o.n, o.roughness, draw.normal_col0.w > 0.5, material_light_model() == 1);
+#ifdef COAL_GBUFFER_EMISSION
+    out_emission = vec4(o.emissive, o.occlusion);
+#endif
 }

@@ -13,8 +13,9 @@
 #define LIGHT_MODEL_BLINN_PHONG 1
 
 // `light_model`: LIGHT_MODEL_PBR (Cook-Torrance GGX, see brdf.glsl) or LIGHT_MODEL_BLINN_PHONG.
+// `occlusion` (1: none) darkens the ambient light only; direct light has its shadows.
 vec3 shade_surface(vec3 albedo, float metallic, float roughness, int light_model, vec3 n, vec3 world_pos,
-                   bool receives_shadows) {
+                   bool receives_shadows, float occlusion) {
     vec3 v = safe_normalize(frame.camera_pos.xyz - world_pos, n);
     float m = clamp(metallic, 0.0, 1.0);
     vec3 f0 = mix(vec3(0.04), clamp(albedo, 0.0, 1.0), m);
@@ -44,7 +45,7 @@ vec3 shade_surface(vec3 albedo, float metallic, float roughness, int light_model
         }
     }
     if (light_model == LIGHT_MODEL_BLINN_PHONG) {
-        return color + hemisphere_ambient(albedo, n, frame.sky_ambient.rgb, frame.ground_ambient.rgb);
+        return color + occlusion * hemisphere_ambient(albedo, n, frame.sky_ambient.rgb, frame.ground_ambient.rgb);
     }
     // Ambient for PBR: the diffuse part of the hemisphere light, which metals do not have, and
     // its specular reflection scaled by the lobe's albedo for this f0 (the split sum, with the
@@ -53,7 +54,7 @@ vec3 shade_surface(vec3 albedo, float metallic, float roughness, int light_model
     vec3 diffuse = hemisphere_ambient(albedo * (1.0 - m), n, frame.sky_ambient.rgb, frame.ground_ambient.rgb);
     vec3 environment = mix(frame.ground_ambient.rgb, frame.sky_ambient.rgb, clamp(r.y * 0.5 + 0.5, 0.0, 1.0));
     vec3 specular = mix(vec3(dfg.x), vec3(dfg.y), f0) * compensation * environment;
-    return color + diffuse + specular;
+    return color + occlusion * (diffuse + specular);
 }
 
 #endif

@@ -60,6 +60,9 @@ fn render(path: &Path, set: &[&str], replace: Option<(&str, &str)>) -> RgbaImage
             let dir = path.parent().unwrap().display().to_string();
             let edited = text.replace(from, to).replace("Some(\"", &format!("Some(\"{dir}/"));
             let edited = edited.replace(", \"sky_", &format!(", \"{dir}/sky_"));
+            let edited = edited
+                .replace("Gltf(\"", &format!("Gltf(\"{dir}/"))
+                .replace("GltfMesh(\"", &format!("GltfMesh(\"{dir}/"));
             let copy = std::env::temp_dir().join(format!(
                 "coal-golden-off-{}-{}",
                 std::process::id(),
@@ -134,6 +137,13 @@ macro_rules! goldens {
 }
 
 goldens! {
+    gltf_pbr: Golden {
+        name: "gltf_pbr",
+        scene: "gltf_pbr",
+        set: &["bloom=off"],
+        // Every material of the file replaced by a plain one: no texture slot left.
+        off: Off::Replace("pbr.gltf\")))", "pbr.gltf\"), material: Some(())))"),
+    };
     forward_transparent: Golden {
         name: "forward_transparent",
         scene: "transparent",

@@ -81,6 +81,7 @@ pub fn grid_frame(n: usize) -> FrameScene {
                 casts_shadows: false,
                 receives_shadows: true,
                 transparent: false,
+                emission_target: false,
                 entity: None,
             }
         })
@@ -255,11 +256,7 @@ impl ForwardRig {
         let frame_set = frame_pool.allocate(forward.frame_layout.raw, "bench frame set")?;
         let buffer = [vk::DescriptorBufferInfo { buffer: uniforms.raw, offset: 0, range: vk::WHOLE_SIZE }];
         // Bindings as FrameSlot::frame_set writes them: 1..=4 compare, 5..=8 raw depth, 9 the DFG LUT.
-        let raw_depth_sampler = Sampler::new(
-            device,
-            SamplerDesc { filter: vk::Filter::NEAREST, ..SamplerDesc::LINEAR_CLAMP },
-            "bench raw depth sampler",
-        )?;
+        let raw_depth_sampler = Sampler::new(device, SamplerDesc::NEAREST_CLAMP, "bench raw depth sampler")?;
         let dfg = coal_vk::dfg::DfgLut::generate(device, &shaders)?;
         let image = [vk::DescriptorImageInfo {
             sampler: shadow_sampler.raw,

@@ -91,7 +91,28 @@ pub fn read(doc: &mut Document, text: &str) -> Result<Pasted, String> {
         &|_| {},
     )
     .map_err(|e| format!("the clipboard holds no Coal entities: {e}"))?;
-    let mut source = crate::files::document_of(loaded, None);
+    states_from(doc, crate::files::document_of(loaded, None))
+        .map_err(|_| "the clipboard's scene text holds no entities".to_string())
+}
+
+/// A glTF file's node hierarchy as states to insert (see [`Pasted`]), its models (each node's
+/// mesh by reference, so the scene saves them) and materials imported into `doc`'s assets;
+/// with the file's load warnings.
+pub fn read_gltf(doc: &mut Document, path: &Path) -> Result<(Pasted, Vec<String>), String> {
+    let path = absolute(path);
+    let model = coal_engine::load_gltf(&path).map_err(|e| e.to_string())?;
+    let warnings = model.warnings.clone();
+    let mut scene = coal_engine::scene::Scene::default();
+    coal_engine::gltf::spawn_gltf(&mut scene, &path, model);
+    scene.propagate_transforms();
+    let pasted = states_from(doc, Document::new(scene, None))
+        .map_err(|_| format!("{}: the file's scene has no nodes", path.display()))?;
+    Ok((pasted, warnings))
+}
+
+/// Every entity of `source` as states for `doc`, with the assets they use imported; `Err` when
+/// it has none.
+fn states_from(doc: &mut Document, mut source: Document) -> Result<Pasted, ()> {
     let roots: Vec<Entity> = {
         let world = &source.scene.world;
         let mut r: Vec<Entity> =
@@ -101,7 +122,7 @@ pub fn read(doc: &mut Document, text: &str) -> Result<Pasted, String> {
     };
     let mut states = source.states_of(&roots);
     if states.is_empty() {
-        return Err("the clipboard's scene text holds no entities".into());
+        return Err(());
     }
     let mut bounds = Aabb::EMPTY;
     for (e, _) in &states {
@@ -137,6 +158,9 @@ impl Import<'_> {
         let Some(model) = self.from.models.get(id.0 as usize).cloned() else { return ModelId(0) };
         let same = |m: &&coal_engine::frame::Model| match (&m.source, &model.source) {
             (ModelSource::File(a), ModelSource::File(b)) => absolute(a) == absolute(b),
+            (ModelSource::GltfPart { file: a, part: pa }, ModelSource::GltfPart { file: b, part: pb }) => {
+                absolute(a) == absolute(b) && pa == pb
+            }
             (ModelSource::Generated, _) => false,
             (a, b) => a == b,
         };
@@ -162,7 +186,13 @@ impl Import<'_> {
 
     fn material(&mut self, id: MaterialId) -> MaterialId {
         let mut m: MaterialAsset = self.from.materials.get(id.0 as usize).cloned().unwrap_or_default();
-        for slot in [&mut m.base_color_texture, &mut m.normal_texture] {
+        for slot in [
+            &mut m.base_color_texture,
+            &mut m.normal_texture,
+            &mut m.metallic_roughness_texture,
+            &mut m.occlusion_texture,
+            &mut m.emissive_texture,
+        ] {
             *slot = slot.and_then(|t| {
                 let texture = self.from.textures.get(t)?.clone();
                 self.into.textures.push(texture);

@@ -125,9 +125,7 @@ pub fn entity_name(world: &World, entity: Entity) -> String {
 
 /// Whether two material assets are the same: parameters and textures.
 pub(crate) fn same_material(a: &MaterialAsset, b: &MaterialAsset) -> bool {
-    a.material == b.material
-        && a.base_color_texture == b.base_color_texture
-        && a.normal_texture == b.normal_texture
+    a == b
 }
 
 /// A component the inspector can add or remove.

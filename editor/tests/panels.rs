@@ -658,3 +658,42 @@ fn pasting_text_that_is_not_a_scene_file_changes_nothing_and_says_why() {
     let errors = state.console.entries().iter().filter(|l| l.text.starts_with("Paste: ")).count();
     assert_eq!(errors, 3, "one error line per refused paste");
 }
+
+#[test]
+fn a_gltf_dragged_into_the_viewport_arrives_as_its_hierarchy_in_one_step_and_saves_by_reference() {
+    let dir = std::env::temp_dir().join(format!("coal-panels-gltf-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/gltf/masked.gltf");
+    std::fs::copy(&data, dir.join("masked.gltf")).unwrap();
+    let scene_path = dir.join("floor.scene.ron");
+    let text =
+        "(version: 1, entities: [(id: 0, name: Some(\"Ground\"), transform: (scale: (20.0, 1.0, 20.0)), \
+                render: Some((model: Plane)))])";
+    std::fs::write(&scene_path, text).unwrap();
+    let (mut scene, _) = coal_engine::scene_file::load_scene(&scene_path, &|_| {}).unwrap();
+    scene.propagate_transforms();
+    let mut e = Editor::new(Document::new(scene, Some(scene_path.clone())), Default::default());
+    e.show_tab(coal_editor::Tab::Assets);
+    let mut h = harness(e);
+    let from = h.get_by_label_contains("masked.gltf").rect().center();
+    let to = h.state().state.viewport_rect.center() + egui::vec2(0.0, 80.0);
+    drag(&mut h, from, to);
+    let state = &h.state().state;
+    // Five nodes: fence, pane, ground quad, sun and camera, under no common root.
+    assert_eq!(state.doc.scene.world.len(), 6, "{:?}", state.console.entries());
+    assert_eq!(state.doc.undo_label(), Some("Add 5 entities"));
+    let fence = entity(&h, "fence");
+    let render = h.state().state.doc.state(fence).unwrap().render.expect("the fence draws");
+    let model = &h.state().state.doc.scene.assets.models[render.model.0 as usize];
+    assert!(matches!(&model.source, coal_engine::frame::ModelSource::GltfPart { .. }), "{:?}", model.source);
+    assert!(h.state().state.doc.world_transform(fence).unwrap().is_finite());
+    let saved = dir.join("saved.scene.ron");
+    h.state_mut().state.save_as(saved.clone());
+    let text = std::fs::read_to_string(&saved).expect("saved");
+    assert!(text.contains("GltfMesh(\"masked.gltf\", \"fence\")"), "{text}");
+    // One undo takes the whole hierarchy away.
+    h.state_mut().state.doc.undo();
+    assert_eq!(h.state().state.doc.scene.world.len(), 1);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -53,20 +53,9 @@ impl SceneAssets {
         }
         if let Some(model) = model {
             reloaded.warnings.extend(model.warnings.iter().cloned());
-            let resolved: Vec<_> = (model.materials.iter())
-                .map(|m| {
-                    let base = m
-                        .base_color_texture
-                        .as_deref()
-                        .map(|t| self.texture_of(t, ColorSpace::Srgb, &mut reloaded));
-                    let normal = m
-                        .normal_texture
-                        .as_deref()
-                        .map(|t| self.texture_of(t, ColorSpace::Linear, &mut reloaded));
-                    (base, normal)
-                })
-                .collect();
-            self.add_obj(path, model, &resolved);
+            self.add_obj(path, model, &mut |assets, t, space| {
+                Some(assets.texture_of(t, space, &mut reloaded))
+            });
             let fresh = self.models.pop().expect("add_obj adds a model");
             for &i in &models {
                 self.models[i].parts = fresh.parts.clone();
@@ -143,7 +132,7 @@ mod tests {
         let file = dir.join("m.obj");
         std::fs::write(&file, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
         let mut assets = SceneAssets::default();
-        let id = assets.add_obj(&file, crate::obj::load_obj(&file).unwrap(), &[]);
+        let id = assets.add_obj(&file, crate::obj::load_obj(&file).unwrap(), &mut |_, _, _| None);
         let before = assets.models[id.0 as usize].aabb;
 
         std::fs::write(&file, "v 0 0 0\nv 4 0 0\nv 0 4 0\nf 1 2 3\n").unwrap();

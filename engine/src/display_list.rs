@@ -254,6 +254,7 @@ mod tests {
                     casts_shadows: true,
                     receives_shadows: true,
                     transparent: false,
+                    emission_target: false,
                     entity: None,
                 })
                 .collect(),

@@ -8,7 +8,8 @@ use crate::light::{LightKind, ShadowSettings};
 use crate::material::Material;
 use crate::math::Aabb;
 use crate::mesh::MeshData;
-use crate::texture::TextureData;
+use crate::texture::sampling::TextureSampling;
+use crate::texture::{ColorSpace, TextureData};
 use glam::{Mat4, Vec3};
 
 /// Index of a mesh in [`SceneAssets::meshes`].
@@ -49,12 +50,29 @@ pub enum ModelSource {
     Cube,
     /// A unit-radius sphere.
     Sphere,
-    /// An OBJ file, by path.
+    /// An OBJ or glTF file, by path (a glTF as a whole: every node's meshes, placed).
     File(std::path::PathBuf),
+    /// One part of a glTF file.
+    GltfPart {
+        /// The file, by path.
+        file: std::path::PathBuf,
+        /// Which part.
+        part: GltfPart,
+    },
+}
+
+/// A part of a glTF file a model can be made of, by name, or by `#index` when its name is
+/// missing or not unique.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub enum GltfPart {
+    /// One mesh (all its primitives), in its own object space.
+    Mesh(String),
+    /// One node and its descendants' meshes, placed relative to the node.
+    Node(String),
 }
 
 /// A material with its textures resolved to indices into [`SceneAssets::textures`].
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct MaterialAsset {
     /// The material's parameters.
     pub material: Material,
@@ -62,6 +80,81 @@ pub struct MaterialAsset {
     pub base_color_texture: Option<usize>,
     /// Tangent-space normal map (a linear texture), or none for the mesh's own normals.
     pub normal_texture: Option<usize>,
+    /// Linear roughness in G and metalness in B (glTF's packing), times the factors.
+    pub metallic_roughness_texture: Option<usize>,
+    /// Linear ambient occlusion in R.
+    pub occlusion_texture: Option<usize>,
+    /// sRGB emitted colour, times the emissive factor.
+    pub emissive_texture: Option<usize>,
+    /// How each slot is read, indexed by [`TextureSlot`].
+    pub sampling: [TextureSampling; TextureSlot::COUNT],
+}
+
+/// The texture slots of a material, in the order of [`MaterialAsset::sampling`] (and of the
+/// shaders' per-slot uniforms).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum TextureSlot {
+    /// [`MaterialAsset::base_color_texture`].
+    BaseColor,
+    /// [`MaterialAsset::metallic_roughness_texture`].
+    MetallicRoughness,
+    /// [`MaterialAsset::normal_texture`].
+    Normal,
+    /// [`MaterialAsset::occlusion_texture`].
+    Occlusion,
+    /// [`MaterialAsset::emissive_texture`].
+    Emissive,
+}
+
+impl TextureSlot {
+    /// How many slots there are.
+    pub const COUNT: usize = 5;
+    /// Every slot, in order.
+    pub const ALL: [TextureSlot; TextureSlot::COUNT] = [
+        TextureSlot::BaseColor,
+        TextureSlot::MetallicRoughness,
+        TextureSlot::Normal,
+        TextureSlot::Occlusion,
+        TextureSlot::Emissive,
+    ];
+}
+
+impl MaterialAsset {
+    /// `material` with no textures.
+    pub fn new(material: Material) -> MaterialAsset {
+        MaterialAsset { material, ..MaterialAsset::default() }
+    }
+
+    /// The texture in `slot`.
+    pub fn texture(&self, slot: TextureSlot) -> Option<usize> {
+        match slot {
+            TextureSlot::BaseColor => self.base_color_texture,
+            TextureSlot::MetallicRoughness => self.metallic_roughness_texture,
+            TextureSlot::Normal => self.normal_texture,
+            TextureSlot::Occlusion => self.occlusion_texture,
+            TextureSlot::Emissive => self.emissive_texture,
+        }
+    }
+
+    /// The material with every texture index moved up by `base` (its textures appended to a
+    /// scene's after `base` others).
+    pub fn with_texture_base(mut self, base: usize) -> MaterialAsset {
+        for t in [
+            &mut self.base_color_texture,
+            &mut self.metallic_roughness_texture,
+            &mut self.normal_texture,
+            &mut self.occlusion_texture,
+            &mut self.emissive_texture,
+        ] {
+            *t = t.map(|t| t + base);
+        }
+        self
+    }
+
+    /// How `slot` is read.
+    pub fn sampling(&self, slot: TextureSlot) -> &TextureSampling {
+        &self.sampling[slot as usize]
+    }
 }
 
 /// Everything the GPU must hold for a scene: uploaded once, referenced by index.
@@ -124,20 +217,36 @@ impl SceneAssets {
         self.add_model(name, parts, source)
     }
 
-    /// Adds a loaded OBJ: its materials with `textures[i]` = the (base colour, normal map)
-    /// texture indices of material i (already in `self.textures`), a default material for meshes
-    /// that name none the MTL has, and its meshes as one model.
+    /// Adds a loaded OBJ: its materials with their textures from `texture` (which adds the
+    /// file to the assets, decoded in the colour space given, or finds it there), a default
+    /// material for meshes that name none the MTL has, and its meshes as one model. An opacity
+    /// texture (`map_d`) is folded into the base colour texture's alpha.
     pub fn add_obj(
         &mut self,
         file: &std::path::Path,
         model: crate::obj::ObjModel,
-        textures: &[(Option<usize>, Option<usize>)],
+        texture: &mut dyn FnMut(&mut SceneAssets, &std::path::Path, ColorSpace) -> Option<usize>,
     ) -> ModelId {
         let material_base = self.materials.len() as u32;
         let count = model.materials.len() as u32;
-        for (i, m) in model.materials.into_iter().enumerate() {
-            let (base_color_texture, normal_texture) = textures.get(i).copied().unwrap_or_default();
-            self.materials.push(MaterialAsset { material: m, base_color_texture, normal_texture });
+        let mut merged = std::collections::HashMap::new();
+        for m in model.materials {
+            let mut resolve = |p: &Option<std::path::PathBuf>, space| texture(self, p.as_deref()?, space);
+            let mut base_color_texture = resolve(&m.base_color_texture, ColorSpace::Srgb);
+            let normal_texture = resolve(&m.normal_texture, ColorSpace::Linear);
+            if let Some(mask) = resolve(&m.opacity_texture, ColorSpace::Linear) {
+                base_color_texture = Some(*merged.entry((base_color_texture, mask)).or_insert_with(|| {
+                    let base = base_color_texture.and_then(|b| self.textures.get(b));
+                    let texture = crate::texture::with_opacity(base, &self.textures[mask]);
+                    self.textures.push(texture);
+                    self.textures.len() - 1
+                }));
+            }
+            self.materials.push(MaterialAsset {
+                base_color_texture,
+                normal_texture,
+                ..MaterialAsset::new(m)
+            });
         }
         self.materials.push(MaterialAsset::default());
         let default = material_base + count;
@@ -172,6 +281,9 @@ pub struct DrawItem {
     /// Blended over the opaque image (its material's opacity is below 1): drawn in the
     /// transparent pass, back to front, after the opaque scene and the sky.
     pub transparent: bool,
+    /// Its material emits light or has an occlusion texture: on the deferred path the G-buffer
+    /// then needs its emission target.
+    pub emission_target: bool,
     /// The entity this draw belongs to, for picking and outlines.
     pub entity: Option<hecs::Entity>,
 }
@@ -278,6 +390,7 @@ mod tests {
             casts_shadows: true,
             receives_shadows: true,
             transparent: false,
+            emission_target: false,
             entity: None,
         }
     }

@@ -36,6 +36,65 @@ pub struct Material {
     pub roughness_texture: Option<PathBuf>,
     /// Linear metallic texture.
     pub metallic_texture: Option<PathBuf>,
+    /// Linear roughness (G) and metalness (B) texture, glTF's packing (scene files).
+    pub metallic_roughness_texture: Option<PathBuf>,
+    /// Linear ambient occlusion texture (R) (scene files).
+    pub occlusion_texture: Option<PathBuf>,
+    /// sRGB emissive texture (scene files).
+    pub emissive_texture: Option<PathBuf>,
+    /// Linear opacity texture (MTL `map_d`): its first channel becomes the base colour's alpha.
+    pub opacity_texture: Option<PathBuf>,
+    /// How far the normal map bends the normal (glTF `normalTexture.scale`).
+    pub normal_scale: f32,
+    /// How much an occlusion texture darkens ambient light, 0 to 1.
+    pub occlusion_strength: f32,
+    /// How the base colour's alpha is used.
+    pub alpha_mode: AlphaMode,
+    /// Back faces are drawn (and lit from their own side) instead of culled.
+    pub double_sided: bool,
+}
+
+/// How a material's alpha (base colour factor times texture) decides what is drawn.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum AlphaMode {
+    /// Alpha is ignored; the surface is solid.
+    #[default]
+    Opaque,
+    /// Solid where alpha reaches `cutoff`, absent elsewhere (foliage, fences): drawn with the
+    /// opaque scene and into shadow maps, through a discard.
+    Mask {
+        /// Alpha at and above which a texel is drawn.
+        cutoff: f32,
+    },
+    /// Blended over what lies behind by alpha, in the transparent pass, back to front.
+    Blend,
+}
+
+impl AlphaMode {
+    /// glTF's default `alphaCutoff`.
+    pub const DEFAULT_CUTOFF: f32 = 0.5;
+
+    /// A mask with `cutoff` made safe: a non-finite one is the default, and it is kept in
+    /// [0, 1] (0 draws everything; 1 only fully opaque texels).
+    pub fn mask(cutoff: f32) -> AlphaMode {
+        let cutoff = if cutoff.is_finite() { cutoff.clamp(0.0, 1.0) } else { Self::DEFAULT_CUTOFF };
+        AlphaMode::Mask { cutoff }
+    }
+}
+
+impl Material {
+    /// Drawn blended in the transparent pass.
+    pub fn blends(&self) -> bool {
+        self.alpha_mode == AlphaMode::Blend
+    }
+
+    /// The cutoff of an alpha-masked material.
+    pub fn alpha_cutoff(&self) -> Option<f32> {
+        match self.alpha_mode {
+            AlphaMode::Mask { cutoff } => Some(cutoff),
+            _ => None,
+        }
+    }
 }
 
 impl Default for Material {
@@ -52,6 +111,14 @@ impl Default for Material {
             normal_texture: None,
             roughness_texture: None,
             metallic_texture: None,
+            metallic_roughness_texture: None,
+            occlusion_texture: None,
+            emissive_texture: None,
+            opacity_texture: None,
+            normal_scale: 1.0,
+            occlusion_strength: 1.0,
+            alpha_mode: AlphaMode::Opaque,
+            double_sided: false,
         }
     }
 }
@@ -125,6 +192,16 @@ pub(crate) fn from_mtl(m: &tobj::Material, base_dir: &Path, warnings: &mut Vec<S
     // `norm` is a real normal map; `bump`/`map_Bump` are nominally height
     // maps but are used for normal maps by most exporters.
     let normal_source = key("norm").map(|n| (n, "norm")).or(m.normal_texture.as_deref().map(|n| (n, "bump")));
+    let opacity_texture = texture(m.dissolve_texture.as_deref(), "map_d");
+    // A cut-out map masks (foliage, fences, as the exporters of such scenes mean it); a uniform
+    // `d` below 1 blends (glass).
+    let alpha_mode = if opacity_texture.is_some() {
+        AlphaMode::mask(AlphaMode::DEFAULT_CUTOFF)
+    } else if alpha < 1.0 {
+        AlphaMode::Blend
+    } else {
+        AlphaMode::Opaque
+    };
     Material {
         name: m.name.clone(),
         base_color: [kd[0], kd[1], kd[2], alpha],
@@ -136,6 +213,9 @@ pub(crate) fn from_mtl(m: &tobj::Material, base_dir: &Path, warnings: &mut Vec<S
         normal_texture: normal_source.and_then(|(n, slot)| texture(Some(n), slot)),
         roughness_texture: texture(key("map_Pr"), "map_Pr"),
         metallic_texture: texture(key("map_Pm"), "map_Pm"),
+        opacity_texture,
+        alpha_mode,
+        ..Material::default()
     }
 }
 
@@ -247,6 +327,27 @@ mod tests {
 
         let both = from_mtl(&mtl("newmtl c\nTr 0.5\nd 0.75\n"), Path::new(""), &mut w);
         assert_eq!(both.base_color[3], 0.75);
+    }
+
+    #[test]
+    fn map_d_masks_and_a_uniform_d_below_one_blends() {
+        let mut w = Vec::new();
+        let fence =
+            from_mtl(&mtl("newmtl f\nmap_Kd leaf.png\nmap_d leaf_mask.png\n"), Path::new("m"), &mut w);
+        assert_eq!(fence.alpha_mode, AlphaMode::Mask { cutoff: 0.5 });
+        assert_eq!(fence.opacity_texture, Some(PathBuf::from("m/leaf_mask.png")));
+        let glass = from_mtl(&mtl("newmtl g\nd 0.3\n"), Path::new(""), &mut w);
+        assert_eq!(glass.alpha_mode, AlphaMode::Blend);
+        let solid = from_mtl(&mtl("newmtl s\nd 1\n"), Path::new(""), &mut w);
+        assert_eq!(solid.alpha_mode, AlphaMode::Opaque);
+        assert!(w.is_empty(), "{w:?}");
+    }
+
+    #[test]
+    fn a_mask_cutoff_is_kept_finite_and_in_range() {
+        assert_eq!(AlphaMode::mask(f32::NAN), AlphaMode::Mask { cutoff: 0.5 });
+        assert_eq!(AlphaMode::mask(-1.0), AlphaMode::Mask { cutoff: 0.0 });
+        assert_eq!(AlphaMode::mask(7.0), AlphaMode::Mask { cutoff: 1.0 });
     }
 
     #[test]

@@ -36,7 +36,7 @@ fn the_only_globals_are_the_safe_libraries_and_the_scene_api() {
         "#,
     );
     let found = log(&mut host).remove(0);
-    let expected = "assert assets.cube assets.material assets.obj assets.plane assets.sphere collectgarbage \
+    let expected = "assert assets.cube assets.gltf assets.material assets.obj assets.plane assets.sphere collectgarbage \
         coroutine.close coroutine.create coroutine.isyieldable coroutine.resume coroutine.running \
         coroutine.status coroutine.wrap coroutine.yield error getmetatable input.key_down input.key_pressed \
         input.key_released input.mouse_delta input.mouse_down input.mouse_position input.mouse_pressed \

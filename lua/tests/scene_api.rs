@@ -372,6 +372,42 @@ fn materials_come_from_tables_and_missing_textures_fall_back_with_a_warning() {
 }
 
 #[test]
+fn gltf_models_spawn_once_and_materials_take_alpha_modes_and_every_slot() {
+    let s = Scripts::new("gltf");
+    let gltf = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/gltf/masked.gltf");
+    let texture = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/gltf/orm.png");
+    let source = format!(
+        r#"
+        local fence = assets.gltf({gltf:?})
+        assert(assets.gltf({gltf:?}) == fence, "loaded once")
+        scene.spawn {{ name = "Fence", render = {{ model = fence }} }}
+        local leaf = assets.material {{ alpha_mode = "mask", alpha_cutoff = 0.25, double_sided = true,
+                                       occlusion_texture = {texture:?}, metallic_roughness_texture = {texture:?} }}
+        local glass = assets.material {{ base_color = {{1, 1, 1, 0.5}} }}
+        scene.spawn {{ name = "Leaf", render = {{ model = assets.cube(), material = leaf }} }}
+        scene.spawn {{ name = "Glass", render = {{ model = assets.cube(), material = glass }} }}
+        local ok, err = pcall(assets.material, {{ alpha_mode = "see-through" }})
+        assert(not ok and err:find("see%-through"), err)
+        local ok, err = pcall(assets.gltf, "missing.glb")
+        assert(not ok and err:find("missing.glb"), err)
+        "#
+    );
+    let (scene, _) = build_ok(&s, &source);
+    let r = *scene.world.get::<&Render>(named(&scene, "Fence")).unwrap();
+    let model = &scene.assets.models[r.model.0 as usize];
+    assert_eq!(model.parts.len(), 3, "fence, pane and ground, baked into one model");
+    let material = |name| {
+        let r = *scene.world.get::<&Render>(named(&scene, name)).unwrap();
+        scene.assets.materials[r.material_override.unwrap().0 as usize].clone()
+    };
+    let leaf = material("Leaf");
+    assert_eq!(leaf.material.alpha_mode, coal_engine::material::AlphaMode::Mask { cutoff: 0.25 });
+    assert!(leaf.material.double_sided);
+    assert!(leaf.occlusion_texture.is_some() && leaf.occlusion_texture == leaf.metallic_roughness_texture);
+    assert_eq!(material("Glass").material.alpha_mode, coal_engine::material::AlphaMode::Blend);
+}
+
+#[test]
 fn time_reads_the_frame_delta_the_elapsed_time_and_the_frame_count() {
     let s = Scripts::new("time");
     let (mut scene, mut host) = build_ok(

@@ -124,7 +124,7 @@ fn aim(direction: Vec3) -> Transform {
 /// One model (OBJ, or glTF by its `.gltf`/`.glb` extension), seen from its front-left and above
 /// (from -Z: Spot and the tinyobjloader models face that way), lit by a default sun. A glTF's
 /// nodes become entities under their parents; its own lights replace the sun and its first
-/// camera the framing.
+/// camera the framing. A glTF is seen from its front (+Z), where glTF says assets face.
 pub fn model_scene(path: &Path) -> Result<LoadedScene, CliError> {
     let absolute = std::env::current_dir().map(|d| d.join(path)).unwrap_or_else(|_| path.to_owned());
     if coal_engine::gltf::is_gltf_path(path) {
@@ -138,7 +138,7 @@ pub fn model_scene(path: &Path) -> Result<LoadedScene, CliError> {
     );
     let (mut scene, warnings) =
         load_scene_str(&doc, path, Path::new("/"), &|_| {}).map_err(|e| CliError::Input(e.to_string()))?;
-    spawn_default_sun(&mut scene);
+    spawn_default_sun(&mut scene, MODEL_VIEW_DIR);
     scene.update(0.0);
     let bounds = scene.extract(1.0).bounds();
     Ok(LoadedScene::new(scene, Some(Camera::framing(&bounds, FOV_Y, MODEL_VIEW_DIR)), warnings))
@@ -147,8 +147,13 @@ pub fn model_scene(path: &Path) -> Result<LoadedScene, CliError> {
 /// Where an auto-framed model is seen from.
 const MODEL_VIEW_DIR: Vec3 = Vec3::new(0.5, -0.35, 1.0);
 
-/// The sun of a model shown on its own: from above, over the viewer's left shoulder.
-fn spawn_default_sun(scene: &mut Scene) {
+/// Where an auto-framed glTF is seen from: its front-right and above (glTF: "the front of an
+/// asset faces +Z").
+const GLTF_VIEW_DIR: Vec3 = Vec3::new(-0.5, -0.35, -1.0);
+
+/// The sun of a model shown on its own, seen along `view_dir`: from above, over the viewer's
+/// left shoulder.
+fn spawn_default_sun(scene: &mut Scene, view_dir: Vec3) {
     scene.spawn_light(
         Light {
             kind: LightKind::Directional,
@@ -156,7 +161,7 @@ fn spawn_default_sun(scene: &mut Scene) {
             intensity: 3.0,
             ..Light::default()
         },
-        aim(key_light_direction(MODEL_VIEW_DIR)),
+        aim(key_light_direction(view_dir)),
     );
 }
 
@@ -172,10 +177,10 @@ fn gltf_scene(path: &Path, absolute: &Path) -> Result<LoadedScene, CliError> {
         .map_err(|e| CliError::Input(e.to_string()))?;
     coal_engine::gltf::spawn_gltf(&mut scene, absolute, model);
     if !has_lights {
-        spawn_default_sun(&mut scene);
+        spawn_default_sun(&mut scene, GLTF_VIEW_DIR);
     }
     scene.update(0.0);
-    let camera = (!has_camera).then(|| Camera::framing(&scene.extract(1.0).bounds(), FOV_Y, MODEL_VIEW_DIR));
+    let camera = (!has_camera).then(|| Camera::framing(&scene.extract(1.0).bounds(), FOV_Y, GLTF_VIEW_DIR));
     Ok(LoadedScene::new(scene, camera, warnings))
 }
 

@@ -65,10 +65,28 @@ impl EditorState {
     /// At `at` in the viewport they rest on the surface under it (or stand in front of the
     /// camera); elsewhere they keep the place they were copied from.
     pub fn paste(&mut self, text: &str, at: Option<Pos2>) {
-        let mut pasted = match crate::clipboard::read(&mut self.doc, text) {
-            Ok(p) => p,
-            Err(e) => return self.console.push(Level::Error, format!("Paste: {e}"), None),
-        };
+        match crate::clipboard::read(&mut self.doc, text) {
+            Ok(pasted) => self.insert_pasted(pasted, at, "Paste"),
+            Err(e) => self.console.push(Level::Error, format!("Paste: {e}"), None),
+        }
+    }
+
+    /// Adds a glTF file's node hierarchy, one undo step, resting on the surface under `at` (a
+    /// viewport position) or where the file places it.
+    pub fn add_gltf(&mut self, path: &std::path::Path, at: Option<Pos2>) {
+        match crate::clipboard::read_gltf(&mut self.doc, path) {
+            Ok((pasted, warnings)) => {
+                for w in warnings {
+                    self.console.push(Level::Warn, w, None);
+                }
+                self.insert_pasted(pasted, at, "Add");
+            }
+            Err(e) => self.console.push(Level::Error, e, None),
+        }
+    }
+
+    /// Inserts what a paste or an import read, as one step named `verb` and what it adds.
+    fn insert_pasted(&mut self, mut pasted: crate::clipboard::Pasted, at: Option<Pos2>, verb: &str) {
         let roots: Vec<usize> =
             (0..pasted.states.len()).filter(|&i| pasted.states[i].1.parent.is_none()).collect();
         if let Some(pos) = at {
@@ -91,15 +109,15 @@ impl EditorState {
             }
         }
         let label = match roots.as_slice() {
-            [i] => format!("Paste {}", pasted.states[*i].1.display_name(pasted.states[*i].0)),
-            _ => format!("Paste {} entities", roots.len()),
+            [i] => format!("{verb} {}", pasted.states[*i].1.display_name(pasted.states[*i].0)),
+            _ => format!("{verb} {} entities", roots.len()),
         };
         let count = pasted.states.len();
         let result = self.doc.insert_copies(&label, pasted.states).map(|_| ());
         if result.is_ok() {
             self.console.push(Level::Info, format!("{label} ({count} with children)"), None);
         }
-        self.report(result, "Paste");
+        self.report(result, verb);
     }
 
     /// Copy, cut and paste from this frame's input (Ctrl+C, Ctrl+X, Ctrl+V), unless a text field

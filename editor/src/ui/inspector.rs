@@ -7,7 +7,6 @@ use crate::console::Level;
 use crate::document::{same_material, ComponentKind};
 use coal_engine::frame::{MaterialAsset, ModelId, ModelSource};
 use coal_engine::scene::{LightKind, ShadowFilter, Transform};
-use coal_engine::LightModel;
 use egui::color_picker::Alpha;
 use egui::{DragValue, Rgba};
 use glam::{EulerRot, Quat, Vec3};
@@ -138,7 +137,9 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
                 egui::CollapsingHeader::new(format!("Material {index}: {}", asset.material.name))
                     .id_salt(("material", index))
                     .default_open(true)
-                    .show(ui, |ui| material_fields(ui, &mut edited, &assets.textures));
+                    .show(ui, |ui| {
+                        super::material_fields::material_fields(ui, &mut edited, &assets.textures)
+                    });
                 if !same_material(&edited, asset) {
                     material_edit = Some((index, edited));
                 }
@@ -340,7 +341,7 @@ fn section(
 
 /// Three fields sharing the width there is (never narrower than a short number), so a narrow
 /// panel shows them whole rather than cutting the last one off.
-fn vec3(ui: &mut egui::Ui, v: &mut Vec3, speed: f32) -> bool {
+pub(super) fn vec3(ui: &mut egui::Ui, v: &mut Vec3, speed: f32) -> bool {
     let mut changed = false;
     ui.horizontal(|ui| {
         let gap = ui.spacing().item_spacing.x;
@@ -375,55 +376,5 @@ fn transform_fields(ui: &mut egui::Ui, salt: &str, t: &mut Transform) {
         ui.label("Scale");
         vec3(ui, &mut t.scale, 0.01);
         ui.end_row();
-    });
-}
-
-fn material_fields(ui: &mut egui::Ui, m: &mut MaterialAsset, textures: &[coal_engine::TextureData]) {
-    ui.horizontal(|ui| {
-        ui.label("Base colour");
-        let [r, g, b, a] = m.material.base_color;
-        let mut c = Rgba::from_rgba_unmultiplied(r, g, b, a);
-        if egui::color_picker::color_edit_button_rgba(ui, &mut c, Alpha::OnlyBlend).changed() {
-            let [r, g, b, a] = c.to_rgba_unmultiplied();
-            m.material.base_color = [r, g, b, a];
-        }
-    });
-    egui::Grid::new(("mat", m.material.name.as_str())).num_columns(2).show(ui, |ui| {
-        ui.label("Metallic");
-        ui.add(egui::Slider::new(&mut m.material.metallic, 0.0..=1.0));
-        ui.end_row();
-        ui.label("Roughness");
-        ui.add(egui::Slider::new(&mut m.material.roughness, 0.045..=1.0));
-        ui.end_row();
-        ui.label("Emissive");
-        let mut em = Vec3::from_array(m.material.emissive);
-        if vec3(ui, &mut em, 0.01) {
-            m.material.emissive = em.max(Vec3::ZERO).to_array();
-        }
-        ui.end_row();
-        ui.label("Light model");
-        egui::ComboBox::from_id_salt("light model")
-            .selected_text(format!("{:?}", m.material.light_model))
-            .show_ui(ui, |ui| {
-                ui.selectable_value(&mut m.material.light_model, LightModel::Pbr, "Pbr");
-                ui.selectable_value(&mut m.material.light_model, LightModel::BlinnPhong, "BlinnPhong");
-            });
-        ui.end_row();
-        for (label, slot) in
-            [("Base colour texture", &mut m.base_color_texture), ("Normal map", &mut m.normal_texture)]
-        {
-            ui.label(label);
-            let name = |t: Option<usize>| match t {
-                None => "(none)".to_string(),
-                Some(i) => textures.get(i).map_or_else(|| format!("missing {i}"), |t| t.name.clone()),
-            };
-            egui::ComboBox::from_id_salt(label).selected_text(name(*slot)).show_ui(ui, |ui| {
-                ui.selectable_value(slot, None, name(None));
-                for i in 0..textures.len() {
-                    ui.selectable_value(slot, Some(i), name(Some(i)));
-                }
-            });
-            ui.end_row();
-        }
     });
 }

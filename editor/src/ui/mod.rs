@@ -10,6 +10,7 @@ mod edit_selection;
 mod gizmo;
 mod icons;
 mod inspector;
+mod material_fields;
 mod panels;
 mod placement;
 mod scene_tree;
@@ -780,6 +781,12 @@ impl EditorState {
             self.console.push(Level::Warn, "Stop play mode before saving".into(), None);
             return;
         }
+        if is_model_file(&path) {
+            let message = format!("{} is a model file: save the scene to a .scene.ron file", path.display());
+            self.console.push(Level::Warn, message, None);
+            self.modal = Some(Modal::File { save: true, path: self.default_dialog_path() });
+            return;
+        }
         if files::opens_as_template(&path) {
             // Shipped and read-only files are never written: ask for another path.
             self.console.push(
@@ -835,6 +842,13 @@ impl EditorState {
             return;
         }
         self.stop();
+        if coal_engine::gltf::is_gltf_path(&path) {
+            // A model is not a scene: it opens into a new, untitled one, so Save asks where
+            // the scene goes and never writes over the model.
+            self.new_scene();
+            self.console.push(Level::Info, format!("Opening {} into a new scene", path.display()), None);
+            return self.add_gltf(&path, None);
+        }
         self.console.push(Level::Info, format!("Opening {}", path.display()), None);
         self.loading = Some(Loading::start(path));
     }
@@ -1146,4 +1160,10 @@ fn camera_key(doc: &Document) -> Option<String> {
     let path = doc.path.as_deref().or(doc.template.as_deref())?;
     let path = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
     Some(path.display().to_string())
+}
+
+/// A glTF or OBJ file: never the target of a scene save, which would overwrite the model.
+fn is_model_file(path: &std::path::Path) -> bool {
+    let obj = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("obj"));
+    obj || coal_engine::gltf::is_gltf_path(path)
 }

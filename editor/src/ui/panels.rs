@@ -326,7 +326,7 @@ pub(crate) fn console(state: &mut EditorState, ui: &mut egui::Ui) {
 
 pub(crate) fn assets(state: &mut EditorState, ui: &mut egui::Ui) {
     ui.label(format!("{}", state.assets_root.display()));
-    ui.label("Drag an OBJ into the viewport to place it.");
+    ui.label("Drag an OBJ or a glTF into the viewport to place it.");
     ui.separator();
     let files = crate::files::walk(&state.assets_root, 3);
     let mut open = None;
@@ -334,10 +334,12 @@ pub(crate) fn assets(state: &mut EditorState, ui: &mut egui::Ui) {
         for path in files {
             let name = path.strip_prefix(&state.assets_root).unwrap_or(&path).display().to_string();
             let is_obj = path.extension().is_some_and(|x| x.eq_ignore_ascii_case("obj"));
+            let is_gltf = coal_engine::gltf::is_gltf_path(&path);
             let is_scene = name.ends_with(".scene.ron");
-            if is_obj {
+            if is_obj || is_gltf {
                 let id = egui::Id::new(("asset", &name));
-                ui.dnd_drag_source(id, path.clone(), |ui| ui.label(format!("[obj] {name}")));
+                let tag = if is_obj { "obj" } else { "gltf" };
+                ui.dnd_drag_source(id, path.clone(), |ui| ui.label(format!("[{tag}] {name}")));
             } else if is_scene {
                 if ui.link(format!("[scene] {name}")).on_hover_text("Open").clicked() {
                     open = Some(path.clone());

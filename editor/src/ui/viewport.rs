@@ -100,9 +100,19 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
         state.gizmo.viewport_drag = None;
     }
 
-    // An OBJ dragged from the assets panel spawns where the cursor ray meets the scene.
+    // A model dragged from the assets panel spawns where the cursor ray meets the scene; so do
+    // files dropped onto the window from outside.
     if let Some(path) = response.dnd_release_payload::<PathBuf>() {
         if let Some(pos) = ui.input(|i| i.pointer.interact_pos()) {
+            spawn_dropped(state, rect, pos, &path);
+        }
+    }
+    let dropped: Vec<PathBuf> =
+        ui.input(|i| i.raw.dropped_files.iter().map(|f| f.path().to_path_buf()).collect());
+    if !dropped.is_empty() {
+        // Over the viewport where the pointer is, else its centre (winit gives drops no position).
+        let pos = ui.input(|i| i.pointer.hover_pos()).filter(|p| rect.contains(*p)).unwrap_or(rect.center());
+        for path in dropped {
             spawn_dropped(state, rect, pos, &path);
         }
     }
@@ -224,9 +234,13 @@ fn draw_selection(
 }
 
 fn spawn_dropped(state: &mut EditorState, rect: Rect, pos: Pos2, path: &std::path::Path) {
+    if coal_engine::gltf::is_gltf_path(path) {
+        return state.add_gltf(path, Some(pos));
+    }
     let is_obj = path.extension().is_some_and(|x| x.eq_ignore_ascii_case("obj"));
     if !is_obj {
-        state.console.push(Level::Warn, format!("{}: only OBJ files can be dropped", path.display()), None);
+        let message = format!("{}: only OBJ and glTF (.gltf, .glb) files can be dropped", path.display());
+        state.console.push(Level::Warn, message, None);
         return;
     }
     let model = match load_model(state, path) {
@@ -264,26 +278,19 @@ fn load_model(
         return Ok(coal_engine::frame::ModelId(i as u32));
     }
     let model = coal_engine::load_obj(path).map_err(|e| e.to_string())?;
-    let mut textures = Vec::new();
-    for m in &model.materials {
-        let mut load = |p: &Option<PathBuf>, space| -> Option<usize> {
-            let p = p.as_ref()?;
-            match coal_engine::load_texture(p, space) {
-                Ok(t) => {
-                    assets.textures.push(t);
-                    Some(assets.textures.len() - 1)
-                }
-                Err(e) => {
-                    tracing::warn!("{e}");
-                    None
-                }
+    let mut loaded = std::collections::HashMap::new();
+    let id = assets.add_obj(path, model, &mut |assets, p, space| {
+        *loaded.entry((p.to_path_buf(), space)).or_insert_with(|| match coal_engine::load_texture(p, space) {
+            Ok(t) => {
+                assets.textures.push(t);
+                Some(assets.textures.len() - 1)
             }
-        };
-        let base = load(&m.base_color_texture, coal_engine::ColorSpace::Srgb);
-        let normal = load(&m.normal_texture, coal_engine::ColorSpace::Linear);
-        textures.push((base, normal));
-    }
-    let id = assets.add_obj(path, model, &textures);
+            Err(e) => {
+                tracing::warn!("{e}");
+                None
+            }
+        })
+    });
     state.doc.assets_version += 1;
     Ok(id)
 }

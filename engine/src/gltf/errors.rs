@@ -3,7 +3,8 @@
 
 /// Extensions Coal reads. A file that *requires* any other is refused: reading it without the
 /// extension (Draco or meshopt geometry, Basis textures) would draw garbage or nothing.
-pub const IMPLEMENTED_EXTENSIONS: &[&str] = &["KHR_lights_punctual", "KHR_materials_emissive_strength"];
+pub const IMPLEMENTED_EXTENSIONS: &[&str] =
+    &["KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_texture_transform"];
 
 /// The first required extension Coal does not implement, if any.
 pub(super) fn unsupported_required(doc: &gltf::Document) -> Option<String> {

@@ -1,28 +1,21 @@
-//! glTF metallic-roughness materials -> Coal [`Material`]s, and their images decoded (in
-//! parallel, through Coal's own texture decoder and size limits).
+//! glTF metallic-roughness materials -> Coal [`MaterialAsset`]s (every texture slot, with its
+//! UV set, sampler and `KHR_texture_transform`), and their images decoded (in parallel, through
+//! Coal's own texture decoder and size limits).
 
 use super::buffers::{data_uri, uri_path, view_bytes, Buffers};
-use crate::material::{LightModel, Material};
+use crate::frame::{MaterialAsset, TextureSlot};
+use crate::material::{AlphaMode, LightModel, Material};
+use crate::texture::sampling::{Filter, SamplerState, TextureSampling, UvTransform, Wrap};
 use crate::texture::{fallback_texture, load_texture_bytes, ColorSpace, TextureData};
 use rayon::prelude::*;
 use std::collections::{BTreeSet, HashMap};
 use std::path::{Path, PathBuf};
 
-/// A material with its textures as indices into [`super::GltfModel::textures`].
-#[derive(Clone, Debug, PartialEq)]
-pub struct GltfMaterial {
-    /// Factors (texture paths stay empty: glTF images need not be files).
-    pub material: Material,
-    /// sRGB base colour texture.
-    pub base_color_texture: Option<usize>,
-    /// Linear tangent-space normal map.
-    pub normal_texture: Option<usize>,
-}
-
-/// Materials, the decoded textures they use, and the glTF features they had that Coal's
-/// material cannot express (for one warning per file).
+/// Materials, the decoded textures they use (the materials' texture indices point into
+/// `textures`), and the glTF features they had that Coal's material cannot express (for one
+/// warning per file).
 pub(super) struct ConvertedMaterials {
-    pub materials: Vec<GltfMaterial>,
+    pub materials: Vec<MaterialAsset>,
     pub textures: Vec<TextureData>,
     pub dropped: BTreeSet<&'static str>,
     pub warnings: Vec<String>,
@@ -31,78 +24,164 @@ pub(super) struct ConvertedMaterials {
 /// Below this the GGX lobe aliases (the clamp `Material::roughness` documents).
 const MIN_ROUGHNESS: f32 = 0.045;
 
+/// One texture reference of a material, whatever kind of `textureInfo` it came from.
+struct SlotRef<'a> {
+    texture: gltf::Texture<'a>,
+    tex_coord: u32,
+    transform: Option<serde_json::Value>,
+}
+
+/// The five slots' references of `m`, in [`TextureSlot::ALL`] order.
+fn slot_refs<'a>(m: &gltf::Material<'a>) -> [Option<SlotRef<'a>>; TextureSlot::COUNT] {
+    const EXT: &str = "KHR_texture_transform";
+    let info = |i: gltf::texture::Info<'a>| SlotRef {
+        texture: i.texture(),
+        tex_coord: i.tex_coord(),
+        transform: i.extension_value(EXT).cloned(),
+    };
+    let pbr = m.pbr_metallic_roughness();
+    [
+        pbr.base_color_texture().map(info),
+        pbr.metallic_roughness_texture().map(info),
+        m.normal_texture().map(|n| SlotRef {
+            texture: n.texture(),
+            tex_coord: n.tex_coord(),
+            transform: n.extension_value(EXT).cloned(),
+        }),
+        m.occlusion_texture().map(|o| SlotRef {
+            texture: o.texture(),
+            tex_coord: o.tex_coord(),
+            transform: o.extension_value(EXT).cloned(),
+        }),
+        m.emissive_texture().map(info),
+    ]
+}
+
+/// Colour and emission are authored in sRGB; the other slots hold data.
+fn color_space(slot: TextureSlot) -> ColorSpace {
+    match slot {
+        TextureSlot::BaseColor | TextureSlot::Emissive => ColorSpace::Srgb,
+        _ => ColorSpace::Linear,
+    }
+}
+
 /// Converts every material and decodes the images they use, each (image, colour space) once.
 pub(super) fn convert_materials(doc: &gltf::Document, buffers: &Buffers, file: &Path) -> ConvertedMaterials {
     let mut dropped = BTreeSet::new();
     let mut wanted: HashMap<(usize, ColorSpace), usize> = HashMap::new();
     let mut requests = Vec::new();
-    let mut texture = |t: gltf::Texture, space: ColorSpace, tex_coord: u32, dropped: &mut BTreeSet<_>| {
-        if tex_coord != 0 {
-            dropped.insert("textures on UV set 1 (read from set 0)");
-        }
-        let image = t.source().index();
-        *wanted.entry((image, space)).or_insert_with(|| {
-            requests.push((image, space));
-            requests.len() - 1
-        })
-    };
     let mut materials = Vec::new();
     for m in doc.materials() {
-        let pbr = m.pbr_metallic_roughness();
-        let base_color_texture = pbr
-            .base_color_texture()
-            .map(|i| texture(i.texture(), ColorSpace::Srgb, i.tex_coord(), &mut dropped));
-        let normal_texture =
-            m.normal_texture().map(|n| texture(n.texture(), ColorSpace::Linear, n.tex_coord(), &mut dropped));
-        note_dropped(&m, &mut dropped);
-        materials.push(GltfMaterial { material: convert_factors(&m), base_color_texture, normal_texture });
+        let mut asset = MaterialAsset::new(convert_factors(&m));
+        for (slot, r) in TextureSlot::ALL.into_iter().zip(slot_refs(&m)) {
+            let Some(r) = r else { continue };
+            let key = (r.texture.source().index(), color_space(slot));
+            let texture = *wanted.entry(key).or_insert_with(|| {
+                requests.push(key);
+                requests.len() - 1
+            });
+            asset.sampling[slot as usize] = sampling(&r, &mut dropped);
+            set_texture(&mut asset, slot, texture);
+        }
+        materials.push(asset);
     }
     let mut warnings = Vec::new();
     let textures = decode_images(doc, buffers, file, &requests, &mut warnings);
     ConvertedMaterials { materials, textures, dropped, warnings }
 }
 
+fn set_texture(asset: &mut MaterialAsset, slot: TextureSlot, texture: usize) {
+    let field = match slot {
+        TextureSlot::BaseColor => &mut asset.base_color_texture,
+        TextureSlot::MetallicRoughness => &mut asset.metallic_roughness_texture,
+        TextureSlot::Normal => &mut asset.normal_texture,
+        TextureSlot::Occlusion => &mut asset.occlusion_texture,
+        TextureSlot::Emissive => &mut asset.emissive_texture,
+    };
+    *field = Some(texture);
+}
+
+/// The UV set, texture transform and sampler of one reference.
+fn sampling(r: &SlotRef, dropped: &mut BTreeSet<&'static str>) -> TextureSampling {
+    let (transform, tex_coord) =
+        r.transform.as_ref().map_or((UvTransform::default(), None), texture_transform);
+    let tex_coord = tex_coord.unwrap_or(r.tex_coord);
+    if tex_coord > 1 {
+        dropped.insert("UV sets above 1 (read from set 0)");
+    }
+    TextureSampling {
+        uv_set: if tex_coord == 1 { 1 } else { 0 },
+        transform: transform.sanitized(),
+        sampler: sampler_state(&r.texture.sampler()),
+    }
+}
+
+/// `KHR_texture_transform`'s offset, rotation and scale, and its `texCoord` override. Read from
+/// the JSON: a missing or malformed member keeps its default.
+fn texture_transform(ext: &serde_json::Value) -> (UvTransform, Option<u32>) {
+    let pair = |key: &str, or: [f32; 2]| -> [f32; 2] {
+        match ext.get(key).and_then(|v| v.as_array()).map(Vec::as_slice) {
+            Some([x, y]) => [x.as_f64().map_or(or[0], |x| x as f32), y.as_f64().map_or(or[1], |y| y as f32)],
+            _ => or,
+        }
+    };
+    let transform = UvTransform {
+        offset: pair("offset", [0.0, 0.0]),
+        rotation: ext.get("rotation").and_then(|r| r.as_f64()).map_or(0.0, |r| r as f32),
+        scale: pair("scale", [1.0, 1.0]),
+    };
+    let tex_coord = ext.get("texCoord").and_then(|t| t.as_u64()).map(|t| t.min(u32::MAX as u64) as u32);
+    (transform, tex_coord)
+}
+
+/// A glTF sampler as Coal's; what the file leaves out is trilinear and repeating.
+fn sampler_state(s: &gltf::texture::Sampler) -> SamplerState {
+    use gltf::texture::{MagFilter, MinFilter, WrappingMode};
+    let wrap = |w: WrappingMode| match w {
+        WrappingMode::ClampToEdge => Wrap::ClampToEdge,
+        WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
+        WrappingMode::Repeat => Wrap::Repeat,
+    };
+    let mag = match s.mag_filter() {
+        Some(MagFilter::Nearest) => Filter::Nearest,
+        _ => Filter::Linear,
+    };
+    let (min, mipmaps) = match s.min_filter() {
+        Some(MinFilter::Nearest) => (Filter::Nearest, None),
+        Some(MinFilter::Linear) => (Filter::Linear, None),
+        Some(MinFilter::NearestMipmapNearest) => (Filter::Nearest, Some(Filter::Nearest)),
+        Some(MinFilter::LinearMipmapNearest) => (Filter::Linear, Some(Filter::Nearest)),
+        Some(MinFilter::NearestMipmapLinear) => (Filter::Nearest, Some(Filter::Linear)),
+        Some(MinFilter::LinearMipmapLinear) | None => (Filter::Linear, Some(Filter::Linear)),
+    };
+    SamplerState { wrap: [wrap(s.wrap_s()), wrap(s.wrap_t())], mag, min, mipmaps }
+}
+
 /// The constant factors, sanitised: glTF says they are finite, a hostile file need not agree.
 fn convert_factors(m: &gltf::Material) -> Material {
     let pbr = m.pbr_metallic_roughness();
     let finite = |x: f32, or: f32| if x.is_finite() { x } else { or };
-    let mut base_color = pbr.base_color_factor().map(|c| finite(c, 1.0).clamp(0.0, 1.0));
-    // Coal blends any material whose alpha is below 1; an OPAQUE glTF material ignores alpha.
-    if m.alpha_mode() != gltf::material::AlphaMode::Blend {
-        base_color[3] = 1.0;
-    }
     let strength = finite(m.emissive_strength().unwrap_or(1.0), 1.0).max(0.0);
+    let alpha_mode = match m.alpha_mode() {
+        gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
+        gltf::material::AlphaMode::Mask => {
+            AlphaMode::mask(m.alpha_cutoff().unwrap_or(AlphaMode::DEFAULT_CUTOFF))
+        }
+        gltf::material::AlphaMode::Blend => AlphaMode::Blend,
+    };
     Material {
         name: m.name().map_or_else(|| format!("material {}", m.index().unwrap_or(0)), str::to_owned),
-        base_color,
+        base_color: pbr.base_color_factor().map(|c| finite(c, 1.0).clamp(0.0, 1.0)),
         metallic: finite(pbr.metallic_factor(), 1.0).clamp(0.0, 1.0),
         roughness: finite(pbr.roughness_factor(), 1.0).clamp(MIN_ROUGHNESS, 1.0),
         emissive: m.emissive_factor().map(|c| finite(c, 0.0).max(0.0) * strength),
         light_model: LightModel::Pbr,
+        // Unbounded in glTF; a huge scale only saturates the bend, so keep it finite.
+        normal_scale: m.normal_texture().map_or(1.0, |n| finite(n.scale(), 1.0).clamp(-1e3, 1e3)),
+        occlusion_strength: m.occlusion_texture().map_or(1.0, |o| finite(o.strength(), 1.0).clamp(0.0, 1.0)),
+        alpha_mode,
+        double_sided: m.double_sided(),
         ..Material::default()
-    }
-}
-
-/// Records what of `m` Coal's material has no slot for.
-fn note_dropped(m: &gltf::Material, dropped: &mut BTreeSet<&'static str>) {
-    let pbr = m.pbr_metallic_roughness();
-    if pbr.metallic_roughness_texture().is_some() {
-        dropped.insert("metallic-roughness textures (their factors are kept)");
-    }
-    if m.occlusion_texture().is_some() {
-        dropped.insert("occlusion textures");
-    }
-    if m.emissive_texture().is_some() {
-        dropped.insert("emissive textures (the emissive factor is kept)");
-    }
-    if m.normal_texture().is_some_and(|n| n.scale() != 1.0) {
-        dropped.insert("normal map scale");
-    }
-    if m.alpha_mode() == gltf::material::AlphaMode::Mask {
-        dropped.insert("alpha masks (drawn opaque)");
-    }
-    if m.double_sided() {
-        dropped.insert("double-sided (back faces are culled)");
     }
 }
 

@@ -1,4 +1,5 @@
-//! glTF primitives -> [`MeshData`]: triangle lists, normals, tangents and UV set 0.
+//! glTF primitives -> [`MeshData`]: triangle lists, normals, tangents, two UV sets and vertex
+//! colours.
 
 use super::buffers::{read_floats, read_indices, Buffers};
 use crate::mesh::{MeshData, Vertex};
@@ -32,7 +33,11 @@ pub(super) fn convert_mesh(
         for (semantic, _) in primitive.attributes() {
             if !matches!(
                 semantic,
-                Semantic::Positions | Semantic::Normals | Semantic::Tangents | Semantic::TexCoords(0)
+                Semantic::Positions
+                    | Semantic::Normals
+                    | Semantic::Tangents
+                    | Semantic::TexCoords(0 | 1)
+                    | Semantic::Colors(0)
             ) {
                 dropped.names.insert(semantic.to_string());
             }
@@ -98,11 +103,15 @@ fn convert_primitive(
     let normals = optional(Semantic::Normals).map(|a| read_floats::<3>(&a, buffers)).transpose()?;
     let tangents = optional(Semantic::Tangents).map(|a| read_floats::<4>(&a, buffers)).transpose()?;
     let uvs = optional(Semantic::TexCoords(0)).map(|a| read_floats::<2>(&a, buffers)).transpose()?;
-    for (what, len) in
-        [("NORMAL", normals.as_ref().map(Vec::len)), ("TANGENT", tangents.as_ref().map(Vec::len))]
-            .into_iter()
-            .chain([("TEXCOORD_0", uvs.as_ref().map(Vec::len))])
-    {
+    let uvs1 = optional(Semantic::TexCoords(1)).map(|a| read_floats::<2>(&a, buffers)).transpose()?;
+    let colors = optional(Semantic::Colors(0)).map(|a| read_colors(&a, buffers)).transpose()?;
+    for (what, len) in [
+        ("NORMAL", normals.as_ref().map(Vec::len)),
+        ("TANGENT", tangents.as_ref().map(Vec::len)),
+        ("TEXCOORD_0", uvs.as_ref().map(Vec::len)),
+        ("TEXCOORD_1", uvs1.as_ref().map(Vec::len)),
+        ("COLOR_0", colors.as_ref().map(Vec::len)),
+    ] {
         if len.is_some_and(|len| len != n) {
             return Err(format!("{what} has {} elements but POSITION has {n}", len.unwrap_or(0)));
         }
@@ -110,14 +119,17 @@ fn convert_primitive(
     if indices.is_empty() {
         return Ok(None);
     }
-    let finite_uv =
-        |i: usize| uvs.as_ref().map_or([0.0; 2], |u| u[i]).map(|c| if c.is_finite() { c } else { 0.0 });
+    let finite_uv = |set: &Option<Vec<[f32; 2]>>, i: usize| {
+        set.as_ref().map_or([0.0; 2], |u| u[i]).map(|c| if c.is_finite() { c } else { 0.0 })
+    };
     let vertices: Vec<Vertex> = (0..n)
         .map(|i| Vertex {
             position: positions[i],
             normal: normals.as_ref().map_or([0.0; 3], |v| usable_normal(v[i])),
-            uv: finite_uv(i),
+            uv: finite_uv(&uvs, i),
             tangent: tangents.as_ref().map_or([0.0; 4], |t| t[i]),
+            uv1: finite_uv(&uvs1, i),
+            color: colors.as_ref().map_or(Vertex::WHITE, |c| unorm16(c[i])),
         })
         .collect();
     let material = primitive.material().index();
@@ -144,6 +156,20 @@ fn convert_primitive(
         }
     }
     Ok(Some(mesh))
+}
+
+/// `COLOR_0`: RGB or RGBA, floats or normalised integers; RGB gets alpha 1.
+fn read_colors(accessor: &gltf::Accessor, buffers: &Buffers) -> Result<Vec<[f32; 4]>, String> {
+    if accessor.dimensions() == gltf::accessor::Dimensions::Vec3 {
+        Ok(read_floats::<3>(accessor, buffers)?.into_iter().map(|[r, g, b]| [r, g, b, 1.0]).collect())
+    } else {
+        read_floats::<4>(accessor, buffers)
+    }
+}
+
+/// A linear colour as the vertex stores it; non-finite components become 1 (no tint).
+fn unorm16(c: [f32; 4]) -> [u16; 4] {
+    c.map(|x| if x.is_finite() { (x.clamp(0.0, 1.0) * 65535.0).round() as u16 } else { u16::MAX })
 }
 
 /// `n`, or zero (which `repair_normals` replaces by the smooth normal) when it is too short

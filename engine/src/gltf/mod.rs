@@ -13,9 +13,8 @@ mod nodes;
 mod spawn;
 
 pub use errors::IMPLEMENTED_EXTENSIONS;
-pub use materials::GltfMaterial;
 pub use nodes::{convert_light, GltfNode};
-pub use spawn::{add_gltf_model, is_gltf_path, spawn_gltf};
+pub use spawn::{add_gltf_model, gltf_entities, is_gltf_path, spawn_gltf, GltfAssets, GltfEntity};
 
 use crate::error::AssetError;
 use crate::math::Aabb;
@@ -29,12 +28,15 @@ pub struct GltfModel {
     /// One mesh per triangle primitive, in object space; `MeshData::material` indexes
     /// `materials` (none: glTF's default material).
     pub meshes: Vec<MeshData>,
-    /// The file's materials.
-    pub materials: Vec<GltfMaterial>,
+    /// The file's materials; their texture indices point into `textures`.
+    pub materials: Vec<crate::frame::MaterialAsset>,
     /// Decoded textures the materials refer to.
     pub textures: Vec<TextureData>,
     /// The scene's nodes, parents before children.
     pub nodes: Vec<GltfNode>,
+    /// Per glTF mesh: its name (`mesh N` when it has none) and its primitives' indices into
+    /// `meshes`.
+    pub mesh_names: Vec<(String, Vec<usize>)>,
     /// Union of the meshes' object-space bounds (not placed by the nodes).
     pub aabb: Aabb,
     /// Problems that did not stop the load, each starting with the file's path.
@@ -67,9 +69,13 @@ pub fn load_gltf_bytes(bytes: &[u8], path: &Path) -> Result<GltfModel, AssetErro
     let mut dropped = meshes::DroppedAttributes::default();
     let mut meshes = Vec::new();
     let mut primitives = Vec::new();
+    let mut mesh_names = Vec::new();
     for mesh in document.meshes() {
         let converted = meshes::convert_mesh(&mesh, &buffers, &mut dropped).map_err(fail)?;
-        primitives.push((meshes.len()..meshes.len() + converted.len()).collect());
+        let range: Vec<usize> = (meshes.len()..meshes.len() + converted.len()).collect();
+        let name = mesh.name().map_or_else(|| format!("mesh {}", mesh.index()), str::to_owned);
+        mesh_names.push((name, range.clone()));
+        primitives.push(range);
         meshes.extend(converted);
     }
     if meshes.is_empty() {
@@ -87,6 +93,7 @@ pub fn load_gltf_bytes(bytes: &[u8], path: &Path) -> Result<GltfModel, AssetErro
         materials: materials.materials,
         textures: materials.textures,
         nodes,
+        mesh_names,
         aabb,
         warnings,
     })

@@ -16,6 +16,8 @@ pub struct GltfNode {
     pub transform: Transform,
     /// Indices into [`super::GltfModel::meshes`]: the primitives of the node's mesh.
     pub meshes: Vec<usize>,
+    /// The glTF mesh it draws (an index into [`super::GltfModel::mesh_names`]).
+    pub mesh: Option<usize>,
     /// A `KHR_lights_punctual` light, in Coal's units (see [`convert_light`]).
     pub light: Option<Light>,
     /// A perspective camera.
@@ -63,6 +65,7 @@ pub(super) fn collect_nodes(
             parent,
             transform: local_transform(&node)?,
             meshes: node.mesh().and_then(|m| primitives.get(m.index())).cloned().unwrap_or_default(),
+            mesh: node.mesh().map(|m| m.index()),
             light: node.light().map(|l| convert_light(&l)),
             camera,
         });

@@ -1,4 +1,5 @@
 use super::*;
+use crate::frame::{GltfPart, ModelSource};
 use crate::light::LightKind;
 use crate::texture::ColorSpace;
 use glam::{Quat, Vec3};
@@ -20,7 +21,7 @@ fn refusal(name: &str) -> String {
 }
 
 #[test]
-fn textured_cube_maps_every_slot_coal_has_and_names_the_rest_in_one_warning() {
+fn textured_cube_maps_every_slot_each_in_its_colour_space() {
     let model = load("textured.gltf");
     assert_eq!(model.meshes.len(), 1);
     let mesh = &model.meshes[0];
@@ -37,14 +38,64 @@ fn textured_cube_maps_every_slot_coal_has_and_names_the_rest_in_one_warning() {
     let base = &model.textures[m.base_color_texture.expect("a base colour texture")];
     assert_eq!((base.width, base.height, base.color_space), (8, 8, ColorSpace::Srgb));
     assert_eq!(&base.mips[0][..4], &[255, 0, 0, 255], "the top-left texel is red");
-    let normal = &model.textures[m.normal_texture.expect("a normal map")];
-    assert_eq!(normal.color_space, ColorSpace::Linear);
-    let dropped: Vec<&String> = model.warnings.iter().filter(|w| w.contains("material features")).collect();
-    assert_eq!(dropped.len(), 1, "{:?}", model.warnings);
-    for what in ["metallic-roughness textures", "occlusion textures", "emissive textures"] {
-        assert!(dropped[0].contains(what), "{}", dropped[0]);
-    }
-    assert!(model.warnings.iter().all(|w| w.starts_with(&data("textured.gltf").display().to_string())));
+    let space = |t: Option<usize>| model.textures[t.expect("a texture")].color_space;
+    assert_eq!(space(m.normal_texture), ColorSpace::Linear);
+    assert_eq!(space(m.metallic_roughness_texture), ColorSpace::Linear);
+    assert_eq!(space(m.occlusion_texture), ColorSpace::Linear);
+    assert_eq!(space(m.emissive_texture), ColorSpace::Srgb);
+    // One image (orm.png) serves both metallic-roughness and occlusion: decoded once.
+    assert_eq!(m.metallic_roughness_texture, m.occlusion_texture);
+    assert_eq!(model.textures.len(), 4);
+    assert!(
+        !model.warnings.iter().any(|w| w.contains("material features")),
+        "every slot is imported: {:?}",
+        model.warnings
+    );
+}
+
+#[test]
+fn pbr_suite_reads_uv_set_1_vertex_colours_samplers_and_texture_transforms() {
+    use crate::frame::TextureSlot;
+    use crate::texture::sampling::{Filter, Wrap};
+    let model = load("pbr.gltf");
+    assert!(model.warnings.is_empty(), "KHR_texture_transform is implemented: {:?}", model.warnings);
+    let [sphere, cube, quad] = [0, 1, 2].map(|i| &model.materials[i]);
+    assert_eq!(sphere.material.normal_scale, 1.5);
+    assert!(sphere.metallic_roughness_texture.is_some());
+    // The cube reads its occlusion from UV set 1 and has vertex colours.
+    assert_eq!(cube.sampling(TextureSlot::Occlusion).uv_set, 1);
+    assert_eq!(cube.sampling(TextureSlot::Emissive).uv_set, 0);
+    let cube_mesh = model.meshes.iter().find(|m| m.material == Some(1)).expect("the cube's mesh");
+    let reds: Vec<u16> = cube_mesh.vertices.iter().map(|v| v.color[0]).collect();
+    assert!(reds.iter().all(|&r| r == u16::MAX), "the ramp keeps red at 1");
+    let greens: Vec<u16> = cube_mesh.vertices.iter().map(|v| v.color[1]).collect();
+    assert!(greens.iter().any(|&g| g < 20000) && greens.contains(&u16::MAX), "{greens:?}");
+    assert!(cube_mesh.vertices.iter().all(|v| v.uv1 == v.uv), "TEXCOORD_1 repeats TEXCOORD_0 in this file");
+    // The quad's base colour: a transform and a nearest, clamping sampler.
+    let s = quad.sampling(TextureSlot::BaseColor);
+    assert_eq!(s.transform.offset, [0.25, 0.0]);
+    assert_eq!(s.transform.scale, [1.5, 1.5]);
+    assert!((s.transform.rotation - std::f32::consts::FRAC_PI_8).abs() < 1e-6);
+    assert_eq!((s.sampler.mag, s.sampler.min, s.sampler.mipmaps), (Filter::Nearest, Filter::Nearest, None));
+    assert_eq!(s.sampler.wrap, [Wrap::ClampToEdge; 2]);
+    assert!(quad.material.double_sided);
+    // Slots without a texture keep the defaults, and the sphere's sampler is trilinear.
+    assert_eq!(*sphere.sampling(TextureSlot::Occlusion), Default::default());
+    assert_eq!(sphere.sampling(TextureSlot::BaseColor).sampler.mipmaps, Some(Filter::Linear));
+}
+
+#[test]
+fn alpha_modes_mask_with_its_cutoff_blend_and_double_sided_are_kept() {
+    use crate::material::AlphaMode;
+    let model = load("masked.gltf");
+    let modes: Vec<AlphaMode> = model.materials.iter().map(|m| m.material.alpha_mode).collect();
+    assert_eq!(modes, [AlphaMode::Mask { cutoff: 0.5 }, AlphaMode::Blend, AlphaMode::Opaque]);
+    assert!(model.materials[0].material.double_sided);
+    assert!(!model.materials[2].material.double_sided);
+    assert_eq!(model.materials[1].material.base_color[3], 0.5, "a blended material keeps its alpha");
+    let bars = &model.textures[model.materials[0].base_color_texture.unwrap()];
+    let alpha: Vec<u8> = bars.mips[0][..4 * 4].chunks_exact(4).map(|t| t[3]).collect();
+    assert_eq!(alpha, [255, 255, 0, 0], "the bars' alpha survives decoding");
 }
 
 #[test]
@@ -166,6 +217,77 @@ fn spawned_nodes_keep_their_parents_names_lights_and_camera() {
     assert!(scene.world.get::<&crate::scene::Render>(entities[1]).is_ok());
     assert!(scene.world.get::<&crate::scene::Light>(entities[3]).is_ok());
     assert!(scene.world.get::<&crate::scene::CameraComponent>(entities[4]).is_ok());
+}
+
+#[test]
+fn scene_files_name_one_mesh_or_one_node_and_an_unknown_one_is_an_error_naming_it() {
+    let dir = data("");
+    let load_text =
+        |text: &str| crate::scene_file::load_scene_str(text, Path::new("t.scene.ron"), &dir, &|_| {});
+    let text = r##"(version: 1, entities: [
+        (id: 0, render: Some((model: GltfMesh("pbr.gltf", "cube")))),
+        (id: 1, render: Some((model: GltfNode("hierarchy.gltf", "root")))),
+        (id: 2, render: Some((model: GltfMesh("pbr.gltf", "#0")))),
+        (id: 3, render: Some((model: Gltf("pbr.gltf")))),
+    ])"##;
+    let (scene, _) = load_text(text).unwrap();
+    assert_eq!(scene.assets.models.len(), 4);
+    let model = |part: GltfPart| {
+        let file = if matches!(part, GltfPart::Node(_)) { "hierarchy.gltf" } else { "pbr.gltf" };
+        let source = ModelSource::GltfPart { file: dir.join(file), part };
+        scene.assets.models.iter().find(|m| m.source == source).expect("a model of the part")
+    };
+    // The cube in its own object space: the unit cube, not rotated by its node.
+    let cube = model(GltfPart::Mesh("cube".into()));
+    assert!(cube.aabb.min.abs_diff_eq(Vec3::splat(-0.5), 1e-5), "{:?}", cube.aabb);
+    // `#0` is the first mesh, saved by its name.
+    assert_eq!(model(GltfPart::Mesh("sphere".into())).parts.len(), 1);
+    // The node `root` and its descendants, relative to root: the matrix child's strip,
+    // scaled by 2 and moved to (1, 2, 3), without root's own turn and lift.
+    let root = model(GltfPart::Node("root".into()));
+    assert!(root.aabb.min.abs_diff_eq(Vec3::new(1.0, 2.0, 3.0), 1e-4), "{:?}", root.aabb);
+    assert!(root.aabb.max.abs_diff_eq(Vec3::new(3.0, 4.0, 3.0), 1e-4), "{:?}", root.aabb);
+    // pbr.gltf's textures are decoded once for its three references.
+    assert_eq!(scene.assets.textures.len(), 5);
+    let saved = crate::scene_file::scene_to_string(&scene, &dir).unwrap();
+    for expected in [
+        r#"GltfMesh("pbr.gltf", "cube")"#,
+        r#"GltfNode("hierarchy.gltf", "root")"#,
+        r#"GltfMesh("pbr.gltf", "sphere")"#,
+    ] {
+        assert!(saved.contains(expected), "{expected} in {saved}");
+    }
+    let Err(error) = load_text(
+        r#"(version: 1, entities: [(id: 0, render: Some((model: GltfMesh("pbr.gltf", "teapot"))))])"#,
+    ) else {
+        panic!("no such mesh");
+    };
+    let error = error.to_string();
+    assert!(
+        error.contains("pbr.gltf") && error.contains("'teapot'") && error.contains("sphere, cube, quad"),
+        "{error}"
+    );
+}
+
+#[test]
+fn a_spawned_hierarchy_saves_its_meshes_by_reference_and_loads_back_the_same() {
+    let dir = data("");
+    let mut scene = crate::scene::Scene::default();
+    spawn_gltf(&mut scene, &data("pbr.gltf"), load("pbr.gltf"));
+    scene.update(0.0);
+    let saved = crate::scene_file::scene_to_string(&scene, &dir).expect("every entity's model has a file");
+    assert!(saved.contains(r#"GltfMesh("pbr.gltf", "quad")"#), "{saved}");
+    let reload = |text: &str| {
+        let (again, warnings) =
+            crate::scene_file::load_scene_str(text, Path::new("t.scene.ron"), &dir, &|_| {}).unwrap();
+        assert!(warnings.is_empty(), "{warnings:?}");
+        crate::scene_file::scene_to_string(&again, &dir).unwrap()
+    };
+    // The first load renormalises the file's rotation in the last bit; from then on a save
+    // loads back to itself.
+    let second = reload(&saved);
+    assert_eq!(second.lines().count(), saved.lines().count());
+    assert_eq!(reload(&second), second);
 }
 
 #[test]

@@ -6,7 +6,7 @@ mod tangent_space;
 use crate::math::Aabb;
 use glam::Vec3;
 
-/// One vertex as the GPU reads it: 48 bytes, tightly packed, no padding.
+/// One vertex as the GPU reads it: 64 bytes, tightly packed, no padding.
 ///
 /// Texture coordinates have their origin at the top-left of the image (row 0
 /// of the decoded pixels); the OBJ loader flips OBJ's bottom-left `v` to match.
@@ -22,6 +22,35 @@ pub struct Vertex {
     /// Unit MikkTSpace tangent in `xyz`; `w` is the handedness sign (+1 or -1):
     /// `bitangent = cross(normal, tangent.xyz) * tangent.w`.
     pub tangent: [f32; 4],
+    /// The second texture coordinate set (glTF `TEXCOORD_1`: light maps, occlusion), origin
+    /// top-left; zero when the source has none.
+    pub uv1: [f32; 2],
+    /// Linear RGBA vertex colour as 16-bit unsigned normalised values, multiplying the base
+    /// colour; white when the source has none.
+    pub color: [u16; 4],
+}
+
+impl Vertex {
+    /// The colour of a vertex whose source gives none: white, so it changes nothing.
+    pub const WHITE: [u16; 4] = [u16::MAX; 4];
+
+    /// A vertex at `position` with `normal` and `uv`; no tangent yet, white, `uv1` zero.
+    pub fn new(position: [f32; 3], normal: [f32; 3], uv: [f32; 2]) -> Vertex {
+        Vertex { position, normal, uv, ..Vertex::default() }
+    }
+}
+
+impl Default for Vertex {
+    fn default() -> Self {
+        Vertex {
+            position: [0.0; 3],
+            normal: [0.0; 3],
+            uv: [0.0; 2],
+            tangent: [0.0; 4],
+            uv1: [0.0; 2],
+            color: Vertex::WHITE,
+        }
+    }
 }
 
 /// An indexed triangle list with one material.
@@ -121,7 +150,8 @@ pub(crate) mod test_support {
 #[cfg(test)]
 mod tests {
     #[test]
-    fn vertex_is_48_tightly_packed_bytes() {
-        assert_eq!(std::mem::size_of::<super::Vertex>(), 48);
+    fn vertex_is_64_tightly_packed_bytes() {
+        assert_eq!(std::mem::size_of::<super::Vertex>(), 64);
+        assert_eq!(std::mem::offset_of!(super::Vertex, color), 56);
     }
 }

@@ -6,7 +6,7 @@ use glam::{Vec2, Vec3};
 use std::f32::consts::{PI, TAU};
 
 fn vertex(position: Vec3, normal: Vec3, uv: Vec2) -> Vertex {
-    Vertex { position: position.to_array(), normal: normal.to_array(), uv: uv.to_array(), tangent: [0.0; 4] }
+    Vertex::new(position.to_array(), normal.to_array(), uv.to_array())
 }
 
 /// Non-finite or negative sizes become their absolute value or zero, so a

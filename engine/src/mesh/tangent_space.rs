@@ -168,7 +168,7 @@ mod tests {
     use glam::Vec3;
 
     fn vertex(p: [f32; 3], uv: [f32; 2]) -> Vertex {
-        Vertex { position: p, normal: [0.0; 3], uv, tangent: [0.0; 4] }
+        Vertex::new(p, [0.0; 3], uv)
     }
 
     fn mesh(vertices: Vec<Vertex>, indices: Vec<u32>) -> MeshData {

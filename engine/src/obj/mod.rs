@@ -189,7 +189,8 @@ fn convert_mesh(
                     [0.0; 3]
                 },
                 uv,
-                tangent: [0.0; 4],
+                color: vertex_color(&m.vertex_color, i),
+                ..Vertex::default()
             }
         })
         .collect();
@@ -242,3 +243,15 @@ fn compact(vertices: &mut Vec<Vertex>, indices: &mut [u32]) {
 
 #[cfg(test)]
 mod tests;
+
+/// The `v x y z r g b` colour of vertex `i` (linear, as the exporters that write it mean it),
+/// or white when the file gives none or an unusable one.
+fn vertex_color(colors: &[f32], i: usize) -> [u16; 4] {
+    match colors.get(3 * i..3 * i + 3) {
+        Some(&[r, g, b]) if [r, g, b].iter().all(|c| c.is_finite()) => {
+            let unorm = |c: f32| (c.clamp(0.0, 1.0) * 65535.0).round() as u16;
+            [unorm(r), unorm(g), unorm(b), u16::MAX]
+        }
+        _ => Vertex::WHITE,
+    }
+}

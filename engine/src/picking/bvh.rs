@@ -131,6 +131,18 @@ impl MeshBvh {
     /// Children are visited nearest first and skipped once their entry lies beyond the best
     /// hit so far. Indices that don't fit `mesh` are skipped, never a panic.
     pub fn intersect(&self, mesh: &MeshData, ray: &Ray, t_max: f32) -> Option<TriangleHit> {
+        self.intersect_where(mesh, ray, t_max, &|_| true)
+    }
+
+    /// [`MeshBvh::intersect`] counting only the hits `accept` takes (an alpha-masked surface
+    /// is not there where its texture is cut away).
+    pub fn intersect_where(
+        &self,
+        mesh: &MeshData,
+        ray: &Ray,
+        t_max: f32,
+        accept: &dyn Fn(&TriangleHit) -> bool,
+    ) -> Option<TriangleHit> {
         let root = self.nodes.first()?;
         let sheared = ShearedRay::new(ray);
         let mut best: Option<TriangleHit> = None;
@@ -149,8 +161,11 @@ impl MeshBvh {
                 for &triangle in &self.triangles[first..first + node.count as usize] {
                     let Some(positions) = triangle_positions(mesh, triangle as usize) else { continue };
                     if let Some((t, barycentrics)) = sheared.intersect(positions, t_best) {
-                        t_best = t;
-                        best = Some(TriangleHit { t, triangle: triangle as usize, barycentrics });
+                        let hit = TriangleHit { t, triangle: triangle as usize, barycentrics };
+                        if accept(&hit) {
+                            t_best = t;
+                            best = Some(hit);
+                        }
                     }
                 }
                 continue;

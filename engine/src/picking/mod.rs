@@ -4,7 +4,9 @@
 //! robust slab test ([`ray_aabb`]), nearest box first, then exactly against the mesh's
 //! triangles in object space through a per-mesh [`MeshBvh`] held in a [`BvhCache`].
 //! Every step is finite by construction: bad input gives no ray or no hit, never NaN.
+//! Alpha-masked surfaces are picked only where the renderer draws them ([`alpha`]).
 
+mod alpha;
 mod bvh;
 mod ray;
 mod slab;
@@ -67,7 +69,15 @@ pub fn pick(frame: &FrameScene, assets: &SceneAssets, cache: &mut BvhCache, ray:
             continue;
         };
         let bvh = cache.get_or_build(draw.mesh, mesh);
-        if let Some(hit) = bvh.intersect(mesh, &object_ray, t_best) {
+        let material = assets.materials.get(draw.material.0 as usize);
+        let hit = match material.and_then(|m| Some((m, m.material.alpha_cutoff()?))) {
+            Some((m, cutoff)) => {
+                let solid = |hit: &TriangleHit| alpha::alpha_at(assets, m, mesh, hit) >= cutoff;
+                bvh.intersect_where(mesh, &object_ray, t_best, &solid)
+            }
+            None => bvh.intersect(mesh, &object_ray, t_best),
+        };
+        if let Some(hit) = hit {
             best = Some(PickHit {
                 entity: draw.entity,
                 draw_index,

@@ -183,6 +183,7 @@ fn mesh_from_positions(positions: &[Vec3], indices: Vec<u32>) -> MeshData {
             normal: [0.0, 1.0, 0.0],
             uv: [0.0; 2],
             tangent: [1.0, 0.0, 0.0, 1.0],
+            ..Vertex::default()
         })
         .collect();
     MeshData::new("test", vertices, indices, None)
@@ -316,6 +317,7 @@ fn draw(mesh: u32, world: Mat4, assets: &SceneAssets, entity: Option<hecs::Entit
         casts_shadows: true,
         receives_shadows: true,
         transparent: false,
+        emission_target: false,
         entity,
     }
 }
@@ -435,4 +437,34 @@ fn pick_from_screen_centre_selects_the_object_in_front_of_the_camera() {
     let hit = pick(&scene, &assets, &mut BvhCache::new(), &r).expect("hit");
     assert_eq!(hit.draw_index, 1);
     assert!(hit.point.abs_diff_eq(Vec3::new(0.0, 0.0, 1.5), 1e-4), "{}", hit.point);
+}
+
+#[test]
+fn a_pick_through_a_masked_gap_reaches_the_surface_behind_and_a_bar_stops_it() {
+    use crate::frame::MaterialAsset;
+    use crate::material::{AlphaMode, Material};
+    use crate::texture::{ColorSpace, TextureData};
+    let mut assets = SceneAssets::default();
+    // A 2 m plane facing up (u along +X): the left half of its texture is opaque, the right clear.
+    assets.meshes.push(MeshData::plane(2.0, 1.0));
+    let texels = [[255, 255, 255, 255], [255, 255, 255, 0]].concat();
+    assets.textures.push(TextureData::from_rgba8("half", 2, 1, ColorSpace::Srgb, texels).unwrap());
+    let fence = Material { alpha_mode: AlphaMode::mask(0.5), ..Material::default() };
+    assets.materials.push(MaterialAsset { base_color_texture: Some(0), ..MaterialAsset::new(fence) });
+    assets.materials.push(MaterialAsset::default());
+    let world = hecs::World::new().reserve_entities(2).collect::<Vec<_>>();
+    let fence_draw = draw(0, Mat4::from_translation(Vec3::Y), &assets, Some(world[0]));
+    let mut floor_draw = draw(0, Mat4::IDENTITY, &assets, Some(world[1]));
+    floor_draw.material = MaterialId(1);
+    let frame = frame(vec![fence_draw, floor_draw]);
+    let mut cache = BvhCache::new();
+    let mut down = |x: f32| pick(&frame, &assets, &mut cache, &ray(Vec3::new(x, 5.0, 0.3), Vec3::NEG_Y));
+    let bar = down(-0.5).expect("the opaque half is hit");
+    assert_eq!((bar.entity, bar.t), (Some(world[0]), 4.0));
+    let gap = down(0.5).expect("the floor behind the gap is hit");
+    assert_eq!((gap.entity, gap.t), (Some(world[1]), 5.0));
+    // The same plane opaque: the gap no longer lets the ray through.
+    assets.materials[0].material.alpha_mode = AlphaMode::Opaque;
+    let solid = pick(&frame, &assets, &mut cache, &ray(Vec3::new(0.5, 5.0, 0.3), Vec3::NEG_Y)).unwrap();
+    assert_eq!(solid.entity, Some(world[0]));
 }

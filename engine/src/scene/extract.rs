@@ -75,10 +75,11 @@ fn extract_draws(world: &World, assets: &SceneAssets) -> Vec<DrawItem> {
                         // A part whose mesh is missing cannot be drawn; skip it, not the model.
                         let mesh_aabb = assets.meshes.get(mesh.0 as usize)?.aabb;
                         let material = render.material_override.unwrap_or(material);
-                        let transparent = assets
-                            .materials
-                            .get(material.0 as usize)
-                            .is_some_and(|m| m.material.base_color[3] < 1.0);
+                        let asset = assets.materials.get(material.0 as usize);
+                        let transparent = asset.is_some_and(|m| m.material.blends());
+                        let emission_target = asset.is_some_and(|m| {
+                            m.occlusion_texture.is_some() || m.material.emissive.iter().any(|&e| e > 0.0)
+                        });
                         Some(DrawItem {
                             mesh,
                             material,
@@ -87,6 +88,7 @@ fn extract_draws(world: &World, assets: &SceneAssets) -> Vec<DrawItem> {
                             casts_shadows: render.casts_shadows,
                             receives_shadows: render.receives_shadows,
                             transparent,
+                            emission_target,
                             entity: Some(entity),
                         })
                     }))

@@ -2,10 +2,12 @@
 
 use super::source::{LoadedScene, SaveExtras, SceneSource, ScriptAttachment};
 use super::{
-    EntityDoc, MaterialDoc, ModelDoc, SceneDoc, SceneFileError, OLDEST_SCENE_VERSION, SCENE_VERSION,
+    AlphaModeDoc, EntityDoc, MaterialDoc, ModelDoc, SceneDoc, SceneFileError, OLDEST_SCENE_VERSION,
+    SCENE_VERSION,
 };
+use crate::frame::GltfPart;
 use crate::frame::{MaterialAsset, MaterialId, ModelId, ModelSource, SceneAssets, TextureFile};
-use crate::gltf::{add_gltf_model, load_gltf, GltfModel};
+use crate::gltf::{load_gltf, GltfAssets, GltfModel};
 use crate::material::Material;
 use crate::obj::{load_obj, ObjModel};
 use crate::scene::{
@@ -118,20 +120,36 @@ pub fn load_scene_source(
     for (file, model) in loaded.objs {
         let model = model?;
         warnings.extend(model.warnings.iter().cloned());
-        let lookup = |t: &Option<PathBuf>| t.as_ref().and_then(|t| textures.get(t).copied());
-        let resolved: Vec<_> = model
-            .materials
-            .iter()
-            .map(|m| (lookup(&m.base_color_texture), lookup(&m.normal_texture)))
-            .collect();
-        let id = assets.add_obj(&file, model, &resolved);
+        let id = assets.add_obj(&file, model, &mut |_, t, _| textures.get(t).copied());
         models.insert(ModelDoc::Obj(file.to_string_lossy().into_owned()), id);
     }
     for (file, model) in loaded.gltfs {
         let model = model?;
         warnings.extend(model.warnings.iter().cloned());
-        let id = add_gltf_model(&mut assets, &file, model);
-        models.insert(ModelDoc::Gltf(file.to_string_lossy().into_owned()), id);
+        let mut gltf = GltfAssets::add(&mut assets, &file, model);
+        let absolute = file.to_string_lossy().into_owned();
+        // Each reference to the file becomes its model once; the textures are shared.
+        for doc_model in doc.entities.iter().filter_map(|e| e.render.as_ref()).map(|r| &r.model) {
+            if doc_model.gltf_file().map(|f| base.join(f)) != Some(file.clone()) {
+                continue;
+            }
+            let key = match doc_model {
+                ModelDoc::Gltf(_) => ModelDoc::Gltf(absolute.clone()),
+                ModelDoc::GltfMesh(_, m) => ModelDoc::GltfMesh(absolute.clone(), m.clone()),
+                ModelDoc::GltfNode(_, n) => ModelDoc::GltfNode(absolute.clone(), n.clone()),
+                _ => continue,
+            };
+            if models.contains_key(&key) {
+                continue;
+            }
+            let id = match &key {
+                ModelDoc::GltfMesh(_, m) => gltf.part(&mut assets, &GltfPart::Mesh(m.clone())),
+                ModelDoc::GltfNode(_, n) => gltf.part(&mut assets, &GltfPart::Node(n.clone())),
+                _ => Ok(gltf.whole(&mut assets)),
+            }
+            .map_err(|message| AssetError::parse(&file, None, message))?;
+            models.insert(key, id);
+        }
     }
 
     // A skybox that fails to load is a warning, like a missing texture: the scene renders
@@ -197,9 +215,12 @@ pub fn load_scene_source(
             );
         }
         if let Some(r) = &e.render {
+            let absolute = |rel: &str| base.join(rel).to_string_lossy().into_owned();
             let model = match &r.model {
                 ModelDoc::Obj(rel) => models[&ModelDoc::Obj(base.join(rel).to_string_lossy().into_owned())],
-                ModelDoc::Gltf(rel) => models[&ModelDoc::Gltf(base.join(rel).to_string_lossy().into_owned())],
+                ModelDoc::Gltf(rel) => models[&ModelDoc::Gltf(absolute(rel))],
+                ModelDoc::GltfMesh(rel, m) => models[&ModelDoc::GltfMesh(absolute(rel), m.clone())],
+                ModelDoc::GltfNode(rel, n) => models[&ModelDoc::GltfNode(absolute(rel), n.clone())],
                 builtin => *models
                     .entry(builtin.clone())
                     .or_insert_with(|| scene.assets.add_primitive(builtin_source(builtin))),
@@ -362,7 +383,8 @@ struct AssetFiles {
     gltfs: Vec<PathBuf>,
     textures: Vec<PathBuf>,
     /// Textures the scene's own materials use as normal maps (decoded as linear data).
-    normal_maps: HashSet<PathBuf>,
+    /// Textures read as data, not colour (normal, metallic-roughness, occlusion, opacity).
+    linear: HashSet<PathBuf>,
 }
 
 struct LoadedFiles {
@@ -375,24 +397,29 @@ impl AssetFiles {
     fn collect(doc: &SceneDoc, base: &Path) -> AssetFiles {
         let (mut objs, mut gltfs, mut textures) = (Vec::new(), Vec::new(), Vec::new());
         let (mut seen_objs, mut seen_textures) = (HashSet::new(), HashSet::new());
-        let mut normal_maps = HashSet::new();
+        let mut linear = HashSet::new();
         for r in doc.entities.iter().filter_map(|e| e.render.as_ref()) {
             match &r.model {
                 ModelDoc::Obj(rel) if seen_objs.insert(base.join(rel)) => objs.push(base.join(rel)),
                 // A glTF's images are decoded by its own loader, on the same pool.
-                ModelDoc::Gltf(rel) if seen_objs.insert(base.join(rel)) => gltfs.push(base.join(rel)),
+                m if m.gltf_file().is_some_and(|rel| seen_objs.insert(base.join(rel))) => {
+                    gltfs.extend(m.gltf_file().map(|rel| base.join(rel)))
+                }
                 _ => {}
             }
-            for rel in r.material.iter().flat_map(|m| m.base_color_texture.iter().chain(&m.normal_texture)) {
+            for (rel, space) in
+                r.material.iter().flat_map(MaterialDoc::textures).filter_map(|(t, s)| Some((t?, s)))
+            {
                 let p = base.join(rel);
+                if space == ColorSpace::Linear {
+                    linear.insert(p.clone());
+                }
                 if seen_textures.insert(p.clone()) {
                     textures.push(p);
                 }
             }
-            normal_maps
-                .extend(r.material.iter().filter_map(|m| m.normal_texture.as_ref()).map(|t| base.join(t)));
         }
-        AssetFiles { objs, gltfs, textures, normal_maps }
+        AssetFiles { objs, gltfs, textures, linear }
     }
 
     /// Loads OBJs, then their textures and the scene's, each file once, on the rayon pool.
@@ -438,7 +465,8 @@ impl AssetFiles {
         let mut textures = self.textures.clone();
         for (_, model) in &objs {
             for m in model.iter().flat_map(|m| &m.materials) {
-                for t in [&m.base_color_texture, &m.normal_texture].into_iter().flatten() {
+                for t in [&m.base_color_texture, &m.normal_texture, &m.opacity_texture].into_iter().flatten()
+                {
                     if !textures.contains(t) {
                         bytes_total.fetch_add(size(t), Ordering::AcqRel);
                         total.fetch_add(1, Ordering::AcqRel);
@@ -447,17 +475,17 @@ impl AssetFiles {
                 }
             }
         }
-        let mut normal_maps: HashSet<PathBuf> = objs
+        let mut linear: HashSet<PathBuf> = objs
             .iter()
             .flat_map(|(_, m)| m.iter().flat_map(|m| &m.materials))
-            .filter_map(|m| m.normal_texture.clone())
+            .flat_map(|m| m.normal_texture.iter().chain(&m.opacity_texture).cloned())
             .collect();
-        normal_maps.extend(self.normal_maps.iter().cloned());
+        linear.extend(self.linear.iter().cloned());
         let textures = textures
             .par_iter()
             .with_max_len(1)
             .map(|p| {
-                let space = if normal_maps.contains(p) { ColorSpace::Linear } else { ColorSpace::Srgb };
+                let space = if linear.contains(p) { ColorSpace::Linear } else { ColorSpace::Srgb };
                 let texture = load_texture(p, space);
                 report(p);
                 (p.clone(), space, texture)
@@ -482,21 +510,33 @@ fn add_material(
     base: &Path,
     textures: &HashMap<PathBuf, usize>,
 ) -> MaterialId {
-    let base_color_path = doc.base_color_texture.as_ref().map(|t| base.join(t));
+    let path = |t: &Option<String>| t.as_ref().map(|t| base.join(t));
+    let base_color = if doc.base_color.iter().all(|c| c.is_finite()) { doc.base_color } else { [1.0; 4] };
     let material = Material {
         name: String::from("scene material"),
         // Factors go to the GPU as they are; NaN survives `clamp`.
-        base_color: if doc.base_color.iter().all(|c| c.is_finite()) { doc.base_color } else { [1.0; 4] },
+        base_color,
         metallic: finite_or(doc.metallic, 0.0).clamp(0.0, 1.0),
         roughness: finite_or(doc.roughness, Material::default().roughness).clamp(0.0, 1.0),
         emissive: finite_vec(doc.emissive).to_array(),
         light_model: doc.light_model.into(),
-        base_color_texture: base_color_path.clone(),
-        normal_texture: doc.normal_texture.as_ref().map(|t| base.join(t)),
+        base_color_texture: path(&doc.base_color_texture),
+        normal_texture: path(&doc.normal_texture),
+        metallic_roughness_texture: path(&doc.metallic_roughness_texture),
+        occlusion_texture: path(&doc.occlusion_texture),
+        emissive_texture: path(&doc.emissive_texture),
+        alpha_mode: doc.alpha_mode.map_or_else(|| AlphaModeDoc::implied(base_color), AlphaModeDoc::mode),
+        double_sided: doc.double_sided,
         ..Material::default()
     };
-    let base_color_texture = base_color_path.as_ref().and_then(|p| textures.get(p).copied());
-    let normal_texture = material.normal_texture.as_ref().and_then(|p| textures.get(p).copied());
-    assets.materials.push(MaterialAsset { material, base_color_texture, normal_texture });
+    let slot = |t: &Option<String>| path(t).and_then(|p| textures.get(&p).copied());
+    assets.materials.push(MaterialAsset {
+        base_color_texture: slot(&doc.base_color_texture),
+        normal_texture: slot(&doc.normal_texture),
+        metallic_roughness_texture: slot(&doc.metallic_roughness_texture),
+        occlusion_texture: slot(&doc.occlusion_texture),
+        emissive_texture: slot(&doc.emissive_texture),
+        ..MaterialAsset::new(material)
+    });
     MaterialId(assets.materials.len() as u32 - 1)
 }

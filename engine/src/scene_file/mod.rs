@@ -19,7 +19,7 @@ pub use save::{
 pub use source::{apply_settings, settings_map, LoadedScene, SaveExtras, SceneSource, ScriptAttachment};
 
 use crate::light::{LightKind, ShadowFilter};
-use crate::material::LightModel;
+use crate::material::{AlphaMode, LightModel};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -269,6 +269,21 @@ pub enum ModelDoc {
     /// A glTF file (`.gltf` or `.glb`), relative to the scene file: every mesh of its scene,
     /// placed by its nodes, as one model.
     Gltf(String),
+    /// One mesh of a glTF file (file, mesh name or `#index`), in its own object space.
+    GltfMesh(String, String),
+    /// One node of a glTF file and its descendants (file, node name or `#index`), placed
+    /// relative to the node.
+    GltfNode(String, String),
+}
+
+impl ModelDoc {
+    /// The glTF file it reads, relative to the scene file.
+    pub fn gltf_file(&self) -> Option<&str> {
+        match self {
+            ModelDoc::Gltf(f) | ModelDoc::GltfMesh(f, _) | ModelDoc::GltfNode(f, _) => Some(f),
+            _ => None,
+        }
+    }
 }
 
 /// A render component.
@@ -320,6 +335,77 @@ pub struct MaterialDoc {
     /// Tangent-space normal map (linear).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub normal_texture: Option<String>,
+    /// Roughness in G, metalness in B (linear, glTF's packing).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub metallic_roughness_texture: Option<String>,
+    /// Ambient occlusion in R (linear).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub occlusion_texture: Option<String>,
+    /// Emitted colour (sRGB), times `emissive`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub emissive_texture: Option<String>,
+    /// How alpha is used. Absent: blended when `base_color`'s alpha is below 1, else opaque
+    /// (what files written before alpha modes meant).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub alpha_mode: Option<AlphaModeDoc>,
+    /// Back faces drawn, not culled.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub double_sided: bool,
+}
+
+impl MaterialDoc {
+    /// Every texture the material names, with the colour space it is decoded in.
+    pub fn textures(&self) -> [(Option<&String>, crate::texture::ColorSpace); 5] {
+        use crate::texture::ColorSpace::{Linear, Srgb};
+        [
+            (self.base_color_texture.as_ref(), Srgb),
+            (self.normal_texture.as_ref(), Linear),
+            (self.metallic_roughness_texture.as_ref(), Linear),
+            (self.occlusion_texture.as_ref(), Linear),
+            (self.emissive_texture.as_ref(), Srgb),
+        ]
+    }
+}
+
+/// [`AlphaMode`] in a file.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum AlphaModeDoc {
+    /// Alpha ignored.
+    Opaque,
+    /// Drawn where alpha reaches the cutoff.
+    Mask(f32),
+    /// Blended by alpha.
+    Blend,
+}
+
+impl AlphaModeDoc {
+    /// The mode a material without one in its file gets.
+    pub fn implied(base_color: [f32; 4]) -> AlphaMode {
+        if base_color[3] < 1.0 {
+            AlphaMode::Blend
+        } else {
+            AlphaMode::Opaque
+        }
+    }
+
+    /// The mode, with a non-finite or out-of-range cutoff made safe.
+    pub fn mode(self) -> AlphaMode {
+        match self {
+            AlphaModeDoc::Opaque => AlphaMode::Opaque,
+            AlphaModeDoc::Mask(cutoff) => AlphaMode::mask(cutoff),
+            AlphaModeDoc::Blend => AlphaMode::Blend,
+        }
+    }
+
+    /// What to write for `mode` on a material of `base_color`: nothing when loading would
+    /// imply it anyway.
+    pub fn saved(mode: AlphaMode, base_color: [f32; 4]) -> Option<AlphaModeDoc> {
+        (mode != Self::implied(base_color)).then_some(match mode {
+            AlphaMode::Opaque => AlphaModeDoc::Opaque,
+            AlphaMode::Mask { cutoff } => AlphaModeDoc::Mask(cutoff),
+            AlphaMode::Blend => AlphaModeDoc::Blend,
+        })
+    }
 }
 
 fn white() -> [f32; 4] {

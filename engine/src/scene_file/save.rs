@@ -3,10 +3,10 @@
 
 use super::source::{SaveExtras, SceneSource};
 use super::{
-    AnimationDoc, CameraDoc, EntityDoc, EnvironmentDoc, LightDoc, MaterialDoc, ModelDoc, RenderDoc, SceneDoc,
-    SceneFileError, ScriptDoc, ShadowDoc, TransformDoc, SCENE_VERSION,
+    AlphaModeDoc, AnimationDoc, CameraDoc, EntityDoc, EnvironmentDoc, LightDoc, MaterialDoc, ModelDoc,
+    RenderDoc, SceneDoc, SceneFileError, ScriptDoc, ShadowDoc, TransformDoc, SCENE_VERSION,
 };
-use crate::frame::ModelSource;
+use crate::frame::{GltfPart, ModelSource};
 use crate::light::ShadowSettings;
 use crate::scene::{CameraComponent, Light, Name, Parent, Render, Scene, Transform, TrsAnimation};
 use std::collections::HashMap;
@@ -123,6 +123,12 @@ fn render_doc(scene: &Scene, r: &Render, dir: &Path) -> Result<RenderDoc, String
         ModelSource::Cube => ModelDoc::Cube,
         ModelSource::Sphere => ModelDoc::Sphere,
         ModelSource::File(p) if crate::gltf::is_gltf_path(p) => ModelDoc::Gltf(relative_path(p, dir)),
+        ModelSource::GltfPart { file, part: GltfPart::Mesh(key) } => {
+            ModelDoc::GltfMesh(relative_path(file, dir), key.clone())
+        }
+        ModelSource::GltfPart { file, part: GltfPart::Node(key) } => {
+            ModelDoc::GltfNode(relative_path(file, dir), key.clone())
+        }
         ModelSource::File(p) => ModelDoc::Obj(relative_path(p, dir)),
         ModelSource::Generated => {
             return Err(format!("model '{}' was built in code and has no file", model.name))
@@ -138,6 +144,11 @@ fn render_doc(scene: &Scene, r: &Render, dir: &Path) -> Result<RenderDoc, String
             light_model: m.light_model.into(),
             base_color_texture: m.base_color_texture.as_ref().map(|p| relative_path(p, dir)),
             normal_texture: m.normal_texture.as_ref().map(|p| relative_path(p, dir)),
+            metallic_roughness_texture: m.metallic_roughness_texture.as_ref().map(|p| relative_path(p, dir)),
+            occlusion_texture: m.occlusion_texture.as_ref().map(|p| relative_path(p, dir)),
+            emissive_texture: m.emissive_texture.as_ref().map(|p| relative_path(p, dir)),
+            alpha_mode: AlphaModeDoc::saved(m.alpha_mode, m.base_color),
+            double_sided: m.double_sided,
         }
     });
     Ok(RenderDoc {

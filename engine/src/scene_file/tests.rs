@@ -210,3 +210,50 @@ fn a_missing_parent_further_up_the_chain_is_refused() {
     let error = super::load::check_hierarchy(&entity_docs([Some(1), Some(5)].into_iter())).unwrap_err();
     assert!(error.contains("does not exist"), "{error}");
 }
+
+#[test]
+fn every_material_slot_alpha_mode_and_double_sided_survive_save_and_load() {
+    let dir = temp_dir("material-slots");
+    for name in ["c.png", "n.png", "mr.png", "ao.png", "e.png"] {
+        image::save_buffer(dir.join(name), &[200, 100, 50, 128], 1, 1, image::ExtendedColorType::Rgba8)
+            .unwrap();
+    }
+    let text = r#"(version: 1, entities: [
+        (id: 0, render: Some((model: Cube, material: Some((base_color_texture: Some("c.png"),
+            normal_texture: Some("n.png"), metallic_roughness_texture: Some("mr.png"),
+            occlusion_texture: Some("ao.png"), emissive_texture: Some("e.png"),
+            alpha_mode: Some(Mask(0.3)), double_sided: true))))),
+        (id: 1, render: Some((model: Cube, material: Some((base_color: (1, 1, 1, 0.5)))))),
+        (id: 2, render: Some((model: Cube, material: Some((base_color: (1, 1, 1, 0.5), alpha_mode: Some(Opaque)))))),
+    ])"#;
+    let path = dir.join("slots.scene.ron");
+    std::fs::write(&path, text).unwrap();
+    let (scene, warnings) = load_scene(&path, &no_progress).expect("loads");
+    assert!(warnings.is_empty(), "{warnings:?}");
+    let material = |id: usize| {
+        let mut q = scene.world.query::<&crate::scene::Render>();
+        let renders: Vec<_> = q.iter().map(|(_, r)| r.material_override.unwrap()).collect();
+        scene.assets.materials[renders[id].0 as usize].clone()
+    };
+    let m = material(0);
+    assert_eq!(m.material.alpha_mode, crate::material::AlphaMode::Mask { cutoff: 0.3 });
+    assert!(m.material.double_sided);
+    use crate::texture::ColorSpace;
+    let space = |t: Option<usize>| scene.assets.textures[t.expect("a texture")].color_space;
+    assert_eq!(space(m.base_color_texture), ColorSpace::Srgb);
+    assert_eq!(space(m.emissive_texture), ColorSpace::Srgb);
+    for t in [m.normal_texture, m.metallic_roughness_texture, m.occlusion_texture] {
+        assert_eq!(space(t), ColorSpace::Linear);
+    }
+    // Alpha below 1 without a mode blends, as files written before alpha modes meant; an
+    // explicit Opaque stays opaque.
+    assert_eq!(material(1).material.alpha_mode, crate::material::AlphaMode::Blend);
+    assert_eq!(material(2).material.alpha_mode, crate::material::AlphaMode::Opaque);
+    let saved = dir.join("saved.scene.ron");
+    save_scene(&scene, &saved).unwrap();
+    let (again, _) = load_scene(&saved, &no_progress).expect("reloads");
+    assert_eq!(scene_to_doc(&scene, &dir).unwrap(), scene_to_doc(&again, &dir).unwrap());
+    let saved_text = std::fs::read_to_string(&saved).unwrap();
+    assert!(saved_text.contains("Mask(0.3)") && saved_text.contains("occlusion_texture"), "{saved_text}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,6 +1,10 @@
 //! Decoded RGBA8 textures with their full mip chain.
 
 mod mips;
+mod opacity;
+pub mod sampling;
+
+pub use opacity::with_opacity;
 
 use crate::error::AssetError;
 use rayon::prelude::*;

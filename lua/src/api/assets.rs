@@ -8,7 +8,8 @@ use crate::budget::Budget;
 use crate::context::{Frame, FrameSlot, HostState, ScriptInfo};
 use coal_engine::frame::{MaterialAsset, MaterialId, ModelId, ModelSource, SceneAssets};
 use coal_engine::load_obj;
-use coal_engine::material::{LightModel, Material};
+use coal_engine::material::{AlphaMode, LightModel, Material};
+use coal_engine::texture::ColorSpace;
 use mlua::{Lua, Table, UserData, UserDataFields, UserDataMethods, Value};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -109,68 +110,104 @@ fn obj(lua: &Lua, frame: &mut Frame<'_>, path: PathBuf) -> mlua::Result<ModelId>
     let state = &mut *frame.state;
     let assets = &mut *frame.assets;
     state.warnings.extend(loaded.warnings.iter().cloned());
-    let textures: Vec<_> = loaded
-        .materials
-        .iter()
-        .map(|m| {
-            (
-                texture(lua, state, assets, &m.base_color_texture, false),
-                texture(lua, state, assets, &m.normal_texture, true),
-            )
-        })
-        .collect();
-    let id = assets.add_obj(&path, loaded, &textures);
+    let id = assets.add_obj(&path, loaded, &mut |assets, t, space| {
+        Some(untimed(lua, || {
+            state.asset_cache.texture(assets, &mut state.warnings, t, space == ColorSpace::Linear)
+        }))
+    });
     state.asset_cache.models.insert(key, id);
     state.assets_changed = true;
     Ok(id)
 }
 
-/// `assets.material{...}`: base_color, metallic, roughness, emissive, light_model ("pbr" or
-/// "blinn_phong"), base_color_texture and normal_texture (paths relative to the script), name.
+/// `assets.gltf(path)`: a glTF file (`.gltf` or `.glb`) as one model, its nodes' transforms
+/// baked into its meshes, with its materials and textures.
+fn gltf(lua: &Lua, frame: &mut Frame<'_>, path: PathBuf) -> mlua::Result<ModelId> {
+    let key = ModelKey::File(path.clone());
+    if let Some(id) = frame.state.asset_cache.find(frame.assets, &key) {
+        return Ok(id);
+    }
+    let loaded =
+        untimed(lua, || coal_engine::load_gltf(&path)).map_err(|e| mlua::Error::runtime(e.to_string()))?;
+    frame.state.warnings.extend(loaded.warnings.iter().cloned());
+    let id = coal_engine::gltf::add_gltf_model(frame.assets, &path, loaded);
+    frame.state.asset_cache.models.insert(key, id);
+    frame.state.assets_changed = true;
+    Ok(id)
+}
+
+/// The fields `assets.material` takes, for its error message.
+const MATERIAL_FIELDS: &str = "name, base_color, metallic, roughness, emissive, light_model, alpha_mode, \
+    alpha_cutoff, double_sided, base_color_texture, normal_texture, metallic_roughness_texture, \
+    occlusion_texture, emissive_texture";
+
+/// `assets.material{...}`: the fields of [`MATERIAL_FIELDS`]; texture paths are relative to the
+/// script. `alpha_mode` is "opaque", "mask" (with `alpha_cutoff`, 0.5 unless given) or
+/// "blend"; without one, a base colour alpha below 1 blends.
 fn material(lua: &Lua, frame: &mut Frame<'_>, info: &ScriptInfo, table: &Table) -> mlua::Result<MaterialId> {
     let mut m = Material { name: String::from("script material"), ..Material::default() };
+    let (mut mode, mut cutoff) = (None, None);
     convert::fields(table, "material", |field, v| {
+        let path = |slot: &str| -> mlua::Result<Option<PathBuf>> {
+            Ok(Some(info.resolve(&convert::text(&v, &format!("material.{slot}"))?)))
+        };
         match field {
             "name" => m.name = convert::text(&v, "material.name")?,
             "base_color" => m.base_color = convert::color4(&v, "material.base_color")?,
             "metallic" => m.metallic = convert::number(&v, "material.metallic")?.clamp(0.0, 1.0),
             "roughness" => m.roughness = convert::number(&v, "material.roughness")?.clamp(0.0, 1.0),
             "emissive" => m.emissive = convert::vec3(&v, "material.emissive")?.to_array(),
-            "light_model" => {
-                m.light_model = match convert::text(&v, "material.light_model")?.as_str() {
-                    "pbr" => LightModel::Pbr,
-                    "blinn_phong" => LightModel::BlinnPhong,
-                    other => {
-                        return Err(mlua::Error::runtime(format!(
-                            "material.light_model: '{other}' is not pbr or blinn_phong"
-                        )))
-                    }
-                }
-            }
-            "base_color_texture" => {
-                m.base_color_texture = Some(info.resolve(&convert::text(&v, "material.base_color_texture")?))
-            }
-            "normal_texture" => {
-                m.normal_texture = Some(info.resolve(&convert::text(&v, "material.normal_texture")?))
-            }
-            _ => {
-                return Err(convert::unknown(
-                    "material",
-                    field,
-                    "name, base_color, metallic, roughness, emissive, light_model, base_color_texture, \
-                     normal_texture",
-                ))
-            }
+            "light_model" => m.light_model = light_model(&convert::text(&v, "material.light_model")?)?,
+            "alpha_mode" => mode = Some(convert::text(&v, "material.alpha_mode")?),
+            "alpha_cutoff" => cutoff = Some(convert::number(&v, "material.alpha_cutoff")?),
+            "double_sided" => m.double_sided = convert::flag(&v, "material.double_sided")?,
+            "base_color_texture" => m.base_color_texture = path(field)?,
+            "normal_texture" => m.normal_texture = path(field)?,
+            "metallic_roughness_texture" => m.metallic_roughness_texture = path(field)?,
+            "occlusion_texture" => m.occlusion_texture = path(field)?,
+            "emissive_texture" => m.emissive_texture = path(field)?,
+            _ => return Err(convert::unknown("material", field, MATERIAL_FIELDS)),
         }
         Ok(())
     })?;
+    m.alpha_mode = alpha_mode(mode.as_deref(), cutoff, m.base_color)?;
     let state = &mut *frame.state;
     let assets = &mut *frame.assets;
-    let base_color_texture = texture(lua, state, assets, &m.base_color_texture, false);
-    let normal_texture = texture(lua, state, assets, &m.normal_texture, true);
-    assets.materials.push(MaterialAsset { material: m, base_color_texture, normal_texture });
+    let mut load = |t: &Option<PathBuf>, linear| texture(lua, state, assets, t, linear);
+    let asset = MaterialAsset {
+        base_color_texture: load(&m.base_color_texture, false),
+        normal_texture: load(&m.normal_texture, true),
+        metallic_roughness_texture: load(&m.metallic_roughness_texture, true),
+        occlusion_texture: load(&m.occlusion_texture, true),
+        emissive_texture: load(&m.emissive_texture, false),
+        ..MaterialAsset::new(m)
+    };
+    assets.materials.push(asset);
     state.assets_changed = true;
     Ok(MaterialId(assets.materials.len() as u32 - 1))
+}
+
+fn light_model(name: &str) -> mlua::Result<LightModel> {
+    match name {
+        "pbr" => Ok(LightModel::Pbr),
+        "blinn_phong" => Ok(LightModel::BlinnPhong),
+        other => {
+            Err(mlua::Error::runtime(format!("material.light_model: '{other}' is not pbr or blinn_phong")))
+        }
+    }
+}
+
+fn alpha_mode(mode: Option<&str>, cutoff: Option<f32>, base_color: [f32; 4]) -> mlua::Result<AlphaMode> {
+    match mode {
+        None if cutoff.is_some() => Ok(AlphaMode::mask(cutoff.unwrap_or(AlphaMode::DEFAULT_CUTOFF))),
+        None => Ok(if base_color[3] < 1.0 { AlphaMode::Blend } else { AlphaMode::Opaque }),
+        Some("opaque") => Ok(AlphaMode::Opaque),
+        Some("mask") => Ok(AlphaMode::mask(cutoff.unwrap_or(AlphaMode::DEFAULT_CUTOFF))),
+        Some("blend") => Ok(AlphaMode::Blend),
+        Some(other) => {
+            Err(mlua::Error::runtime(format!("material.alpha_mode: '{other}' is not opaque, mask or blend")))
+        }
+    }
 }
 
 /// The `assets` table.
@@ -189,6 +226,14 @@ pub(crate) fn install(lua: &Lua, slot: &Arc<FrameSlot>) -> mlua::Result<Table> {
         lua.create_function(move |lua, path: String| {
             let info = script_info(lua)?;
             s.with(|f| Ok(LuaModel(obj(lua, f, info.resolve(&path))?)))
+        })?,
+    )?;
+    let s = slot.clone();
+    t.raw_set(
+        "gltf",
+        lua.create_function(move |lua, path: String| {
+            let info = script_info(lua)?;
+            s.with(|f| Ok(LuaModel(gltf(lua, f, info.resolve(&path))?)))
         })?,
     )?;
     let s = slot.clone();

@@ -206,8 +206,122 @@ def refused_and_corrupt():
         b, meshes=[{"primitives": [{"attributes": {"POSITION": 0}}]}], nodes=[{"mesh": 0}]))
 
 
+def sphere(rings=16, segments=32):
+    """A unit-radius UV sphere: positions (= normals), UVs, CCW outside; tangents left to Coal."""
+    import math
+    pos, uv, idx = [], [], []
+    for r in range(rings + 1):
+        theta = math.pi * r / rings
+        for s in range(segments + 1):
+            phi = 2 * math.pi * s / segments
+            pos.append((math.sin(theta) * math.cos(phi), math.cos(theta), -math.sin(theta) * math.sin(phi)))
+            uv.append((s / segments, r / rings))
+    for r in range(rings):
+        for s in range(segments):
+            a, b = r * (segments + 1) + s, (r + 1) * (segments + 1) + s
+            idx += [a, b, a + 1, a + 1, b, b + 1]
+    return pos, uv, idx
+
+
+def data_png(data):
+    return {"uri": "data:image/png;base64," + base64.b64encode(data).decode()}
+
+
+def pbr_suite():
+    """Every material slot and sampler feature in one file (the textured-PBR golden image).
+
+    Left, a sphere: base colour quadrants, a metallic-roughness texture (the top half polished
+    metal, the bottom rough plastic) and a normal map of horizontal ridges. Middle, a cube:
+    occlusion on UV set 1 (dark borders), an emissive texture (a glowing cross) and vertex
+    colours (a red-to-white ramp). Right, a quad: the quadrant texture through
+    KHR_texture_transform (offset, rotation, scale) with a nearest, clamping sampler.
+    """
+    import math
+    b = Builder()
+    pos, uv, idx = sphere()
+    sphere_mesh = {"name": "sphere", "primitives": [{"attributes": {
+        "POSITION": b.floats(pos, "VEC3"), "NORMAL": b.floats(pos, "VEC3"), "TEXCOORD_0": b.floats(uv, "VEC2")},
+        "indices": b.indices(idx), "material": 0}]}
+    cpos, cnrm, cuv, cidx = cube()
+    ramp = [(1.0, 0.3 + 0.7 * (p[1] + 0.5), 0.3 + 0.7 * (p[1] + 0.5), 1.0) for p in cpos]
+    cube_mesh = {"name": "cube", "primitives": [{"attributes": {
+        "POSITION": b.floats(cpos, "VEC3"), "NORMAL": b.floats(cnrm, "VEC3"), "TEXCOORD_0": b.floats(cuv, "VEC2"),
+        "TEXCOORD_1": b.floats(cuv, "VEC2"), "COLOR_0": b.floats(ramp, "VEC4")},
+        "indices": b.indices(cidx), "material": 1}]}
+    qpos = [(-0.5, -0.5, 0), (0.5, -0.5, 0), (0.5, 0.5, 0), (-0.5, 0.5, 0)]
+    quad_mesh = {"name": "quad", "primitives": [{"attributes": {
+        "POSITION": b.floats(qpos, "VEC3"), "NORMAL": b.floats([(0, 0, 1)] * 4, "VEC3"),
+        "TEXCOORD_0": b.floats([(0, 1), (1, 1), (1, 0), (0, 0)], "VEC2")},
+        "indices": b.indices([0, 1, 2, 0, 2, 3]), "material": 2}]}
+    ridges = lambda x, y: (128, int(128 + 90 * math.sin(y * math.pi / 2)), int(255 - 40 * abs(math.sin(y * math.pi / 2))), 255)
+    mr = lambda x, y: (0, 40, 255, 255) if y < 8 else (0, 230, 0, 255)
+    border = lambda x, y: (60, 0, 0, 255) if min(x, y, 15 - x, 15 - y) < 3 else (255, 0, 0, 255)
+    cross = lambda x, y: (255, 160, 40, 255) if 6 <= x <= 9 or 6 <= y <= 9 else (0, 0, 0, 255)
+    images = [png(8, 8, quadrants), png(16, 16, mr), png(16, 16, ridges), png(16, 16, border), png(16, 16, cross)]
+    transform = {"offset": [0.25, 0.0], "rotation": 0.392699, "scale": [1.5, 1.5]}
+    doc = data_uri_doc(
+        b, extensionsUsed=["KHR_texture_transform"],
+        scene=0, scenes=[{"nodes": [0, 1, 2]}],
+        nodes=[{"mesh": 0, "name": "sphere", "translation": [-2.2, 0, 0]},
+               {"mesh": 1, "name": "cube", "rotation": [0.2, 0.3, 0, 0.93]},
+               {"mesh": 2, "name": "quad", "translation": [2.2, 0, 0], "scale": [1.6, 1.6, 1.6]}],
+        meshes=[sphere_mesh, cube_mesh, quad_mesh],
+        materials=[
+            {"name": "sphere: base, metallic-roughness, normal",
+             "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}, "metallicRoughnessTexture": {"index": 1}},
+             "normalTexture": {"index": 2, "scale": 1.5}},
+            {"name": "cube: occlusion on UV 1, emissive, vertex colours",
+             "pbrMetallicRoughness": {"metallicFactor": 0, "roughnessFactor": 0.6},
+             "occlusionTexture": {"index": 3, "texCoord": 1, "strength": 1.0},
+             "emissiveTexture": {"index": 4}, "emissiveFactor": [1, 1, 1]},
+            {"name": "quad: texture transform, nearest clamp sampler",
+             "pbrMetallicRoughness": {"baseColorTexture": {"index": 5, "extensions": {"KHR_texture_transform": transform}},
+                                      "metallicFactor": 0},
+             "doubleSided": True}],
+        textures=[{"source": 0}, {"source": 1}, {"source": 2}, {"source": 3}, {"source": 4}, {"source": 0, "sampler": 0}],
+        samplers=[{"magFilter": 9728, "minFilter": 9728, "wrapS": 33071, "wrapT": 33071}],
+        images=[data_png(i) for i in images])
+    write_json("pbr.gltf", doc)
+
+
+def masked():
+    """Alpha modes (the masked-model golden image): a double-sided fence (MASK, cutoff 0.5) of
+    vertical bars, a half-transparent red pane (BLEND) in front of it, a ground quad, and a low
+    sun (KHR_lights_punctual) that throws the fence's bars as a shadow across the ground."""
+    b = Builder()
+    quad = lambda name, material: {"name": name, "primitives": [{"attributes": {
+        "POSITION": b.floats([(-0.5, -0.5, 0), (0.5, -0.5, 0), (0.5, 0.5, 0), (-0.5, 0.5, 0)], "VEC3"),
+        "NORMAL": b.floats([(0, 0, 1)] * 4, "VEC3"),
+        "TEXCOORD_0": b.floats([(0, 1), (1, 1), (1, 0), (0, 0)], "VEC2")},
+        "indices": b.indices([0, 1, 2, 0, 2, 3]), "material": material}]}
+    # Bars two texels wide with gaps of two: alpha 255 / 0, colour brown.
+    bars = lambda x, y: (150, 100, 50, 255 if (x // 2) % 2 == 0 else 0)
+    doc = data_uri_doc(
+        b, extensionsUsed=["KHR_lights_punctual"],
+        extensions={"KHR_lights_punctual": {"lights": [{"type": "directional", "intensity": 3}]}},
+        scene=0, scenes=[{"nodes": [0, 1, 2, 3, 4]}],
+        nodes=[{"mesh": 0, "name": "fence", "translation": [0, 0.5, 0], "scale": [2, 1, 1]},
+               {"mesh": 1, "name": "pane", "translation": [0.6, 0.4, 0.8], "scale": [0.6, 0.6, 0.6]},
+               {"mesh": 2, "name": "ground", "rotation": [-0.7071068, 0, 0, 0.7071068], "scale": [4, 4, 4]},
+               {"name": "sun", "rotation": [-0.7902393, -0.5028795, 0.0, 0.3501914],
+                "extensions": {"KHR_lights_punctual": {"light": 0}}},
+               {"name": "eye", "camera": 0, "translation": [0, 1.6, 3.2], "rotation": [-0.2164396, 0, 0, 0.9762960]}],
+        cameras=[{"type": "perspective", "perspective": {"yfov": 0.9, "znear": 0.05}}],
+        meshes=[quad("fence", 0), quad("pane", 1), quad("ground", 2)],
+        materials=[
+            {"name": "fence (MASK)", "alphaMode": "MASK", "alphaCutoff": 0.5, "doubleSided": True,
+             "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}, "metallicFactor": 0, "roughnessFactor": 0.8}},
+            {"name": "pane (BLEND)", "alphaMode": "BLEND",
+             "pbrMetallicRoughness": {"baseColorFactor": [1, 0.1, 0.1, 0.5], "metallicFactor": 0}},
+            {"name": "ground", "pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.8, 0.8, 1], "metallicFactor": 0}}],
+        textures=[{"source": 0}], images=[data_png(png(16, 16, bars))])
+    write_json("masked.gltf", doc)
+
+
 if __name__ == "__main__":
     textured()
     textured_glb()
     hierarchy()
     refused_and_corrupt()
+    pbr_suite()
+    masked()

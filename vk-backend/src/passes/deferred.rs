@@ -14,11 +14,12 @@ use std::sync::Arc;
 /// Layouts, shaders and pipelines of deferred lighting.
 pub struct DeferredLighting {
     device: Arc<Device>,
-    /// Set 1: albedo, normal and depth of the G-buffer.
+    /// Set 1: albedo, normal and depth of the G-buffer, and its emission target when it has one.
     pub gbuffer_layout: DescriptorSetLayout,
     layout: PipelineLayout,
     vertex: ShaderModule,
-    /// deferred_lighting.frag per set of shadow filters, compiled on first use.
+    /// deferred_lighting.frag per shader variant (shadow filters and G-buffer emission, see
+    /// [`super::forward::variant_module`]), compiled on first use.
     fragments: HashMap<u32, ShaderModule>,
     sky_fragment: ShaderModule,
     /// Keyed by (sky, shadow filters, format).
@@ -39,8 +40,11 @@ impl DeferredLighting {
                 .descriptor_count(1)
                 .stage_flags(vk::ShaderStageFlags::FRAGMENT)
         };
-        let gbuffer_layout =
-            DescriptorSetLayout::new(device, &[binding(0), binding(1), binding(2)], "gbuffer set layout")?;
+        let gbuffer_layout = DescriptorSetLayout::new(
+            device,
+            &[binding(0), binding(1), binding(2), binding(3)],
+            "gbuffer set layout",
+        )?;
         let push =
             [vk::PushConstantRange { stage_flags: vk::ShaderStageFlags::FRAGMENT, offset: 0, size: 64 }];
         let layout = PipelineLayout::new(
@@ -87,8 +91,8 @@ impl DeferredLighting {
         Ok(stale.len())
     }
 
-    /// The lighting pipeline writing `format` with the shader variant for the frame's shadow
-    /// `filters`, created on first use.
+    /// The lighting pipeline writing `format` with the shader `variant` (the frame's shadow
+    /// filters, and whether the G-buffer has an emission target), created on first use.
     pub fn pipeline(
         &mut self,
         shaders: &ShaderLibrary,

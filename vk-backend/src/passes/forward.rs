@@ -120,10 +120,11 @@ pub struct ForwardPass {
     pub material_layout: DescriptorSetLayout,
     layout: PipelineLayout,
     vertex: ShaderModule,
-    /// forward.frag per set of shadow filters (`COAL_SHADOW_FILTERS`), compiled on first use.
+    /// forward.frag per shader variant (see [`variant_module`]), compiled on first use.
     fragments: HashMap<u32, ShaderModule>,
-    gbuffer_fragment: ShaderModule,
-    /// Keyed by (G-buffer, blended transparent, shadow filters, attachment formats).
+    /// gbuffer.frag per shader variant.
+    gbuffer_fragments: HashMap<u32, ShaderModule>,
+    /// Keyed by (G-buffer, blended transparent, shader variant, attachment formats).
     pipelines: HashMap<(bool, bool, u32, Vec<vk::Format>), Pipeline>,
 }
 
@@ -136,8 +137,17 @@ pub fn shadow_variant(plan: &coal_engine::plan::FramePlan) -> u32 {
     plan.shadow_filters() | (plan.shadow_views.len().min(MAX_SHADOW_MAPS) as u32) << 8
 }
 
+/// A lit shader variant bit past the shadow ones: the alpha test of masked materials is compiled
+/// in (`COAL_ALPHA_MASK`), only for passes that draw a masked material, so other passes keep
+/// shaders without `discard` and with it the early depth test.
+pub const VARIANT_ALPHA_MASK: u32 = 1 << 16;
+
+/// A lit shader variant bit: the G-buffer has its emission target (`COAL_GBUFFER_EMISSION`).
+pub const VARIANT_GBUFFER_EMISSION: u32 = 1 << 17;
+
 /// The shader variant of `name` for `variant` (see [`shadow_variant`]: the lookups of exactly
-/// those filters and maps are compiled in), from `modules`, where it is compiled on first use.
+/// those filters and maps are compiled in; and the `VARIANT_*` bits), from `modules`, where it
+/// is compiled on first use.
 pub(crate) fn variant_module(
     modules: &mut HashMap<u32, ShaderModule>,
     device: &Arc<Device>,
@@ -149,8 +159,14 @@ pub(crate) fn variant_module(
         return Ok(module.raw);
     }
     let (filters, maps) = ((variant & 0xff).to_string(), ((variant >> 8) & 0xff).to_string());
-    let module =
-        shaders.module(device, name, &[("COAL_SHADOW_FILTERS", &filters), ("COAL_SHADOW_MAPS", &maps)])?;
+    let mut defines = vec![("COAL_SHADOW_FILTERS", filters.as_str()), ("COAL_SHADOW_MAPS", maps.as_str())];
+    if variant & VARIANT_ALPHA_MASK != 0 {
+        defines.push(("COAL_ALPHA_MASK", "1"));
+    }
+    if variant & VARIANT_GBUFFER_EMISSION != 0 {
+        defines.push(("COAL_GBUFFER_EMISSION", "1"));
+    }
+    let module = shaders.module(device, name, &defines)?;
     let raw = module.raw;
     modules.insert(variant, module);
     Ok(raw)
@@ -186,23 +202,7 @@ impl ForwardPass {
         let frame_layout = DescriptorSetLayout::new(device, &bindings, "forward frame set layout")?;
         let material_layout = DescriptorSetLayout::new(
             device,
-            &[
-                vk::DescriptorSetLayoutBinding::default()
-                    .binding(0)
-                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                    .descriptor_count(1)
-                    .stage_flags(vk::ShaderStageFlags::FRAGMENT),
-                vk::DescriptorSetLayoutBinding::default()
-                    .binding(1)
-                    .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-                    .descriptor_count(1)
-                    .stage_flags(vk::ShaderStageFlags::FRAGMENT),
-                vk::DescriptorSetLayoutBinding::default()
-                    .binding(2)
-                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                    .descriptor_count(1)
-                    .stage_flags(vk::ShaderStageFlags::FRAGMENT),
-            ],
+            &crate::gpu_scene::material_set_bindings(),
             "forward material set layout",
         )?;
         let push = [vk::PushConstantRange {
@@ -223,7 +223,7 @@ impl ForwardPass {
             layout,
             vertex: shaders.module(device, "forward.vert", &[])?,
             fragments: HashMap::new(),
-            gbuffer_fragment: shaders.module(device, "gbuffer.frag", &[])?,
+            gbuffer_fragments: HashMap::new(),
             pipelines: HashMap::new(),
         })
     }
@@ -242,7 +242,7 @@ impl ForwardPass {
             self.vertex = shaders.module(&self.device, "forward.vert", &[])?;
         }
         if changed("gbuffer.frag") {
-            self.gbuffer_fragment = shaders.module(&self.device, "gbuffer.frag", &[])?;
+            self.gbuffer_fragments.clear();
         }
         if changed("forward.frag") {
             self.fragments.clear();
@@ -281,14 +281,17 @@ impl ForwardPass {
     }
 
     /// The G-buffer pipeline (same vertex stage, layout and state; writes surface attributes
-    /// instead of shading) for the G-buffer's colour formats.
+    /// instead of shading) for the G-buffer's colour formats; `variant` holds the `VARIANT_*`
+    /// bits (a third format is the emission target).
     pub fn gbuffer_pipeline(
         &mut self,
         shaders: &ShaderLibrary,
         cache: &PipelineCache,
         formats: &[vk::Format],
+        variant: u32,
     ) -> VkResult<vk::Pipeline> {
-        self.pipeline_for(shaders, cache, true, false, 0, formats)
+        let emission = if formats.len() > 2 { VARIANT_GBUFFER_EMISSION } else { 0 };
+        self.pipeline_for(shaders, cache, true, false, (variant & VARIANT_ALPHA_MASK) | emission, formats)
     }
 
     fn pipeline_for(
@@ -305,7 +308,7 @@ impl ForwardPass {
             return Ok(p.raw);
         }
         let fragment = if gbuffer {
-            self.gbuffer_fragment.raw
+            variant_module(&mut self.gbuffer_fragments, &self.device, shaders, "gbuffer.frag", filters)?
         } else {
             variant_module(&mut self.fragments, &self.device, shaders, "forward.frag", filters)?
         };
@@ -325,6 +328,8 @@ impl ForwardPass {
             attribute(1, vk::Format::R32G32B32_SFLOAT, offset_of!(Vertex, normal)),
             attribute(2, vk::Format::R32G32_SFLOAT, offset_of!(Vertex, uv)),
             attribute(3, vk::Format::R32G32B32A32_SFLOAT, offset_of!(Vertex, tangent)),
+            attribute(4, vk::Format::R32G32_SFLOAT, offset_of!(Vertex, uv1)),
+            attribute(5, vk::Format::R16G16B16A16_UNORM, offset_of!(Vertex, color)),
         ];
         let kind = if gbuffer {
             "gbuffer"
@@ -386,7 +391,10 @@ impl ForwardPass {
         let d = &self.device.raw;
         let bind_material = |material: coal_engine::frame::MaterialId| {
             if let Some(&set) = gpu.material_sets.get(material.0 as usize) {
-                // SAFETY: `set` belongs to `gpu`, which outlives the frame.
+                let double_sided = gpu.material_double_sided.get(material.0 as usize) == Some(&true);
+                let cull = if double_sided { vk::CullModeFlags::NONE } else { vk::CullModeFlags::BACK };
+                // SAFETY: `set` belongs to `gpu`, which outlives the frame; cull mode is dynamic
+                // state of every forward pipeline.
                 unsafe {
                     d.cmd_bind_descriptor_sets(
                         cmd,
@@ -395,8 +403,9 @@ impl ForwardPass {
                         1,
                         &[set],
                         &[],
-                    )
-                };
+                    );
+                    d.cmd_set_cull_mode(cmd, cull);
+                }
             }
         };
         let bind_mesh = |mesh| gpu.bind_mesh(d, cmd, mesh);

@@ -197,13 +197,8 @@ impl Renderer {
             worker_pools.push(per_worker);
         }
         let (dummy_depth, dummy_color) = dummy_images(device)?;
-        let shadow_desc = SamplerDesc {
-            filter: vk::Filter::LINEAR,
-            mipmap: vk::SamplerMipmapMode::NEAREST,
-            address: vk::SamplerAddressMode::CLAMP_TO_EDGE,
-            anisotropy: false,
-            compare: Some(vk::CompareOp::LESS_OR_EQUAL),
-        };
+        let shadow_desc =
+            SamplerDesc { compare: Some(vk::CompareOp::LESS_OR_EQUAL), ..SamplerDesc::LINEAR_CLAMP };
         let dfg = DfgLut::generate(device, &shaders)?;
         Ok(Renderer {
             device: device.clone(),
@@ -221,14 +216,10 @@ impl Renderer {
             linear_clamp: Sampler::new(device, SamplerDesc::LINEAR_CLAMP, "post sampler")?,
             linear_repeat: Sampler::new(
                 device,
-                SamplerDesc { address: vk::SamplerAddressMode::REPEAT, ..SamplerDesc::LINEAR_CLAMP },
+                SamplerDesc { address: [vk::SamplerAddressMode::REPEAT; 2], ..SamplerDesc::LINEAR_CLAMP },
                 "skybox sampler",
             )?,
-            nearest_clamp: Sampler::new(
-                device,
-                SamplerDesc { filter: vk::Filter::NEAREST, ..SamplerDesc::LINEAR_CLAMP },
-                "gbuffer sampler",
-            )?,
+            nearest_clamp: Sampler::new(device, SamplerDesc::NEAREST_CLAMP, "gbuffer sampler")?,
             shadow_sampler: Sampler::new(device, shadow_desc, "shadow compare sampler")?,
             dummy_depth,
             dummy_color,

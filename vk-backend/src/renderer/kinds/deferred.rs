@@ -85,15 +85,20 @@ fn prepare_fullscreen(r: &mut Renderer, f: &PrepareFrame, index: usize, sky: boo
     let Some(&format) = attachment_formats(pass, f.images).0.first() else {
         return Ok(Prepared::default());
     };
-    let filters = crate::passes::forward::shadow_variant(f.plan);
+    let mut sampled =
+        pass.reads.iter().filter(|(_, a)| *a == Access::Sampled).filter_map(|(id, _)| f.images.get(id));
+    // The lighting pass reads albedo, normal, the emission target when there is one, then depth.
+    let emission = !sky && pass.reads.iter().filter(|(_, a)| *a == Access::Sampled).count() == 4;
+    let mut variant = crate::passes::forward::shadow_variant(f.plan);
+    if emission {
+        variant |= crate::passes::forward::VARIANT_GBUFFER_EMISSION;
+    }
     let (shaders, cache) = (&r.shaders, &r.pipeline_cache);
     let pipeline = if sky {
         r.deferred.sky_pipeline(shaders, cache, format)?
     } else {
-        r.deferred.pipeline(shaders, cache, format, filters)?
+        r.deferred.pipeline(shaders, cache, format, variant)?
     };
-    let mut sampled =
-        pass.reads.iter().filter(|(_, a)| *a == Access::Sampled).filter_map(|(id, _)| f.images.get(id));
     let layout = r.deferred.gbuffer_layout.raw;
     // The sky reads the depth at the G-buffer set's depth binding, and the skybox, if the scene
     // has one, at its first (filtered, wrapping around the horizon). The lighting pass reads
@@ -105,10 +110,19 @@ fn prepare_fullscreen(r: &mut Renderer, f: &PrepareFrame, index: usize, sky: boo
             (sky.unwrap_or(r.dummy_color.view), r.linear_repeat.raw),
             (r.dummy_color.view, r.nearest_clamp.raw),
             (depth, r.nearest_clamp.raw),
+            // Every binding of the layout is written: drivers may read unused ones (lavapipe
+            // dereferences them).
+            (r.dummy_color.view, r.nearest_clamp.raw),
         ];
         r.slots[f.slot].image_set_samplers(&r.device, layout, &bindings)?
     } else {
-        let views: Vec<vk::ImageView> = sampled.map(|i| i.view).collect();
+        let mut views: Vec<vk::ImageView> = sampled.map(|i| i.view).collect();
+        if emission {
+            // Depth stays at binding 2, where the sky reads it too; emission is binding 3.
+            views.swap(2, 3);
+        } else {
+            views.push(r.dummy_color.view);
+        }
         r.slots[f.slot].image_set(&r.device, layout, &views, r.nearest_clamp.raw)?
     };
     Ok(Prepared { pipeline: Some(pipeline), sets: vec![Some(f.frame_set), Some(set)], constants: Vec::new() })

@@ -9,7 +9,7 @@ use crate::renderer::Renderer;
 use ash::vk;
 use coal_engine::display_list::Chunk;
 use coal_engine::frustum::Frustum;
-use coal_engine::graph::{Access, Format, ImageDesc, PassDef, PassKind};
+use coal_engine::graph::{Access, ClearValue, Format, ImageDesc, PassDef, PassKind};
 use coal_engine::plan::{ListSpec, Planner, FAR_DEPTH};
 use coal_engine::settings::RenderPath;
 
@@ -84,15 +84,34 @@ impl FramePass for GBuffer {
         }
         let mut albedo = p.graph.create_image(ImageDesc::output("gbuffer albedo", Format::Rgba8Srgb));
         let mut normal = p.graph.create_image(ImageDesc::output("gbuffer normal", Format::Rgba16Float));
+        // Emission and occlusion get a target only when an opaque draw in view has either.
+        let frustum = Frustum::from_clip(&p.camera_clip);
+        let emission = p
+            .frame
+            .draws
+            .iter()
+            .any(|d| d.emission_target && !d.transparent && frustum.intersects(&d.world_aabb));
+        let mut emission = emission
+            .then(|| p.graph.create_image(ImageDesc::output("gbuffer emission", Format::Rgba16Float)));
         let (spec, background) = (p.camera_geometry(true), p.background());
-        p.graph
-            .pass("gbuffer", PassKind::new(&GBUFFER), spec)
-            .write_clear(&mut albedo, Access::ColorAttachment, background)
-            .write_clear(&mut normal, Access::ColorAttachment, background)
-            .write_clear(&mut p.res.depth, Access::DepthAttachment, FAR_DEPTH);
+        let mut pass = p.graph.pass("gbuffer", PassKind::new(&GBUFFER), spec);
+        pass.write_clear(&mut albedo, Access::ColorAttachment, background).write_clear(
+            &mut normal,
+            Access::ColorAttachment,
+            background,
+        );
+        if let Some(e) = emission.as_mut() {
+            // No emission and no occlusion where nothing is drawn.
+            pass.write_clear(e, Access::ColorAttachment, ClearValue::Color([0.0, 0.0, 0.0, 1.0]));
+        }
+        pass.write_clear(&mut p.res.depth, Access::DepthAttachment, FAR_DEPTH);
         p.graph.check_finite(&albedo);
         p.graph.check_finite(&normal);
         p.res.gbuffer = vec![albedo, normal];
+        if let Some(e) = emission {
+            p.graph.check_finite(&e);
+            p.res.gbuffer.push(e);
+        }
     }
 
     fn chunked(&self) -> bool {
@@ -102,7 +121,8 @@ impl FramePass for GBuffer {
     fn prepare(&self, r: &mut Renderer, f: &PrepareFrame, index: usize) -> VkResult<Prepared> {
         let pass = &f.plan.graph.passes[index];
         let (colors, _) = attachment_formats(pass, f.images);
-        let pipeline = r.forward.gbuffer_pipeline(&r.shaders, &r.pipeline_cache, &colors)?;
+        let variant = mask_variant(r, f, index);
+        let pipeline = r.forward.gbuffer_pipeline(&r.shaders, &r.pipeline_cache, &colors, variant)?;
         Ok(Prepared { pipeline: Some(pipeline), sets: vec![Some(f.frame_set)], constants: Vec::new() })
     }
 
@@ -168,13 +188,24 @@ impl FramePass for Transparent {
 fn prepare_lit(r: &mut Renderer, f: &PrepareFrame, index: usize, blended: bool) -> VkResult<Prepared> {
     let pass = &f.plan.graph.passes[index];
     let Some(&format) = attachment_formats(pass, f.images).0.first() else { return Ok(Prepared::default()) };
-    let filters = crate::passes::forward::shadow_variant(f.plan);
+    let filters = crate::passes::forward::shadow_variant(f.plan) | mask_variant(r, f, index);
     let (shaders, cache) = (&r.shaders, &r.pipeline_cache);
     let pipeline = match blended {
         true => r.forward.transparent_pipeline(shaders, cache, format, filters)?,
         false => r.forward.pipeline(shaders, cache, format, filters)?,
     };
     Ok(Prepared { pipeline: Some(pipeline), sets: vec![Some(f.frame_set)], constants: Vec::new() })
+}
+
+/// [`VARIANT_ALPHA_MASK`](crate::passes::forward::VARIANT_ALPHA_MASK) when pass `index` draws
+/// an alpha-masked material, else 0.
+fn mask_variant(r: &Renderer, f: &PrepareFrame, index: usize) -> u32 {
+    let masked = r.scene.as_ref().is_some_and(|gpu| gpu.binds_masked_material(&f.plan.lists[index]));
+    if masked {
+        crate::passes::forward::VARIANT_ALPHA_MASK
+    } else {
+        0
+    }
 }
 
 /// Records `chunk` of pass `index`'s draws.

@@ -20,6 +20,7 @@ fn draw(at: Vec3, casts: bool) -> DrawItem {
         casts_shadows: casts,
         receives_shadows: true,
         transparent: false,
+        emission_target: false,
         entity: None,
     }
 }

@@ -1,9 +1,12 @@
 //! A scene's meshes, textures and materials on the device.
 
+mod materials;
+
+pub use materials::{material_set_bindings, SLOT_BINDINGS};
+
 use crate::context::Device;
 use crate::error::VkResult;
-use crate::pipelines::DescriptorPool;
-use crate::resources::{Buffer, BufferDesc, Image, ImageDesc, Sampler, SamplerDesc};
+use crate::resources::{Buffer, BufferDesc, Image, ImageDesc};
 use ash::vk;
 use coal_engine::frame::SceneAssets;
 use coal_engine::texture::{ColorSpace, TextureData};
@@ -19,26 +22,20 @@ pub struct GpuMesh {
     pub index_count: u32,
 }
 
-/// The material parameters as the shaders see them (std140).
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-pub(crate) struct MaterialUniforms {
-    pub base_color: [f32; 4],
-    pub params: [f32; 4],
-}
-
 /// Everything of a [`SceneAssets`] uploaded: meshes, textures, one descriptor set per material.
 pub struct GpuScene {
     /// Meshes, indexed like `SceneAssets::meshes`.
     pub meshes: Vec<GpuMesh>,
     /// Descriptor sets (set 1 of the forward pass), indexed like `SceneAssets::materials`.
     pub material_sets: Vec<vk::DescriptorSet>,
+    /// Indexed like the sets: the material's back faces are drawn, not culled.
+    pub material_double_sided: Vec<bool>,
+    /// Indexed like the sets: the material is alpha-masked (drawn through a discard).
+    pub material_masked: Vec<bool>,
     /// The skybox, RGBA16F equirectangular, when the scene has one.
     pub skybox: Option<Image>,
     _textures: Vec<Image>,
-    _material_buffer: Buffer,
-    _sampler: Sampler,
-    _pool: DescriptorPool,
+    _materials: materials::GpuMaterials,
 }
 
 impl GpuScene {
@@ -51,6 +48,17 @@ impl GpuScene {
                 device.cmd_bind_index_buffer(cmd, m.indices.raw, 0, vk::IndexType::UINT32);
             }
         }
+    }
+
+    /// Whether `list` binds an alpha-masked material: its pass then needs the shader variant
+    /// with the alpha test.
+    pub fn binds_masked_material(&self, list: &coal_engine::display_list::DisplayList) -> bool {
+        list.commands.iter().any(|c| match c {
+            coal_engine::display_list::DrawCommand::BindMaterial(m) => {
+                self.material_masked.get(m.0 as usize) == Some(&true)
+            }
+            _ => false,
+        })
     }
 
     /// The draw `index` of `frame` with the bound `mesh`, when both exist and the mesh has
@@ -84,45 +92,20 @@ impl GpuScene {
             }
             None => None,
         };
-        let sampler = Sampler::new(device, SamplerDesc::MATERIAL, "material sampler")?;
-        let (white, flat_normal) = (textures.len() - 2, textures.len() - 1);
-        let align = device.properties.limits.min_uniform_buffer_offset_alignment.max(16) as usize;
-        let stride = std::mem::size_of::<MaterialUniforms>().next_multiple_of(align);
-        let material_buffer = Buffer::with_data(
-            device,
-            BufferDesc::gpu(0, vk::BufferUsageFlags::UNIFORM_BUFFER).name("material uniforms"),
-            &material_bytes(assets, stride, white),
-        )?;
-        let count = assets.materials.len().max(1) as u32;
-        let pool = DescriptorPool::new(
-            device,
-            count,
-            &[
-                vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                    descriptor_count: 2 * count,
-                },
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: count },
-            ],
-            "material descriptor pool",
-        )?;
-        let mut material_sets = Vec::with_capacity(assets.materials.len());
-        for (i, m) in assets.materials.iter().enumerate() {
-            let set = pool.allocate(material_layout, &format!("material {}", m.material.name))?;
-            let base = textures[m.base_color_texture.filter(|&t| t < white).unwrap_or(white)].view;
-            let normal = textures[m.normal_texture.filter(|&t| t < white).unwrap_or(flat_normal)].view;
-            let uniforms = (material_buffer.raw, (i * stride) as u64);
-            write_material_set(device, set, (base, normal), sampler.raw, uniforms);
-            material_sets.push(set);
-        }
+        let fallbacks = materials::Fallbacks {
+            white: textures[textures.len() - 2].view,
+            flat_normal: textures[textures.len() - 1].view,
+        };
+        let materials =
+            materials::GpuMaterials::upload(device, assets, &textures, &fallbacks, material_layout)?;
         Ok(GpuScene {
             meshes,
-            material_sets,
+            material_sets: materials.sets.clone(),
+            material_double_sided: materials.double_sided.clone(),
+            material_masked: materials.masked.clone(),
             skybox,
             _textures: textures,
-            _material_buffer: material_buffer,
-            _sampler: sampler,
-            _pool: pool,
+            _materials: materials,
         })
     }
 }
@@ -168,68 +151,6 @@ fn upload_textures(device: &Arc<Device>, assets: &SceneAssets) -> VkResult<Vec<I
         textures.push(Image::with_mips(device, desc, &texture.mips)?);
     }
     Ok(textures)
-}
-
-/// Every material's uniforms, `stride` bytes apart (textures at or past `white` are fallbacks).
-fn material_bytes(assets: &SceneAssets, stride: usize, white: usize) -> Vec<u8> {
-    let mut bytes = vec![0u8; stride * assets.materials.len().max(1)];
-    for (i, m) in assets.materials.iter().enumerate() {
-        let light_model = match m.material.light_model {
-            coal_engine::material::LightModel::Pbr => 0.0,
-            coal_engine::material::LightModel::BlinnPhong => 1.0,
-        };
-        let normal_mapped = if m.normal_texture.is_some_and(|t| t < white) { 1.0 } else { 0.0 };
-        let uniforms = MaterialUniforms {
-            base_color: m.material.base_color,
-            params: [m.material.metallic, m.material.roughness, light_model, normal_mapped],
-        };
-        bytes[i * stride..i * stride + std::mem::size_of::<MaterialUniforms>()]
-            .copy_from_slice(bytemuck::bytes_of(&uniforms));
-    }
-    bytes
-}
-
-/// Writes a material's set: base colour (binding 0), uniforms at `uniforms.1` in buffer
-/// `uniforms.0` (binding 1), normal map (binding 2).
-fn write_material_set(
-    device: &Device,
-    set: vk::DescriptorSet,
-    (base, normal): (vk::ImageView, vk::ImageView),
-    sampler: vk::Sampler,
-    uniforms: (vk::Buffer, u64),
-) {
-    let image = |view| {
-        [vk::DescriptorImageInfo {
-            sampler,
-            image_view: view,
-            image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-        }]
-    };
-    let (base_info, normal_info) = (image(base), image(normal));
-    let buffer_info = [vk::DescriptorBufferInfo {
-        buffer: uniforms.0,
-        offset: uniforms.1,
-        range: std::mem::size_of::<MaterialUniforms>() as u64,
-    }];
-    let writes = [
-        vk::WriteDescriptorSet::default()
-            .dst_set(set)
-            .dst_binding(0)
-            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-            .image_info(&base_info),
-        vk::WriteDescriptorSet::default()
-            .dst_set(set)
-            .dst_binding(1)
-            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-            .buffer_info(&buffer_info),
-        vk::WriteDescriptorSet::default()
-            .dst_set(set)
-            .dst_binding(2)
-            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-            .image_info(&normal_info),
-    ];
-    // SAFETY: the set is freshly allocated and not in use by any command buffer.
-    unsafe { device.raw.update_descriptor_sets(&writes, &[]) };
 }
 
 /// The nearest half float to `x` (round to nearest even), saturating to the largest finite one;
