@@ -257,3 +257,37 @@ fn every_material_slot_alpha_mode_and_double_sided_survive_save_and_load() {
     assert!(saved_text.contains("Mask(0.3)") && saved_text.contains("occlusion_texture"), "{saved_text}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn an_obj_with_map_d_is_masked_with_the_mask_in_its_base_colour_alpha() {
+    let dir = temp_dir("map-d");
+    image::save_buffer(
+        dir.join("leaf.png"),
+        &[[0, 200, 0, 255]; 4].concat(),
+        2,
+        2,
+        image::ExtendedColorType::Rgba8,
+    )
+    .unwrap();
+    // A grey mask, opaque on the left column only.
+    let mask = [[255, 255, 255, 255], [0, 0, 0, 255], [255, 255, 255, 255], [0, 0, 0, 255]].concat();
+    image::save_buffer(dir.join("leaf_mask.png"), &mask, 2, 2, image::ExtendedColorType::Rgba8).unwrap();
+    std::fs::write(dir.join("leaf.mtl"), "newmtl leaf\nKd 1 1 1\nmap_Kd leaf.png\nmap_d leaf_mask.png\n")
+        .unwrap();
+    std::fs::write(
+        dir.join("leaf.obj"),
+        "mtllib leaf.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl leaf\nf 1/1 2/2 3/3\n",
+    )
+    .unwrap();
+    let path = dir.join("leaf.scene.ron");
+    std::fs::write(&path, "(version: 1, entities: [(id: 0, render: Some((model: Obj(\"leaf.obj\"))))])")
+        .unwrap();
+    let (scene, warnings) = load_scene(&path, &no_progress).expect("loads");
+    assert!(warnings.is_empty(), "{warnings:?}");
+    let m = &scene.assets.materials[0];
+    assert_eq!(m.material.alpha_mode, crate::material::AlphaMode::Mask { cutoff: 0.5 });
+    let base = &scene.assets.textures[m.base_color_texture.expect("the merged texture")];
+    let texels: Vec<[u8; 4]> = base.mips[0].chunks_exact(4).map(|t| [t[0], t[1], t[2], t[3]]).collect();
+    assert_eq!(texels, [[0, 200, 0, 255], [0, 200, 0, 0], [0, 200, 0, 255], [0, 200, 0, 0]]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
