@@ -7,6 +7,7 @@ layout(location = 1) in vec3 in_normal;
 layout(location = 2) in vec2 in_uv;
 layout(location = 3) in vec3 in_tangent;
 layout(location = 4) in vec3 in_bitangent;
+layout(location = COAL_RECEIVES_SHADOWS_LOCATION) flat in float in_receives_shadows;
 
 layout(location = 0) out vec4 out_color;
 
@@ -18,6 +19,6 @@ void main() {
         n = -n;
     }
     vec3 color = shade_surface(base.rgb, material.params.x, material.params.y, material_light_model(), n,
-                               in_world_pos, draw.normal_col0.w > 0.5);
+                               in_world_pos, in_receives_shadows > 0.5);
     out_color = vec4(color, base.a);
 }

@@ -1,5 +1,5 @@
-// Set 1 and the push constants of the passes that draw meshes (forward, G-buffer): the
-// material and the per-draw transform. Must match vk-backend/src/passes/forward.rs.
+// Set 1 of the passes that draw meshes (forward, G-buffer): the material. Must match
+// vk-backend/src/passes/forward.rs. The per-draw transforms are in instance.glsl.
 #ifndef COAL_MATERIAL_GLSL
 #define COAL_MATERIAL_GLSL
 
@@ -36,15 +36,5 @@ vec3 material_normal(vec3 normal, vec3 tangent, vec3 bitangent, vec2 uv) {
     float len2 = dot(bent, bent);
     return len2 > 1e-20 ? bent * inversesqrt(len2) : n;
 }
-
-layout(push_constant) uniform DrawConstants {
-    mat4 model;
-    // Columns of the cofactor of the model's upper 3x3: correct for non-uniform, zero and
-    // negative scale, unlike the inverse transpose, which does not exist for zero scale.
-    // normal_col0.w: 1 when the draw receives shadows.
-    vec4 normal_col0;
-    vec4 normal_col1;
-    vec4 normal_col2;
-} draw;
 
 #endif

@@ -45,8 +45,8 @@ pub fn graph_command(
     out += "display lists:\n";
     for list in &plan.lists {
         out += &format!(
-            "  {:<16} {:>6} draws, {:>6} culled by the pass's frustum\n",
-            list.pass, list.draws, list.culled
+            "  {:<16} {:>6} draws in {:>6} draw calls, {:>6} culled by the pass's frustum\n",
+            list.pass, list.draws, list.draw_calls, list.culled
         );
     }
     Ok(out)

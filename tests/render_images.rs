@@ -148,8 +148,13 @@ fn long_display_lists_are_split_across_workers_without_changing_the_image() {
             size: (96, 96),
             validation: coal_vk::Validation::Required,
             workers,
-            settings: coal_engine::settings::RenderSettings::from_assignments(&["shadows=off", "bloom=off"])
-                .unwrap(),
+            // Instancing off: a draw call per box, so the list is long enough to be cut.
+            settings: coal_engine::settings::RenderSettings::from_assignments(&[
+                "shadows=off",
+                "bloom=off",
+                "instancing=off",
+            ])
+            .unwrap(),
             ..RenderOptions::default()
         };
         let output = render_scene(&mut scene, &options).expect("render");
@@ -160,6 +165,62 @@ fn long_display_lists_are_split_across_workers_without_changing_the_image() {
         images.push(output.image.to_rgba8());
     }
     assert_eq!(images[0], images[1], "chunked recording must not change the image");
+}
+
+/// 900 boxes of one mesh and material (every seventh mirrored) over a ground, casting shadows:
+/// with instancing each pass draws each (mesh, material, winding) once, the shadow pass too,
+/// and the image is exactly the one a draw call per box gives.
+#[test]
+fn copies_of_a_mesh_are_one_instanced_draw_per_pass_and_render_the_same_image() {
+    use coal::headless::{render_scene, RenderOptions};
+    use coal_engine::frame::{MaterialAsset, MaterialId, MeshId, ModelSource};
+    use coal_engine::scene::{Light, Render, Transform};
+    let ground = MeshData::cuboid(Vec3::new(4.0, 0.1, 4.0));
+    let mut scene = single_mesh_scene(ground, Vec3::new(0.3, -0.8, -1.0), Vec3::new(0.4, -1.0, -0.2));
+    for (_, light) in scene.scene.world.query_mut::<&mut Light>() {
+        light.casts_shadows = true;
+    }
+    let assets = &mut scene.scene.assets;
+    assets.meshes.push(MeshData::cuboid(Vec3::splat(0.05)));
+    assets.materials.push(MaterialAsset::default());
+    let model = assets.add_model("box", vec![(MeshId(1), MaterialId(1))], ModelSource::Generated);
+    for i in 0..900 {
+        let at = Vec3::new((i % 30) as f32 * 0.12 - 1.8, 0.3, (i / 30) as f32 * 0.12 - 1.8);
+        let scale = if i % 7 == 0 { Vec3::new(-1.0, 1.0, 1.0) } else { Vec3::ONE };
+        let transform = Transform { scale, ..Transform::from_translation(at) };
+        scene.scene.world.spawn((transform, Render::new(model)));
+    }
+    scene.update(0.0);
+    let grid = coal_engine::Aabb::new(Vec3::new(-2.0, -0.1, -2.0), Vec3::new(2.0, 0.4, 2.0));
+    scene.camera = Some(coal_engine::Camera::framing(&grid, 0.8, Vec3::new(0.3, -0.8, -1.0)));
+    let mut images = Vec::new();
+    for instancing in ["on", "off"] {
+        let settings = ["bloom=off".to_owned(), format!("instancing={instancing}")];
+        let options = RenderOptions {
+            size: (96, 96),
+            validation: coal_vk::Validation::Required,
+            workers: 2,
+            settings: coal_engine::settings::RenderSettings::from_assignments(&settings).unwrap(),
+            ..RenderOptions::default()
+        };
+        let output = render_scene(&mut scene, &options).expect("render");
+        common::assert_clean(&output.messages);
+        let stats = &output.stats;
+        let calls = |pass: &str| {
+            let i = stats.passes.iter().position(|p| p == pass).unwrap_or_else(|| panic!("no {pass} pass"));
+            (stats.draw_calls[i], stats.draws[i])
+        };
+        if instancing == "on" {
+            // The ground, the boxes, the mirrored boxes: the shadow pass binds no materials but
+            // draws the same three groups.
+            assert_eq!(calls("forward"), (3, 901));
+            assert_eq!(calls("shadow 0"), (3, 901));
+        } else {
+            assert_eq!(calls("forward"), (901, 901));
+        }
+        images.push(output.image.to_rgba8());
+    }
+    assert!(images[0] == images[1], "instanced draws must render exactly the image of a call per draw");
 }
 
 /// Forward and deferred shading of the opaque demo scene give the same image: both run the

@@ -18,6 +18,7 @@ use coal_engine::plan::MAX_SHADOW_MAPS;
 use coal_engine::{Aabb, Camera, MeshData};
 use coal_runtime::CliError;
 use coal_vk::context::{Device, DeviceDesc, Instance, InstanceDesc, Validation};
+use coal_vk::instances::{FrameInstances, InstanceBinding};
 use coal_vk::passes::ForwardPass;
 use coal_vk::pipelines::{DescriptorPool, PipelineCache};
 use coal_vk::renderer::{GpuScene, Renderer};
@@ -112,10 +113,12 @@ fn grid_assets() -> SceneAssets {
     }
 }
 
-/// The forward display list of `frame` as the planner builds it (camera frustum, materials).
-fn forward_list(frame: &FrameScene) -> DisplayList {
+/// The forward display list of `frame` as the planner builds it (camera frustum, materials),
+/// with or without instancing. Tables 1, 3 and 5 measure recording per draw call, so they
+/// build it without: every draw its own call.
+fn forward_list(frame: &FrameScene, instancing: bool) -> DisplayList {
     let frustum = Frustum::from_clip(&frame.camera.view_projection(1.0));
-    DisplayList::geometry("forward", PipelineKey::Forward, frame, &frustum, true, |_| true)
+    DisplayList::geometry("forward", PipelineKey::Forward, frame, &frustum, true, instancing, |_| true)
 }
 
 /// One thread's command pool and the command buffers it handed out, reused every round as the
@@ -208,6 +211,9 @@ struct ForwardRig {
     pipeline: vk::Pipeline,
     gpu: GpuScene,
     frame_set: vk::DescriptorSet,
+    /// The instances of the list being recorded, written by [`ForwardRig::write_instances`].
+    instances: Mutex<FrameInstances>,
+    instance_set: vk::DescriptorSet,
     // Kept alive for the frame set; never read on the CPU.
     _frame_pool: DescriptorPool,
     _uniforms: Buffer,
@@ -242,9 +248,10 @@ impl ForwardRig {
         )?;
         let frame_pool = DescriptorPool::new(
             device,
-            1,
+            2,
             &[
                 vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 1 },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 2 },
                 vk::DescriptorPoolSize {
                     ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
                     descriptor_count: 2 * MAX_SHADOW_MAPS as u32 + 1,
@@ -253,6 +260,9 @@ impl ForwardRig {
             "bench frame set pool",
         )?;
         let frame_set = frame_pool.allocate(forward.frame_layout.raw, "bench frame set")?;
+        let instance_set = frame_pool.allocate(forward.instance_layout.raw, "bench instance set")?;
+        let instances = FrameInstances::new(device, "bench")?;
+        instances.write_set(instance_set);
         let buffer = [vk::DescriptorBufferInfo { buffer: uniforms.raw, offset: 0, range: vk::WHOLE_SIZE }];
         // Bindings as FrameSlot::frame_set writes them: 1..=4 compare, 5..=8 raw depth, 9 the DFG LUT.
         let raw_depth_sampler = Sampler::new(
@@ -308,6 +318,8 @@ impl ForwardRig {
             pipeline,
             gpu,
             frame_set,
+            instances: Mutex::new(instances),
+            instance_set,
             _frame_pool: frame_pool,
             _uniforms: uniforms,
             _shadow_map: shadow_map,
@@ -318,26 +330,45 @@ impl ForwardRig {
         })
     }
 
-    /// Records `list` whole into `cmd` through the forward pass, as a renderer worker does.
+    /// Writes `frame`'s instance records and `list`'s instances, as the renderer does before
+    /// recording a frame: call before recording `list`, and not while a recording of another
+    /// list is to be used (the set is rewritten).
+    fn write_instances(&self, frame: &FrameScene, list: &DisplayList) -> Result<(), CliError> {
+        let mut instances = self.instances.lock().unwrap_or_else(|e| e.into_inner());
+        instances.write(frame, std::slice::from_ref(list), None)?;
+        instances.write_set(self.instance_set);
+        Ok(())
+    }
+
+    /// Records `list` whole into `cmd` through the forward pass, as a renderer worker does
+    /// (its instances written by [`ForwardRig::write_instances`]).
     fn record_list(
         &self,
         cmd: vk::CommandBuffer,
-        frame: &FrameScene,
         list: &DisplayList,
         chunk: &coal_engine::display_list::Chunk,
     ) -> Result<(), CliError> {
         begin_secondary(&self.device, cmd, &[HDR], DEPTH_FORMAT)?;
-        self.forward.record_chunk(cmd, self.pipeline, self.frame_set, &self.gpu, frame, list, chunk, EXTENT);
+        let instances = InstanceBinding { set: self.instance_set, first: 0 };
+        self.forward.record_chunk(
+            cmd,
+            self.pipeline,
+            self.frame_set,
+            instances,
+            &self.gpu,
+            list,
+            chunk,
+            EXTENT,
+        );
         end(&self.device, cmd)
     }
 
-    /// The floor: the same binds and dynamic state once, then per draw only the 112 bytes of
-    /// push constants (computed beforehand) and the indexed draw.
-    fn record_floor(&self, cmd: vk::CommandBuffer, constants: &[[u8; 112]]) -> Result<(), CliError> {
+    /// The floor: the same binds and dynamic state once, then per draw only the indexed draw of
+    /// its instance (`first_instance`: the draw's entry in the instance buffers).
+    fn record_floor(&self, cmd: vk::CommandBuffer, draws: usize) -> Result<(), CliError> {
         let d = &self.device.raw;
         let layout = self.forward.layout();
         let mesh = &self.gpu.meshes[0];
-        let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
         begin_secondary(&self.device, cmd, &[HDR], DEPTH_FORMAT)?;
         // SAFETY: `cmd` is recording inside the forward pass's formats; every handle is the
         // rig's, and the push-constant range matches the forward layout.
@@ -350,6 +381,14 @@ impl ForwardRig {
                 layout,
                 0,
                 &[self.frame_set],
+                &[],
+            );
+            d.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                layout,
+                2,
+                &[self.instance_set],
                 &[],
             );
             d.cmd_set_viewport(
@@ -376,39 +415,12 @@ impl ForwardRig {
             );
             d.cmd_bind_vertex_buffers(cmd, 0, &[mesh.vertices.raw], &[0]);
             d.cmd_bind_index_buffer(cmd, mesh.indices.raw, 0, vk::IndexType::UINT32);
-            for c in constants {
-                d.cmd_push_constants(cmd, layout, stages, 0, c);
-                d.cmd_draw_indexed(cmd, mesh.index_count, 1, 0, 0, 0);
+            for i in 0..draws as u32 {
+                d.cmd_draw_indexed(cmd, mesh.index_count, 1, 0, 0, i);
             }
         }
         end(&self.device, cmd)
     }
-}
-
-/// The forward pass's `DrawConstants` of each draw (model matrix, normal matrix with the
-/// receives-shadows flag), as bytes: what the display-list path computes while recording.
-fn floor_constants(frame: &FrameScene) -> Vec<[u8; 112]> {
-    frame
-        .draws
-        .iter()
-        .map(|item| {
-            let n = item.normal_matrix();
-            let receives = if item.receives_shadows { 1.0 } else { 0.0 };
-            let floats: Vec<f32> = item
-                .world
-                .to_cols_array()
-                .into_iter()
-                .chain(n.x_axis.extend(receives).to_array())
-                .chain(n.y_axis.extend(0.0).to_array())
-                .chain(n.z_axis.extend(0.0).to_array())
-                .collect();
-            let mut bytes = [0u8; 112];
-            for (dst, f) in bytes.chunks_exact_mut(4).zip(floats) {
-                dst.copy_from_slice(&f.to_ne_bytes());
-            }
-            bytes
-        })
-        .collect()
 }
 
 /// Table 1's figures at one draw count: spreads over the rounds, in ms.
@@ -430,13 +442,14 @@ fn floor_table(rig: &ForwardRig, rounds: usize, scale: usize) -> Result<(String,
     let mut rows = Vec::new();
     for n in FLOOR_DRAWS.map(|n| scaled(n, scale)) {
         let frame = grid_frame(n);
-        let constants = floor_constants(&frame);
         let (mut build, mut floor, mut list_times) = (Vec::new(), Vec::new(), Vec::new());
         let mut culled = 0;
+        // Both paths draw the same instances: the list's, written once.
+        rig.write_instances(&frame, &forward_list(&frame, false))?;
         // Round 0 is the warm-up; the two paths alternate so drift hits both alike.
         for round in 0..=rounds {
             let t = Instant::now();
-            let list = forward_list(&frame);
+            let list = forward_list(&frame, false);
             let built = t.elapsed();
             culled = list.culled;
             let chunk = list.chunks(1).remove(0);
@@ -444,13 +457,13 @@ fn floor_table(rig: &ForwardRig, rounds: usize, scale: usize) -> Result<(String,
             pool.reset()?;
             let cmd = pool.next(vk::CommandBufferLevel::SECONDARY)?;
             let t = Instant::now();
-            rig.record_floor(cmd, &constants)?;
+            rig.record_floor(cmd, n)?;
             let floor_time = t.elapsed();
 
             pool.reset()?;
             let cmd = pool.next(vk::CommandBufferLevel::SECONDARY)?;
             let t = Instant::now();
-            rig.record_list(cmd, &frame, &list, &chunk)?;
+            rig.record_list(cmd, &list, &chunk)?;
             let list_time = t.elapsed();
             if round > 0 {
                 build.push(built);
@@ -467,10 +480,11 @@ fn floor_table(rig: &ForwardRig, rounds: usize, scale: usize) -> Result<(String,
         });
     }
     let mut out = String::from(
-        "1. recording floor: raw ash (binds once, then push constants + vkCmdDrawIndexed per draw) \
+        "1. recording floor: raw ash (binds once, then a vkCmdDrawIndexed of its instance per draw) \
          against the display-list path (ForwardPass::record_chunk), one secondary, begin..end\n",
     );
-    out += "   draws: unit cubes on a grid the camera sees whole, so the frustum culls nothing\n";
+    out += "   draws: unit cubes on a grid the camera sees whole, so the frustum culls nothing; the list \
+            is built without instancing (a call per draw)\n";
     out += "   times per draw: median (min-max) over the rounds, ns; list over floor with its range\n";
     out += &format!(
         "{:>9} {:>7} {:>24} {:>24} {:>14}  {}\n",
@@ -542,6 +556,8 @@ fn scaling_table(device: &Arc<Device>, rounds: usize, scale: usize) -> Result<(S
             workers,
         )?;
         renderer.upload(&grid_assets())?;
+        // A draw call per draw: with instancing the grid would be one call, nothing to share.
+        renderer.settings.instancing = false;
         let target = HeadlessTarget::new(device, EXTENT.width, EXTENT.height, vk::Format::R8G8B8A8_SRGB)?;
         runs.push(ScalingRun {
             workers,
@@ -561,7 +577,7 @@ fn scaling_table(device: &Arc<Device>, rounds: usize, scale: usize) -> Result<(S
     }
     let mut out = format!(
         "2. worker threads: Renderer::with_workers on {scaling_draws} draws (one forward list) into {}x{}, \
-         default settings, frames alternating between the two renderers\n",
+         default settings but instancing=off, frames alternating between the two renderers\n",
         EXTENT.width, EXTENT.height
     );
     out += &format!(
@@ -608,7 +624,8 @@ fn granularity_table(rig: &ForwardRig, rounds: usize, scale: usize) -> Result<St
     let depth =
         Image::new(device, ImageDesc::depth(EXTENT.width, EXTENT.height, DEPTH_FORMAT).name("bench depth"))?;
     let frame = grid_frame(granularity_draws);
-    let list = forward_list(&frame);
+    let list = forward_list(&frame, false);
+    rig.write_instances(&frame, &list)?;
     let mut out = format!(
         "3. granularity: {granularity_draws} draws split with DisplayList::chunks(n), one secondary per chunk \
          on 2 workers, then a primary that executes them in a rendering scope (recorded, not submitted)\n"
@@ -632,7 +649,7 @@ fn granularity_table(rig: &ForwardRig, rounds: usize, scale: usize) -> Result<St
                         let worker = rayon::current_thread_index().unwrap_or(0) % pools.len();
                         let mut pool = pools[worker].lock().unwrap_or_else(|e| e.into_inner());
                         let cmd = pool.next(vk::CommandBufferLevel::SECONDARY)?;
-                        rig.record_list(cmd, &frame, &list, chunk)?;
+                        rig.record_list(cmd, &list, chunk)?;
                         Ok(cmd)
                     })
                     .collect::<Result<_, CliError>>()

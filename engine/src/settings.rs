@@ -82,6 +82,9 @@ pub struct RenderSettings {
     /// Keep the passes culling would drop as having no visible effect (shadow maps that see no
     /// caster, zero-strength bloom, the sky): what `coal bench frame` compares culling against.
     pub force_passes: bool,
+    /// Draws that share mesh, material and winding in a pass are one instanced draw (on by
+    /// default); off records one draw call per draw, for comparing the two.
+    pub instancing: bool,
     /// Count each colour image's NaN and infinite texels on the device after its last writer
     /// (`coal render --check-finite`). Not a setting files or `--set` change: a diagnostic.
     pub check_finite: bool,
@@ -108,6 +111,7 @@ impl Default for RenderSettings {
             light_model: None,
             energy_compensation: true,
             force_passes: false,
+            instancing: true,
             check_finite: false,
         }
     }
@@ -127,7 +131,8 @@ pub struct SettingError {
 pub const SETTING_KEYS: &str = "path=forward|deferred, shadows=on|off, shadow_size=N, \
     shadow_filter=off|hw2x2|pcf3x3|pcf5x5|poisson16|pcss, shadow_distance=X, bloom=on|off, bloom_threshold=X, \
     bloom_intensity=X, bloom_levels=N, exposure=X, tonemapper=aces|agx|reinhard|none, blur=SIGMA, \
-    grayscale=on|off, grid=on|off, sky=auto|on|off, light_model=material|pbr|blinn_phong, energy_compensation=on|off, force_passes=on|off";
+    grayscale=on|off, grid=on|off, sky=auto|on|off, light_model=material|pbr|blinn_phong, energy_compensation=on|off, force_passes=on|off, \
+    instancing=on|off";
 
 fn parse_bool(v: &str) -> Option<bool> {
     match v {
@@ -193,6 +198,7 @@ impl RenderSettings {
             }
             "energy_compensation" => self.energy_compensation = parse_bool(value).ok_or_else(bad)?,
             "force_passes" => self.force_passes = parse_bool(value).ok_or_else(bad)?,
+            "instancing" => self.instancing = parse_bool(value).ok_or_else(bad)?,
             "tonemapper" => {
                 self.tonemapper = match value {
                     "aces" => Tonemapper::Aces,
@@ -264,6 +270,7 @@ impl RenderSettings {
             ),
             ("energy_compensation", on(self.energy_compensation)),
             ("force_passes", on(self.force_passes)),
+            ("instancing", on(self.instancing)),
         ]);
         out.into_iter().map(|(k, v)| (k.to_string(), v)).collect()
     }

@@ -53,17 +53,10 @@ impl GpuScene {
         }
     }
 
-    /// The draw `index` of `frame` with the bound `mesh`, when both exist and the mesh has
-    /// triangles: what a `DrawMesh` command draws.
-    pub fn drawable<'a>(
-        &'a self,
-        frame: &'a coal_engine::frame::FrameScene,
-        index: u32,
-        mesh: Option<coal_engine::frame::MeshId>,
-    ) -> Option<(&'a coal_engine::frame::DrawItem, &'a GpuMesh)> {
-        let item = frame.draws.get(index as usize)?;
-        let gpu_mesh = self.meshes.get(mesh?.0 as usize)?;
-        (gpu_mesh.index_count > 0).then_some((item, gpu_mesh))
+    /// The bound `mesh`, when there is one, it exists and it has triangles: what a
+    /// `DrawInstanced` command draws.
+    pub fn drawable(&self, mesh: Option<coal_engine::frame::MeshId>) -> Option<&GpuMesh> {
+        self.meshes.get(mesh?.0 as usize).filter(|m| m.index_count > 0)
     }
 
     /// Uploads `assets`; materials get sets of `material_layout`.

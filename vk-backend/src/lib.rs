@@ -18,6 +18,7 @@ pub mod error;
 pub mod gpu_scene;
 pub mod graph;
 pub mod harness;
+pub mod instances;
 pub mod passes;
 pub mod pipelines;
 pub mod readback;

@@ -14,6 +14,7 @@ const EMBEDDED: &[(&str, &str)] = &[
     ("common.glsl", include_str!("../../shaders-glsl/common.glsl")),
     ("frame.glsl", include_str!("../../shaders-glsl/frame.glsl")),
     ("material.glsl", include_str!("../../shaders-glsl/material.glsl")),
+    ("instance.glsl", include_str!("../../shaders-glsl/instance.glsl")),
     ("shading.glsl", include_str!("../../shaders-glsl/shading.glsl")),
     ("gbuffer.frag", include_str!("../../shaders-glsl/gbuffer.frag")),
     ("deferred_lighting.frag", include_str!("../../shaders-glsl/deferred_lighting.frag")),

@@ -118,13 +118,15 @@ pub(super) fn measure(rig: &ForwardRig, draws: usize) -> Result<String, CliError
     {
         // Warm-up: the first recording pays one-time driver and code-page costs.
         let frame = grid_frame(1_000);
-        let list = forward_list(&frame);
+        let list = forward_list(&frame, false);
+        rig.write_instances(&frame, &list)?;
         let mut pool = CommandPool::new(device)?;
         let cmd = pool.next(vk::CommandBufferLevel::SECONDARY)?;
-        rig.record_list(cmd, &frame, &list, &list.chunks(1)[0])?;
+        rig.record_list(cmd, &list, &list.chunks(1)[0])?;
     }
     let frame = grid_frame(draws);
-    let list = forward_list(&frame);
+    let list = forward_list(&frame, false);
+    rig.write_instances(&frame, &list)?;
     let chunk = list.chunks(1).remove(0);
 
     let counts = Box::new(HostAllocations::default());
@@ -149,7 +151,7 @@ pub(super) fn measure(rig: &ForwardRig, draws: usize) -> Result<String, CliError
             .map_err(call("vkAllocateCommandBuffers"))?[0];
         let empty = counts.live.load(Ordering::Relaxed);
         let rss_before = resident_bytes();
-        rig.record_list(cmd, &frame, &list, &chunk)?;
+        rig.record_list(cmd, &list, &chunk)?;
         let rss_after = resident_bytes();
         let held = counts.live.load(Ordering::Relaxed).saturating_sub(empty);
         Ok::<_, CliError>((held, rss_before, rss_after))

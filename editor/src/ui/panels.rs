@@ -177,6 +177,7 @@ pub(crate) fn render_settings(state: &mut EditorState, ui: &mut egui::Ui) {
     );
     ui.checkbox(&mut s.energy_compensation, "Energy compensation");
     ui.checkbox(&mut s.force_passes, "Force every pass (no culling)");
+    ui.checkbox(&mut s.instancing, "Instanced draws");
     if ui.button("Reset to defaults").clicked() {
         // The grid is a view option, not a render setting of the scene.
         *s = coal_engine::settings::RenderSettings { grid: s.grid, ..Default::default() };

@@ -319,7 +319,7 @@ pub fn plan_frame(
         .map(|pass| {
             let _span = profiler.span_with("display-list build", &[("pass", &pass.name)]);
             let spec = specs.iter().find(|(id, _)| *id == pass.id).map(|(_, s)| s);
-            display_list(frame, pass, spec)
+            display_list(frame, pass, spec, settings.instancing)
         })
         .collect();
     Ok(FramePlan {
@@ -334,12 +334,19 @@ pub fn plan_frame(
     })
 }
 
-/// The display list of a kept pass from its spec.
-fn display_list(frame: &FrameScene, pass: &CompiledPass, spec: Option<&ListSpec>) -> DisplayList {
+/// The display list of a kept pass from its spec, its draws grouped into instanced draws when
+/// `instancing`.
+fn display_list(
+    frame: &FrameScene,
+    pass: &CompiledPass,
+    spec: Option<&ListSpec>,
+    instancing: bool,
+) -> DisplayList {
     let name = pass.name.clone();
     match spec {
         Some(&ListSpec::Geometry { pipeline, clip, materials, casters_only, opaque_only }) => {
-            DisplayList::geometry(name, pipeline, frame, &Frustum::from_clip(&clip), materials, |d| {
+            let frustum = Frustum::from_clip(&clip);
+            DisplayList::geometry(name, pipeline, frame, &frustum, materials, instancing, |d| {
                 (!casters_only || d.casts_shadows) && (!opaque_only || !d.transparent)
             })
         }
@@ -349,6 +356,7 @@ fn display_list(frame: &FrameScene, pass: &CompiledPass, spec: Option<&ListSpec>
             frame,
             &Frustum::from_clip(&clip),
             frame.camera.eye,
+            instancing,
             |d| d.transparent,
         ),
         Some(&ListSpec::Fullscreen(pipeline)) => DisplayList::fullscreen(name, pipeline),

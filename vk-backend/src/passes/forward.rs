@@ -4,13 +4,14 @@
 use crate::context::Device;
 use crate::error::VkResult;
 use crate::gpu_scene::GpuScene;
+use crate::instances::InstanceBinding;
 use crate::passes::set_viewport;
 use crate::pipelines::{DescriptorSetLayout, GraphicsPipelineDesc, Pipeline, PipelineCache, PipelineLayout};
 use crate::shaders::{ShaderLibrary, ShaderModule};
 use crate::targets::DEPTH_FORMAT;
 use ash::vk;
 use coal_engine::display_list::{Chunk, DisplayList, DrawCommand};
-use coal_engine::frame::{FrameLight, FrameScene};
+use coal_engine::frame::FrameLight;
 use coal_engine::mesh::Vertex;
 use coal_engine::plan::{CUBE_FACES, MAX_SHADOW_MAPS};
 use coal_engine::scene::LightKind;
@@ -85,32 +86,6 @@ pub struct FrameUniforms {
     pub shadow_lights: [u32; MAX_SHADOW_MAPS],
 }
 
-/// Per-draw push constants: `DrawConstants` in common.glsl (112 of the 128 bytes every
-/// device guarantees).
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct DrawConstants {
-    model: [[f32; 4]; 4],
-    normal: [[f32; 4]; 3],
-}
-
-impl DrawConstants {
-    /// A draw's world matrix, and its normal matrix with whether it receives shadows in the
-    /// first row's fourth component.
-    fn of(item: &coal_engine::frame::DrawItem) -> DrawConstants {
-        let n = item.normal_matrix();
-        let receives = if item.receives_shadows { 1.0 } else { 0.0 };
-        DrawConstants {
-            model: item.world.to_cols_array_2d(),
-            normal: [
-                n.x_axis.extend(receives).into(),
-                n.y_axis.extend(0.0).into(),
-                n.z_axis.extend(0.0).into(),
-            ],
-        }
-    }
-}
-
 /// Pipelines, layouts and shaders of the forward pass.
 pub struct ForwardPass {
     device: Arc<Device>,
@@ -118,6 +93,8 @@ pub struct ForwardPass {
     pub frame_layout: DescriptorSetLayout,
     /// Layout of set 1 (material texture and uniforms).
     pub material_layout: DescriptorSetLayout,
+    /// Layout of set 2, the frame's instance data (also the shadow pass's set 0).
+    pub instance_layout: DescriptorSetLayout,
     layout: PipelineLayout,
     vertex: ShaderModule,
     /// forward.frag per set of shadow filters (`COAL_SHADOW_FILTERS`), compiled on first use.
@@ -205,21 +182,19 @@ impl ForwardPass {
             ],
             "forward material set layout",
         )?;
-        let push = [vk::PushConstantRange {
-            stage_flags: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-            offset: 0,
-            size: std::mem::size_of::<DrawConstants>() as u32,
-        }];
+        let instance_layout = crate::instances::instance_set_layout(device)?;
+        // No push constants: every draw's transforms come from the instance set.
         let layout = PipelineLayout::new(
             device,
-            &[frame_layout.raw, material_layout.raw],
-            &push,
+            &[frame_layout.raw, material_layout.raw, instance_layout.raw],
+            &[],
             "forward pipeline layout",
         )?;
         Ok(ForwardPass {
             device: device.clone(),
             frame_layout,
             material_layout,
+            instance_layout,
             layout,
             vertex: shaders.module(device, "forward.vert", &[])?,
             fragments: HashMap::new(),
@@ -362,23 +337,24 @@ impl ForwardPass {
         Ok(raw)
     }
 
-    /// The pipeline layout of every forward pipeline (sets 0-1 and the per-draw push
-    /// constants), for code that records forward draws without a display list (the recording
-    /// floor of `coal bench record`).
+    /// The pipeline layout of every forward pipeline (sets 0-2: frame, material, instances),
+    /// for code that records forward draws without a display list (the recording floor of
+    /// `coal bench record`).
     pub fn layout(&self) -> vk::PipelineLayout {
         self.layout.raw
     }
 
     /// Records one chunk of the forward pass's display list into `cmd` (a secondary command
-    /// buffer inside the pass's rendering), restoring the state the chunk starts from.
+    /// buffer inside the pass's rendering), restoring the state the chunk starts from; the
+    /// list's instances are at `instances` (written for this frame).
     #[allow(clippy::too_many_arguments)]
     pub fn record_chunk(
         &self,
         cmd: vk::CommandBuffer,
         pipeline: vk::Pipeline,
         frame_set: vk::DescriptorSet,
+        instances: InstanceBinding,
         gpu: &GpuScene,
-        frame: &FrameScene,
         list: &DisplayList,
         chunk: &Chunk,
         extent: vk::Extent2D,
@@ -418,6 +394,14 @@ impl ForwardPass {
                 &[frame_set],
                 &[],
             );
+            d.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.layout.raw,
+                2,
+                &[instances.set],
+                &[],
+            );
         }
         set_viewport(d, cmd, extent);
         set_winding(chunk.initial.mirrored.unwrap_or(false));
@@ -436,20 +420,13 @@ impl ForwardPass {
                     mesh = Some(m);
                 }
                 DrawCommand::SetMirrored(m) => set_winding(m),
-                DrawCommand::DrawMesh { draw } => {
-                    let Some((item, gpu_mesh)) = gpu.drawable(frame, draw, mesh) else { continue };
-                    // SAFETY: push-constant range declared in the layout for both stages; the
-                    // mesh's buffers are bound.
+                DrawCommand::DrawInstanced { first, count } => {
+                    let Some(gpu_mesh) = gpu.drawable(mesh) else { continue };
+                    // SAFETY: the mesh's buffers and the instance set are bound; the group's
+                    // instances lie inside the draws buffer written for this list.
                     unsafe {
-                        d.cmd_push_constants(
-                            cmd,
-                            self.layout.raw,
-                            vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-                            0,
-                            bytemuck::bytes_of(&DrawConstants::of(item)),
-                        );
-                        d.cmd_draw_indexed(cmd, gpu_mesh.index_count, 1, 0, 0, 0);
-                    }
+                        d.cmd_draw_indexed(cmd, gpu_mesh.index_count, count, 0, 0, instances.first + first)
+                    };
                 }
                 DrawCommand::BindPipeline(_) | DrawCommand::DrawFullscreen => {}
             }

@@ -3,12 +3,12 @@
 use crate::context::Device;
 use crate::error::VkResult;
 use crate::gpu_scene::GpuScene;
+use crate::instances::InstanceBinding;
 use crate::pipelines::{GraphicsPipelineDesc, Pipeline, PipelineCache, PipelineLayout};
 use crate::shaders::{ShaderLibrary, ShaderModule};
 use crate::targets::DEPTH_FORMAT;
 use ash::vk;
 use coal_engine::display_list::{Chunk, DisplayList, DrawCommand};
-use coal_engine::frame::FrameScene;
 use coal_engine::mesh::Vertex;
 use coal_engine::plan::{ShadowFace, ShadowView};
 use std::mem::offset_of;
@@ -23,10 +23,17 @@ pub struct ShadowPass {
 }
 
 impl ShadowPass {
-    /// Compiles the shader and creates the pipeline (standard depth: cleared to 1, LESS).
-    pub fn new(device: &Arc<Device>, shaders: &ShaderLibrary, cache: &PipelineCache) -> VkResult<ShadowPass> {
+    /// Compiles the shader and creates the pipeline (standard depth: cleared to 1, LESS); its
+    /// set 0 is the frame's instance set, of `instance_layout`.
+    pub fn new(
+        device: &Arc<Device>,
+        shaders: &ShaderLibrary,
+        cache: &PipelineCache,
+        instance_layout: vk::DescriptorSetLayout,
+    ) -> VkResult<ShadowPass> {
+        // The face's clip-from-world, once per chunk: the instances bring their world matrices.
         let push = [vk::PushConstantRange { stage_flags: vk::ShaderStageFlags::VERTEX, offset: 0, size: 64 }];
-        let layout = PipelineLayout::new(device, &[], &push, "shadow pipeline layout")?;
+        let layout = PipelineLayout::new(device, &[instance_layout], &push, "shadow pipeline layout")?;
         let vertex = shaders.module(device, "shadow.vert", &[])?;
         let bindings = [vk::VertexInputBindingDescription {
             binding: 0,
@@ -60,15 +67,15 @@ impl ShadowPass {
         Ok(ShadowPass { device: device.clone(), layout, _vertex: vertex, pipeline })
     }
 
-    /// Records one chunk of a shadow map's display list.
+    /// Records one chunk of a shadow map's display list, whose instances are at `instances`.
     #[allow(clippy::too_many_arguments)]
     pub fn record_chunk(
         &self,
         cmd: vk::CommandBuffer,
         gpu: &GpuScene,
-        frame: &FrameScene,
         view: &ShadowView,
         face: &ShadowFace,
+        instances: InstanceBinding,
         list: &DisplayList,
         chunk: &Chunk,
     ) {
@@ -85,6 +92,22 @@ impl ShadowPass {
             // Slope-scaled bias grows as the surface turns edge-on to the light, which is where
             // acne appears; the clamp keeps grazing surfaces from detaching their shadows.
             d.cmd_set_depth_bias(cmd, view.constant_bias, 0.01, view.slope_bias);
+            d.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.layout.raw,
+                0,
+                &[instances.set],
+                &[],
+            );
+            // SAFETY: 64 bytes of vertex push constants, as declared.
+            d.cmd_push_constants(
+                cmd,
+                self.layout.raw,
+                vk::ShaderStageFlags::VERTEX,
+                0,
+                bytemuck::bytes_of(&face.clip_from_world),
+            );
         }
         // The face's tile: a cube face renders into its part of the atlas only.
         let [x, y, width, height] = face.viewport;
@@ -119,20 +142,13 @@ impl ShadowPass {
                     bind_mesh(m);
                     mesh = Some(m);
                 }
-                DrawCommand::DrawMesh { draw } => {
-                    let Some((item, gpu_mesh)) = gpu.drawable(frame, draw, mesh) else { continue };
-                    let clip = face.clip_from_world * item.world;
-                    // SAFETY: 64 bytes of vertex push constants, as declared.
+                DrawCommand::DrawInstanced { first, count } => {
+                    let Some(gpu_mesh) = gpu.drawable(mesh) else { continue };
+                    // SAFETY: the mesh's buffers and the instance set are bound; the group's
+                    // instances lie inside the draws buffer written for this list.
                     unsafe {
-                        d.cmd_push_constants(
-                            cmd,
-                            self.layout.raw,
-                            vk::ShaderStageFlags::VERTEX,
-                            0,
-                            bytemuck::bytes_of(&clip),
-                        );
-                        d.cmd_draw_indexed(cmd, gpu_mesh.index_count, 1, 0, 0, 0);
-                    }
+                        d.cmd_draw_indexed(cmd, gpu_mesh.index_count, count, 0, 0, instances.first + first)
+                    };
                 }
                 _ => {}
             }

@@ -41,15 +41,18 @@ impl Renderer {
         }
         let buffers = self.resolve_buffers(slot, plan);
         let output = output_image(plan);
+        let (instance_first, instance_time) = self.write_instances(slot, frame, plan)?;
         let prepared = self.prepare_passes(slot, plan, &images, output, ui.as_ref())?;
+        // After prepare_passes, which hands the slot's sets out anew.
+        let instance_set = self.slots[slot].instance_set(self.forward.instance_layout.raw)?;
         let capture = std::mem::take(&mut self.capture_requested);
         let recorder = Recorder {
             device: &self.device,
             plan,
-            frame,
             images: &images,
             buffers: &buffers,
             prepared: &prepared,
+            instances: (instance_set, &instance_first),
             forward: &self.forward,
             shadow: &self.shadow,
             post: &self.post,
@@ -62,7 +65,7 @@ impl Renderer {
             profiler: &self.profiler,
         };
         let (recorded, record_time) = record_secondaries(&self.workers, &recorder)?;
-        let mut stats = FrameStats { record_time, ..FrameStats::default() };
+        let mut stats = FrameStats { record_time, instance_time, ..FrameStats::default() };
         let mut workers: Vec<usize> = recorded.iter().map(|r| r.2).collect();
         workers.sort_unstable();
         workers.dedup();
@@ -90,6 +93,20 @@ impl Renderer {
         self.last_finite =
             plan.finite_checks.as_ref().map(|(_, images)| (finite_writers(plan, images), slot));
         Ok(value)
+    }
+
+    /// Writes the frame's instance data into slot `slot`'s buffers (its previous frame has
+    /// retired); returns where each pass's instances start, and the time it took.
+    fn write_instances(
+        &mut self,
+        slot: usize,
+        frame: &FrameScene,
+        plan: &FramePlan,
+    ) -> VkResult<(Vec<u32>, std::time::Duration)> {
+        let _span = self.profiler.span("write instances");
+        let started = std::time::Instant::now();
+        let first = self.slots[slot].instances.write(frame, &plan.lists, Some(&self.workers))?;
+        Ok((first, started.elapsed()))
     }
 
     /// Every pass's pipeline, sets and constants, from its kind, on this thread before any

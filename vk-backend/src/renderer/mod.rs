@@ -52,13 +52,18 @@ pub struct FrameStats {
     pub passes: Vec<String>,
     /// Secondary command buffers recorded, per pass.
     pub secondaries: Vec<usize>,
-    /// Draws recorded, per pass.
+    /// The frame's draws each pass drew (an instanced draw counts each instance).
     pub draws: Vec<usize>,
+    /// Draw calls recorded, per pass (an instanced draw is one).
+    pub draw_calls: Vec<usize>,
     /// Worker threads that recorded at least one secondary.
     pub workers_used: usize,
     /// Wall time of the recording phase: every pass's secondaries recorded on the workers
     /// (from the first chunk started to the last one ended; not the primary or submission).
     pub record_time: std::time::Duration,
+    /// Wall time of writing the frame's instance data (every draw's transforms, every pass's
+    /// instances) on the main thread and the workers, before recording.
+    pub instance_time: std::time::Duration,
 }
 
 /// Renders [`FrameScene`]s of one uploaded [`SceneAssets`] into colour targets.
@@ -177,7 +182,7 @@ impl Renderer {
         workers: usize,
     ) -> VkResult<Renderer> {
         let forward = ForwardPass::new(device, &shaders)?;
-        let shadow = ShadowPass::new(device, &shaders, &pipeline_cache)?;
+        let shadow = ShadowPass::new(device, &shaders, &pipeline_cache, forward.instance_layout.raw)?;
         let post = PostPass::new(device, &shaders)?;
         let deferred = DeferredLighting::new(device, &shaders, forward.frame_layout.raw)?;
         let workers = workers.max(1);

@@ -88,6 +88,7 @@ impl Primary<'_> {
             stats.passes.push(pass.name.clone());
             stats.secondaries.push(secondaries.len());
             stats.draws.push(plan.lists.get(i).map_or(0, |l| l.draws));
+            stats.draw_calls.push(plan.lists.get(i).map_or(0, |l| l.draw_calls));
         }
         let output_access = self.output.and_then(|o| imported.get(&o).copied()).unwrap_or(target.before);
         if output_access != target.after {

@@ -9,7 +9,6 @@ use crate::error::{VkError, VkResult};
 use crate::passes::{DeferredLighting, ForwardPass, PostPass, ShadowPass};
 use ash::vk;
 use coal_engine::display_list::Chunk;
-use coal_engine::frame::FrameScene;
 use coal_engine::graph::{Access, ClearValue, LoadOp, ResourceId, StoreOp};
 use coal_engine::plan::FramePlan;
 use coal_engine::profile::Profiler;
@@ -149,11 +148,12 @@ fn begin_secondary(
 pub(super) struct Recorder<'a> {
     pub(super) device: &'a Arc<Device>,
     pub(super) plan: &'a FramePlan,
-    pub(super) frame: &'a FrameScene,
     pub(super) images: &'a HashMap<ResourceId, FrameImage>,
     pub(super) buffers: &'a HashMap<ResourceId, vk::Buffer>,
     /// Per pass, what its kind prepared.
     pub(super) prepared: &'a [Prepared],
+    /// The frame's instance set, and where each pass's instances start in it.
+    pub(super) instances: (vk::DescriptorSet, &'a [u32]),
     pub(super) forward: &'a ForwardPass,
     pub(super) shadow: &'a ShadowPass,
     pub(super) post: &'a PostPass,
@@ -167,6 +167,12 @@ pub(super) struct Recorder<'a> {
 }
 
 impl Recorder<'_> {
+    /// Where pass `index`'s instances are: the frame's instance set and the list's first entry.
+    pub(super) fn instances(&self, index: usize) -> crate::instances::InstanceBinding {
+        let first = self.instances.1.get(index).copied().unwrap_or(0);
+        crate::instances::InstanceBinding { set: self.instances.0, first }
+    }
+
     /// The size pass `index` renders at: its first written image's.
     pub(super) fn extent(&self, index: usize) -> vk::Extent2D {
         let pass = &self.plan.graph.passes[index];
@@ -184,11 +190,12 @@ impl Recorder<'_> {
         let pass = &self.plan.graph.passes[index];
         let list = &self.plan.lists[index];
         let worker = rayon::current_thread_index().unwrap_or(0) % self.pools.len();
-        let draws = list.commands[chunk.commands.clone()]
-            .iter()
-            .filter(|c| matches!(c, coal_engine::display_list::DrawCommand::DrawMesh { .. }))
-            .count();
-        let _span = self.profiler.span_with(&format!("record {}", pass.name), &[("draws", &draws)]);
+        let commands = &list.commands[chunk.commands.clone()];
+        let calls = commands.iter().filter(|c| c.is_draw()).count();
+        let draws: usize = commands.iter().map(|c| c.instances().len()).sum();
+        let _span = self
+            .profiler
+            .span_with(&format!("record {}", pass.name), &[("draw calls", &calls), ("draws", &draws)]);
         // Each worker only ever locks its own pools: the lock is uncontended, and it is what
         // makes the command pool externally synchronised as Vulkan requires.
         let mut pools = self.pools[worker].lock().unwrap_or_else(|e| e.into_inner());

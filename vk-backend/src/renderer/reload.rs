@@ -75,8 +75,8 @@ impl Renderer {
             rebuilt += ui.reload(shaders, cache, changed)?;
         }
         if changed("shadow.vert") {
-            // The pass is only its pipeline and a push-constant layout: make it again whole.
-            self.shadow = ShadowPass::new(&self.device, shaders, cache)?;
+            // The pass is only its pipeline and layout: make it again whole.
+            self.shadow = ShadowPass::new(&self.device, shaders, cache, self.forward.instance_layout.raw)?;
             rebuilt += 1;
         }
         Ok(rebuilt)

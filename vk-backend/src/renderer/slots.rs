@@ -1,9 +1,10 @@
-//! Per-frame-slot resources: the primary command buffer, the frame's uniforms and descriptor
-//! sets, the transient images, and each worker's command pool for secondaries.
+//! Per-frame-slot resources: the primary command buffer, the frame's uniforms, instance data and
+//! descriptor sets, the transient images, and each worker's command pool for secondaries.
 
 use super::set_cache::SetCache;
 use crate::context::Device;
 use crate::error::{VkError, VkResult};
+use crate::instances::FrameInstances;
 use crate::passes::forward::FrameUniforms;
 use crate::resources::{Buffer, BufferDesc};
 use ash::vk;
@@ -35,6 +36,8 @@ pub(super) struct FrameSlot {
     pool: vk::CommandPool,
     cmd: vk::CommandBuffer,
     pub uniforms: Buffer,
+    /// The frame's instance records and each pass's instances (see `crate::instances`).
+    pub instances: FrameInstances,
     descriptors: SetCache,
     /// The finite checks' counters (host-visible), made on the first frame that checks.
     pub finite_counts: Option<Buffer>,
@@ -77,8 +80,9 @@ impl FrameSlot {
             &[
                 vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 4 },
                 vk::DescriptorPoolSize {
+                    // The finite checks' counters and the instance set's two buffers.
                     ty: vk::DescriptorType::STORAGE_BUFFER,
-                    descriptor_count: coal_engine::plan::MAX_FINITE_CHECKS as u32,
+                    descriptor_count: coal_engine::plan::MAX_FINITE_CHECKS as u32 + 2,
                 },
                 vk::DescriptorPoolSize {
                     ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
@@ -103,6 +107,7 @@ impl FrameSlot {
             pool,
             cmd,
             uniforms,
+            instances: FrameInstances::new(device, &format!("frame slot {index}"))?,
             descriptors,
             finite_counts: None,
             submitted: 0,
@@ -169,6 +174,14 @@ impl FrameSlot {
         }
         // SAFETY: the set is new; the views and sampler are alive for the frame.
         unsafe { device.raw.update_descriptor_sets(&writes, &[]) };
+        Ok(set)
+    }
+
+    /// The instance set of this frame: the slot's instance buffers, as [`FrameInstances::write`]
+    /// left them.
+    pub fn instance_set(&self, layout: vk::DescriptorSetLayout) -> VkResult<vk::DescriptorSet> {
+        let set = self.descriptors.take(layout, &format!("instance set (slot {})", self.index))?;
+        self.instances.write_set(set);
         Ok(set)
     }
 

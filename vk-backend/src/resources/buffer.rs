@@ -132,6 +132,16 @@ impl Buffer {
         slice[offset..offset + data.len()].copy_from_slice(data);
     }
 
+    /// The mapped bytes of a host-visible buffer, to write in place. Panics on device-local
+    /// memory (a caller bug).
+    pub fn mapped_mut(&mut self) -> &mut [u8] {
+        let name = &self.desc.name;
+        self.allocation
+            .as_mut()
+            .and_then(|a| a.mapped_slice_mut())
+            .unwrap_or_else(|| panic!("buffer {name} is not host-visible"))
+    }
+
     /// The mapped bytes of a host-visible buffer.
     pub fn mapped(&self) -> &[u8] {
         self.allocation

@@ -185,5 +185,6 @@ fn record_draws(cx: &Recorder, cmd: vk::CommandBuffer, index: usize, prepared: &
         return;
     };
     let list = &cx.plan.lists[index];
-    cx.forward.record_chunk(cmd, pipeline, *frame_set, gpu, cx.frame, list, chunk, cx.extent(index));
+    let instances = cx.instances(index);
+    cx.forward.record_chunk(cmd, pipeline, *frame_set, instances, gpu, list, chunk, cx.extent(index));
 }

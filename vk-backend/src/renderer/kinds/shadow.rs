@@ -61,7 +61,7 @@ impl FramePass for ShadowMaps {
         let Some(gpu) = cx.gpu else { return };
         let view = cx.plan.shadow_views.iter().find(|v| v.light == light);
         if let Some((view, face)) = view.and_then(|v| Some((v, v.faces.get(face)?))) {
-            cx.shadow.record_chunk(cmd, gpu, cx.frame, view, face, &cx.plan.lists[index], chunk);
+            cx.shadow.record_chunk(cmd, gpu, view, face, cx.instances(index), &cx.plan.lists[index], chunk);
         }
     }
 }

@@ -309,15 +309,7 @@ fn transparent_draws_get_their_own_pass_after_the_sky_back_to_front() {
     let plan = plan_frame(&frame, &settings, HEADLESS).unwrap();
     assert_eq!(plan.graph.pass_names(), ["forward", "sky", "transparent", "tonemap", "readback"]);
     assert_eq!(plan.lists[0].draws, 1, "the forward pass draws only the opaque object");
-    let order: Vec<u32> = plan.lists[2]
-        .commands
-        .iter()
-        .filter_map(|c| match c {
-            coal_engine::display_list::DrawCommand::DrawMesh { draw } => Some(*draw),
-            _ => None,
-        })
-        .collect();
-    assert_eq!(order, [2, 1], "the farther draw first");
+    assert_eq!(plan.lists[2].instances, [2, 1], "the farther draw first");
     // Deferred: the G-buffer leaves them out too; an opaque scene has no transparent pass.
     let deferred = RenderSettings { path: RenderPath::Deferred, ..settings.clone() };
     let plan = plan_frame(&frame, &deferred, HEADLESS).unwrap();
@@ -503,4 +495,22 @@ fn a_pass_of_a_kind_no_entry_runs_is_refused_by_name() {
     forward.kind = PassKind::new(&FOREIGN);
     let err = check_kinds(&plan).unwrap_err();
     assert!(err.contains("\"forward\"") && err.contains("Forward"), "{err}");
+}
+
+#[test]
+fn copies_of_one_mesh_are_one_draw_call_in_the_camera_and_shadow_lists() {
+    let copies =
+        (0..2000).map(|i| draw(Vec3::new((i % 50) as f32 * 0.05 - 1.25, 0.0, (i / 50) as f32 * -0.05), true));
+    let frame = scene(vec![sun(true)], copies.collect());
+    for (path, list) in [("forward", "forward"), ("deferred", "gbuffer")] {
+        let settings = RenderSettings::from_assignments(&["bloom=off", &format!("path={path}")]).unwrap();
+        let plan = plan_frame(&frame, &settings, HEADLESS).unwrap();
+        for name in ["shadow 0", list] {
+            let list = &plan.lists[plan.graph.pass_names().iter().position(|p| *p == name).unwrap()];
+            assert_eq!((list.draws, list.draw_calls), (2000, 1), "{name}");
+        }
+        let off = RenderSettings { instancing: false, ..settings };
+        let plan = plan_frame(&frame, &off, HEADLESS).unwrap();
+        assert!(plan.lists.iter().filter(|l| l.draws == 2000).all(|l| l.draw_calls == 2000));
+    }
 }
