@@ -114,15 +114,30 @@ fn bench_editor_runs_in_a_window() {
 }
 
 #[test]
-fn bench_record_prints_its_five_tables_scaled_down() {
+fn bench_record_prints_its_six_tables_scaled_down() {
     let o = coal(&["bench", "record", "--rounds", "1", "--scale", "1000"]);
     assert_exit(&o, 0, true);
     let text = stdout(&o);
-    for table in
-        ["1. recording floor", "2. worker threads", "3. granularity", "4. wgpu", "5. memory", "headline:"]
-    {
+    for table in [
+        "1. recording floor",
+        "2. worker threads",
+        "3. granularity",
+        "4. wgpu",
+        "5. memory",
+        "6. instanced",
+        "headline:",
+    ] {
         assert!(text.contains(table), "no '{table}' in:\n{text}");
     }
+    // The instanced table's 10 copies: a call per copy and pass without instancing, one with.
+    let row = |instancing: &str| {
+        let prefix = format!("{instancing:>11}  ");
+        text.lines()
+            .find(|l| l.starts_with(&prefix))
+            .unwrap_or_else(|| panic!("no {instancing} row:\n{text}"))
+    };
+    assert!(row("off").contains("shadow 0 10 (10), forward 10 (10)"), "{}", row("off"));
+    assert!(row("on").contains("shadow 0 1 (10), forward 1 (10)"), "{}", row("on"));
     // One line gives the demo's transient memory with and without aliasing.
     let memory =
         text.lines().find(|l| l.contains("transient") && l.contains("aliased")).expect("memory line");

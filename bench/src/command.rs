@@ -26,7 +26,8 @@ pub enum BenchCommand {
         rounds: usize,
     },
     /// Command recording: the floor of raw ash calls against the display-list path, 1 vs 2
-    /// worker threads, secondary-buffer granularity, wgpu's renderpass workload, and memory.
+    /// worker threads, secondary-buffer granularity, wgpu's renderpass workload, memory, and
+    /// 10,000 copies of a mesh with and without instanced draws.
     Record {
         /// Rounds to take the median of (wgpu's workload, which lavapipe executes slowly,
         /// takes at most 5).

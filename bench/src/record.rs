@@ -1,12 +1,14 @@
 //! `coal bench record`: what recording draws into secondary command buffers costs, against a
 //! floor of raw ash calls, across worker threads and chunk sizes, on wgpu's `renderpass`
-//! workload, and in memory. Prints what it measured; asserts no timing.
+//! workload, in memory, and with instanced draws against a call per draw. Prints what it
+//! measured; asserts no timing.
 //!
 //! Every figure of a table comes from the same run (ratios are never taken across runs), and
 //! each is the median of the rounds, after one warm-up round that pays the driver's first-use
 //! costs (lavapipe JIT-compiles pipelines at first use).
 
 mod command_memory;
+mod instanced;
 mod renderpass;
 
 use coal_engine::bench_stats::{ratio, Spread};
@@ -484,7 +486,7 @@ fn floor_table(rig: &ForwardRig, rounds: usize, scale: usize) -> Result<(String,
          against the display-list path (ForwardPass::record_chunk), one secondary, begin..end\n",
     );
     out += "   draws: unit cubes on a grid the camera sees whole, so the frustum culls nothing; the list \
-            is built without instancing (a call per draw)\n";
+            is built without instancing (a call per draw; table 6 has it on)\n";
     out += "   times per draw: median (min-max) over the rounds, ns; list over floor with its range\n";
     out += &format!(
         "{:>9} {:>7} {:>24} {:>24} {:>14}  {}\n",
@@ -743,7 +745,7 @@ fn demo_transients(device: &Arc<Device>) -> Result<String, CliError> {
     ))
 }
 
-/// `coal bench record`: the five recording tables (see the module doc); `rounds` per figure.
+/// `coal bench record`: the six recording tables (see the module doc); `rounds` per figure.
 pub fn record(rounds: usize, scale: usize) -> Result<String, CliError> {
     let rounds = rounds.max(1);
     let started = Instant::now();
@@ -774,10 +776,15 @@ pub fn record(rounds: usize, scale: usize) -> Result<String, CliError> {
     out += "5. memory\n";
     out += &demo_transients(&device)?;
     out += &memory;
+    out += "\n";
+    let copies = scaled(instanced::COPIES, scale);
+    let (instanced, [record_off, record_on]) = instanced::table(&device, rounds, copies)?;
+    out += &instanced;
     out += &format!("\n(total benchmark time {:.1} s)\n", started.elapsed().as_secs_f64());
     out += &format!(
         "headline: floor ratio at {} draws {ratio:.2}x (goal <= 1.3x); 2-thread recording speedup \
-         {speedup:.2}x (goal 1.7x); wgpu renderpass workload record {:.2} ms on 1 thread, {:.2} ms on 2\n",
+         {speedup:.2}x (goal 1.7x); wgpu renderpass workload record {:.2} ms on 1 thread, {:.2} ms on 2; \
+         {copies} copies recorded in {record_off:.3} ms without instancing, {record_on:.3} ms with\n",
         scaled(FLOOR_DRAWS[2], scale),
         ms(workload.record_single),
         ms(workload.record_multi)
