@@ -16,7 +16,7 @@ layout(location = 2) out vec4 out_emission;
 void main() {
     Surface o = fragment_surface();
     out_albedo = vec4(o.base.rgb, o.metallic);
-    out_normal = pack_gbuffer_normal(o.n, o.roughness, draw.normal_col0.w > 0.5, material_light_model() == 1);
+    out_normal = pack_gbuffer_normal(o.n, o.roughness, in_receives_shadows > 0.5, material_light_model() == 1);
 #ifdef COAL_GBUFFER_EMISSION
     out_emission = vec4(o.emissive, o.occlusion);
 #endif

@@ -1,6 +1,6 @@
-// Set 1 and the push constants of the passes that draw meshes (forward, G-buffer): the
-// material and the per-draw transform. Must match vk-backend/src/gpu_scene/materials.rs and
-// vk-backend/src/passes/forward.rs.
+// Set 1 of the passes that draw meshes (forward, G-buffer): the material. Must match
+// vk-backend/src/gpu_scene/materials.rs and vk-backend/src/passes/forward.rs. The per-draw
+// transforms are in instance.glsl.
 #ifndef COAL_MATERIAL_GLSL
 #define COAL_MATERIAL_GLSL
 
@@ -36,11 +36,6 @@ layout(set = 1, binding = 3) uniform sampler2D metallic_roughness_map;
 layout(set = 1, binding = 4) uniform sampler2D occlusion_map;
 // Emitted colour (sRGB, decoded by the format).
 layout(set = 1, binding = 5) uniform sampler2D emissive_map;
-
-// The material's light model, or the frame's override (see frame.glsl).
-int material_light_model() {
-    return frame.light_count.z == 0u ? int(material.params.z + 0.5) : int(frame.light_count.z) - 1;
-}
 
 bool material_has(int slot) {
     return material.slots[2 * slot].w >= 0.0;

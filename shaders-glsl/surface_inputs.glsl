@@ -2,7 +2,8 @@
 #ifndef COAL_SURFACE_INPUTS_GLSL
 #define COAL_SURFACE_INPUTS_GLSL
 
-#include "material.glsl"
+#include "common.glsl"
+#include "alpha_test.glsl"
 
 layout(location = 0) in vec3 in_world_pos;
 layout(location = 1) in vec3 in_normal;
@@ -11,6 +12,8 @@ layout(location = 3) in vec3 in_tangent;
 layout(location = 4) in vec3 in_bitangent;
 layout(location = 5) in vec2 in_uv1;
 layout(location = 6) in vec4 in_color;
+// 1 when the draw receives shadows (from its instance record, see forward.vert).
+layout(location = COAL_RECEIVES_SHADOWS_LOCATION) flat in float in_receives_shadows;
 
 SurfaceInputs surface_inputs() {
     SurfaceInputs s;
@@ -23,19 +26,9 @@ SurfaceInputs surface_inputs() {
     return s;
 }
 
-// Whether an alpha-masked fragment of alpha `a` is cut away. The alpha is scaled up by the mip
-// level the texture is read at (Golus's mip-aware cutoff): box-filtered mips average a thin
-// opaque shape with its clear surroundings, so without it foliage and fences thin out and
-// vanish in the distance. Alpha-to-coverage would do better but needs MSAA, which Coal has not.
-bool material_cut(float a, SurfaceInputs s) {
-    if (material_alpha_mode() != ALPHA_MASK) {
-        return false;
-    }
-    if (material_has(SLOT_BASE_COLOR)) {
-        float level = textureQueryLod(base_color_map, material_uv(SLOT_BASE_COLOR, s.uv0, s.uv1)).x;
-        a *= 1.0 + max(level, 0.0) * 0.25;
-    }
-    return a < material.alpha.y;
+// The material's light model, or the frame's override (see frame.glsl).
+int material_light_model() {
+    return frame.light_count.z == 0u ? int(material.params.z + 0.5) : int(frame.light_count.z) - 1;
 }
 
 // The material at this fragment, lit from the side the camera sees: a back face (thin or

@@ -137,6 +137,13 @@ macro_rules! goldens {
 }
 
 goldens! {
+    gltf_masked: Golden {
+        name: "gltf_masked",
+        scene: "gltf_masked",
+        set: &["bloom=off"],
+        // The fence opaque: a solid panel and a solid shadow instead of bars.
+        off: Off::Replace("\"fence\")))", "\"fence\"), material: Some((alpha_mode: Some(Opaque)))))"),
+    };
     gltf_pbr: Golden {
         name: "gltf_pbr",
         scene: "gltf_pbr",

@@ -284,6 +284,9 @@ pub struct DrawItem {
     /// Its material emits light or has an occlusion texture: on the deferred path the G-buffer
     /// then needs its emission target.
     pub emission_target: bool,
+    /// Its material is alpha-masked: depth-only passes (shadow maps) bind the material and
+    /// draw it through the alpha test.
+    pub alpha_masked: bool,
     /// The entity this draw belongs to, for picking and outlines.
     pub entity: Option<hecs::Entity>,
 }
@@ -391,6 +394,7 @@ mod tests {
             receives_shadows: true,
             transparent: false,
             emission_target: false,
+            alpha_masked: false,
             entity: None,
         }
     }

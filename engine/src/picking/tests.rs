@@ -318,6 +318,7 @@ fn draw(mesh: u32, world: Mat4, assets: &SceneAssets, entity: Option<hecs::Entit
         receives_shadows: true,
         transparent: false,
         emission_target: false,
+        alpha_masked: false,
         entity,
     }
 }

@@ -77,6 +77,7 @@ fn extract_draws(world: &World, assets: &SceneAssets) -> Vec<DrawItem> {
                         let material = render.material_override.unwrap_or(material);
                         let asset = assets.materials.get(material.0 as usize);
                         let transparent = asset.is_some_and(|m| m.material.blends());
+                        let alpha_masked = asset.is_some_and(|m| m.material.alpha_cutoff().is_some());
                         let emission_target = asset.is_some_and(|m| {
                             m.occlusion_texture.is_some() || m.material.emissive.iter().any(|&e| e > 0.0)
                         });
@@ -89,6 +90,7 @@ fn extract_draws(world: &World, assets: &SceneAssets) -> Vec<DrawItem> {
                             receives_shadows: render.receives_shadows,
                             transparent,
                             emission_target,
+                            alpha_masked,
                             entity: Some(entity),
                         })
                     }))

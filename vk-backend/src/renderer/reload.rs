@@ -74,10 +74,11 @@ impl Renderer {
         if let Some(ui) = self.ui.pass_mut() {
             rebuilt += ui.reload(shaders, cache, changed)?;
         }
-        if changed("shadow.vert") {
-            // The pass is only its pipeline and a push-constant layout: make it again whole.
-            self.shadow = ShadowPass::new(&self.device, shaders, cache)?;
-            rebuilt += 1;
+        if ["shadow.vert", "shadow_masked.vert", "shadow_masked.frag"].into_iter().any(changed) {
+            // The pass is only its pipelines and layout: make it again whole.
+            let layouts = (self.forward.instance_layout.raw, self.forward.material_layout.raw);
+            self.shadow = ShadowPass::new(&self.device, shaders, cache, layouts)?;
+            rebuilt += 2;
         }
         Ok(rebuilt)
     }
