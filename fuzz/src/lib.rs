@@ -202,9 +202,17 @@ pub fn gltf(data: &[u8], name: &str) {
             }
             for m in &model.materials {
                 check_material(&m.material);
-                for t in [m.base_color_texture, m.normal_texture].into_iter().flatten() {
+                let slots = coal_engine::frame::TextureSlot::ALL;
+                for t in slots.iter().filter_map(|&slot| m.texture(slot)) {
                     assert!(t < model.textures.len(), "material '{}' names texture {t}", m.material.name);
                 }
+                for s in &m.sampling {
+                    assert!(s.transform.rows().iter().flatten().all(|x| x.is_finite()), "{s:?}");
+                    assert!(s.uv_set <= 1, "{s:?}");
+                }
+                let numbers = [m.material.normal_scale, m.material.occlusion_strength];
+                let cutoff = m.material.alpha_cutoff().unwrap_or(0.5);
+                assert!(numbers.iter().all(|x| x.is_finite()) && (0.0..=1.0).contains(&cutoff), "{:?}", m.material);
             }
             model.textures.iter().for_each(check_texture);
             for (i, node) in model.nodes.iter().enumerate() {
