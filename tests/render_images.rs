@@ -246,6 +246,34 @@ fn forward_and_deferred_agree() {
     assert!(off < 0.001, "{:.3}% of pixels differ by more than {CHANNEL_TOLERANCE}", off * 100.0);
 }
 
+/// The glTF material suite (every texture slot, vertex colours, UV set 1) gives the same image on
+/// both paths: the deferred one carries emission and occlusion in the G-buffer's emission
+/// target, which only frames with such materials get.
+#[test]
+fn gltf_materials_agree_between_forward_and_deferred() {
+    const MIN_PSNR_DB: f64 = 40.0;
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/scenes/gltf_pbr.scene.ron");
+    let mut scene = coal::headless::load_scene(None, Some(&path)).expect("the glTF scene loads");
+    let size = (192, 192);
+    let forward =
+        render_validated_with(&mut scene, size, vk::Format::R8G8B8A8_SRGB, &["path=forward", "bloom=off"]);
+    let deferred =
+        render_validated_with(&mut scene, size, vk::Format::R8G8B8A8_SRGB, &["path=deferred", "bloom=off"]);
+    let (a, b) = (forward.image.to_rgba8(), deferred.image.to_rgba8());
+    let same = psnr(&a, &b);
+    assert!(same >= MIN_PSNR_DB, "forward vs deferred PSNR {same:.1} dB < {MIN_PSNR_DB}");
+    // Emission and occlusion reach the deferred image: without them it is another image.
+    let mut plain = coal::headless::load_scene(None, Some(&path)).expect("loads");
+    for m in &mut plain.scene.assets.materials {
+        m.material.emissive = [0.0; 3];
+        m.occlusion_texture = None;
+    }
+    let dark =
+        render_validated_with(&mut plain, size, vk::Format::R8G8B8A8_SRGB, &["path=deferred", "bloom=off"]);
+    let dark_psnr = psnr(&dark.image.to_rgba8(), &b);
+    assert!(dark_psnr < MIN_PSNR_DB, "emission and occlusion must show: PSNR {dark_psnr:.1} dB without them");
+}
+
 /// 64 lights (the scene's sun, 62 point lights on a grid and one more at the centre) are all
 /// shaded on both paths: changing the colour of the 64th changes the image; a 65th is dropped.
 #[test]

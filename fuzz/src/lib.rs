@@ -212,7 +212,11 @@ pub fn gltf(data: &[u8], name: &str) {
                 }
                 let numbers = [m.material.normal_scale, m.material.occlusion_strength];
                 let cutoff = m.material.alpha_cutoff().unwrap_or(0.5);
-                assert!(numbers.iter().all(|x| x.is_finite()) && (0.0..=1.0).contains(&cutoff), "{:?}", m.material);
+                assert!(
+                    numbers.iter().all(|x| x.is_finite()) && (0.0..=1.0).contains(&cutoff),
+                    "{:?}",
+                    m.material
+                );
             }
             model.textures.iter().for_each(check_texture);
             for (i, node) in model.nodes.iter().enumerate() {

@@ -72,12 +72,15 @@ impl EditorState {
     }
 
     /// Adds a glTF file's node hierarchy, one undo step, resting on the surface under `at` (a
-    /// viewport position) or where the file places it.
+    /// viewport position), or where the file places it with the view framing it.
     pub fn add_gltf(&mut self, path: &std::path::Path, at: Option<Pos2>) {
         match crate::clipboard::read_gltf(&mut self.doc, path) {
             Ok((pasted, warnings)) => {
                 for w in warnings {
                     self.console.push(Level::Warn, w, None);
+                }
+                if at.is_none() && !pasted.bounds.is_empty() {
+                    self.camera.focus(&pasted.bounds);
                 }
                 self.insert_pasted(pasted, at, "Add");
             }

@@ -148,8 +148,17 @@ fn summary_warnings(
             list(attributes.morphed_meshes.clone())
         ));
     }
-    if doc.animations().len() > 0 {
-        out.push(format!("{} animation(s) not imported", doc.animations().len()));
+    let animations: Vec<String> = doc
+        .animations()
+        .map(|a| a.name().map_or_else(|| format!("animation {}", a.index()), str::to_owned))
+        .collect();
+    if !animations.is_empty() {
+        // Coal's TrsAnimation is constant rates that run for ever; keyframed channels, which
+        // end or loop, do not fit it.
+        out.push(format!(
+            "animation(s) {} not imported (keyframes do not fit Coal's constant-rate TRS animation)",
+            list(animations)
+        ));
     }
     out.into_iter().map(|w| prefixed(path, w)).collect()
 }
