@@ -46,16 +46,28 @@ pub fn whole_image_region(aspect: vk::ImageAspectFlags, width: u32, height: u32)
         .image_extent(vk::Extent3D { width, height, depth: 1 })
 }
 
-/// Copies `image` (single mip, colour, currently in `access`) into host memory and leaves it in
-/// `TRANSFER_SRC_OPTIMAL`. Panics on formats with no readback conversion.
+/// Copies `image` (its first mip, colour, every subresource currently in `access`) into host
+/// memory and leaves it in `TRANSFER_SRC_OPTIMAL`. Panics on formats with no readback conversion.
 pub fn read_image(device: &Arc<Device>, image: &Image, access: ImageAccess) -> VkResult<ReadbackImage> {
+    read_image_level(device, image, 0, access)
+}
+
+/// [`read_image`] of mip `level`.
+pub fn read_image_level(
+    device: &Arc<Device>,
+    image: &Image,
+    level: u32,
+    access: ImageAccess,
+) -> VkResult<ReadbackImage> {
     let desc = &image.desc;
     let texel = texel_size(desc.format).unwrap_or_else(|| panic!("no readback for {:?}", desc.format));
-    let size = desc.width as u64 * desc.height as u64 * texel as u64;
+    let (width, height) = ((desc.width >> level).max(1), (desc.height >> level).max(1));
+    let size = width as u64 * height as u64 * texel as u64;
     let buffer = Buffer::new(device, BufferDesc::readback(size).name(format!("{} readback", desc.name)))?;
     device.one_shot("readback", |cmd| {
         image_barrier(device, cmd, image, access, ImageAccess::TransferSrc);
-        let region = whole_image_region(vk::ImageAspectFlags::COLOR, desc.width, desc.height);
+        let mut region = whole_image_region(vk::ImageAspectFlags::COLOR, width, height);
+        region.image_subresource.mip_level = level;
         // SAFETY: the image is in TRANSFER_SRC_OPTIMAL and the buffer holds every texel.
         unsafe {
             device.raw.cmd_copy_image_to_buffer(
@@ -68,12 +80,7 @@ pub fn read_image(device: &Arc<Device>, image: &Image, access: ImageAccess) -> V
         };
         host_read_barrier(device, cmd, vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE);
     })?;
-    Ok(ReadbackImage {
-        width: desc.width,
-        height: desc.height,
-        format: desc.format,
-        data: buffer.mapped()[..size as usize].to_vec(),
-    })
+    Ok(ReadbackImage { width, height, format: desc.format, data: buffer.mapped()[..size as usize].to_vec() })
 }
 
 impl ReadbackImage {

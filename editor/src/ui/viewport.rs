@@ -100,8 +100,12 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
         state.gizmo.viewport_drag = None;
     }
 
-    // A model dragged from the assets panel spawns where the cursor ray meets the scene; so do
-    // files dropped onto the window from outside.
+    spawn_drops(state, ui, rect, &response);
+}
+
+/// A model dragged from the assets panel spawns where the cursor ray meets the scene; so do
+/// files dropped onto the window from outside.
+fn spawn_drops(state: &mut EditorState, ui: &egui::Ui, rect: Rect, response: &egui::Response) {
     if let Some(path) = response.dnd_release_payload::<PathBuf>() {
         if let Some(pos) = ui.input(|i| i.pointer.interact_pos()) {
             spawn_dropped(state, rect, pos, &path);

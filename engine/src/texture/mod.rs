@@ -1,4 +1,5 @@
-//! Decoded RGBA8 textures with their full mip chain.
+//! Decoded RGBA8 textures: their first level, the rest made on the GPU by the renderer (or on
+//! the CPU with [`TextureData::with_cpu_mips`] where a device cannot blit them).
 
 mod mips;
 mod opacity;
@@ -30,14 +31,15 @@ pub struct TextureData {
     pub height: u32,
     /// How the bytes are encoded.
     pub color_space: ColorSpace,
-    /// RGBA8 rows, tightly packed; `mips[0]` is full size, each next level
-    /// halves both sides (rounding down, at least 1) down to 1x1.
+    /// RGBA8 rows, tightly packed; `mips[0]` is full size, each next level (when made on the
+    /// CPU, see [`TextureData::with_cpu_mips`]) halves both sides (rounding down, at least 1)
+    /// down to 1x1. Loaders give the first level only: the renderer blits the rest on the GPU.
     pub mips: Vec<Vec<u8>>,
 }
 
 impl TextureData {
-    /// A texture from tightly packed RGBA8 pixels; builds the mip chain.
-    /// `None` when a side is zero or `pixels` has the wrong length.
+    /// A texture of one level from tightly packed RGBA8 pixels. `None` when a side is zero or
+    /// `pixels` has the wrong length.
     pub fn from_rgba8(
         name: impl Into<String>,
         width: u32,
@@ -49,13 +51,17 @@ impl TextureData {
         if width == 0 || height == 0 || pixels.len() != expected {
             return None;
         }
-        Some(TextureData {
-            name: name.into(),
-            width,
-            height,
-            color_space,
-            mips: mips::build_chain(pixels, width, height, color_space),
-        })
+        Some(TextureData { name: name.into(), width, height, color_space, mips: vec![pixels] })
+    }
+
+    /// The texture with its whole chain made on the CPU (a box filter, sRGB averaged in linear
+    /// light) from its first level: for devices that cannot blit mips of its format.
+    pub fn with_cpu_mips(mut self) -> TextureData {
+        if self.mips.len() == 1 {
+            let level0 = std::mem::take(&mut self.mips[0]);
+            self.mips = mips::build_chain(level0, self.width, self.height, self.color_space);
+        }
+        self
     }
 
     /// A 1x1 texture of one colour. It is [`ColorSpace::Linear`] so values
@@ -172,7 +178,7 @@ pub fn fallback_texture() -> TextureData {
         width: SIZE,
         height: SIZE,
         color_space: ColorSpace::Srgb,
-        mips: mips::build_chain(pixels, SIZE, SIZE, ColorSpace::Srgb),
+        mips: vec![pixels],
     }
 }
 

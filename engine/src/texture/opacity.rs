@@ -12,7 +12,7 @@ fn opacity_channel(mask: &TextureData) -> impl Fn(usize) -> u8 + '_ {
 }
 
 /// `base` (or white, when the material has no colour texture) with its alpha replaced by
-/// `mask`'s opacity, the mask resampled to the base's size by the nearest texel; mips rebuilt.
+/// `mask`'s opacity, the mask resampled to the base's size by the nearest texel (one level).
 pub fn with_opacity(base: Option<&TextureData>, mask: &TextureData) -> TextureData {
     let (width, height) = base.map_or((mask.width, mask.height), |b| (b.width, b.height));
     let mut pixels = match base {
@@ -54,7 +54,7 @@ mod tests {
         let alpha: Vec<u8> = out.mips[0].chunks_exact(4).map(|t| t[3]).collect();
         assert_eq!(alpha, [255, 0, 255, 0]);
         assert!(out.mips[0].chunks_exact(4).all(|t| t[..3] == [10, 20, 30]));
-        assert_eq!(out.mips.len(), 2, "the mips are rebuilt");
+        assert_eq!(out.mips.len(), 1, "one level: the mips are made from it on upload");
     }
 
     #[test]

@@ -25,7 +25,8 @@ fn loaded_png_has_full_mip_chain() {
     let t = load_texture(&path, ColorSpace::Srgb).expect("png loads");
     assert_eq!((t.width, t.height), (12, 5));
     assert_eq!(&t.mips[0][..4], &[0, 0, 0, 255]);
-    assert_chain_complete(&t);
+    assert_eq!(t.mips.len(), 1, "loaders give the first level; the GPU makes the rest");
+    assert_chain_complete(&t.clone().with_cpu_mips());
     assert_eq!(t.name, "gradient.png");
     let _ = std::fs::remove_dir_all(dir);
 }
@@ -70,7 +71,7 @@ fn parallel_loading_keeps_request_order() {
 fn fallback_is_a_64px_magenta_black_checker_with_mips() {
     let t = fallback_texture();
     assert_eq!((t.width, t.height), (64, 64));
-    assert_chain_complete(&t);
+    assert_chain_complete(&t.clone().with_cpu_mips());
     let texel = |x: usize, y: usize| &t.mips[0][(y * 64 + x) * 4..][..4];
     assert_eq!(texel(0, 0), &[255, 0, 255, 255]);
     assert_eq!(texel(7, 7), &[255, 0, 255, 255]);

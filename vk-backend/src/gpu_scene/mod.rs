@@ -129,7 +129,7 @@ fn upload_meshes(device: &Arc<Device>, assets: &SceneAssets) -> VkResult<Vec<Gpu
     Ok(meshes)
 }
 
-/// The scene's textures with their mips, then two fallbacks: white (no base colour map) and a
+/// The scene's textures with their mips (made on the device), then two fallbacks: white (no base colour map) and a
 /// flat normal.
 fn upload_textures(device: &Arc<Device>, assets: &SceneAssets) -> VkResult<Vec<Image>> {
     let (white, flat) = (TextureData::solid([255; 4]), TextureData::solid([128, 128, 255, 255]));
@@ -141,7 +141,19 @@ fn upload_textures(device: &Arc<Device>, assets: &SceneAssets) -> VkResult<Vec<I
         };
         let desc = ImageDesc::texture(texture.width, texture.height, format, texture.mips.len() as u32)
             .name(texture.name.clone());
-        textures.push(Image::with_mips(device, desc, &texture.mips)?);
+        let image = match texture.mips.as_slice() {
+            // Loaders give one level: the rest is blitted on the device, or made on the CPU
+            // where the format cannot be blitted.
+            [level0] if texture.width > 1 || texture.height > 1 => {
+                if Image::can_blit_mips(device, format) {
+                    Image::with_generated_mips(device, desc, level0)?
+                } else {
+                    Image::with_mips(device, desc, &texture.clone().with_cpu_mips().mips)?
+                }
+            }
+            mips => Image::with_mips(device, desc, mips)?,
+        };
+        textures.push(image);
     }
     Ok(textures)
 }

@@ -3,7 +3,7 @@
 use super::buffer::{Buffer, BufferDesc};
 use crate::context::{Device, LiveObjects};
 use crate::error::{VkError, VkResult};
-use crate::sync::{image_barrier, ImageAccess};
+use crate::sync::{image_barrier, image_barrier_raw, ImageAccess};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 use gpu_allocator::MemoryLocation;
@@ -163,6 +163,114 @@ impl Image {
                 )
             };
             image_barrier(device, cmd, &image, ImageAccess::TransferDst, ImageAccess::SampledFragment);
+        })?;
+        Ok(image)
+    }
+
+    /// Whether the device can make mips of `format` with linear blits (optimal tiling).
+    pub fn can_blit_mips(device: &Device, format: vk::Format) -> bool {
+        // SAFETY: a query on the device's own physical device.
+        let props =
+            unsafe { device.instance.raw.get_physical_device_format_properties(device.physical, format) };
+        let needed = vk::FormatFeatureFlags::BLIT_SRC
+            | vk::FormatFeatureFlags::BLIT_DST
+            | vk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR;
+        props.optimal_tiling_features.contains(needed)
+    }
+
+    /// Creates a sampled texture with a full mip chain, uploads `level0` (tightly packed texels)
+    /// and makes every further level on the device, each a linear blit of the one above (a 2x2
+    /// box for even sides; sRGB formats filter in linear light), leaving it in
+    /// `SHADER_READ_ONLY_OPTIMAL`. See [`Image::can_blit_mips`].
+    pub fn with_generated_mips(device: &Arc<Device>, desc: ImageDesc, level0: &[u8]) -> VkResult<Image> {
+        let levels = 32 - desc.width.max(desc.height).max(1).leading_zeros();
+        let usage = desc.usage | vk::ImageUsageFlags::TRANSFER_SRC | vk::ImageUsageFlags::TRANSFER_DST;
+        let image = Image::new(device, ImageDesc { mip_levels: levels, usage, ..desc })?;
+        let mut staging = Buffer::new(
+            device,
+            BufferDesc::upload(level0.len() as u64, vk::BufferUsageFlags::TRANSFER_SRC)
+                .name(format!("{} (staging)", image.desc.name)),
+        )?;
+        staging.write(0, level0);
+        let level = |mip: u32, count: u32| vk::ImageSubresourceRange {
+            aspect_mask: vk::ImageAspectFlags::COLOR,
+            base_mip_level: mip,
+            level_count: count,
+            base_array_layer: 0,
+            layer_count: 1,
+        };
+        let layers = |mip: u32| vk::ImageSubresourceLayers {
+            aspect_mask: vk::ImageAspectFlags::COLOR,
+            mip_level: mip,
+            base_array_layer: 0,
+            layer_count: 1,
+        };
+        let size =
+            |mip: u32| ((image.desc.width >> mip).max(1) as i32, (image.desc.height >> mip).max(1) as i32);
+        device.one_shot(&format!("upload {} and blit its mips", image.desc.name), |cmd| {
+            image_barrier(device, cmd, &image, ImageAccess::Undefined, ImageAccess::TransferDst);
+            let copy = vk::BufferImageCopy::default()
+                .image_subresource(layers(0))
+                .image_extent(vk::Extent3D { width: image.desc.width, height: image.desc.height, depth: 1 });
+            // SAFETY: the image is in TRANSFER_DST_OPTIMAL and level 0 holds the whole copy.
+            unsafe {
+                device.raw.cmd_copy_buffer_to_image(
+                    cmd,
+                    staging.raw,
+                    image.raw,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    &[copy],
+                )
+            };
+            for mip in 1..levels {
+                // The level above is complete: read it while this one is written.
+                let above = level(mip - 1, 1);
+                image_barrier_raw(
+                    device,
+                    cmd,
+                    image.raw,
+                    above,
+                    ImageAccess::TransferDst,
+                    ImageAccess::TransferSrc,
+                );
+                let ((sw, sh), (dw, dh)) = (size(mip - 1), size(mip));
+                let blit = vk::ImageBlit::default()
+                    .src_subresource(layers(mip - 1))
+                    .src_offsets([vk::Offset3D::default(), vk::Offset3D { x: sw, y: sh, z: 1 }])
+                    .dst_subresource(layers(mip))
+                    .dst_offsets([vk::Offset3D::default(), vk::Offset3D { x: dw, y: dh, z: 1 }]);
+                // SAFETY: source and destination levels are in the layouts named, inside the image.
+                unsafe {
+                    device.raw.cmd_blit_image(
+                        cmd,
+                        image.raw,
+                        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                        image.raw,
+                        vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                        &[blit],
+                        vk::Filter::LINEAR,
+                    )
+                };
+            }
+            let (read, last) = (level(0, levels - 1), level(levels - 1, 1));
+            if levels > 1 {
+                image_barrier_raw(
+                    device,
+                    cmd,
+                    image.raw,
+                    read,
+                    ImageAccess::TransferSrc,
+                    ImageAccess::SampledFragment,
+                );
+            }
+            image_barrier_raw(
+                device,
+                cmd,
+                image.raw,
+                last,
+                ImageAccess::TransferDst,
+                ImageAccess::SampledFragment,
+            );
         })?;
         Ok(image)
     }
