@@ -1,4 +1,5 @@
-//! `coal bench assets`: OBJ and texture loading (decode and mip chain) on 1 and 2 threads.
+//! `coal bench assets`: OBJ and texture loading (decode; mips are made on the GPU at upload) on 1
+//! and 2 threads.
 
 use coal_engine::bench_stats::{alternate, ratio, Spread};
 use coal_runtime::CliError;
@@ -41,7 +42,7 @@ fn generate_textures(dir: &Path, count: usize, size: u32) -> Result<Vec<std::pat
 }
 
 /// `coal bench assets`: decode the demo's OBJ and texture plus `count` generated `size`-square
-/// PNGs (decode, mip chain) on rayon pools of 1 and 2 threads; median of `rounds`.
+/// PNGs (decode only: the GPU makes the mips) on rayon pools of 1 and 2 threads; median of `rounds`.
 pub fn assets(count: usize, size: u32, rounds: usize) -> Result<String, CliError> {
     use coal_engine::texture::{load_texture, ColorSpace};
     use rayon::prelude::*;
@@ -67,7 +68,7 @@ pub fn assets(count: usize, size: u32, rounds: usize) -> Result<String, CliError
     };
     let mut out = format!(
         "asset loading: Spot OBJ + texture and {count} generated {size}x{size} PNGs ({:.1} MB on disk), \
-         decode + mip chain, {} rounds alternating 1 and 2 threads; median (min-max)\n",
+         decode (mips are blitted on the GPU), {} rounds alternating 1 and 2 threads; median (min-max)\n",
         bytes as f64 / 1e6,
         rounds.max(1)
     );
