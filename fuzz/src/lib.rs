@@ -264,8 +264,8 @@ fn check_texture(t: &TextureData) {
         t.width,
         t.height
     );
-    let levels = 32 - t.width.max(t.height).leading_zeros();
-    assert_eq!(t.mips.len(), levels as usize, "{}x{} mips", t.width, t.height);
+    // Loaders give the first level; the renderer makes the rest on the GPU.
+    assert_eq!(t.mips.len(), 1, "{}x{}: one level", t.width, t.height);
     for (level, mip) in t.mips.iter().enumerate() {
         let (w, h) = t.mip_extent(level);
         assert_eq!(mip.len(), w as usize * h as usize * 4, "mip {level}");
