@@ -186,13 +186,8 @@ impl Import<'_> {
 
     fn material(&mut self, id: MaterialId) -> MaterialId {
         let mut m: MaterialAsset = self.from.materials.get(id.0 as usize).cloned().unwrap_or_default();
-        for slot in [
-            &mut m.base_color_texture,
-            &mut m.normal_texture,
-            &mut m.metallic_roughness_texture,
-            &mut m.occlusion_texture,
-            &mut m.emissive_texture,
-        ] {
+        for slot in coal_engine::frame::TextureSlot::ALL {
+            let slot = m.texture_mut(slot);
             *slot = slot.and_then(|t| {
                 let texture = self.from.textures.get(t)?.clone();
                 self.into.textures.push(texture);

@@ -117,6 +117,15 @@ impl TextureSlot {
         TextureSlot::Occlusion,
         TextureSlot::Emissive,
     ];
+
+    /// How the slot's texels are decoded: colour and emission are authored in sRGB, the other
+    /// slots hold data.
+    pub fn color_space(self) -> ColorSpace {
+        match self {
+            TextureSlot::BaseColor | TextureSlot::Emissive => ColorSpace::Srgb,
+            _ => ColorSpace::Linear,
+        }
+    }
 }
 
 impl MaterialAsset {
@@ -136,16 +145,22 @@ impl MaterialAsset {
         }
     }
 
+    /// The texture in `slot`, to set.
+    pub fn texture_mut(&mut self, slot: TextureSlot) -> &mut Option<usize> {
+        match slot {
+            TextureSlot::BaseColor => &mut self.base_color_texture,
+            TextureSlot::MetallicRoughness => &mut self.metallic_roughness_texture,
+            TextureSlot::Normal => &mut self.normal_texture,
+            TextureSlot::Occlusion => &mut self.occlusion_texture,
+            TextureSlot::Emissive => &mut self.emissive_texture,
+        }
+    }
+
     /// The material with every texture index moved up by `base` (its textures appended to a
     /// scene's after `base` others).
     pub fn with_texture_base(mut self, base: usize) -> MaterialAsset {
-        for t in [
-            &mut self.base_color_texture,
-            &mut self.metallic_roughness_texture,
-            &mut self.normal_texture,
-            &mut self.occlusion_texture,
-            &mut self.emissive_texture,
-        ] {
+        for slot in TextureSlot::ALL {
+            let t = self.texture_mut(slot);
             *t = t.map(|t| t + base);
         }
         self

@@ -74,6 +74,16 @@ impl AlphaMode {
     /// glTF's default `alphaCutoff`.
     pub const DEFAULT_CUTOFF: f32 = 0.5;
 
+    /// The mode a material given no mode has: blended when its alpha is below 1 (what scene
+    /// files written before alpha modes, scripts and MTL's `d` mean), else opaque.
+    pub fn implied(alpha: f32) -> AlphaMode {
+        if alpha < 1.0 {
+            AlphaMode::Blend
+        } else {
+            AlphaMode::Opaque
+        }
+    }
+
     /// A mask with `cutoff` made safe: a non-finite one is the default, and it is kept in
     /// [0, 1] (0 draws everything; 1 only fully opaque texels).
     pub fn mask(cutoff: f32) -> AlphaMode {
@@ -83,6 +93,18 @@ impl AlphaMode {
 }
 
 impl Material {
+    /// The file named for texture `slot`.
+    pub fn texture_path(&self, slot: crate::frame::TextureSlot) -> Option<&PathBuf> {
+        use crate::frame::TextureSlot;
+        match slot {
+            TextureSlot::BaseColor => self.base_color_texture.as_ref(),
+            TextureSlot::MetallicRoughness => self.metallic_roughness_texture.as_ref(),
+            TextureSlot::Normal => self.normal_texture.as_ref(),
+            TextureSlot::Occlusion => self.occlusion_texture.as_ref(),
+            TextureSlot::Emissive => self.emissive_texture.as_ref(),
+        }
+    }
+
     /// Drawn blended in the transparent pass.
     pub fn blends(&self) -> bool {
         self.alpha_mode == AlphaMode::Blend
@@ -197,10 +219,8 @@ pub(crate) fn from_mtl(m: &tobj::Material, base_dir: &Path, warnings: &mut Vec<S
     // `d` below 1 blends (glass).
     let alpha_mode = if opacity_texture.is_some() {
         AlphaMode::mask(AlphaMode::DEFAULT_CUTOFF)
-    } else if alpha < 1.0 {
-        AlphaMode::Blend
     } else {
-        AlphaMode::Opaque
+        AlphaMode::implied(alpha)
     };
     Material {
         name: m.name.clone(),

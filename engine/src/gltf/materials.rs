@@ -57,14 +57,6 @@ fn slot_refs<'a>(m: &gltf::Material<'a>) -> [Option<SlotRef<'a>>; TextureSlot::C
     ]
 }
 
-/// Colour and emission are authored in sRGB; the other slots hold data.
-fn color_space(slot: TextureSlot) -> ColorSpace {
-    match slot {
-        TextureSlot::BaseColor | TextureSlot::Emissive => ColorSpace::Srgb,
-        _ => ColorSpace::Linear,
-    }
-}
-
 /// Converts every material and decodes the images they use, each (image, colour space) once.
 pub(super) fn convert_materials(doc: &gltf::Document, buffers: &Buffers, file: &Path) -> ConvertedMaterials {
     let mut dropped = BTreeSet::new();
@@ -75,30 +67,19 @@ pub(super) fn convert_materials(doc: &gltf::Document, buffers: &Buffers, file: &
         let mut asset = MaterialAsset::new(convert_factors(&m));
         for (slot, r) in TextureSlot::ALL.into_iter().zip(slot_refs(&m)) {
             let Some(r) = r else { continue };
-            let key = (r.texture.source().index(), color_space(slot));
+            let key = (r.texture.source().index(), slot.color_space());
             let texture = *wanted.entry(key).or_insert_with(|| {
                 requests.push(key);
                 requests.len() - 1
             });
             asset.sampling[slot as usize] = sampling(&r, &mut dropped);
-            set_texture(&mut asset, slot, texture);
+            *asset.texture_mut(slot) = Some(texture);
         }
         materials.push(asset);
     }
     let mut warnings = Vec::new();
     let textures = decode_images(doc, buffers, file, &requests, &mut warnings);
     ConvertedMaterials { materials, textures, dropped, warnings }
-}
-
-fn set_texture(asset: &mut MaterialAsset, slot: TextureSlot, texture: usize) {
-    let field = match slot {
-        TextureSlot::BaseColor => &mut asset.base_color_texture,
-        TextureSlot::MetallicRoughness => &mut asset.metallic_roughness_texture,
-        TextureSlot::Normal => &mut asset.normal_texture,
-        TextureSlot::Occlusion => &mut asset.occlusion_texture,
-        TextureSlot::Emissive => &mut asset.emissive_texture,
-    };
-    *field = Some(texture);
 }
 
 /// The UV set, texture transform and sampler of one reference.

@@ -8,7 +8,7 @@ use super::{
 use crate::frame::GltfPart;
 use crate::frame::{MaterialAsset, MaterialId, ModelId, ModelSource, SceneAssets, TextureFile};
 use crate::gltf::{load_gltf, GltfAssets, GltfModel};
-use crate::material::Material;
+use crate::material::{AlphaMode, Material};
 use crate::obj::{load_obj, ObjModel};
 use crate::scene::{
     CameraComponent, Environment, Light, Name, Parent, Render, Scene, ShadowSettings, Transform,
@@ -525,7 +525,7 @@ fn add_material(
         metallic_roughness_texture: path(&doc.metallic_roughness_texture),
         occlusion_texture: path(&doc.occlusion_texture),
         emissive_texture: path(&doc.emissive_texture),
-        alpha_mode: doc.alpha_mode.map_or_else(|| AlphaModeDoc::implied(base_color), AlphaModeDoc::mode),
+        alpha_mode: doc.alpha_mode.map_or_else(|| AlphaMode::implied(base_color[3]), AlphaModeDoc::mode),
         double_sided: doc.double_sided,
         ..Material::default()
     };

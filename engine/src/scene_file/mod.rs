@@ -356,14 +356,15 @@ pub struct MaterialDoc {
 impl MaterialDoc {
     /// Every texture the material names, with the colour space it is decoded in.
     pub fn textures(&self) -> [(Option<&String>, crate::texture::ColorSpace); 5] {
-        use crate::texture::ColorSpace::{Linear, Srgb};
+        use crate::frame::TextureSlot;
         [
-            (self.base_color_texture.as_ref(), Srgb),
-            (self.normal_texture.as_ref(), Linear),
-            (self.metallic_roughness_texture.as_ref(), Linear),
-            (self.occlusion_texture.as_ref(), Linear),
-            (self.emissive_texture.as_ref(), Srgb),
+            (self.base_color_texture.as_ref(), TextureSlot::BaseColor),
+            (self.normal_texture.as_ref(), TextureSlot::Normal),
+            (self.metallic_roughness_texture.as_ref(), TextureSlot::MetallicRoughness),
+            (self.occlusion_texture.as_ref(), TextureSlot::Occlusion),
+            (self.emissive_texture.as_ref(), TextureSlot::Emissive),
         ]
+        .map(|(t, slot)| (t, slot.color_space()))
     }
 }
 
@@ -379,15 +380,6 @@ pub enum AlphaModeDoc {
 }
 
 impl AlphaModeDoc {
-    /// The mode a material without one in its file gets.
-    pub fn implied(base_color: [f32; 4]) -> AlphaMode {
-        if base_color[3] < 1.0 {
-            AlphaMode::Blend
-        } else {
-            AlphaMode::Opaque
-        }
-    }
-
     /// The mode, with a non-finite or out-of-range cutoff made safe.
     pub fn mode(self) -> AlphaMode {
         match self {
@@ -400,7 +392,7 @@ impl AlphaModeDoc {
     /// What to write for `mode` on a material of `base_color`: nothing when loading would
     /// imply it anyway.
     pub fn saved(mode: AlphaMode, base_color: [f32; 4]) -> Option<AlphaModeDoc> {
-        (mode != Self::implied(base_color)).then_some(match mode {
+        (mode != AlphaMode::implied(base_color[3])).then_some(match mode {
             AlphaMode::Opaque => AlphaModeDoc::Opaque,
             AlphaMode::Mask { cutoff } => AlphaModeDoc::Mask(cutoff),
             AlphaMode::Blend => AlphaModeDoc::Blend,

@@ -6,7 +6,7 @@ use super::handles::{LuaMaterial, LuaModel};
 use crate::asset_cache::ModelKey;
 use crate::budget::Budget;
 use crate::context::{Frame, FrameSlot, HostState, ScriptInfo};
-use coal_engine::frame::{MaterialAsset, MaterialId, ModelId, ModelSource, SceneAssets};
+use coal_engine::frame::{MaterialAsset, MaterialId, ModelId, ModelSource, SceneAssets, TextureSlot};
 use coal_engine::load_obj;
 use coal_engine::material::{AlphaMode, LightModel, Material};
 use coal_engine::texture::ColorSpace;
@@ -173,15 +173,12 @@ fn material(lua: &Lua, frame: &mut Frame<'_>, info: &ScriptInfo, table: &Table) 
     m.alpha_mode = alpha_mode(mode.as_deref(), cutoff, m.base_color)?;
     let state = &mut *frame.state;
     let assets = &mut *frame.assets;
-    let mut load = |t: &Option<PathBuf>, linear| texture(lua, state, assets, t, linear);
-    let asset = MaterialAsset {
-        base_color_texture: load(&m.base_color_texture, false),
-        normal_texture: load(&m.normal_texture, true),
-        metallic_roughness_texture: load(&m.metallic_roughness_texture, true),
-        occlusion_texture: load(&m.occlusion_texture, true),
-        emissive_texture: load(&m.emissive_texture, false),
-        ..MaterialAsset::new(m)
-    };
+    let mut asset = MaterialAsset::new(m);
+    for slot in TextureSlot::ALL {
+        let path = asset.material.texture_path(slot).cloned();
+        *asset.texture_mut(slot) =
+            texture(lua, state, assets, &path, slot.color_space() == ColorSpace::Linear);
+    }
     assets.materials.push(asset);
     state.assets_changed = true;
     Ok(MaterialId(assets.materials.len() as u32 - 1))
@@ -200,7 +197,7 @@ fn light_model(name: &str) -> mlua::Result<LightModel> {
 fn alpha_mode(mode: Option<&str>, cutoff: Option<f32>, base_color: [f32; 4]) -> mlua::Result<AlphaMode> {
     match mode {
         None if cutoff.is_some() => Ok(AlphaMode::mask(cutoff.unwrap_or(AlphaMode::DEFAULT_CUTOFF))),
-        None => Ok(if base_color[3] < 1.0 { AlphaMode::Blend } else { AlphaMode::Opaque }),
+        None => Ok(AlphaMode::implied(base_color[3])),
         Some("opaque") => Ok(AlphaMode::Opaque),
         Some("mask") => Ok(AlphaMode::mask(cutoff.unwrap_or(AlphaMode::DEFAULT_CUTOFF))),
         Some("blend") => Ok(AlphaMode::Blend),
