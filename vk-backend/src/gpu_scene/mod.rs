@@ -50,6 +50,23 @@ impl GpuScene {
         }
     }
 
+    /// Binds `material`'s descriptor set as set 1 of `layout` (the set every pass that draws
+    /// materials puts them at); `false`, binding nothing, for an unknown material.
+    pub fn bind_material(
+        &self,
+        device: &ash::Device,
+        cmd: vk::CommandBuffer,
+        layout: vk::PipelineLayout,
+        material: coal_engine::frame::MaterialId,
+    ) -> bool {
+        let Some(&set) = self.material_sets.get(material.0 as usize) else { return false };
+        // SAFETY: `cmd` is recording with a pipeline of `layout`; the set lives as long as `self`.
+        unsafe {
+            device.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, layout, 1, &[set], &[])
+        };
+        true
+    }
+
     /// Whether `list` binds an alpha-masked material: its pass then needs the shader variant
     /// with the alpha test.
     pub fn binds_masked_material(&self, list: &coal_engine::display_list::DisplayList) -> bool {
@@ -134,10 +151,13 @@ fn upload_meshes(device: &Arc<Device>, assets: &SceneAssets) -> VkResult<Vec<Gpu
 fn upload_textures(device: &Arc<Device>, assets: &SceneAssets) -> VkResult<Vec<Image>> {
     let (white, flat) = (TextureData::solid([255; 4]), TextureData::solid([128, 128, 255, 255]));
     let mut textures = Vec::with_capacity(assets.textures.len() + 2);
+    // Asked once per format, not per texture.
+    let formats =
+        [vk::Format::R8G8B8A8_SRGB, vk::Format::R8G8B8A8_UNORM].map(|f| (f, Image::can_blit_mips(device, f)));
     for texture in assets.textures.iter().chain([&white, &flat]) {
-        let format = match texture.color_space {
-            ColorSpace::Srgb => vk::Format::R8G8B8A8_SRGB,
-            ColorSpace::Linear => vk::Format::R8G8B8A8_UNORM,
+        let (format, blits) = match texture.color_space {
+            ColorSpace::Srgb => formats[0],
+            ColorSpace::Linear => formats[1],
         };
         let desc = ImageDesc::texture(texture.width, texture.height, format, texture.mips.len() as u32)
             .name(texture.name.clone());
@@ -145,7 +165,7 @@ fn upload_textures(device: &Arc<Device>, assets: &SceneAssets) -> VkResult<Vec<I
             // Loaders give one level: the rest is blitted on the device, or made on the CPU
             // where the format cannot be blitted.
             [level0] if texture.width > 1 || texture.height > 1 => {
-                if Image::can_blit_mips(device, format) {
+                if blits {
                     Image::with_generated_mips(device, desc, level0)?
                 } else {
                     Image::with_mips(device, desc, &texture.clone().with_cpu_mips().mips)?

@@ -225,22 +225,23 @@ impl ForwardPass {
         let stale = crate::pipelines::take_stale(&mut self.pipelines, |(gbuffer, ..)| {
             vertex || changed(if *gbuffer { "gbuffer.frag" } else { "forward.frag" })
         });
-        for (gbuffer, transparent, filters, formats) in &stale {
-            self.pipeline_for(shaders, cache, *gbuffer, *transparent, *filters, formats)?;
+        for (gbuffer, transparent, variant, formats) in &stale {
+            self.pipeline_for(shaders, cache, *gbuffer, *transparent, *variant, formats)?;
         }
         Ok(stale.len())
     }
 
-    /// The lit forward pipeline for colour `format` with the fragment shader variant for
-    /// `filters` (see [`ALL_SHADOW_FILTERS`]), created through `cache` the first time.
+    /// The lit forward pipeline for colour `format` with the fragment shader `variant` (its
+    /// shadow filters and maps, see [`ALL_SHADOW_FILTERS`], and `VARIANT_*` bits), created
+    /// through `cache` the first time.
     pub fn pipeline(
         &mut self,
         shaders: &ShaderLibrary,
         cache: &PipelineCache,
         format: vk::Format,
-        filters: u32,
+        variant: u32,
     ) -> VkResult<vk::Pipeline> {
-        self.pipeline_for(shaders, cache, false, false, filters, &[format])
+        self.pipeline_for(shaders, cache, false, false, variant, &[format])
     }
 
     /// The transparent pipeline: the forward shader blended over colour by alpha, testing but
@@ -250,9 +251,9 @@ impl ForwardPass {
         shaders: &ShaderLibrary,
         cache: &PipelineCache,
         format: vk::Format,
-        filters: u32,
+        variant: u32,
     ) -> VkResult<vk::Pipeline> {
-        self.pipeline_for(shaders, cache, false, true, filters, &[format])
+        self.pipeline_for(shaders, cache, false, true, variant, &[format])
     }
 
     /// The G-buffer pipeline (same vertex stage, layout and state; writes surface attributes
@@ -275,17 +276,17 @@ impl ForwardPass {
         cache: &PipelineCache,
         gbuffer: bool,
         transparent: bool,
-        filters: u32,
+        variant: u32,
         formats: &[vk::Format],
     ) -> VkResult<vk::Pipeline> {
-        let key = (gbuffer, transparent, filters, formats.to_vec());
+        let key = (gbuffer, transparent, variant, formats.to_vec());
         if let Some(p) = self.pipelines.get(&key) {
             return Ok(p.raw);
         }
         let fragment = if gbuffer {
-            variant_module(&mut self.gbuffer_fragments, &self.device, shaders, "gbuffer.frag", filters)?
+            variant_module(&mut self.gbuffer_fragments, &self.device, shaders, "gbuffer.frag", variant)?
         } else {
-            variant_module(&mut self.fragments, &self.device, shaders, "forward.frag", filters)?
+            variant_module(&mut self.fragments, &self.device, shaders, "forward.frag", variant)?
         };
         let bindings = [vk::VertexInputBindingDescription {
             binding: 0,
@@ -313,7 +314,7 @@ impl ForwardPass {
         } else {
             "forward"
         };
-        let name = format!("{kind} pipeline {formats:?}, shadow filters {filters:#x}");
+        let name = format!("{kind} pipeline {formats:?}, shader variant {variant:#x}");
         let pipeline = Pipeline::graphics(
             &self.device,
             cache,
@@ -366,22 +367,11 @@ impl ForwardPass {
     ) {
         let d = &self.device.raw;
         let bind_material = |material: coal_engine::frame::MaterialId| {
-            if let Some(&set) = gpu.material_sets.get(material.0 as usize) {
+            if gpu.bind_material(d, cmd, self.layout.raw, material) {
                 let double_sided = gpu.material_double_sided.get(material.0 as usize) == Some(&true);
                 let cull = if double_sided { vk::CullModeFlags::NONE } else { vk::CullModeFlags::BACK };
-                // SAFETY: `set` belongs to `gpu`, which outlives the frame; cull mode is dynamic
-                // state of every forward pipeline.
-                unsafe {
-                    d.cmd_bind_descriptor_sets(
-                        cmd,
-                        vk::PipelineBindPoint::GRAPHICS,
-                        self.layout.raw,
-                        1,
-                        &[set],
-                        &[],
-                    );
-                    d.cmd_set_cull_mode(cmd, cull);
-                }
+                // SAFETY: cull mode is dynamic state of every forward pipeline.
+                unsafe { d.cmd_set_cull_mode(cmd, cull) };
             }
         };
         let bind_mesh = |mesh| gpu.bind_mesh(d, cmd, mesh);

@@ -130,20 +130,8 @@ impl ShadowPass {
             // SAFETY: both pipelines share `self.layout`, so what is bound stays valid.
             unsafe { d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline) };
         };
-        let bind_material = |material: coal_engine::frame::MaterialId| {
-            if let Some(&set) = gpu.material_sets.get(material.0 as usize) {
-                // SAFETY: `set` belongs to `gpu`, which outlives the frame; set 1 of the layout.
-                unsafe {
-                    d.cmd_bind_descriptor_sets(
-                        cmd,
-                        vk::PipelineBindPoint::GRAPHICS,
-                        self.layout.raw,
-                        1,
-                        &[set],
-                        &[],
-                    )
-                };
-            }
+        let bind_material = |material| {
+            gpu.bind_material(d, cmd, self.layout.raw, material);
         };
         bind_pipeline(chunk.initial.pipeline.unwrap_or(PipelineKey::ShadowDepth));
         // SAFETY: `cmd` is a secondary command buffer begun for a depth-only rendering.

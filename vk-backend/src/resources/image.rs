@@ -124,11 +124,7 @@ impl Image {
         let desc = ImageDesc { mip_levels: mips.len().max(1) as u32, ..desc };
         let image = Image::new(device, desc)?;
         let total: usize = mips.iter().map(Vec::len).sum();
-        let mut staging = Buffer::new(
-            device,
-            BufferDesc::upload(total as u64, vk::BufferUsageFlags::TRANSFER_SRC)
-                .name(format!("{} (staging)", image.desc.name)),
-        )?;
+        let mut staging = staging_for(device, &image, total)?;
         let mut regions = Vec::with_capacity(mips.len());
         let mut offset = 0usize;
         for (level, data) in mips.iter().enumerate() {
@@ -186,11 +182,7 @@ impl Image {
         let levels = 32 - desc.width.max(desc.height).max(1).leading_zeros();
         let usage = desc.usage | vk::ImageUsageFlags::TRANSFER_SRC | vk::ImageUsageFlags::TRANSFER_DST;
         let image = Image::new(device, ImageDesc { mip_levels: levels, usage, ..desc })?;
-        let mut staging = Buffer::new(
-            device,
-            BufferDesc::upload(level0.len() as u64, vk::BufferUsageFlags::TRANSFER_SRC)
-                .name(format!("{} (staging)", image.desc.name)),
-        )?;
+        let mut staging = staging_for(device, &image, level0.len())?;
         staging.write(0, level0);
         let level = |mip: u32, count: u32| vk::ImageSubresourceRange {
             aspect_mask: vk::ImageAspectFlags::COLOR,
@@ -279,6 +271,15 @@ impl Image {
     pub fn extent(&self) -> vk::Extent2D {
         vk::Extent2D { width: self.desc.width, height: self.desc.height }
     }
+}
+
+/// A host-visible buffer of `bytes` to upload `image`'s texels from, named after it.
+fn staging_for(device: &Arc<Device>, image: &Image, bytes: usize) -> VkResult<Buffer> {
+    Buffer::new(
+        device,
+        BufferDesc::upload(bytes as u64, vk::BufferUsageFlags::TRANSFER_SRC)
+            .name(format!("{} (staging)", image.desc.name)),
+    )
 }
 
 /// An image created without memory: its requirements are known, and [`UnboundImage::bind`] or

@@ -32,10 +32,16 @@ impl FramePass for Lighting {
         }
         let spec = ListSpec::Fullscreen(PipelineKey::Forward);
         let mut pass = p.graph.pass("lighting", PassKind::new(&LIGHTING), spec);
-        for image in &p.res.gbuffer {
+        // In the order of the G-buffer set's bindings: albedo, normal, depth (where the sky
+        // reads it too), then the emission target when the G-buffer has one.
+        let (surface, emission) = p.res.gbuffer.split_at(p.res.gbuffer.len().min(2));
+        for image in surface {
             pass.read(image, Access::Sampled);
         }
         pass.read(&p.res.depth, Access::Sampled);
+        for image in emission {
+            pass.read(image, Access::Sampled);
+        }
         for map in &p.res.shadow_maps {
             pass.read(map, Access::DepthSampled);
         }
@@ -87,7 +93,7 @@ fn prepare_fullscreen(r: &mut Renderer, f: &PrepareFrame, index: usize, sky: boo
     };
     let mut sampled =
         pass.reads.iter().filter(|(_, a)| *a == Access::Sampled).filter_map(|(id, _)| f.images.get(id));
-    // The lighting pass reads albedo, normal, the emission target when there is one, then depth.
+    // The lighting pass reads albedo, normal, depth, and the emission target when there is one.
     let emission = !sky && pass.reads.iter().filter(|(_, a)| *a == Access::Sampled).count() == 4;
     let mut variant = crate::passes::forward::shadow_variant(f.plan);
     if emission {
@@ -117,10 +123,8 @@ fn prepare_fullscreen(r: &mut Renderer, f: &PrepareFrame, index: usize, sky: boo
         r.slots[f.slot].image_set_samplers(&r.device, layout, &bindings)?
     } else {
         let mut views: Vec<vk::ImageView> = sampled.map(|i| i.view).collect();
-        if emission {
-            // Depth stays at binding 2, where the sky reads it too; emission is binding 3.
-            views.swap(2, 3);
-        } else {
+        if !emission {
+            // Every binding of the layout is written, as for the sky.
             views.push(r.dummy_color.view);
         }
         r.slots[f.slot].image_set(&r.device, layout, &views, r.nearest_clamp.raw)?

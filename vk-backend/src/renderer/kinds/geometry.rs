@@ -188,11 +188,11 @@ impl FramePass for Transparent {
 fn prepare_lit(r: &mut Renderer, f: &PrepareFrame, index: usize, blended: bool) -> VkResult<Prepared> {
     let pass = &f.plan.graph.passes[index];
     let Some(&format) = attachment_formats(pass, f.images).0.first() else { return Ok(Prepared::default()) };
-    let filters = crate::passes::forward::shadow_variant(f.plan) | mask_variant(r, f, index);
+    let variant = crate::passes::forward::shadow_variant(f.plan) | mask_variant(r, f, index);
     let (shaders, cache) = (&r.shaders, &r.pipeline_cache);
     let pipeline = match blended {
-        true => r.forward.transparent_pipeline(shaders, cache, format, filters)?,
-        false => r.forward.pipeline(shaders, cache, format, filters)?,
+        true => r.forward.transparent_pipeline(shaders, cache, format, variant)?,
+        false => r.forward.pipeline(shaders, cache, format, variant)?,
     };
     Ok(Prepared { pipeline: Some(pipeline), sets: vec![Some(f.frame_set)], constants: Vec::new() })
 }
