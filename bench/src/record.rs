@@ -410,7 +410,7 @@ impl ForwardRig {
                 vk::PipelineBindPoint::GRAPHICS,
                 layout,
                 1,
-                &[self.gpu.material_sets[0]],
+                &[self.gpu.material_set(coal_engine::frame::MaterialId(0)).expect("the grid has a material")],
                 &[],
             );
             d.cmd_bind_vertex_buffers(cmd, 0, &[mesh.vertices.raw], &[0]);

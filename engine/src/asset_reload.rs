@@ -48,7 +48,7 @@ impl SceneAssets {
             .collect();
         let model = if models.is_empty() { None } else { Some(crate::obj::load_obj(path)?) };
         for (index, texture) in decoded {
-            self.textures[index] = texture;
+            self.textures[index] = std::sync::Arc::new(texture);
             reloaded.textures += 1;
         }
         if let Some(model) = model {
@@ -76,7 +76,7 @@ impl SceneAssets {
             reloaded.warnings.push(format!("{e} (using the fallback texture)"));
             crate::texture::fallback_texture()
         });
-        self.textures.push(texture);
+        self.textures.push(std::sync::Arc::new(texture));
         let index = self.textures.len() - 1;
         self.texture_files.push(TextureFile { texture: index, path: path.to_path_buf(), color_space });
         index
@@ -99,7 +99,7 @@ mod tests {
         let file = dir.join("t.png");
         png(&file, [255, 0, 0, 255]);
         let mut assets = SceneAssets::default();
-        assets.textures.push(load_texture(&file, ColorSpace::Srgb).unwrap());
+        assets.textures.push(load_texture(&file, ColorSpace::Srgb).unwrap().into());
         assets.texture_files.push(TextureFile {
             texture: 0,
             path: file.clone(),

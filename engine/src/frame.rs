@@ -11,6 +11,7 @@ use crate::mesh::MeshData;
 use crate::texture::sampling::TextureSampling;
 use crate::texture::{ColorSpace, TextureData};
 use glam::{Mat4, Vec3};
+use std::sync::Arc;
 
 /// Index of a mesh in [`SceneAssets::meshes`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -179,8 +180,10 @@ pub struct SceneAssets {
     pub meshes: Vec<MeshData>,
     /// Materials.
     pub materials: Vec<MaterialAsset>,
-    /// Decoded textures with mips.
-    pub textures: Vec<TextureData>,
+    /// Decoded textures, shared: a copy of the assets (an undo step, a paste) costs no texels,
+    /// and the renderer knows a texture it already holds by its `Arc` (see
+    /// `coal_vk::GpuScene::upload`). Replace a texture to change it (`Arc::make_mut` does).
+    pub textures: Vec<Arc<TextureData>>,
     /// The environment's skybox, decoded to linear equirectangular texels.
     pub skybox: Option<crate::skybox::SkyboxImage>,
     /// Models: what render components refer to.
@@ -251,9 +254,9 @@ impl SceneAssets {
             let normal_texture = resolve(&m.normal_texture, ColorSpace::Linear);
             if let Some(mask) = resolve(&m.opacity_texture, ColorSpace::Linear) {
                 base_color_texture = Some(*merged.entry((base_color_texture, mask)).or_insert_with(|| {
-                    let base = base_color_texture.and_then(|b| self.textures.get(b));
+                    let base = base_color_texture.and_then(|b| self.textures.get(b)).map(|t| &**t);
                     let texture = crate::texture::with_opacity(base, &self.textures[mask]);
-                    self.textures.push(texture);
+                    self.textures.push(Arc::new(texture));
                     self.textures.len() - 1
                 }));
             }

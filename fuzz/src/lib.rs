@@ -57,7 +57,7 @@ pub fn scene_file(data: &[u8], name: &str) {
             let assets = &scene.assets;
             assets.meshes.iter().for_each(check_mesh);
             assets.materials.iter().for_each(|m| check_material(&m.material));
-            assets.textures.iter().for_each(check_texture);
+            assets.textures.iter().for_each(|t| check_texture(t));
             if let Some(sky) = &assets.skybox {
                 check_sky(sky);
             }

@@ -51,7 +51,7 @@ impl AssetCache {
                 warnings.push(format!("{e} (using the fallback texture)"));
                 fallback_texture()
             });
-            assets.textures.push(texture);
+            assets.textures.push(texture.into());
             assets.textures.len() - 1
         })
     }

@@ -39,6 +39,7 @@ pub fn plan_of(
         settings: settings.clone(),
         finite_checks,
         ui: None,
+        texture_uploads: Vec::new(),
         camera: (coal_engine::glam::Mat4::IDENTITY, coal_engine::glam::Vec3::ZERO),
     }
 }

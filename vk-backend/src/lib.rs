@@ -25,6 +25,7 @@ pub mod readback;
 pub mod renderer;
 pub mod resources;
 pub mod shaders;
+mod streaming;
 pub mod sync;
 pub mod targets;
 pub mod test_hooks;

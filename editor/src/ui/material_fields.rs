@@ -11,7 +11,7 @@ use glam::Vec3;
 pub(super) fn material_fields(
     ui: &mut egui::Ui,
     m: &mut MaterialAsset,
-    textures: &[coal_engine::TextureData],
+    textures: &[std::sync::Arc<coal_engine::TextureData>],
 ) {
     ui.horizontal(|ui| {
         ui.label("Base colour");
@@ -77,7 +77,11 @@ fn alpha_fields(ui: &mut egui::Ui, m: &mut coal_engine::material::Material) {
 }
 
 /// A texture picker per slot, in the material grid.
-fn texture_slots(ui: &mut egui::Ui, m: &mut MaterialAsset, textures: &[coal_engine::TextureData]) {
+fn texture_slots(
+    ui: &mut egui::Ui,
+    m: &mut MaterialAsset,
+    textures: &[std::sync::Arc<coal_engine::TextureData>],
+) {
     for (label, slot) in [
         ("Base colour texture", &mut m.base_color_texture),
         ("Metallic-roughness", &mut m.metallic_roughness_texture),

@@ -286,7 +286,7 @@ fn load_model(
     let id = assets.add_obj(path, model, &mut |assets, p, space| {
         *loaded.entry((p.to_path_buf(), space)).or_insert_with(|| match coal_engine::load_texture(p, space) {
             Ok(t) => {
-                assets.textures.push(t);
+                assets.textures.push(t.into());
                 Some(assets.textures.len() - 1)
             }
             Err(e) => {

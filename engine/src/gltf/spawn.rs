@@ -70,7 +70,7 @@ impl GltfAssets {
     /// primitives that name none).
     pub fn add(assets: &mut SceneAssets, file: &Path, mut model: GltfModel) -> GltfAssets {
         let texture_base = assets.textures.len();
-        assets.textures.append(&mut model.textures);
+        assets.textures.extend(model.textures.drain(..).map(std::sync::Arc::new));
         let mut materials = Vec::new();
         for m in model.materials.drain(..) {
             assets.materials.push(m.with_texture_base(texture_base));

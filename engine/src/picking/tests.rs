@@ -449,7 +449,7 @@ fn a_pick_through_a_masked_gap_reaches_the_surface_behind_and_a_bar_stops_it() {
     // A 2 m plane facing up (u along +X): the left half of its texture is opaque, the right clear.
     assets.meshes.push(MeshData::plane(2.0, 1.0));
     let texels = [[255, 255, 255, 255], [255, 255, 255, 0]].concat();
-    assets.textures.push(TextureData::from_rgba8("half", 2, 1, ColorSpace::Srgb, texels).unwrap());
+    assets.textures.push(TextureData::from_rgba8("half", 2, 1, ColorSpace::Srgb, texels).unwrap().into());
     let fence = Material { alpha_mode: AlphaMode::mask(0.5), ..Material::default() };
     assets.materials.push(MaterialAsset { base_color_texture: Some(0), ..MaterialAsset::new(fence) });
     assets.materials.push(MaterialAsset::default());

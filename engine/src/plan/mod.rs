@@ -64,6 +64,9 @@ pub struct OutputDesc {
     pub format: Format,
     /// Readback or present.
     pub kind: OutputKind,
+    /// Scene textures the frame makes resident: each an imported image that the texture
+    /// upload pass writes before any pass draws (0: no upload pass).
+    pub texture_uploads: u32,
 }
 
 /// The main depth buffer's far plane: reversed Z puts it at 0.
@@ -96,6 +99,8 @@ pub struct FramePlan {
     pub finite_checks: Option<(ResourceId, Vec<ResourceId>)>,
     /// With a UI output: the images and buffer the UI's passes import.
     pub ui: Option<UiImports>,
+    /// The scene textures this frame's upload pass writes, in upload order.
+    pub texture_uploads: Vec<ResourceId>,
     /// The camera's clip-from-world at the output's aspect, and its position: what a
     /// full-screen pass needs to turn a pixel into a ray (the ground grid).
     pub camera: (Mat4, glam::Vec3),
@@ -164,6 +169,8 @@ pub struct FrameResources {
     pub output: Option<Handle<Image>>,
     /// With a UI output: what the UI's passes imported.
     pub ui: Option<UiImports>,
+    /// The scene textures the upload pass writes this frame, like `OutputDesc::texture_uploads`.
+    pub texture_uploads: Vec<ResourceId>,
 }
 
 /// The NaN and infinity counters of a frame with `check_finite`.
@@ -270,6 +277,7 @@ impl<'a> Planner<'a> {
             bloom: None,
             output: None,
             ui: None,
+            texture_uploads: Vec::new(),
         };
         let graph = PlanGraph { graph, specs: Vec::new(), finite: None };
         Self { frame, settings, aspect, output, camera_clip, graph, res }
@@ -330,6 +338,7 @@ pub fn plan_frame(
         settings: settings.clone(),
         finite_checks: finite.map(|f| (f.counts.id(), f.images)),
         ui: res.ui,
+        texture_uploads: res.texture_uploads,
         camera: (camera_clip, frame.camera.eye),
     })
 }

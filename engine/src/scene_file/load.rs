@@ -110,7 +110,7 @@ pub fn load_scene_source(
             warnings.push(format!("{e} (using the fallback texture)"));
             fallback_texture()
         });
-        assets.textures.push(texture);
+        assets.textures.push(texture.into());
         let index = assets.textures.len() - 1;
         // A fallback is kept by path too: fixing the file on disk reloads it.
         assets.texture_files.push(TextureFile { texture: index, path: file.clone(), color_space });

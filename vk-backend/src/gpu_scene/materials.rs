@@ -1,10 +1,12 @@
 //! Materials on the device: one uniform block and one descriptor set each (set 1 of the passes
 //! that draw meshes), and one sampler per distinct glTF sampler state.
 
+use super::textures::SceneTextures;
 use crate::context::Device;
 use crate::error::VkResult;
 use crate::pipelines::DescriptorPool;
-use crate::resources::{Buffer, BufferDesc, Image, Sampler, SamplerDesc};
+use crate::renderer::FRAMES_IN_FLIGHT;
+use crate::resources::{Buffer, BufferDesc, Image, ImageDesc, Sampler, SamplerDesc};
 use ash::vk;
 use coal_engine::frame::{MaterialAsset, SceneAssets, TextureSlot};
 use coal_engine::material::{AlphaMode, LightModel};
@@ -93,33 +95,68 @@ fn sampler_desc(s: &SamplerState) -> SamplerDesc {
     }
 }
 
-/// Every material's uniform block, descriptor set and sampler, and which are double-sided.
+/// Every material's uniform block, sampler and descriptor sets (one per frame slot, so that a
+/// set is rewritten only while no frame in flight uses it), and which are double-sided.
 pub(crate) struct GpuMaterials {
-    pub sets: Vec<vk::DescriptorSet>,
+    /// `sets[slot][material]`.
+    sets: Vec<Vec<vk::DescriptorSet>>,
+    /// `stale[slot][material]`: the set shows a placeholder for a texture resident now.
+    stale: Vec<Vec<bool>>,
+    /// Per material, per texture slot: the texture (when it has one) and its sampler.
+    bindings: Vec<[(Option<usize>, vk::Sampler); TextureSlot::COUNT]>,
     /// Indexed like the sets: back faces are drawn.
     pub double_sided: Vec<bool>,
     /// Indexed like the sets: alpha-masked.
     pub masked: Vec<bool>,
-    _buffer: Buffer,
+    /// The uniform block's buffer and the stride between materials.
+    buffer: (Buffer, u64),
     _samplers: HashMap<SamplerState, Sampler>,
     _pool: DescriptorPool,
 }
 
-/// The views a material set falls back to when a slot has no texture.
-pub(crate) struct Fallbacks {
+/// The 1x1 views a material set shows where a slot has no texture, or one not resident yet.
+pub(crate) struct Placeholders {
     /// White: no tint, full metalness and roughness factors, no occlusion, the emissive factor.
-    pub white: vk::ImageView,
+    white: Image,
     /// (0.5, 0.5, 1): the unbent normal.
-    pub flat_normal: vk::ImageView,
+    flat_normal: Image,
+    /// Black: no emission while an emissive texture is on its way.
+    black: Image,
+}
+
+impl Placeholders {
+    /// Uploads the three placeholders.
+    pub(crate) fn new(device: &Arc<Device>) -> VkResult<Placeholders> {
+        let solid = |rgba: [u8; 4], name: &str| {
+            let desc = ImageDesc::texture(1, 1, vk::Format::R8G8B8A8_UNORM, 1).name(name);
+            Image::with_mips(device, desc, &[rgba.to_vec()])
+        };
+        Ok(Placeholders {
+            white: solid([255; 4], "white placeholder")?,
+            flat_normal: solid([128, 128, 255, 255], "flat normal placeholder")?,
+            black: solid([0, 0, 0, 255], "black placeholder")?,
+        })
+    }
+
+    /// What `slot` shows: `texture`'s image once resident, else its placeholder.
+    fn view(&self, slot: TextureSlot, texture: Option<usize>, textures: &SceneTextures) -> vk::ImageView {
+        match texture.and_then(|t| textures.entries.get(t)) {
+            Some(t) if t.resident => t.image.view,
+            _ if slot == TextureSlot::Normal => self.flat_normal.view,
+            Some(_) if slot == TextureSlot::Emissive => self.black.view,
+            _ => self.white.view,
+        }
+    }
 }
 
 impl GpuMaterials {
-    /// Uploads the uniforms of `assets`' materials and writes a set of `layout` for each.
+    /// Uploads the uniforms of `assets`' materials and writes their sets of `layout`, each
+    /// texture as resident as `textures` says.
     pub(crate) fn upload(
         device: &Arc<Device>,
         assets: &SceneAssets,
-        textures: &[Image],
-        fallbacks: &Fallbacks,
+        textures: &SceneTextures,
+        placeholders: &Placeholders,
         layout: vk::DescriptorSetLayout,
     ) -> VkResult<GpuMaterials> {
         let texture_count = assets.textures.len();
@@ -142,7 +179,14 @@ impl GpuMaterials {
                 e.insert(Sampler::new(device, sampler_desc(&state), &format!("material sampler {state:?}"))?);
             }
         }
-        let count = assets.materials.len().max(1) as u32;
+        let bindings: Vec<_> = (assets.materials.iter())
+            .map(|m| {
+                TextureSlot::ALL.map(|slot| {
+                    (m.texture(slot).filter(|&t| t < texture_count), samplers[&m.sampling(slot).sampler].raw)
+                })
+            })
+            .collect();
+        let count = (assets.materials.len() * FRAMES_IN_FLIGHT).max(1) as u32;
         let pool = DescriptorPool::new(
             device,
             count,
@@ -155,23 +199,78 @@ impl GpuMaterials {
             ],
             "material descriptor pool",
         )?;
-        let mut sets = Vec::with_capacity(assets.materials.len());
-        for (i, m) in assets.materials.iter().enumerate() {
-            let set = pool.allocate(layout, &format!("material {}", m.material.name))?;
-            let images = TextureSlot::ALL.map(|slot| {
-                let view = match m.texture(slot).filter(|&t| t < texture_count) {
-                    Some(t) => textures[t].view,
-                    None if slot == TextureSlot::Normal => fallbacks.flat_normal,
-                    None => fallbacks.white,
-                };
-                (view, samplers[&m.sampling(slot).sampler].raw)
-            });
-            write_set(device, set, &images, (buffer.raw, (i * stride) as u64));
-            sets.push(set);
+        let mut sets = Vec::with_capacity(FRAMES_IN_FLIGHT);
+        for slot in 0..FRAMES_IN_FLIGHT {
+            let names =
+                assets.materials.iter().map(|m| format!("material {} (slot {slot})", m.material.name));
+            sets.push(names.map(|name| pool.allocate(layout, &name)).collect::<VkResult<Vec<_>>>()?);
         }
         let double_sided = assets.materials.iter().map(|m| m.material.double_sided).collect();
         let masked = assets.materials.iter().map(|m| m.material.alpha_cutoff().is_some()).collect();
-        Ok(GpuMaterials { sets, double_sided, masked, _buffer: buffer, _samplers: samplers, _pool: pool })
+        let materials = GpuMaterials {
+            stale: vec![vec![false; bindings.len()]; FRAMES_IN_FLIGHT],
+            sets,
+            bindings,
+            double_sided,
+            masked,
+            buffer: (buffer, stride as u64),
+            _samplers: samplers,
+            _pool: pool,
+        };
+        for slot in 0..FRAMES_IN_FLIGHT {
+            for m in 0..materials.bindings.len() {
+                materials.write(device, slot, m, textures, placeholders);
+            }
+        }
+        Ok(materials)
+    }
+
+    /// Material `material`'s set for frame slot `slot`.
+    pub(crate) fn set(&self, slot: usize, material: usize) -> Option<vk::DescriptorSet> {
+        self.sets.get(slot)?.get(material).copied()
+    }
+
+    /// Marks the sets of every material that samples one of `textures` (resident now) stale.
+    pub(crate) fn textures_resident(&mut self, textures: &[usize]) {
+        for (m, bindings) in self.bindings.iter().enumerate() {
+            if bindings.iter().any(|(t, _)| t.is_some_and(|t| textures.contains(&t))) {
+                self.stale.iter_mut().for_each(|slot| slot[m] = true);
+            }
+        }
+    }
+
+    /// Rewrites frame slot `slot`'s stale sets. The slot's previous frame must have finished:
+    /// its sets are not in use.
+    pub(crate) fn refresh(
+        &mut self,
+        device: &Device,
+        slot: usize,
+        textures: &SceneTextures,
+        placeholders: &Placeholders,
+    ) {
+        let Some(stale) = self.stale.get(slot) else { return };
+        let stale: Vec<usize> = (0..stale.len()).filter(|&m| stale[m]).collect();
+        for m in stale {
+            self.write(device, slot, m, textures, placeholders);
+            self.stale[slot][m] = false;
+        }
+    }
+
+    /// Writes material `m`'s set of slot `slot`.
+    fn write(
+        &self,
+        device: &Device,
+        slot: usize,
+        m: usize,
+        textures: &SceneTextures,
+        placeholders: &Placeholders,
+    ) {
+        let images = TextureSlot::ALL.map(|s| {
+            let (texture, sampler) = self.bindings[m][s as usize];
+            (placeholders.view(s, texture, textures), sampler)
+        });
+        let (buffer, stride) = &self.buffer;
+        write_set(device, self.sets[slot][m], &images, (buffer.raw, m as u64 * stride));
     }
 }
 
@@ -213,7 +312,8 @@ fn write_set(
             .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
             .buffer_info(&buffer_info),
     );
-    // SAFETY: the set is freshly allocated and not in use by any command buffer.
+    // SAFETY: no command buffer pending execution uses the set (a fresh one, or its slot's
+    // frame has finished).
     unsafe { device.raw.update_descriptor_sets(&writes, &[]) };
 }
 

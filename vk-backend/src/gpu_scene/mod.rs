@@ -1,6 +1,13 @@
 //! A scene's meshes, textures and materials on the device.
+//!
+//! Meshes, materials and the sky are uploaded by [`GpuScene::upload`]. Textures only get their
+//! images there: a frame's texture upload pass fills them (`crate::streaming`), so that loading
+//! a large model never stalls the thread that renders, and until then a material samples a
+//! placeholder. Each material has a descriptor set per frame slot, rewritten once the slot's
+//! last frame has finished.
 
 mod materials;
+mod textures;
 
 pub use materials::{material_set_bindings, SLOT_BINDINGS};
 
@@ -8,8 +15,8 @@ use crate::context::Device;
 use crate::error::VkResult;
 use crate::resources::{Buffer, BufferDesc, Image, ImageDesc};
 use ash::vk;
-use coal_engine::frame::SceneAssets;
-use coal_engine::texture::{ColorSpace, TextureData};
+use coal_engine::frame::{MaterialId, SceneAssets};
+use coal_engine::texture::TextureData;
 use std::sync::Arc;
 
 /// A mesh's vertex and index buffers.
@@ -22,20 +29,30 @@ pub struct GpuMesh {
     pub index_count: u32,
 }
 
-/// Everything of a [`SceneAssets`] uploaded: meshes, textures, one descriptor set per material.
+/// Everything of a [`SceneAssets`] on the device: meshes, textures (resident or on their way),
+/// descriptor sets per material and frame slot.
 pub struct GpuScene {
     /// Meshes, indexed like `SceneAssets::meshes`.
     pub meshes: Vec<GpuMesh>,
-    /// Descriptor sets (set 1 of the forward pass), indexed like `SceneAssets::materials`.
-    pub material_sets: Vec<vk::DescriptorSet>,
-    /// Indexed like the sets: the material's back faces are drawn, not culled.
+    /// Indexed like `SceneAssets::materials`: the material's back faces are drawn, not culled.
     pub material_double_sided: Vec<bool>,
-    /// Indexed like the sets: the material is alpha-masked (drawn through a discard).
+    /// Indexed like `SceneAssets::materials`: the material is alpha-masked (drawn through a discard).
     pub material_masked: Vec<bool>,
     /// The skybox, RGBA16F equirectangular, when the scene has one.
     pub skybox: Option<Image>,
-    _textures: Vec<Image>,
-    _materials: materials::GpuMaterials,
+    textures: textures::SceneTextures,
+    materials: materials::GpuMaterials,
+    placeholders: Arc<materials::Placeholders>,
+    /// The frame slot whose material sets are bound (see [`GpuScene::begin_slot`]).
+    slot: usize,
+}
+
+/// A texture for a frame's upload pass to fill: its image and texels.
+pub(crate) struct TextureUpload {
+    pub(crate) image: Arc<Image>,
+    pub(crate) source: Arc<TextureData>,
+    /// Level 0 is given and the rest blitted (else every level comes from the CPU).
+    pub(crate) blits: bool,
 }
 
 impl GpuScene {
@@ -50,21 +67,27 @@ impl GpuScene {
         }
     }
 
-    /// Binds `material`'s descriptor set as set 1 of `layout` (the set every pass that draws
-    /// materials puts them at); `false`, binding nothing, for an unknown material.
+    /// Binds `material`'s descriptor set of the current frame slot as set 1 of `layout` (the
+    /// set every pass that draws materials puts them at); `false`, binding nothing, for an
+    /// unknown material.
     pub fn bind_material(
         &self,
         device: &ash::Device,
         cmd: vk::CommandBuffer,
         layout: vk::PipelineLayout,
-        material: coal_engine::frame::MaterialId,
+        material: MaterialId,
     ) -> bool {
-        let Some(&set) = self.material_sets.get(material.0 as usize) else { return false };
+        let Some(set) = self.material_set(material) else { return false };
         // SAFETY: `cmd` is recording with a pipeline of `layout`; the set lives as long as `self`.
         unsafe {
             device.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, layout, 1, &[set], &[])
         };
         true
+    }
+
+    /// `material`'s descriptor set of the current frame slot.
+    pub fn material_set(&self, material: MaterialId) -> Option<vk::DescriptorSet> {
+        self.materials.set(self.slot, material.0 as usize)
     }
 
     /// Whether `list` binds an alpha-masked material: its pass then needs the shader variant
@@ -84,14 +107,32 @@ impl GpuScene {
         self.meshes.get(mesh?.0 as usize).filter(|m| m.index_count > 0)
     }
 
-    /// Uploads `assets`; materials get sets of `material_layout`.
+    /// Textures whose texels no frame has uploaded yet (their materials show placeholders).
+    pub fn pending_textures(&self) -> usize {
+        self.textures.pending()
+    }
+
+    /// Uploads `assets`' meshes, materials and sky; materials get sets of `material_layout`.
+    /// Textures wait for the upload passes of a renderer's frames.
     pub fn upload(
         device: &Arc<Device>,
         assets: &SceneAssets,
         material_layout: vk::DescriptorSetLayout,
     ) -> VkResult<GpuScene> {
+        GpuScene::upload_after(device, assets, material_layout, None)
+    }
+
+    /// [`GpuScene::upload`] for a scene replacing `previous`: every texture `previous` held
+    /// (the same `Arc`) keeps its image and residency, so an edit of the scene uploads only
+    /// what is new.
+    pub fn upload_after(
+        device: &Arc<Device>,
+        assets: &SceneAssets,
+        material_layout: vk::DescriptorSetLayout,
+        previous: Option<&GpuScene>,
+    ) -> VkResult<GpuScene> {
         let meshes = upload_meshes(device, assets)?;
-        let textures = upload_textures(device, assets)?;
+        let textures = textures::SceneTextures::new(device, &assets.textures, previous.map(|p| &p.textures))?;
         let skybox = match &assets.skybox {
             Some(sky) => {
                 let bytes: Vec<u8> =
@@ -102,21 +143,46 @@ impl GpuScene {
             }
             None => None,
         };
-        let fallbacks = materials::Fallbacks {
-            white: textures[textures.len() - 2].view,
-            flat_normal: textures[textures.len() - 1].view,
+        let placeholders = match previous {
+            Some(p) => p.placeholders.clone(),
+            None => Arc::new(materials::Placeholders::new(device)?),
         };
         let materials =
-            materials::GpuMaterials::upload(device, assets, &textures, &fallbacks, material_layout)?;
+            materials::GpuMaterials::upload(device, assets, &textures, &placeholders, material_layout)?;
         Ok(GpuScene {
             meshes,
-            material_sets: materials.sets.clone(),
             material_double_sided: materials.double_sided.clone(),
             material_masked: materials.masked.clone(),
             skybox,
-            _textures: textures,
-            _materials: materials,
+            textures,
+            materials,
+            placeholders,
+            slot: 0,
         })
+    }
+
+    /// Starts recording a frame in slot `slot`, whose previous frame has finished: rewrites
+    /// the slot's sets that still show placeholders for textures resident now, and binds the
+    /// slot's sets from here on.
+    pub fn begin_slot(&mut self, device: &Device, slot: usize) {
+        self.materials.refresh(device, slot, &self.textures, &self.placeholders);
+        self.slot = slot;
+    }
+
+    /// How many textures the next upload pass takes with `budget` bytes (see
+    /// `textures::batch_len`).
+    pub(crate) fn upload_batch_len(&self, budget: Option<u64>) -> usize {
+        self.textures.batch_len(budget)
+    }
+
+    /// Takes the next `count` pending textures for the upload pass being recorded: they count
+    /// as resident from this frame on, and their materials' sets are rewritten.
+    pub(crate) fn take_uploads(&mut self, count: usize) -> Vec<TextureUpload> {
+        let taken = self.textures.take(count);
+        self.materials.textures_resident(&taken);
+        (taken.iter().map(|&t| &self.textures.entries[t]))
+            .map(|e| TextureUpload { image: e.image.clone(), source: e.source.clone(), blits: e.blits })
+            .collect()
     }
 }
 
@@ -144,38 +210,6 @@ fn upload_meshes(device: &Arc<Device>, assets: &SceneAssets) -> VkResult<Vec<Gpu
         });
     }
     Ok(meshes)
-}
-
-/// The scene's textures with their mips (made on the device), then two fallbacks: white (no base colour map) and a
-/// flat normal.
-fn upload_textures(device: &Arc<Device>, assets: &SceneAssets) -> VkResult<Vec<Image>> {
-    let (white, flat) = (TextureData::solid([255; 4]), TextureData::solid([128, 128, 255, 255]));
-    let mut textures = Vec::with_capacity(assets.textures.len() + 2);
-    // Asked once per format, not per texture.
-    let formats =
-        [vk::Format::R8G8B8A8_SRGB, vk::Format::R8G8B8A8_UNORM].map(|f| (f, Image::can_blit_mips(device, f)));
-    for texture in assets.textures.iter().chain([&white, &flat]) {
-        let (format, blits) = match texture.color_space {
-            ColorSpace::Srgb => formats[0],
-            ColorSpace::Linear => formats[1],
-        };
-        let desc = ImageDesc::texture(texture.width, texture.height, format, texture.mips.len() as u32)
-            .name(texture.name.clone());
-        let image = match texture.mips.as_slice() {
-            // Loaders give one level: the rest is blitted on the device, or made on the CPU
-            // where the format cannot be blitted.
-            [level0] if texture.width > 1 || texture.height > 1 => {
-                if blits {
-                    Image::with_generated_mips(device, desc, level0)?
-                } else {
-                    Image::with_mips(device, desc, &texture.clone().with_cpu_mips().mips)?
-                }
-            }
-            mips => Image::with_mips(device, desc, mips)?,
-        };
-        textures.push(image);
-    }
-    Ok(textures)
 }
 
 /// The nearest half float to `x` (round to nearest even), saturating to the largest finite one;

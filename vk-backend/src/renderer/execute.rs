@@ -13,6 +13,7 @@ use crate::error::{VkError, VkResult};
 use crate::graph::map_format;
 use crate::passes::FiniteCheck;
 use crate::resources::{Buffer, BufferDesc};
+use crate::streaming::StagedTexture;
 use crate::sync::ImageAccess;
 use ash::vk;
 use coal_engine::display_list::Chunk;
@@ -29,9 +30,10 @@ impl Renderer {
     /// Records and submits a planned frame.
     pub fn execute(&mut self, frame: &FrameScene, plan: &FramePlan, target: &FrameTarget) -> VkResult<u64> {
         let slot = (self.frame % FRAMES_IN_FLIGHT as u64) as usize;
+        let uploads = self.stage_uploads(slot, plan)?;
         let size = (target.color.extent.width, target.color.extent.height);
         let ui = self.prepare_ui(slot, plan, target)?;
-        let (images, imported_before) = self.resolve_images(slot, plan, target)?;
+        let (images, imported_before) = self.resolve_images(slot, plan, target, &uploads)?;
         let aspect = size.0 as f32 / size.1.max(1) as f32;
         let skybox = self.scene.as_ref().is_some_and(|s| s.skybox.is_some());
         let uniforms = frame_uniforms(frame, plan, aspect, skybox);
@@ -61,11 +63,18 @@ impl Renderer {
             world_from_clip: frame.camera.view_projection(aspect).inverse(),
             ui: ui.as_ref().zip(self.ui.pass()),
             gpu: self.scene.as_ref(),
+            uploads: &uploads,
             pools: &self.worker_pools[slot],
             profiler: &self.profiler,
         };
         let (recorded, record_time) = record_secondaries(&self.workers, &recorder)?;
-        let mut stats = FrameStats { record_time, instance_time, ..FrameStats::default() };
+        let mut stats = FrameStats {
+            record_time,
+            instance_time,
+            texture_uploads: uploads.len(),
+            textures_pending: self.pending_textures(),
+            ..FrameStats::default()
+        };
         let mut workers: Vec<usize> = recorded.iter().map(|r| r.2).collect();
         workers.sort_unstable();
         workers.dedup();
@@ -86,6 +95,7 @@ impl Renderer {
         }
         let value = self.submit(cmd, plan, target)?;
         self.slots[slot].submitted = value;
+        self.stream.submitted(value);
         self.ui_submitted(value, target);
         self.histories_submitted(plan);
         self.frame += 1;
@@ -93,6 +103,27 @@ impl Renderer {
         self.last_finite =
             plan.finite_checks.as_ref().map(|(_, images)| (finite_writers(plan, images), slot));
         Ok(value)
+    }
+
+    /// Takes the textures `plan` uploads from the scene's queue and stages their texels, then
+    /// lets the scene's material sets of slot `slot` (whose last frame has finished) show
+    /// every texture resident from this frame on.
+    fn stage_uploads(&mut self, slot: usize, plan: &FramePlan) -> VkResult<Vec<StagedTexture>> {
+        let _span = self.profiler.span("stage texture uploads");
+        let count = plan.texture_uploads.len();
+        let uploads = self.scene.as_mut().map_or_else(Vec::new, |s| s.take_uploads(count));
+        if uploads.len() != count {
+            return Err(VkError::Graph(format!(
+                "the plan uploads {count} textures but the scene has {} waiting: plan the frame \
+                 after the last Renderer::upload",
+                uploads.len()
+            )));
+        }
+        let staged = self.stream.stage(&self.device, uploads)?;
+        if let Some(scene) = self.scene.as_mut() {
+            scene.begin_slot(&self.device, slot);
+        }
+        Ok(staged)
     }
 
     /// Writes the frame's instance data into slot `slot`'s buffers (its previous frame has
@@ -129,18 +160,21 @@ impl Renderer {
             .collect()
     }
 
-    /// Every graph image of `plan`: the UI's imports (window, textures) and the histories' halves,
-    /// the target for the imported output, the transients (the slot's set, or the shared one)
-    /// otherwise; and each imported image's use before the frame.
+    /// Every graph image of `plan`: the UI's imports (window, textures), the histories' halves
+    /// and the scene textures `uploads` fills, the target for the imported output, the
+    /// transients (the slot's set, or the shared one) otherwise; and each imported image's use
+    /// before the frame.
     fn resolve_images(
         &mut self,
         slot_index: usize,
         plan: &FramePlan,
         target: &FrameTarget,
+        uploads: &[StagedTexture],
     ) -> VkResult<ImagesAndAccesses> {
         let mut before = HashMap::new();
         let output = (target.color.extent.width, target.color.extent.height);
         let mut outside = self.ui_images(plan, target);
+        outside.extend(upload_images(plan, uploads));
         outside.extend(self.history_images(plan, output)?);
         let (set, owner) = self.transient_set(slot_index);
         if self.share_transients {
@@ -284,17 +318,37 @@ pub(super) fn whole_list(list: &coal_engine::display_list::DisplayList) -> Chunk
     Chunk { commands: 0..list.commands.len(), initial: Default::default() }
 }
 
+/// The images of the frame's texture uploads, by graph id: new, so undefined before.
+fn upload_images<'a>(
+    plan: &'a FramePlan,
+    uploads: &'a [StagedTexture],
+) -> impl Iterator<Item = (ResourceId, FrameImage, ImageAccess)> + 'a {
+    plan.texture_uploads.iter().zip(uploads).map(|(id, t)| {
+        let image = FrameImage {
+            image: t.image.raw,
+            view: t.image.view,
+            extent: t.image.extent(),
+            format: t.image.desc.format,
+            imported: true,
+            subresource: None,
+        };
+        (*id, image, ImageAccess::Undefined)
+    })
+}
+
 /// A frame's images by graph id, and how each imported one was used before the frame.
 type ImagesAndAccesses = (HashMap<ResourceId, FrameImage>, HashMap<ResourceId, ImageAccess>);
 
-/// The graph's imported output: the imported image that is neither the UI's nor a history.
+/// The graph's imported output: the imported image that is neither the UI's, nor a history,
+/// nor a scene texture being uploaded.
 fn output_image(plan: &FramePlan) -> Option<ResourceId> {
     let ui = plan.ui.as_ref();
     let is_ui = |id: &ResourceId| ui.is_some_and(|u| u.window == *id || u.textures.contains(id));
     let is_history =
         |id: &ResourceId| plan.graph.histories.iter().any(|h| h.previous == *id || h.current == *id);
+    let is_upload = |id: &ResourceId| plan.texture_uploads.contains(id);
     (plan.graph.images.iter())
-        .find(|(id, _, imported)| *imported && !is_ui(id) && !is_history(id))
+        .find(|(id, _, imported)| *imported && !is_ui(id) && !is_history(id) && !is_upload(id))
         .map(|(id, _, _)| *id)
 }
 

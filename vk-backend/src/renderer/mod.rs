@@ -64,6 +64,10 @@ pub struct FrameStats {
     /// Wall time of writing the frame's instance data (every draw's transforms, every pass's
     /// instances) on the main thread and the workers, before recording.
     pub instance_time: std::time::Duration,
+    /// Scene textures the frame's upload pass filled.
+    pub texture_uploads: usize,
+    /// Scene textures still waiting for an upload after this frame.
+    pub textures_pending: usize,
 }
 
 /// Renders [`FrameScene`]s of one uploaded [`SceneAssets`] into colour targets.
@@ -124,6 +128,13 @@ pub struct Renderer {
     ui: ui::UiState,
     /// The images the graph's histories keep across frames.
     histories: history::Histories,
+    /// The staging of the frames' texture uploads.
+    stream: crate::streaming::TextureStream,
+    /// Bytes of texels (first levels) a frame uploads at most, always at least one texture;
+    /// `None`, the default, uploads every waiting texture in the next frame (what a single
+    /// headless frame needs). An interactive host sets a budget so that loading a large model
+    /// spreads over frames instead of stalling one.
+    pub upload_budget: Option<u64>,
 }
 
 /// A shadow map being copied into host memory by a frame in flight.
@@ -245,6 +256,8 @@ impl Renderer {
             captured: None,
             ui: ui::UiState::default(),
             histories: history::Histories::default(),
+            stream: Default::default(),
+            upload_budget: None,
         })
     }
 
@@ -314,11 +327,19 @@ impl Renderer {
         }
     }
 
-    /// Uploads the meshes, textures and materials frames will refer to, replacing any previous
-    /// scene (retired once the frames using it are done).
+    /// Uploads the meshes and materials frames will refer to, replacing any previous scene
+    /// (retired once the frames using it are done). Textures the previous scene held keep
+    /// their images; new ones are filled by the next frames' upload passes (see
+    /// [`Renderer::upload_budget`]), their materials showing placeholders until then.
     pub fn upload(&mut self, assets: &SceneAssets) -> VkResult<()> {
-        self.scene = Some(GpuScene::upload(&self.device, assets, self.forward.material_layout.raw)?);
+        let layout = self.forward.material_layout.raw;
+        self.scene = Some(GpuScene::upload_after(&self.device, assets, layout, self.scene.as_ref())?);
         Ok(())
+    }
+
+    /// Scene textures waiting for a frame to upload them.
+    pub fn pending_textures(&self) -> usize {
+        self.scene.as_ref().map_or(0, GpuScene::pending_textures)
     }
 
     /// Creates the pipelines for an output format ahead of the first frame (start-up timing).
@@ -345,6 +366,7 @@ impl Renderer {
             let _wait = self.profiler.span("wait for frame slot");
             self.device.wait_for(self.slots[slot].submitted)?;
         }
+        self.stream.retire(self.device.completed()?);
         // The slot's last frame has finished: its pass timings and shadow-map copies are ready.
         // A capture of a frame without shadow maps is an empty one: the maps are gone, not stale.
         if let Some(copies) = self.captures_in_flight[slot].take() {
@@ -403,6 +425,7 @@ impl Renderer {
                 (None, ImageAccess::Present) => OutputKind::Present,
                 (None, _) => OutputKind::Readback,
             },
+            texture_uploads: self.scene.as_ref().map_or(0, |s| s.upload_batch_len(self.upload_budget)) as u32,
         };
         kinds::plan_frame_profiled(frame, &self.settings, output, &self.profiler)
             .map_err(|e| VkError::Graph(e.to_string()))

@@ -125,39 +125,16 @@ impl Image {
         let image = Image::new(device, desc)?;
         let total: usize = mips.iter().map(Vec::len).sum();
         let mut staging = staging_for(device, &image, total)?;
-        let mut regions = Vec::with_capacity(mips.len());
+        let mut offsets = Vec::with_capacity(mips.len());
         let mut offset = 0usize;
-        for (level, data) in mips.iter().enumerate() {
+        for data in mips {
             staging.write(offset, data);
-            regions.push(
-                vk::BufferImageCopy::default()
-                    .buffer_offset(offset as u64)
-                    .image_subresource(vk::ImageSubresourceLayers {
-                        aspect_mask: vk::ImageAspectFlags::COLOR,
-                        mip_level: level as u32,
-                        base_array_layer: 0,
-                        layer_count: 1,
-                    })
-                    .image_extent(vk::Extent3D {
-                        width: (image.desc.width >> level).max(1),
-                        height: (image.desc.height >> level).max(1),
-                        depth: 1,
-                    }),
-            );
+            offsets.push(offset as u64);
             offset += data.len();
         }
         device.one_shot(&format!("upload {}", image.desc.name), |cmd| {
             image_barrier(device, cmd, &image, ImageAccess::Undefined, ImageAccess::TransferDst);
-            // SAFETY: the image is in TRANSFER_DST_OPTIMAL and every region lies inside it.
-            unsafe {
-                device.raw.cmd_copy_buffer_to_image(
-                    cmd,
-                    staging.raw,
-                    image.raw,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &regions,
-                )
-            };
+            record_level_copies(device, cmd, &image, staging.raw, &offsets);
             image_barrier(device, cmd, &image, ImageAccess::TransferDst, ImageAccess::SampledFragment);
         })?;
         Ok(image)
@@ -175,101 +152,127 @@ impl Image {
     }
 
     /// Creates a sampled texture with a full mip chain, uploads `level0` (tightly packed texels)
-    /// and makes every further level on the device, each a linear blit of the one above (a 2x2
-    /// box for even sides; sRGB formats filter in linear light), leaving it in
+    /// and makes every further level on the device (see [`record_mip_blits`]), leaving it in
     /// `SHADER_READ_ONLY_OPTIMAL`. See [`Image::can_blit_mips`].
     pub fn with_generated_mips(device: &Arc<Device>, desc: ImageDesc, level0: &[u8]) -> VkResult<Image> {
-        let levels = 32 - desc.width.max(desc.height).max(1).leading_zeros();
-        let usage = desc.usage | vk::ImageUsageFlags::TRANSFER_SRC | vk::ImageUsageFlags::TRANSFER_DST;
-        let image = Image::new(device, ImageDesc { mip_levels: levels, usage, ..desc })?;
+        let image = Image::with_mip_chain(device, desc)?;
         let mut staging = staging_for(device, &image, level0.len())?;
         staging.write(0, level0);
-        let level = |mip: u32, count: u32| vk::ImageSubresourceRange {
-            aspect_mask: vk::ImageAspectFlags::COLOR,
-            base_mip_level: mip,
-            level_count: count,
-            base_array_layer: 0,
-            layer_count: 1,
-        };
-        let layers = |mip: u32| vk::ImageSubresourceLayers {
-            aspect_mask: vk::ImageAspectFlags::COLOR,
-            mip_level: mip,
-            base_array_layer: 0,
-            layer_count: 1,
-        };
-        let size =
-            |mip: u32| ((image.desc.width >> mip).max(1) as i32, (image.desc.height >> mip).max(1) as i32);
         device.one_shot(&format!("upload {} and blit its mips", image.desc.name), |cmd| {
             image_barrier(device, cmd, &image, ImageAccess::Undefined, ImageAccess::TransferDst);
-            let copy = vk::BufferImageCopy::default()
-                .image_subresource(layers(0))
-                .image_extent(vk::Extent3D { width: image.desc.width, height: image.desc.height, depth: 1 });
-            // SAFETY: the image is in TRANSFER_DST_OPTIMAL and level 0 holds the whole copy.
-            unsafe {
-                device.raw.cmd_copy_buffer_to_image(
-                    cmd,
-                    staging.raw,
-                    image.raw,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &[copy],
-                )
-            };
-            for mip in 1..levels {
-                // The level above is complete: read it while this one is written.
-                let above = level(mip - 1, 1);
-                image_barrier_raw(
-                    device,
-                    cmd,
-                    image.raw,
-                    above,
-                    ImageAccess::TransferDst,
-                    ImageAccess::TransferSrc,
-                );
-                let ((sw, sh), (dw, dh)) = (size(mip - 1), size(mip));
-                let blit = vk::ImageBlit::default()
-                    .src_subresource(layers(mip - 1))
-                    .src_offsets([vk::Offset3D::default(), vk::Offset3D { x: sw, y: sh, z: 1 }])
-                    .dst_subresource(layers(mip))
-                    .dst_offsets([vk::Offset3D::default(), vk::Offset3D { x: dw, y: dh, z: 1 }]);
-                // SAFETY: source and destination levels are in the layouts named, inside the image.
-                unsafe {
-                    device.raw.cmd_blit_image(
-                        cmd,
-                        image.raw,
-                        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                        image.raw,
-                        vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                        &[blit],
-                        vk::Filter::LINEAR,
-                    )
-                };
-            }
-            let (read, last) = (level(0, levels - 1), level(levels - 1, 1));
-            if levels > 1 {
-                image_barrier_raw(
-                    device,
-                    cmd,
-                    image.raw,
-                    read,
-                    ImageAccess::TransferSrc,
-                    ImageAccess::SampledFragment,
-                );
-            }
-            image_barrier_raw(
-                device,
-                cmd,
-                image.raw,
-                last,
-                ImageAccess::TransferDst,
-                ImageAccess::SampledFragment,
-            );
+            record_level_copies(device, cmd, &image, staging.raw, &[0]);
+            record_mip_blits(device, cmd, &image);
+            image_barrier(device, cmd, &image, ImageAccess::TransferDst, ImageAccess::SampledFragment);
         })?;
         Ok(image)
+    }
+
+    /// Creates a sampled texture of `desc`'s size with every mip level down to 1x1, usable as a
+    /// blit source and destination (for [`record_mip_blits`]).
+    pub fn with_mip_chain(device: &Arc<Device>, desc: ImageDesc) -> VkResult<Image> {
+        let levels = 32 - desc.width.max(desc.height).max(1).leading_zeros();
+        let usage = desc.usage | vk::ImageUsageFlags::TRANSFER_SRC | vk::ImageUsageFlags::TRANSFER_DST;
+        Image::new(device, ImageDesc { mip_levels: levels, usage, ..desc })
     }
 
     /// Width and height as an extent.
     pub fn extent(&self) -> vk::Extent2D {
         vk::Extent2D { width: self.desc.width, height: self.desc.height }
+    }
+}
+
+/// Records copies of `image`'s first `offsets.len()` levels, level n's tightly packed texels at
+/// `offsets[n]` in `buffer`; the image must be a transfer destination.
+pub fn record_level_copies(
+    device: &Device,
+    cmd: vk::CommandBuffer,
+    image: &Image,
+    buffer: vk::Buffer,
+    offsets: &[u64],
+) {
+    let regions: Vec<vk::BufferImageCopy> = (offsets.iter().enumerate())
+        .map(|(level, &offset)| {
+            let (width, height) = mip_size(image, level as u32);
+            vk::BufferImageCopy::default()
+                .buffer_offset(offset)
+                .image_subresource(color_layers(level as u32))
+                .image_extent(vk::Extent3D { width: width as u32, height: height as u32, depth: 1 })
+        })
+        .collect();
+    // SAFETY: the caller's contract: a transfer destination, and the buffer holds each level.
+    unsafe {
+        device.raw.cmd_copy_buffer_to_image(
+            cmd,
+            buffer,
+            image.raw,
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            &regions,
+        )
+    };
+}
+
+/// Records the blits that make every level of `image` past the first from the one above it: a
+/// linear blit each (a 2x2 box for even sides; sRGB formats filter in linear light). Every
+/// level must be a transfer destination with level 0 written, and every level is one again
+/// afterwards (each source level goes back from `TRANSFER_SRC`), so whoever tracks the image
+/// as a whole sees the state it handed over.
+pub fn record_mip_blits(device: &Device, cmd: vk::CommandBuffer, image: &Image) {
+    let levels = image.desc.mip_levels;
+    let range = |mip: u32, count: u32| vk::ImageSubresourceRange {
+        aspect_mask: vk::ImageAspectFlags::COLOR,
+        base_mip_level: mip,
+        level_count: count,
+        base_array_layer: 0,
+        layer_count: 1,
+    };
+    for mip in 1..levels {
+        // The level above is complete: read it while this one is written.
+        let above = range(mip - 1, 1);
+        image_barrier_raw(device, cmd, image.raw, above, ImageAccess::TransferDst, ImageAccess::TransferSrc);
+        let ((sw, sh), (dw, dh)) = (mip_size(image, mip - 1), mip_size(image, mip));
+        let blit = vk::ImageBlit::default()
+            .src_subresource(color_layers(mip - 1))
+            .src_offsets([vk::Offset3D::default(), vk::Offset3D { x: sw, y: sh, z: 1 }])
+            .dst_subresource(color_layers(mip))
+            .dst_offsets([vk::Offset3D::default(), vk::Offset3D { x: dw, y: dh, z: 1 }]);
+        // SAFETY: source and destination levels are in the layouts named, inside the image.
+        unsafe {
+            device.raw.cmd_blit_image(
+                cmd,
+                image.raw,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                image.raw,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &[blit],
+                vk::Filter::LINEAR,
+            )
+        };
+    }
+    if levels > 1 {
+        let sources = range(0, levels - 1);
+        image_barrier_raw(
+            device,
+            cmd,
+            image.raw,
+            sources,
+            ImageAccess::TransferSrc,
+            ImageAccess::TransferDst,
+        );
+    }
+}
+
+/// Width and height of `image`'s level `mip`, as blit offsets.
+fn mip_size(image: &Image, mip: u32) -> (i32, i32) {
+    ((image.desc.width >> mip).max(1) as i32, (image.desc.height >> mip).max(1) as i32)
+}
+
+/// Level `mip` of a colour image's only layer.
+fn color_layers(mip: u32) -> vk::ImageSubresourceLayers {
+    vk::ImageSubresourceLayers {
+        aspect_mask: vk::ImageAspectFlags::COLOR,
+        mip_level: mip,
+        base_array_layer: 0,
+        layer_count: 1,
     }
 }
 

@@ -5,5 +5,8 @@ mod image;
 mod sampler;
 
 pub use buffer::{Buffer, BufferDesc, MemoryLocation};
-pub use image::{format_aspect, full_range, Image, ImageDesc, MemoryBlock, UnboundImage};
+pub use image::{
+    format_aspect, full_range, record_level_copies, record_mip_blits, Image, ImageDesc, MemoryBlock,
+    UnboundImage,
+};
 pub use sampler::{Sampler, SamplerDesc};

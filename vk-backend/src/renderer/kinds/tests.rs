@@ -62,8 +62,13 @@ fn scene(lights: Vec<FrameLight>, draws: Vec<DrawItem>) -> FrameScene {
     }
 }
 
-const HEADLESS: OutputDesc =
-    OutputDesc { width: 256, height: 256, format: Format::Rgba8Srgb, kind: OutputKind::Readback };
+const HEADLESS: OutputDesc = OutputDesc {
+    width: 256,
+    height: 256,
+    format: Format::Rgba8Srgb,
+    kind: OutputKind::Readback,
+    texture_uploads: 0,
+};
 
 fn passes(frame: &FrameScene, settings: &[&str], output: OutputDesc) -> Vec<String> {
     let settings = RenderSettings::from_assignments(settings).unwrap();
@@ -207,6 +212,27 @@ fn ui_texture_updates_are_a_transfer_pass_before_the_ui_pass_that_samples_them()
         assert!(ui.reads.contains(&(*texture, Access::Sampled)));
         // The UI pass waits for the upload's write in its fragment shader.
         let barrier = ui.barriers.iter().find(|b| b.resource == *texture).unwrap();
+        assert_eq!((barrier.from, barrier.to), (Some(Access::TransferDst), Access::Sampled));
+    }
+}
+
+#[test]
+fn scene_textures_upload_before_every_drawing_pass_and_only_in_frames_that_upload() {
+    let frame = scene(vec![sun(true)], vec![draw(Vec3::ZERO, true)]);
+    let steady = passes(&frame, &[], HEADLESS);
+    assert!(!steady.iter().any(|p| p.starts_with("texture")), "{steady:?}");
+    let uploading = OutputDesc { texture_uploads: 3, ..HEADLESS };
+    let plan = plan_frame(&frame, &RenderSettings::default(), uploading).unwrap();
+    let names = plan.graph.pass_names();
+    assert_eq!(names[..2], ["texture uploads", "textures resident"]);
+    assert_eq!(names[2..], steady, "the rest of the frame is unchanged");
+    let (upload, resident) = (&plan.graph.passes[0], &plan.graph.passes[1]);
+    assert_eq!(upload.pass_type, PassType::Transfer);
+    assert_eq!(plan.texture_uploads.len(), 3);
+    for texture in &plan.texture_uploads {
+        assert!(upload.writes.contains(&(*texture, Access::TransferDst)));
+        // Every later shader may sample the texture: the barrier waits for the copies.
+        let barrier = resident.barriers.iter().find(|b| b.resource == *texture).unwrap();
         assert_eq!((barrier.from, barrier.to), (Some(Access::TransferDst), Access::Sampled));
     }
 }
@@ -450,7 +476,8 @@ fn bloom_levels_stop_at_the_half_size_images_full_mip_chain() {
 }
 
 /// Every frame shape: both paths, every effect on and off, passes forced or not, and each
-/// output (readback, present, the editor's UI with uploads and a screenshot).
+/// output (readback, present, the editor's UI with uploads and a screenshot, readback with
+/// texture uploads).
 fn every_frame_shape() -> Vec<FramePlan> {
     let mut translucent = draw(Vec3::new(0.0, 0.0, 2.0), false);
     translucent.transparent = true;
@@ -465,7 +492,8 @@ fn every_frame_shape() -> Vec<FramePlan> {
             all.extend_from_slice(on);
             let mut settings = RenderSettings::from_assignments(&all).unwrap();
             settings.check_finite = !on.is_empty();
-            for output in [HEADLESS, present, editor(2, true)] {
+            for output in [HEADLESS, present, editor(2, true), OutputDesc { texture_uploads: 2, ..HEADLESS }]
+            {
                 plans.push(plan_frame(&frame, &settings, output).unwrap());
             }
         }

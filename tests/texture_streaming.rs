@@ -1,0 +1,146 @@
+//! Scene textures reach the device through the frames' texture upload passes, under
+//! validation: with a byte budget they arrive over several frames (placeholders until then,
+//! with two frames in flight), the last frame looks exactly like an upload of everything at
+//! once, and a scene uploaded again keeps what the device already holds.
+
+mod common;
+
+use coal::headless::load_scene;
+use coal::scenes::LoadedScene;
+use coal_vk::pipelines::PipelineCache;
+use coal_vk::renderer::{FrameStats, Renderer};
+use coal_vk::targets::HeadlessTarget;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+const SIZE: u32 = 64;
+
+fn pbr_scene() -> LoadedScene {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/gltf/pbr.gltf");
+    load_scene(Some(&path), None).expect("pbr.gltf loads")
+}
+
+/// A validated device, a renderer with two recording workers and a headless target.
+struct Rig {
+    renderer: Option<Renderer>,
+    target: Option<HeadlessTarget>,
+    device: Arc<coal_vk::Device>,
+    log: Arc<coal_vk::MessageLog>,
+}
+
+impl Rig {
+    fn new(budget: Option<u64>) -> Rig {
+        let (device, log, shaders) = common::validated_compute_device();
+        let cache = PipelineCache::new(&device, None).expect("pipeline cache");
+        let mut renderer = Renderer::with_workers(&device, shaders, cache, 2).expect("renderer");
+        renderer.upload_budget = budget;
+        let target = HeadlessTarget::srgb(&device, SIZE, SIZE).expect("target");
+        Rig { renderer: Some(renderer), target: Some(target), device, log }
+    }
+
+    fn renderer(&mut self) -> &mut Renderer {
+        self.renderer.as_mut().expect("live")
+    }
+
+    /// Renders one frame of `scene` (nothing waits for it) and returns what it did.
+    fn frame(&mut self, scene: &LoadedScene) -> FrameStats {
+        let target = self.target.as_mut().expect("live");
+        let renderer = self.renderer.as_mut().expect("live");
+        renderer.begin_frame().expect("frame slot");
+        renderer.render(&scene.frame(1.0), &target.frame_target()).expect("frame");
+        target.rendered();
+        renderer.stats().clone()
+    }
+
+    /// The last frame's pixels, once it has finished.
+    fn image(&mut self) -> Vec<u8> {
+        self.target.as_mut().expect("live").read(&self.device).expect("readback").to_rgba8()
+    }
+
+    /// Destroys everything and asserts the layer reported nothing, leaks included.
+    fn finish(mut self) {
+        self.renderer = None;
+        self.target = None;
+        let log = self.log.clone();
+        drop(self);
+        common::assert_clean(&log);
+    }
+}
+
+fn largest_difference(a: &[u8], b: &[u8]) -> u8 {
+    a.iter().zip(b).map(|(x, y)| x.abs_diff(*y)).max().unwrap_or(0)
+}
+
+/// The image of `scene` with every texture uploaded in the first frame (no budget).
+fn all_at_once(scene: &LoadedScene) -> Vec<u8> {
+    let mut rig = Rig::new(None);
+    rig.renderer().upload(&scene.scene.assets).expect("upload");
+    let stats = rig.frame(scene);
+    assert_eq!((stats.texture_uploads, stats.textures_pending), (scene.scene.assets.textures.len(), 0));
+    assert_eq!(stats.passes[..2], ["texture uploads", "textures resident"]);
+    let image = rig.image();
+    rig.finish();
+    image
+}
+
+#[test]
+fn with_a_budget_textures_arrive_a_frame_at_a_time_and_end_as_an_upload_of_all_at_once() {
+    let scene = pbr_scene();
+    let count = scene.scene.assets.textures.len();
+    assert!(count >= 3, "pbr.gltf has a texture per slot");
+    let reference = all_at_once(&scene);
+    // One byte: every frame takes exactly one texture.
+    let mut rig = Rig::new(Some(1));
+    rig.renderer().upload(&scene.scene.assets).expect("upload");
+    assert_eq!(rig.renderer().pending_textures(), count);
+    let first = rig.frame(&scene);
+    assert_eq!((first.texture_uploads, first.textures_pending), (1, count - 1));
+    let placeholders = rig.image();
+    assert!(
+        largest_difference(&placeholders, &reference) > 40,
+        "with one texture of {count} resident the model must not look finished"
+    );
+    // The rest without waiting: two frames in flight, each slot's sets rewritten in turn.
+    for left in (0..count - 1).rev() {
+        let stats = rig.frame(&scene);
+        assert_eq!((stats.texture_uploads, stats.textures_pending), (1, left));
+        assert_eq!(stats.passes[0], "texture uploads");
+    }
+    // The frame after the last upload is in the other slot: its sets must show the texture too.
+    let after = rig.frame(&scene);
+    assert_eq!(after.texture_uploads, 0);
+    assert!(!after.passes.iter().any(|p| p.starts_with("texture")), "{:?}", after.passes);
+    let done = rig.image();
+    assert_eq!(largest_difference(&done, &reference), 0, "streamed in, the frame is the same image");
+    rig.finish();
+}
+
+#[test]
+fn an_upload_of_the_same_assets_keeps_the_textures_and_a_replaced_texture_alone_uploads_again() {
+    let mut scene = pbr_scene();
+    let reference = all_at_once(&scene);
+    let mut rig = Rig::new(None);
+    rig.renderer().upload(&scene.scene.assets).expect("upload");
+    rig.frame(&scene);
+    // An edit elsewhere (the editor uploads the assets again after every change).
+    rig.renderer().upload(&scene.scene.assets).expect("upload again");
+    assert_eq!(rig.renderer().pending_textures(), 0, "every texture is already on the device");
+    let again = rig.frame(&scene);
+    assert_eq!(again.texture_uploads, 0);
+    rig.frame(&scene);
+    assert_eq!(largest_difference(&rig.image(), &reference), 0);
+    // A new base colour texture (inverted): it alone waits, and shows once uploaded.
+    let assets = &mut scene.scene.assets;
+    let base = assets.materials[0].base_color_texture.expect("pbr.gltf has a base colour texture");
+    let mut inverted = (*assets.textures[base]).clone();
+    for texel in inverted.mips[0].chunks_exact_mut(4) {
+        texel[..3].iter_mut().for_each(|c| *c = 255 - *c);
+    }
+    assets.textures[base] = Arc::new(inverted);
+    rig.renderer().upload(&scene.scene.assets).expect("upload the edit");
+    assert_eq!(rig.renderer().pending_textures(), 1);
+    let edited = rig.frame(&scene);
+    assert_eq!((edited.texture_uploads, edited.textures_pending), (1, 0));
+    assert!(largest_difference(&rig.image(), &reference) > 40, "the inverted base colour shows");
+    rig.finish();
+}

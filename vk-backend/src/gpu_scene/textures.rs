@@ -1,0 +1,148 @@
+//! A scene's textures on the device: an image each, created when the scene is uploaded and
+//! filled later by the frames' texture upload passes (see `crate::streaming`), in order, as
+//! many per frame as the renderer's budget allows. Until then materials sample a placeholder.
+//! A texture the previous upload already held (the same `Arc`) keeps its image.
+
+use crate::context::Device;
+use crate::error::VkResult;
+use crate::resources::{Image, ImageDesc};
+use ash::vk;
+use coal_engine::texture::{ColorSpace, TextureData};
+use std::collections::{HashMap, VecDeque};
+use std::sync::Arc;
+
+/// One texture of the scene on the device.
+pub(crate) struct SceneTexture {
+    /// Its texels on the CPU; held so that the `Arc` names this texture and no other while
+    /// the image lives (a freed `Arc`'s address could be reused).
+    pub source: Arc<TextureData>,
+    /// Its image: every level, once resident.
+    pub image: Arc<Image>,
+    /// Whether the levels are blitted on the device (else all come from the CPU).
+    pub blits: bool,
+    /// Whether a submitted frame (or the one being recorded) has filled the image before any
+    /// of its passes draws: from then on materials sample it.
+    pub resident: bool,
+}
+
+/// Every texture of a scene, and those still waiting for an upload pass.
+pub(crate) struct SceneTextures {
+    /// Indexed like `SceneAssets::textures`.
+    pub entries: Vec<SceneTexture>,
+    /// Textures not yet resident, in upload order.
+    pending: VecDeque<usize>,
+}
+
+impl SceneTextures {
+    /// Images for `textures`, reusing `previous`'s image (and residency) of each texture it
+    /// held; the others wait for an upload.
+    pub(crate) fn new(
+        device: &Arc<Device>,
+        textures: &[Arc<TextureData>],
+        previous: Option<&SceneTextures>,
+    ) -> VkResult<SceneTextures> {
+        let held: HashMap<*const TextureData, &SceneTexture> = previous
+            .map_or_else(HashMap::new, |p| p.entries.iter().map(|e| (Arc::as_ptr(&e.source), e)).collect());
+        // Asked once per format, not per texture.
+        let formats = [vk::Format::R8G8B8A8_SRGB, vk::Format::R8G8B8A8_UNORM]
+            .map(|f| (f, Image::can_blit_mips(device, f)));
+        let mut entries = Vec::with_capacity(textures.len());
+        let mut pending = VecDeque::new();
+        for (index, texture) in textures.iter().enumerate() {
+            if let Some(old) = held.get(&Arc::as_ptr(texture)) {
+                entries.push(SceneTexture {
+                    source: texture.clone(),
+                    image: old.image.clone(),
+                    blits: old.blits,
+                    resident: old.resident,
+                });
+                if !old.resident {
+                    pending.push_back(index);
+                }
+                continue;
+            }
+            let (format, blits) = match texture.color_space {
+                ColorSpace::Srgb => formats[0],
+                ColorSpace::Linear => formats[1],
+            };
+            let desc =
+                ImageDesc::texture(texture.width, texture.height, format, 1).name(texture.name.clone());
+            // Loaders give one level: the rest is blitted, or made on the CPU where the format
+            // cannot be blitted (and for a texture that came with its levels).
+            let blits = blits && texture.mips.len() == 1;
+            let image = if blits {
+                Image::with_mip_chain(device, desc)?
+            } else {
+                let levels = if texture.mips.len() == 1 { full_chain(texture) } else { texture.mips.len() };
+                Image::new(device, ImageDesc { mip_levels: levels as u32, ..desc })?
+            };
+            entries.push(SceneTexture {
+                source: texture.clone(),
+                image: Arc::new(image),
+                blits,
+                resident: false,
+            });
+            pending.push_back(index);
+        }
+        Ok(SceneTextures { entries, pending })
+    }
+
+    /// How many textures the next upload pass takes: those at the front of the queue whose
+    /// first levels fit in `budget` bytes together, and always at least one; all with no budget.
+    pub(crate) fn batch_len(&self, budget: Option<u64>) -> usize {
+        let sizes = self.pending.iter().map(|&t| self.entries[t].source.mips[0].len() as u64);
+        batch_len(sizes, budget)
+    }
+
+    /// Takes the next `count` textures from the queue and counts them resident (their upload
+    /// pass is being recorded); their indices.
+    pub(crate) fn take(&mut self, count: usize) -> Vec<usize> {
+        let taken: Vec<usize> = self.pending.drain(..count.min(self.pending.len())).collect();
+        for &t in &taken {
+            self.entries[t].resident = true;
+        }
+        taken
+    }
+
+    /// Textures still waiting for an upload.
+    pub(crate) fn pending(&self) -> usize {
+        self.pending.len()
+    }
+}
+
+/// Levels of a full chain from `texture`'s size down to 1x1.
+fn full_chain(texture: &TextureData) -> usize {
+    (32 - texture.width.max(texture.height).max(1).leading_zeros()) as usize
+}
+
+/// The length of the longest prefix of `sizes` that fits in `budget` bytes, at least one (a
+/// texture larger than the budget goes alone); all of them with no budget.
+pub(crate) fn batch_len(sizes: impl Iterator<Item = u64>, budget: Option<u64>) -> usize {
+    let Some(budget) = budget else { return sizes.count() };
+    let mut total = 0u64;
+    let mut count = 0;
+    for size in sizes {
+        total = total.saturating_add(size);
+        if count > 0 && total > budget {
+            break;
+        }
+        count += 1;
+    }
+    count
+}
+
+#[cfg(test)]
+mod tests {
+    use super::batch_len;
+
+    #[test]
+    fn a_batch_fills_the_budget_in_order_and_takes_an_oversized_texture_alone() {
+        let sizes = [4u64, 4, 4, 20, 1];
+        assert_eq!(batch_len(sizes.into_iter(), Some(8)), 2);
+        assert_eq!(batch_len(sizes.into_iter(), Some(11)), 2);
+        assert_eq!(batch_len(sizes.into_iter(), Some(12)), 3);
+        assert_eq!(batch_len(sizes[3..].iter().copied(), Some(8)), 1, "too big for any budget: alone");
+        assert_eq!(batch_len(sizes.into_iter(), None), 5);
+        assert_eq!(batch_len(std::iter::empty(), Some(8)), 0);
+    }
+}
