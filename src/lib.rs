@@ -23,7 +23,7 @@ pub fn graph_command(
         height: size.1,
         format: coal_engine::graph::Format::Rgba8Srgb,
         kind: OutputKind::Readback,
-        texture_uploads: 0,
+        uploads: Default::default(),
     };
     let plan =
         plan_frame(&frame, settings, output).map_err(|e| CliError::Input(format!("render graph: {e}")))?;

@@ -181,7 +181,7 @@ fn copies_of_a_mesh_are_one_instanced_draw_per_pass_and_render_the_same_image() 
         light.casts_shadows = true;
     }
     let assets = &mut scene.scene.assets;
-    assets.meshes.push(MeshData::cuboid(Vec3::splat(0.05)));
+    assets.meshes.push(MeshData::cuboid(Vec3::splat(0.05)).into());
     assets.materials.push(MaterialAsset::default());
     let model = assets.add_model("box", vec![(MeshId(1), MaterialId(1))], ModelSource::Generated);
     for i in 0..900 {

@@ -1,12 +1,13 @@
-//! Scene textures reach the device through the frames' texture upload passes, under
-//! validation: with a byte budget they arrive over several frames (placeholders until then,
-//! with two frames in flight), the last frame looks exactly like an upload of everything at
-//! once, and a scene uploaded again keeps what the device already holds.
+//! Scene meshes and textures reach the device through the frames' upload passes, under
+//! validation: with a byte budget they arrive over several frames (meshes first; placeholders
+//! until then, with two frames in flight), the last frame looks exactly like an upload of
+//! everything at once, and a scene uploaded again keeps what the device already holds.
 
 mod common;
 
 use coal::headless::load_scene;
 use coal::scenes::LoadedScene;
+use coal_engine::plan::Uploads;
 use coal_vk::pipelines::PipelineCache;
 use coal_vk::renderer::{FrameStats, Renderer};
 use coal_vk::targets::HeadlessTarget;
@@ -71,47 +72,68 @@ fn largest_difference(a: &[u8], b: &[u8]) -> u8 {
     a.iter().zip(b).map(|(x, y)| x.abs_diff(*y)).max().unwrap_or(0)
 }
 
-/// The image of `scene` with every texture uploaded in the first frame (no budget).
+/// What `scene`'s assets hold to upload.
+fn everything(scene: &LoadedScene) -> Uploads {
+    let assets = &scene.scene.assets;
+    Uploads { meshes: assets.meshes.len() as u32, textures: assets.textures.len() as u32 }
+}
+
+fn uploads(meshes: u32, textures: u32) -> Uploads {
+    Uploads { meshes, textures }
+}
+
+/// The image of `scene` with everything uploaded in the first frame (no budget).
 fn all_at_once(scene: &LoadedScene) -> Vec<u8> {
     let mut rig = Rig::new(None);
     rig.renderer().upload(&scene.scene.assets).expect("upload");
     let stats = rig.frame(scene);
-    assert_eq!((stats.texture_uploads, stats.textures_pending), (scene.scene.assets.textures.len(), 0));
-    assert_eq!(stats.passes[..2], ["texture uploads", "textures resident"]);
+    assert_eq!((stats.uploads, stats.pending), (everything(scene), Uploads::default()));
+    assert_eq!(stats.passes[..2], ["scene uploads", "scene resident"]);
     let image = rig.image();
     rig.finish();
     image
 }
 
 #[test]
-fn with_a_budget_textures_arrive_a_frame_at_a_time_and_end_as_an_upload_of_all_at_once() {
+fn with_a_budget_the_scene_arrives_a_frame_at_a_time_and_ends_as_an_upload_of_all_at_once() {
     let scene = pbr_scene();
-    let count = scene.scene.assets.textures.len();
-    assert!(count >= 3, "pbr.gltf has a texture per slot");
+    let all = everything(&scene);
+    assert!(all.meshes >= 1 && all.textures >= 3, "pbr.gltf has a mesh and a texture per slot: {all:?}");
     let reference = all_at_once(&scene);
-    // One byte: every frame takes exactly one texture.
+    // One byte: every frame takes exactly one mesh or texture, meshes first.
     let mut rig = Rig::new(Some(1));
     rig.renderer().upload(&scene.scene.assets).expect("upload");
-    assert_eq!(rig.renderer().pending_textures(), count);
+    assert_eq!(rig.renderer().pending_uploads(), all);
     let first = rig.frame(&scene);
-    assert_eq!((first.texture_uploads, first.textures_pending), (1, count - 1));
-    let placeholders = rig.image();
-    assert!(
-        largest_difference(&placeholders, &reference) > 40,
-        "with one texture of {count} resident the model must not look finished"
-    );
-    // The rest without waiting: two frames in flight, each slot's sets rewritten in turn.
-    for left in (0..count - 1).rev() {
+    assert_eq!((first.uploads, first.pending), (uploads(1, 0), uploads(all.meshes - 1, all.textures)));
+    let mut seen = vec![rig.image()];
+    // The rest without waiting but for two images on the way: two frames in flight, each
+    // slot's sets rewritten in turn.
+    let steps = all.meshes + all.textures;
+    for step in 1..steps {
         let stats = rig.frame(&scene);
-        assert_eq!((stats.texture_uploads, stats.textures_pending), (1, left));
-        assert_eq!(stats.passes[0], "texture uploads");
+        let done = step + 1;
+        let meshes = all.meshes.saturating_sub(done);
+        let textures = steps - done - meshes;
+        assert_eq!(stats.pending, uploads(meshes, textures), "after {done} uploads");
+        assert_eq!(stats.uploads.meshes + stats.uploads.textures, 1);
+        assert_eq!(stats.passes[0], "scene uploads");
+        if step == all.meshes {
+            seen.push(rig.image());
+        }
     }
     // The frame after the last upload is in the other slot: its sets must show the texture too.
     let after = rig.frame(&scene);
-    assert_eq!(after.texture_uploads, 0);
-    assert!(!after.passes.iter().any(|p| p.starts_with("texture")), "{:?}", after.passes);
+    assert_eq!(after.uploads, Uploads::default());
+    assert!(!after.passes.iter().any(|p| p.starts_with("scene")), "{:?}", after.passes);
     let done = rig.image();
     assert_eq!(largest_difference(&done, &reference), 0, "streamed in, the frame is the same image");
+    for (what, image) in ["the first mesh alone", "one texture of all"].iter().zip(&seen) {
+        assert!(
+            largest_difference(image, &reference) > 40,
+            "with {what} resident the model must not look finished"
+        );
+    }
     rig.finish();
 }
 
@@ -124,9 +146,9 @@ fn an_upload_of_the_same_assets_keeps_the_textures_and_a_replaced_texture_alone_
     rig.frame(&scene);
     // An edit elsewhere (the editor uploads the assets again after every change).
     rig.renderer().upload(&scene.scene.assets).expect("upload again");
-    assert_eq!(rig.renderer().pending_textures(), 0, "every texture is already on the device");
+    assert_eq!(rig.renderer().pending_uploads(), Uploads::default(), "everything is on the device");
     let again = rig.frame(&scene);
-    assert_eq!(again.texture_uploads, 0);
+    assert_eq!(again.uploads, Uploads::default());
     rig.frame(&scene);
     assert_eq!(largest_difference(&rig.image(), &reference), 0);
     // A new base colour texture (inverted): it alone waits, and shows once uploaded.
@@ -138,9 +160,9 @@ fn an_upload_of_the_same_assets_keeps_the_textures_and_a_replaced_texture_alone_
     }
     assets.textures[base] = Arc::new(inverted);
     rig.renderer().upload(&scene.scene.assets).expect("upload the edit");
-    assert_eq!(rig.renderer().pending_textures(), 1);
+    assert_eq!(rig.renderer().pending_uploads(), uploads(0, 1));
     let edited = rig.frame(&scene);
-    assert_eq!((edited.texture_uploads, edited.textures_pending), (1, 0));
+    assert_eq!((edited.uploads, edited.pending), (uploads(0, 1), Uploads::default()));
     assert!(largest_difference(&rig.image(), &reference) > 40, "the inverted base colour shows");
     rig.finish();
 }

@@ -19,7 +19,7 @@ fn demo_plan() -> FramePlan {
         height: SIZE.1,
         format: coal_engine::graph::Format::Rgba8Srgb,
         kind: OutputKind::Readback,
-        texture_uploads: 0,
+        uploads: Default::default(),
     };
     let settings = coal::scenes::effective_settings(&loaded.settings, &Default::default());
     plan_frame(&frame, &settings, output).expect("plan")

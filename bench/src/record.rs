@@ -111,7 +111,7 @@ pub fn grid_frame(n: usize) -> FrameScene {
 /// The assets every grid frame refers to: one cube, one default material.
 fn grid_assets() -> SceneAssets {
     SceneAssets {
-        meshes: vec![MeshData::cuboid(Vec3::ONE)],
+        meshes: vec![MeshData::cuboid(Vec3::ONE).into()],
         materials: vec![MaterialAsset::default()],
         ..SceneAssets::default()
     }
@@ -368,7 +368,7 @@ impl ForwardRig {
     fn record_floor(&self, cmd: vk::CommandBuffer, draws: usize) -> Result<(), CliError> {
         let d = &self.device.raw;
         let layout = self.forward.layout();
-        let mesh = &self.gpu.meshes[0];
+        let mesh = self.gpu.mesh(coal_engine::frame::MeshId(0)).expect("the grid has a mesh");
         begin_secondary(&self.device, cmd, &[HDR], DEPTH_FORMAT)?;
         // SAFETY: `cmd` is recording inside the forward pass's formats; every handle is the
         // rig's, and the push-constant range matches the forward layout.

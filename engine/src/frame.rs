@@ -176,8 +176,9 @@ impl MaterialAsset {
 /// Everything the GPU must hold for a scene: uploaded once, referenced by index.
 #[derive(Clone, Debug, Default)]
 pub struct SceneAssets {
-    /// Triangle meshes.
-    pub meshes: Vec<MeshData>,
+    /// Triangle meshes, shared like the textures (the renderer keeps the vertex buffers of a
+    /// mesh it already holds).
+    pub meshes: Vec<Arc<MeshData>>,
     /// Materials.
     pub materials: Vec<MaterialAsset>,
     /// Decoded textures, shared: a copy of the assets (an undo step, a paste) costs no texels,
@@ -229,7 +230,7 @@ impl SceneAssets {
             ModelSource::Cube => (MeshData::cuboid(Vec3::splat(0.5)), "cube", ModelSource::Cube),
             _ => (MeshData::uv_sphere(1.0, 48, 24), "sphere", ModelSource::Sphere),
         };
-        self.meshes.push(mesh);
+        self.meshes.push(Arc::new(mesh));
         self.materials.push(MaterialAsset::default());
         let parts = vec![(MeshId(self.meshes.len() as u32 - 1), MaterialId(self.materials.len() as u32 - 1))];
         self.add_model(name, parts, source)
@@ -272,7 +273,7 @@ impl SceneAssets {
         for mesh in model.meshes {
             let material =
                 mesh.material.filter(|&m| (m as u32) < count).map_or(default, |m| material_base + m as u32);
-            self.meshes.push(mesh);
+            self.meshes.push(Arc::new(mesh));
             parts.push((MeshId(self.meshes.len() as u32 - 1), MaterialId(material)));
         }
         let name =

@@ -55,7 +55,7 @@ pub fn scene_file(data: &[u8], name: &str) {
             scene.update(0.0);
             check_frame(&scene.extract(1.0));
             let assets = &scene.assets;
-            assets.meshes.iter().for_each(check_mesh);
+            assets.meshes.iter().for_each(|m| check_mesh(m));
             assets.materials.iter().for_each(|m| check_material(&m.material));
             assets.textures.iter().for_each(|t| check_texture(t));
             if let Some(sky) = &assets.skybox {

@@ -198,7 +198,7 @@ pub fn single_mesh_scene(mesh: MeshData, view_dir: Vec3, light_dir: Vec3) -> Loa
         ..Scene::default()
     };
     let aabb = mesh.aabb;
-    scene.assets.meshes.push(mesh);
+    scene.assets.meshes.push(mesh.into());
     scene.assets.materials.push(MaterialAsset::default());
     let model = scene.assets.add_model("mesh", vec![(MeshId(0), MaterialId(0))], ModelSource::Generated);
     scene.spawn_model(model, Transform::IDENTITY);

@@ -39,7 +39,7 @@ pub fn plan_of(
         settings: settings.clone(),
         finite_checks,
         ui: None,
-        texture_uploads: Vec::new(),
+        uploads: Default::default(),
         camera: (coal_engine::glam::Mat4::IDENTITY, coal_engine::glam::Vec3::ZERO),
     }
 }

@@ -111,7 +111,7 @@ impl GltfAssets {
         let mut parts = Vec::new();
         for mesh in placed {
             let material = self.material(&mesh);
-            assets.meshes.push(mesh);
+            assets.meshes.push(mesh.into());
             parts.push((MeshId(assets.meshes.len() as u32 - 1), material));
         }
         assets.add_model(file_name(&self.file), parts, ModelSource::File(self.file.clone()))
@@ -144,7 +144,7 @@ impl GltfAssets {
             let Some(data) = self.model.meshes.get(p) else { continue };
             let material = self.material(data);
             let id = *self.uploaded[p].get_or_insert_with(|| {
-                assets.meshes.push(data.clone());
+                assets.meshes.push(data.clone().into());
                 MeshId(assets.meshes.len() as u32 - 1)
             });
             parts.push((id, material));
@@ -166,7 +166,7 @@ impl GltfAssets {
             }
             for mesh in n.meshes.iter().filter_map(|&m| self.model.meshes.get(m)) {
                 let material = self.material(mesh);
-                assets.meshes.push(transformed(mesh, to_node * world[i]));
+                assets.meshes.push(transformed(mesh, to_node * world[i]).into());
                 parts.push((MeshId(assets.meshes.len() as u32 - 1), material));
             }
         }

@@ -367,6 +367,9 @@ pub enum Access {
     Uniform,
     /// A buffer read as indirect draw or dispatch arguments.
     Indirect,
+    /// A buffer read as vertex attributes or indices by the draws of every later pass (a mesh
+    /// just uploaded).
+    VertexInput,
 }
 
 impl Access {
@@ -380,7 +383,7 @@ impl Access {
 
     /// Whether the access only makes sense on a buffer.
     pub(super) fn is_buffer_only(self) -> bool {
-        matches!(self, Access::Uniform | Access::Indirect)
+        matches!(self, Access::Uniform | Access::Indirect | Access::VertexInput)
     }
 
     /// Whether the access only makes sense on an image (buffers have no layout or attachments).

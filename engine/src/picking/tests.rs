@@ -336,7 +336,7 @@ fn frame(draws: Vec<DrawItem>) -> FrameScene {
 }
 
 fn cube_assets() -> SceneAssets {
-    SceneAssets { meshes: vec![MeshData::cuboid(Vec3::splat(0.5))], ..SceneAssets::default() }
+    SceneAssets { meshes: vec![MeshData::cuboid(Vec3::splat(0.5)).into()], ..SceneAssets::default() }
 }
 
 #[test]
@@ -447,7 +447,7 @@ fn a_pick_through_a_masked_gap_reaches_the_surface_behind_and_a_bar_stops_it() {
     use crate::texture::{ColorSpace, TextureData};
     let mut assets = SceneAssets::default();
     // A 2 m plane facing up (u along +X): the left half of its texture is opaque, the right clear.
-    assets.meshes.push(MeshData::plane(2.0, 1.0));
+    assets.meshes.push(MeshData::plane(2.0, 1.0).into());
     let texels = [[255, 255, 255, 255], [255, 255, 255, 0]].concat();
     assets.textures.push(TextureData::from_rgba8("half", 2, 1, ColorSpace::Srgb, texels).unwrap().into());
     let fence = Material { alpha_mode: AlphaMode::mask(0.5), ..Material::default() };

@@ -64,9 +64,34 @@ pub struct OutputDesc {
     pub format: Format,
     /// Readback or present.
     pub kind: OutputKind,
-    /// Scene textures the frame makes resident: each an imported image that the texture
-    /// upload pass writes before any pass draws (0: no upload pass).
-    pub texture_uploads: u32,
+    /// What of the scene the frame's upload pass makes resident before any pass draws (none:
+    /// no upload pass).
+    pub uploads: Uploads,
+}
+
+/// How many of the scene's meshes and textures a frame uploads.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Uploads {
+    /// Meshes: each a vertex and an index buffer, imported, that the upload pass writes.
+    pub meshes: u32,
+    /// Textures: each an imported image that the upload pass writes.
+    pub textures: u32,
+}
+
+impl Uploads {
+    /// Whether there is nothing to upload.
+    pub fn is_empty(&self) -> bool {
+        self.meshes == 0 && self.textures == 0
+    }
+}
+
+/// The graph resources of a frame's uploads, in upload order.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct UploadResources {
+    /// Each mesh's vertex and index buffer.
+    pub meshes: Vec<[ResourceId; 2]>,
+    /// Each texture's image.
+    pub textures: Vec<ResourceId>,
 }
 
 /// The main depth buffer's far plane: reversed Z puts it at 0.
@@ -99,8 +124,8 @@ pub struct FramePlan {
     pub finite_checks: Option<(ResourceId, Vec<ResourceId>)>,
     /// With a UI output: the images and buffer the UI's passes import.
     pub ui: Option<UiImports>,
-    /// The scene textures this frame's upload pass writes, in upload order.
-    pub texture_uploads: Vec<ResourceId>,
+    /// The scene meshes and textures this frame's upload pass writes.
+    pub uploads: UploadResources,
     /// The camera's clip-from-world at the output's aspect, and its position: what a
     /// full-screen pass needs to turn a pixel into a ray (the ground grid).
     pub camera: (Mat4, glam::Vec3),
@@ -169,8 +194,8 @@ pub struct FrameResources {
     pub output: Option<Handle<Image>>,
     /// With a UI output: what the UI's passes imported.
     pub ui: Option<UiImports>,
-    /// The scene textures the upload pass writes this frame, like `OutputDesc::texture_uploads`.
-    pub texture_uploads: Vec<ResourceId>,
+    /// The scene meshes and textures the upload pass writes this frame (`OutputDesc::uploads`).
+    pub uploads: UploadResources,
 }
 
 /// The NaN and infinity counters of a frame with `check_finite`.
@@ -277,7 +302,7 @@ impl<'a> Planner<'a> {
             bloom: None,
             output: None,
             ui: None,
-            texture_uploads: Vec::new(),
+            uploads: UploadResources::default(),
         };
         let graph = PlanGraph { graph, specs: Vec::new(), finite: None };
         Self { frame, settings, aspect, output, camera_clip, graph, res }
@@ -338,7 +363,7 @@ pub fn plan_frame(
         settings: settings.clone(),
         finite_checks: finite.map(|f| (f.counts.id(), f.images)),
         ui: res.ui,
-        texture_uploads: res.texture_uploads,
+        uploads: res.uploads,
         camera: (camera_clip, frame.camera.eye),
     })
 }

@@ -59,7 +59,7 @@ pub fn bench_transforms(entities: usize, depth: usize, threads: &[usize], runs: 
     let runs = runs.max(1);
     let depth = depth.max(1);
     let mut scene = Scene::default();
-    scene.assets.meshes.push(MeshData::cuboid(Vec3::splat(0.5)));
+    scene.assets.meshes.push(MeshData::cuboid(Vec3::splat(0.5)).into());
     scene.assets.materials.push(MaterialAsset::default());
     let cube = scene.assets.add_model("cube", vec![(MeshId(0), MaterialId(0))], ModelSource::Cube);
 

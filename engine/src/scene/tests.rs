@@ -15,8 +15,8 @@ use rayon::prelude::*;
 /// A scene with a unit cube model (half extent 0.5) and a two-part model.
 fn scene() -> (Scene, ModelId, ModelId) {
     let mut scene = Scene::default();
-    scene.assets.meshes.push(MeshData::cuboid(Vec3::splat(0.5)));
-    scene.assets.meshes.push(MeshData::cuboid(Vec3::new(1.0, 0.25, 0.25)));
+    scene.assets.meshes.push(MeshData::cuboid(Vec3::splat(0.5)).into());
+    scene.assets.meshes.push(MeshData::cuboid(Vec3::new(1.0, 0.25, 0.25)).into());
     scene.assets.materials.push(MaterialAsset::default());
     scene.assets.materials.push(MaterialAsset::default());
     let cube = scene.assets.add_model("cube", vec![(MeshId(0), MaterialId(0))], ModelSource::Cube);

@@ -1,21 +1,24 @@
 //! A scene's meshes, textures and materials on the device.
 //!
-//! Meshes, materials and the sky are uploaded by [`GpuScene::upload`]. Textures only get their
-//! images there: a frame's texture upload pass fills them (`crate::streaming`), so that loading
-//! a large model never stalls the thread that renders, and until then a material samples a
-//! placeholder. Each material has a descriptor set per frame slot, rewritten once the slot's
-//! last frame has finished.
+//! Materials and the sky are uploaded by [`GpuScene::upload`]. Meshes and textures only get
+//! their buffers and images there: a frame's upload pass fills them (`crate::streaming`), so
+//! that loading a large model never stalls the thread that renders. Until then a mesh is not
+//! drawn and a material samples a placeholder. Each material has a descriptor set per frame
+//! slot, rewritten once the slot's last frame has finished.
 
 mod materials;
+mod meshes;
 mod textures;
 
 pub use materials::{material_set_bindings, SLOT_BINDINGS};
 
 use crate::context::Device;
 use crate::error::VkResult;
-use crate::resources::{Buffer, BufferDesc, Image, ImageDesc};
+use crate::resources::{Buffer, Image, ImageDesc};
 use ash::vk;
-use coal_engine::frame::{MaterialId, SceneAssets};
+use coal_engine::frame::{MaterialId, MeshId, SceneAssets};
+use coal_engine::mesh::MeshData;
+use coal_engine::plan::Uploads;
 use coal_engine::texture::TextureData;
 use std::sync::Arc;
 
@@ -32,19 +35,24 @@ pub struct GpuMesh {
 /// Everything of a [`SceneAssets`] on the device: meshes, textures (resident or on their way),
 /// descriptor sets per material and frame slot.
 pub struct GpuScene {
-    /// Meshes, indexed like `SceneAssets::meshes`.
-    pub meshes: Vec<GpuMesh>,
     /// Indexed like `SceneAssets::materials`: the material's back faces are drawn, not culled.
     pub material_double_sided: Vec<bool>,
     /// Indexed like `SceneAssets::materials`: the material is alpha-masked (drawn through a discard).
     pub material_masked: Vec<bool>,
     /// The skybox, RGBA16F equirectangular, when the scene has one.
     pub skybox: Option<Image>,
+    meshes: meshes::SceneMeshes,
     textures: textures::SceneTextures,
     materials: materials::GpuMaterials,
     placeholders: Arc<materials::Placeholders>,
     /// The frame slot whose material sets are bound (see [`GpuScene::begin_slot`]).
     slot: usize,
+}
+
+/// A mesh for a frame's upload pass to fill: its buffers and data.
+pub(crate) struct MeshUpload {
+    pub(crate) gpu: Arc<GpuMesh>,
+    pub(crate) source: Arc<MeshData>,
 }
 
 /// A texture for a frame's upload pass to fill: its image and texels.
@@ -56,9 +64,15 @@ pub(crate) struct TextureUpload {
 }
 
 impl GpuScene {
+    /// `mesh`'s buffers, filled or not (for code that records without drawing; the passes ask
+    /// [`GpuScene::drawable`]).
+    pub fn mesh(&self, mesh: MeshId) -> Option<&GpuMesh> {
+        self.meshes.entries.get(mesh.0 as usize).map(|m| &*m.gpu)
+    }
+
     /// Binds `mesh`'s vertex and index buffers (nothing for an unknown mesh).
-    pub fn bind_mesh(&self, device: &ash::Device, cmd: vk::CommandBuffer, mesh: coal_engine::frame::MeshId) {
-        if let Some(m) = self.meshes.get(mesh.0 as usize) {
+    pub fn bind_mesh(&self, device: &ash::Device, cmd: vk::CommandBuffer, mesh: MeshId) {
+        if let Some(m) = self.mesh(mesh) {
             // SAFETY: `cmd` is recording; the buffers live as long as `self`.
             unsafe {
                 device.cmd_bind_vertex_buffers(cmd, 0, &[m.vertices.raw], &[0]);
@@ -101,19 +115,21 @@ impl GpuScene {
         })
     }
 
-    /// The bound `mesh`, when there is one, it exists and it has triangles: what a
-    /// `DrawInstanced` command draws.
-    pub fn drawable(&self, mesh: Option<coal_engine::frame::MeshId>) -> Option<&GpuMesh> {
-        self.meshes.get(mesh?.0 as usize).filter(|m| m.index_count > 0)
+    /// The bound `mesh`, when there is one, it exists, a frame has filled it and it has
+    /// triangles: what a `DrawInstanced` command draws.
+    pub fn drawable(&self, mesh: Option<MeshId>) -> Option<&GpuMesh> {
+        let m = self.meshes.entries.get(mesh?.0 as usize).filter(|m| m.resident)?;
+        Some(&*m.gpu).filter(|m| m.index_count > 0)
     }
 
-    /// Textures whose texels no frame has uploaded yet (their materials show placeholders).
-    pub fn pending_textures(&self) -> usize {
-        self.textures.pending()
+    /// Meshes and textures no frame has uploaded yet (meshes not drawn, materials showing
+    /// placeholders).
+    pub fn pending(&self) -> Uploads {
+        Uploads { meshes: self.meshes.pending() as u32, textures: self.textures.pending() as u32 }
     }
 
-    /// Uploads `assets`' meshes, materials and sky; materials get sets of `material_layout`.
-    /// Textures wait for the upload passes of a renderer's frames.
+    /// Uploads `assets`' materials and sky; materials get sets of `material_layout`. Meshes
+    /// and textures wait for the upload passes of a renderer's frames.
     pub fn upload(
         device: &Arc<Device>,
         assets: &SceneAssets,
@@ -122,16 +138,16 @@ impl GpuScene {
         GpuScene::upload_after(device, assets, material_layout, None)
     }
 
-    /// [`GpuScene::upload`] for a scene replacing `previous`: every texture `previous` held
-    /// (the same `Arc`) keeps its image and residency, so an edit of the scene uploads only
-    /// what is new.
+    /// [`GpuScene::upload`] for a scene replacing `previous`: every mesh and texture `previous`
+    /// held (the same `Arc`) keeps its buffers or image and residency, so an edit of the scene
+    /// uploads only what is new.
     pub fn upload_after(
         device: &Arc<Device>,
         assets: &SceneAssets,
         material_layout: vk::DescriptorSetLayout,
         previous: Option<&GpuScene>,
     ) -> VkResult<GpuScene> {
-        let meshes = upload_meshes(device, assets)?;
+        let meshes = meshes::SceneMeshes::new(device, &assets.meshes, previous.map(|p| &p.meshes))?;
         let textures = textures::SceneTextures::new(device, &assets.textures, previous.map(|p| &p.textures))?;
         let skybox = match &assets.skybox {
             Some(sky) => {
@@ -169,47 +185,28 @@ impl GpuScene {
         self.slot = slot;
     }
 
-    /// How many textures the next upload pass takes with `budget` bytes (see
-    /// `textures::batch_len`).
-    pub(crate) fn upload_batch_len(&self, budget: Option<u64>) -> usize {
-        self.textures.batch_len(budget)
+    /// What the next upload pass takes with `budget` bytes: the pending meshes, then textures,
+    /// that fit together, at least one (see `textures::batch_len`).
+    pub(crate) fn upload_batch(&self, budget: Option<u64>) -> Uploads {
+        let sizes = self.meshes.pending_sizes().chain(self.textures.pending_sizes());
+        let count = textures::batch_len(sizes, budget);
+        let meshes = count.min(self.meshes.pending());
+        Uploads { meshes: meshes as u32, textures: (count - meshes) as u32 }
     }
 
-    /// Takes the next `count` pending textures for the upload pass being recorded: they count
-    /// as resident from this frame on, and their materials' sets are rewritten.
-    pub(crate) fn take_uploads(&mut self, count: usize) -> Vec<TextureUpload> {
-        let taken = self.textures.take(count);
+    /// Takes the pending meshes and textures of `batch` for the upload pass being recorded:
+    /// they count as resident from this frame on (the textures' materials' sets are rewritten).
+    pub(crate) fn take_uploads(&mut self, batch: Uploads) -> (Vec<MeshUpload>, Vec<TextureUpload>) {
+        let meshes = (self.meshes.take(batch.meshes as usize).iter().map(|&m| &self.meshes.entries[m]))
+            .map(|e| MeshUpload { gpu: e.gpu.clone(), source: e.source.clone() })
+            .collect();
+        let taken = self.textures.take(batch.textures as usize);
         self.materials.textures_resident(&taken);
-        (taken.iter().map(|&t| &self.textures.entries[t]))
+        let textures = (taken.iter().map(|&t| &self.textures.entries[t]))
             .map(|e| TextureUpload { image: e.image.clone(), source: e.source.clone(), blits: e.blits })
-            .collect()
+            .collect();
+        (meshes, textures)
     }
-}
-
-/// Vertex and index buffers of every mesh. An empty buffer is invalid: a mesh with no triangles
-/// gets one dummy vertex and index, and draws nothing (index_count 0).
-fn upload_meshes(device: &Arc<Device>, assets: &SceneAssets) -> VkResult<Vec<GpuMesh>> {
-    let zeros = [0u8; 64];
-    let mut meshes = Vec::with_capacity(assets.meshes.len());
-    for mesh in &assets.meshes {
-        let vertices: &[u8] = bytemuck::cast_slice(&mesh.vertices);
-        let indices: &[u8] = bytemuck::cast_slice(&mesh.indices);
-        meshes.push(GpuMesh {
-            vertices: Buffer::with_data(
-                device,
-                BufferDesc::gpu(0, vk::BufferUsageFlags::VERTEX_BUFFER)
-                    .name(format!("{} vertices", mesh.name)),
-                if vertices.is_empty() { &zeros } else { vertices },
-            )?,
-            indices: Buffer::with_data(
-                device,
-                BufferDesc::gpu(0, vk::BufferUsageFlags::INDEX_BUFFER).name(format!("{} indices", mesh.name)),
-                if indices.is_empty() { &zeros[..4] } else { indices },
-            )?,
-            index_count: mesh.indices.len() as u32,
-        });
-    }
-    Ok(meshes)
 }
 
 /// The nearest half float to `x` (round to nearest even), saturating to the largest finite one;

@@ -87,11 +87,9 @@ impl SceneTextures {
         Ok(SceneTextures { entries, pending })
     }
 
-    /// How many textures the next upload pass takes: those at the front of the queue whose
-    /// first levels fit in `budget` bytes together, and always at least one; all with no budget.
-    pub(crate) fn batch_len(&self, budget: Option<u64>) -> usize {
-        let sizes = self.pending.iter().map(|&t| self.entries[t].source.mips[0].len() as u64);
-        batch_len(sizes, budget)
+    /// Bytes of the first level of each pending texture, in upload order.
+    pub(crate) fn pending_sizes(&self) -> impl Iterator<Item = u64> + '_ {
+        self.pending.iter().map(|&t| self.entries[t].source.mips[0].len() as u64)
     }
 
     /// Takes the next `count` textures from the queue and counts them resident (their upload

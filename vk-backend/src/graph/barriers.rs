@@ -53,6 +53,7 @@ pub fn use_info(access: Access, pass_type: PassType, image: bool) -> UseInfo {
             (L::UNDEFINED, stages, A::UNIFORM_READ)
         }
         Access::Indirect => (L::UNDEFINED, S::DRAW_INDIRECT, A::INDIRECT_COMMAND_READ),
+        Access::VertexInput => (L::UNDEFINED, S::VERTEX_INPUT, A::VERTEX_ATTRIBUTE_READ | A::INDEX_READ),
         Access::TransferSrc => (L::TRANSFER_SRC_OPTIMAL, S::ALL_TRANSFER, A::TRANSFER_READ),
         Access::TransferDst => (L::TRANSFER_DST_OPTIMAL, S::ALL_TRANSFER, A::TRANSFER_WRITE),
         // Presentation has no stage: the acquire semaphore and queue-present order it.

@@ -48,6 +48,6 @@ pub fn map_access(access: Access) -> ImageAccess {
         Access::Present => ImageAccess::Present,
         Access::StorageRead | Access::StorageWrite => ImageAccess::StorageCompute,
         // Buffer-only accesses: the graph rejects them on images.
-        Access::Uniform | Access::Indirect => ImageAccess::SampledShaders,
+        Access::Uniform | Access::Indirect | Access::VertexInput => ImageAccess::SampledShaders,
     }
 }

@@ -13,12 +13,13 @@ use crate::error::{VkError, VkResult};
 use crate::graph::map_format;
 use crate::passes::FiniteCheck;
 use crate::resources::{Buffer, BufferDesc};
-use crate::streaming::StagedTexture;
+use crate::streaming::Staged;
 use crate::sync::ImageAccess;
 use ash::vk;
 use coal_engine::display_list::Chunk;
 use coal_engine::frame::FrameScene;
 use coal_engine::graph::ResourceId;
+use coal_engine::plan::Uploads;
 use coal_engine::plan::{FramePlan, MAX_FINITE_CHECKS};
 use rayon::prelude::*;
 use std::collections::HashMap;
@@ -41,7 +42,7 @@ impl Renderer {
         if plan.finite_checks.is_some() {
             self.prepare_finite_checks(slot)?;
         }
-        let buffers = self.resolve_buffers(slot, plan);
+        let buffers = self.resolve_buffers(slot, plan, &uploads);
         let output = output_image(plan);
         let (instance_first, instance_time) = self.write_instances(slot, frame, plan)?;
         let prepared = self.prepare_passes(slot, plan, &images, output, ui.as_ref())?;
@@ -71,8 +72,8 @@ impl Renderer {
         let mut stats = FrameStats {
             record_time,
             instance_time,
-            texture_uploads: uploads.len(),
-            textures_pending: self.pending_textures(),
+            uploads: batch_of(&uploads),
+            pending: self.pending_uploads(),
             ..FrameStats::default()
         };
         let mut workers: Vec<usize> = recorded.iter().map(|r| r.2).collect();
@@ -105,21 +106,23 @@ impl Renderer {
         Ok(value)
     }
 
-    /// Takes the textures `plan` uploads from the scene's queue and stages their texels, then
-    /// lets the scene's material sets of slot `slot` (whose last frame has finished) show
-    /// every texture resident from this frame on.
-    fn stage_uploads(&mut self, slot: usize, plan: &FramePlan) -> VkResult<Vec<StagedTexture>> {
-        let _span = self.profiler.span("stage texture uploads");
-        let count = plan.texture_uploads.len();
-        let uploads = self.scene.as_mut().map_or_else(Vec::new, |s| s.take_uploads(count));
-        if uploads.len() != count {
+    /// Takes the meshes and textures `plan` uploads from the scene's queues and stages their
+    /// bytes, then lets the scene's material sets of slot `slot` (whose last frame has
+    /// finished) show every texture resident from this frame on.
+    fn stage_uploads(&mut self, slot: usize, plan: &FramePlan) -> VkResult<Staged> {
+        let _span = self.profiler.span("stage scene uploads");
+        let planned = &plan.uploads;
+        let batch = Uploads { meshes: planned.meshes.len() as u32, textures: planned.textures.len() as u32 };
+        let (meshes, textures) = self.scene.as_mut().map_or_else(Default::default, |s| s.take_uploads(batch));
+        if (meshes.len(), textures.len()) != (planned.meshes.len(), planned.textures.len()) {
             return Err(VkError::Graph(format!(
-                "the plan uploads {count} textures but the scene has {} waiting: plan the frame \
-                 after the last Renderer::upload",
-                uploads.len()
+                "the plan uploads {batch:?} but the scene had {} meshes and {} textures waiting: \
+                 plan the frame after the last Renderer::upload",
+                meshes.len(),
+                textures.len()
             )));
         }
-        let staged = self.stream.stage(&self.device, uploads)?;
+        let staged = self.stream.stage(&self.device, meshes, textures)?;
         if let Some(scene) = self.scene.as_mut() {
             scene.begin_slot(&self.device, slot);
         }
@@ -169,7 +172,7 @@ impl Renderer {
         slot_index: usize,
         plan: &FramePlan,
         target: &FrameTarget,
-        uploads: &[StagedTexture],
+        uploads: &Staged,
     ) -> VkResult<ImagesAndAccesses> {
         let mut before = HashMap::new();
         let output = (target.color.extent.width, target.color.extent.height);
@@ -246,14 +249,23 @@ impl Renderer {
         Ok(())
     }
 
-    /// Every graph buffer of `plan`: the slot's finite-check counters are the one imported.
-    fn resolve_buffers(&self, slot: usize, plan: &FramePlan) -> HashMap<ResourceId, vk::Buffer> {
+    /// Every graph buffer of `plan`: the slot's finite-check counters, the UI's screenshot and
+    /// the buffers of the meshes `uploads` fills (all imported).
+    fn resolve_buffers(
+        &self,
+        slot: usize,
+        plan: &FramePlan,
+        uploads: &Staged,
+    ) -> HashMap<ResourceId, vk::Buffer> {
         let counts = plan.finite_checks.as_ref().map(|(id, _)| *id);
         let mut buffers: HashMap<ResourceId, vk::Buffer> = (plan.graph.buffers.iter())
             .filter(|(id, _)| Some(*id) == counts)
             .filter_map(|(id, _)| Some((*id, self.slots[slot].finite_counts.as_ref()?.raw)))
             .collect();
         buffers.extend(self.ui_buffers(plan));
+        for (ids, mesh) in plan.uploads.meshes.iter().zip(&uploads.meshes) {
+            buffers.extend(ids.iter().copied().zip([mesh.gpu.vertices.raw, mesh.gpu.indices.raw]));
+        }
         buffers
     }
 
@@ -321,9 +333,9 @@ pub(super) fn whole_list(list: &coal_engine::display_list::DisplayList) -> Chunk
 /// The images of the frame's texture uploads, by graph id: new, so undefined before.
 fn upload_images<'a>(
     plan: &'a FramePlan,
-    uploads: &'a [StagedTexture],
+    uploads: &'a Staged,
 ) -> impl Iterator<Item = (ResourceId, FrameImage, ImageAccess)> + 'a {
-    plan.texture_uploads.iter().zip(uploads).map(|(id, t)| {
+    plan.uploads.textures.iter().zip(&uploads.textures).map(|(id, t)| {
         let image = FrameImage {
             image: t.image.raw,
             view: t.image.view,
@@ -336,6 +348,11 @@ fn upload_images<'a>(
     })
 }
 
+/// How many meshes and textures `staged` holds.
+fn batch_of(staged: &Staged) -> Uploads {
+    Uploads { meshes: staged.meshes.len() as u32, textures: staged.textures.len() as u32 }
+}
+
 /// A frame's images by graph id, and how each imported one was used before the frame.
 type ImagesAndAccesses = (HashMap<ResourceId, FrameImage>, HashMap<ResourceId, ImageAccess>);
 
@@ -346,7 +363,7 @@ fn output_image(plan: &FramePlan) -> Option<ResourceId> {
     let is_ui = |id: &ResourceId| ui.is_some_and(|u| u.window == *id || u.textures.contains(id));
     let is_history =
         |id: &ResourceId| plan.graph.histories.iter().any(|h| h.previous == *id || h.current == *id);
-    let is_upload = |id: &ResourceId| plan.texture_uploads.contains(id);
+    let is_upload = |id: &ResourceId| plan.uploads.textures.contains(id);
     (plan.graph.images.iter())
         .find(|(id, _, imported)| *imported && !is_ui(id) && !is_history(id) && !is_upload(id))
         .map(|(id, _, _)| *id)

@@ -34,7 +34,7 @@ use ash::vk;
 use clock::GpuClock;
 use coal_engine::frame::{FrameScene, SceneAssets};
 use coal_engine::graph::{Access, ResourceId};
-use coal_engine::plan::{FramePlan, OutputDesc, OutputKind};
+use coal_engine::plan::{FramePlan, OutputDesc, OutputKind, Uploads};
 use coal_engine::profile::Profiler;
 use coal_engine::settings::RenderSettings;
 use record::FrameImage;
@@ -64,10 +64,10 @@ pub struct FrameStats {
     /// Wall time of writing the frame's instance data (every draw's transforms, every pass's
     /// instances) on the main thread and the workers, before recording.
     pub instance_time: std::time::Duration,
-    /// Scene textures the frame's upload pass filled.
-    pub texture_uploads: usize,
-    /// Scene textures still waiting for an upload after this frame.
-    pub textures_pending: usize,
+    /// Scene meshes and textures the frame's upload pass filled.
+    pub uploads: Uploads,
+    /// Scene meshes and textures still waiting for an upload after this frame.
+    pub pending: Uploads,
 }
 
 /// Renders [`FrameScene`]s of one uploaded [`SceneAssets`] into colour targets.
@@ -128,12 +128,12 @@ pub struct Renderer {
     ui: ui::UiState,
     /// The images the graph's histories keep across frames.
     histories: history::Histories,
-    /// The staging of the frames' texture uploads.
-    stream: crate::streaming::TextureStream,
-    /// Bytes of texels (first levels) a frame uploads at most, always at least one texture;
-    /// `None`, the default, uploads every waiting texture in the next frame (what a single
-    /// headless frame needs). An interactive host sets a budget so that loading a large model
-    /// spreads over frames instead of stalling one.
+    /// The staging of the frames' scene uploads.
+    stream: crate::streaming::UploadStream,
+    /// Bytes of meshes and texels (first levels) a frame uploads at most, always at least one
+    /// mesh or texture; `None`, the default, uploads everything waiting in the next frame (what
+    /// a single headless frame needs). An interactive host sets a budget so that loading a
+    /// large model spreads over frames instead of stalling one.
     pub upload_budget: Option<u64>,
 }
 
@@ -327,19 +327,20 @@ impl Renderer {
         }
     }
 
-    /// Uploads the meshes and materials frames will refer to, replacing any previous scene
-    /// (retired once the frames using it are done). Textures the previous scene held keep
-    /// their images; new ones are filled by the next frames' upload passes (see
-    /// [`Renderer::upload_budget`]), their materials showing placeholders until then.
+    /// Uploads the materials frames will refer to, replacing any previous scene (retired once
+    /// the frames using it are done). Meshes and textures the previous scene held keep their
+    /// buffers and images; new ones are filled by the next frames' upload passes (see
+    /// [`Renderer::upload_budget`]): a mesh is drawn, a texture sampled, from then on.
     pub fn upload(&mut self, assets: &SceneAssets) -> VkResult<()> {
+        let _span = self.profiler.span("upload scene");
         let layout = self.forward.material_layout.raw;
         self.scene = Some(GpuScene::upload_after(&self.device, assets, layout, self.scene.as_ref())?);
         Ok(())
     }
 
-    /// Scene textures waiting for a frame to upload them.
-    pub fn pending_textures(&self) -> usize {
-        self.scene.as_ref().map_or(0, GpuScene::pending_textures)
+    /// Scene meshes and textures waiting for a frame to upload them.
+    pub fn pending_uploads(&self) -> Uploads {
+        self.scene.as_ref().map_or_else(Uploads::default, GpuScene::pending)
     }
 
     /// Creates the pipelines for an output format ahead of the first frame (start-up timing).
@@ -425,7 +426,10 @@ impl Renderer {
                 (None, ImageAccess::Present) => OutputKind::Present,
                 (None, _) => OutputKind::Readback,
             },
-            texture_uploads: self.scene.as_ref().map_or(0, |s| s.upload_batch_len(self.upload_budget)) as u32,
+            uploads: self
+                .scene
+                .as_ref()
+                .map_or_else(Uploads::default, |s| s.upload_batch(self.upload_budget)),
         };
         kinds::plan_frame_profiled(frame, &self.settings, output, &self.profiler)
             .map_err(|e| VkError::Graph(e.to_string()))

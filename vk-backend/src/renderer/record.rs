@@ -162,8 +162,8 @@ pub(super) struct Recorder<'a> {
     pub(super) world_from_clip: glam::Mat4,
     pub(super) ui: Option<(&'a super::ui::FrameUi, &'a crate::passes::UiPass)>,
     pub(super) gpu: Option<&'a GpuScene>,
-    /// The textures this frame's upload pass fills, like `FramePlan::texture_uploads`.
-    pub(super) uploads: &'a [crate::streaming::StagedTexture],
+    /// The meshes and textures this frame's upload pass fills, like `FramePlan::uploads`.
+    pub(super) uploads: &'a crate::streaming::Staged,
     pub(super) pools: &'a [std::sync::Mutex<WorkerPools>],
     pub(super) profiler: &'a Profiler,
 }

@@ -1,15 +1,15 @@
-//! Texture uploads inside the frame: a frame whose scene has textures waiting takes a batch of
-//! them (as many as the renderer's byte budget allows), writes their texels into the staging
-//! ring, and its graph's texture upload pass copies them into their images and blits the
-//! mips, before any pass draws. Nothing waits on the device: the ring's space comes back when
-//! the frame that read it has finished, and a texture that does not fit gets a staging
-//! buffer of its own, freed the same way.
+//! Scene uploads inside the frame: a frame whose scene has meshes or textures waiting takes a
+//! batch of them (as many as the renderer's byte budget allows), writes their bytes into the
+//! staging ring, and its graph's upload pass copies them into their buffers and images and
+//! blits the mips, before any pass draws. Nothing waits on the device: the ring's space comes
+//! back when the frame that read it has finished, and what does not fit gets a staging buffer
+//! of its own, freed the same way.
 
 mod ring;
 
 use crate::context::Device;
 use crate::error::VkResult;
-use crate::gpu_scene::TextureUpload;
+use crate::gpu_scene::{GpuMesh, MeshUpload, TextureUpload};
 use crate::resources::{record_level_copies, record_mip_blits, Buffer, BufferDesc, Image};
 use ash::vk;
 use ring::StagingRing;
@@ -17,6 +17,21 @@ use std::sync::Arc;
 
 /// Bytes of the staging ring: four 2048x2048 RGBA8 first levels.
 pub const RING_BYTES: u64 = 64 << 20;
+
+/// One mesh of a frame's upload pass: its buffers, and where their contents lie.
+pub(crate) struct StagedMesh {
+    pub(crate) gpu: Arc<GpuMesh>,
+    buffer: vk::Buffer,
+    /// Offsets in `buffer` of the vertices and the indices, and their sizes.
+    regions: [(u64, u64); 2],
+}
+
+/// What a frame's upload pass copies.
+#[derive(Default)]
+pub(crate) struct Staged {
+    pub(crate) meshes: Vec<StagedMesh>,
+    pub(crate) textures: Vec<StagedTexture>,
+}
 
 /// One texture of a frame's upload pass: the image, and where each level it copies lies.
 pub(crate) struct StagedTexture {
@@ -29,61 +44,81 @@ pub(crate) struct StagedTexture {
 
 /// The staging ring and the frames' own staging buffers; made on the first upload.
 #[derive(Default)]
-pub(crate) struct TextureStream {
+pub(crate) struct UploadStream {
     ring: Option<StagingRing>,
-    /// Staging buffers of this frame's textures the ring could not hold; dropped once the
+    /// Staging buffers of what the ring could not hold this frame; dropped once the
     /// frame is submitted, so destroyed after it finishes (`Device::retire`).
     overflow: Vec<Buffer>,
 }
 
-impl TextureStream {
-    /// Writes `uploads`' texels into the ring (or buffers of their own) for this frame.
+impl UploadStream {
+    /// Writes the bytes of `meshes` and `textures` into the ring (or buffers of their own) for
+    /// this frame.
     pub(crate) fn stage(
         &mut self,
         device: &Arc<Device>,
-        uploads: Vec<TextureUpload>,
-    ) -> VkResult<Vec<StagedTexture>> {
-        if uploads.is_empty() {
-            return Ok(Vec::new());
+        meshes: Vec<MeshUpload>,
+        textures: Vec<TextureUpload>,
+    ) -> VkResult<Staged> {
+        let mut staged = Staged::default();
+        for mesh in meshes {
+            let parts: [&[u8]; 2] =
+                [bytemuck::cast_slice(&mesh.source.vertices), bytemuck::cast_slice(&mesh.source.indices)];
+            let (buffer, offsets) = self.write(device, &parts, &mesh.source.name)?;
+            let regions = [0, 1].map(|i| (offsets[i], parts[i].len() as u64));
+            staged.meshes.push(StagedMesh { gpu: mesh.gpu, buffer, regions });
         }
+        for texture in textures {
+            // Levels from the CPU where the device cannot blit them: rare, and made here.
+            let cpu;
+            let levels: &[Vec<u8>] = if texture.blits {
+                &texture.source.mips[..1]
+            } else if texture.source.mips.len() > 1 {
+                &texture.source.mips
+            } else {
+                cpu = (*texture.source).clone().with_cpu_mips();
+                &cpu.mips
+            };
+            let parts: Vec<&[u8]> = levels.iter().map(Vec::as_slice).collect();
+            let (buffer, offsets) = self.write(device, &parts, &texture.image.desc.name)?;
+            staged.textures.push(StagedTexture {
+                image: texture.image,
+                buffer,
+                offsets,
+                blits: texture.blits,
+            });
+        }
+        Ok(staged)
+    }
+
+    /// Copies `parts` into one allocation of the ring, or of a buffer of its own (named after
+    /// `name`) when the ring has no room now, each part aligned for copies; the buffer and
+    /// where each part went.
+    fn write(
+        &mut self,
+        device: &Arc<Device>,
+        parts: &[&[u8]],
+        name: &str,
+    ) -> VkResult<(vk::Buffer, Vec<u64>)> {
         if self.ring.is_none() {
             self.ring = Some(StagingRing::new(device, RING_BYTES)?);
         }
         let align = device.properties.limits.optimal_buffer_copy_offset_alignment.max(16);
-        let mut staged = Vec::with_capacity(uploads.len());
-        for upload in uploads {
-            // Levels from the CPU where the device cannot blit them: rare, and made here.
-            let cpu;
-            let levels: &[Vec<u8>] = if upload.blits {
-                &upload.source.mips[..1]
-            } else if upload.source.mips.len() > 1 {
-                &upload.source.mips
-            } else {
-                cpu = (*upload.source).clone().with_cpu_mips();
-                &cpu.mips
-            };
-            let (offsets, total) = layout(levels, align);
-            let ring = self.ring.as_mut().expect("made above");
-            let (buffer, base) = match ring.space.alloc(total, align) {
-                Some(base) => (&mut ring.buffer, base),
-                None => {
-                    let name = format!("{} (staging)", upload.image.desc.name);
-                    let desc = BufferDesc::upload(total, vk::BufferUsageFlags::TRANSFER_SRC).name(name);
-                    self.overflow.push(Buffer::new(device, desc)?);
-                    (self.overflow.last_mut().expect("pushed"), 0)
-                }
-            };
-            for (level, &offset) in levels.iter().zip(&offsets) {
-                buffer.write((base + offset) as usize, level);
+        let (offsets, total) = layout(parts, align);
+        let ring = self.ring.as_mut().expect("made above");
+        let (buffer, base) = match ring.space.alloc(total, align) {
+            Some(base) => (&mut ring.buffer, base),
+            None => {
+                let desc = BufferDesc::upload(total.max(1), vk::BufferUsageFlags::TRANSFER_SRC)
+                    .name(format!("{name} (staging)"));
+                self.overflow.push(Buffer::new(device, desc)?);
+                (self.overflow.last_mut().expect("pushed"), 0)
             }
-            staged.push(StagedTexture {
-                image: upload.image,
-                buffer: buffer.raw,
-                offsets: offsets.iter().map(|o| base + o).collect(),
-                blits: upload.blits,
-            });
+        };
+        for (part, &offset) in parts.iter().zip(&offsets) {
+            buffer.write((base + offset) as usize, part);
         }
-        Ok(staged)
+        Ok((buffer.raw, offsets.iter().map(|o| base + o).collect()))
     }
 
     /// After the frame is submitted as `value`: its staging is freed once it finishes.
@@ -102,22 +137,32 @@ impl TextureStream {
     }
 }
 
-/// Where each level goes in one allocation, every one at a multiple of `align`; and the size.
-fn layout(levels: &[Vec<u8>], align: u64) -> (Vec<u64>, u64) {
-    let mut offsets = Vec::with_capacity(levels.len());
+/// Where each part goes in one allocation, every one at a multiple of `align`; and the size.
+fn layout(parts: &[&[u8]], align: u64) -> (Vec<u64>, u64) {
+    let mut offsets = Vec::with_capacity(parts.len());
     let mut end = 0u64;
-    for level in levels {
+    for part in parts {
         let at = end.next_multiple_of(align);
         offsets.push(at);
-        end = at + level.len() as u64;
+        end = at + part.len() as u64;
     }
     (offsets, end)
 }
 
-/// Records the copies (and the mip blits) of a frame's upload pass: every image is a transfer
-/// destination (the graph's barrier) and is left one, for the graph's barrier to sampling.
-pub(crate) fn record(device: &Device, cmd: vk::CommandBuffer, textures: &[StagedTexture]) {
-    for t in textures {
+/// Records the copies (and the mip blits) of a frame's upload pass: every buffer and image is a
+/// transfer destination (the graph's barriers) and every image is left one, for the graph's
+/// barrier to sampling.
+pub(crate) fn record(device: &Device, cmd: vk::CommandBuffer, staged: &Staged) {
+    for m in &staged.meshes {
+        for ((offset, size), dst) in m.regions.into_iter().zip([&m.gpu.vertices, &m.gpu.indices]) {
+            if size > 0 {
+                let region = vk::BufferCopy { src_offset: offset, dst_offset: 0, size };
+                // SAFETY: the staging holds `size` bytes at `offset`; the buffer holds them all.
+                unsafe { device.raw.cmd_copy_buffer(cmd, m.buffer, dst.raw, &[region]) };
+            }
+        }
+    }
+    for t in &staged.textures {
         record_level_copies(device, cmd, &t.image, t.buffer, &t.offsets);
         if t.blits {
             record_mip_blits(device, cmd, &t.image);
@@ -129,7 +174,7 @@ pub(crate) fn record(device: &Device, cmd: vk::CommandBuffer, textures: &[Staged
 mod tests {
     #[test]
     fn levels_are_laid_out_aligned_one_after_the_other() {
-        let levels = [vec![0u8; 20], vec![0; 5], vec![0; 1]];
-        assert_eq!(super::layout(&levels, 16), (vec![0, 32, 48], 49));
+        let parts: [&[u8]; 3] = [&[0; 20], &[0; 5], &[0; 1]];
+        assert_eq!(super::layout(&parts, 16), (vec![0, 32, 48], 49));
     }
 }

@@ -38,7 +38,7 @@ pub use post::{BLUR, TONEMAP};
 pub use shadow::SHADOW;
 pub use transfer::{CLEAR_BUFFER, COPY_TO_BUFFER};
 pub use ui::{UI, UI_UPLOAD};
-pub use uploads::{TEXTURES_RESIDENT, TEXTURE_UPLOAD};
+pub use uploads::{SCENE_RESIDENT, SCENE_UPLOAD};
 
 use super::record::{has_attachments, FrameImage, Recorder};
 use super::ui::FrameUi;
@@ -56,7 +56,7 @@ use std::collections::HashMap;
 /// Every pass a frame can hold, in the order they are declared (and so run): adding a pass is
 /// a new file and a line here.
 static PASSES: &[&dyn FramePass] = &[
-    &uploads::TextureUploads,
+    &uploads::SceneUploads,
     &finite::FiniteChecks,
     &shadow::ShadowMaps,
     &geometry::Forward,

@@ -6,7 +6,9 @@ use coal_engine::camera::Camera;
 use coal_engine::frame::{DrawItem, FrameLight, MaterialId, MeshId};
 use coal_engine::graph::{Access, Format, LoadOp, PassType, PriorUse, StoreOp};
 use coal_engine::math::Aabb;
-use coal_engine::plan::{cube_face_axes, shadow_view, OutputKind, ShadowView, UiOutput, MAX_SHADOW_MAPS};
+use coal_engine::plan::{
+    cube_face_axes, shadow_view, OutputKind, ShadowView, UiOutput, Uploads, MAX_SHADOW_MAPS,
+};
 use coal_engine::scene::{LightKind, ShadowFilter};
 use coal_engine::settings::RenderPath;
 use glam::{Mat4, Vec2, Vec3, Vec4};
@@ -67,7 +69,7 @@ const HEADLESS: OutputDesc = OutputDesc {
     height: 256,
     format: Format::Rgba8Srgb,
     kind: OutputKind::Readback,
-    texture_uploads: 0,
+    uploads: Uploads { meshes: 0, textures: 0 },
 };
 
 fn passes(frame: &FrameScene, settings: &[&str], output: OutputDesc) -> Vec<String> {
@@ -217,23 +219,25 @@ fn ui_texture_updates_are_a_transfer_pass_before_the_ui_pass_that_samples_them()
 }
 
 #[test]
-fn scene_textures_upload_before_every_drawing_pass_and_only_in_frames_that_upload() {
+fn scene_uploads_come_before_every_drawing_pass_and_only_in_frames_that_upload() {
     let frame = scene(vec![sun(true)], vec![draw(Vec3::ZERO, true)]);
     let steady = passes(&frame, &[], HEADLESS);
-    assert!(!steady.iter().any(|p| p.starts_with("texture")), "{steady:?}");
-    let uploading = OutputDesc { texture_uploads: 3, ..HEADLESS };
+    assert!(!steady.iter().any(|p| p.starts_with("scene")), "{steady:?}");
+    let uploading = OutputDesc { uploads: Uploads { meshes: 2, textures: 3 }, ..HEADLESS };
     let plan = plan_frame(&frame, &RenderSettings::default(), uploading).unwrap();
     let names = plan.graph.pass_names();
-    assert_eq!(names[..2], ["texture uploads", "textures resident"]);
+    assert_eq!(names[..2], ["scene uploads", "scene resident"]);
     assert_eq!(names[2..], steady, "the rest of the frame is unchanged");
     let (upload, resident) = (&plan.graph.passes[0], &plan.graph.passes[1]);
     assert_eq!(upload.pass_type, PassType::Transfer);
-    assert_eq!(plan.texture_uploads.len(), 3);
-    for texture in &plan.texture_uploads {
-        assert!(upload.writes.contains(&(*texture, Access::TransferDst)));
-        // Every later shader may sample the texture: the barrier waits for the copies.
-        let barrier = resident.barriers.iter().find(|b| b.resource == *texture).unwrap();
-        assert_eq!((barrier.from, barrier.to), (Some(Access::TransferDst), Access::Sampled));
+    let uploads = &plan.uploads;
+    assert_eq!((uploads.meshes.len(), uploads.textures.len()), (2, 3));
+    // Every later draw may read the meshes and sample the textures: the barriers wait for the copies.
+    let reads = uploads.meshes.iter().flatten().map(|b| (b, Access::VertexInput));
+    for (id, access) in reads.chain(uploads.textures.iter().map(|t| (t, Access::Sampled))) {
+        assert!(upload.writes.contains(&(*id, Access::TransferDst)));
+        let barrier = resident.barriers.iter().find(|b| b.resource == *id).unwrap();
+        assert_eq!((barrier.from, barrier.to), (Some(Access::TransferDst), access));
     }
 }
 
@@ -492,8 +496,12 @@ fn every_frame_shape() -> Vec<FramePlan> {
             all.extend_from_slice(on);
             let mut settings = RenderSettings::from_assignments(&all).unwrap();
             settings.check_finite = !on.is_empty();
-            for output in [HEADLESS, present, editor(2, true), OutputDesc { texture_uploads: 2, ..HEADLESS }]
-            {
+            for output in [
+                HEADLESS,
+                present,
+                editor(2, true),
+                OutputDesc { uploads: Uploads { meshes: 1, textures: 2 }, ..HEADLESS },
+            ] {
                 plans.push(plan_frame(&frame, &settings, output).unwrap());
             }
         }
