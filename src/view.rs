@@ -192,6 +192,8 @@ impl Viewer {
         // Only a validated run reports (and is judged by) its messages.
         self.messages = device.instance.validation_enabled().then_some(messages);
         let mut renderer = Renderer::with_default_caches(&device)?;
+        // The window opens at once and the textures arrive over the first frames.
+        renderer.upload_budget = Some(coal_editor::host::UPLOAD_BUDGET);
         let Some(scene) = self.scene.take() else {
             return Err(CliError::Input("coal view: the scene was already handed over".into()));
         };

@@ -77,7 +77,8 @@ fn shallow_assets(assets: &SceneAssets) -> SceneAssets {
     SceneAssets { models, materials, ..SceneAssets::default() }
 }
 
-fn absolute(p: &Path) -> PathBuf {
+/// The absolute form of `p` (links resolved where the file exists).
+pub(crate) fn absolute(p: &Path) -> PathBuf {
     std::fs::canonicalize(p).unwrap_or_else(|_| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf()))
 }
 
@@ -97,17 +98,25 @@ pub fn read(doc: &mut Document, text: &str) -> Result<Pasted, String> {
 
 /// A glTF file's node hierarchy as states to insert (see [`Pasted`]), its models (each node's
 /// mesh by reference, so the scene saves them) and materials imported into `doc`'s assets;
-/// with the file's load warnings.
+/// with the file's load warnings. Reads the file on this thread: the editor's drops and opens
+/// read it on one of its own ([`crate::imports`]) and call [`gltf_states`].
 pub fn read_gltf(doc: &mut Document, path: &Path) -> Result<(Pasted, Vec<String>), String> {
     let path = absolute(path);
-    let model = coal_engine::load_gltf(&path).map_err(|e| e.to_string())?;
-    let warnings = model.warnings.clone();
-    let mut scene = coal_engine::scene::Scene::default();
-    coal_engine::gltf::spawn_gltf(&mut scene, &path, model);
-    scene.propagate_transforms();
-    let pasted = states_from(doc, Document::new(scene, None))
-        .map_err(|_| format!("{}: the file's scene has no nodes", path.display()))?;
-    Ok((pasted, warnings))
+    let (scene, warnings) = crate::imports::read_gltf(&path)?;
+    Ok((gltf_states(doc, scene, &path)?, warnings))
+}
+
+/// The entities of `scene`, a glTF file's hierarchy read by [`crate::imports::read_gltf`], as
+/// states to insert into `doc`, their models and materials imported into its assets.
+pub fn gltf_states(doc: &mut Document, scene: Scene, path: &Path) -> Result<Pasted, String> {
+    states_from(doc, Document::new(scene, None))
+        .map_err(|_| format!("{}: the file's scene has no nodes", path.display()))
+}
+
+/// Brings model `id` of `from` (its meshes, materials and textures) into `into`, or finds the
+/// one `into` already has from the same file; its id there.
+pub fn import_model(from: &mut SceneAssets, into: &mut SceneAssets, id: ModelId) -> ModelId {
+    Import { from, into, models: HashMap::new() }.model(id)
 }
 
 /// Every entity of `source` as states for `doc`, with the assets they use imported; `Err` when

@@ -147,6 +147,12 @@ impl EditError {
 /// not usable after all.
 const MAX_FAILED_FRAMES: u32 = 30;
 
+/// Bytes of meshes and texels a frame uploads at most (always at least one mesh or texture):
+/// one 2048x2048 RGBA8 texture, so a large model arrives over many short frames instead of one
+/// long one
+/// (the README's *Loading large models* has the frame times this gives).
+pub const UPLOAD_BUDGET: u64 = 2048 * 2048 * 4;
+
 /// Runs the editor until its window closes (or `frames` have been rendered).
 pub fn run(options: &EditOptions) -> Result<EditReport, EditError> {
     let has_display =
@@ -404,6 +410,7 @@ impl Host {
         )?;
         let mut renderer = Renderer::new(&device, shaders, cache)?;
         renderer.profiler = self.profiler.clone();
+        renderer.upload_budget = Some(UPLOAD_BUDGET);
         let size = window.inner_size();
         let swapchain = Swapchain::new(
             &device,
@@ -500,6 +507,9 @@ impl Host {
             gpu.renderer.request_screenshot();
         }
         self.render(&scene, &image)?;
+        if let Some(gpu) = self.gpu.as_ref() {
+            self.editor.state.frame.uploads_pending = gpu.renderer.stats().pending;
+        }
         stages.mark("render graph (plan, record, submit: scene and UI)", t);
         self.present(image, &mut stages)?;
         if let (Some(path), Some(gpu)) = (screenshot, self.gpu.as_mut()) {
@@ -710,7 +720,7 @@ impl Host {
             stages.push(("ui: passes on the GPU".into(), ms));
         }
         info.cpu_ms = stages.clone();
-        if self.editor.state.is_loading() {
+        if self.loading() {
             return;
         }
         self.frames += 1;
@@ -735,7 +745,7 @@ impl Host {
     /// The `--report` file after a frame, saying whether the editor is now idle (no frame due,
     /// none scheduled): what tests driving the window wait on.
     fn write_report(&self) {
-        if self.editor.state.is_loading() {
+        if self.loading() {
             return;
         }
         if let (Some(path), Some(gpu)) = (&self.options.report, self.gpu.as_ref()) {
@@ -770,8 +780,7 @@ impl Host {
                 other => self.editor.state.requests.push(other),
             }
         }
-        let last =
-            self.options.frames.is_some_and(|n| self.frames + 1 >= n) && !self.editor.state.is_loading();
+        let last = self.options.frames.is_some_and(|n| self.frames + 1 >= n) && !self.loading();
         if last {
             if let Some(p) = &self.options.screenshot {
                 shot = Some(p.clone());
@@ -819,14 +828,21 @@ fn omitted_passes(
 }
 
 impl Host {
+    /// Whether a scene or model is loading, or textures are on their way to the device: the
+    /// frames meanwhile are not counted (`--frames`), timed or reported.
+    fn loading(&self) -> bool {
+        self.editor.state.is_loading() || !self.editor.state.frame.uploads_pending.is_empty()
+    }
+
     /// Whether something runs that needs every frame: a `--frames` run (timed frames included,
-    /// until the idle measurement), play mode, a scene loading, a trace being recorded, frames
-    /// failing, a window-change script, or a request waiting for a frame.
+    /// until the idle measurement), play mode, a scene or model loading or its textures
+    /// uploading, a trace being recorded, frames failing, a window-change script, or a request
+    /// waiting for a frame.
     fn continuous(&self) -> bool {
         let s = &self.editor.state;
         (self.options.frames.is_some() && self.idle.is_none())
             || s.play == PlayState::Playing
-            || s.is_loading()
+            || self.loading()
             || self.trace_frames > 0
             || self.failures > 0
             || !self.options.exercise.0.is_empty()

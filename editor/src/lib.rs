@@ -12,6 +12,7 @@ pub mod document;
 pub mod files;
 mod group_edit;
 pub mod host;
+pub mod imports;
 pub mod live_reload;
 mod redraw;
 mod report;

@@ -73,6 +73,20 @@ fn drag(h: &mut Harness<'_, Editor>, from: Pos2, to: Pos2) {
     h.run_steps(2);
 }
 
+/// [`drag`] of a model file onto the viewport: the file is read on a thread of its own while
+/// the frames go on, and the model lands once it is read.
+fn drop_model(h: &mut Harness<'_, Editor>, from: Pos2, to: Pos2) {
+    drag(h, from, to);
+    for _ in 0..3000 {
+        if !h.state().state.is_loading() {
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+        h.step();
+    }
+    panic!("the dropped file was not read in 30 s");
+}
+
 fn click_at(h: &mut Harness<'_, Editor>, pos: Pos2) {
     pointer(h, pos, None);
     h.step();
@@ -396,7 +410,7 @@ fn an_obj_dragged_from_the_assets_panel_rests_on_the_surface_under_the_cursor() 
     let count = h.state().state.doc.scene.world.len();
     let from = h.get_by_label_contains("spot_triangulated.obj").rect().center();
     let to = on_screen(&h, "Ground") + egui::vec2(0.0, 60.0);
-    drag(&mut h, from, to);
+    drop_model(&mut h, from, to);
     let state = &h.state().state;
     assert_eq!(state.doc.scene.world.len(), count + 1, "{:?}", state.console.entries());
     let spawned = state.doc.selection.primary().expect("the new entity is selected");
@@ -420,7 +434,7 @@ fn an_obj_dropped_over_nothing_goes_in_front_of_the_camera() {
     // The top of the viewport shows the sky above the ground.
     let rect = h.state().state.viewport_rect;
     let to = rect.center_top() + egui::vec2(0.0, 8.0);
-    drag(&mut h, from, to);
+    drop_model(&mut h, from, to);
     let state = &h.state().state;
     let spawned = state.doc.selection.primary().expect("the new entity is selected");
     let p = state.doc.world_transform(spawned).unwrap().w_axis.truncate();
@@ -678,7 +692,7 @@ fn a_gltf_dragged_into_the_viewport_arrives_as_its_hierarchy_in_one_step_and_sav
     let mut h = harness(e);
     let from = h.get_by_label_contains("masked.gltf").rect().center();
     let to = h.state().state.viewport_rect.center() + egui::vec2(0.0, 80.0);
-    drag(&mut h, from, to);
+    drop_model(&mut h, from, to);
     let state = &h.state().state;
     // Five nodes: fence, pane, ground quad, sun and camera, under no common root.
     assert_eq!(state.doc.scene.world.len(), 6, "{:?}", state.console.entries());
@@ -696,4 +710,50 @@ fn a_gltf_dragged_into_the_viewport_arrives_as_its_hierarchy_in_one_step_and_sav
     h.state_mut().state.doc.undo();
     assert_eq!(h.state().state.doc.scene.world.len(), 1);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_broken_model_dropped_in_the_viewport_says_why_and_changes_nothing() {
+    let dir = std::env::temp_dir().join(format!("coal-panels-broken-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/gltf/truncated.glb");
+    std::fs::copy(&data, dir.join("truncated.glb")).unwrap();
+    let mut e = Editor::new(Document::new(coal_engine::scene::Scene::default(), None), Default::default());
+    e.state.assets_root = dir.clone();
+    e.show_tab(coal_editor::Tab::Assets);
+    let mut h = harness(e);
+    let from = h.get_by_label_contains("truncated.glb").rect().center();
+    let to = h.state().state.viewport_rect.center();
+    drop_model(&mut h, from, to);
+    let state = &h.state().state;
+    assert_eq!((state.doc.scene.world.len(), state.doc.undo_len()), (0, 0));
+    let error = state
+        .console
+        .entries()
+        .iter()
+        .find(|l| l.text.contains("truncated.glb") && l.level == coal_editor::console::Level::Error);
+    assert!(error.is_some(), "the console names the file: {:?}", state.console.entries());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_model_still_being_read_when_another_scene_opens_does_not_land_in_it() {
+    let mut h = harness(editor());
+    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/gltf/masked.gltf");
+    h.state_mut().state.add_gltf(&model, None);
+    assert!(h.state().state.is_loading(), "the file is read on a thread of its own");
+    h.state_mut().state.new_scene();
+    for _ in 0..20 {
+        std::thread::sleep(std::time::Duration::from_millis(10));
+        h.step();
+    }
+    let state = &h.state().state;
+    assert!(!state.is_loading());
+    assert_eq!(state.doc.scene.world.len(), 0, "the new scene stays empty");
+    assert!(
+        state.console.entries().iter().any(|l| l.text.contains("not added")),
+        "{:?}",
+        state.console.entries()
+    );
 }

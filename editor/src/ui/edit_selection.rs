@@ -72,17 +72,60 @@ impl EditorState {
     }
 
     /// Adds a glTF file's node hierarchy, one undo step, resting on the surface under `at` (a
-    /// viewport position), or where the file places it with the view framing it.
+    /// viewport position), or where the file places it with the view framing it. The file is
+    /// read on a thread of its own: the hierarchy lands once it is read.
     pub fn add_gltf(&mut self, path: &std::path::Path, at: Option<Pos2>) {
-        match crate::clipboard::read_gltf(&mut self.doc, path) {
-            Ok((pasted, warnings)) => {
+        self.start_import(path, at);
+    }
+
+    /// Starts reading a model file (glTF or OBJ) to add at `at` once read.
+    pub(crate) fn start_import(&mut self, path: &std::path::Path, at: Option<Pos2>) {
+        let path = crate::clipboard::absolute(path);
+        self.console.push(Level::Info, format!("Importing {}", path.display()), None);
+        self.imports.push(crate::imports::Import::start(&path, at));
+    }
+
+    /// Adds every model file whose thread has read it.
+    pub(crate) fn poll_imports(&mut self) {
+        let mut i = 0;
+        while i < self.imports.len() {
+            match self.imports[i].poll() {
+                None => i += 1,
+                Some(result) => {
+                    let import = self.imports.remove(i);
+                    self.land_import(&import, result);
+                }
+            }
+        }
+    }
+
+    /// Adds what `import`'s thread read, as one undo step.
+    fn land_import(
+        &mut self,
+        import: &crate::imports::Import,
+        result: Result<crate::imports::Loaded, String>,
+    ) {
+        use crate::imports::Loaded;
+        match result {
+            Ok(Loaded::Gltf(scene, warnings)) => {
                 for w in warnings {
                     self.console.push(Level::Warn, w, None);
                 }
-                if at.is_none() && !pasted.bounds.is_empty() {
-                    self.camera.focus(&pasted.bounds);
+                match crate::clipboard::gltf_states(&mut self.doc, *scene, &import.path) {
+                    Ok(pasted) => {
+                        if import.at.is_none() && !pasted.bounds.is_empty() {
+                            self.camera.focus(&pasted.bounds);
+                        }
+                        self.insert_pasted(pasted, import.at, "Add");
+                    }
+                    Err(e) => self.console.push(Level::Error, e, None),
                 }
-                self.insert_pasted(pasted, at, "Add");
+            }
+            Ok(Loaded::Obj(mut assets, model)) => {
+                let model = crate::clipboard::import_model(&mut assets, &mut self.doc.scene.assets, model);
+                self.doc.assets_version += 1;
+                let at = import.at.unwrap_or_else(|| self.viewport_rect.center());
+                super::viewport::spawn_obj(self, at, &import.path, model);
             }
             Err(e) => self.console.push(Level::Error, e, None),
         }

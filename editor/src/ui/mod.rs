@@ -183,6 +183,9 @@ pub struct FrameInfo {
     pub shadow_textures: Vec<egui::TextureId>,
     /// Whether a trace is being recorded now.
     pub tracing: bool,
+    /// Scene meshes and textures waiting for a frame to upload them (meshes not drawn yet,
+    /// materials showing placeholders).
+    pub uploads_pending: coal_engine::plan::Uploads,
 }
 
 /// A question the editor is waiting on the user for.
@@ -245,6 +248,8 @@ pub struct EditorState {
     /// Recently opened or saved scenes.
     pub recent: Recent,
     pub(crate) loading: Option<Loading>,
+    /// Model files being read for adding (dropped or opened), in the order they came.
+    pub(crate) imports: Vec<crate::imports::Import>,
     pub(crate) modal: Option<Modal>,
     pub(crate) gizmo: gizmo::GizmoState,
     pub(crate) tree: scene_tree::TreeState,
@@ -310,6 +315,7 @@ impl Editor {
                 assets_root,
                 recent: Recent::default(),
                 loading: None,
+                imports: Vec::new(),
                 modal: None,
                 gizmo: gizmo::GizmoState::default(),
                 tree: scene_tree::TreeState::default(),
@@ -337,6 +343,7 @@ impl Editor {
         state.console.drain_incoming();
         state.input = lua_input(ui.ctx(), &state.input);
         state.poll_loading();
+        state.poll_imports();
         state.shortcuts(ui.ctx());
         if state.fullscreen {
             egui::CentralPanel::default().frame(egui::Frame::NONE).show(ui, |ui| {
@@ -671,6 +678,19 @@ impl EditorState {
                 ui.add(egui::ProgressBar::new(loading.fraction()).desired_width(240.0).text(loading.text()));
                 ui.ctx().request_repaint();
             }
+            for import in &self.imports {
+                ui.spinner();
+                ui.label(format!("Importing {}", import.name()));
+            }
+            let pending = self.frame.uploads_pending;
+            let parts: Vec<String> = [(pending.meshes, "meshes"), (pending.textures, "textures")]
+                .iter()
+                .filter(|(n, _)| *n > 0)
+                .map(|(n, what)| format!("{n} {what}"))
+                .collect();
+            if !parts.is_empty() {
+                ui.label(format!("Uploading {}", parts.join(", ")));
+            }
             let ms = self.frame.frame_ms.back().copied().unwrap_or(0.0);
             ui.label(format!("{:.1} ms", ms));
             ui.label(format!("{} entities", self.doc.scene.world.len()));
@@ -882,6 +902,11 @@ impl EditorState {
             camera_key(&doc).and_then(|key| self.cameras.get(&key, fresh.fov_y, fresh.near)).unwrap_or(fresh);
         self.doc = doc;
         self.scene_generation += 1;
+        // A model read for the scene that was open does not land in this one.
+        for import in self.imports.drain(..) {
+            let message = format!("{}: not added (another scene was opened)", import.path.display());
+            self.console.push(Level::Info, message, None);
+        }
         self.bvh = BvhCache::default();
     }
 
@@ -927,9 +952,9 @@ impl EditorState {
         }
     }
 
-    /// Whether a scene is loading.
+    /// Whether a scene is loading, or a model file being read to add.
     pub fn is_loading(&self) -> bool {
-        self.loading.is_some()
+        self.loading.is_some() || !self.imports.is_empty()
     }
 
     pub(crate) fn poll_loading(&mut self) {

@@ -108,7 +108,7 @@ pub(crate) fn show(state: &mut EditorState, ui: &mut egui::Ui) {
 fn spawn_drops(state: &mut EditorState, ui: &egui::Ui, rect: Rect, response: &egui::Response) {
     if let Some(path) = response.dnd_release_payload::<PathBuf>() {
         if let Some(pos) = ui.input(|i| i.pointer.interact_pos()) {
-            spawn_dropped(state, rect, pos, &path);
+            spawn_dropped(state, pos, &path);
         }
     }
     let dropped: Vec<PathBuf> =
@@ -117,7 +117,7 @@ fn spawn_drops(state: &mut EditorState, ui: &egui::Ui, rect: Rect, response: &eg
         // Over the viewport where the pointer is, else its centre (winit gives drops no position).
         let pos = ui.input(|i| i.pointer.hover_pos()).filter(|p| rect.contains(*p)).unwrap_or(rect.center());
         for path in dropped {
-            spawn_dropped(state, rect, pos, &path);
+            spawn_dropped(state, pos, &path);
         }
     }
 }
@@ -237,7 +237,7 @@ fn draw_selection(
     }
 }
 
-fn spawn_dropped(state: &mut EditorState, rect: Rect, pos: Pos2, path: &std::path::Path) {
+fn spawn_dropped(state: &mut EditorState, pos: Pos2, path: &std::path::Path) {
     if coal_engine::gltf::is_gltf_path(path) {
         return state.add_gltf(path, Some(pos));
     }
@@ -247,12 +247,22 @@ fn spawn_dropped(state: &mut EditorState, rect: Rect, pos: Pos2, path: &std::pat
         state.console.push(Level::Warn, message, None);
         return;
     }
-    let model = match load_model(state, path) {
-        Ok(model) => model,
-        Err(e) => return state.console.push(Level::Error, e, None),
-    };
+    match loaded_obj(state, path) {
+        Some(model) => spawn_obj(state, pos, path, model),
+        None => state.start_import(path, Some(pos)),
+    }
+}
+
+/// An entity drawing OBJ `model` (of `path`), one undo step, resting on what is under `pos` in
+/// the viewport or in front of the camera.
+pub(crate) fn spawn_obj(
+    state: &mut EditorState,
+    pos: Pos2,
+    path: &std::path::Path,
+    model: coal_engine::frame::ModelId,
+) {
     let bounds = state.doc.scene.assets.models.get(model.0 as usize).map_or(Aabb::EMPTY, |m| m.aabb);
-    // Resting on what is under the cursor, or in front of the camera.
+    let rect = state.viewport_rect;
     let point =
         super::placement::drop_translation(state, rect, pos, &bounds).unwrap_or(state.camera.orbit.target);
     let name = path.file_stem().map(|s| s.to_string_lossy().into_owned());
@@ -268,33 +278,13 @@ fn spawn_dropped(state: &mut EditorState, rect: Rect, pos: Pos2, path: &std::pat
     state.console.push(Level::Info, format!("Spawned {} at {:.2?}", path.display(), point), None);
 }
 
-/// Loads an OBJ into the scene's assets (its textures too), reusing one already loaded.
-fn load_model(
-    state: &mut EditorState,
-    path: &std::path::Path,
-) -> Result<coal_engine::frame::ModelId, String> {
-    let assets = &mut state.doc.scene.assets;
+/// The OBJ model the scene already has from `path`'s file.
+fn loaded_obj(state: &EditorState, path: &std::path::Path) -> Option<coal_engine::frame::ModelId> {
     let canonical = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
-    if let Some(i) = assets.models.iter().position(|m| match &m.source {
+    let models = &state.doc.scene.assets.models;
+    let found = models.iter().position(|m| match &m.source {
         coal_engine::frame::ModelSource::File(p) => p.canonicalize().ok().as_ref() == Some(&canonical),
         _ => false,
-    }) {
-        return Ok(coal_engine::frame::ModelId(i as u32));
-    }
-    let model = coal_engine::load_obj(path).map_err(|e| e.to_string())?;
-    let mut loaded = std::collections::HashMap::new();
-    let id = assets.add_obj(path, model, &mut |assets, p, space| {
-        *loaded.entry((p.to_path_buf(), space)).or_insert_with(|| match coal_engine::load_texture(p, space) {
-            Ok(t) => {
-                assets.textures.push(t.into());
-                Some(assets.textures.len() - 1)
-            }
-            Err(e) => {
-                tracing::warn!("{e}");
-                None
-            }
-        })
     });
-    state.doc.assets_version += 1;
-    Ok(id)
+    found.map(|i| coal_engine::frame::ModelId(i as u32))
 }

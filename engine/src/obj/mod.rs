@@ -25,6 +25,29 @@ pub struct ObjModel {
     pub warnings: Vec<String>,
 }
 
+impl ObjModel {
+    /// The texture files its materials name, each once with the colour space
+    /// `SceneAssets::add_obj` decodes it in (base colour sRGB; normal and opacity maps linear):
+    /// what to decode ahead of adding the model, in parallel.
+    pub fn texture_requests(&self) -> Vec<(std::path::PathBuf, crate::texture::ColorSpace)> {
+        use crate::texture::ColorSpace;
+        let mut requests = Vec::new();
+        for m in &self.materials {
+            let slots = [
+                (&m.base_color_texture, ColorSpace::Srgb),
+                (&m.normal_texture, ColorSpace::Linear),
+                (&m.opacity_texture, ColorSpace::Linear),
+            ];
+            for (path, space) in slots {
+                if let Some(p) = path.as_ref().filter(|p| !requests.contains(&((*p).clone(), space))) {
+                    requests.push((p.clone(), space));
+                }
+            }
+        }
+        requests
+    }
+}
+
 /// Loads an OBJ file and the MTL libraries it names.
 ///
 /// Faces are triangulated as fans. Points and lines are ignored; a file with

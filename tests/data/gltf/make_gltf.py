@@ -318,7 +318,53 @@ def masked():
     write_json("masked.gltf", doc)
 
 
+def many_textures(out_dir, count=100, side=2048):
+    """A grid of `count` cubes, each with a material and base colour texture of its own (a
+    `side` x `side` PNG checker in two colours of its own): the large model the editor's texture
+    streaming is measured with. Written to `out_dir`, not committed (about 60 KB per texture)."""
+    os.makedirs(out_dir, exist_ok=True)
+    b = Builder()
+    mesh = cube_doc(b)
+    cell = max(side // 32, 1)
+    images = []
+    for k in range(count):
+        a = bytes(((k * 37) % 256, (k * 91) % 256, (k * 53 + 128) % 256, 255))
+        c = bytes((255 - a[0], 255 - a[1], 255 - a[2], 255))
+        rows = [b"\0" + (a * cell + c * cell) * (side // (2 * cell)), b"\0" + (c * cell + a * cell) * (side // (2 * cell))]
+        raw = b"".join(rows[(y // cell) % 2] for y in range(side))
+        chunk = lambda kind, data: struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+        header = struct.pack(">IIBBBBB", side, side, 8, 6, 0, 0, 0)
+        name = "texture_%03d.png" % k
+        with open(os.path.join(out_dir, name), "wb") as f:
+            f.write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b""))
+        images.append(name)
+    with open(os.path.join(out_dir, "many_textures.bin"), "wb") as f:
+        f.write(b.bin)
+    columns = max(int(count ** 0.5), 1)
+    nodes = [{"mesh": k, "name": "cube %d" % k, "translation": [1.5 * (k % columns), 0, -1.5 * (k // columns)]}
+             for k in range(count)]
+    meshes = [dict(mesh, primitives=[dict(mesh["primitives"][0], material=k)]) for k in range(count)]
+    with open(os.path.join(out_dir, "many_textures.gltf"), "w") as f:
+        json.dump({
+            "asset": {"version": "2.0", "generator": "Coal tests/data/gltf/make_gltf.py --many-textures"},
+            "scene": 0, "scenes": [{"nodes": list(range(count))}], "nodes": nodes, "meshes": meshes,
+            "materials": [{"name": "material %d" % k, "pbrMetallicRoughness": {"baseColorTexture": {"index": k},
+                                                                              "metallicFactor": 0}}
+                          for k in range(count)],
+            "textures": [{"source": k} for k in range(count)],
+            "images": [{"uri": n} for n in images],
+            "buffers": [{"uri": "many_textures.bin", "byteLength": len(b.bin)}],
+            "bufferViews": b.views, "accessors": b.accessors,
+        }, f)
+
+
 if __name__ == "__main__":
+    import sys
+    if sys.argv[1:2] == ["--many-textures"]:
+        # make_gltf.py --many-textures DIR [COUNT] [SIDE]
+        args = sys.argv[2:]
+        many_textures(args[0], *(int(a) for a in args[1:3]))
+        sys.exit(0)
     textured()
     textured_glb()
     hierarchy()
