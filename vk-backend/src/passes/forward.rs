@@ -375,12 +375,7 @@ impl ForwardPass {
             }
         };
         let bind_mesh = |mesh| gpu.bind_mesh(d, cmd, mesh);
-        let set_winding = |mirrored: bool| {
-            // A mirrored transform reverses the on-screen winding of every triangle.
-            let face = if mirrored { vk::FrontFace::CLOCKWISE } else { vk::FrontFace::COUNTER_CLOCKWISE };
-            // SAFETY: dynamic state of the bound pipeline.
-            unsafe { d.cmd_set_front_face(cmd, face) };
-        };
+        let set_winding = |mirrored: bool| super::set_winding(d, cmd, mirrored);
         // SAFETY: `cmd` is a secondary command buffer begun with this pass's attachment formats.
         unsafe {
             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);

@@ -37,6 +37,14 @@ pub(crate) fn set_viewport(device: &ash::Device, cmd: vk::CommandBuffer, extent:
     }
 }
 
+/// Sets which winding is front-facing: clockwise for a mirrored transform (its determinant is
+/// negative, which reverses the winding of every triangle it draws), else counter-clockwise.
+pub(crate) fn set_winding(device: &ash::Device, cmd: vk::CommandBuffer, mirrored: bool) {
+    let face = if mirrored { vk::FrontFace::CLOCKWISE } else { vk::FrontFace::COUNTER_CLOCKWISE };
+    // SAFETY: `cmd` is recording with a pipeline whose front face is dynamic (caller's contract).
+    unsafe { device.cmd_set_front_face(cmd, face) };
+}
+
 /// A full-screen triangle pipeline: no vertex input, no depth, one colour attachment per format.
 pub(crate) fn fullscreen_desc<'a>(
     vertex: vk::ShaderModule,

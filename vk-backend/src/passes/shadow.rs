@@ -141,7 +141,6 @@ impl ShadowPass {
             // the stored depth to the back of closed casters, where acne cannot show.
             let cull = if view.cull_front_faces { vk::CullModeFlags::FRONT } else { vk::CullModeFlags::NONE };
             d.cmd_set_cull_mode(cmd, cull);
-            d.cmd_set_front_face(cmd, vk::FrontFace::COUNTER_CLOCKWISE);
             // Slope-scaled bias grows as the surface turns edge-on to the light, which is where
             // acne appears; the clamp keeps grazing surfaces from detaching their shadows.
             d.cmd_set_depth_bias(cmd, view.constant_bias, 0.01, view.slope_bias);
@@ -185,6 +184,11 @@ impl ShadowPass {
             d.cmd_set_scissor(cmd, 0, &[rect]);
         }
         let bind_mesh = |mesh| gpu.bind_mesh(d, cmd, mesh);
+        // Which faces are front matters when the light culls them (`cull_front_faces`). A light's
+        // projection keeps clip y up (the camera's flips it, see `camera`), which reverses every
+        // triangle's winding in the map: an unmirrored front face is clockwise here.
+        let set_winding = |mirrored: bool| super::set_winding(d, cmd, !mirrored);
+        set_winding(chunk.initial.mirrored.unwrap_or(false));
         let mut mesh = chunk.initial.mesh;
         if let Some(m) = mesh {
             bind_mesh(m);
@@ -200,6 +204,7 @@ impl ShadowPass {
                     bind_mesh(m);
                     mesh = Some(m);
                 }
+                DrawCommand::SetMirrored(m) => set_winding(m),
                 DrawCommand::DrawInstanced { first, count } => {
                     let Some(gpu_mesh) = gpu.drawable(mesh) else { continue };
                     // SAFETY: the mesh's buffers and the instance set are bound; the group's
