@@ -41,8 +41,9 @@ pub struct SoakOptions {
     pub warm_up: u32,
     /// Sample the counters every this many frames as well (0: only after warm-up and at the end).
     pub every: u32,
-    /// Headless: upload the scene's assets again every this many frames (0: never), so the
-    /// creation and deferred destruction of meshes, textures and material sets runs too.
+    /// Headless: upload fresh copies of the scene's assets every this many frames (0: never),
+    /// so the creation, upload passes and deferred destruction of meshes, textures and
+    /// material sets run too.
     pub reupload_every: u32,
     /// Run through the editor's window (`coal edit`) instead of headless.
     pub editor: bool,
@@ -262,6 +263,16 @@ fn counts_of(messages: &MessageLog) -> usize {
     messages.report_to_stderr()
 }
 
+/// `assets` with every mesh and texture copied into data of its own: the renderer keeps what it
+/// already holds (the same `Arc`), so only fresh copies make an upload create, fill and retire
+/// every buffer and image again, the churn the soak is after.
+fn fresh_copies(assets: &coal_engine::frame::SceneAssets) -> coal_engine::frame::SceneAssets {
+    let mut copy = assets.clone();
+    copy.meshes = assets.meshes.iter().map(|m| Arc::new((**m).clone())).collect();
+    copy.textures = assets.textures.iter().map(|t| Arc::new((**t).clone())).collect();
+    copy
+}
+
 fn render_frames(
     device: &Arc<Device>,
     scene: LoadedScene,
@@ -294,7 +305,7 @@ fn render_frames(
                 updates.request(1.0 / 60.0, aspect);
             }
             if options.reupload_every > 0 && index > 0 && index % options.reupload_every == 0 {
-                renderer.upload(&assets)?;
+                renderer.upload(&fresh_copies(&assets))?;
             }
             renderer.render(&frame, &target.frame_target())?;
             target.rendered();
