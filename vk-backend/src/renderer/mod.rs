@@ -137,9 +137,10 @@ pub struct Renderer {
     pub upload_budget: Option<u64>,
 }
 
-/// A shadow map being copied into host memory by a frame in flight.
+/// A shadow map being copied into host memory by a frame in flight, into the slot's
+/// `shadow_captures[index]`.
 struct PendingCapture {
-    buffer: crate::resources::Buffer,
+    index: usize,
     info: ShadowMapReadback,
 }
 
@@ -374,14 +375,15 @@ impl Renderer {
             self.captured = Some(
                 copies
                     .into_iter()
-                    .map(|c| {
+                    .filter_map(|c| {
                         let mut info = c.info;
-                        let bytes = &c.buffer.mapped()[..info.depth.len() * 4];
+                        let buffer = self.slots[slot].shadow_captures.get(c.index)?;
+                        let bytes = &buffer.mapped()[..info.depth.len() * 4];
                         info.depth = bytes
                             .chunks_exact(4)
                             .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
                             .collect();
-                        info
+                        Some(info)
                     })
                     .collect(),
             );
@@ -494,24 +496,34 @@ fn last_access(plan: &FramePlan, id: ResourceId) -> Option<Access> {
 }
 
 /// Records copies of every shadow map of `plan` (right after their last use in the frame) into
-/// new readback buffers, then one barrier that makes them visible to the host and holds the
-/// rest of the frame until the copies are done.
+/// the frame slot's readback `buffers` (the one of map k reused while it is large enough; the
+/// host has read the slot's last capture), then one barrier that makes them visible to the
+/// host and holds the rest of the frame until the copies are done.
 fn record_shadow_copies(
     device: &Arc<Device>,
     cmd: vk::CommandBuffer,
     plan: &FramePlan,
     images: &HashMap<ResourceId, FrameImage>,
+    buffers: &mut Vec<crate::resources::Buffer>,
 ) -> VkResult<Vec<PendingCapture>> {
     let mut copies = Vec::new();
     for (k, id) in plan.shadow_maps.iter().enumerate() {
         let (Some(view), Some(image)) = (plan.shadow_views.get(k), images.get(id)) else { continue };
         let last = last_access(plan, *id).map_or(ImageAccess::DepthAttachment, map_access);
         let (w, h) = (image.extent.width, image.extent.height);
-        let buffer = crate::resources::Buffer::new(
-            device,
-            crate::resources::BufferDesc::readback(u64::from(w) * u64::from(h) * 4)
-                .name(format!("shadow map {k} capture")),
-        )?;
+        let bytes = u64::from(w) * u64::from(h) * 4;
+        let index = copies.len();
+        if buffers.get(index).is_none_or(|b| b.desc.size < bytes) {
+            let desc =
+                crate::resources::BufferDesc::readback(bytes).name(format!("shadow map {index} capture"));
+            let buffer = crate::resources::Buffer::new(device, desc)?;
+            // A smaller one it replaces was last used by this slot's previous frame, finished.
+            match buffers.get_mut(index) {
+                Some(old) => *old = buffer,
+                None => buffers.push(buffer),
+            }
+        }
+        let buffer = &buffers[index];
         let range = vk::ImageSubresourceRange {
             aspect_mask: vk::ImageAspectFlags::DEPTH,
             base_mip_level: 0,
@@ -532,7 +544,7 @@ fn record_shadow_copies(
             )
         };
         copies.push(PendingCapture {
-            buffer,
+            index,
             info: ShadowMapReadback {
                 light: view.light,
                 faces: view.faces.len(),

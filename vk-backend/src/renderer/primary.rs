@@ -82,7 +82,7 @@ impl Primary<'_> {
             let end = query.map(|q| q + 1);
             write_timestamp(device, cmd, timestamps, end, vk::PipelineStageFlags2::ALL_COMMANDS);
             if capture_after == Some(i) {
-                captures = record_shadow_copies(device, cmd, plan, images)?;
+                captures = record_shadow_copies(device, cmd, plan, images, &mut slot.shadow_captures)?;
             }
             device.end_label(cmd);
             stats.passes.push(pass.name.clone());

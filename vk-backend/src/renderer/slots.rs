@@ -41,6 +41,9 @@ pub(super) struct FrameSlot {
     descriptors: SetCache,
     /// The finite checks' counters (host-visible), made on the first frame that checks.
     pub finite_counts: Option<Buffer>,
+    /// Host-visible copies of the shadow maps, one per map, kept and reused by every capture
+    /// this slot records (a capture made while the shadow-map panel is open, every half second).
+    pub shadow_captures: Vec<Buffer>,
     pub submitted: u64,
     /// Two timestamps per pass (begin, end) of the slot's last frame.
     pub timestamps: vk::QueryPool,
@@ -110,6 +113,7 @@ impl FrameSlot {
             instances: FrameInstances::new(device, &format!("frame slot {index}"))?,
             descriptors,
             finite_counts: None,
+            shadow_captures: Vec::new(),
             submitted: 0,
             timestamps,
             timed_passes: Vec::new(),
