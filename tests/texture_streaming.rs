@@ -166,3 +166,35 @@ fn an_upload_of_the_same_assets_keeps_the_textures_and_a_replaced_texture_alone_
     assert!(largest_difference(&rig.image(), &reference) > 40, "the inverted base colour shows");
     rig.finish();
 }
+
+#[test]
+fn a_texture_and_a_mesh_used_twice_upload_once_even_when_uploaded_again_midway() {
+    let plain = pbr_scene();
+    let reference = all_at_once(&plain);
+    let unique = everything(&plain);
+    // A paste shares one texture between materials, and models share meshes: the same Arc at
+    // a second index. The material now samples the second one.
+    let mut scene = pbr_scene();
+    let assets = &mut scene.scene.assets;
+    let base = assets.materials[0].base_color_texture.expect("pbr.gltf has a base colour texture");
+    assets.textures.push(assets.textures[base].clone());
+    assets.materials[0].base_color_texture = Some(assets.textures.len() - 1);
+    assets.meshes.push(assets.meshes[0].clone());
+    let mut rig = Rig::new(Some(1));
+    rig.renderer().upload(&scene.scene.assets).expect("upload");
+    assert_eq!(rig.renderer().pending_uploads(), unique, "each Arc waits once");
+    rig.frame(&scene);
+    // Uploaded again before everything is resident (an edit while a model streams in): what
+    // is resident stays so, the rest still waits once. Two copies of one image in one upload
+    // pass would be a write-after-write hazard for the validation layer.
+    rig.renderer().upload(&scene.scene.assets).expect("upload again");
+    let left = unique.meshes + unique.textures - 1;
+    let total = rig.renderer().pending_uploads();
+    assert_eq!(total.meshes + total.textures, left);
+    rig.renderer().upload_budget = None;
+    let rest = rig.frame(&scene);
+    assert_eq!(rest.uploads.meshes + rest.uploads.textures, left);
+    rig.frame(&scene);
+    assert_eq!(largest_difference(&rig.image(), &reference), 0, "the second index shows the texture");
+    rig.finish();
+}

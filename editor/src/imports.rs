@@ -12,8 +12,9 @@ use std::sync::mpsc::{Receiver, TryRecvError};
 pub enum Loaded {
     /// A glTF file's node hierarchy spawned into a scene of its own, and the file's warnings.
     Gltf(Box<Scene>, Vec<String>),
-    /// An OBJ and its textures in assets of their own, and the model's id there.
-    Obj(SceneAssets, ModelId),
+    /// An OBJ and its textures in assets of their own, the model's id there, and the file's
+    /// load warnings.
+    Obj(SceneAssets, ModelId, Vec<String>),
 }
 
 /// A model file being read.
@@ -34,7 +35,7 @@ impl Import {
             let loaded = if coal_engine::gltf::is_gltf_path(&file) {
                 read_gltf(&file).map(|(scene, warnings)| Loaded::Gltf(Box::new(scene), warnings))
             } else {
-                read_obj(&file).map(|(assets, model)| Loaded::Obj(assets, model))
+                read_obj(&file).map(|(assets, model, warnings)| Loaded::Obj(assets, model, warnings))
             };
             let _ = tx.send(loaded);
         });
@@ -73,10 +74,11 @@ pub fn read_gltf(path: &Path) -> Result<(Scene, Vec<String>), String> {
     Ok((scene, warnings))
 }
 
-/// An OBJ with its textures (decoded in parallel) in assets of their own. A texture that does
-/// not load is left out, with a warning in the log.
-pub fn read_obj(path: &Path) -> Result<(SceneAssets, ModelId), String> {
+/// An OBJ with its textures (decoded in parallel) in assets of their own, and its load
+/// warnings. A texture that does not load is left out, with a warning.
+pub fn read_obj(path: &Path) -> Result<(SceneAssets, ModelId, Vec<String>), String> {
     let model = coal_engine::load_obj(path).map_err(|e| e.to_string())?;
+    let mut warnings = model.warnings.clone();
     let requests: Vec<_> = model.texture_requests().into_iter().collect();
     let decoded: std::collections::HashMap<_, _> =
         requests.iter().cloned().zip(coal_engine::texture::load_textures_parallel(&requests)).collect();
@@ -90,11 +92,11 @@ pub fn read_obj(path: &Path) -> Result<(SceneAssets, ModelId), String> {
                 Some(assets.textures.len() - 1)
             }
             Some(Err(e)) => {
-                tracing::warn!("{e}");
+                warnings.push(format!("{e} (drawn without it)"));
                 None
             }
             None => None,
         })
     });
-    Ok((assets, id))
+    Ok((assets, id, warnings))
 }

@@ -121,7 +121,10 @@ impl EditorState {
                     Err(e) => self.console.push(Level::Error, e, None),
                 }
             }
-            Ok(Loaded::Obj(mut assets, model)) => {
+            Ok(Loaded::Obj(mut assets, model, warnings)) => {
+                for w in warnings {
+                    self.console.push(Level::Warn, w, None);
+                }
                 let model = crate::clipboard::import_model(&mut assets, &mut self.doc.scene.assets, model);
                 self.doc.assets_version += 1;
                 let at = import.at.unwrap_or_else(|| self.viewport_rect.center());

@@ -140,8 +140,8 @@ impl Placeholders {
 
     /// What `slot` shows: `texture`'s image once resident, else its placeholder.
     fn view(&self, slot: TextureSlot, texture: Option<usize>, textures: &SceneTextures) -> vk::ImageView {
-        match texture.and_then(|t| textures.entries.get(t)) {
-            Some(t) if t.resident => t.image.view,
+        match texture.filter(|&t| t < textures.entries.len()) {
+            Some(t) if textures.is_resident(t) => textures.entries[t].image.view,
             _ if slot == TextureSlot::Normal => self.flat_normal.view,
             Some(_) if slot == TextureSlot::Emissive => self.black.view,
             _ => self.white.view,

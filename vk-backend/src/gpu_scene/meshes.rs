@@ -20,15 +20,19 @@ pub(crate) struct SceneMesh {
     /// Its buffers.
     pub gpu: Arc<GpuMesh>,
     /// Whether a submitted frame (or the one being recorded) has filled the buffers before
-    /// any of its passes draws.
-    pub resident: bool,
+    /// any of its passes draws. For a second use of the same `Arc` (see `alias_of`), the first
+    /// one's says.
+    resident: bool,
+    /// The earlier index holding the same `Arc` (models sharing a mesh): the two share one pair
+    /// of buffers, which is uploaded once.
+    alias_of: Option<usize>,
 }
 
 /// Every mesh of a scene, and those still waiting for an upload pass.
 pub(crate) struct SceneMeshes {
     /// Indexed like `SceneAssets::meshes`.
     pub entries: Vec<SceneMesh>,
-    /// Meshes not yet resident, in upload order.
+    /// Meshes not yet resident, in upload order (never an alias).
     pending: VecDeque<usize>,
 }
 
@@ -39,21 +43,35 @@ impl SceneMeshes {
         meshes: &[Arc<MeshData>],
         previous: Option<&SceneMeshes>,
     ) -> VkResult<SceneMeshes> {
-        let held: HashMap<*const MeshData, &SceneMesh> = previous
-            .map_or_else(HashMap::new, |p| p.entries.iter().map(|e| (Arc::as_ptr(&e.source), e)).collect());
-        let mut entries = Vec::with_capacity(meshes.len());
+        let held: HashMap<*const MeshData, usize> = previous.map_or_else(HashMap::new, |p| {
+            (p.entries.iter().enumerate()).map(|(i, e)| (Arc::as_ptr(&e.source), i)).collect()
+        });
+        let mut first: HashMap<*const MeshData, usize> = HashMap::new();
+        let mut entries: Vec<SceneMesh> = Vec::with_capacity(meshes.len());
         let mut pending = VecDeque::new();
         for (index, mesh) in meshes.iter().enumerate() {
-            let (gpu, resident) = match held.get(&Arc::as_ptr(mesh)) {
-                Some(old) => (old.gpu.clone(), old.resident),
-                None => (Arc::new(buffers(device, mesh)?), mesh.indices.is_empty()),
+            let ptr = Arc::as_ptr(mesh);
+            let (gpu, resident, alias_of) = if let Some(&i) = first.get(&ptr) {
+                (entries[i].gpu.clone(), false, Some(i))
+            } else if let (Some(&i), Some(p)) = (held.get(&ptr), previous) {
+                (p.entries[i].gpu.clone(), p.is_resident(i), None)
+            } else {
+                // A mesh with no triangles has nothing to upload and is never drawn.
+                (Arc::new(buffers(device, mesh)?), mesh.indices.is_empty(), None)
             };
-            if !resident {
+            first.entry(ptr).or_insert(index);
+            if !resident && alias_of.is_none() {
                 pending.push_back(index);
             }
-            entries.push(SceneMesh { source: mesh.clone(), gpu, resident });
+            entries.push(SceneMesh { source: mesh.clone(), gpu, resident, alias_of });
         }
         Ok(SceneMeshes { entries, pending })
+    }
+
+    /// Whether mesh `m`'s buffers are filled (or being filled by the frame being recorded).
+    pub(crate) fn is_resident(&self, m: usize) -> bool {
+        let Some(e) = self.entries.get(m) else { return false };
+        e.alias_of.map_or(e.resident, |first| self.entries[first].resident)
     }
 
     /// Bytes of vertices and indices of each pending mesh, in upload order.

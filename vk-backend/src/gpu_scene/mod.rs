@@ -118,7 +118,8 @@ impl GpuScene {
     /// The bound `mesh`, when there is one, it exists, a frame has filled it and it has
     /// triangles: what a `DrawInstanced` command draws.
     pub fn drawable(&self, mesh: Option<MeshId>) -> Option<&GpuMesh> {
-        let m = self.meshes.entries.get(mesh?.0 as usize).filter(|m| m.resident)?;
+        let index = mesh?.0 as usize;
+        let m = self.meshes.entries.get(index).filter(|_| self.meshes.is_resident(index))?;
         Some(&*m.gpu).filter(|m| m.index_count > 0)
     }
 
@@ -200,8 +201,8 @@ impl GpuScene {
         let meshes = (self.meshes.take(batch.meshes as usize).iter().map(|&m| &self.meshes.entries[m]))
             .map(|e| MeshUpload { gpu: e.gpu.clone(), source: e.source.clone() })
             .collect();
-        let taken = self.textures.take(batch.textures as usize);
-        self.materials.textures_resident(&taken);
+        let (taken, shown) = self.textures.take(batch.textures as usize);
+        self.materials.textures_resident(&shown);
         let textures = (taken.iter().map(|&t| &self.textures.entries[t]))
             .map(|e| TextureUpload { image: e.image.clone(), source: e.source.clone(), blits: e.blits })
             .collect();

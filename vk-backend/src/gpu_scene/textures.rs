@@ -21,15 +21,19 @@ pub(crate) struct SceneTexture {
     /// Whether the levels are blitted on the device (else all come from the CPU).
     pub blits: bool,
     /// Whether a submitted frame (or the one being recorded) has filled the image before any
-    /// of its passes draws: from then on materials sample it.
-    pub resident: bool,
+    /// of its passes draws: from then on materials sample it. For a second use of the same
+    /// `Arc` (see `alias_of`), the first one's says.
+    resident: bool,
+    /// The earlier index holding the same `Arc` (a paste shares a texture between materials):
+    /// the two share one image, which is uploaded once.
+    alias_of: Option<usize>,
 }
 
 /// Every texture of a scene, and those still waiting for an upload pass.
 pub(crate) struct SceneTextures {
     /// Indexed like `SceneAssets::textures`.
     pub entries: Vec<SceneTexture>,
-    /// Textures not yet resident, in upload order.
+    /// Textures not yet resident, in upload order (never an alias).
     pending: VecDeque<usize>,
 }
 
@@ -41,50 +45,39 @@ impl SceneTextures {
         textures: &[Arc<TextureData>],
         previous: Option<&SceneTextures>,
     ) -> VkResult<SceneTextures> {
-        let held: HashMap<*const TextureData, &SceneTexture> = previous
-            .map_or_else(HashMap::new, |p| p.entries.iter().map(|e| (Arc::as_ptr(&e.source), e)).collect());
+        let held: HashMap<*const TextureData, usize> = previous.map_or_else(HashMap::new, |p| {
+            (p.entries.iter().enumerate()).map(|(i, e)| (Arc::as_ptr(&e.source), i)).collect()
+        });
         // Asked once per format, not per texture.
         let formats = [vk::Format::R8G8B8A8_SRGB, vk::Format::R8G8B8A8_UNORM]
             .map(|f| (f, Image::can_blit_mips(device, f)));
-        let mut entries = Vec::with_capacity(textures.len());
+        let mut first: HashMap<*const TextureData, usize> = HashMap::new();
+        let mut entries: Vec<SceneTexture> = Vec::with_capacity(textures.len());
         let mut pending = VecDeque::new();
         for (index, texture) in textures.iter().enumerate() {
-            if let Some(old) = held.get(&Arc::as_ptr(texture)) {
-                entries.push(SceneTexture {
-                    source: texture.clone(),
-                    image: old.image.clone(),
-                    blits: old.blits,
-                    resident: old.resident,
-                });
-                if !old.resident {
-                    pending.push_back(index);
-                }
-                continue;
-            }
-            let (format, blits) = match texture.color_space {
-                ColorSpace::Srgb => formats[0],
-                ColorSpace::Linear => formats[1],
-            };
-            let desc =
-                ImageDesc::texture(texture.width, texture.height, format, 1).name(texture.name.clone());
-            // Loaders give one level: the rest is blitted, or made on the CPU where the format
-            // cannot be blitted (and for a texture that came with its levels).
-            let blits = blits && texture.mips.len() == 1;
-            let image = if blits {
-                Image::with_mip_chain(device, desc)?
+            let ptr = Arc::as_ptr(texture);
+            let (image, blits, resident, alias_of) = if let Some(&i) = first.get(&ptr) {
+                (entries[i].image.clone(), entries[i].blits, false, Some(i))
+            } else if let (Some(&i), Some(p)) = (held.get(&ptr), previous) {
+                let old = &p.entries[i];
+                (old.image.clone(), old.blits, p.is_resident(i), None)
             } else {
-                let levels = if texture.mips.len() == 1 { full_chain(texture) } else { texture.mips.len() };
-                Image::new(device, ImageDesc { mip_levels: levels as u32, ..desc })?
+                let (image, blits) = create_image(device, texture, formats)?;
+                (Arc::new(image), blits, false, None)
             };
-            entries.push(SceneTexture {
-                source: texture.clone(),
-                image: Arc::new(image),
-                blits,
-                resident: false,
-            });
-            pending.push_back(index);
+            first.entry(ptr).or_insert(index);
+            if !resident && alias_of.is_none() {
+                pending.push_back(index);
+            }
+            entries.push(SceneTexture { source: texture.clone(), image, blits, resident, alias_of });
         }
         Ok(SceneTextures { entries, pending })
+    }
+
+    /// Whether texture `t`'s image is filled (or being filled by the frame being recorded).
+    pub(crate) fn is_resident(&self, t: usize) -> bool {
+        let Some(e) = self.entries.get(t) else { return false };
+        e.alias_of.map_or(e.resident, |first| self.entries[first].resident)
     }
 
     /// Bytes of the first level of each pending texture, in upload order.
@@ -93,19 +86,46 @@ impl SceneTextures {
     }
 
     /// Takes the next `count` textures from the queue and counts them resident (their upload
-    /// pass is being recorded); their indices.
-    pub(crate) fn take(&mut self, count: usize) -> Vec<usize> {
+    /// pass is being recorded): the ones to upload, and every index that shows one of them.
+    pub(crate) fn take(&mut self, count: usize) -> (Vec<usize>, Vec<usize>) {
         let taken: Vec<usize> = self.pending.drain(..count.min(self.pending.len())).collect();
         for &t in &taken {
             self.entries[t].resident = true;
         }
-        taken
+        let shown = (0..self.entries.len())
+            .filter(|&i| taken.contains(&self.entries[i].alias_of.unwrap_or(i)))
+            .collect();
+        (taken, shown)
     }
 
     /// Textures still waiting for an upload.
     pub(crate) fn pending(&self) -> usize {
         self.pending.len()
     }
+}
+
+/// An unfilled image for `texture` in the format of its colour space (`formats`: the sRGB and
+/// the linear one, and whether each can be blitted), and whether its mips will be blitted.
+/// Loaders give one level: the rest is blitted, or made on the CPU where the format cannot be
+/// blitted (and a texture that came with its levels keeps them).
+fn create_image(
+    device: &Arc<Device>,
+    texture: &TextureData,
+    formats: [(vk::Format, bool); 2],
+) -> VkResult<(Image, bool)> {
+    let (format, blits) = match texture.color_space {
+        ColorSpace::Srgb => formats[0],
+        ColorSpace::Linear => formats[1],
+    };
+    let desc = ImageDesc::texture(texture.width, texture.height, format, 1).name(texture.name.clone());
+    let blits = blits && texture.mips.len() == 1;
+    let image = if blits {
+        Image::with_mip_chain(device, desc)?
+    } else {
+        let levels = if texture.mips.len() == 1 { full_chain(texture) } else { texture.mips.len() };
+        Image::new(device, ImageDesc { mip_levels: levels as u32, ..desc })?
+    };
+    Ok((image, blits))
 }
 
 /// Levels of a full chain from `texture`'s size down to 1x1.
