@@ -242,7 +242,7 @@ impl Loading {
                     d.store(lp.bytes_done, Ordering::Relaxed);
                     t.store(lp.bytes_total.max(1), Ordering::Relaxed);
                 };
-                let _ = tx.send(load_scene_file(&p, &progress));
+                let _ = tx.send(crate::imports::in_decode_pool(|| load_scene_file(&p, &progress)));
             })
             .expect("spawning the scene loader thread");
         Loading { path, done, total, result: rx }

@@ -7,6 +7,25 @@ use coal_engine::frame::{ModelId, SceneAssets};
 use coal_engine::scene::Scene;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{Receiver, TryRecvError};
+use std::sync::OnceLock;
+
+/// Runs `load` on the threads that decode what the editor loads (model and scene files): a
+/// rayon pool of their own, one thread fewer than the cores (at least one). On rayon's global
+/// pool a frame's own parallel work (scene extraction, display lists) queued behind the
+/// decodes: a dropped 120-texture model held one frame for 0.9 s. Runs `load` here if the pool
+/// could not be started.
+pub fn in_decode_pool<R: Send>(load: impl FnOnce() -> R + Send) -> R {
+    static POOL: OnceLock<Option<rayon::ThreadPool>> = OnceLock::new();
+    let pool = POOL.get_or_init(|| {
+        let cores = std::thread::available_parallelism().map_or(2, |n| n.get());
+        let builder = rayon::ThreadPoolBuilder::new().num_threads(cores.saturating_sub(1).max(1));
+        builder.thread_name(|i| format!("editor decode {i}")).build().ok()
+    });
+    match pool {
+        Some(pool) => pool.install(load),
+        None => load(),
+    }
+}
 
 /// What a model file's thread read.
 pub enum Loaded {
@@ -32,11 +51,13 @@ impl Import {
         let (tx, rx) = std::sync::mpsc::channel();
         let file = path.to_path_buf();
         let spawned = std::thread::Builder::new().name("model import".into()).spawn(move || {
-            let loaded = if coal_engine::gltf::is_gltf_path(&file) {
-                read_gltf(&file).map(|(scene, warnings)| Loaded::Gltf(Box::new(scene), warnings))
-            } else {
-                read_obj(&file).map(|(assets, model, warnings)| Loaded::Obj(assets, model, warnings))
-            };
+            let loaded = in_decode_pool(|| {
+                if coal_engine::gltf::is_gltf_path(&file) {
+                    read_gltf(&file).map(|(scene, warnings)| Loaded::Gltf(Box::new(scene), warnings))
+                } else {
+                    read_obj(&file).map(|(assets, model, warnings)| Loaded::Obj(assets, model, warnings))
+                }
+            });
             let _ = tx.send(loaded);
         });
         if let Err(e) = spawned {
