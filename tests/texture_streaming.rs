@@ -198,3 +198,20 @@ fn a_texture_and_a_mesh_used_twice_upload_once_even_when_uploaded_again_midway()
     assert_eq!(largest_difference(&rig.image(), &reference), 0, "the second index shows the texture");
     rig.finish();
 }
+
+#[test]
+fn an_upload_of_the_same_assets_makes_no_image_not_even_the_sky() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/golden/scenes/sky_cube.scene.ron");
+    let scene = load_scene(None, Some(&path)).expect("the sky scene loads");
+    assert!(scene.scene.assets.skybox.is_some());
+    let mut rig = Rig::new(None);
+    rig.renderer().upload(&scene.scene.assets).expect("upload");
+    rig.frame(&scene);
+    let images = rig.device.resource_counts().images;
+    // The editor uploads after every edit: the same sky and textures keep their images (a new
+    // one would count here until the old scene's are destroyed, frames later).
+    rig.renderer().upload(&scene.scene.assets).expect("upload again");
+    assert_eq!(rig.device.resource_counts().images, images);
+    rig.frame(&scene);
+    rig.finish();
+}

@@ -185,8 +185,9 @@ pub struct SceneAssets {
     /// and the renderer knows a texture it already holds by its `Arc` (see
     /// `coal_vk::GpuScene::upload`). Replace a texture to change it (`Arc::make_mut` does).
     pub textures: Vec<Arc<TextureData>>,
-    /// The environment's skybox, decoded to linear equirectangular texels.
-    pub skybox: Option<crate::skybox::SkyboxImage>,
+    /// The environment's skybox, decoded to linear equirectangular texels; shared like the
+    /// textures (the renderer keeps the image of a sky it already holds).
+    pub skybox: Option<Arc<crate::skybox::SkyboxImage>>,
     /// Models: what render components refer to.
     pub models: Vec<Model>,
     /// The files textures were decoded from (a texture made in code has none), so that a

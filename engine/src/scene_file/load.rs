@@ -167,7 +167,7 @@ pub fn load_scene_source(
     };
     if let Some(source) = &skybox {
         match load_skybox(source) {
-            Ok(image) => assets.skybox = Some(image),
+            Ok(image) => assets.skybox = Some(image.into()),
             Err(e) => warnings.push(format!("{e} (no skybox)")),
         }
     }

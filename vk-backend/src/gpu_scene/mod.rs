@@ -40,7 +40,9 @@ pub struct GpuScene {
     /// Indexed like `SceneAssets::materials`: the material is alpha-masked (drawn through a discard).
     pub material_masked: Vec<bool>,
     /// The skybox, RGBA16F equirectangular, when the scene has one.
-    pub skybox: Option<Image>,
+    pub skybox: Option<Arc<Image>>,
+    /// The sky's texels the image was made from (its identity across uploads), and the image.
+    sky: Option<(Arc<coal_engine::skybox::SkyboxImage>, Arc<Image>)>,
     meshes: meshes::SceneMeshes,
     textures: textures::SceneTextures,
     materials: materials::GpuMaterials,
@@ -150,15 +152,11 @@ impl GpuScene {
     ) -> VkResult<GpuScene> {
         let meshes = meshes::SceneMeshes::new(device, &assets.meshes, previous.map(|p| &p.meshes))?;
         let textures = textures::SceneTextures::new(device, &assets.textures, previous.map(|p| &p.textures))?;
-        let skybox = match &assets.skybox {
-            Some(sky) => {
-                let bytes: Vec<u8> =
-                    sky.texels.iter().flatten().flat_map(|&x| f32_to_f16_bits(x).to_le_bytes()).collect();
-                let desc = ImageDesc::texture(sky.width, sky.height, vk::Format::R16G16B16A16_SFLOAT, 1)
-                    .name("skybox");
-                Some(Image::with_mips(device, desc, &[bytes])?)
-            }
-            None => None,
+        let skybox = match (&assets.skybox, previous.and_then(|p| p.sky.as_ref())) {
+            // The same sky as before (an edit elsewhere): its image as it is.
+            (Some(sky), Some((held, image))) if Arc::ptr_eq(sky, held) => Some((sky.clone(), image.clone())),
+            (Some(sky), _) => Some((sky.clone(), Arc::new(upload_sky(device, sky)?))),
+            (None, _) => None,
         };
         let placeholders = match previous {
             Some(p) => p.placeholders.clone(),
@@ -170,7 +168,8 @@ impl GpuScene {
             meshes,
             material_double_sided: materials.double_sided.clone(),
             material_masked: materials.masked.clone(),
-            skybox,
+            skybox: skybox.as_ref().map(|(_, image)| image.clone()),
+            sky: skybox,
             textures,
             materials,
             placeholders,
@@ -208,6 +207,15 @@ impl GpuScene {
             .collect();
         (meshes, textures)
     }
+}
+
+/// The sky as an RGBA16F image (one queue wait: a new sky is rare, and the editor's uploads
+/// after other edits keep the old image).
+fn upload_sky(device: &Arc<Device>, sky: &coal_engine::skybox::SkyboxImage) -> VkResult<Image> {
+    let bytes: Vec<u8> =
+        sky.texels.iter().flatten().flat_map(|&x| f32_to_f16_bits(x).to_le_bytes()).collect();
+    let desc = ImageDesc::texture(sky.width, sky.height, vk::Format::R16G16B16A16_SFLOAT, 1).name("skybox");
+    Image::with_mips(device, desc, &[bytes])
 }
 
 /// The nearest half float to `x` (round to nearest even), saturating to the largest finite one;
