@@ -215,3 +215,37 @@ fn an_upload_of_the_same_assets_makes_no_image_not_even_the_sky() {
     rig.frame(&scene);
     rig.finish();
 }
+
+#[test]
+fn a_frame_that_fails_after_taking_its_uploads_gives_them_back() {
+    let mut scene = pbr_scene();
+    let mut rig = Rig::new(None);
+    rig.renderer().upload(&scene.scene.assets).expect("upload");
+    // A plan made now uploads everything; it goes stale when the next frame uploads it all.
+    let stale = {
+        let target = rig.target.as_ref().expect("live").frame_target();
+        rig.renderer().plan(&scene.frame(1.0), &target).expect("plan")
+    };
+    rig.frame(&scene);
+    // A new base colour texture: one waits, and the stale plan asks for them all.
+    let assets = &mut scene.scene.assets;
+    let base = assets.materials[0].base_color_texture.expect("pbr.gltf has a base colour texture");
+    let mut inverted = (*assets.textures[base]).clone();
+    inverted.mips[0].chunks_exact_mut(4).for_each(|t| t[..3].iter_mut().for_each(|c| *c = 255 - *c));
+    assets.textures[base] = Arc::new(inverted);
+    rig.renderer().upload(&scene.scene.assets).expect("upload the edit");
+    let target = rig.target.as_ref().expect("live").frame_target();
+    let renderer = rig.renderer.as_mut().expect("live");
+    renderer.begin_frame().expect("frame slot");
+    let failed = renderer.execute(&scene.frame(1.0), &stale, &target);
+    assert!(failed.is_err(), "a plan uploading more than waits is refused");
+    // Nothing of that frame ran: the texture waits again, and the next frame uploads it.
+    assert_eq!(rig.renderer().pending_uploads(), uploads(0, 1));
+    let next = rig.frame(&scene);
+    assert_eq!(next.uploads, uploads(0, 1));
+    rig.frame(&scene);
+    let image = rig.image();
+    let reference = all_at_once(&scene);
+    assert_eq!(largest_difference(&image, &reference), 0, "the inverted texture shows");
+    rig.finish();
+}

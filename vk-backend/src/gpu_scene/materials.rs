@@ -230,7 +230,8 @@ impl GpuMaterials {
         self.sets.get(slot)?.get(material).copied()
     }
 
-    /// Marks the sets of every material that samples one of `textures` (resident now) stale.
+    /// Marks the sets of every material that samples one of `textures` (resident now, or no
+    /// longer) stale.
     pub(crate) fn textures_resident(&mut self, textures: &[usize]) {
         for (m, bindings) in self.bindings.iter().enumerate() {
             if bindings.iter().any(|(t, _)| t.is_some_and(|t| textures.contains(&t))) {

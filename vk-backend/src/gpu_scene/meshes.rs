@@ -93,6 +93,15 @@ impl SceneMeshes {
         taken
     }
 
+    /// Puts `taken` back at the front of the queue, not resident: their frame failed before it
+    /// was submitted.
+    pub(crate) fn give_back(&mut self, taken: &[usize]) {
+        for &m in taken.iter().rev() {
+            self.entries[m].resident = false;
+            self.pending.push_front(m);
+        }
+    }
+
     /// Meshes still waiting for an upload.
     pub(crate) fn pending(&self) -> usize {
         self.pending.len()

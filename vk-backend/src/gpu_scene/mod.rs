@@ -51,14 +51,16 @@ pub struct GpuScene {
     slot: usize,
 }
 
-/// A mesh for a frame's upload pass to fill: its buffers and data.
+/// A mesh for a frame's upload pass to fill: its index, buffers and data.
 pub(crate) struct MeshUpload {
+    pub(crate) index: usize,
     pub(crate) gpu: Arc<GpuMesh>,
     pub(crate) source: Arc<MeshData>,
 }
 
-/// A texture for a frame's upload pass to fill: its image and texels.
+/// A texture for a frame's upload pass to fill: its index, image and texels.
 pub(crate) struct TextureUpload {
+    pub(crate) index: usize,
     pub(crate) image: Arc<Image>,
     pub(crate) source: Arc<TextureData>,
     /// Level 0 is given and the rest blitted (else every level comes from the CPU).
@@ -197,15 +199,30 @@ impl GpuScene {
     /// Takes the pending meshes and textures of `batch` for the upload pass being recorded:
     /// they count as resident from this frame on (the textures' materials' sets are rewritten).
     pub(crate) fn take_uploads(&mut self, batch: Uploads) -> (Vec<MeshUpload>, Vec<TextureUpload>) {
-        let meshes = (self.meshes.take(batch.meshes as usize).iter().map(|&m| &self.meshes.entries[m]))
-            .map(|e| MeshUpload { gpu: e.gpu.clone(), source: e.source.clone() })
+        let meshes = (self.meshes.take(batch.meshes as usize).into_iter())
+            .map(|m| (m, &self.meshes.entries[m]))
+            .map(|(index, e)| MeshUpload { index, gpu: e.gpu.clone(), source: e.source.clone() })
             .collect();
         let (taken, shown) = self.textures.take(batch.textures as usize);
         self.materials.textures_resident(&shown);
-        let textures = (taken.iter().map(|&t| &self.textures.entries[t]))
-            .map(|e| TextureUpload { image: e.image.clone(), source: e.source.clone(), blits: e.blits })
+        let textures = (taken.into_iter().map(|t| (t, &self.textures.entries[t])))
+            .map(|(index, e)| TextureUpload {
+                index,
+                image: e.image.clone(),
+                source: e.source.clone(),
+                blits: e.blits,
+            })
             .collect();
         (meshes, textures)
+    }
+
+    /// Puts meshes and textures taken for a frame that failed before it was submitted back at
+    /// the front of their queues, not resident: their copies never ran, so nothing may draw or
+    /// sample them (the textures' material sets go back to placeholders).
+    pub(crate) fn give_back(&mut self, meshes: &[usize], textures: &[usize]) {
+        self.meshes.give_back(meshes);
+        let shown = self.textures.give_back(textures);
+        self.materials.textures_resident(&shown);
     }
 }
 

@@ -92,10 +92,23 @@ impl SceneTextures {
         for &t in &taken {
             self.entries[t].resident = true;
         }
-        let shown = (0..self.entries.len())
-            .filter(|&i| taken.contains(&self.entries[i].alias_of.unwrap_or(i)))
-            .collect();
+        let shown = self.shown_by(&taken);
         (taken, shown)
+    }
+
+    /// Puts `taken` back at the front of the queue, not resident (their frame failed before it
+    /// was submitted); every index that shows one of them.
+    pub(crate) fn give_back(&mut self, taken: &[usize]) -> Vec<usize> {
+        for &t in taken.iter().rev() {
+            self.entries[t].resident = false;
+            self.pending.push_front(t);
+        }
+        self.shown_by(taken)
+    }
+
+    /// Every index that shows one of the textures `taken` (they and their aliases).
+    fn shown_by(&self, taken: &[usize]) -> Vec<usize> {
+        (0..self.entries.len()).filter(|&i| taken.contains(&self.entries[i].alias_of.unwrap_or(i))).collect()
     }
 
     /// Textures still waiting for an upload.

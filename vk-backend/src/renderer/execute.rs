@@ -32,6 +32,26 @@ impl Renderer {
     pub fn execute(&mut self, frame: &FrameScene, plan: &FramePlan, target: &FrameTarget) -> VkResult<u64> {
         let slot = (self.frame % FRAMES_IN_FLIGHT as u64) as usize;
         let uploads = self.stage_uploads(slot, plan)?;
+        let (meshes, textures) = uploads.indices();
+        let result = self.record_and_submit(frame, plan, target, slot, uploads);
+        if result.is_err() {
+            // Nothing of the frame ran: what it was to upload waits again.
+            if let Some(scene) = self.scene.as_mut() {
+                scene.give_back(&meshes, &textures);
+            }
+        }
+        result
+    }
+
+    /// [`Renderer::execute`] once the frame's uploads are staged.
+    fn record_and_submit(
+        &mut self,
+        frame: &FrameScene,
+        plan: &FramePlan,
+        target: &FrameTarget,
+        slot: usize,
+        uploads: Staged,
+    ) -> VkResult<u64> {
         let size = (target.color.extent.width, target.color.extent.height);
         let ui = self.prepare_ui(slot, plan, target)?;
         let (images, imported_before) = self.resolve_images(slot, plan, target, &uploads)?;
@@ -114,19 +134,25 @@ impl Renderer {
         let planned = &plan.uploads;
         let batch = Uploads { meshes: planned.meshes.len() as u32, textures: planned.textures.len() as u32 };
         let (meshes, textures) = self.scene.as_mut().map_or_else(Default::default, |s| s.take_uploads(batch));
-        if (meshes.len(), textures.len()) != (planned.meshes.len(), planned.textures.len()) {
-            return Err(VkError::Graph(format!(
+        let taken: (Vec<usize>, Vec<usize>) =
+            (meshes.iter().map(|m| m.index).collect(), textures.iter().map(|t| t.index).collect());
+        let staged = if (meshes.len(), textures.len()) != (planned.meshes.len(), planned.textures.len()) {
+            Err(VkError::Graph(format!(
                 "the plan uploads {batch:?} but the scene had {} meshes and {} textures waiting: \
                  plan the frame after the last Renderer::upload",
                 meshes.len(),
                 textures.len()
-            )));
-        }
-        let staged = self.stream.stage(&self.device, meshes, textures)?;
+            )))
+        } else {
+            self.stream.stage(&self.device, meshes, textures)
+        };
         if let Some(scene) = self.scene.as_mut() {
+            if staged.is_err() {
+                scene.give_back(&taken.0, &taken.1);
+            }
             scene.begin_slot(&self.device, slot);
         }
-        Ok(staged)
+        staged
     }
 
     /// Writes the frame's instance data into slot `slot`'s buffers (its previous frame has

@@ -20,6 +20,8 @@ pub const RING_BYTES: u64 = 64 << 20;
 
 /// One mesh of a frame's upload pass: its buffers, and where their contents lie.
 pub(crate) struct StagedMesh {
+    /// Its index in the scene's meshes.
+    pub(crate) index: usize,
     pub(crate) gpu: Arc<GpuMesh>,
     buffer: vk::Buffer,
     /// Offsets in `buffer` of the vertices and the indices, and their sizes.
@@ -33,8 +35,17 @@ pub(crate) struct Staged {
     pub(crate) textures: Vec<StagedTexture>,
 }
 
+impl Staged {
+    /// The scene indices of the meshes and the textures.
+    pub(crate) fn indices(&self) -> (Vec<usize>, Vec<usize>) {
+        (self.meshes.iter().map(|m| m.index).collect(), self.textures.iter().map(|t| t.index).collect())
+    }
+}
+
 /// One texture of a frame's upload pass: the image, and where each level it copies lies.
 pub(crate) struct StagedTexture {
+    /// Its index in the scene's textures.
+    pub(crate) index: usize,
     pub(crate) image: Arc<Image>,
     buffer: vk::Buffer,
     /// Offsets in `buffer` of the levels copied (the first only, when the rest are blitted).
@@ -66,7 +77,7 @@ impl UploadStream {
                 [bytemuck::cast_slice(&mesh.source.vertices), bytemuck::cast_slice(&mesh.source.indices)];
             let (buffer, offsets) = self.write(device, &parts, &mesh.source.name)?;
             let regions = [0, 1].map(|i| (offsets[i], parts[i].len() as u64));
-            staged.meshes.push(StagedMesh { gpu: mesh.gpu, buffer, regions });
+            staged.meshes.push(StagedMesh { index: mesh.index, gpu: mesh.gpu, buffer, regions });
         }
         for texture in textures {
             // Levels from the CPU where the device cannot blit them: rare, and made here.
@@ -82,6 +93,7 @@ impl UploadStream {
             let parts: Vec<&[u8]> = levels.iter().map(Vec::as_slice).collect();
             let (buffer, offsets) = self.write(device, &parts, &texture.image.desc.name)?;
             staged.textures.push(StagedTexture {
+                index: texture.index,
                 image: texture.image,
                 buffer,
                 offsets,
