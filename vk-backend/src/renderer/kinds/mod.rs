@@ -8,7 +8,9 @@
 //! graph decides which ([`recording`]): a graphics pass with attachments gets a secondary on a
 //! worker (one per display-list chunk when its kind says it is `chunked`), compute and transfer
 //! passes the frame's primary. Barriers, attachments and their load and store operations come
-//! from the graph too: a pass never transitions an image.
+//! from the graph too: a pass never transitions an image (one exception: the scene upload pass's
+//! mip blits move single levels between transfer layouts inside the pass, and hand every level
+//! back as the graph left it, see `record_mip_blits`).
 //!
 //! A graph pass is run by the entry whose [`FramePass::kinds`] lists its kind: the kind is a
 //! static in the entry's file ([`PassDef`]), so kinds are typed and never matched by name.
