@@ -1,5 +1,6 @@
 //! Model files dropped on the viewport or opened: each is read on a thread of its own (parsed,
-//! its textures decoded on rayon's pool), so the editor keeps drawing meanwhile, and lands in
+//! its textures decoded on the editor's decode pool, [`in_decode_pool`]), so the editor keeps
+//! drawing meanwhile, and lands in
 //! the scene as one undo step once read. Its textures then reach the device over the next
 //! frames (the renderer's upload budget), their materials showing placeholders until then.
 
