@@ -40,6 +40,6 @@ void main() {
     vec4 emission = vec4(0.0, 0.0, 0.0, 1.0);
 #endif
     vec3 color = shade_surface(albedo_metallic.rgb, albedo_metallic.a, s.roughness, light_model, s.n, world_pos,
-                               s.receives_shadows, emission.a);
-    out_color = vec4(color + emission.rgb, 1.0);
+                               s.receives_shadows, emission.a, gl_FragCoord.xy);
+    out_color = vec4(min(color + emission.rgb, vec3(MAX_HDR)), 1.0);
 }

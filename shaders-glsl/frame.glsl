@@ -1,9 +1,11 @@
 // Set 0 of the lit passes (forward and deferred lighting): the per-frame uniforms (camera,
-// lights, shadow matrices) and the shadow maps. Must match vk-backend/src/passes/forward.rs.
+// light counts, the froxel grid), the shadow images, and the lights, their culled lists and the
+// shadow views (shadow.glsl) in storage buffers. Must match vk-backend/src/passes/frame_set.rs.
 #ifndef COAL_FRAME_GLSL
 #define COAL_FRAME_GLSL
 
-#define MAX_LIGHTS 64
+// engine/src/plan/lights.rs: MAX_LIGHTS.
+#define MAX_LIGHTS 4096
 #define LIGHT_DIRECTIONAL 0u
 #define LIGHT_POINT 1u
 #define LIGHT_SPOT 2u
@@ -19,12 +21,13 @@ struct Light {
     vec4 cone;
 };
 
-#define MAX_SHADOWS 4
 #define SHADOW_FACES 6
 
 layout(set = 0, binding = 0) uniform FrameUniforms {
     mat4 view_proj;
     vec4 camera_pos;
+    // xyz: the unit direction the camera looks in (depth is measured along it).
+    vec4 camera_forward;
     vec4 sky_ambient;
     vec4 ground_ambient;
     // rgb: the clear colour, where no surface was drawn.
@@ -33,32 +36,43 @@ layout(set = 0, binding = 0) uniform FrameUniforms {
     // model every material uses (0: its own, 1: PBR, 2: Blinn-Phong), w: 1 when the sky pass
     // samples a skybox image.
     uvec4 light_count;
-    Light lights[MAX_LIGHTS];
-    // Clip-from-world of each face of each shadow map (depth 0..1, standard Z): map k, face f
-    // at k * SHADOW_FACES + f; single-face maps use face 0.
-    mat4 shadow_matrices[MAX_SHADOWS * SHADOW_FACES];
-    // x: world size of one texel (orthographic) or per unit of distance (perspective),
-    // y: normal offset in texels, z: 1 for perspective, w: filter (see shadow_math.glsl).
-    vec4 shadow_params[MAX_SHADOWS];
-    // x: faces (1, or 6 for a point light's atlas), y: PCSS emitter size in map units (see
-    // pcss_penumbra), z: near and w: far distance of perspective maps.
-    vec4 shadow_extra[MAX_SHADOWS];
-    // The light each shadow map belongs to (an index into lights).
-    uvec4 shadow_lights;
+    // xyz: the froxel grid's tiles across, tiles down and depth slices (see clusters.glsl);
+    // w: how many of the lights are directional (they come first).
+    uvec4 clusters;
+    // The grid's depth slicing: see cluster_slice.
+    vec4 cluster_depth;
+    // xy: the output's size in pixels.
+    vec4 viewport;
+    // x: shadow views in shadow_views (shadow.glsl).
+    uvec4 shadows;
 } frame;
 
-// Separate bindings, not an array: lavapipe cannot index sampler arrays dynamically.
-layout(set = 0, binding = 1) uniform sampler2DShadow shadow_map0;
-layout(set = 0, binding = 2) uniform sampler2DShadow shadow_map1;
-layout(set = 0, binding = 3) uniform sampler2DShadow shadow_map2;
-layout(set = 0, binding = 4) uniform sampler2DShadow shadow_map3;
-// The same maps through a non-comparing sampler: raw depth for PCSS's blocker search.
-layout(set = 0, binding = 5) uniform sampler2D shadow_depth0;
-layout(set = 0, binding = 6) uniform sampler2D shadow_depth1;
-layout(set = 0, binding = 7) uniform sampler2D shadow_depth2;
-layout(set = 0, binding = 8) uniform sampler2D shadow_depth3;
+// The directional light's shadow map and the atlas of every spot and point light's faces, each
+// through a linear comparing sampler (one tap: a hardware 2x2 PCF), as raw depth (PCSS's blocker
+// search) and through a nearest comparing sampler (shadow_filter=off).
+layout(set = 0, binding = 1) uniform sampler2DShadow sun_shadow_map;
+layout(set = 0, binding = 2) uniform sampler2D sun_shadow_depth;
+layout(set = 0, binding = 3) uniform sampler2DShadow sun_shadow_nearest;
+layout(set = 0, binding = 4) uniform sampler2DShadow shadow_atlas;
+layout(set = 0, binding = 5) uniform sampler2D shadow_atlas_depth;
+layout(set = 0, binding = 6) uniform sampler2DShadow shadow_atlas_nearest;
 // The DFG table (vk-backend/src/dfg.rs): at (N.V, perceptual roughness), r = the GGX lobe's
 // albedo for f0 = 0, g = for f0 = 1.
-layout(set = 0, binding = 9) uniform sampler2D dfg_lut;
+layout(set = 0, binding = 7) uniform sampler2D dfg_lut;
+
+// The shaded lights: light_count.x of them, directional ones first.
+layout(std430, set = 0, binding = 8) readonly buffer FrameLights {
+    Light lights[];
+} frame_lights;
+// What the light-culling pass wrote (light_cull.comp): a counter, then per cluster the offset
+// and count of its point and spot lights in cluster_lights.
+layout(std430, set = 0, binding = 9) readonly buffer ClusterGrid {
+    uvec4 header;
+    uvec2 cells[];
+} cluster_grid;
+// The clusters' lights, as indices into frame_lights.
+layout(std430, set = 0, binding = 10) readonly buffer ClusterLights {
+    uint indices[];
+} cluster_lights;
 
 #endif

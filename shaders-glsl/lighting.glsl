@@ -2,6 +2,14 @@
 #ifndef COAL_LIGHTING_GLSL
 #define COAL_LIGHTING_GLSL
 
+// The most radiance one light brings to a point: a huge intensity near its light would
+// otherwise overflow to infinity, and infinity times a zero cosine is NaN. Sums of thousands of
+// lights times any BRDF value stay finite below it.
+#define MAX_RADIANCE 1e20
+
+// The largest half float: what the lit passes write at most into their HDR targets.
+#define MAX_HDR 65504.0
+
 // Normalises a vector that may have zero length (degenerate normals, zero scale) without NaN.
 vec3 safe_normalize(vec3 v, vec3 fallback) {
     float len2 = dot(v, v);
@@ -41,7 +49,7 @@ vec3 incoming_light(Light light, vec3 world_pos, out vec3 l) {
     uint kind = uint(light.direction_kind.w + 0.5);
     if (kind == LIGHT_DIRECTIONAL) {
         l = -light.direction_kind.xyz;
-        return light.radiance.rgb;
+        return min(light.radiance.rgb, vec3(MAX_RADIANCE));
     }
     vec3 to_light = light.position_range.xyz - world_pos;
     float d2 = dot(to_light, to_light);
@@ -50,7 +58,7 @@ vec3 incoming_light(Light light, vec3 world_pos, out vec3 l) {
     if (kind == LIGHT_SPOT) {
         attenuation *= spot_attenuation(light.direction_kind.xyz, -l, light.cone.x, light.cone.y);
     }
-    return light.radiance.rgb * attenuation;
+    return min(light.radiance.rgb * attenuation, vec3(MAX_RADIANCE));
 }
 
 vec3 hemisphere_ambient(vec3 albedo, vec3 n, vec3 sky, vec3 ground) {

@@ -8,14 +8,43 @@
 #include "brdf.glsl"
 #include "dfg.glsl"
 #include "shadow.glsl"
+#include "clusters.glsl"
+
+// How shade_surface loops over lights (vk-backend's lit variant): 0, not at all (no light
+// reaches the view); 1, over every light; 2, over the directional lights and then the lights
+// the culling pass listed for the pixel's cluster.
+#ifndef COAL_LIGHT_LOOP
+#define COAL_LIGHT_LOOP 1
+#endif
+
+// The cluster of the pixel at `pixel` (framebuffer coordinates) showing `world_pos`.
+uint cluster_index(vec2 pixel, vec3 world_pos) {
+    uvec3 dims = max(frame.clusters.xyz, uvec3(1u));
+    vec2 tile = floor(pixel / frame.viewport.xy * vec2(dims.xy));
+    uvec2 t = min(uvec2(max(tile, vec2(0.0))), dims.xy - 1u);
+    float z = dot(world_pos - frame.camera_pos.xyz, frame.camera_forward.xyz);
+    uint slice = cluster_slice(z, frame.cluster_depth, dims.z);
+    return (slice * dims.y + t.y) * dims.x + t.x;
+}
 
 #define LIGHT_MODEL_PBR 0
 #define LIGHT_MODEL_BLINN_PHONG 1
 
+// The debug view's colour for a pixel that loops over `lights` lights: dark blue for none,
+// then blue, cyan, green, yellow and red at 64 or more, dimmed by the surface's facing so
+// shapes stay readable.
+vec3 lights_heat(uint lights, vec3 n, vec3 v) {
+    float t = clamp(sqrt(float(lights) / 64.0), 0.0, 1.0);
+    vec3 heat = clamp(vec3(4.0 * t - 2.0, 2.0 - abs(4.0 * t - 2.0), 2.0 - 4.0 * t), 0.0, 1.0);
+    heat = lights == 0u ? vec3(0.0, 0.0, 0.15) : heat;
+    return heat * (0.5 + 0.5 * clamp(dot(n, v), 0.0, 1.0));
+}
+
 // `light_model`: LIGHT_MODEL_PBR (Cook-Torrance GGX, see brdf.glsl) or LIGHT_MODEL_BLINN_PHONG.
-// `occlusion` (1: none) darkens the ambient light only; direct light has its shadows.
+// `occlusion` (1: none) darkens the ambient light only; direct light has its shadows. `pixel`:
+// where in the framebuffer the point shows (its cluster).
 vec3 shade_surface(vec3 albedo, float metallic, float roughness, int light_model, vec3 n, vec3 world_pos,
-                   bool receives_shadows, float occlusion) {
+                   bool receives_shadows, float occlusion, vec2 pixel) {
     vec3 v = safe_normalize(frame.camera_pos.xyz - world_pos, n);
     float m = clamp(metallic, 0.0, 1.0);
     vec3 f0 = mix(vec3(0.04), clamp(albedo, 0.0, 1.0), m);
@@ -25,18 +54,34 @@ vec3 shade_surface(vec3 albedo, float metallic, float roughness, int light_model
     vec2 dfg = textureLod(dfg_lut, dfg_lut_uv(n_dot_v, roughness, vec2(textureSize(dfg_lut, 0))), 0.0).rg;
     vec3 compensation = frame.light_count.y != 0u ? dfg_energy_compensation(f0, dfg) : vec3(1.0);
     vec3 color = vec3(0.0);
-    // Shadows first, map by map with constant indices (see shadow_visibilities), then every
-    // light picks its map's value.
-    float visibility[MAX_SHADOWS];
-    shadow_visibilities(world_pos, n, visibility);
+    uint looped = 0u;
+#if COAL_LIGHT_LOOP != 0
     uint count = min(frame.light_count.x, uint(MAX_LIGHTS));
-    for (uint i = 0u; i < count; ++i) {
-        vec3 l;
-        vec3 radiance = incoming_light(frame.lights[i], world_pos, l);
-        int shadow = int(frame.lights[i].cone.z);
-        if (shadow >= 0 && shadow < MAX_SHADOWS && receives_shadows) {
-            radiance *= visibility[shadow];
+#if COAL_LIGHT_LOOP == 2
+    // The directional lights, then the cluster's: its list holds indices in ascending order, so
+    // the sum runs in the same order as over every light.
+    uint directional = min(frame.clusters.w, count);
+    uvec2 cell = cluster_grid.cells[cluster_index(pixel, world_pos)];
+    uint lights = directional + cell.y;
+    for (uint k = 0u; k < lights; ++k) {
+        uint i = k < directional ? k : cluster_lights.indices[cell.x + k - directional];
+        if (i >= count) {
+            continue;
         }
+#else
+    for (uint i = 0u; i < count; ++i) {
+#endif
+        looped += 1u;
+        Light light = frame_lights.lights[i];
+        vec3 l;
+        vec3 radiance = incoming_light(light, world_pos, l);
+#if COAL_SHADOW_FILTERS != 0
+        // Only where the light reaches does its shadow view need a look.
+        int shadow = int(light.cone.z);
+        if (shadow >= 0 && receives_shadows && max(radiance.r, max(radiance.g, radiance.b)) > 0.0) {
+            radiance *= shadow_visibility(uint(shadow), world_pos, n, l);
+        }
+#endif
         if (light_model == LIGHT_MODEL_BLINN_PHONG) {
             color += blinn_phong(albedo, roughness, n, v, l, radiance);
         } else {
@@ -44,6 +89,10 @@ vec3 shade_surface(vec3 albedo, float metallic, float roughness, int light_model
             color += (t.specular * compensation + t.diffuse) * t.n_dot_l * radiance;
         }
     }
+#endif
+#ifdef COAL_DEBUG_CLUSTERS
+    return lights_heat(looped, n, v);
+#endif
     if (light_model == LIGHT_MODEL_BLINN_PHONG) {
         return color + occlusion * hemisphere_ambient(albedo, n, frame.sky_ambient.rgb, frame.ground_ambient.rgb);
     }

@@ -39,18 +39,16 @@ int shadow_cube_face(vec3 light_to_surface) {
     return light_to_surface.z >= 0.0 ? 4 : 5;
 }
 
-// Where `face_uv` (0..1 over the face) lies in the map: the whole map for single-face maps,
-// tile (face % 3, face / 3) of the 3 x 2 atlas for cube maps.
-vec2 shadow_atlas_uv(int face, bool cube, vec2 face_uv) {
-    return cube ? (vec2(face % 3, face / 3) + face_uv) / vec2(3.0, 2.0) : face_uv;
+// Where `face_uv` (0..1 over the face) lies in the face's region `rect` (min.xy, max.xy in
+// the image's uv).
+vec2 shadow_rect_uv(vec4 rect, vec2 face_uv) {
+    return mix(rect.xy, rect.zw, face_uv);
 }
 
-// The uv rectangle (min.xy, max.xy) filter taps of `face` are clamped to: its tile shrunk by
-// half a texel, so a bilinear compare never reads the neighbouring face.
-vec4 shadow_tile(int face, bool cube, vec2 texel) {
-    vec2 lo = shadow_atlas_uv(face, cube, vec2(0.0));
-    vec2 hi = shadow_atlas_uv(face, cube, vec2(1.0));
-    return vec4(lo + 0.5 * texel, hi - 0.5 * texel);
+// The uv rectangle (min.xy, max.xy) filter taps in region `rect` are clamped to: the region
+// shrunk by half a texel, so a bilinear compare never reads a neighbouring region.
+vec4 shadow_rect_tile(vec4 rect, vec2 texel) {
+    return vec4(rect.xy + 0.5 * texel, rect.zw - 0.5 * texel);
 }
 
 // Normal offset (Holbein 2011, "Stable shadows with normal offset"): the world distance to move

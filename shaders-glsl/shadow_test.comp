@@ -47,8 +47,11 @@ void main() {
     float offset = shadow_normal_offset(b.x, b.y, a.w);
     outputs[dst + 0] = vec4(float(face), offset, shadow_linear_depth(b.z, extra.z, extra.w),
                             shadow_linear_depth(b.w, extra.z, extra.w));
-    outputs[dst + 1] = shadow_tile(face, cube, vec2(1.0 / 192.0, 1.0 / 128.0));
-    outputs[dst + 2] = vec4(shadow_atlas_uv(face, cube, vec2(0.5)), pcss_penumbra(b.z, b.w, true, extra),
+    // A cube's faces as a 3 x 2 grid of regions, or one region filling the image.
+    vec4 rect = cube ? vec4(vec2(face % 3, face / 3) / vec2(3.0, 2.0), vec2(face % 3 + 1, face / 3 + 1) / vec2(3.0, 2.0))
+                     : vec4(0.0, 0.0, 1.0, 1.0);
+    outputs[dst + 1] = shadow_rect_tile(rect, vec2(1.0 / 192.0, 1.0 / 128.0));
+    outputs[dst + 2] = vec4(shadow_rect_uv(rect, vec2(0.5)), pcss_penumbra(b.z, b.w, true, extra),
                             pcss_penumbra(b.z, b.w, false, extra));
     vec4 packed = pack_gbuffer_normal(d.xyz, d.w, face % 2 == 0, face > 2);
     outputs[dst + 3] = packed;

@@ -40,14 +40,11 @@ void main() {
     vec3 zenith = frame.sky_ambient.rgb * 3.0;
     vec3 color = mix(frame.background.rgb, zenith, smoothstep(-0.05, 0.7, up));
     color = mix(color, frame.ground_ambient.rgb, smoothstep(0.0, -0.3, up));
-    uint count = min(frame.light_count.x, uint(MAX_LIGHTS));
-    for (uint i = 0u; i < count; ++i) {
-        Light light = frame.lights[i];
-        if (uint(light.direction_kind.w + 0.5) == LIGHT_DIRECTIONAL) {
-            float c = max(dot(dir, -light.direction_kind.xyz), 0.0);
-            color += light.radiance.rgb * (0.02 * pow(c, 8.0) + 0.5 * pow(c, 2000.0));
-            break;
-        }
+    // The first directional light is the sun (directional lights come first).
+    if (frame.clusters.w > 0u && frame.light_count.x > 0u) {
+        Light light = frame_lights.lights[0];
+        float c = max(dot(dir, -light.direction_kind.xyz), 0.0);
+        color += light.radiance.rgb * (0.02 * pow(c, 8.0) + 0.5 * pow(c, 2000.0));
     }
     out_color = vec4(color, 1.0);
 }

@@ -227,8 +227,10 @@ fn turning_shadows_off_empties_the_shadow_map_panel_and_on_brings_the_maps_back(
     let report = dir.join("report.json");
     let mut child = spawn_editor(&xvfb, &dir, &["--size", "1280x800"], &[]);
     let d = xvfb.display.as_str();
-    let r = wait_for(&mut child, &report, 300, "the demo's four shadow maps in the panel", |r| {
-        r["shadow_maps"] == 4 && r["widgets"]["shadows.enabled"].is_array()
+    // The sun's map and the atlas, holding the demo's four shadow-casting lights.
+    let shown = |r: &Value| r["shadow_maps"] == 2 && r["shadow_lights"] == 4;
+    let r = wait_for(&mut child, &report, 300, "the demo's four shadow views in the panel", |r| {
+        shown(r) && r["widgets"]["shadows.enabled"].is_array()
     });
     let window = focus_window(d);
     common::editor::click_at(d, &window, point(&r["widgets"]["shadows.enabled"]));
@@ -236,7 +238,7 @@ fn turning_shadows_off_empties_the_shadow_map_panel_and_on_brings_the_maps_back(
     assert_eq!(r["dirty"], true, "a settings change is an unsaved change");
     // On again: the maps come back, and the settings are as saved.
     common::editor::click_at(d, &window, point(&r["widgets"]["shadows.enabled"]));
-    wait_for(&mut child, &report, 60, "the maps back", |r| r["shadow_maps"] == 4 && r["dirty"] == false);
+    wait_for(&mut child, &report, 60, "the maps back", |r| shown(r) && r["dirty"] == false);
     quit_cleanly(d, child);
     let _ = std::fs::remove_dir_all(&dir);
 }

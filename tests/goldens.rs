@@ -171,6 +171,13 @@ goldens! {
     };
     sun_shadow: Golden { name: "shadow_sun", scene: "shadow_sun", set: &["bloom=off"], off: Off::Set(&["shadows=off"]) };
     spot_shadow: Golden { name: "shadow_spot", scene: "shadow_spot", set: &["bloom=off"], off: Off::Set(&["shadows=off"]) };
+    // Sixteen spot lights share the shadow atlas, each casting its own shadow of the pillar.
+    sixteen_spot_shadows: Golden {
+        name: "shadow_spots16",
+        scene: "shadow_spots16",
+        set: &["bloom=off"],
+        off: Off::Set(&["shadows=off"]),
+    };
     point_shadow: Golden {
         name: "shadow_point",
         scene: "shadow_point",

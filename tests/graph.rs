@@ -3,6 +3,7 @@
 mod common;
 
 use common::run::{assert_clean_run, assert_exit, coal};
+use std::path::Path;
 
 fn pass_names(args: &[&str]) -> Vec<String> {
     let mut full = vec!["graph", "--json"];
@@ -34,7 +35,10 @@ fn demo_graph_has_shadow_forward_post_and_output_passes() {
         assert!(passes.iter().any(|p| p == expected), "{expected} missing from {passes:?}");
     }
     let forward = passes.iter().position(|p| p == "forward").unwrap();
-    assert!(passes.iter().take(forward).all(|p| p.starts_with("shadow")), "shadows come first: {passes:?}");
+    // The demo's three point and spot lights are culled into clusters before anything shades.
+    let early = |p: &&String| p.starts_with("shadow") || *p == "clear light grid" || *p == "light culling";
+    assert!(passes.iter().take(forward).all(|p| early(&p)), "shadows and culling come first: {passes:?}");
+    assert_eq!(passes[..2], ["clear light grid", "light culling"], "{passes:?}");
     assert_eq!(passes.last().map(String::as_str), Some("readback"));
 }
 
@@ -51,8 +55,46 @@ fn bloom_off_removes_the_bloom_chain() {
     assert!(!passes.iter().any(|p| p.starts_with("bloom")), "{passes:?}");
     assert_eq!(
         pass_names(&["--set", "bloom=off", "--set", "shadows=off"]),
+        ["clear light grid", "light culling", "forward", "tonemap", "readback"]
+    );
+    assert_eq!(
+        pass_names(&["--set", "bloom=off", "--set", "shadows=off", "--set", "light_clusters=off"]),
         ["forward", "tonemap", "readback"]
     );
+}
+
+#[test]
+fn every_shadow_view_has_a_line_naming_its_light() {
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/scenes/shadow_spots16.scene.ron");
+    let o = coal(&["graph", "--scene", scene.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    // Sixteen spot lights (lights 0 to 15, in scene order), each a pass of its own into the atlas.
+    for light in 0..16 {
+        let line = text.lines().find(|l| l.contains(&format!("[Shadow(light {light}, face 0)]")));
+        let line = line.unwrap_or_else(|| panic!("no shadow view of light {light}:\n{text}"));
+        assert!(line.contains("writes: shadow atlas(DepthAttachment)"), "{line}");
+    }
+    // The demo's sun shadows through a map of its own.
+    let o = coal(&["graph"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("writes: sun shadow map(DepthAttachment)"), "{text}");
+}
+
+#[test]
+fn a_frame_without_light_culling_says_why() {
+    let o = coal(&["graph", "--set", "light_clusters=off"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains(
+            "light culling [LightCull] culled: light_clusters=off: every pixel loops over every light"
+        ),
+        "{text}"
+    );
+    let o = coal(&["graph"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(!text.contains("light culling [LightCull] culled"), "{text}");
 }
 
 #[test]

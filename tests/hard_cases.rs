@@ -51,8 +51,8 @@ fn check_finite_names_the_pass_that_wrote_a_nan() {
     }
     let forward = std::fs::read_to_string(dir.join("forward.frag")).unwrap();
     let poisoned = forward.replace(
-        "    out_color = vec4(color + o.emissive, alpha);",
-        "    out_color = vec4(color + o.emissive, alpha);\n    if (gl_FragCoord.x < 8.0) { out_color = vec4(uintBitsToFloat(0x7fc00000u)); }",
+        "    out_color = vec4(min(color + o.emissive, vec3(MAX_HDR)), alpha);",
+        "    out_color = vec4(min(color + o.emissive, vec3(MAX_HDR)), alpha);\n    if (gl_FragCoord.x < 8.0) { out_color = vec4(uintBitsToFloat(0x7fc00000u)); }",
     );
     assert_ne!(forward, poisoned, "forward.frag changed: update this test's injection point");
     std::fs::write(dir.join("forward.frag"), poisoned).unwrap();

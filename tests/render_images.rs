@@ -274,17 +274,17 @@ fn gltf_materials_agree_between_forward_and_deferred() {
     assert!(dark_psnr < MIN_PSNR_DB, "emission and occlusion must show: PSNR {dark_psnr:.1} dB without them");
 }
 
-/// 64 lights (the scene's sun, 62 point lights on a grid and one more at the centre) are all
-/// shaded on both paths: changing the colour of the 64th changes the image; a 65th is dropped.
+/// 100 lights (the scene's sun, 98 point lights on a grid and one more at the centre) are all
+/// shaded on both paths: changing the colour of the 100th changes the image.
 #[test]
-fn sixty_four_lights_are_all_shaded() {
+fn a_hundred_lights_are_all_shaded() {
     use coal_engine::scene::{Light, LightKind, Transform};
     let point =
         |color: Vec3| Light { kind: LightKind::Point, color, intensity: 0.5, range: 0.8, ..Light::default() };
     let make = |grid: usize, last: Option<Vec3>| {
         let mut scene = single_mesh_scene(MeshData::plane(8.0, 1.0), Vec3::new(0.0, -1.0, -0.3), Vec3::NEG_Y);
         for i in 0..grid {
-            let at = Vec3::new((i % 8) as f32 - 3.5, 0.3, (i / 8) as f32 - 3.5);
+            let at = Vec3::new((i % 10) as f32 * 0.8 - 3.6, 0.3, (i / 10) as f32 * 0.8 - 3.6);
             scene.scene.spawn_light(point(Vec3::ONE), Transform::from_translation(at));
         }
         if let Some(color) = last {
@@ -299,13 +299,25 @@ fn sixty_four_lights_are_all_shaded() {
         let render = |scene: &mut coal::scenes::LoadedScene| {
             render_validated_with(scene, (96, 96), vk::Format::R32G32B32A32_SFLOAT, &set).image.to_f32()
         };
-        let red = render(&mut make(62, Some(Vec3::X)));
-        let green = render(&mut make(62, Some(Vec3::Y)));
+        // Past the 64 lights frames once had room for: the 100th light shows.
+        let red = render(&mut make(98, Some(Vec3::X)));
+        let green = render(&mut make(98, Some(Vec3::Y)));
         let changed = red.iter().zip(&green).filter(|(a, b)| (a[0] - b[0]).abs() > 1e-3).count();
-        assert!(changed > 10, "{path}: the 64th light's colour changed only {changed} pixels");
-        // A 65th light is beyond MAX_LIGHTS: dropped, not wrapped around.
-        let over = render(&mut make(63, Some(Vec3::X)));
-        let grid_only = render(&mut make(63, None));
-        assert_eq!(over, grid_only, "{path}: the 65th light must be dropped");
+        assert!(changed > 10, "{path}: the 100th light's colour changed only {changed} pixels");
     }
+}
+
+/// `shadow_filter=off` is one nearest compared texel: hard, stair-stepped edges, not the
+/// hardware 2x2 of `hw2x2` (the two once gave byte-identical images).
+#[test]
+fn shadow_filter_off_is_a_nearest_tap_unlike_hw2x2() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/scenes/shadow_spot.scene.ron");
+    let render = |filter: &str| {
+        let mut scene = coal::headless::load_scene(None, Some(&path)).expect("scene");
+        let set = ["bloom=off", "shadow_size=256", filter];
+        render_validated_with(&mut scene, (128, 128), vk::Format::R8G8B8A8_SRGB, &set).image.to_rgba8()
+    };
+    let (off, hw) = (render("shadow_filter=off"), render("shadow_filter=hw2x2"));
+    let differing = off.chunks_exact(4).zip(hw.chunks_exact(4)).filter(|(a, b)| a != b).count();
+    assert!(differing > 20, "off and hw2x2 differ in only {differing} pixels");
 }

@@ -78,19 +78,23 @@ fn disk_cache_serves_unchanged_sources_and_misses_on_any_change() {
 }
 
 #[test]
-fn lit_shaders_compile_only_the_shadow_filters_and_maps_a_frame_uses() {
+fn lit_shaders_compile_only_the_shadow_filters_and_light_loop_a_frame_uses() {
     let lib = ShaderLibrary::builtin().with_cache_dir(None);
-    let size = |name: &str, filters: &str, maps: &str| {
-        lib.compile(name, &[("COAL_SHADOW_FILTERS", filters), ("COAL_SHADOW_MAPS", maps)])
-            .unwrap_or_else(|e| panic!("{name} {filters} {maps}: {e}"))
+    let size = |name: &str, filters: &str, lights: &str| {
+        lib.compile(name, &[("COAL_SHADOW_FILTERS", filters), ("COAL_LIGHT_LOOP", lights)])
+            .unwrap_or_else(|e| panic!("{name} {filters} {lights}: {e}"))
             .len()
     };
     for name in ["forward.frag", "deferred_lighting.frag"] {
-        let (none, one_pcf, four_pcf, all) =
-            (size(name, "0", "0"), size(name, "4", "1"), size(name, "4", "4"), size(name, "63", "4"));
+        // No light in view: no loop; lights without shadows; PCF only; every filter.
+        let (none, unshadowed, pcf, all) =
+            (size(name, "0", "0"), size(name, "0", "1"), size(name, "4", "1"), size(name, "63", "1"));
         assert!(
-            none < one_pcf && one_pcf < four_pcf && four_pcf < all,
-            "{name}: {none} {one_pcf} {four_pcf} {all}"
+            none < unshadowed && unshadowed < pcf && pcf < all,
+            "{name}: {none} {unshadowed} {pcf} {all}"
         );
+        // The clustered loop adds the cluster lookup to the loop over every light.
+        let clustered = size(name, "4", "2");
+        assert!(pcf < clustered, "{name}: {pcf} {clustered}");
     }
 }

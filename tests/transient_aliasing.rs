@@ -87,8 +87,10 @@ fn without_aliasing_every_image_has_memory_of_its_own() {
     assert_eq!((memory.bytes, memory.groups), (memory.unaliased_bytes, 0));
     assert!(transients.placements().is_empty());
     // A capture keeps the shadow maps alive to the end of the frame: nothing reuses them.
-    transients.prepare(&device, &plan.graph, SIZE, "slot 0", true, &plan.shadow_maps).expect("transients");
-    for map in &plan.shadow_maps {
+    let maps: Vec<_> = plan.shadow_maps.sun.into_iter().chain(plan.shadow_maps.atlas).collect();
+    assert_eq!(maps.len(), 2, "the demo has a sun's map and an atlas");
+    transients.prepare(&device, &plan.graph, SIZE, "slot 0", true, &maps).expect("transients");
+    for map in &maps {
         assert!(transients.alias_waits(&plan.graph, *map).is_empty());
         let later = transients.placements().into_iter().filter(|(_, p)| p.request.lifetime.resource != *map);
         let mine =
@@ -131,7 +133,7 @@ fn captured_maps(alias: bool, shadows: bool) -> Vec<Vec<f32>> {
     device.wait_idle().expect("idle");
     drop(device);
     common::assert_clean(&log);
-    maps.sort_by_key(|m| m.light);
+    maps.sort_by(|a, b| a.name.cmp(&b.name));
     maps.into_iter().map(|m| m.depth).collect()
 }
 
@@ -141,7 +143,7 @@ fn captured_shadow_maps_are_read_before_their_memory_is_reused() {
     // after that. With aliasing the copies must still equal those of a frame without it.
     let aliased = captured_maps(true, true);
     let alone = captured_maps(false, true);
-    assert_eq!(aliased.len(), 4);
+    assert_eq!(aliased.len(), 2, "the sun's map and the atlas");
     for (k, (a, b)) in aliased.iter().zip(&alone).enumerate() {
         assert!(a.iter().any(|d| *d < 1.0), "map {k} has no caster in it");
         assert!(a == b, "map {k} differs with aliasing on");

@@ -55,7 +55,8 @@ pub enum BenchCommand {
         frames: u32,
     },
     /// What a frame costs: median frame time, CPU time per stage and GPU time per pass at 720p
-    /// and 1080p, forward against deferred at 1, 16 and 64 lights, culled against forced passes.
+    /// and 1080p, forward against deferred at 1, 16, 64, 256 and 1,024 lights, culled against
+    /// forced passes.
     Frame {
         /// The scene file (RON); the built-in demo scene by default.
         #[arg(long)]
@@ -67,7 +68,8 @@ pub enum BenchCommand {
         /// 1920x1080 by default).
         #[arg(long = "size", value_parser = parse_size)]
         sizes: Vec<(u32, u32)>,
-        /// Light counts of the forward/deferred rows (repeatable; 1, 16 and 64 by default).
+        /// Light counts of the forward/deferred rows (repeatable; 1, 16, 64, 256 and 1,024 by
+        /// default).
         #[arg(long = "lights")]
         light_counts: Vec<usize>,
     },

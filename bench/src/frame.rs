@@ -1,7 +1,8 @@
 //! `coal bench frame`: what a frame costs. Median wall time per frame in the pipelined loop of
 //! `coal render` (two frames in flight), CPU time per stage and GPU time per pass, for forward
-//! against deferred at 1, 16 and 64 lights, and for the scene's own passes against the same
-//! scene with every pass culling would drop forced on. Prints what it measured; asserts nothing.
+//! against deferred at 1, 16, 64, 256 and 1,024 lights (with the light-culling pass's own time
+//! and the many-lights goals), and for the scene's own passes against the same scene with every
+//! pass culling would drop forced on. Prints what it measured; asserts nothing.
 
 pub mod lights;
 
@@ -37,7 +38,7 @@ impl Default for FrameOptions {
             frames: 100,
             warmup: 2,
             sizes: vec![(1280, 720), (1920, 1080)],
-            light_counts: vec![1, 16, 64],
+            light_counts: vec![1, 16, 64, 256, 1024],
         }
     }
 }
@@ -65,6 +66,20 @@ pub fn cpu_stage(name: &str) -> Option<&'static str> {
 /// Longer than the quality benchmark's rounds, since each round repeats the warm-up frames and
 /// a 1080p frame with 64 lights takes tens of seconds on lavapipe.
 pub const ROUND_FRAMES: u32 = 10;
+
+/// One configuration of a comparison: the path, the row's label, its settings and the lights
+/// the scene is given (`None`: its own).
+struct Variant {
+    path: &'static str,
+    label: String,
+    set: Vec<String>,
+    lights: Option<usize>,
+}
+
+/// "1 light", "64 lights".
+fn light_label(count: usize) -> String {
+    format!("{count} light{}", if count == 1 { "" } else { "s" })
+}
 
 /// One measured configuration.
 struct Row {
@@ -95,26 +110,32 @@ pub fn frame(options: &FrameOptions) -> Result<String, CliError> {
     let device = session.device_name();
     let mut rows: Vec<Row> = Vec::new();
     let total_rows = options.sizes.len() * (options.light_counts.len() * 2 + 2);
-    // The two rows of a comparison take turns round by round (see `trace::rounds`).
+    // The rows of a comparison take turns round by round (see `trace::rounds`).
     let mut measure = |session: &mut Session,
                        scene: &mut LoadedScene,
                        size: (u32, u32),
-                       pair: [(&'static str, String, Vec<String>); 2]|
+                       variants: Vec<Variant>|
      -> Result<(), CliError> {
         let rounds = trace::rounds(options.frames, ROUND_FRAMES);
-        let mut traces: [Vec<(trace::Trace, usize)>; 2] = [Vec::new(), Vec::new()];
+        let mut traces: Vec<Vec<(trace::Trace, usize)>> = vec![Vec::new(); variants.len()];
         for (round, &frames) in rounds.iter().enumerate() {
-            for (i, (path, variant, set)) in pair.iter().enumerate() {
+            for (i, v) in variants.iter().enumerate() {
                 eprint!(
-                    "[{}/{total_rows}, round {}/{}] {}x{} {path} {variant}, {frames} frames: ",
+                    "[{}/{total_rows}, round {}/{}] {}x{} {} {}, {frames} frames: ",
                     rows.len() + i + 1,
                     round + 1,
                     rounds.len(),
                     size.0,
                     size.1,
+                    v.path,
+                    v.label,
                 );
+                match v.lights {
+                    Some(count) => lights::set_light_count(scene, count),
+                    None => lights::restore_lights(scene),
+                }
                 let t = Instant::now();
-                let trace = session.run(scene, &settings(set)?, options.warmup, frames, 1.0 / 60.0)?;
+                let trace = session.run(scene, &settings(&v.set)?, options.warmup, frames, 1.0 / 60.0)?;
                 let stats = RunStats::from_trace(&trace, frames as usize, cpu_stage);
                 eprintln!(
                     "{} ms a frame, {} GPU ms ({:.1} s)",
@@ -125,27 +146,35 @@ pub fn frame(options: &FrameOptions) -> Result<String, CliError> {
                 traces[i].push((trace, frames as usize));
             }
         }
-        for ((path, variant, _), traces) in pair.into_iter().zip(traces) {
-            rows.push(Row { size, path, variant, stats: RunStats::from_rounds(&traces, cpu_stage) });
+        for (v, traces) in variants.into_iter().zip(traces) {
+            let stats = RunStats::from_rounds(&traces, cpu_stage);
+            rows.push(Row { size, path: v.path, variant: v.label, stats });
         }
+        lights::restore_lights(scene);
         Ok(())
     };
     for &size in &options.sizes {
         session.resize(size)?;
-        for &count in &options.light_counts {
-            let mut lit = loaded(options)?;
-            lights::set_light_count(&mut lit, count);
-            session.upload(&lit)?;
-            let variant = format!("{count} light{}", if count == 1 { "" } else { "s" });
-            let pair =
-                ["forward", "deferred"].map(|path| (path, variant.clone(), vec![format!("path={path}")]));
-            measure(&mut session, &mut lit, size, pair)?;
-        }
-        session.upload(&scene)?;
-        let pair = [
-            ("forward", "culled".to_owned(), Vec::new()),
-            ("forward", "forced".to_owned(), vec!["force_passes=on".to_owned()]),
-        ];
+        // Every light count on both paths takes turns in each round: the ratios between counts
+        // come from the same sitting, alternated.
+        let lit: Vec<Variant> = (options.light_counts.iter())
+            .flat_map(|&count| {
+                ["forward", "deferred"].map(|path| Variant {
+                    path,
+                    label: light_label(count),
+                    set: vec![format!("path={path}")],
+                    lights: Some(count),
+                })
+            })
+            .collect();
+        measure(&mut session, &mut scene, size, lit)?;
+        let own = |label: &str, set: Vec<String>| Variant {
+            path: "forward",
+            label: label.to_owned(),
+            set,
+            lights: None,
+        };
+        let pair = vec![own("culled", Vec::new()), own("forced", vec!["force_passes=on".to_owned()])];
         measure(&mut session, &mut scene, size, pair)?;
     }
     session.close()?;
@@ -192,7 +221,7 @@ fn report(options: &FrameOptions, device: &str, rows: &[Row], seconds: f64) -> S
         };
         let res = format!("{}x{}", size.0, size.1);
         if let Some(most) = options.light_counts.iter().max() {
-            let variant = format!("{most} light{}", if *most == 1 { "" } else { "s" });
+            let variant = light_label(*most);
             if let (Some(f), Some(d)) = (at("forward", &variant), at("deferred", &variant)) {
                 let _ = writeln!(
                     out,
@@ -207,6 +236,30 @@ fn report(options: &FrameOptions, device: &str, rows: &[Row], seconds: f64) -> S
                     }
                 );
             }
+        }
+        for path in ["forward", "deferred"] {
+            for (more, fewer, bound) in [(64, 1, 2.0), (1024, 64, 1.25)] {
+                let (Some(m), Some(f)) = (at(path, &light_label(more)), at(path, &light_label(fewer))) else {
+                    continue;
+                };
+                let ratio = m.frame_rounds.min / f.frame_rounds.min;
+                let _ = writeln!(
+                    out,
+                    "goal: {path} at {res}, {more} lights within {bound}x of {fewer} (min of the rounds' medians): \
+                     {} ms against {} ms, {ratio:.2}x: {}",
+                    fmt_ms(m.frame_rounds.min),
+                    fmt_ms(f.frame_rounds.min),
+                    if ratio <= bound { "met" } else { "not met" }
+                );
+            }
+            let culling: Vec<String> = (options.light_counts.iter())
+                .filter_map(|&n| {
+                    let ms = at(path, &light_label(n))?.gpu_ms.iter().find(|(p, _)| p == "light culling")?.1;
+                    Some(format!("{} {}", light_label(n), fmt_ms(ms)))
+                })
+                .collect();
+            let culling = if culling.is_empty() { "no row culls".to_owned() } else { culling.join(", ") };
+            let _ = writeln!(out, "light culling pass, {path} at {res} (GPU ms, median): {culling}");
         }
         if let (Some(culled), Some(forced)) = (at("forward", "culled"), at("forward", "forced")) {
             let own: Vec<&(String, f64)> =

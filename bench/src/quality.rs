@@ -53,7 +53,13 @@ pub struct Knob {
     pub reference: Vec<String>,
     /// The reference as the table's notes show it.
     pub reference_label: &'static str,
+    /// The lights the scene is given for this knob (`None`: its own), for knobs that only show
+    /// with many lights.
+    pub lights: Option<usize>,
 }
+
+/// Lights the scene is given for the light-culling knob: enough that culling pays.
+pub const MANY_LIGHTS: usize = 256;
 
 fn strings(v: &[&str]) -> Vec<String> {
     v.iter().map(|s| s.to_string()).collect()
@@ -65,6 +71,7 @@ fn knob(name: &'static str, key: &str, values: &[&str], reference: &[&str], labe
         settings: values.iter().map(|v| (v.to_string(), vec![format!("{key}={v}")])).collect(),
         reference: strings(reference),
         reference_label: label,
+        lights: None,
     }
 }
 
@@ -75,21 +82,28 @@ pub fn has_light_model_setting() -> bool {
 
 /// The knobs measured, each of its other settings at the defaults.
 pub fn knobs() -> Vec<Knob> {
-    let best_shadows = ["shadow_size=4096", "shadow_filter=pcss"];
+    let best_shadows = ["shadow_size=4096", "shadow_filter=pcss", "shadow_atlas_size=8192"];
     let mut knobs = vec![
         knob(
             "shadow map size",
             "shadow_size",
             &["512", "1024", "2048", "4096"],
             &best_shadows,
-            "4096 + pcss",
+            "4096 + pcss (atlas 8192)",
         ),
         knob(
             "shadow filter",
             "shadow_filter",
             &coal_engine::scene::ShadowFilter::ALL.map(|f| f.name()),
             &best_shadows,
-            "4096 + pcss",
+            "4096 + pcss (atlas 8192)",
+        ),
+        knob(
+            "shadow atlas size",
+            "shadow_atlas_size",
+            &["1024", "2048", "4096", "8192"],
+            &["shadow_atlas_size=8192"],
+            "8192",
         ),
         knob("bloom levels", "bloom_levels", &["0", "1", "2", "3", "4", "5", "6"], &["bloom_levels=6"], "6"),
     ];
@@ -104,6 +118,16 @@ pub fn knobs() -> Vec<Knob> {
         &["energy_compensation=on"],
         "on",
     ));
+    knobs.push(Knob {
+        lights: Some(MANY_LIGHTS),
+        ..knob(
+            "light clusters (256 lights)",
+            "light_clusters",
+            &["4x3x8", "8x5x12", "16x9x24", "32x18x48", "off"],
+            &["light_clusters=off"],
+            "no culling (every light at every pixel)",
+        )
+    });
     // The defaults twice: the same image, so the difference between the two rows' times is the
     // timing noise of this sitting, to read the other rows' differences against.
     knobs.push(Knob {
@@ -111,6 +135,7 @@ pub fn knobs() -> Vec<Knob> {
         settings: vec![("defaults".into(), Vec::new()), ("defaults again".into(), Vec::new())],
         reference: Vec::new(),
         reference_label: "the defaults (the control rows measure timing noise, not error)",
+        lights: None,
     });
     knobs
 }
@@ -170,39 +195,53 @@ pub fn quality(options: &QualityOptions) -> Result<String, CliError> {
     // Every (knob, setting) in table order.
     let configs: Vec<(&Knob, &String, &Vec<String>)> =
         knobs.iter().flat_map(|k| k.settings.iter().map(move |(label, set)| (k, label, set))).collect();
-    let rounds = rounds(options.frames, ROUND_FRAMES);
     let mut traces: Vec<Vec<(Trace, usize)>> = vec![Vec::new(); configs.len()];
-    let mut images: HashMap<Vec<String>, RgbaImage> = HashMap::new();
+    // Images by the lights the scene had and the settings.
+    let mut images: HashMap<(Option<usize>, Vec<String>), RgbaImage> = HashMap::new();
     let started = std::time::Instant::now();
-    for (round, &frames) in rounds.iter().enumerate() {
-        for (i, (knob, label, set)) in configs.iter().enumerate() {
-            eprint!(
-                "[round {}/{}, {}/{}] {} {label}: ",
-                round + 1,
-                rounds.len(),
-                i + 1,
-                configs.len(),
-                knob.name
-            );
-            // The scene stays still (dt 0), so every setting renders the same instant.
-            let trace = session.run(&mut scene, &settings(set)?, options.warmup, frames, 0.0)?;
-            let stats = RunStats::from_trace(&trace, frames as usize, |_| None);
-            eprintln!(
-                "{} GPU ms ({:.0} s so far)",
-                fmt_ms(stats.gpu_total_ms),
-                started.elapsed().as_secs_f64()
-            );
-            traces[i].push((trace, frames as usize));
-            if round == 0 {
-                images.insert((*set).clone(), to_image(&session.read()?)?);
+    // The knobs of one light count measure together, round by round; then the next count.
+    let mut phases: Vec<Option<usize>> = knobs.iter().map(|k| k.lights).collect();
+    phases.dedup();
+    for phase in phases {
+        match phase {
+            Some(count) => crate::frame::lights::set_light_count(&mut scene, count),
+            None => crate::frame::lights::restore_lights(&mut scene),
+        }
+        let in_phase: Vec<usize> = (0..configs.len()).filter(|&i| configs[i].0.lights == phase).collect();
+        let rounds = rounds(options.frames, ROUND_FRAMES);
+        for (round, &frames) in rounds.iter().enumerate() {
+            for (n, &i) in in_phase.iter().enumerate() {
+                let (knob, label, set) = configs[i];
+                eprint!(
+                    "[round {}/{}, {}/{}] {} {label}: ",
+                    round + 1,
+                    rounds.len(),
+                    n + 1,
+                    in_phase.len(),
+                    knob.name
+                );
+                // The scene stays still (dt 0), so every setting renders the same instant.
+                let trace = session.run(&mut scene, &settings(set)?, options.warmup, frames, 0.0)?;
+                let stats = RunStats::from_trace(&trace, frames as usize, |_| None);
+                eprintln!(
+                    "{} GPU ms ({:.0} s so far)",
+                    fmt_ms(stats.gpu_total_ms),
+                    started.elapsed().as_secs_f64()
+                );
+                traces[i].push((trace, frames as usize));
+                if round == 0 {
+                    images.insert((phase, set.clone()), to_image(&session.read()?)?);
+                }
             }
         }
-    }
-    for knob in &knobs {
-        if !images.contains_key(&knob.reference) {
-            eprintln!("reference of {}: {}", knob.name, knob.reference.join(" "));
-            session.run(&mut scene, &settings(&knob.reference)?, 0, 1, 0.0)?;
-            images.insert(knob.reference.clone(), to_image(&session.read()?)?);
+        for knob in knobs.iter().filter(|k| k.lights == phase) {
+            if let std::collections::hash_map::Entry::Vacant(slot) =
+                images.entry((phase, knob.reference.clone()))
+            {
+                eprintln!("reference of {}: {}", knob.name, knob.reference.join(" "));
+                session.run(&mut scene, &settings(&knob.reference)?, 0, 1, 0.0)?;
+                slot.insert(to_image(&session.read()?)?);
+            }
         }
     }
     session.close()?;
@@ -213,7 +252,10 @@ pub fn quality(options: &QualityOptions) -> Result<String, CliError> {
             knob: knob.name,
             setting: (*label).clone(),
             stats: RunStats::from_rounds(traces, |_| None),
-            error: compare(&images[&knob.reference], &images[*set]),
+            error: compare(
+                &images[&(knob.lights, knob.reference.clone())],
+                &images[&(knob.lights, (*set).clone())],
+            ),
         })
         .collect();
     let markdown = markdown(options, &device, &knobs, &rows);
@@ -260,7 +302,8 @@ fn markdown(options: &QualityOptions, device: &str, knobs: &[Knob], rows: &[Qual
     let _ = writeln!(
         out,
         "Made by `coal bench quality` on {device}, {}x{}, {}, from {scene}. Each row changes one setting \
-         from the defaults.\n",
+         from the defaults; the light-cluster rows give the scene {MANY_LIGHTS} lights first (its own, then \
+         point lights spread over its ground, as `coal bench frame` does).\n",
         options.size.0,
         options.size.1,
         today()

@@ -16,11 +16,11 @@ use coal_engine::display_list::{DisplayList, PipelineKey};
 use coal_engine::frame::{DrawItem, FrameLight, FrameScene, MaterialAsset, MaterialId, MeshId, SceneAssets};
 use coal_engine::frustum::Frustum;
 use coal_engine::glam::{Mat4, Vec3};
-use coal_engine::plan::MAX_SHADOW_MAPS;
 use coal_engine::{Aabb, Camera, MeshData};
 use coal_runtime::CliError;
 use coal_vk::context::{Device, DeviceDesc, Instance, InstanceDesc, Validation};
 use coal_vk::instances::{FrameInstances, InstanceBinding};
+use coal_vk::passes::frame_set::{write_frame_set, FrameSetContents, FrameUniforms, GpuLight};
 use coal_vk::passes::ForwardPass;
 use coal_vk::pipelines::{DescriptorPool, PipelineCache};
 use coal_vk::renderer::{GpuScene, Renderer};
@@ -221,6 +221,7 @@ struct ForwardRig {
     // Kept alive for the frame set; never read on the CPU.
     _frame_pool: DescriptorPool,
     _uniforms: Buffer,
+    _lights: Buffer,
     _shadow_map: Image,
     _shadow_sampler: Sampler,
     _raw_depth_sampler: Sampler,
@@ -239,7 +240,7 @@ impl ForwardRig {
         let uniforms = Buffer::new(
             device,
             BufferDesc::upload(
-                std::mem::size_of::<coal_vk::passes::forward::FrameUniforms>() as u64,
+                std::mem::size_of::<FrameUniforms>() as u64,
                 vk::BufferUsageFlags::UNIFORM_BUFFER,
             )
             .name("bench frame uniforms"),
@@ -258,7 +259,7 @@ impl ForwardRig {
                 vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 2 },
                 vk::DescriptorPoolSize {
                     ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                    descriptor_count: 2 * MAX_SHADOW_MAPS as u32 + 1,
+                    descriptor_count: 7,
                 },
             ],
             "bench frame set pool",
@@ -267,51 +268,25 @@ impl ForwardRig {
         let instance_set = frame_pool.allocate(forward.instance_layout.raw, "bench instance set")?;
         let instances = FrameInstances::new(device, "bench")?;
         instances.write_set(instance_set);
-        let buffer = [vk::DescriptorBufferInfo { buffer: uniforms.raw, offset: 0, range: vk::WHOLE_SIZE }];
-        // Bindings as FrameSlot::frame_set writes them: 1..=4 compare, 5..=8 raw depth, 9 the DFG LUT.
         let raw_depth_sampler = Sampler::new(device, SamplerDesc::NEAREST_CLAMP, "bench raw depth sampler")?;
         let dfg = coal_vk::dfg::DfgLut::generate(device, &shaders)?;
-        let image = [vk::DescriptorImageInfo {
-            sampler: shadow_sampler.raw,
-            image_view: shadow_map.view,
-            image_layout: vk::ImageLayout::DEPTH_READ_ONLY_OPTIMAL,
-        }];
-        let raw_image = [vk::DescriptorImageInfo { sampler: raw_depth_sampler.raw, ..image[0] }];
-        let dfg_image = [vk::DescriptorImageInfo {
-            sampler: dfg.sampler.raw,
-            image_view: dfg.image.view,
-            image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-        }];
-        let mut writes = vec![vk::WriteDescriptorSet::default()
-            .dst_set(frame_set)
-            .dst_binding(0)
-            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-            .buffer_info(&buffer)];
-        for k in 0..MAX_SHADOW_MAPS as u32 {
-            writes.push(
-                vk::WriteDescriptorSet::default()
-                    .dst_set(frame_set)
-                    .dst_binding(1 + k)
-                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                    .image_info(&image),
-            );
-            writes.push(
-                vk::WriteDescriptorSet::default()
-                    .dst_set(frame_set)
-                    .dst_binding(1 + MAX_SHADOW_MAPS as u32 + k)
-                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                    .image_info(&raw_image),
-            );
-        }
-        writes.push(
-            vk::WriteDescriptorSet::default()
-                .dst_set(frame_set)
-                .dst_binding(1 + 2 * MAX_SHADOW_MAPS as u32)
-                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                .image_info(&dfg_image),
-        );
-        // SAFETY: the set is new and unused; the buffer, view and sampler outlive it.
-        unsafe { device.raw.update_descriptor_sets(&writes, &[]) };
+        // Bound, never read: the rig records and never submits.
+        let lights = Buffer::new(
+            device,
+            BufferDesc::gpu(std::mem::size_of::<GpuLight>() as u64, vk::BufferUsageFlags::STORAGE_BUFFER)
+                .name("bench lights"),
+        )?;
+        let contents = FrameSetContents {
+            uniforms: uniforms.raw,
+            lights: lights.raw,
+            clusters: [lights.raw; 2],
+            shadow_views: lights.raw,
+            shadow_maps: [None, None],
+            fallback: shadow_map.view,
+            samplers: [shadow_sampler.raw, raw_depth_sampler.raw, shadow_sampler.raw],
+            dfg: (dfg.image.view, dfg.sampler.raw),
+        };
+        write_frame_set(device, frame_set, &contents);
         Ok(ForwardRig {
             device: device.clone(),
             forward,
@@ -322,6 +297,7 @@ impl ForwardRig {
             instance_set,
             _frame_pool: frame_pool,
             _uniforms: uniforms,
+            _lights: lights,
             _shadow_map: shadow_map,
             _shadow_sampler: shadow_sampler,
             _raw_depth_sampler: raw_depth_sampler,

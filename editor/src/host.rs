@@ -615,6 +615,8 @@ impl Host {
         if let Some(maps) = gpu.renderer.take_shadow_maps() {
             state.frame.shadow_maps = maps.iter().map(|m| crate::report::capture(m, scene)).collect();
             state.frame.shadow_generation += 1;
+            // This frame's UI was laid out before the copies arrived: draw them in the next.
+            self.redraw.event();
         }
         if state.shadows.wanted {
             match self.shadow_refresh.take(Instant::now()) {

@@ -46,33 +46,27 @@ pub(crate) fn fill_frame_info(
     info.gpu_ms = renderer.gpu_times().to_vec();
 }
 
-/// A shadow map as depth fractions of its near-to-far range (what the panel shows).
+/// A shadow image (the sun's map or the atlas) as depth fractions of each face's near-to-far
+/// range (what the panel shows), with each face's region labelled by its light.
 pub(crate) fn capture(
     map: &coal_vk::renderer::ShadowMapReadback,
     scene: &coal_engine::frame::FrameScene,
 ) -> ShadowCapture {
-    let (near, far) = map.near_far;
-    let depth: Vec<f32> = map
-        .depth
-        .iter()
-        .map(|&d| {
-            if !d.is_finite() || d >= 1.0 {
-                return f32::NAN;
-            }
-            if map.perspective {
-                let (n, f) = (near.max(1e-6), far.max(near * 1.0001));
-                let z = n * f / (f - d.clamp(0.0, 1.0) * (f - n)).max(n);
-                ((z - n) / (f - n)).clamp(0.0, 1.0)
-            } else {
-                d.clamp(0.0, 1.0)
-            }
-        })
-        .collect();
-    // Shown at most 512 texels wide: each shown texel keeps the nearest depth of its block, so
-    // thin casters stay visible, and the UI texture stays small (a 3072x2048 cube atlas would
-    // be a 25 MB upload).
-    let step = (map.width.max(map.height) as usize).div_ceil(512).max(1);
     let (w, h) = (map.width as usize, map.height as usize);
+    let mut depth = vec![f32::NAN; w * h];
+    for region in &map.regions {
+        let [x0, y0, rw, rh] = region.rect.map(|v| v as usize);
+        let (near, far) = region.near_far;
+        for y in y0..(y0 + rh).min(h) {
+            for x in x0..(x0 + rw).min(w) {
+                depth[y * w + x] = depth_fraction(map.depth[y * w + x], region.perspective, near, far);
+            }
+        }
+    }
+    // Shown at most 512 texels wide: each shown texel keeps the nearest depth of its block, so
+    // thin casters stay visible, and the UI texture stays small (a 4096x4096 atlas would be a
+    // 64 MB upload).
+    let step = w.max(h).div_ceil(512).max(1);
     let (sw, sh) = (w.div_ceil(step), h.div_ceil(step));
     let mut shown = vec![f32::NAN; sw * sh];
     for (i, d) in depth.iter().enumerate() {
@@ -82,14 +76,52 @@ pub(crate) fn capture(
             *s = *d;
         }
     }
-    let depth = shown;
-    let kind = scene.lights.get(map.light).map_or_else(|| "light".to_string(), |l| format!("{:?}", l.kind));
-    let label = if map.faces > 1 {
-        format!("light {} ({kind}, {} cube faces)", map.light, map.faces)
-    } else {
-        format!("light {} ({kind})", map.light)
+    let regions = (map.regions.iter())
+        .map(|r| {
+            let kind =
+                scene.lights.get(r.light).map_or_else(|| "light".to_string(), |l| format!("{:?}", l.kind));
+            let face = if r.faces > 1 {
+                format!(" {}", ["+x", "-x", "+y", "-y", "+z", "-z"][r.face % 6])
+            } else {
+                String::new()
+            };
+            let [x, y, rw, rh] = r.rect.map(|v| v as f32);
+            let (fw, fh) = (map.width.max(1) as f32, map.height.max(1) as f32);
+            (format!("light {} {kind}{face}", r.light), [x / fw, y / fh, (x + rw) / fw, (y + rh) / fh])
+        })
+        .collect();
+    let lights = {
+        let mut l: Vec<usize> = map.regions.iter().map(|r| r.light).collect();
+        l.dedup();
+        l.len()
     };
-    ShadowCapture { label: format!("{label} ({w}x{h})"), width: sw, height: sh, depth }
+    let label = format!("{} ({w}x{h}, {lights} light{})", map.name, if lights == 1 { "" } else { "s" });
+    ShadowCapture { label, width: sw, height: sh, depth: shown, regions }
+}
+
+/// A stored depth as a fraction of its projection's near-to-far range; NaN where nothing was
+/// drawn (cleared to the far plane) or not finite.
+fn depth_fraction(d: f32, perspective: bool, near: f32, far: f32) -> f32 {
+    if !d.is_finite() || d >= 1.0 {
+        return f32::NAN;
+    }
+    if perspective {
+        let (n, f) = (near.max(1e-6), far.max(near * 1.0001));
+        let z = n * f / (f - d.clamp(0.0, 1.0) * (f - n)).max(n);
+        ((z - n) / (f - n)).clamp(0.0, 1.0)
+    } else {
+        d.clamp(0.0, 1.0)
+    }
+}
+
+/// The lights with a region in the captured shadow images.
+fn shadow_lights(captures: &[ShadowCapture]) -> usize {
+    let mut labels: Vec<&str> = (captures.iter().flat_map(|c| &c.regions))
+        .map(|(label, _)| label.split(' ').take(2).last().unwrap_or(""))
+        .collect();
+    labels.sort_unstable();
+    labels.dedup();
+    labels.len()
 }
 
 /// What the host knows that the editor's state does not, for the report.
@@ -159,7 +191,7 @@ pub(crate) fn write_report(path: &std::path::Path, editor: &Editor, facts: &Host
     let mut errors: Vec<String> = console.take(8).map(|e| format!("{:?}", e.text)).collect();
     errors.reverse();
     let text = format!(
-        "{{\"frames\":{frames},\"window\":[{},{}],\"pixels_per_point\":1,\"viewport\":[{},{},{},{}],\"selection\":{},\"selected\":[{}],\"undo\":{},\"undo_label\":{},\"dirty\":{},\"loading\":{},\"title\":{:?},\"modal\":{},\"widgets\":{{{}}},\"overflow\":{{{}}},\"entities\":[{}],\"camera\":{{\"eye\":[{},{},{}],\"target\":[{},{},{}],\"fly_speed\":{},\"orthographic\":{}}},\"shadow_captures\":{},\"shadow_maps\":{},\"idle\":{idle},\"reloads\":{},\"console_errors\":[{}],\"counts\":{},\"resident_bytes\":{}}}\n",
+        "{{\"frames\":{frames},\"window\":[{},{}],\"pixels_per_point\":1,\"viewport\":[{},{},{},{}],\"selection\":{},\"selected\":[{}],\"undo\":{},\"undo_label\":{},\"dirty\":{},\"loading\":{},\"title\":{:?},\"modal\":{},\"widgets\":{{{}}},\"overflow\":{{{}}},\"entities\":[{}],\"camera\":{{\"eye\":[{},{},{}],\"target\":[{},{},{}],\"fly_speed\":{},\"orthographic\":{}}},\"shadow_captures\":{},\"shadow_maps\":{},\"shadow_lights\":{},\"idle\":{idle},\"reloads\":{},\"console_errors\":[{}],\"counts\":{},\"resident_bytes\":{}}}\n",
         window.width,
         window.height,
         rect.min.x,
@@ -187,6 +219,7 @@ pub(crate) fn write_report(path: &std::path::Path, editor: &Editor, facts: &Host
         s.camera.orthographic,
         s.frame.shadow_generation,
         s.frame.shadow_maps.len(),
+        shadow_lights(&s.frame.shadow_maps),
         s.reloads.to_json(),
         errors.join(","),
         counts.as_ref().map_or("null".into(), |c| c.to_json()),

@@ -48,6 +48,15 @@ impl Frustum {
         })
     }
 
+    /// Whether any part of the sphere at `center` of `radius` may be inside (conservative like
+    /// [`Frustum::intersects`]); non-finite spheres are outside.
+    pub fn intersects_sphere(&self, center: Vec3, radius: f32) -> bool {
+        if !center.is_finite() || !radius.is_finite() {
+            return false;
+        }
+        self.planes[..self.count].iter().all(|p| p.truncate().dot(center) + p.w >= -radius)
+    }
+
     /// Number of planes in use (5 for an infinite perspective, 6 for an orthographic box).
     pub fn plane_count(&self) -> usize {
         self.count

@@ -39,6 +39,16 @@ pub enum SkyMode {
     Off,
 }
 
+/// What the lit passes show instead of shading, to look inside the renderer.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum DebugView {
+    /// The shaded image.
+    #[default]
+    None,
+    /// How many lights each pixel loops over, as a heat map (its cluster's, when clustered).
+    Clusters,
+}
+
 /// Every quality knob of a frame.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RenderSettings {
@@ -50,6 +60,9 @@ pub struct RenderSettings {
     pub shadow_size: Option<u32>,
     /// Overrides every light's shadow filter when set.
     pub shadow_filter: Option<ShadowFilter>,
+    /// The side in texels of the shadow atlas every spot and point light's shadow is a region
+    /// of (a power of two): the budget those shadows share.
+    pub shadow_atlas_size: u32,
     /// How far from the camera directional shadows reach, in metres: the sun's map covers what
     /// the camera sees up to here (or the whole scene, when that is smaller).
     pub shadow_distance: f32,
@@ -85,6 +98,11 @@ pub struct RenderSettings {
     /// Draws that share mesh, material and winding in a pass are one instanced draw (on by
     /// default); off records one draw call per draw, for comparing the two.
     pub instancing: bool,
+    /// The froxel grid lights are culled into (tiles across, tiles down, depth slices), or
+    /// `None` to shade every light at every pixel (the reference the grid is measured against).
+    pub light_clusters: Option<[u32; 3]>,
+    /// A debug view in place of shading. A view option, never kept with a scene.
+    pub debug: DebugView,
     /// Count each colour image's NaN and infinite texels on the device after its last writer
     /// (`coal render --check-finite`). Not a setting files or `--set` change: a diagnostic.
     pub check_finite: bool,
@@ -97,6 +115,7 @@ impl Default for RenderSettings {
             shadows: true,
             shadow_size: None,
             shadow_filter: None,
+            shadow_atlas_size: crate::plan::atlas::DEFAULT_SHADOW_ATLAS,
             shadow_distance: 100.0,
             bloom: true,
             bloom_threshold: 1.0,
@@ -112,9 +131,28 @@ impl Default for RenderSettings {
             energy_compensation: true,
             force_passes: false,
             instancing: true,
+            light_clusters: Some(DEFAULT_LIGHT_CLUSTERS),
+            debug: DebugView::None,
             check_finite: false,
         }
     }
+}
+
+/// The default froxel grid: 16x9 tiles (square at 16:9) and 24 exponential depth slices.
+pub const DEFAULT_LIGHT_CLUSTERS: [u32; 3] = [16, 9, 24];
+
+/// The most tiles a grid has along x or y, and the most depth slices (the culling pass gives
+/// each slice of a tile one invocation of a 64-wide workgroup).
+pub const MAX_CLUSTER_DIM: u32 = 64;
+
+/// Parses `WxHxD` (each 1..=[`MAX_CLUSTER_DIM`]) or `off`.
+fn parse_clusters(v: &str) -> Option<Option<[u32; 3]>> {
+    if v == "off" {
+        return Some(None);
+    }
+    let dims: Vec<u32> = v.split('x').map(|n| n.parse::<u32>().ok()).collect::<Option<_>>()?;
+    let dims: [u32; 3] = dims.try_into().ok()?;
+    dims.iter().all(|n| (1..=MAX_CLUSTER_DIM).contains(n)).then_some(Some(dims))
 }
 
 /// A `--set` that could not be applied.
@@ -129,10 +167,10 @@ pub struct SettingError {
 
 /// The keys `--set` accepts, with their values, for error messages and `--help`.
 pub const SETTING_KEYS: &str = "path=forward|deferred, shadows=on|off, shadow_size=N, \
-    shadow_filter=off|hw2x2|pcf3x3|pcf5x5|poisson16|pcss, shadow_distance=X, bloom=on|off, bloom_threshold=X, \
+    shadow_filter=off|hw2x2|pcf3x3|pcf5x5|poisson16|pcss, shadow_atlas_size=N, shadow_distance=X, bloom=on|off, bloom_threshold=X, \
     bloom_intensity=X, bloom_levels=N, exposure=X, tonemapper=aces|agx|reinhard|none, blur=SIGMA, \
     grayscale=on|off, grid=on|off, sky=auto|on|off, light_model=material|pbr|blinn_phong, energy_compensation=on|off, force_passes=on|off, \
-    instancing=on|off";
+    instancing=on|off, light_clusters=WxHxD|off, debug=none|clusters";
 
 fn parse_bool(v: &str) -> Option<bool> {
     match v {
@@ -166,6 +204,11 @@ impl RenderSettings {
                 self.shadow_size = Some(n);
             }
             "shadow_filter" => self.shadow_filter = Some(ShadowFilter::from_name(value).ok_or_else(bad)?),
+            "shadow_atlas_size" => {
+                let n = value.parse::<u32>().ok();
+                self.shadow_atlas_size =
+                    n.filter(|n| n.is_power_of_two() && (256..=16384).contains(n)).ok_or_else(bad)?;
+            }
             "shadow_distance" => {
                 self.shadow_distance = positive(value).filter(|d| *d > 0.0).ok_or_else(bad)?
             }
@@ -199,6 +242,14 @@ impl RenderSettings {
             "energy_compensation" => self.energy_compensation = parse_bool(value).ok_or_else(bad)?,
             "force_passes" => self.force_passes = parse_bool(value).ok_or_else(bad)?,
             "instancing" => self.instancing = parse_bool(value).ok_or_else(bad)?,
+            "light_clusters" => self.light_clusters = parse_clusters(value).ok_or_else(bad)?,
+            "debug" => {
+                self.debug = match value {
+                    "none" => DebugView::None,
+                    "clusters" => DebugView::Clusters,
+                    _ => return Err(bad()),
+                }
+            }
             "tonemapper" => {
                 self.tonemapper = match value {
                     "aces" => Tonemapper::Aces,
@@ -234,6 +285,7 @@ impl RenderSettings {
             out.push(("shadow_filter", f.name().to_string()));
         }
         out.extend([
+            ("shadow_atlas_size", self.shadow_atlas_size.to_string()),
             ("shadow_distance", self.shadow_distance.to_string()),
             ("bloom", on(self.bloom)),
             ("bloom_threshold", self.bloom_threshold.to_string()),
@@ -271,6 +323,14 @@ impl RenderSettings {
             ("energy_compensation", on(self.energy_compensation)),
             ("force_passes", on(self.force_passes)),
             ("instancing", on(self.instancing)),
+            ("light_clusters", self.light_clusters.map_or("off".into(), |[x, y, z]| format!("{x}x{y}x{z}"))),
+            (
+                "debug",
+                match self.debug {
+                    DebugView::None => "none".into(),
+                    DebugView::Clusters => "clusters".into(),
+                },
+            ),
         ]);
         out.into_iter().map(|(k, v)| (k.to_string(), v)).collect()
     }
@@ -333,5 +393,31 @@ mod tests {
         let s = RenderSettings::from_assignments(&["bloom_levels=0"]).unwrap();
         assert!(!s.bloom_active());
         assert!(RenderSettings::default().bloom_active());
+    }
+
+    #[test]
+    fn light_clusters_parse_and_round_trip() {
+        let s = RenderSettings::from_assignments(&["light_clusters=8x4x16"]).unwrap();
+        assert_eq!(s.light_clusters, Some([8, 4, 16]));
+        let off = RenderSettings::from_assignments(&["light_clusters=off"]).unwrap();
+        assert_eq!(off.light_clusters, None);
+        for bad in ["0x9x24", "16x9", "16x9x65", "16x9x24x1", "axbxc", "16x-9x24"] {
+            assert!(RenderSettings::from_assignments(&[format!("light_clusters={bad}")]).is_err(), "{bad}");
+        }
+        let atlas = RenderSettings::from_assignments(&["shadow_atlas_size=2048"]).unwrap();
+        assert_eq!(atlas.shadow_atlas_size, 2048);
+        for bad in ["3000", "128", "32768", "-1"] {
+            assert!(
+                RenderSettings::from_assignments(&[format!("shadow_atlas_size={bad}")]).is_err(),
+                "{bad}"
+            );
+        }
+        let debug = RenderSettings::from_assignments(&["debug=clusters"]).unwrap();
+        assert_eq!(debug.debug, DebugView::Clusters);
+        assert!(RenderSettings::from_assignments(&["debug=heat"]).is_err());
+        for settings in [s, off, debug, atlas, RenderSettings::default()] {
+            let back: Vec<String> = settings.assignments().iter().map(|(k, v)| format!("{k}={v}")).collect();
+            assert_eq!(RenderSettings::from_assignments(&back).unwrap(), settings);
+        }
     }
 }

@@ -224,8 +224,8 @@ pub fn script_scene(path: &Path) -> Result<LoadedScene, CliError> {
 }
 
 /// The render settings of a frame: the scene file's, with every setting the command line
-/// changed from its default (`--set`) over them (and the two a scene never keeps, `force_passes`
-/// and `grid`, from the command line alone).
+/// changed from its default (`--set`) over them (and the three a scene never keeps,
+/// `force_passes`, `grid` and `debug`, from the command line alone).
 pub fn effective_settings(
     file: &std::collections::BTreeMap<String, String>,
     command_line: &coal_engine::settings::RenderSettings,
@@ -238,5 +238,6 @@ pub fn effective_settings(
     let _ = coal_engine::scene_file::apply_settings(&mut settings, &overrides);
     settings.force_passes = command_line.force_passes;
     settings.grid = command_line.grid;
+    settings.debug = command_line.debug;
     settings
 }

@@ -35,11 +35,13 @@ pub fn plan_of(
         graph,
         lists,
         shadow_views: Vec::new(),
-        shadow_maps: Vec::new(),
+        shadow_maps: Default::default(),
         settings: settings.clone(),
         finite_checks,
         ui: None,
         uploads: Default::default(),
         camera: (coal_engine::glam::Mat4::IDENTITY, coal_engine::glam::Vec3::ZERO),
+        lights: Default::default(),
+        clusters: None,
     }
 }

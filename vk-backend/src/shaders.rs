@@ -49,6 +49,8 @@ const EMBEDDED: &[(&str, &str)] = &[
     ("dfg_lut.comp", include_str!("../../shaders-glsl/dfg_lut.comp")),
     ("furnace_test.comp", include_str!("../../shaders-glsl/furnace_test.comp")),
     ("finite_check.comp", include_str!("../../shaders-glsl/finite_check.comp")),
+    ("clusters.glsl", include_str!("../../shaders-glsl/clusters.glsl")),
+    ("light_cull.comp", include_str!("../../shaders-glsl/light_cull.comp")),
 ];
 
 /// Bumped when anything that changes the SPIR-V for the same source changes (compiler options).

@@ -152,6 +152,9 @@ pub struct ShadowCapture {
     pub height: usize,
     /// Depth as a fraction of the map's near-to-far range, row-major; NaN where nothing was drawn.
     pub depth: Vec<f32>,
+    /// Each face's label ("light 2 Point +x") and region (min x, min y, max x, max y as
+    /// fractions of the image).
+    pub regions: Vec<(String, [f32; 4])>,
 }
 
 /// What the host measured of the last frames.

@@ -4,7 +4,7 @@ use super::{EditorState, ShadowCapture};
 use crate::console::Level;
 use coal_engine::material::LightModel;
 use coal_engine::scene::ShadowFilter;
-use coal_engine::settings::{RenderPath, SkyMode, Tonemapper};
+use coal_engine::settings::{DebugView, RenderPath, SkyMode, Tonemapper, DEFAULT_LIGHT_CLUSTERS};
 use egui::{Color32, ColorImage, TextureHandle, TextureOptions};
 
 /// The shadow-map panel's state: the displayed range and the textures made from the captures.
@@ -91,17 +91,39 @@ pub(crate) fn shadow_maps(state: &mut EditorState, ui: &mut egui::Ui) {
             // As many side by side as fit, down to a size that still shows the casters.
             let n = captures.len() as f32;
             let gap = ui.spacing().item_spacing.x;
-            let w = ((ui.available_width() - gap * (n - 1.0)) / n).clamp(120.0, 220.0);
+            let w = ((ui.available_width() - gap * (n - 1.0)) / n).clamp(120.0, 480.0);
             for (capture, texture) in captures.iter().zip(textures) {
                 ui.vertical(|ui| {
                     ui.set_max_width(w);
                     ui.add(egui::Label::new(&capture.label).truncate());
                     let h = w * capture.height as f32 / capture.width.max(1) as f32;
-                    ui.image((texture, egui::vec2(w, h)));
+                    let image = ui.image((texture, egui::vec2(w, h)));
+                    label_regions(ui, image.rect, &capture.regions);
                 });
             }
         });
     });
+}
+
+/// Outlines each face's region of a shadow image shown in `rect`, and names its light where
+/// the region is large enough to hold the name.
+fn label_regions(ui: &egui::Ui, rect: egui::Rect, regions: &[(String, [f32; 4])]) {
+    let painter = ui.painter_at(rect);
+    let font = egui::FontId::proportional(10.0);
+    for (label, [x0, y0, x1, y1]) in regions {
+        let at = |x: f32, y: f32| rect.min + egui::vec2(x * rect.width(), y * rect.height());
+        let region = egui::Rect::from_min_max(at(*x0, *y0), at(*x1, *y1));
+        painter.rect_stroke(region, 0.0, egui::Stroke::new(1.0, Color32::YELLOW), egui::StrokeKind::Inside);
+        if region.width() > 40.0 && region.height() > 14.0 {
+            painter.text(
+                region.min + egui::vec2(2.0, 1.0),
+                egui::Align2::LEFT_TOP,
+                label,
+                font.clone(),
+                Color32::YELLOW,
+            );
+        }
+    }
 }
 
 /// Why this frame has no shadow map, most likely reason first.
@@ -144,6 +166,12 @@ pub(crate) fn render_settings(state: &mut EditorState, ui: &mut egui::Ui) {
     let filters: Vec<(Option<ShadowFilter>, &str)> =
         std::iter::once((None, "per light")).chain(ShadowFilter::ALL.map(|f| (Some(f), f.name()))).collect();
     combo(ui, "Shadow filter", &mut s.shadow_filter, &filters);
+    combo(
+        ui,
+        "Shadow atlas",
+        &mut s.shadow_atlas_size,
+        &[(1024, "1024"), (2048, "2048"), (4096, "4096"), (8192, "8192")],
+    );
     ui.add(egui::Slider::new(&mut s.shadow_distance, 1.0..=1000.0).logarithmic(true).text("Shadow distance"));
     ui.checkbox(&mut s.bloom, "Bloom");
     ui.add(egui::Slider::new(&mut s.bloom_threshold, 0.0..=10.0).text("Bloom threshold"));
@@ -178,9 +206,24 @@ pub(crate) fn render_settings(state: &mut EditorState, ui: &mut egui::Ui) {
     ui.checkbox(&mut s.energy_compensation, "Energy compensation");
     ui.checkbox(&mut s.force_passes, "Force every pass (no culling)");
     ui.checkbox(&mut s.instancing, "Instanced draws");
+    combo(
+        ui,
+        "Light clusters",
+        &mut s.light_clusters,
+        &[
+            (None, "off (every light at every pixel)"),
+            (Some([8, 5, 12]), "8x5x12"),
+            (Some(DEFAULT_LIGHT_CLUSTERS), "16x9x24"),
+            (Some([32, 18, 48]), "32x18x48"),
+        ],
+    );
+    let mut heat = s.debug == DebugView::Clusters;
+    if ui.checkbox(&mut heat, "Lights per pixel heat map (debug view, not kept)").changed() {
+        s.debug = if heat { DebugView::Clusters } else { DebugView::None };
+    }
     if ui.button("Reset to defaults").clicked() {
-        // The grid is a view option, not a render setting of the scene.
-        *s = coal_engine::settings::RenderSettings { grid: s.grid, ..Default::default() };
+        // The grid and the debug view are view options, not render settings of the scene.
+        *s = coal_engine::settings::RenderSettings { grid: s.grid, debug: s.debug, ..Default::default() };
     }
 }
 

@@ -97,7 +97,7 @@ impl Camera {
     pub fn projection(&self, aspect: f32) -> Mat4 {
         let aspect = if aspect.is_finite() && aspect > 0.0 { aspect } else { 1.0 };
         let fov = sanitize_fov(self.fov_y);
-        let near = if self.near.is_finite() { self.near.max(MIN_NEAR) } else { MIN_NEAR };
+        let near = self.clip_near();
         let mut m = if self.orthographic {
             let half_height = self.ortho_half_height();
             let (w, h, depth) = (half_height * aspect, half_height, self.ortho_depth());
@@ -110,6 +110,16 @@ impl Camera {
         // y-down framebuffer.
         m.y_axis.y = -m.y_axis.y;
         m
+    }
+
+    /// The near distance the perspective projection uses: `near`, made finite and at least
+    /// [`MIN_NEAR`].
+    pub fn clip_near(&self) -> f32 {
+        if self.near.is_finite() {
+            self.near.max(MIN_NEAR)
+        } else {
+            MIN_NEAR
+        }
     }
 
     /// Half the height of the orthographic view: the perspective view's at the target.

@@ -97,6 +97,8 @@ pub struct RenderGraph {
     pub(super) passes: Vec<PassDecl>,
     /// Misuse found while declaring, in declaration order; `compile` reports the first.
     pub(super) errors: Vec<GraphError>,
+    /// Passes the planner decided against, with its reason (see [`RenderGraph::omit`]).
+    pub(super) omitted: Vec<super::CulledPass>,
 }
 
 impl Default for RenderGraph {
@@ -113,6 +115,7 @@ impl RenderGraph {
             resources: Vec::new(),
             passes: Vec::new(),
             errors: Vec::new(),
+            omitted: Vec::new(),
         }
     }
 
@@ -220,6 +223,12 @@ impl RenderGraph {
     /// An external buffer (e.g. a host-visible readback buffer) last used as `initial`.
     pub fn import_buffer(&mut self, desc: BufferDesc, initial: Access) -> Handle<super::Buffer> {
         self.add_resource(ResourceDesc::Buffer(desc), Some(initial))
+    }
+
+    /// Records a pass the planner leaves out of this frame, and why (the reason depends on the
+    /// scene, unlike the kind's `omitted`): the compiled graph lists it with the culled passes.
+    pub fn omit(&mut self, name: impl Into<String>, kind: PassKind, reason: impl Into<String>) {
+        self.omitted.push(super::CulledPass { name: name.into(), kind, reason: reason.into() });
     }
 
     /// Declares a pass; its reads and writes are given through the returned builder.

@@ -87,7 +87,8 @@ pub struct CulledPass {
 pub struct CompiledGraph {
     /// Kept passes in execution order.
     pub passes: Vec<CompiledPass>,
-    /// Culled passes in declaration order.
+    /// Culled passes in declaration order, then the passes the planner left out
+    /// ([`RenderGraph::omit`](super::RenderGraph::omit)).
     pub culled: Vec<CulledPass>,
     /// Images used by a kept pass, plus every imported image; `true` marks imported ones.
     pub images: Vec<(ResourceId, ImageDesc, bool)>,
@@ -150,6 +151,7 @@ impl RenderGraph {
                 kind: self.passes[p].kind,
                 reason: cull_reason(&self.passes, &needs, p),
             })
+            .chain(self.omitted.iter().cloned())
             .collect();
         let order = self.order(&kept, &needs)?;
         let mut schedule = Schedule::new(&self);

@@ -7,10 +7,16 @@
 //! display list is to hold ([`ListSpec`]). Nothing here touches a GPU, so a frame's graph can be
 //! planned and inspected without a device.
 
+pub mod atlas;
+mod lights;
 mod shadow;
 
+pub use lights::{
+    light_sphere, shaded_range, ClusterGrid, LightLoop, LightSelection, MAX_LIGHTS, MAX_LIGHT_RANGE,
+};
 pub use shadow::{
-    cube_face_axes, filter_code, shadow_view, ShadowFace, ShadowView, CUBE_FACES, CUBE_GUARD_TEXELS,
+    cube_face_axes, filter_code, requested_faces, screen_coverage, shadow_view, shadow_view_alone,
+    ShadowFace, ShadowMap, ShadowView, CUBE_FACES, CUBE_GUARD_TEXELS,
 };
 
 use crate::display_list::{DisplayList, PipelineKey};
@@ -26,9 +32,33 @@ use glam::Mat4;
 use rayon::prelude::*;
 use std::ops::{Deref, DerefMut};
 
-/// Shadow maps a frame can have: the forward shader binds this many (lavapipe cannot index
-/// sampler arrays dynamically, so each is its own binding).
-pub const MAX_SHADOW_MAPS: usize = 4;
+/// Shadow views a frame has at most (the lit shaders' buffer of views holds this many): one
+/// directional light's, and spot and point lights' in the atlas.
+pub const MAX_SHADOW_VIEWS: usize = 64;
+
+/// The images a frame's shadow views render into.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ShadowImages {
+    /// The directional light's map.
+    pub sun: Option<ResourceId>,
+    /// The atlas of the spot and point lights' faces.
+    pub atlas: Option<ResourceId>,
+}
+
+impl ShadowImages {
+    /// Whether `id` is one of them.
+    pub fn contains(&self, id: &ResourceId) -> bool {
+        self.sun.as_ref() == Some(id) || self.atlas.as_ref() == Some(id)
+    }
+
+    /// The image view `view` renders into.
+    pub fn of(&self, view: &ShadowView) -> Option<ResourceId> {
+        match view.map {
+            ShadowMap::Sun => self.sun,
+            ShadowMap::Atlas => self.atlas,
+        }
+    }
+}
 
 /// Where the frame's final image goes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -115,8 +145,8 @@ pub struct FramePlan {
     pub lists: Vec<DisplayList>,
     /// Shadow views, `shadow_views[k]` is shadow map k of the forward shader.
     pub shadow_views: Vec<ShadowView>,
-    /// The graph image of each shadow map, like `shadow_views`.
-    pub shadow_maps: Vec<crate::graph::ResourceId>,
+    /// The graph images the shadow views render into.
+    pub shadow_maps: ShadowImages,
     /// The settings the plan was made with.
     pub settings: RenderSettings,
     /// With `check_finite`: the buffer of NaN/infinity counters and, per counter, the image
@@ -129,6 +159,10 @@ pub struct FramePlan {
     /// The camera's clip-from-world at the output's aspect, and its position: what a
     /// full-screen pass needs to turn a pixel into a ray (the ground grid).
     pub camera: (Mat4, glam::Vec3),
+    /// The lights the frame shades, and how the shaders loop over them.
+    pub lights: LightSelection,
+    /// With a light-culling pass: its grid buffer and index list (see [`ClusterBuffers`]).
+    pub clusters: Option<[ResourceId; 2]>,
 }
 
 /// What the UI's passes import besides the viewport (the graph's output).
@@ -184,8 +218,10 @@ pub struct FrameResources {
     pub depth: Handle<Image>,
     /// The G-buffer's colour images (deferred path): albedo, then normal.
     pub gbuffer: Vec<Handle<Image>>,
-    /// One map per shadow view, like `shadow_views`.
-    pub shadow_maps: Vec<Handle<Image>>,
+    /// The directional light's shadow map, once declared.
+    pub sun_map: Option<Handle<Image>>,
+    /// The spot and point lights' shadow atlas, once declared.
+    pub shadow_atlas: Option<Handle<Image>>,
     /// Shadow views, `shadow_views[k]` is shadow map k of the forward shader.
     pub shadow_views: Vec<ShadowView>,
     /// The last level of the bloom chain, when bloom runs.
@@ -196,6 +232,30 @@ pub struct FrameResources {
     pub ui: Option<UiImports>,
     /// The scene meshes and textures the upload pass writes this frame (`OutputDesc::uploads`).
     pub uploads: UploadResources,
+    /// The culled lights' lists, once the light-culling pass has written them: every pass that
+    /// shades reads them.
+    pub clusters: Option<ClusterBuffers>,
+}
+
+/// What the light-culling pass writes for the lit passes.
+pub struct ClusterBuffers {
+    /// A counter, then per cluster the offset and count of its lights in `indices`.
+    pub grid: Handle<Buffer>,
+    /// The clusters' light indices, back to back.
+    pub indices: Handle<Buffer>,
+}
+
+impl FrameResources {
+    /// Declares `pass` as shading: it reads every shadow map and, when the frame culls its
+    /// lights, their lists.
+    pub fn read_lighting(&self, pass: &mut PassBuilder<'_>) {
+        for map in self.sun_map.iter().chain(&self.shadow_atlas) {
+            pass.read(map, Access::DepthSampled);
+        }
+        if let Some(clusters) = &self.clusters {
+            pass.read(&clusters.grid, Access::StorageRead).read(&clusters.indices, Access::StorageRead);
+        }
+    }
 }
 
 /// The NaN and infinity counters of a frame with `check_finite`.
@@ -282,6 +342,8 @@ pub struct Planner<'a> {
     pub output: OutputDesc,
     /// The camera's clip-from-world at that aspect.
     pub camera_clip: Mat4,
+    /// The lights the frame shades.
+    pub lights: LightSelection,
     /// The graph being declared.
     pub graph: PlanGraph,
     /// What earlier passes left for later ones.
@@ -297,15 +359,18 @@ impl<'a> Planner<'a> {
             hdr: graph.create_image(ImageDesc::hdr("hdr colour")),
             depth: graph.create_image(ImageDesc::depth("depth")),
             gbuffer: Vec::new(),
-            shadow_maps: Vec::new(),
+            sun_map: None,
+            shadow_atlas: None,
             shadow_views: Vec::new(),
             bloom: None,
             output: None,
             ui: None,
             uploads: UploadResources::default(),
+            clusters: None,
         };
         let graph = PlanGraph { graph, specs: Vec::new(), finite: None };
-        Self { frame, settings, aspect, output, camera_clip, graph, res }
+        let lights = LightSelection::new(frame, settings, aspect);
+        Self { frame, settings, aspect, output, camera_clip, lights, graph, res }
     }
 
     /// The output's size in pixels.
@@ -343,7 +408,7 @@ pub fn plan_frame(
     let graph_span = profiler.span("plan graph");
     let mut p = Planner::new(frame, settings, output);
     declare(&mut p);
-    let Planner { graph: PlanGraph { graph, specs, finite }, res, camera_clip, .. } = p;
+    let Planner { graph: PlanGraph { graph, specs, finite }, res, camera_clip, lights, .. } = p;
     let compiled = graph.compile()?;
     drop(graph_span);
     // Display lists of the kept passes, built in parallel (the shadow and camera lists are the
@@ -358,13 +423,18 @@ pub fn plan_frame(
     Ok(FramePlan {
         graph: compiled,
         lists,
-        shadow_maps: res.shadow_maps.iter().map(|m| m.id()).collect(),
+        shadow_maps: ShadowImages {
+            sun: res.sun_map.map(|m| m.id()),
+            atlas: res.shadow_atlas.map(|m| m.id()),
+        },
         shadow_views: res.shadow_views,
         settings: settings.clone(),
         finite_checks: finite.map(|f| (f.counts.id(), f.images)),
         ui: res.ui,
         uploads: res.uploads,
         camera: (camera_clip, frame.camera.eye),
+        lights,
+        clusters: res.clusters.map(|c| [c.grid.id(), c.indices.id()]),
     })
 }
 

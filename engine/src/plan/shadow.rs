@@ -1,6 +1,10 @@
-//! Shadow views: one per shadow-casting light (a 3 x 2 atlas of cube faces for point lights),
-//! the projections its depth passes render with and the constants its shaders read.
+//! Shadow views: one per shadow-casting light, the projections its depth passes render with
+//! and the constants its shaders read. A directional light's one face fills a map of its own;
+//! a spot light's one face and a point light's six cube faces are regions of the frame's
+//! shadow atlas ([`super::atlas`]), sized by how much of the screen the light can reach.
 
+use super::atlas::Region;
+use crate::camera::Camera;
 use crate::frame::FrameLight;
 use crate::math::Aabb;
 use crate::scene::{LightKind, ShadowFilter};
@@ -15,8 +19,8 @@ pub const CUBE_FACES: usize = 6;
 /// inside its tile of the atlas (PCF 5x5 and Poisson reach 2.5 texels).
 pub const CUBE_GUARD_TEXELS: u32 = 4;
 
-/// One rendering of a shadow map: the whole map for directional and spot lights, one tile of
-/// the six-face atlas for point lights.
+/// One rendering of a shadow map: a directional light's whole map, or one region of the
+/// atlas (a spot light's, or one of a point light's cube faces).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShadowFace {
     /// Clip-from-world (standard depth 0..1).
@@ -25,15 +29,26 @@ pub struct ShadowFace {
     pub viewport: [u32; 4],
 }
 
+/// Which image a shadow view renders into.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ShadowMap {
+    /// The directional light's map of its own.
+    Sun,
+    /// Regions of the shadow atlas.
+    Atlas,
+}
+
 /// One light's shadow map for this frame.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ShadowView {
     /// Index into `FrameScene::lights`.
     pub light: usize,
-    /// One face, or six for a point light: its cube unfolded into a 3 x 2 atlas of square
-    /// tiles (a 2D map the shaders sample like the others, so no cube-array binding is needed).
+    /// One face, or six for a point light (+X, -X, +Y, -Y, +Z, -Z: each a square region of the
+    /// atlas, so no cube binding is needed).
     pub faces: Vec<ShadowFace>,
-    /// Width and height of the map in texels.
+    /// The image it renders into.
+    pub map: ShadowMap,
+    /// Width and height of that image in texels.
     pub extent: (u32, u32),
     /// Constant depth bias (depth units).
     pub constant_bias: f32,
@@ -153,32 +168,89 @@ fn directional_face(
     Some((face, texel, radius, depth))
 }
 
-/// The shadow map of `light`: for a directional light fitted to what `camera` (at `aspect`)
-/// can see of the scene's draws (`bounds`) and moved in whole texels, so shadow edges keep
-/// still while the camera moves; a perspective map for a spot light; six faces for a point
-/// light. None when the light has no usable direction or the scene nothing to shadow.
+/// How much of the screen's height the light can reach (its sphere's projected size), at least
+/// an eighth: a spot or point light's faces get that share of its resolution. 1 for a
+/// directional light.
+pub fn screen_coverage(light: &FrameLight, camera: &Camera) -> f32 {
+    let Some((center, radius)) = super::lights::light_sphere(light) else { return 1.0 };
+    let distance = center.distance(camera.eye);
+    let share = if camera.orthographic {
+        radius / camera.ortho_half_height()
+    } else if distance <= radius {
+        1.0
+    } else {
+        radius / (distance * (camera.fov_y.clamp(1e-3, 3.1) * 0.5).tan())
+    };
+    if share.is_nan() {
+        1.0
+    } else {
+        share.clamp(0.125, 1.0)
+    }
+}
+
+/// The side of each face `light` asks the atlas (or, directional, its own map) for, powers of
+/// two: its resolution (or `shadow_size`), half of it per cube face of a point light, times its
+/// [`screen_coverage`] for spot and point lights.
+pub fn requested_faces(light: &FrameLight, settings: &RenderSettings, camera: &Camera) -> Vec<u32> {
+    let resolution = settings.shadow_size.unwrap_or(light.shadow.resolution).clamp(16, 16384);
+    let scaled = |texels: u32| {
+        let size = (texels as f32 * screen_coverage(light, camera)).round() as u32;
+        size.max(16).next_power_of_two()
+    };
+    match light.kind {
+        LightKind::Directional => vec![resolution.next_power_of_two()],
+        LightKind::Spot => vec![scaled(resolution)],
+        LightKind::Point => vec![scaled(resolution / 2); CUBE_FACES],
+    }
+}
+
+/// [`shadow_view`] with the regions the light would ask for alone, each in a map of its own
+/// size: for tests and for checking a light has a view at all before the atlas is packed.
+pub fn shadow_view_alone(
+    index: usize,
+    light: &FrameLight,
+    bounds: &Aabb,
+    camera: &Camera,
+    aspect: f32,
+    settings: &RenderSettings,
+) -> Option<ShadowView> {
+    let faces = requested_faces(light, settings, camera);
+    let size = faces[0];
+    let regions: Vec<Region> = (0..faces.len() as u32).map(|f| Region { x: f * size, y: 0, size }).collect();
+    shadow_view(index, light, bounds, camera, aspect, settings, (&regions, (size * faces.len() as u32, size)))
+}
+
+/// The shadow view of `light` rendering into `regions` (one per face) of a map of `extent`
+/// texels: for a directional light fitted to what `camera` (at `aspect`) can see of the scene's
+/// draws (`bounds`) and moved in whole texels, so shadow edges keep still while the camera
+/// moves; a perspective view for a spot light; six faces for a point light. None when the light
+/// has no usable direction or the scene nothing to shadow.
 pub fn shadow_view(
     index: usize,
     light: &FrameLight,
     bounds: &Aabb,
-    camera: &crate::camera::Camera,
+    camera: &Camera,
     aspect: f32,
     settings: &RenderSettings,
+    (regions, extent): (&[Region], (u32, u32)),
 ) -> Option<ShadowView> {
-    let resolution = settings.shadow_size.unwrap_or(light.shadow.resolution).clamp(16, 16384);
+    let region = *regions.first()?;
+    let resolution = region.size;
+    let viewport = |r: &Region| [r.x, r.y, r.size, r.size];
     let filter = settings.shadow_filter.unwrap_or(light.shadow.filter);
     let size = if light.shadow.source_size.is_finite() { light.shadow.source_size.max(0.0) } else { 0.0 };
     let far = if light.range.is_finite() { light.range.max(0.2) } else { 1e3 };
     let near = (far * 1e-3).max(0.02);
     let mut extra = Vec4::new(1.0, 0.0, near, far);
-    let (faces, extent, texel, perspective) = match light.kind {
+    let (faces, texel, perspective) = match light.kind {
         LightKind::Directional => {
-            let (face, texel, radius, depth) =
+            let (mut face, texel, radius, depth) =
                 directional_face(light, bounds, camera, aspect, settings, resolution)?;
+            face.viewport = viewport(&region);
             // Penumbra in map units per unit of depth: depth span times tan(angular size), over
             // the map's width.
             extra = Vec4::new(1.0, depth * size.to_radians().tan() / (2.0 * radius), 0.0, depth);
-            (vec![face], (resolution, resolution), texel, 0.0)
+            (vec![face], texel, 0.0)
         }
         LightKind::Spot => {
             let dir = light.direction.try_normalize()?;
@@ -190,33 +262,36 @@ pub fn shadow_view(
             let proj = Mat4::perspective_rh(fov, 1.0, near, far);
             let tan_half = (fov * 0.5).tan();
             extra.y = size / (2.0 * tan_half);
-            let face = ShadowFace { clip_from_world: proj * view, viewport: [0, 0, resolution, resolution] };
-            (vec![face], (resolution, resolution), 2.0 * tan_half / resolution as f32, 1.0)
+            let face = ShadowFace { clip_from_world: proj * view, viewport: viewport(&region) };
+            (vec![face], 2.0 * tan_half / resolution as f32, 1.0)
         }
         LightKind::Point => {
-            // Six faces of half the light's resolution each: the atlas is 1.5 x 1 the size of
-            // a directional or spot map.
-            let face_size = (resolution / 2).max(16);
-            let tan_half = face_size as f32 / (face_size - 2 * CUBE_GUARD_TEXELS) as f32;
+            if regions.len() < CUBE_FACES {
+                return None;
+            }
+            // Each face renders a little past its 90 degrees (the guard texels), so filter taps
+            // at its edge stay inside its region.
+            let tan_half = resolution as f32 / (resolution - 2 * CUBE_GUARD_TEXELS).max(1) as f32;
             let proj = Mat4::perspective_rh(2.0 * tan_half.atan(), 1.0, near, far);
             let faces = (0..CUBE_FACES)
                 .map(|f| {
                     let (forward, up) = cube_face_axes(f);
-                    let (col, row) = ((f % 3) as u32, (f / 3) as u32);
                     ShadowFace {
                         clip_from_world: proj * Mat4::look_to_rh(light.position, forward, up),
-                        viewport: [col * face_size, row * face_size, face_size, face_size],
+                        viewport: viewport(&regions[f]),
                     }
                 })
                 .collect();
             extra = Vec4::new(CUBE_FACES as f32, size / (2.0 * tan_half), near, far);
-            (faces, (3 * face_size, 2 * face_size), 2.0 * tan_half / face_size as f32, 1.0)
+            (faces, 2.0 * tan_half / resolution as f32, 1.0)
         }
     };
     let finite = faces.iter().all(|f: &ShadowFace| f.clip_from_world.is_finite()) && extra.is_finite();
+    let map = if light.kind == LightKind::Directional { ShadowMap::Sun } else { ShadowMap::Atlas };
     finite.then_some(ShadowView {
         light: index,
         faces,
+        map,
         extent,
         constant_bias: light.shadow.constant_bias,
         slope_bias: light.shadow.slope_bias,

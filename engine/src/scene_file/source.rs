@@ -80,7 +80,7 @@ impl Default for SaveExtras<'_> {
 /// `force_passes` and the editor's `grid` are never kept with a scene).
 pub fn settings_map(settings: &RenderSettings) -> BTreeMap<String, String> {
     let defaults = RenderSettings::default().assignments();
-    let kept = |k: &str| k != "force_passes" && k != "grid";
+    let kept = |k: &str| !["force_passes", "grid", "debug"].contains(&k);
     settings
         .assignments()
         .into_iter()

@@ -56,26 +56,15 @@ impl FiniteCheck {
         counter: u32,
         extent: vk::Extent2D,
     ) {
-        // SAFETY: `cmd` is recording outside a rendering scope; the pipeline, layout and set are
-        // live and compatible, with 16 bytes of push constants as declared.
-        unsafe {
-            device.raw.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.pipeline.raw);
-            device.raw.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::COMPUTE,
-                self.layout.raw,
-                0,
-                &[set],
-                &[],
-            );
-            device.raw.cmd_push_constants(
-                cmd,
-                self.layout.raw,
-                vk::ShaderStageFlags::COMPUTE,
-                0,
-                bytemuck::cast_slice(&[counter, 0, 0, 0]),
-            );
-            device.raw.cmd_dispatch(cmd, extent.width.div_ceil(GROUP), extent.height.div_ceil(GROUP), 1);
-        }
+        let groups = [extent.width.div_ceil(GROUP), extent.height.div_ceil(GROUP), 1];
+        let constants = [counter, 0, 0, 0];
+        super::dispatch(
+            device,
+            cmd,
+            (self.pipeline.raw, self.layout.raw),
+            set,
+            bytemuck::cast_slice(&constants),
+            groups,
+        );
     }
 }

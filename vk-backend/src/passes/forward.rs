@@ -11,85 +11,17 @@ use crate::shaders::{ShaderLibrary, ShaderModule};
 use crate::targets::DEPTH_FORMAT;
 use ash::vk;
 use coal_engine::display_list::{Chunk, DisplayList, DrawCommand};
-use coal_engine::frame::FrameLight;
 use coal_engine::mesh::Vertex;
-use coal_engine::plan::{CUBE_FACES, MAX_SHADOW_MAPS};
-use coal_engine::scene::LightKind;
+use coal_engine::plan::LightLoop;
+use coal_engine::settings::DebugView;
 use std::collections::HashMap;
 use std::mem::offset_of;
 use std::sync::Arc;
 
-/// Lights a frame shades with, in both paths (`MAX_LIGHTS` in frame.glsl): 64 lights of 64 bytes
-/// and 24 shadow matrices keep the frame uniforms near 6 KiB, under the 16 KiB every device
-/// allows.
-pub const MAX_LIGHTS: usize = 64;
-
-/// One light as the shaders see it: `Light` in shaders-glsl/frame.glsl.
-#[repr(C)]
-#[derive(Clone, Copy, Default, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct GpuLight {
-    /// World position, range.
-    pub position_range: [f32; 4],
-    /// Unit travel direction, kind (0 directional, 1 point, 2 spot).
-    pub direction_kind: [f32; 4],
-    /// Colour times intensity.
-    pub radiance: [f32; 4],
-    /// cos(inner), cos(outer).
-    pub cone: [f32; 4],
-}
-
-impl GpuLight {
-    /// Packs a frame light; `shadow` is its shadow map's index, if it has one.
-    pub fn new(light: &FrameLight, shadow: Option<usize>) -> GpuLight {
-        let kind = match light.kind {
-            LightKind::Directional => 0.0,
-            LightKind::Point => 1.0,
-            LightKind::Spot => 2.0,
-        };
-        // An infinite range (the sun) is stored as the largest float: the shader squares it.
-        let range = if light.range.is_finite() { light.range.max(1e-3) } else { 1e18 };
-        GpuLight {
-            position_range: light.position.extend(range).into(),
-            direction_kind: light.direction.normalize_or(glam::Vec3::NEG_Y).extend(kind).into(),
-            radiance: light.radiance.extend(0.0).into(),
-            cone: [light.cos_inner, light.cos_outer, shadow.map_or(-1.0, |s| s as f32), 0.0],
-        }
-    }
-}
-
-/// Per-frame uniforms (set 0, binding 0): `FrameUniforms` in shaders-glsl/frame.glsl.
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct FrameUniforms {
-    /// World to clip.
-    pub view_proj: [[f32; 4]; 4],
-    /// Camera position (w unused).
-    pub camera_pos: [f32; 4],
-    /// Ambient from above.
-    pub sky_ambient: [f32; 4],
-    /// Ambient from below.
-    pub ground_ambient: [f32; 4],
-    /// The clear colour (where nothing was drawn).
-    pub background: [f32; 4],
-    /// x: lights in use, y: 1 with energy compensation, z: light model override (0 none, 1 PBR,
-    /// 2 Blinn-Phong), w: 1 when the sky pass has a skybox image.
-    pub light_count: [u32; 4],
-    /// The lights; entries past `light_count` are ignored.
-    pub lights: [GpuLight; MAX_LIGHTS],
-    /// Clip-from-world of each face of each shadow map (map k, face f at k * 6 + f).
-    pub shadow_matrices: [[[f32; 4]; 4]; MAX_SHADOW_MAPS * CUBE_FACES],
-    /// Per shadow map: texel size, normal offset, perspective flag, filter.
-    pub shadow_params: [[f32; 4]; MAX_SHADOW_MAPS],
-    /// Per shadow map: faces, PCSS emitter size, near, far.
-    pub shadow_extra: [[f32; 4]; MAX_SHADOW_MAPS],
-    /// Per shadow map: the index of its light in `lights`.
-    pub shadow_lights: [u32; MAX_SHADOW_MAPS],
-}
-
 /// Pipelines, layouts and shaders of the forward pass.
 pub struct ForwardPass {
     device: Arc<Device>,
-    /// Layout of set 0 (frame uniforms).
+    /// Layout of set 0 (see [`super::frame_set`]).
     pub frame_layout: DescriptorSetLayout,
     /// Layout of set 1 (material texture and uniforms).
     pub material_layout: DescriptorSetLayout,
@@ -105,13 +37,36 @@ pub struct ForwardPass {
     pipelines: HashMap<(bool, bool, u32, Vec<vk::Format>), Pipeline>,
 }
 
-/// Every shadow filter and map: the variant for callers that do not know the frame's.
-pub const ALL_SHADOW_FILTERS: u32 = 0x3f | (MAX_SHADOW_MAPS as u32) << 8;
+/// Every shadow filter: the variant for callers that do not know the frame's.
+pub const ALL_SHADOW_FILTERS: u32 = 0x3f;
 
-/// The shadow variant of a frame's lit shaders: the filters its maps use (bits 0-7, see
-/// `FramePlan::shadow_filters`) and how many maps it has (bits 8-15).
-pub fn shadow_variant(plan: &coal_engine::plan::FramePlan) -> u32 {
-    plan.shadow_filters() | (plan.shadow_views.len().min(MAX_SHADOW_MAPS) as u32) << 8
+/// The variant of a frame's lit shaders: the filters its shadow views use (bits 0-7, see
+/// `FramePlan::shadow_filters`; none: no shadow lookups), its light loop (bits 18-19, see
+/// [`light_loop_bits`]) and the `VARIANT_*` bits.
+pub fn lit_variant(plan: &coal_engine::plan::FramePlan) -> u32 {
+    let debug = match plan.settings.debug {
+        DebugView::None => 0,
+        DebugView::Clusters => VARIANT_DEBUG_CLUSTERS,
+    };
+    plan.shadow_filters() | light_loop_bits(&plan.lights.shading) | debug
+}
+
+/// A lit shader variant bit: the heat map of lights per pixel instead of shading
+/// (`COAL_DEBUG_CLUSTERS`, `debug=clusters`).
+pub const VARIANT_DEBUG_CLUSTERS: u32 = 1 << 20;
+
+/// Where a lit variant keeps its light loop: `COAL_LIGHT_LOOP` in shaders-glsl/shading.glsl.
+const LIGHT_LOOP_SHIFT: u32 = 18;
+
+/// The lit variant bits of a light loop: over every light (none: so a variant made without
+/// knowing the frame shades any frame), over the pixel's cluster (2), or no loop (3).
+pub fn light_loop_bits(shading: &LightLoop) -> u32 {
+    let mode = match shading {
+        LightLoop::None => 3,
+        LightLoop::All => 0,
+        LightLoop::Clustered(_) => 2,
+    };
+    mode << LIGHT_LOOP_SHIFT
 }
 
 /// A lit shader variant bit past the shadow ones: the alpha test of masked materials is compiled
@@ -122,7 +77,7 @@ pub const VARIANT_ALPHA_MASK: u32 = 1 << 16;
 /// A lit shader variant bit: the G-buffer has its emission target (`COAL_GBUFFER_EMISSION`).
 pub const VARIANT_GBUFFER_EMISSION: u32 = 1 << 17;
 
-/// The shader variant of `name` for `variant` (see [`shadow_variant`]: the lookups of exactly
+/// The shader variant of `name` for `variant` (see [`lit_variant`]: the lookups of exactly
 /// those filters and maps are compiled in; and the `VARIANT_*` bits), from `modules`, where it
 /// is compiled on first use.
 pub(crate) fn variant_module(
@@ -135,14 +90,24 @@ pub(crate) fn variant_module(
     if let Some(module) = modules.get(&variant) {
         return Ok(module.raw);
     }
-    let (filters, maps) = ((variant & 0xff).to_string(), ((variant >> 8) & 0xff).to_string());
-    let mut defines = vec![("COAL_SHADOW_FILTERS", filters.as_str()), ("COAL_SHADOW_MAPS", maps.as_str())];
+    let filters = (variant & 0xff).to_string();
+    let mut defines = vec![("COAL_SHADOW_FILTERS", filters.as_str())];
     if variant & VARIANT_ALPHA_MASK != 0 {
         defines.push(("COAL_ALPHA_MASK", "1"));
     }
     if variant & VARIANT_GBUFFER_EMISSION != 0 {
         defines.push(("COAL_GBUFFER_EMISSION", "1"));
     }
+    if variant & VARIANT_DEBUG_CLUSTERS != 0 {
+        defines.push(("COAL_DEBUG_CLUSTERS", "1"));
+    }
+    // 0 in the variant is the loop over every light, so callers that know nothing of the frame
+    // (`ALL_SHADOW_FILTERS`) get the shader that shades any frame.
+    defines.push(match (variant >> LIGHT_LOOP_SHIFT) & 3 {
+        3 => ("COAL_LIGHT_LOOP", "0"),
+        2 => ("COAL_LIGHT_LOOP", "2"),
+        _ => ("COAL_LIGHT_LOOP", "1"),
+    });
     let module = shaders.module(device, name, &defines)?;
     let raw = module.raw;
     modules.insert(variant, module);
@@ -153,30 +118,7 @@ impl ForwardPass {
     /// Compiles the shaders and creates the layouts; pipelines are made per target format on
     /// first use.
     pub fn new(device: &Arc<Device>, shaders: &ShaderLibrary) -> VkResult<ForwardPass> {
-        let mut bindings = vec![vk::DescriptorSetLayoutBinding::default()
-            .binding(0)
-            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-            .descriptor_count(1)
-            .stage_flags(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT)];
-        // Shadow maps twice: through the comparing sampler (1..=4) and as raw depth (5..=8).
-        for i in 0..2 * MAX_SHADOW_MAPS as u32 {
-            bindings.push(
-                vk::DescriptorSetLayoutBinding::default()
-                    .binding(1 + i)
-                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                    .descriptor_count(1)
-                    .stage_flags(vk::ShaderStageFlags::FRAGMENT),
-            );
-        }
-        // The DFG lookup table (ambient specular, energy compensation).
-        bindings.push(
-            vk::DescriptorSetLayoutBinding::default()
-                .binding(1 + 2 * MAX_SHADOW_MAPS as u32)
-                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                .descriptor_count(1)
-                .stage_flags(vk::ShaderStageFlags::FRAGMENT),
-        );
-        let frame_layout = DescriptorSetLayout::new(device, &bindings, "forward frame set layout")?;
+        let frame_layout = super::frame_set::frame_set_layout(device)?;
         let material_layout = DescriptorSetLayout::new(
             device,
             &crate::gpu_scene::material_set_bindings(),

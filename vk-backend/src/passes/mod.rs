@@ -3,6 +3,8 @@
 pub mod deferred;
 pub mod finite;
 pub mod forward;
+pub mod frame_set;
+pub mod light_cull;
 pub mod post;
 pub mod shadow;
 pub mod ui;
@@ -10,11 +12,33 @@ pub mod ui;
 pub use deferred::DeferredLighting;
 pub use finite::FiniteCheck;
 pub use forward::ForwardPass;
+pub use light_cull::LightCull;
 pub use post::{PostPass, PostShader};
 pub use shadow::ShadowPass;
 pub use ui::UiPass;
 
 use ash::vk;
+
+/// Records a compute dispatch of `groups` workgroups: binds `pipeline` of `layout`, set 0 and
+/// the push `constants`. The caller records outside a rendering scope, with a set and constants
+/// the layout declares.
+pub(crate) fn dispatch(
+    device: &crate::context::Device,
+    cmd: vk::CommandBuffer,
+    (pipeline, layout): (vk::Pipeline, vk::PipelineLayout),
+    set: vk::DescriptorSet,
+    constants: &[u8],
+    groups: [u32; 3],
+) {
+    // SAFETY: `cmd` is recording outside a rendering scope; the pipeline, layout and set are
+    // live and compatible, and the constants fit the layout's range (caller's contract).
+    unsafe {
+        device.raw.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline);
+        device.raw.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::COMPUTE, layout, 0, &[set], &[]);
+        device.raw.cmd_push_constants(cmd, layout, vk::ShaderStageFlags::COMPUTE, 0, constants);
+        device.raw.cmd_dispatch(cmd, groups[0], groups[1], groups[2]);
+    }
+}
 
 /// Sets a viewport and scissor covering `extent` (dynamic state is not inherited by secondary
 /// command buffers, so every chunk sets it).

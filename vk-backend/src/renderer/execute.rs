@@ -11,6 +11,7 @@ use super::uniforms::frame_uniforms;
 use super::{FrameStats, FrameTarget, Renderer, FRAMES_IN_FLIGHT};
 use crate::error::{VkError, VkResult};
 use crate::graph::map_format;
+use crate::passes::light_cull::CullConstants;
 use crate::passes::FiniteCheck;
 use crate::resources::{Buffer, BufferDesc};
 use crate::streaming::Staged;
@@ -57,15 +58,17 @@ impl Renderer {
         let (images, imported_before) = self.resolve_images(slot, plan, target, &uploads)?;
         let aspect = size.0 as f32 / size.1.max(1) as f32;
         let skybox = self.scene.as_ref().is_some_and(|s| s.skybox.is_some());
-        let uniforms = frame_uniforms(frame, plan, aspect, skybox);
+        let uniforms = frame_uniforms(frame, plan, size, skybox);
         self.slots[slot].uniforms.write(0, bytemuck::bytes_of(&uniforms));
+        let cull = self.slots[slot].lights.write(&self.device, frame, plan)?;
+        self.warn_light_cap(frame, plan);
         if plan.finite_checks.is_some() {
             self.prepare_finite_checks(slot)?;
         }
         let buffers = self.resolve_buffers(slot, plan, &uploads);
         let output = output_image(plan);
         let (instance_first, instance_time) = self.write_instances(slot, frame, plan)?;
-        let prepared = self.prepare_passes(slot, plan, &images, output, ui.as_ref())?;
+        let prepared = self.prepare_passes(slot, plan, &images, (output, ui.as_ref()), cull.as_ref())?;
         // After prepare_passes, which hands the slot's sets out anew.
         let instance_set = self.slots[slot].instance_set(self.forward.instance_layout.raw)?;
         let capture = std::mem::take(&mut self.capture_requested);
@@ -81,6 +84,7 @@ impl Renderer {
             post: &self.post,
             deferred: &self.deferred,
             finite: self.finite.as_ref(),
+            light_cull: self.light_cull.as_ref(),
             world_from_clip: frame.camera.view_projection(aspect).inverse(),
             ui: ui.as_ref().zip(self.ui.pass()),
             gpu: self.scene.as_ref(),
@@ -176,14 +180,14 @@ impl Renderer {
         slot: usize,
         plan: &FramePlan,
         images: &HashMap<ResourceId, FrameImage>,
-        output: Option<ResourceId>,
-        ui: Option<&FrameUi>,
+        (output, ui): (Option<ResourceId>, Option<&FrameUi>),
+        cull: Option<&CullConstants>,
     ) -> VkResult<Vec<Prepared>> {
         check_kinds(plan).map_err(VkError::Graph)?;
         self.slots[slot].reset_descriptors();
         let frame_set = self.frame_set(slot, plan, images)?;
-        let f =
-            PrepareFrame { slot, plan, images, frame_set, output: output.and_then(|o| images.get(&o)), ui };
+        let output = output.and_then(|o| images.get(&o));
+        let f = PrepareFrame { slot, plan, images, frame_set, cull, output, ui };
         (plan.graph.passes.iter().enumerate())
             .map(|(i, pass)| kind_of(&pass.kind).prepare(self, &f, i))
             .collect()
@@ -289,10 +293,29 @@ impl Renderer {
             .filter_map(|(id, _)| Some((*id, self.slots[slot].finite_counts.as_ref()?.raw)))
             .collect();
         buffers.extend(self.ui_buffers(plan));
+        if let Some(ids) = plan.clusters {
+            buffers.extend(ids.into_iter().zip(self.slots[slot].lights.cluster_buffers()));
+        }
         for (ids, mesh) in plan.uploads.meshes.iter().zip(&uploads.meshes) {
             buffers.extend(ids.iter().copied().zip([mesh.gpu.vertices.raw, mesh.gpu.indices.raw]));
         }
         buffers
+    }
+
+    /// Warns once that the frame shades fewer lights than reach its view, until a frame shades
+    /// all of them again.
+    fn warn_light_cap(&mut self, frame: &FrameScene, plan: &FramePlan) {
+        let dropped = plan.lights.over_cap;
+        if dropped > 0 && !self.warned_light_cap {
+            tracing::warn!(
+                "{} of the scene's {} lights reach the view; frames shade the {} that matter most (at most {})",
+                plan.lights.order.len() + dropped,
+                frame.lights.len(),
+                plan.lights.order.len(),
+                coal_engine::plan::MAX_LIGHTS
+            );
+        }
+        self.warned_light_cap = dropped > 0;
     }
 
     /// Submits the frame's primary, waiting on and signalling the target's semaphores.

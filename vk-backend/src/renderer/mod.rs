@@ -4,10 +4,12 @@
 //! command buffer records the graph's barriers, begins and ends each pass's rendering, executes
 //! the secondaries, and is submitted with a timeline semaphore.
 
+mod capture;
 mod clock;
 mod execute;
 mod history;
 pub mod kinds;
+mod lights;
 mod primary;
 mod record;
 mod reload;
@@ -19,27 +21,26 @@ mod uniforms;
 
 pub use crate::gpu_scene::{GpuMesh, GpuScene};
 pub use crate::targets::FrameTarget;
+pub use capture::{ShadowMapReadback, ShadowRegion};
 pub use reload::ShaderReload;
 
 use crate::context::Device;
 use crate::dfg::DfgLut;
 use crate::error::{VkError, VkResult};
-use crate::graph::{map_access, map_format, unmap_format};
+use crate::graph::{map_format, unmap_format};
 use crate::passes::{DeferredLighting, ForwardPass, PostPass, PostShader, ShadowPass};
 use crate::pipelines::PipelineCache;
 use crate::resources::{Image, ImageDesc, Sampler, SamplerDesc};
 use crate::shaders::ShaderLibrary;
-use crate::sync::{image_barrier, image_barrier_raw, ImageAccess};
+use crate::sync::{image_barrier, ImageAccess};
 use ash::vk;
+use capture::PendingCapture;
 use clock::GpuClock;
 use coal_engine::frame::{FrameScene, SceneAssets};
-use coal_engine::graph::{Access, ResourceId};
 use coal_engine::plan::{FramePlan, OutputDesc, OutputKind, Uploads};
 use coal_engine::profile::Profiler;
 use coal_engine::settings::RenderSettings;
-use record::FrameImage;
 use slots::{FrameSlot, WorkerPools};
-use std::collections::HashMap;
 use std::sync::Arc;
 
 /// Frames that may be in flight at once: the CPU records frame N+1 while the device runs N.
@@ -85,6 +86,11 @@ pub struct Renderer {
     deferred: DeferredLighting,
     /// The finite check's pipeline, made on the first frame that checks.
     finite: Option<crate::passes::FiniteCheck>,
+    /// The light-culling pipeline, made on the first frame that culls.
+    light_cull: Option<crate::passes::LightCull>,
+    /// Whether the warning that lights were dropped over the cap has been given (once, until a
+    /// frame again shades all it has).
+    warned_light_cap: bool,
     scene: Option<GpuScene>,
     slots: Vec<FrameSlot>,
     workers: rayon::ThreadPool,
@@ -93,6 +99,8 @@ pub struct Renderer {
     linear_repeat: Sampler,
     nearest_clamp: Sampler,
     shadow_sampler: Sampler,
+    /// Compares one nearest texel (`shadow_filter=off`).
+    shadow_nearest_sampler: Sampler,
     dummy_depth: Image,
     dummy_color: Image,
     frame: u64,
@@ -135,33 +143,6 @@ pub struct Renderer {
     /// a single headless frame needs). An interactive host sets a budget so that loading a
     /// large model spreads over frames instead of stalling one.
     pub upload_budget: Option<u64>,
-}
-
-/// A shadow map being copied into host memory by a frame in flight, into the slot's
-/// `shadow_captures[index]`.
-struct PendingCapture {
-    index: usize,
-    info: ShadowMapReadback,
-}
-
-/// One shadow map of the last frame, read back: depth as the map stores it, and what is needed
-/// to turn it into distance.
-#[derive(Clone, Debug)]
-pub struct ShadowMapReadback {
-    /// Index of the light in the frame's light list.
-    pub light: usize,
-    /// Faces in the map (6 for a point light's 3x2 atlas).
-    pub faces: usize,
-    /// Width in texels.
-    pub width: u32,
-    /// Height in texels.
-    pub height: u32,
-    /// Stored depth per texel, row-major.
-    pub depth: Vec<f32>,
-    /// The map was rendered with a perspective projection (spot and point lights).
-    pub perspective: bool,
-    /// Near and far distance of its projection.
-    pub near_far: (f32, f32),
 }
 
 impl Renderer {
@@ -227,6 +208,8 @@ impl Renderer {
             post,
             deferred,
             finite: None,
+            light_cull: None,
+            warned_light_cap: false,
             scene: None,
             slots,
             workers: pool,
@@ -239,6 +222,11 @@ impl Renderer {
             )?,
             nearest_clamp: Sampler::new(device, SamplerDesc::NEAREST_CLAMP, "gbuffer sampler")?,
             shadow_sampler: Sampler::new(device, shadow_desc, "shadow compare sampler")?,
+            shadow_nearest_sampler: Sampler::new(
+                device,
+                SamplerDesc { compare: Some(vk::CompareOp::LESS_OR_EQUAL), ..SamplerDesc::NEAREST_CLAMP },
+                "shadow nearest compare sampler",
+            )?,
             dummy_depth,
             dummy_color,
             pipeline_cache,
@@ -378,7 +366,7 @@ impl Renderer {
                     .filter_map(|c| {
                         let mut info = c.info;
                         let buffer = self.slots[slot].shadow_captures.get(c.index)?;
-                        let bytes = &buffer.mapped()[..info.depth.len() * 4];
+                        let bytes = &buffer.mapped()[..info.width as usize * info.height as usize * 4];
                         info.depth = bytes
                             .chunks_exact(4)
                             .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
@@ -484,92 +472,6 @@ fn dummy_images(device: &Arc<Device>) -> VkResult<(Image, Image)> {
         image_barrier(device, cmd, &dummy_color, ImageAccess::TransferDst, ImageAccess::SampledFragment);
     })?;
     Ok((dummy_depth, dummy_color))
-}
-
-/// How the last pass of `plan` that touches `id` uses it: the state the frame leaves it in.
-fn last_access(plan: &FramePlan, id: ResourceId) -> Option<Access> {
-    (plan.graph.passes.iter())
-        .flat_map(|p| p.reads.iter().chain(&p.writes))
-        .filter(|(r, _)| *r == id)
-        .map(|(_, a)| *a)
-        .next_back()
-}
-
-/// Records copies of every shadow map of `plan` (right after their last use in the frame) into
-/// the frame slot's readback `buffers` (the one of map k reused while it is large enough; the
-/// host has read the slot's last capture), then one barrier that makes them visible to the
-/// host and holds the rest of the frame until the copies are done.
-fn record_shadow_copies(
-    device: &Arc<Device>,
-    cmd: vk::CommandBuffer,
-    plan: &FramePlan,
-    images: &HashMap<ResourceId, FrameImage>,
-    buffers: &mut Vec<crate::resources::Buffer>,
-) -> VkResult<Vec<PendingCapture>> {
-    let mut copies = Vec::new();
-    for (k, id) in plan.shadow_maps.iter().enumerate() {
-        let (Some(view), Some(image)) = (plan.shadow_views.get(k), images.get(id)) else { continue };
-        let last = last_access(plan, *id).map_or(ImageAccess::DepthAttachment, map_access);
-        let (w, h) = (image.extent.width, image.extent.height);
-        let bytes = u64::from(w) * u64::from(h) * 4;
-        let index = copies.len();
-        if buffers.get(index).is_none_or(|b| b.desc.size < bytes) {
-            let desc =
-                crate::resources::BufferDesc::readback(bytes).name(format!("shadow map {index} capture"));
-            let buffer = crate::resources::Buffer::new(device, desc)?;
-            // A smaller one it replaces was last used by this slot's previous frame, finished.
-            match buffers.get_mut(index) {
-                Some(old) => *old = buffer,
-                None => buffers.push(buffer),
-            }
-        }
-        let buffer = &buffers[index];
-        let range = vk::ImageSubresourceRange {
-            aspect_mask: vk::ImageAspectFlags::DEPTH,
-            base_mip_level: 0,
-            level_count: 1,
-            base_array_layer: 0,
-            layer_count: 1,
-        };
-        image_barrier_raw(device, cmd, image.image, range, last, ImageAccess::TransferSrc);
-        let region = crate::readback::whole_image_region(vk::ImageAspectFlags::DEPTH, w, h);
-        // SAFETY: the map is a transfer source now and the buffer holds every texel.
-        unsafe {
-            device.raw.cmd_copy_image_to_buffer(
-                cmd,
-                image.image,
-                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                buffer.raw,
-                &[region],
-            )
-        };
-        copies.push(PendingCapture {
-            index,
-            info: ShadowMapReadback {
-                light: view.light,
-                faces: view.faces.len(),
-                width: w,
-                height: h,
-                depth: vec![0.0; w as usize * h as usize],
-                perspective: view.params.z > 0.5,
-                near_far: (view.extra.z, view.extra.w),
-            },
-        });
-    }
-    if !copies.is_empty() {
-        // The host reads the copies once the frame is done; and the rest of the frame, which
-        // may reuse the maps' memory for other images, waits for the copies to finish reading.
-        let barrier = [vk::MemoryBarrier2::default()
-            .src_stage_mask(vk::PipelineStageFlags2::COPY)
-            .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-            .dst_stage_mask(vk::PipelineStageFlags2::HOST | vk::PipelineStageFlags2::ALL_COMMANDS)
-            .dst_access_mask(vk::AccessFlags2::HOST_READ)];
-        // SAFETY: outside any rendering scope; the dependency info lives for the call.
-        unsafe {
-            device.raw.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().memory_barriers(&barrier))
-        };
-    }
-    Ok(copies)
 }
 
 impl Drop for Renderer {

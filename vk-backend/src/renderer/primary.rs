@@ -1,11 +1,12 @@
 //! The frame's primary command buffer: per pass a timestamp, one batched barrier, then the
 //! pass's rendering scope with its secondaries or its inline commands (compute, transfer).
 
+use super::capture::{record_shadow_copies, PendingCapture};
 use super::execute::{whole_list, Recorded};
 use super::kinds::{kind_of, recording, Recording};
 use super::record::{begin_rendering, has_attachments, FrameImage, Recorder};
 use super::slots::{self, FrameSlot};
-use super::{record_shadow_copies, FrameStats, FrameTarget, PendingCapture};
+use super::{FrameStats, FrameTarget};
 use crate::context::Device;
 use crate::error::{VkError, VkResult};
 use crate::graph::barriers::transition;

@@ -159,6 +159,7 @@ pub(super) struct Recorder<'a> {
     pub(super) post: &'a PostPass,
     pub(super) deferred: &'a DeferredLighting,
     pub(super) finite: Option<&'a crate::passes::FiniteCheck>,
+    pub(super) light_cull: Option<&'a crate::passes::LightCull>,
     pub(super) world_from_clip: glam::Mat4,
     pub(super) ui: Option<(&'a super::ui::FrameUi, &'a crate::passes::UiPass)>,
     pub(super) gpu: Option<&'a GpuScene>,

@@ -11,7 +11,7 @@ use std::path::Path;
 
 /// Shaders made once at start-up into data (the DFG table): a change takes effect at the next
 /// start.
-const AT_START_ONLY: &[&str] = &["dfg_lut.comp", "finite_check.comp"];
+const AT_START_ONLY: &[&str] = &["dfg_lut.comp", "finite_check.comp", "light_cull.comp"];
 
 /// What [`Renderer::reload_shaders`] did.
 #[derive(Debug, Default)]

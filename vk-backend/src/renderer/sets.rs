@@ -1,9 +1,10 @@
-//! The frame set: set 0 of the lit passes (uniforms, shadow maps, lookup table), written once
-//! per frame; each pass kind writes its own sets (`kinds/`).
+//! The frame set: set 0 of the lit passes (uniforms, shadow maps, lookup table, lights and
+//! their culled lists), written once per frame; each pass kind writes its own sets (`kinds/`).
 
 use super::record::FrameImage;
 use super::Renderer;
 use crate::error::VkResult;
+use crate::passes::frame_set::FrameSetContents;
 use ash::vk;
 use coal_engine::graph::ResourceId;
 use coal_engine::plan::FramePlan;
@@ -17,15 +18,18 @@ impl Renderer {
         plan: &FramePlan,
         images: &HashMap<ResourceId, FrameImage>,
     ) -> VkResult<vk::DescriptorSet> {
-        let shadow_views: Vec<vk::ImageView> =
-            plan.shadow_maps.iter().filter_map(|id| images.get(id)).map(|i| i.view).collect();
-        self.slots[slot].frame_set(
-            &self.device,
-            self.forward.frame_layout.raw,
-            &shadow_views,
-            self.dummy_depth.view,
-            [self.shadow_sampler.raw, self.nearest_clamp.raw],
-            (self.dfg.image.view, self.dfg.sampler.raw),
-        )
+        let view = |id: Option<ResourceId>| id.and_then(|id| images.get(&id)).map(|i| i.view);
+        let frame_slot = &self.slots[slot];
+        let contents = FrameSetContents {
+            uniforms: frame_slot.uniforms.raw,
+            lights: frame_slot.lights.lights.raw,
+            clusters: frame_slot.lights.cluster_buffers(),
+            shadow_views: frame_slot.lights.shadow_views.raw,
+            shadow_maps: [view(plan.shadow_maps.sun), view(plan.shadow_maps.atlas)],
+            fallback: self.dummy_depth.view,
+            samplers: [self.shadow_sampler.raw, self.nearest_clamp.raw, self.shadow_nearest_sampler.raw],
+            dfg: (self.dfg.image.view, self.dfg.sampler.raw),
+        };
+        frame_slot.frame_set(&self.device, self.forward.frame_layout.raw, &contents)
     }
 }

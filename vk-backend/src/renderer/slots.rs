@@ -1,14 +1,14 @@
 //! Per-frame-slot resources: the primary command buffer, the frame's uniforms, instance data and
 //! descriptor sets, the transient images, and each worker's command pool for secondaries.
 
+use super::lights::SlotLights;
 use super::set_cache::SetCache;
 use crate::context::Device;
 use crate::error::{VkError, VkResult};
 use crate::instances::FrameInstances;
-use crate::passes::forward::FrameUniforms;
+use crate::passes::frame_set::{write_frame_set, FrameSetContents, FrameUniforms};
 use crate::resources::{Buffer, BufferDesc};
 use ash::vk;
-use coal_engine::plan::MAX_SHADOW_MAPS;
 use std::sync::Arc;
 
 /// Descriptor sets one pool of a slot holds: the frame set plus one per post pass, and more
@@ -39,6 +39,8 @@ pub(super) struct FrameSlot {
     /// The frame's instance records and each pass's instances (see `crate::instances`).
     pub instances: FrameInstances,
     descriptors: SetCache,
+    /// The shaded lights and the light-culling pass's buffers.
+    pub lights: SlotLights,
     /// The finite checks' counters (host-visible), made on the first frame that checks.
     pub finite_counts: Option<Buffer>,
     /// Host-visible copies of the shadow maps, one per map, kept and reused by every capture
@@ -83,9 +85,10 @@ impl FrameSlot {
             &[
                 vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 4 },
                 vk::DescriptorPoolSize {
-                    // The finite checks' counters and the instance set's two buffers.
+                    // The finite checks' counters, the instance set's two buffers, and a few
+                    // frame sets' and light-cull sets' three each.
                     ty: vk::DescriptorType::STORAGE_BUFFER,
-                    descriptor_count: coal_engine::plan::MAX_FINITE_CHECKS as u32 + 2,
+                    descriptor_count: coal_engine::plan::MAX_FINITE_CHECKS as u32 + 2 + 24,
                 },
                 vk::DescriptorPoolSize {
                     ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
@@ -111,6 +114,7 @@ impl FrameSlot {
             cmd,
             uniforms,
             instances: FrameInstances::new(device, &format!("frame slot {index}"))?,
+            lights: SlotLights::new(device, index)?,
             descriptors,
             finite_counts: None,
             shadow_captures: Vec::new(),
@@ -127,58 +131,41 @@ impl FrameSlot {
         self.descriptors.recycle();
     }
 
-    /// The forward pass's set 0: uniforms and up to four shadow maps (`fallback` fills the rest).
+    /// Set 0 of the lit passes, holding `contents`.
     pub fn frame_set(
         &self,
         device: &Device,
         layout: vk::DescriptorSetLayout,
-        shadow_maps: &[vk::ImageView],
-        fallback: vk::ImageView,
-        samplers: [vk::Sampler; 2],
-        dfg: (vk::ImageView, vk::Sampler),
+        contents: &FrameSetContents,
     ) -> VkResult<vk::DescriptorSet> {
         let set = self.descriptors.take(layout, &format!("frame set (slot {})", self.index))?;
-        let buffer =
-            [vk::DescriptorBufferInfo { buffer: self.uniforms.raw, offset: 0, range: vk::WHOLE_SIZE }];
-        // Bindings 1..=4 compare, 5..=8 read raw depth (PCSS), both of the same maps.
-        let images: Vec<[vk::DescriptorImageInfo; 1]> = (0..2 * MAX_SHADOW_MAPS)
-            .map(|k| {
-                [vk::DescriptorImageInfo {
-                    sampler: samplers[k / MAX_SHADOW_MAPS],
-                    image_view: shadow_maps.get(k % MAX_SHADOW_MAPS).copied().unwrap_or(fallback),
-                    image_layout: vk::ImageLayout::DEPTH_READ_ONLY_OPTIMAL,
-                }]
-            })
-            .collect();
-        let mut writes = vec![vk::WriteDescriptorSet::default()
-            .dst_set(set)
-            .dst_binding(0)
-            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-            .buffer_info(&buffer)];
-        let dfg_info = [vk::DescriptorImageInfo {
-            sampler: dfg.1,
-            image_view: dfg.0,
-            image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-        }];
-        writes.push(
-            vk::WriteDescriptorSet::default()
-                .dst_set(set)
-                .dst_binding(1 + 2 * MAX_SHADOW_MAPS as u32)
-                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                .image_info(&dfg_info),
-        );
-        for (k, info) in images.iter().enumerate() {
-            writes.push(
+        write_frame_set(device, set, contents);
+        Ok(set)
+    }
+
+    /// The light-culling pass's set: the slot's spheres, grid and index list (bindings 0..=2),
+    /// once [`SlotLights::write`] has made them.
+    pub fn light_cull_set(
+        &self,
+        device: &Device,
+        layout: vk::DescriptorSetLayout,
+    ) -> VkResult<Option<vk::DescriptorSet>> {
+        let Some(buffers) = self.lights.cull_buffers() else { return Ok(None) };
+        let set = self.descriptors.take(layout, &format!("light cull set (slot {})", self.index))?;
+        let infos =
+            buffers.map(|buffer| [vk::DescriptorBufferInfo { buffer, offset: 0, range: vk::WHOLE_SIZE }]);
+        let writes: Vec<_> = (infos.iter().enumerate())
+            .map(|(b, info)| {
                 vk::WriteDescriptorSet::default()
                     .dst_set(set)
-                    .dst_binding(1 + k as u32)
-                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                    .image_info(info),
-            );
-        }
-        // SAFETY: the set is new; the views and sampler are alive for the frame.
+                    .dst_binding(b as u32)
+                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                    .buffer_info(info)
+            })
+            .collect();
+        // SAFETY: the set is new; the buffers are alive for the frame.
         unsafe { device.raw.update_descriptor_sets(&writes, &[]) };
-        Ok(set)
+        Ok(Some(set))
     }
 
     /// The instance set of this frame: the slot's instance buffers, as [`FrameInstances::write`]

@@ -1,41 +1,37 @@
-//! The frame's uniform block: camera, environment, lights (each with the index of its shadow
-//! map) and the shadow views' matrices and parameters.
+//! The frame's uniform block: camera, environment, light counts, the froxel grid and how many
+//! shadow views the views buffer holds.
 
-use crate::passes::forward::{FrameUniforms, GpuLight, MAX_LIGHTS};
+use crate::passes::frame_set::FrameUniforms;
 use coal_engine::frame::FrameScene;
 use coal_engine::material::LightModel;
-use coal_engine::plan::{FramePlan, CUBE_FACES, MAX_SHADOW_MAPS};
+use coal_engine::plan::{FramePlan, LightLoop, MAX_SHADOW_VIEWS};
 
-/// The uniforms of `frame` as planned, for an output of `aspect`; `skybox` says whether the
+/// The uniforms of `frame` as planned, for an output of `size`; `skybox` says whether the
 /// scene's sky texture is bound.
 pub(super) fn frame_uniforms(
     frame: &FrameScene,
     plan: &FramePlan,
-    aspect: f32,
+    size: (u32, u32),
     skybox: bool,
 ) -> FrameUniforms {
-    let (lights, light_count, uniform_index) = pack_lights(frame, plan);
-    let mut shadow_matrices = [[[0.0; 4]; 4]; MAX_SHADOW_MAPS * CUBE_FACES];
-    let mut shadow_params = [[0.0; 4]; MAX_SHADOW_MAPS];
-    let mut shadow_extra = [[1.0, 0.0, 0.0, 1.0]; MAX_SHADOW_MAPS];
-    let mut shadow_lights = [0u32; MAX_SHADOW_MAPS];
-    for (k, view) in plan.shadow_views.iter().enumerate().take(MAX_SHADOW_MAPS) {
-        for (f, face) in view.faces.iter().enumerate().take(CUBE_FACES) {
-            shadow_matrices[k * CUBE_FACES + f] = face.clip_from_world.to_cols_array_2d();
+    let aspect = size.0 as f32 / size.1.max(1) as f32;
+    let lights = &plan.lights;
+    let (clusters, cluster_depth) = match &lights.shading {
+        LightLoop::Clustered(grid) => {
+            let [x, y, z] = grid.dims;
+            ([x, y, z, lights.directional as u32], grid.depth_params())
         }
-        shadow_params[k] = view.params.to_array();
-        shadow_extra[k] = view.extra.to_array();
-        // A light that was left out shades nothing; its map is never read.
-        shadow_lights[k] = uniform_index.get(view.light).copied().flatten().unwrap_or(u32::MAX);
-    }
+        _ => ([1, 1, 1, lights.directional as u32], [1.0, 0.0, 0.0, 0.0]),
+    };
     FrameUniforms {
         view_proj: frame.camera.view_projection(aspect).to_cols_array_2d(),
         camera_pos: frame.camera.eye.extend(1.0).into(),
+        camera_forward: frame.camera.forward().extend(0.0).into(),
         sky_ambient: frame.sky_ambient.extend(1.0).into(),
         ground_ambient: frame.ground_ambient.extend(1.0).into(),
         background: frame.background.extend(1.0).into(),
         light_count: [
-            light_count,
+            lights.order.len() as u32,
             plan.settings.energy_compensation as u32,
             match plan.settings.light_model {
                 None => 0,
@@ -44,32 +40,9 @@ pub(super) fn frame_uniforms(
             },
             skybox as u32,
         ],
-        lights,
-        shadow_matrices,
-        shadow_params,
-        shadow_extra,
-        shadow_lights,
+        clusters,
+        cluster_depth,
+        viewport: [size.0 as f32, size.1 as f32, 0.0, 0.0],
+        shadows: [plan.shadow_views.len().min(MAX_SHADOW_VIEWS) as u32, 0, 0, 0],
     }
-}
-
-/// The frame's lights as the shaders see them (lights with non-finite values are left out, and
-/// those past [`MAX_LIGHTS`], with a warning), their count, and where each frame light went.
-fn pack_lights(frame: &FrameScene, plan: &FramePlan) -> ([GpuLight; MAX_LIGHTS], u32, Vec<Option<u32>>) {
-    let mut lights = [GpuLight::default(); MAX_LIGHTS];
-    let mut count = 0;
-    let mut uniform_index = vec![None; frame.lights.len()];
-    for (i, light) in frame.lights.iter().enumerate() {
-        if !(light.radiance.is_finite() && light.direction.is_finite() && light.position.is_finite()) {
-            continue;
-        }
-        if count == MAX_LIGHTS {
-            tracing::warn!("{} lights in the scene; frames shade the first {MAX_LIGHTS}", frame.lights.len());
-            break;
-        }
-        let shadow = plan.shadow_views.iter().position(|v| v.light == i);
-        lights[count] = GpuLight::new(light, shadow);
-        uniform_index[i] = Some(count as u32);
-        count += 1;
-    }
-    (lights, count as u32, uniform_index)
 }

@@ -42,9 +42,7 @@ impl FramePass for Lighting {
         for image in emission {
             pass.read(image, Access::Sampled);
         }
-        for map in &p.res.shadow_maps {
-            pass.read(map, Access::DepthSampled);
-        }
+        p.res.read_lighting(&mut pass);
         // Full screen: every texel is written (the background where nothing was drawn).
         pass.write(&mut p.res.hdr, Access::ColorAttachment);
     }
@@ -95,7 +93,7 @@ fn prepare_fullscreen(r: &mut Renderer, f: &PrepareFrame, index: usize, sky: boo
         pass.reads.iter().filter(|(_, a)| *a == Access::Sampled).filter_map(|(id, _)| f.images.get(id));
     // The lighting pass reads albedo, normal, depth, and the emission target when there is one.
     let emission = !sky && pass.reads.iter().filter(|(_, a)| *a == Access::Sampled).count() == 4;
-    let mut variant = crate::passes::forward::shadow_variant(f.plan);
+    let mut variant = crate::passes::forward::lit_variant(f.plan);
     if emission {
         variant |= crate::passes::forward::VARIANT_GBUFFER_EMISSION;
     }

@@ -38,9 +38,7 @@ impl FramePass for Forward {
         }
         let (spec, background) = (p.camera_geometry(true), p.background());
         let mut pass = p.graph.pass("forward", PassKind::new(&FORWARD), spec);
-        for map in &p.res.shadow_maps {
-            pass.read(map, Access::DepthSampled);
-        }
+        p.res.read_lighting(&mut pass);
         pass.write_clear(&mut p.res.hdr, Access::ColorAttachment, background).write_clear(
             &mut p.res.depth,
             Access::DepthAttachment,
@@ -153,9 +151,7 @@ impl FramePass for Transparent {
         if p.frame.draws.iter().any(|d| d.transparent && frustum.intersects(&d.world_aabb)) {
             let spec = ListSpec::Transparent { clip: p.camera_clip };
             let mut pass = p.graph.pass("transparent", PassKind::new(&TRANSPARENT), spec);
-            for map in &p.res.shadow_maps {
-                pass.read(map, Access::DepthSampled);
-            }
+            p.res.read_lighting(&mut pass);
             pass.write(&mut p.res.hdr, Access::ColorAttachment)
                 .write(&mut p.res.depth, Access::DepthAttachment);
         }
@@ -188,7 +184,7 @@ impl FramePass for Transparent {
 fn prepare_lit(r: &mut Renderer, f: &PrepareFrame, index: usize, blended: bool) -> VkResult<Prepared> {
     let pass = &f.plan.graph.passes[index];
     let Some(&format) = attachment_formats(pass, f.images).0.first() else { return Ok(Prepared::default()) };
-    let variant = crate::passes::forward::shadow_variant(f.plan) | mask_variant(r, f, index);
+    let variant = crate::passes::forward::lit_variant(f.plan) | mask_variant(r, f, index);
     let (shaders, cache) = (&r.shaders, &r.pipeline_cache);
     let pipeline = match blended {
         true => r.forward.transparent_pipeline(shaders, cache, format, variant)?,

@@ -16,6 +16,7 @@
 //! static in the entry's file ([`PassDef`]), so kinds are typed and never matched by name.
 
 mod bloom;
+mod clusters;
 mod deferred;
 mod finite;
 mod geometry;
@@ -31,6 +32,7 @@ mod ui;
 mod uploads;
 
 pub use bloom::{BLOOM_BRIGHT, BLOOM_DOWN, BLOOM_UP};
+pub use clusters::LIGHT_CULL;
 pub use deferred::{LIGHTING, SKYBOX};
 pub use finite::FINITE_CHECK;
 pub use geometry::{FORWARD, GBUFFER, TRANSPARENT};
@@ -60,6 +62,7 @@ use std::collections::HashMap;
 static PASSES: &[&dyn FramePass] = &[
     &uploads::SceneUploads,
     &finite::FiniteChecks,
+    &clusters::LightCulling,
     &shadow::ShadowMaps,
     &geometry::Forward,
     &geometry::GBuffer,
@@ -144,8 +147,10 @@ pub(super) struct PrepareFrame<'a> {
     pub(super) slot: usize,
     pub(super) plan: &'a FramePlan,
     pub(super) images: &'a HashMap<ResourceId, FrameImage>,
-    /// Set 0 of the lit passes: uniforms, shadow maps, lookup table.
+    /// Set 0 of the lit passes: uniforms, shadow maps, lookup table, lights.
     pub(super) frame_set: vk::DescriptorSet,
+    /// The light-culling pass's constants, when the frame culls its lights.
+    pub(super) cull: Option<&'a crate::passes::light_cull::CullConstants>,
     /// The graph's output (the viewport the UI samples).
     pub(super) output: Option<&'a FrameImage>,
     pub(super) ui: Option<&'a FrameUi>,

@@ -7,7 +7,7 @@ use coal_engine::frame::{DrawItem, FrameLight, MaterialId, MeshId};
 use coal_engine::graph::{Access, Format, LoadOp, PassType, PriorUse, StoreOp};
 use coal_engine::math::Aabb;
 use coal_engine::plan::{
-    cube_face_axes, shadow_view, OutputKind, ShadowView, UiOutput, Uploads, MAX_SHADOW_MAPS,
+    cube_face_axes, shadow_view_alone, LightLoop, OutputKind, ShadowView, UiOutput, Uploads,
 };
 use coal_engine::scene::{LightKind, ShadowFilter};
 use coal_engine::settings::RenderPath;
@@ -260,11 +260,73 @@ fn deferred_path_has_gbuffer_and_lighting_instead_of_forward() {
 }
 
 #[test]
-fn at_most_four_shadow_maps() {
-    let lights = (0..6).map(|_| sun(true)).collect();
+fn one_directional_light_casts_and_the_graph_names_the_others() {
+    let lights = (0..3).map(|_| sun(true)).collect();
     let frame = scene(lights, vec![draw(Vec3::ZERO, true)]);
     let plan = plan_frame(&frame, &RenderSettings::default(), HEADLESS).unwrap();
-    assert_eq!(plan.shadow_views.len(), MAX_SHADOW_MAPS);
+    assert_eq!(plan.shadow_views.len(), 1);
+    assert_eq!(plan.shadow_views[0].light, 0);
+    let culled: Vec<(&str, &str)> = plan
+        .graph
+        .culled
+        .iter()
+        .filter(|c| c.kind.is(&SHADOW))
+        .map(|c| (c.name.as_str(), c.reason.as_str()))
+        .collect();
+    assert_eq!(culled.len(), 2, "{culled:?}");
+    assert_eq!(culled[0].0, "shadow (light 1)");
+    assert!(culled[1].1.contains("only one directional light casts a shadow (light 0 does)"), "{culled:?}");
+}
+
+#[test]
+fn shadow_casting_lights_without_a_view_are_named_with_the_reason() {
+    // A spot light far behind the camera, one aimed away from every caster, and one that sees
+    // the caster: only the last renders, the others have a line each.
+    let lights = vec![
+        spot_at(Vec3::new(0.0, 3.0, 60.0), Vec3::NEG_Y),
+        spot_at(Vec3::X * 2.0, Vec3::X),
+        spot_at(Vec3::Y * 4.0, Vec3::NEG_Y),
+    ];
+    let frame = scene(lights, vec![draw(Vec3::ZERO, true)]);
+    let plan = plan_frame(&frame, &RenderSettings::default(), HEADLESS).unwrap();
+    assert_eq!(plan.shadow_views.iter().map(|v| v.light).collect::<Vec<_>>(), [2]);
+    let lines: Vec<String> = (plan.graph.culled.iter())
+        .filter(|c| c.kind.is(&SHADOW))
+        .map(|c| format!("{}: {}", c.name, c.reason))
+        .collect();
+    assert_eq!(
+        lines,
+        [
+            "shadow (light 0): light 0 lights nothing in view",
+            "shadow (light 1): no shadow caster in light 1's view"
+        ]
+    );
+}
+
+#[test]
+fn sixteen_spot_lights_get_sixteen_disjoint_regions_of_the_atlas() {
+    let lights = (0..16)
+        .map(|i| {
+            let a = i as f32 * std::f32::consts::TAU / 16.0;
+            let at = Vec3::new(3.0 * a.cos(), 2.0, 3.0 * a.sin());
+            spot_at(at, (Vec3::ZERO - at).normalize())
+        })
+        .collect();
+    let frame = scene(lights, vec![draw(Vec3::ZERO, true)]);
+    for atlas in ["shadow_atlas_size=4096", "shadow_atlas_size=1024"] {
+        let plan =
+            plan_frame(&frame, &RenderSettings::from_assignments(&[atlas]).unwrap(), HEADLESS).unwrap();
+        assert_eq!(plan.shadow_views.len(), 16, "{atlas}");
+        let regions: Vec<[u32; 4]> = plan.shadow_views.iter().map(|v| v.faces[0].viewport).collect();
+        for (i, a) in regions.iter().enumerate() {
+            for b in &regions[i + 1..] {
+                let apart =
+                    a[0] + a[2] <= b[0] || b[0] + b[2] <= a[0] || a[1] + a[3] <= b[1] || b[1] + b[3] <= a[1];
+                assert!(apart, "{atlas}: {a:?} and {b:?} overlap");
+            }
+        }
+        assert!(plan.shadow_maps.atlas.is_some() && plan.shadow_maps.sun.is_none());
+    }
 }
 
 #[test]
@@ -288,10 +350,13 @@ fn shadow_views_are_finite_for_lights_looking_straight_down() {
     let bounds = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
     let camera = scene(vec![], vec![]).camera;
     let settings = RenderSettings::default();
-    let view = shadow_view(0, &down, &bounds, &camera, 1.0, &settings).unwrap();
+    let view = shadow_view_alone(0, &down, &bounds, &camera, 1.0, &settings).unwrap();
     assert!(view.clip_from_world().is_finite());
     let spot = spot_at(Vec3::Y * 3.0, Vec3::NEG_Y);
-    assert!(shadow_view(0, &spot, &bounds, &camera, 1.0, &settings).unwrap().clip_from_world().is_finite());
+    assert!(shadow_view_alone(0, &spot, &bounds, &camera, 1.0, &settings)
+        .unwrap()
+        .clip_from_world()
+        .is_finite());
 }
 
 fn point_at(position: Vec3) -> FrameLight {
@@ -303,7 +368,7 @@ fn point_light_renders_only_the_cube_faces_that_see_a_caster() {
     // The caster lies below the light: only the -Y face sees it.
     let frame = scene(vec![point_at(Vec3::Y * 3.0)], vec![draw(Vec3::ZERO, true)]);
     assert_eq!(passes(&frame, &["bloom=off"], HEADLESS), ["shadow 0 -y", "forward", "tonemap", "readback"]);
-    // Casters all around: six faces, one map of 3 x 2 tiles.
+    // Casters all around: six faces, six square regions of the atlas.
     let around = [Vec3::X, Vec3::NEG_X, Vec3::Y, Vec3::NEG_Y, Vec3::Z, Vec3::NEG_Z]
         .map(|d| draw(d * 3.0, true))
         .to_vec();
@@ -314,19 +379,27 @@ fn point_light_renders_only_the_cube_faces_that_see_a_caster() {
     assert_eq!(shadow_passes.len(), 6);
     let view = &plan.shadow_views[0];
     assert_eq!(view.faces.len(), 6);
-    assert_eq!(view.extent, (3 * 1024, 2 * 1024), "faces of half the default 2048 texels");
+    let atlas = RenderSettings::default().shadow_atlas_size;
+    assert_eq!(view.extent, (atlas, atlas), "the faces are regions of the atlas");
     // Each face's lists hold exactly the caster on its axis.
     for (list, pass) in plan.lists.iter().zip(&plan.graph.passes).take(6) {
         assert_eq!(list.draws, 1, "{}", pass.name);
     }
-    // A point on each axis projects inside its own face's frustum, and the tiles tile the map.
+    // A point on each axis projects inside its own face's frustum; the faces are squares of
+    // one size (at most half the default 2048 texels), inside the atlas and apart.
+    let size = view.faces[0].viewport[2];
+    assert!(size.is_power_of_two() && size <= 1024, "{size}");
     for (f, face) in view.faces.iter().enumerate() {
         let (forward, _) = cube_face_axes(f);
         let clip = face.clip_from_world * (forward * 2.0).extend(1.0);
         let ndc = clip.truncate() / clip.w;
         assert!(ndc.x.abs() < 1e-4 && ndc.y.abs() < 1e-4 && (0.0..1.0).contains(&ndc.z), "face {f}");
         let [x, y, w, h] = face.viewport;
-        assert_eq!((x, y, w, h), ((f as u32 % 3) * 1024, (f as u32 / 3) * 1024, 1024, 1024));
+        assert!((w, h) == (size, size) && x + w <= atlas && y + h <= atlas, "face {f}: {:?}", face.viewport);
+        for other in &view.faces[f + 1..] {
+            let [ox, oy, ..] = other.viewport;
+            assert!(x + w <= ox || ox + size <= x || y + h <= oy || oy + size <= y, "faces overlap");
+        }
     }
 }
 
@@ -394,7 +467,7 @@ fn directional_map_moves_in_whole_texels_and_keeps_its_size_as_the_camera_moves(
     let settings = RenderSettings::default();
     let mut camera = scene(vec![], vec![]).camera;
     camera.near = 0.5;
-    let first = shadow_view(0, &sun, &bounds, &camera, 1.5, &settings).unwrap();
+    let first = shadow_view_alone(0, &sun, &bounds, &camera, 1.5, &settings).unwrap();
     assert!(first.params.x < 400.0 / 2048.0, "fitted to the view, not the whole scene");
     let mut moved = 0;
     for step in 1..40 {
@@ -402,7 +475,7 @@ fn directional_map_moves_in_whole_texels_and_keeps_its_size_as_the_camera_moves(
         let mut c = camera;
         c.eye += offset;
         c.target += offset + Vec3::new(0.0, 0.0, 0.01 * step as f32);
-        let view = shadow_view(0, &sun, &bounds, &c, 1.5, &settings).unwrap();
+        let view = shadow_view_alone(0, &sun, &bounds, &c, 1.5, &settings).unwrap();
         assert_eq!(view.params.x, first.params.x, "texel size unchanged by small moves");
         let shift = origin_texel(&view) - origin_texel(&first);
         assert!((shift - shift.round()).abs().max_element() < 2e-2, "shift {shift} is not whole texels");
@@ -551,4 +624,33 @@ fn copies_of_one_mesh_are_one_draw_call_in_the_camera_and_shadow_lists() {
         let plan = plan_frame(&frame, &off, HEADLESS).unwrap();
         assert!(plan.lists.iter().filter(|l| l.draws == 2000).all(|l| l.draw_calls == 2000));
     }
+}
+
+#[test]
+fn the_lit_shaders_loop_over_lights_only_as_the_frame_needs() {
+    use crate::passes::forward::{light_loop_bits, lit_variant};
+    let point = |at: Vec3| FrameLight {
+        kind: LightKind::Point,
+        position: at,
+        range: 1.0,
+        casts_shadows: false,
+        ..sun(false)
+    };
+    let bits = |lights: Vec<FrameLight>| {
+        let frame = scene(lights, vec![draw(Vec3::ZERO, true)]);
+        let plan = plan_frame(&frame, &RenderSettings::default(), HEADLESS).unwrap();
+        assert_eq!(
+            lit_variant(&plan) & light_loop_bits(&LightLoop::None),
+            light_loop_bits(&plan.lights.shading)
+        );
+        plan.lights.shading
+    };
+    // Nothing in view: no light loop at all (the variant's COAL_LIGHT_LOOP 0).
+    assert_eq!(bits(vec![point(Vec3::new(0.0, 0.0, 40.0))]), LightLoop::None);
+    assert_eq!(light_loop_bits(&LightLoop::None), 3 << 18);
+    // One light: the loop over every light, and no culling pass.
+    assert_eq!(bits(vec![point(Vec3::ZERO)]), LightLoop::All);
+    assert_eq!(light_loop_bits(&LightLoop::All), 0);
+    // Two small ones: clustered.
+    assert!(matches!(bits(vec![point(Vec3::ZERO), point(Vec3::X * 2.0)]), LightLoop::Clustered(_)));
 }

@@ -1,0 +1,113 @@
+//! A frame slot's light data: the shaded lights, their bounding spheres and the shadow views
+//! (host-written each frame), and the light-culling pass's grid and index list (device-local,
+//! written by the pass), made and grown as frames need them.
+
+use crate::context::Device;
+use crate::error::VkResult;
+use crate::passes::frame_set::{GpuLight, GpuShadowView};
+use crate::passes::light_cull::CullConstants;
+use crate::resources::{Buffer, BufferDesc};
+use ash::vk;
+use coal_engine::frame::FrameScene;
+use coal_engine::plan::{light_sphere, FramePlan, LightLoop, MAX_LIGHTS, MAX_SHADOW_VIEWS};
+use std::sync::Arc;
+
+/// Lights a cluster lists on average at most: the index list holds this many per cluster
+/// (fewer when the frame has fewer point and spot lights). A cluster past the list's end keeps
+/// the lights that fit.
+pub(super) const AVERAGE_CLUSTER_LIGHTS: usize = 256;
+
+/// The light buffers of one frame slot.
+pub(super) struct SlotLights {
+    /// [`GpuLight`]s, [`MAX_LIGHTS`] of them.
+    pub lights: Buffer,
+    /// The point and spot lights' spheres in cluster space (`vec4` each).
+    spheres: Buffer,
+    /// [`GpuShadowView`]s, [`MAX_SHADOW_VIEWS`] of them.
+    pub shadow_views: Buffer,
+    /// The culling pass's grid (a counter, then offset and count per cluster) and index list.
+    clusters: Option<[Buffer; 2]>,
+    index: usize,
+}
+
+impl SlotLights {
+    pub fn new(device: &Arc<Device>, index: usize) -> VkResult<SlotLights> {
+        let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
+        let lights = BufferDesc::upload((MAX_LIGHTS * std::mem::size_of::<GpuLight>()) as u64, storage)
+            .name(format!("lights (slot {index})"));
+        let spheres = BufferDesc::upload((MAX_LIGHTS * 16) as u64, storage)
+            .name(format!("light spheres (slot {index})"));
+        let views = (MAX_SHADOW_VIEWS * std::mem::size_of::<GpuShadowView>()) as u64;
+        let views = BufferDesc::upload(views, storage).name(format!("shadow views (slot {index})"));
+        Ok(SlotLights {
+            lights: Buffer::new(device, lights)?,
+            spheres: Buffer::new(device, spheres)?,
+            shadow_views: Buffer::new(device, views)?,
+            clusters: None,
+            index,
+        })
+    }
+
+    /// Writes the lights `plan` shades (its previous frame in this slot has retired), and their
+    /// spheres when it culls them; returns the culling pass's constants then.
+    pub fn write(
+        &mut self,
+        device: &Arc<Device>,
+        frame: &FrameScene,
+        plan: &FramePlan,
+    ) -> VkResult<Option<CullConstants>> {
+        let selection = &plan.lights;
+        let packed: Vec<GpuLight> = (selection.order.iter())
+            .map(|&i| GpuLight::new(&frame.lights[i], plan.shadow_views.iter().position(|v| v.light == i)))
+            .collect();
+        self.lights.write(0, bytemuck::cast_slice(&packed));
+        let views: Vec<GpuShadowView> =
+            plan.shadow_views.iter().take(MAX_SHADOW_VIEWS).map(GpuShadowView::new).collect();
+        self.shadow_views.write(0, bytemuck::cast_slice(&views));
+        let LightLoop::Clustered(grid) = &selection.shading else { return Ok(None) };
+        let local = selection.local();
+        let spheres: Vec<[f32; 4]> = (local.iter())
+            .map(|&i| light_sphere(&frame.lights[i]).map_or([0.0; 4], |(c, r)| grid.sphere(c, r).to_array()))
+            .collect();
+        self.spheres.write(0, bytemuck::cast_slice(&spheres));
+        let capacity = grid.count() * local.len().clamp(1, AVERAGE_CLUSTER_LIGHTS);
+        self.reserve(device, grid.count(), capacity)?;
+        let first = selection.directional as u32;
+        Ok(Some(CullConstants::new(grid, local.len() as u32, first, capacity as u32)))
+    }
+
+    /// Makes the grid hold `clusters` cells and the index list `capacity` entries at least.
+    fn reserve(&mut self, device: &Arc<Device>, clusters: usize, capacity: usize) -> VkResult<()> {
+        let grid_bytes = 16 + 8 * clusters as u64;
+        let index_bytes = 4 * capacity as u64;
+        let fits = |b: &[Buffer; 2]| b[0].desc.size >= grid_bytes && b[1].desc.size >= index_bytes;
+        if self.clusters.as_ref().is_some_and(fits) {
+            return Ok(());
+        }
+        let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
+        let slot = self.index;
+        // Dropped buffers are retired: destroyed once the frames that use them have finished.
+        self.clusters = Some([
+            Buffer::new(
+                device,
+                BufferDesc::gpu(grid_bytes, usage).name(format!("light grid (slot {slot})")),
+            )?,
+            Buffer::new(
+                device,
+                BufferDesc::gpu(index_bytes, usage).name(format!("light indices (slot {slot})")),
+            )?,
+        ]);
+        Ok(())
+    }
+
+    /// The spheres, grid and index list as the culling pass binds them, once made.
+    pub fn cull_buffers(&self) -> Option<[vk::Buffer; 3]> {
+        self.clusters.as_ref().map(|[grid, indices]| [self.spheres.raw, grid.raw, indices.raw])
+    }
+
+    /// The grid and index list the lit passes read; the light buffer stands in before the
+    /// first culled frame (a frame without culling never reads them).
+    pub fn cluster_buffers(&self) -> [vk::Buffer; 2] {
+        self.clusters.as_ref().map_or([self.lights.raw; 2], |[grid, indices]| [grid.raw, indices.raw])
+    }
+}
