@@ -43,7 +43,9 @@ layout(set = 0, binding = 0) uniform FrameUniforms {
     vec4 cluster_depth;
     // xy: the output's size in pixels.
     vec4 viewport;
-    // x: shadow views in shadow_views (shadow.glsl).
+    // x: shadow views in shadow_views (shadow.glsl), y: 1 when the first light has the sun's
+    // shadow map, z: point and spot lights with a shadow view (they come first after the
+    // directional lights).
     uvec4 shadows;
 } frame;
 
@@ -65,10 +67,11 @@ layout(std430, set = 0, binding = 8) readonly buffer FrameLights {
     Light lights[];
 } frame_lights;
 // What the light-culling pass wrote (light_cull.comp): a counter, then per cluster the offset
-// and count of its point and spot lights in cluster_lights.
+// and count of its point and spot lights in cluster_lights, and how many of them (the first)
+// have a shadow view.
 layout(std430, set = 0, binding = 9) readonly buffer ClusterGrid {
     uvec4 header;
-    uvec2 cells[];
+    uvec4 cells[];
 } cluster_grid;
 // The clusters' lights, as indices into frame_lights.
 layout(std430, set = 0, binding = 10) readonly buffer ClusterLights {

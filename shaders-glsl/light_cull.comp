@@ -18,7 +18,8 @@ layout(push_constant) uniform Cull {
     // x, y: tiles across and down, z: depth slices (at most GROUP), w: spheres.
     uvec4 dims;
     // x: capacity of the index list, y: the first point or spot light's index among the
-    // frame's lights (the directional ones come first).
+    // frame's lights (the directional ones come first), z: how many of the spheres (the first)
+    // belong to lights with a shadow view.
     uvec4 limits;
     // The depth slicing (see cluster_slice).
     vec4 depth;
@@ -34,7 +35,9 @@ layout(std430, set = 0, binding = 0) readonly buffer Spheres {
 layout(std430, set = 0, binding = 1) buffer Grid {
     // x: index-list entries taken so far (zeroed before the pass).
     uvec4 header;
-    uvec2 cells[];
+    // Offset and count of each cluster's lights in `indices`, and how many of them have a
+    // shadow view.
+    uvec4 cells[];
 } grid;
 layout(std430, set = 0, binding = 2) writeonly buffer Indices {
     uint indices[];
@@ -107,6 +110,7 @@ void main() {
     // Past the capacity a cluster keeps what fits (never more than the buffer holds).
     uint stored = offset < cull.limits.x ? min(hits, cull.limits.x - offset) : 0u;
     uint n = 0u;
+    uint shadowed = 0u;
     for (uint w = 0u; w < words && n < stored; ++w) {
         uint bits = tile_mask[w];
         while (bits != 0u && n < stored) {
@@ -115,8 +119,10 @@ void main() {
             if (touches_box(spheres[i], box_lo, box_hi)) {
                 indices[offset + n] = cull.limits.y + i;
                 n += 1u;
+                // Ascending: the lights with a shadow view are the list's first ones.
+                shadowed += i < cull.limits.z ? 1u : 0u;
             }
         }
     }
-    grid.cells[(slice * cull.dims.y + tile.y) * cull.dims.x + tile.x] = uvec2(offset, stored);
+    grid.cells[(slice * cull.dims.y + tile.y) * cull.dims.x + tile.x] = uvec4(offset, stored, shadowed, 0u);
 }

@@ -40,6 +40,60 @@ vec3 lights_heat(uint lights, vec3 n, vec3 v) {
     return heat * (0.5 + 0.5 * clamp(dot(n, v), 0.0, 1.0));
 }
 
+// What shade_surface knows of the point it shades.
+struct ShadedPoint {
+    vec3 albedo;
+    float metallic;
+    float roughness;
+    int light_model;
+    vec3 n;
+    vec3 v;
+    vec3 world_pos;
+    bool receives_shadows;
+};
+
+// The light of `radiance` arriving along `l` that `p` reflects toward the eye.
+vec3 reflected(ShadedPoint p, vec3 l, vec3 radiance, vec3 compensation) {
+    if (p.light_model == LIGHT_MODEL_BLINN_PHONG) {
+        return blinn_phong(p.albedo, p.roughness, p.n, p.v, l, radiance);
+    }
+    BrdfTerms t = brdf_terms(p.albedo, p.metallic, p.roughness, p.n, p.v, l);
+    return (t.specular * compensation + t.diffuse) * t.n_dot_l * radiance;
+}
+
+// What light `i` adds at `p`, without a shadow lookup.
+vec3 light_unshadowed(uint i, ShadedPoint p, vec3 compensation) {
+    vec3 l;
+    vec3 radiance = incoming_light(frame_lights.lights[i], p.world_pos, l);
+    return reflected(p, l, radiance, compensation);
+}
+
+#if COAL_SHADOW_FILTERS != 0
+// What light `i` adds at `p` through the sun's shadow map (the first light, directional).
+vec3 light_sun(uint i, ShadedPoint p, vec3 compensation) {
+    Light light = frame_lights.lights[i];
+    vec3 l;
+    vec3 radiance = incoming_light(light, p.world_pos, l);
+    if (p.receives_shadows) {
+        uint view = uint(max(light.cone.z, 0.0));
+        radiance *= shadow_visibility(sun_shadow_map, sun_shadow_depth, sun_shadow_nearest, view, false, p.world_pos, p.n, l);
+    }
+    return reflected(p, l, radiance, compensation);
+}
+
+// What light `i` adds at `p` through its regions of the shadow atlas.
+vec3 light_atlas(uint i, ShadedPoint p, vec3 compensation) {
+    Light light = frame_lights.lights[i];
+    vec3 l;
+    vec3 radiance = incoming_light(light, p.world_pos, l);
+    if (p.receives_shadows) {
+        uint view = uint(max(light.cone.z, 0.0));
+        radiance *= shadow_visibility(shadow_atlas, shadow_atlas_depth, shadow_atlas_nearest, view, true, p.world_pos, p.n, l);
+    }
+    return reflected(p, l, radiance, compensation);
+}
+#endif
+
 // `light_model`: LIGHT_MODEL_PBR (Cook-Torrance GGX, see brdf.glsl) or LIGHT_MODEL_BLINN_PHONG.
 // `occlusion` (1: none) darkens the ambient light only; direct light has its shadows. `pixel`:
 // where in the framebuffer the point shows (its cluster).
@@ -54,41 +108,56 @@ vec3 shade_surface(vec3 albedo, float metallic, float roughness, int light_model
     vec2 dfg = textureLod(dfg_lut, dfg_lut_uv(n_dot_v, roughness, vec2(textureSize(dfg_lut, 0))), 0.0).rg;
     vec3 compensation = frame.light_count.y != 0u ? dfg_energy_compensation(f0, dfg) : vec3(1.0);
     vec3 color = vec3(0.0);
+    ShadedPoint surface = ShadedPoint(albedo, metallic, roughness, light_model, n, v, world_pos, receives_shadows);
     uint looped = 0u;
 #if COAL_LIGHT_LOOP != 0
     uint count = min(frame.light_count.x, uint(MAX_LIGHTS));
-#if COAL_LIGHT_LOOP == 2
-    // The directional lights, then the cluster's: its list holds indices in ascending order, so
-    // the sum runs in the same order as over every light.
     uint directional = min(frame.clusters.w, count);
-    uvec2 cell = cluster_grid.cells[cluster_index(pixel, world_pos)];
-    uint lights = directional + cell.y;
-    for (uint k = 0u; k < lights; ++k) {
-        uint i = k < directional ? k : cluster_lights.indices[cell.x + k - directional];
-        if (i >= count) {
-            continue;
-        }
-#else
-    for (uint i = 0u; i < count; ++i) {
-#endif
-        looped += 1u;
-        Light light = frame_lights.lights[i];
-        vec3 l;
-        vec3 radiance = incoming_light(light, world_pos, l);
+    // Lights with a shadow view come first in each group and get their own loops, so lights
+    // without one never pay for the lookup (CPU devices run both sides of a branch).
+    uint first = 0u;
 #if COAL_SHADOW_FILTERS != 0
-        // Only where the light reaches does its shadow view need a look.
-        int shadow = int(light.cone.z);
-        if (shadow >= 0 && receives_shadows && max(radiance.r, max(radiance.g, radiance.b)) > 0.0) {
-            radiance *= shadow_visibility(uint(shadow), world_pos, n, l);
-        }
-#endif
-        if (light_model == LIGHT_MODEL_BLINN_PHONG) {
-            color += blinn_phong(albedo, roughness, n, v, l, radiance);
-        } else {
-            BrdfTerms t = brdf_terms(albedo, metallic, roughness, n, v, l);
-            color += (t.specular * compensation + t.diffuse) * t.n_dot_l * radiance;
-        }
+    if (frame.shadows.y != 0u && directional > 0u) {
+        color += light_sun(0u, surface, compensation);
+        first = 1u;
+        looped += 1u;
     }
+#endif
+    for (uint i = first; i < directional; ++i) {
+        color += light_unshadowed(i, surface, compensation);
+        looped += 1u;
+    }
+#if COAL_LIGHT_LOOP == 2
+    // The cluster's lights: ascending indices, so the sum runs in the same order as over every
+    // light.
+    uvec4 cell = cluster_grid.cells[cluster_index(pixel, world_pos)];
+#if COAL_SHADOW_FILTERS != 0
+    for (uint k = 0u; k < cell.z; ++k) {
+        color += light_atlas(min(cluster_lights.indices[cell.x + k], count - 1u), surface, compensation);
+    }
+    uint unshadowed = cell.z;
+#else
+    uint unshadowed = 0u;
+#endif
+    for (uint k = unshadowed; k < cell.y; ++k) {
+        color += light_unshadowed(min(cluster_lights.indices[cell.x + k], count - 1u), surface, compensation);
+    }
+    looped += cell.y;
+#else
+    uint shadowed_end = min(directional + frame.shadows.z, count);
+#if COAL_SHADOW_FILTERS != 0
+    for (uint i = directional; i < shadowed_end; ++i) {
+        color += light_atlas(i, surface, compensation);
+    }
+    uint unshadowed = shadowed_end;
+#else
+    uint unshadowed = directional;
+#endif
+    for (uint i = unshadowed; i < count; ++i) {
+        color += light_unshadowed(i, surface, compensation);
+    }
+    looped += count - directional;
+#endif
 #endif
 #ifdef COAL_DEBUG_CLUSTERS
     return lights_heat(looped, n, v);

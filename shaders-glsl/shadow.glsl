@@ -34,53 +34,29 @@ struct ShadowView {
     uvec4 map;
 };
 
-layout(std430, set = 0, binding = 11) readonly buffer ShadowViews {
-    ShadowView views[];
+// A uniform block, not a storage buffer: CPU devices load uniform data far faster, and every
+// lookup reads its view. vk-backend checks the device's uniform range holds it.
+#define MAX_SHADOW_VIEWS 64
+layout(std140, set = 0, binding = 11) uniform ShadowViews {
+    ShadowView views[MAX_SHADOW_VIEWS];
 } shadow_views;
 
-// One bilinear compare tap (a hardware 2x2 PCF) of image `map`.
-float shadow_tap(uint map, vec3 coord) {
-    if (map == 0u) {
-        return texture(sun_shadow_map, coord);
-    }
-    return texture(shadow_atlas, coord);
-}
-
-// One nearest compare tap: `shadow_filter=off`.
-float shadow_tap_nearest(uint map, vec3 coord) {
-    if (map == 0u) {
-        return texture(sun_shadow_nearest, coord);
-    }
-    return texture(shadow_atlas_nearest, coord);
-}
-
-// Raw depth, for PCSS's blocker search.
-float shadow_depth(uint map, vec2 uv) {
-    if (map == 0u) {
-        return textureLod(sun_shadow_depth, uv, 0.0).r;
-    }
-    return textureLod(shadow_atlas_depth, uv, 0.0).r;
-}
-
-vec2 shadow_size(uint map) {
-    if (map == 0u) {
-        return vec2(textureSize(sun_shadow_map, 0));
-    }
-    return vec2(textureSize(shadow_atlas, 0));
-}
-
 // 16 Poisson taps of `radius` texels around `uv`, kept inside `tile`.
-float shadow_poisson(uint map, vec2 uv, float depth, float radius, vec2 texel, vec4 tile) {
+float shadow_poisson(sampler2DShadow map, vec2 uv, float depth, float radius, vec2 texel, vec4 tile) {
     float sum = 0.0;
     for (int i = 0; i < 16; ++i) {
-        sum += shadow_tap(map, vec3(clamp(uv + POISSON16[i] * radius * texel, tile.xy, tile.zw), depth));
+        sum += texture(map, vec3(clamp(uv + POISSON16[i] * radius * texel, tile.xy, tile.zw), depth));
     }
     return sum / 16.0;
 }
 
-// Fraction of light reaching `world_pos` (1 lit, 0 shadowed) in shadow view `index`; `l` is the
-// unit vector toward the light.
-float shadow_visibility(uint index, vec3 world_pos, vec3 n, vec3 l) {
+// Fraction of light reaching `world_pos` (1 lit, 0 shadowed) in shadow view `index`, whose image
+// `map` is bound through three samplers: comparing bilinearly, raw depth, comparing the nearest
+// texel (the sun's map or the atlas: each call site names its image, so no lookup branches
+// between the two, which CPU devices would run both sides of). `cubes`: the view may be a point
+// light's (its face then depends on `l`, the unit vector toward the light).
+float shadow_visibility(sampler2DShadow map, sampler2D map_depth, sampler2DShadow map_nearest, uint index,
+                        bool cubes, vec3 world_pos, vec3 n, vec3 l) {
 #if COAL_SHADOW_FILTERS == 0
     return 1.0;
 #else
@@ -89,8 +65,7 @@ float shadow_visibility(uint index, vec3 world_pos, vec3 n, vec3 l) {
     }
     vec4 params = shadow_views.views[index].params;
     vec4 extra = shadow_views.views[index].extra;
-    uint map = shadow_views.views[index].map.x;
-    bool cube = extra.x > 1.5;
+    bool cube = cubes && extra.x > 1.5;
     bool perspective = params.z > 0.5;
     int face = cube ? shadow_cube_face(-l) : 0;
     mat4 clip_from_world = shadow_views.views[index].faces[face];
@@ -108,7 +83,7 @@ float shadow_visibility(uint index, vec3 world_pos, vec3 n, vec3 l) {
     if (any(lessThan(face_uv, vec2(0.0))) || any(greaterThan(face_uv, vec2(1.0))) || ndc.z > 1.0) {
         return 1.0;
     }
-    vec2 size = shadow_size(map);
+    vec2 size = vec2(textureSize(map, 0));
     vec2 texel = 1.0 / size;
     vec4 rect = shadow_views.views[index].rects[face];
     vec2 uv = shadow_rect_uv(rect, face_uv);
@@ -117,13 +92,13 @@ float shadow_visibility(uint index, vec3 world_pos, vec3 n, vec3 l) {
 #if SHADOW_HAS(SHADOW_FILTER_OFF)
     if (filter_mode == SHADOW_FILTER_OFF) {
         // One nearest texel, compared: hard, aliased edges (the cheapest lookup).
-        return shadow_tap_nearest(map, vec3(clamp(uv, tile.xy, tile.zw), ndc.z));
+        return texture(map_nearest, vec3(clamp(uv, tile.xy, tile.zw), ndc.z));
     }
 #endif
 #if SHADOW_HAS(SHADOW_FILTER_HW2X2)
     if (filter_mode == SHADOW_FILTER_HW2X2) {
         // The sampler compares with linear filtering: one tap is a 2x2 PCF in hardware.
-        return shadow_tap(map, vec3(clamp(uv, tile.xy, tile.zw), ndc.z));
+        return texture(map, vec3(clamp(uv, tile.xy, tile.zw), ndc.z));
     }
 #endif
     float sum = 0.0;
@@ -134,7 +109,7 @@ float shadow_visibility(uint index, vec3 world_pos, vec3 n, vec3 l) {
         for (int y = 0; y < 4; ++y) {
             for (int x = 0; x < 4; ++x) {
                 vec2 at = clamp(uv + (vec2(x, y) - 1.5) * texel, tile.xy, tile.zw);
-                sum += shadow_tap(map, vec3(at, ndc.z));
+                sum += texture(map, vec3(at, ndc.z));
             }
         }
         return sum / 16.0;
@@ -157,7 +132,7 @@ float shadow_visibility(uint index, vec3 world_pos, vec3 n, vec3 l) {
         float blockers = 0.0;
         float blocker_depth = 0.0;
         for (int i = 0; i < 16; ++i) {
-            float d = shadow_depth(map, clamp(uv + POISSON16[i] * search * texel, tile.xy, tile.zw));
+            float d = textureLod(map_depth, clamp(uv + POISSON16[i] * search * texel, tile.xy, tile.zw), 0.0).r;
             if (d < ndc.z) {
                 blockers += 1.0;
                 blocker_depth += d;
@@ -173,13 +148,13 @@ float shadow_visibility(uint index, vec3 world_pos, vec3 n, vec3 l) {
 #if SHADOW_HAS(SHADOW_FILTER_PCF3X3)
     for (int y = -1; y <= 1; ++y) {
         for (int x = -1; x <= 1; ++x) {
-            sum += shadow_tap(map, vec3(clamp(uv + vec2(x, y) * texel, tile.xy, tile.zw), ndc.z));
+            sum += texture(map, vec3(clamp(uv + vec2(x, y) * texel, tile.xy, tile.zw), ndc.z));
         }
     }
     return sum / 9.0;
 #else
     // A filter this variant was not built for: the nearest variant would be a bug upstream.
-    return shadow_tap(map, vec3(clamp(uv, tile.xy, tile.zw), ndc.z));
+    return texture(map, vec3(clamp(uv, tile.xy, tile.zw), ndc.z));
 #endif
 #endif
 }

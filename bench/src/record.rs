@@ -20,7 +20,9 @@ use coal_engine::{Aabb, Camera, MeshData};
 use coal_runtime::CliError;
 use coal_vk::context::{Device, DeviceDesc, Instance, InstanceDesc, Validation};
 use coal_vk::instances::{FrameInstances, InstanceBinding};
-use coal_vk::passes::frame_set::{write_frame_set, FrameSetContents, FrameUniforms, GpuLight};
+use coal_vk::passes::frame_set::{
+    write_frame_set, FrameSetContents, FrameUniforms, GpuLight, SHADOW_VIEWS_BYTES,
+};
 use coal_vk::passes::ForwardPass;
 use coal_vk::pipelines::{DescriptorPool, PipelineCache};
 use coal_vk::renderer::{GpuScene, Renderer};
@@ -221,7 +223,7 @@ struct ForwardRig {
     // Kept alive for the frame set; never read on the CPU.
     _frame_pool: DescriptorPool,
     _uniforms: Buffer,
-    _lights: Buffer,
+    _lights: (Buffer, Buffer),
     _shadow_map: Image,
     _shadow_sampler: Sampler,
     _raw_depth_sampler: Sampler,
@@ -255,7 +257,7 @@ impl ForwardRig {
             device,
             2,
             &[
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 1 },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 2 },
                 vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 2 },
                 vk::DescriptorPoolSize {
                     ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
@@ -276,11 +278,16 @@ impl ForwardRig {
             BufferDesc::gpu(std::mem::size_of::<GpuLight>() as u64, vk::BufferUsageFlags::STORAGE_BUFFER)
                 .name("bench lights"),
         )?;
+        let shadow_views = Buffer::new(
+            device,
+            BufferDesc::upload(SHADOW_VIEWS_BYTES, vk::BufferUsageFlags::UNIFORM_BUFFER)
+                .name("bench shadow views"),
+        )?;
         let contents = FrameSetContents {
             uniforms: uniforms.raw,
             lights: lights.raw,
             clusters: [lights.raw; 2],
-            shadow_views: lights.raw,
+            shadow_views: shadow_views.raw,
             shadow_maps: [None, None],
             fallback: shadow_map.view,
             samplers: [shadow_sampler.raw, raw_depth_sampler.raw, shadow_sampler.raw],
@@ -297,7 +304,7 @@ impl ForwardRig {
             instance_set,
             _frame_pool: frame_pool,
             _uniforms: uniforms,
-            _lights: lights,
+            _lights: (lights, shadow_views),
             _shadow_map: shadow_map,
             _shadow_sampler: shadow_sampler,
             _raw_depth_sampler: raw_depth_sampler,

@@ -19,8 +19,10 @@ const DFG_BINDING: u32 = 1 + SHADOW_BINDINGS;
 /// Binding of the shaded lights; the culling pass's grid and index list and the shadow views
 /// follow.
 const LIGHTS_BINDING: u32 = DFG_BINDING + 1;
-/// Storage buffers after the DFG table.
-const STORAGE_BINDINGS: u32 = 4;
+/// Storage buffers after the DFG table: the lights, the culling pass's grid and index list.
+const STORAGE_BINDINGS: u32 = 3;
+/// The shadow views' uniform block, after them.
+const SHADOW_VIEWS_BINDING: u32 = LIGHTS_BINDING + STORAGE_BINDINGS;
 
 /// One light as the shaders see it: `Light` in shaders-glsl/frame.glsl.
 #[repr(C)]
@@ -78,9 +80,14 @@ pub struct FrameUniforms {
     pub cluster_depth: [f32; 4],
     /// The output's width and height in pixels.
     pub viewport: [f32; 4],
-    /// x: shadow views in the views buffer.
+    /// x: shadow views in the views buffer, y: 1 when the first light has the sun's shadow
+    /// map, z: point and spot lights with a shadow view (the first ones after the directional).
     pub shadows: [u32; 4],
 }
+
+/// Bytes of the shadow views' uniform block: `MAX_SHADOW_VIEWS` views (shaders-glsl/shadow.glsl).
+pub const SHADOW_VIEWS_BYTES: u64 =
+    (coal_engine::plan::MAX_SHADOW_VIEWS * std::mem::size_of::<GpuShadowView>()) as u64;
 
 /// One shadow view as the shaders see it: `ShadowView` in shaders-glsl/shadow.glsl.
 #[repr(C)]
@@ -136,6 +143,7 @@ pub fn frame_set_layout(device: &std::sync::Arc<Device>) -> VkResult<DescriptorS
     for b in LIGHTS_BINDING..LIGHTS_BINDING + STORAGE_BINDINGS {
         bindings.push(binding(b, vk::DescriptorType::STORAGE_BUFFER, fragment));
     }
+    bindings.push(binding(SHADOW_VIEWS_BINDING, vk::DescriptorType::UNIFORM_BUFFER, fragment));
     DescriptorSetLayout::new(device, &bindings, "frame set layout")
 }
 
@@ -147,7 +155,7 @@ pub struct FrameSetContents {
     pub lights: vk::Buffer,
     /// The culling pass's grid and index list; without culling any storage buffer (unread).
     pub clusters: [vk::Buffer; 2],
-    /// The shadow views ([`GpuShadowView`] each).
+    /// The shadow views: a uniform buffer of [`SHADOW_VIEWS_BYTES`].
     pub shadow_views: vk::Buffer,
     /// The sun's shadow map and the atlas; `fallback` stands in for one the frame lacks.
     pub shadow_maps: [Option<vk::ImageView>; 2],
@@ -164,12 +172,8 @@ pub struct FrameSetContents {
 pub fn write_frame_set(device: &Device, set: vk::DescriptorSet, contents: &FrameSetContents) {
     let whole = |buffer| [vk::DescriptorBufferInfo { buffer, offset: 0, range: vk::WHOLE_SIZE }];
     let uniforms = whole(contents.uniforms);
-    let storage = [
-        whole(contents.lights),
-        whole(contents.clusters[0]),
-        whole(contents.clusters[1]),
-        whole(contents.shadow_views),
-    ];
+    let storage = [whole(contents.lights), whole(contents.clusters[0]), whole(contents.clusters[1])];
+    let views = whole(contents.shadow_views);
     let images: Vec<[vk::DescriptorImageInfo; 1]> = (0..SHADOW_BINDINGS as usize)
         .map(|k| {
             [vk::DescriptorImageInfo {
@@ -195,6 +199,7 @@ pub fn write_frame_set(device: &Device, set: vk::DescriptorSet, contents: &Frame
     for (k, info) in storage.iter().enumerate() {
         writes.push(write(LIGHTS_BINDING + k as u32, vk::DescriptorType::STORAGE_BUFFER).buffer_info(info));
     }
+    writes.push(write(SHADOW_VIEWS_BINDING, vk::DescriptorType::UNIFORM_BUFFER).buffer_info(&views));
     // SAFETY: no submitted frame uses the set (caller's contract); the buffers, views and
     // samplers are alive for the frame.
     unsafe { device.raw.update_descriptor_sets(&writes, &[]) };

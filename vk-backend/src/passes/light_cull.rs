@@ -16,7 +16,8 @@ use std::sync::Arc;
 pub struct CullConstants {
     /// Tiles across, tiles down, depth slices, spheres.
     pub dims: [u32; 4],
-    /// Capacity of the index list, the first point or spot light's index among the lights.
+    /// Capacity of the index list, the first point or spot light's index among the lights, and
+    /// how many of the spheres (the first) belong to lights with a shadow view.
     pub limits: [u32; 4],
     /// The grid's depth slicing.
     pub depth: [f32; 4],

@@ -58,9 +58,9 @@ impl Renderer {
         let (images, imported_before) = self.resolve_images(slot, plan, target, &uploads)?;
         let aspect = size.0 as f32 / size.1.max(1) as f32;
         let skybox = self.scene.as_ref().is_some_and(|s| s.skybox.is_some());
-        let uniforms = frame_uniforms(frame, plan, size, skybox);
+        let (layout, cull) = self.slots[slot].lights.write(&self.device, frame, plan)?;
+        let uniforms = frame_uniforms(frame, plan, size, skybox, layout);
         self.slots[slot].uniforms.write(0, bytemuck::bytes_of(&uniforms));
-        let cull = self.slots[slot].lights.write(&self.device, frame, plan)?;
         self.warn_light_cap(frame, plan);
         if plan.finite_checks.is_some() {
             self.prepare_finite_checks(slot)?;

@@ -3,8 +3,8 @@
 //! written by the pass), made and grown as frames need them.
 
 use crate::context::Device;
-use crate::error::VkResult;
-use crate::passes::frame_set::{GpuLight, GpuShadowView};
+use crate::error::{VkError, VkResult};
+use crate::passes::frame_set::{GpuLight, GpuShadowView, SHADOW_VIEWS_BYTES};
 use crate::passes::light_cull::CullConstants;
 use crate::resources::{Buffer, BufferDesc};
 use ash::vk;
@@ -16,6 +16,19 @@ use std::sync::Arc;
 /// (fewer when the frame has fewer point and spot lights). A cluster past the list's end keeps
 /// the lights that fit.
 pub(super) const AVERAGE_CLUSTER_LIGHTS: usize = 256;
+
+/// How a frame's lights lie in the light buffer: the directional ones first (the one with the
+/// sun's shadow map first of all), then the point and spot lights, those with a shadow view
+/// before the others.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct LightLayout {
+    /// Directional lights.
+    pub directional: usize,
+    /// Whether the first directional light has the sun's shadow map.
+    pub sun_shadow: bool,
+    /// Point and spot lights with a shadow view.
+    pub local_shadowed: usize,
+}
 
 /// The light buffers of one frame slot.
 pub(super) struct SlotLights {
@@ -37,8 +50,14 @@ impl SlotLights {
             .name(format!("lights (slot {index})"));
         let spheres = BufferDesc::upload((MAX_LIGHTS * 16) as u64, storage)
             .name(format!("light spheres (slot {index})"));
-        let views = (MAX_SHADOW_VIEWS * std::mem::size_of::<GpuShadowView>()) as u64;
-        let views = BufferDesc::upload(views, storage).name(format!("shadow views (slot {index})"));
+        let limit = u64::from(device.properties.limits.max_uniform_buffer_range);
+        if limit < SHADOW_VIEWS_BYTES {
+            return Err(VkError::NoDevice(format!(
+                "the device's uniform buffers hold {limit} bytes; the shadow views need {SHADOW_VIEWS_BYTES}"
+            )));
+        }
+        let views = BufferDesc::upload(SHADOW_VIEWS_BYTES, vk::BufferUsageFlags::UNIFORM_BUFFER)
+            .name(format!("shadow views (slot {index})"));
         Ok(SlotLights {
             lights: Buffer::new(device, lights)?,
             spheres: Buffer::new(device, spheres)?,
@@ -49,36 +68,51 @@ impl SlotLights {
     }
 
     /// Writes the lights `plan` shades (its previous frame in this slot has retired), and their
-    /// spheres when it culls them; returns the culling pass's constants then.
+    /// spheres when it culls them; returns how the lights are laid out, and the culling pass's
+    /// constants when there is one.
     pub fn write(
         &mut self,
         device: &Arc<Device>,
         frame: &FrameScene,
         plan: &FramePlan,
-    ) -> VkResult<Option<CullConstants>> {
+    ) -> VkResult<(LightLayout, Option<CullConstants>)> {
         let selection = &plan.lights;
-        let packed: Vec<GpuLight> = (selection.order.iter())
-            .map(|&i| GpuLight::new(&frame.lights[i], plan.shadow_views.iter().position(|v| v.light == i)))
-            .collect();
+        let view_of = |i: usize| plan.shadow_views.iter().position(|v| v.light == i);
+        // In each group the lights with a shadow view come first: the shaders loop over those
+        // with a shadow lookup and over the rest without one (a branch per light would cost
+        // every light the lookup on CPU devices, which run both sides of a branch).
+        let shadowed_first = |lights: &[usize]| {
+            let (mut with, without): (Vec<usize>, Vec<usize>) =
+                lights.iter().partition(|&&i| view_of(i).is_some());
+            let shadowed = with.len();
+            with.extend(without);
+            (with, shadowed)
+        };
+        let (directional, sun) = shadowed_first(&selection.order[..selection.directional]);
+        let (local, local_shadowed) = shadowed_first(selection.local());
+        let packed: Vec<GpuLight> =
+            directional.iter().chain(&local).map(|&i| GpuLight::new(&frame.lights[i], view_of(i))).collect();
         self.lights.write(0, bytemuck::cast_slice(&packed));
+        let layout = LightLayout { directional: directional.len(), sun_shadow: sun > 0, local_shadowed };
         let views: Vec<GpuShadowView> =
             plan.shadow_views.iter().take(MAX_SHADOW_VIEWS).map(GpuShadowView::new).collect();
         self.shadow_views.write(0, bytemuck::cast_slice(&views));
-        let LightLoop::Clustered(grid) = &selection.shading else { return Ok(None) };
-        let local = selection.local();
+        let LightLoop::Clustered(grid) = &selection.shading else { return Ok((layout, None)) };
         let spheres: Vec<[f32; 4]> = (local.iter())
             .map(|&i| light_sphere(&frame.lights[i]).map_or([0.0; 4], |(c, r)| grid.sphere(c, r).to_array()))
             .collect();
         self.spheres.write(0, bytemuck::cast_slice(&spheres));
         let capacity = grid.count() * local.len().clamp(1, AVERAGE_CLUSTER_LIGHTS);
         self.reserve(device, grid.count(), capacity)?;
-        let first = selection.directional as u32;
-        Ok(Some(CullConstants::new(grid, local.len() as u32, first, capacity as u32)))
+        let first = directional.len() as u32;
+        let mut constants = CullConstants::new(grid, local.len() as u32, first, capacity as u32);
+        constants.limits[2] = local_shadowed as u32;
+        Ok((layout, Some(constants)))
     }
 
     /// Makes the grid hold `clusters` cells and the index list `capacity` entries at least.
     fn reserve(&mut self, device: &Arc<Device>, clusters: usize, capacity: usize) -> VkResult<()> {
-        let grid_bytes = 16 + 8 * clusters as u64;
+        let grid_bytes = 16 + 16 * clusters as u64;
         let index_bytes = 4 * capacity as u64;
         let fits = |b: &[Buffer; 2]| b[0].desc.size >= grid_bytes && b[1].desc.size >= index_bytes;
         if self.clusters.as_ref().is_some_and(fits) {

@@ -83,7 +83,8 @@ impl FrameSlot {
             device,
             SETS_PER_FRAME,
             &[
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 4 },
+                // The frame sets' uniforms and shadow views.
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 8 },
                 vk::DescriptorPoolSize {
                     // The finite checks' counters, the instance set's two buffers, and a few
                     // frame sets' and light-cull sets' three each.

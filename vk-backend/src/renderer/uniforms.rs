@@ -1,6 +1,7 @@
 //! The frame's uniform block: camera, environment, light counts, the froxel grid and how many
 //! shadow views the views buffer holds.
 
+use super::lights::LightLayout;
 use crate::passes::frame_set::FrameUniforms;
 use coal_engine::frame::FrameScene;
 use coal_engine::material::LightModel;
@@ -13,15 +14,16 @@ pub(super) fn frame_uniforms(
     plan: &FramePlan,
     size: (u32, u32),
     skybox: bool,
+    layout: LightLayout,
 ) -> FrameUniforms {
     let aspect = size.0 as f32 / size.1.max(1) as f32;
     let lights = &plan.lights;
     let (clusters, cluster_depth) = match &lights.shading {
         LightLoop::Clustered(grid) => {
             let [x, y, z] = grid.dims;
-            ([x, y, z, lights.directional as u32], grid.depth_params())
+            ([x, y, z, layout.directional as u32], grid.depth_params())
         }
-        _ => ([1, 1, 1, lights.directional as u32], [1.0, 0.0, 0.0, 0.0]),
+        _ => ([1, 1, 1, layout.directional as u32], [1.0, 0.0, 0.0, 0.0]),
     };
     FrameUniforms {
         view_proj: frame.camera.view_projection(aspect).to_cols_array_2d(),
@@ -43,6 +45,11 @@ pub(super) fn frame_uniforms(
         clusters,
         cluster_depth,
         viewport: [size.0 as f32, size.1 as f32, 0.0, 0.0],
-        shadows: [plan.shadow_views.len().min(MAX_SHADOW_VIEWS) as u32, 0, 0, 0],
+        shadows: [
+            plan.shadow_views.len().min(MAX_SHADOW_VIEWS) as u32,
+            layout.sun_shadow as u32,
+            layout.local_shadowed as u32,
+            0,
+        ],
     }
 }

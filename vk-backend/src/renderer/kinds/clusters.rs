@@ -34,7 +34,7 @@ impl FramePass for LightCulling {
             return;
         };
         // The sizes are the slot's buffers' least: the executor binds its own, made to fit.
-        let cells = 16 + 8 * grid.count() as u64;
+        let cells = 16 + 16 * grid.count() as u64;
         let mut grid_buffer =
             p.graph.import_buffer(BufferDesc::new("light grid", cells), Access::StorageRead);
         let entries = 4 * (grid.count() * p.lights.local().len()).max(1) as u64;
