@@ -6,6 +6,7 @@
 
 // engine/src/plan/lights.rs: MAX_LIGHTS.
 #define MAX_LIGHTS 4096
+#define HEAD_LIGHTS 64u
 #define LIGHT_DIRECTIONAL 0u
 #define LIGHT_POINT 1u
 #define LIGHT_SPOT 2u
@@ -47,6 +48,9 @@ layout(set = 0, binding = 0) uniform FrameUniforms {
     // shadow map, z: point and spot lights with a shadow view (they come first after the
     // directional lights).
     uvec4 shadows;
+    // The first HEAD_LIGHTS lights again: the loops over every light read them from here, which
+    // CPU devices load far faster than frame_lights.
+    Light head[HEAD_LIGHTS];
 } frame;
 
 // The directional light's shadow map and the atlas of every spot and point light's faces, each

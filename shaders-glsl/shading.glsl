@@ -27,6 +27,16 @@ uint cluster_index(vec2 pixel, vec3 world_pos) {
     return (slice * dims.y + t.y) * dims.x + t.x;
 }
 
+// Adds what lights `begin` to `end` (uniform bounds) bring through `shade`, reading the first
+// HEAD_LIGHTS from the frame uniforms and the rest from the light buffer.
+#define SHADE_LIGHTS(begin, end, shade)                                   \
+    for (uint i = (begin); i < min((end), HEAD_LIGHTS); ++i) {             \
+        color += shade(frame.head[i], surface, compensation);             \
+    }                                                                     \
+    for (uint i = max((begin), HEAD_LIGHTS); i < (end); ++i) {             \
+        color += shade(frame_lights.lights[i], surface, compensation);    \
+    }
+
 #define LIGHT_MODEL_PBR 0
 #define LIGHT_MODEL_BLINN_PHONG 1
 
@@ -61,17 +71,18 @@ vec3 reflected(ShadedPoint p, vec3 l, vec3 radiance, vec3 compensation) {
     return (t.specular * compensation + t.diffuse) * t.n_dot_l * radiance;
 }
 
-// What light `i` adds at `p`, without a shadow lookup.
-vec3 light_unshadowed(uint i, ShadedPoint p, vec3 compensation) {
+// What `light` adds at `p`, without a shadow lookup.
+vec3 light_unshadowed(Light light, ShadedPoint p, vec3 compensation) {
     vec3 l;
-    vec3 radiance = incoming_light(frame_lights.lights[i], p.world_pos, l);
+    vec3 radiance = incoming_light(light, p.world_pos, l);
     return reflected(p, l, radiance, compensation);
 }
 
 #if COAL_SHADOW_FILTERS != 0
-// What light `i` adds at `p` through the sun's shadow map (the first light, directional).
-vec3 light_sun(uint i, ShadedPoint p, vec3 compensation) {
-    Light light = frame_lights.lights[i];
+// What the first light adds at `p` through the sun's shadow map (it is directional; its copy in
+// the frame uniforms is read).
+vec3 light_sun(ShadedPoint p, vec3 compensation) {
+    Light light = frame.head[0];
     vec3 l;
     vec3 radiance = incoming_light(light, p.world_pos, l);
     if (p.receives_shadows) {
@@ -81,9 +92,8 @@ vec3 light_sun(uint i, ShadedPoint p, vec3 compensation) {
     return reflected(p, l, radiance, compensation);
 }
 
-// What light `i` adds at `p` through its regions of the shadow atlas.
-vec3 light_atlas(uint i, ShadedPoint p, vec3 compensation) {
-    Light light = frame_lights.lights[i];
+// What `light` adds at `p` through its regions of the shadow atlas.
+vec3 light_atlas(Light light, ShadedPoint p, vec3 compensation) {
     vec3 l;
     vec3 radiance = incoming_light(light, p.world_pos, l);
     if (p.receives_shadows) {
@@ -118,44 +128,38 @@ vec3 shade_surface(vec3 albedo, float metallic, float roughness, int light_model
     uint first = 0u;
 #if COAL_SHADOW_FILTERS != 0
     if (frame.shadows.y != 0u && directional > 0u) {
-        color += light_sun(0u, surface, compensation);
+        color += light_sun(surface, compensation);
         first = 1u;
         looped += 1u;
     }
 #endif
-    for (uint i = first; i < directional; ++i) {
-        color += light_unshadowed(i, surface, compensation);
-        looped += 1u;
-    }
+    SHADE_LIGHTS(first, directional, light_unshadowed)
+    looped += directional - first;
 #if COAL_LIGHT_LOOP == 2
     // The cluster's lights: ascending indices, so the sum runs in the same order as over every
     // light.
     uvec4 cell = cluster_grid.cells[cluster_index(pixel, world_pos)];
 #if COAL_SHADOW_FILTERS != 0
     for (uint k = 0u; k < cell.z; ++k) {
-        color += light_atlas(min(cluster_lights.indices[cell.x + k], count - 1u), surface, compensation);
+        color += light_atlas(frame_lights.lights[min(cluster_lights.indices[cell.x + k], count - 1u)], surface, compensation);
     }
     uint unshadowed = cell.z;
 #else
     uint unshadowed = 0u;
 #endif
     for (uint k = unshadowed; k < cell.y; ++k) {
-        color += light_unshadowed(min(cluster_lights.indices[cell.x + k], count - 1u), surface, compensation);
+        color += light_unshadowed(frame_lights.lights[min(cluster_lights.indices[cell.x + k], count - 1u)], surface, compensation);
     }
     looped += cell.y;
 #else
     uint shadowed_end = min(directional + frame.shadows.z, count);
 #if COAL_SHADOW_FILTERS != 0
-    for (uint i = directional; i < shadowed_end; ++i) {
-        color += light_atlas(i, surface, compensation);
-    }
+    SHADE_LIGHTS(directional, shadowed_end, light_atlas)
     uint unshadowed = shadowed_end;
 #else
     uint unshadowed = directional;
 #endif
-    for (uint i = unshadowed; i < count; ++i) {
-        color += light_unshadowed(i, surface, compensation);
-    }
+    SHADE_LIGHTS(unshadowed, count, light_unshadowed)
     looped += count - directional;
 #endif
 #endif

@@ -35,10 +35,7 @@ fn demo_graph_has_shadow_forward_post_and_output_passes() {
         assert!(passes.iter().any(|p| p == expected), "{expected} missing from {passes:?}");
     }
     let forward = passes.iter().position(|p| p == "forward").unwrap();
-    // The demo's three point and spot lights are culled into clusters before anything shades.
-    let early = |p: &&String| p.starts_with("shadow") || *p == "clear light grid" || *p == "light culling";
-    assert!(passes.iter().take(forward).all(|p| early(&p)), "shadows and culling come first: {passes:?}");
-    assert_eq!(passes[..2], ["clear light grid", "light culling"], "{passes:?}");
+    assert!(passes.iter().take(forward).all(|p| p.starts_with("shadow")), "shadows come first: {passes:?}");
     assert_eq!(passes.last().map(String::as_str), Some("readback"));
 }
 
@@ -55,10 +52,6 @@ fn bloom_off_removes_the_bloom_chain() {
     assert!(!passes.iter().any(|p| p.starts_with("bloom")), "{passes:?}");
     assert_eq!(
         pass_names(&["--set", "bloom=off", "--set", "shadows=off"]),
-        ["clear light grid", "light culling", "forward", "tonemap", "readback"]
-    );
-    assert_eq!(
-        pass_names(&["--set", "bloom=off", "--set", "shadows=off", "--set", "light_clusters=off"]),
         ["forward", "tonemap", "readback"]
     );
 }
@@ -92,9 +85,17 @@ fn a_frame_without_light_culling_says_why() {
         ),
         "{text}"
     );
+    // The demo's three point and spot lights are too few to cull.
     let o = coal(&["graph"]);
     let text = String::from_utf8_lossy(&o.stdout);
-    assert!(!text.contains("light culling [LightCull] culled"), "{text}");
+    assert!(
+        text.contains("light culling [LightCull] culled: 3 point or spot lights in view, fewer than 8"),
+        "{text}"
+    );
+    // Sixteen spot lights are culled into clusters before anything shades.
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/scenes/shadow_spots16.scene.ron");
+    let passes = pass_names(&["--scene", scene.to_str().unwrap(), "--set", "bloom=off"]);
+    assert_eq!(passes[..2], ["clear light grid", "light culling"], "{passes:?}");
 }
 
 #[test]

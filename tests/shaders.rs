@@ -93,8 +93,8 @@ fn lit_shaders_compile_only_the_shadow_filters_and_light_loop_a_frame_uses() {
             none < unshadowed && unshadowed < pcf && pcf < all,
             "{name}: {none} {unshadowed} {pcf} {all}"
         );
-        // The clustered loop adds the cluster lookup to the loop over every light.
+        // The clustered loop is code of its own (lists instead of the loops over every light).
         let clustered = size(name, "4", "2");
-        assert!(pcf < clustered, "{name}: {pcf} {clustered}");
+        assert!(none < clustered && clustered != pcf, "{name}: {none} {pcf} {clustered}");
     }
 }

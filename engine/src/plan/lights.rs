@@ -18,6 +18,11 @@ use glam::{Mat4, Vec3, Vec4};
 /// pass's per-tile bit mask (`MAX_LIGHTS` in shaders-glsl/frame.glsl).
 pub const MAX_LIGHTS: usize = 4096;
 
+/// Point and spot lights in view from which a frame culls them into clusters. With fewer, the
+/// loop over every light reads each light once for all pixels, while a cluster's list makes
+/// each pixel fetch its own: on lavapipe the demo's three lights took 1.5x as long clustered.
+pub const MIN_CULLED_LIGHTS: usize = 8;
+
 /// The largest range a light is shaded with: a light of infinite range reaches this far. Its
 /// square stays a finite float.
 pub const MAX_LIGHT_RANGE: f32 = 1e18;
@@ -165,8 +170,12 @@ fn unculled_reason(
     if settings.force_passes {
         return None;
     }
-    if local.len() == 1 {
-        return Some("one point or spot light: every pixel loops over it".to_owned());
+    if local.len() < MIN_CULLED_LIGHTS {
+        return Some(format!(
+            "{} point or spot light{} in view, fewer than {MIN_CULLED_LIGHTS}: every pixel loops over them",
+            local.len(),
+            if local.len() == 1 { "" } else { "s" }
+        ));
     }
     let everywhere = local.iter().all(|&i| {
         light_sphere(&frame.lights[i])

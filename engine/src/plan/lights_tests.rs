@@ -158,7 +158,8 @@ fn directional_lights_come_first_and_lights_out_of_view_are_left_out() {
     let selection = LightSelection::new(&frame(lights), &RenderSettings::default(), 1.0);
     assert_eq!(selection.order, vec![1, 0, 3, 5]);
     assert_eq!((selection.directional, selection.out_of_view, selection.invalid), (1, 1, 1));
-    assert!(matches!(selection.shading, LightLoop::Clustered(_)), "{:?}", selection.unculled);
+    // Three point lights: fewer than culling pays for.
+    assert_eq!(selection.shading, LightLoop::All);
     assert_eq!(selection.position(3), Some(2));
     assert_eq!(selection.position(2), None);
 }
@@ -190,13 +191,19 @@ fn frames_cull_only_when_culling_can_skip_a_light_somewhere() {
         assert_eq!(selection.unculled.is_none(), matches!(selection.shading, LightLoop::Clustered(_)));
         selection.unculled
     };
-    let small = || vec![point(Vec3::new(0.0, 1.0, 0.0), 1.0), point(Vec3::new(3.0, 1.0, -4.0), 1.0)];
+    let small = || -> Vec<FrameLight> {
+        (0..MIN_CULLED_LIGHTS).map(|i| point(Vec3::new(i as f32 - 4.0, 1.0, -(i as f32)), 1.0)).collect()
+    };
     assert_eq!(reason(small(), &[]), None);
+    let few = small()[..MIN_CULLED_LIGHTS - 1].to_vec();
+    assert!(reason(few, &[]).unwrap().contains("fewer than"), "below the threshold: no culling");
     assert!(reason(small(), &["light_clusters=off"]).unwrap().contains("light_clusters=off"));
-    assert!(reason(vec![point(Vec3::ZERO, 1.0)], &[]).unwrap().contains("one point or spot light"));
+    assert!(reason(vec![point(Vec3::ZERO, 1.0)], &[]).unwrap().contains("1 point or spot light in view"));
     let sun = FrameLight::directional(Vec3::NEG_Y, Vec3::ONE, 1.0);
     assert!(reason(vec![sun], &[]).unwrap().contains("directional lights reach every pixel"));
-    let everywhere = vec![point(Vec3::ZERO, 1e4), point(Vec3::ONE, f32::INFINITY)];
+    let everywhere: Vec<FrameLight> = (0..MIN_CULLED_LIGHTS)
+        .map(|i| point(Vec3::splat(i as f32), if i == 0 { f32::INFINITY } else { 1e4 }))
+        .collect();
     assert!(reason(everywhere.clone(), &[]).unwrap().contains("every cluster"));
     assert_eq!(reason(everywhere, &["force_passes=on"]), None);
     let nothing = LightSelection::new(&frame(Vec::new()), &RenderSettings::default(), 1.0);

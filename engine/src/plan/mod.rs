@@ -13,6 +13,7 @@ mod shadow;
 
 pub use lights::{
     light_sphere, shaded_range, ClusterGrid, LightLoop, LightSelection, MAX_LIGHTS, MAX_LIGHT_RANGE,
+    MIN_CULLED_LIGHTS,
 };
 pub use shadow::{
     cube_face_axes, filter_code, requested_faces, screen_coverage, shadow_view, shadow_view_alone,

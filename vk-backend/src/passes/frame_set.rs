@@ -83,7 +83,13 @@ pub struct FrameUniforms {
     /// x: shadow views in the views buffer, y: 1 when the first light has the sun's shadow
     /// map, z: point and spot lights with a shadow view (the first ones after the directional).
     pub shadows: [u32; 4],
+    /// The first [`HEAD_LIGHTS`] lights again: the loops over every light read them from here,
+    /// uniform data CPU devices load far faster than the light buffer.
+    pub head: [GpuLight; HEAD_LIGHTS],
 }
+
+/// Lights the frame uniforms repeat (`HEAD_LIGHTS` in shaders-glsl/frame.glsl).
+pub const HEAD_LIGHTS: usize = 64;
 
 /// Bytes of the shadow views' uniform block: `MAX_SHADOW_VIEWS` views (shaders-glsl/shadow.glsl).
 pub const SHADOW_VIEWS_BYTES: u64 =

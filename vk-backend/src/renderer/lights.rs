@@ -4,7 +4,7 @@
 
 use crate::context::Device;
 use crate::error::{VkError, VkResult};
-use crate::passes::frame_set::{GpuLight, GpuShadowView, SHADOW_VIEWS_BYTES};
+use crate::passes::frame_set::{GpuLight, GpuShadowView, HEAD_LIGHTS, SHADOW_VIEWS_BYTES};
 use crate::passes::light_cull::CullConstants;
 use crate::resources::{Buffer, BufferDesc};
 use ash::vk;
@@ -20,7 +20,7 @@ pub(super) const AVERAGE_CLUSTER_LIGHTS: usize = 256;
 /// How a frame's lights lie in the light buffer: the directional ones first (the one with the
 /// sun's shadow map first of all), then the point and spot lights, those with a shadow view
 /// before the others.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy)]
 pub(super) struct LightLayout {
     /// Directional lights.
     pub directional: usize,
@@ -28,6 +28,8 @@ pub(super) struct LightLayout {
     pub sun_shadow: bool,
     /// Point and spot lights with a shadow view.
     pub local_shadowed: usize,
+    /// The first lights as packed, for the frame uniforms.
+    pub head: [GpuLight; HEAD_LIGHTS],
 }
 
 /// The light buffers of one frame slot.
@@ -93,7 +95,12 @@ impl SlotLights {
         let packed: Vec<GpuLight> =
             directional.iter().chain(&local).map(|&i| GpuLight::new(&frame.lights[i], view_of(i))).collect();
         self.lights.write(0, bytemuck::cast_slice(&packed));
-        let layout = LightLayout { directional: directional.len(), sun_shadow: sun > 0, local_shadowed };
+        let mut head = [GpuLight::default(); HEAD_LIGHTS];
+        for (slot, light) in head.iter_mut().zip(&packed) {
+            *slot = *light;
+        }
+        let layout =
+            LightLayout { directional: directional.len(), sun_shadow: sun > 0, local_shadowed, head };
         let views: Vec<GpuShadowView> =
             plan.shadow_views.iter().take(MAX_SHADOW_VIEWS).map(GpuShadowView::new).collect();
         self.shadow_views.write(0, bytemuck::cast_slice(&views));

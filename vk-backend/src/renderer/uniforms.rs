@@ -51,5 +51,6 @@ pub(super) fn frame_uniforms(
             layout.local_shadowed as u32,
             0,
         ],
+        head: layout.head,
     }
 }

@@ -651,6 +651,7 @@ fn the_lit_shaders_loop_over_lights_only_as_the_frame_needs() {
     // One light: the loop over every light, and no culling pass.
     assert_eq!(bits(vec![point(Vec3::ZERO)]), LightLoop::All);
     assert_eq!(light_loop_bits(&LightLoop::All), 0);
-    // Two small ones: clustered.
-    assert!(matches!(bits(vec![point(Vec3::ZERO), point(Vec3::X * 2.0)]), LightLoop::Clustered(_)));
+    // Enough small ones: clustered.
+    let many = (0..coal_engine::plan::MIN_CULLED_LIGHTS).map(|i| point(Vec3::X * i as f32 * 0.5)).collect();
+    assert!(matches!(bits(many), LightLoop::Clustered(_)));
 }
