@@ -66,20 +66,31 @@ layout(set = 0, binding = 6) uniform sampler2DShadow shadow_atlas_nearest;
 // albedo for f0 = 0, g = for f0 = 1.
 layout(set = 0, binding = 7) uniform sampler2D dfg_lut;
 
-// The shaded lights: light_count.x of them, directional ones first.
-layout(std430, set = 0, binding = 8) readonly buffer FrameLights {
-    Light lights[];
-} frame_lights;
+// The shaded lights: light_count.x of them, directional ones first, four texels each (the
+// members of Light in order). Texel buffers, not storage buffers: CPU devices gather texels in
+// one vector load but read a storage buffer lane by lane (vk-backend/src/resources/texel_buffer.rs).
+layout(set = 0, binding = 8) uniform samplerBuffer frame_lights;
 // What the light-culling pass wrote (light_cull.comp): a counter, then per cluster the offset
 // and count of its point and spot lights in cluster_lights, and how many of them (the first)
 // have a shadow view.
-layout(std430, set = 0, binding = 9) readonly buffer ClusterGrid {
-    uvec4 header;
-    uvec4 cells[];
-} cluster_grid;
+layout(set = 0, binding = 9) uniform usamplerBuffer cluster_grid;
 // The clusters' lights, as indices into frame_lights.
-layout(std430, set = 0, binding = 10) readonly buffer ClusterLights {
-    uint indices[];
-} cluster_lights;
+layout(set = 0, binding = 10) uniform usamplerBuffer cluster_lights;
+
+Light light_at(uint i) {
+    int t = 4 * int(i);
+    return Light(texelFetch(frame_lights, t), texelFetch(frame_lights, t + 1), texelFetch(frame_lights, t + 2),
+                 texelFetch(frame_lights, t + 3));
+}
+
+// Cluster c's offset, light count and shadowed light count (after the grid's counter).
+uvec4 cluster_cell(uint c) {
+    return texelFetch(cluster_grid, int(c) + 1);
+}
+
+// The index of the light at position k of the culled lists.
+uint cluster_light(uint k) {
+    return texelFetch(cluster_lights, int(k)).x;
+}
 
 #endif

@@ -34,7 +34,7 @@ uint cluster_index(vec2 pixel, vec3 world_pos) {
         color += shade(frame.head[i], surface, compensation);             \
     }                                                                     \
     for (uint i = max((begin), HEAD_LIGHTS); i < (end); ++i) {             \
-        color += shade(frame_lights.lights[i], surface, compensation);    \
+        color += shade(light_at(i), surface, compensation);                \
     }
 
 #define LIGHT_MODEL_PBR 0
@@ -138,17 +138,17 @@ vec3 shade_surface(vec3 albedo, float metallic, float roughness, int light_model
 #if COAL_LIGHT_LOOP == 2
     // The cluster's lights: ascending indices, so the sum runs in the same order as over every
     // light.
-    uvec4 cell = cluster_grid.cells[cluster_index(pixel, world_pos)];
+    uvec4 cell = cluster_cell(cluster_index(pixel, world_pos));
 #if COAL_SHADOW_FILTERS != 0
     for (uint k = 0u; k < cell.z; ++k) {
-        color += light_atlas(frame_lights.lights[min(cluster_lights.indices[cell.x + k], count - 1u)], surface, compensation);
+        color += light_atlas(light_at(min(cluster_light(cell.x + k), count - 1u)), surface, compensation);
     }
     uint unshadowed = cell.z;
 #else
     uint unshadowed = 0u;
 #endif
     for (uint k = unshadowed; k < cell.y; ++k) {
-        color += light_unshadowed(frame_lights.lights[min(cluster_lights.indices[cell.x + k], count - 1u)], surface, compensation);
+        color += light_unshadowed(light_at(min(cluster_light(cell.x + k), count - 1u)), surface, compensation);
     }
     looped += cell.y;
 #else

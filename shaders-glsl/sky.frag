@@ -42,7 +42,7 @@ void main() {
     color = mix(color, frame.ground_ambient.rgb, smoothstep(0.0, -0.3, up));
     // The first directional light is the sun (directional lights come first).
     if (frame.clusters.w > 0u && frame.light_count.x > 0u) {
-        Light light = frame_lights.lights[0];
+        Light light = frame.head[0];
         float c = max(dot(dir, -light.direction_kind.xyz), 0.0);
         color += light.radiance.rgb * (0.02 * pow(c, 8.0) + 0.5 * pow(c, 2000.0));
     }

@@ -72,6 +72,10 @@ pub enum BenchCommand {
         /// default).
         #[arg(long = "lights")]
         light_counts: Vec<usize>,
+        /// A render setting for every row, KEY=VALUE (repeatable; after each row's own, so it
+        /// wins): `--set light_clusters=32x18x24`.
+        #[arg(long = "set")]
+        set: Vec<String>,
     },
     /// Lua scripting: scripted entities each updating their transform from Lua every frame;
     /// microseconds per entity update and allocations per frame.
@@ -169,7 +173,7 @@ impl BenchCommand {
                     ..Default::default()
                 })?
             }
-            BenchCommand::Frame { scene, frames, sizes, light_counts } => {
+            BenchCommand::Frame { scene, frames, sizes, light_counts, set } => {
                 let defaults = crate::frame::FrameOptions::default();
                 crate::frame::frame(&crate::frame::FrameOptions {
                     scene,
@@ -180,6 +184,7 @@ impl BenchCommand {
                     } else {
                         light_counts
                     },
+                    set,
                     ..defaults
                 })?
             }

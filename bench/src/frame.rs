@@ -29,6 +29,8 @@ pub struct FrameOptions {
     pub sizes: Vec<(u32, u32)>,
     /// Light counts of the forward/deferred rows.
     pub light_counts: Vec<usize>,
+    /// Settings (`KEY=VALUE`) every row takes after its own.
+    pub set: Vec<String>,
 }
 
 impl Default for FrameOptions {
@@ -39,6 +41,7 @@ impl Default for FrameOptions {
             warmup: 2,
             sizes: vec![(1280, 720), (1920, 1080)],
             light_counts: vec![1, 16, 64, 256, 1024],
+            set: Vec::new(),
         }
     }
 }
@@ -104,6 +107,8 @@ fn settings(assignments: &[String]) -> Result<RenderSettings, CliError> {
 /// `coal bench frame`: renders every configuration and returns the table.
 pub fn frame(options: &FrameOptions) -> Result<String, CliError> {
     let started = Instant::now();
+    // A bad --set fails before anything is rendered.
+    settings(&options.set)?;
     let mut scene = loaded(options)?;
     let first_size = options.sizes.first().copied().unwrap_or((1280, 720));
     let mut session = Session::new(&scene, first_size)?;
@@ -135,7 +140,8 @@ pub fn frame(options: &FrameOptions) -> Result<String, CliError> {
                     None => lights::restore_lights(scene),
                 }
                 let t = Instant::now();
-                let trace = session.run(scene, &settings(&v.set)?, options.warmup, frames, 1.0 / 60.0)?;
+                let set: Vec<String> = v.set.iter().chain(&options.set).cloned().collect();
+                let trace = session.run(scene, &settings(&set)?, options.warmup, frames, 1.0 / 60.0)?;
                 let stats = RunStats::from_trace(&trace, frames as usize, cpu_stage);
                 eprintln!(
                     "{} ms a frame, {} GPU ms ({:.1} s)",
@@ -190,6 +196,9 @@ fn report(options: &FrameOptions, device: &str, rows: &[Row], seconds: f64) -> S
         options.warmup,
         coal_vk::renderer::FRAMES_IN_FLIGHT
     );
+    if !options.set.is_empty() {
+        let _ = writeln!(out, "every row with {}", options.set.join(" "));
+    }
     out += "frame ms: median wall time from one frame's start to the next. CPU ms: median per frame of each \
             stage (record: summed over the worker threads; begin: Renderer::begin_frame, the wait for a free \
             frame slot and the read-back of its timestamps). GPU ms: median per pass from timestamp queries \

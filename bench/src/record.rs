@@ -26,7 +26,7 @@ use coal_vk::passes::frame_set::{
 use coal_vk::passes::ForwardPass;
 use coal_vk::pipelines::{DescriptorPool, PipelineCache};
 use coal_vk::renderer::{GpuScene, Renderer};
-use coal_vk::resources::{Buffer, BufferDesc, Image, ImageDesc, Sampler, SamplerDesc};
+use coal_vk::resources::{Buffer, BufferDesc, Image, ImageDesc, Sampler, SamplerDesc, TexelBuffer};
 use coal_vk::targets::{HeadlessTarget, DEPTH_FORMAT};
 use coal_vk::{vk, ShaderLibrary, VkError};
 use rayon::prelude::*;
@@ -223,7 +223,7 @@ struct ForwardRig {
     // Kept alive for the frame set; never read on the CPU.
     _frame_pool: DescriptorPool,
     _uniforms: Buffer,
-    _lights: (Buffer, Buffer),
+    _lights: ([TexelBuffer; 3], Buffer),
     _shadow_map: Image,
     _shadow_sampler: Sampler,
     _raw_depth_sampler: Sampler,
@@ -259,6 +259,7 @@ impl ForwardRig {
             &[
                 vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 2 },
                 vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 2 },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_TEXEL_BUFFER, descriptor_count: 3 },
                 vk::DescriptorPoolSize {
                     ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
                     descriptor_count: 7,
@@ -273,11 +274,20 @@ impl ForwardRig {
         let raw_depth_sampler = Sampler::new(device, SamplerDesc::NEAREST_CLAMP, "bench raw depth sampler")?;
         let dfg = coal_vk::dfg::DfgLut::generate(device, &shaders)?;
         // Bound, never read: the rig records and never submits.
-        let lights = Buffer::new(
-            device,
-            BufferDesc::gpu(std::mem::size_of::<GpuLight>() as u64, vk::BufferUsageFlags::STORAGE_BUFFER)
-                .name("bench lights"),
-        )?;
+        let texels = |name: &str, format: vk::Format, bytes: u64| {
+            let size = (std::mem::size_of::<GpuLight>() as u64).max(bytes);
+            TexelBuffer::new(
+                device,
+                BufferDesc::gpu(size, vk::BufferUsageFlags::empty()).name(name),
+                format,
+                bytes,
+            )
+        };
+        let lights = [
+            texels("bench lights", vk::Format::R32G32B32A32_SFLOAT, 16)?,
+            texels("bench light grid", vk::Format::R32G32B32A32_UINT, 16)?,
+            texels("bench light indices", vk::Format::R32_UINT, 4)?,
+        ];
         let shadow_views = Buffer::new(
             device,
             BufferDesc::upload(SHADOW_VIEWS_BYTES, vk::BufferUsageFlags::UNIFORM_BUFFER)
@@ -285,8 +295,8 @@ impl ForwardRig {
         )?;
         let contents = FrameSetContents {
             uniforms: uniforms.raw,
-            lights: lights.raw,
-            clusters: [lights.raw; 2],
+            lights: lights[0].view,
+            clusters: [lights[1].view, lights[2].view],
             shadow_views: shadow_views.raw,
             shadow_maps: [None, None],
             fallback: shadow_map.view,

@@ -254,7 +254,8 @@ impl FrameResources {
             pass.read(map, Access::DepthSampled);
         }
         if let Some(clusters) = &self.clusters {
-            pass.read(&clusters.grid, Access::StorageRead).read(&clusters.indices, Access::StorageRead);
+            // Texel buffers, read through texelFetch.
+            pass.read(&clusters.grid, Access::Sampled).read(&clusters.indices, Access::Sampled);
         }
     }
 }

@@ -19,10 +19,10 @@ const DFG_BINDING: u32 = 1 + SHADOW_BINDINGS;
 /// Binding of the shaded lights; the culling pass's grid and index list and the shadow views
 /// follow.
 const LIGHTS_BINDING: u32 = DFG_BINDING + 1;
-/// Storage buffers after the DFG table: the lights, the culling pass's grid and index list.
-const STORAGE_BINDINGS: u32 = 3;
+/// Texel buffers after the DFG table: the lights, the culling pass's grid and index list.
+const TEXEL_BINDINGS: u32 = 3;
 /// The shadow views' uniform block, after them.
-const SHADOW_VIEWS_BINDING: u32 = LIGHTS_BINDING + STORAGE_BINDINGS;
+const SHADOW_VIEWS_BINDING: u32 = LIGHTS_BINDING + TEXEL_BINDINGS;
 
 /// One light as the shaders see it: `Light` in shaders-glsl/frame.glsl.
 #[repr(C)]
@@ -146,8 +146,8 @@ pub fn frame_set_layout(device: &std::sync::Arc<Device>) -> VkResult<DescriptorS
     for b in 1..=DFG_BINDING {
         bindings.push(binding(b, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, fragment));
     }
-    for b in LIGHTS_BINDING..LIGHTS_BINDING + STORAGE_BINDINGS {
-        bindings.push(binding(b, vk::DescriptorType::STORAGE_BUFFER, fragment));
+    for b in LIGHTS_BINDING..LIGHTS_BINDING + TEXEL_BINDINGS {
+        bindings.push(binding(b, vk::DescriptorType::UNIFORM_TEXEL_BUFFER, fragment));
     }
     bindings.push(binding(SHADOW_VIEWS_BINDING, vk::DescriptorType::UNIFORM_BUFFER, fragment));
     DescriptorSetLayout::new(device, &bindings, "frame set layout")
@@ -157,10 +157,11 @@ pub fn frame_set_layout(device: &std::sync::Arc<Device>) -> VkResult<DescriptorS
 pub struct FrameSetContents {
     /// The uniform block ([`FrameUniforms`]).
     pub uniforms: vk::Buffer,
-    /// The shaded lights ([`GpuLight`] each).
-    pub lights: vk::Buffer,
-    /// The culling pass's grid and index list; without culling any storage buffer (unread).
-    pub clusters: [vk::Buffer; 2],
+    /// The shaded lights ([`GpuLight`] each) as `vec4` texels.
+    pub lights: vk::BufferView,
+    /// The culling pass's grid (`uvec4` texels) and index list (`uint` texels); without
+    /// culling any views of those formats (unread).
+    pub clusters: [vk::BufferView; 2],
     /// The shadow views: a uniform buffer of [`SHADOW_VIEWS_BYTES`].
     pub shadow_views: vk::Buffer,
     /// The sun's shadow map and the atlas; `fallback` stands in for one the frame lacks.
@@ -178,7 +179,7 @@ pub struct FrameSetContents {
 pub fn write_frame_set(device: &Device, set: vk::DescriptorSet, contents: &FrameSetContents) {
     let whole = |buffer| [vk::DescriptorBufferInfo { buffer, offset: 0, range: vk::WHOLE_SIZE }];
     let uniforms = whole(contents.uniforms);
-    let storage = [whole(contents.lights), whole(contents.clusters[0]), whole(contents.clusters[1])];
+    let texels = [[contents.lights], [contents.clusters[0]], [contents.clusters[1]]];
     let views = whole(contents.shadow_views);
     let images: Vec<[vk::DescriptorImageInfo; 1]> = (0..SHADOW_BINDINGS as usize)
         .map(|k| {
@@ -202,8 +203,11 @@ pub fn write_frame_set(device: &Device, set: vk::DescriptorSet, contents: &Frame
         writes.push(write(1 + k as u32, vk::DescriptorType::COMBINED_IMAGE_SAMPLER).image_info(info));
     }
     writes.push(write(DFG_BINDING, vk::DescriptorType::COMBINED_IMAGE_SAMPLER).image_info(&dfg));
-    for (k, info) in storage.iter().enumerate() {
-        writes.push(write(LIGHTS_BINDING + k as u32, vk::DescriptorType::STORAGE_BUFFER).buffer_info(info));
+    for (k, view) in texels.iter().enumerate() {
+        writes.push(
+            write(LIGHTS_BINDING + k as u32, vk::DescriptorType::UNIFORM_TEXEL_BUFFER)
+                .texel_buffer_view(view),
+        );
     }
     writes.push(write(SHADOW_VIEWS_BINDING, vk::DescriptorType::UNIFORM_BUFFER).buffer_info(&views));
     // SAFETY: no submitted frame uses the set (caller's contract); the buffers, views and

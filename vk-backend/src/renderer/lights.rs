@@ -6,7 +6,7 @@ use crate::context::Device;
 use crate::error::{VkError, VkResult};
 use crate::passes::frame_set::{GpuLight, GpuShadowView, HEAD_LIGHTS, SHADOW_VIEWS_BYTES};
 use crate::passes::light_cull::CullConstants;
-use crate::resources::{Buffer, BufferDesc};
+use crate::resources::{Buffer, BufferDesc, TexelBuffer};
 use ash::vk;
 use coal_engine::frame::FrameScene;
 use coal_engine::plan::{light_sphere, FramePlan, LightLoop, MAX_LIGHTS, MAX_SHADOW_VIEWS};
@@ -34,23 +34,32 @@ pub(super) struct LightLayout {
 
 /// The light buffers of one frame slot.
 pub(super) struct SlotLights {
-    /// [`GpuLight`]s, [`MAX_LIGHTS`] of them.
-    pub lights: Buffer,
+    /// [`GpuLight`]s, [`MAX_LIGHTS`] of them, as `vec4` texels (four per light).
+    pub lights: TexelBuffer,
     /// The point and spot lights' spheres in cluster space (`vec4` each).
     spheres: Buffer,
     /// [`GpuShadowView`]s, [`MAX_SHADOW_VIEWS`] of them.
     pub shadow_views: Buffer,
-    /// The culling pass's grid (a counter, then offset and count per cluster) and index list.
-    clusters: Option<[Buffer; 2]>,
+    /// The culling pass's grid (a counter, then offset and count per cluster, `uvec4` texels)
+    /// and index list (`uint` texels).
+    clusters: Option<[TexelBuffer; 2]>,
+    /// One-texel stand-ins for the grid and the index list before the first culled frame (a
+    /// frame without culling never reads them, but the frame set binds something of their
+    /// formats).
+    unculled: [TexelBuffer; 2],
     index: usize,
 }
 
+/// The grid's texels (`uvec4`) and the index list's (`uint`).
+const GRID_FORMAT: (vk::Format, u64) = (vk::Format::R32G32B32A32_UINT, 16);
+const INDEX_FORMAT: (vk::Format, u64) = (vk::Format::R32_UINT, 4);
+
 impl SlotLights {
     pub fn new(device: &Arc<Device>, index: usize) -> VkResult<SlotLights> {
-        let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
-        let lights = BufferDesc::upload((MAX_LIGHTS * std::mem::size_of::<GpuLight>()) as u64, storage)
-            .name(format!("lights (slot {index})"));
-        let spheres = BufferDesc::upload((MAX_LIGHTS * 16) as u64, storage)
+        let lights =
+            BufferDesc::upload((MAX_LIGHTS * std::mem::size_of::<GpuLight>()) as u64, Default::default())
+                .name(format!("lights (slot {index})"));
+        let spheres = BufferDesc::upload((MAX_LIGHTS * 16) as u64, vk::BufferUsageFlags::STORAGE_BUFFER)
             .name(format!("light spheres (slot {index})"));
         let limit = u64::from(device.properties.limits.max_uniform_buffer_range);
         if limit < SHADOW_VIEWS_BYTES {
@@ -60,11 +69,16 @@ impl SlotLights {
         }
         let views = BufferDesc::upload(SHADOW_VIEWS_BYTES, vk::BufferUsageFlags::UNIFORM_BUFFER)
             .name(format!("shadow views (slot {index})"));
+        let unculled = |(format, bytes): (vk::Format, u64), what: &str| {
+            let desc = BufferDesc::gpu(bytes, Default::default()).name(format!("no {what} (slot {index})"));
+            TexelBuffer::new(device, desc, format, bytes)
+        };
         Ok(SlotLights {
-            lights: Buffer::new(device, lights)?,
+            lights: TexelBuffer::new(device, lights, vk::Format::R32G32B32A32_SFLOAT, 16)?,
             spheres: Buffer::new(device, spheres)?,
             shadow_views: Buffer::new(device, views)?,
             clusters: None,
+            unculled: [unculled(GRID_FORMAT, "light grid")?, unculled(INDEX_FORMAT, "light indices")?],
             index,
         })
     }
@@ -94,7 +108,7 @@ impl SlotLights {
         let (local, local_shadowed) = shadowed_first(selection.local());
         let packed: Vec<GpuLight> =
             directional.iter().chain(&local).map(|&i| GpuLight::new(&frame.lights[i], view_of(i))).collect();
-        self.lights.write(0, bytemuck::cast_slice(&packed));
+        self.lights.buffer.write(0, bytemuck::cast_slice(&packed));
         let mut head = [GpuLight::default(); HEAD_LIGHTS];
         for (slot, light) in head.iter_mut().zip(&packed) {
             *slot = *light;
@@ -109,7 +123,8 @@ impl SlotLights {
             .map(|&i| light_sphere(&frame.lights[i]).map_or([0.0; 4], |(c, r)| grid.sphere(c, r).to_array()))
             .collect();
         self.spheres.write(0, bytemuck::cast_slice(&spheres));
-        let capacity = grid.count() * local.len().clamp(1, AVERAGE_CLUSTER_LIGHTS);
+        let texels = device.properties.limits.max_texel_buffer_elements as usize;
+        let capacity = (grid.count() * local.len().clamp(1, AVERAGE_CLUSTER_LIGHTS)).min(texels);
         self.reserve(device, grid.count(), capacity)?;
         let first = directional.len() as u32;
         let mut constants = CullConstants::new(grid, local.len() as u32, first, capacity as u32);
@@ -119,36 +134,44 @@ impl SlotLights {
 
     /// Makes the grid hold `clusters` cells and the index list `capacity` entries at least.
     fn reserve(&mut self, device: &Arc<Device>, clusters: usize, capacity: usize) -> VkResult<()> {
-        let grid_bytes = 16 + 16 * clusters as u64;
-        let index_bytes = 4 * capacity as u64;
-        let fits = |b: &[Buffer; 2]| b[0].desc.size >= grid_bytes && b[1].desc.size >= index_bytes;
+        let grid_bytes = GRID_FORMAT.1 * (1 + clusters as u64);
+        let index_bytes = INDEX_FORMAT.1 * capacity.max(1) as u64;
+        let fits = |b: &[TexelBuffer; 2]| {
+            b[0].buffer.desc.size >= grid_bytes && b[1].buffer.desc.size >= index_bytes
+        };
         if self.clusters.as_ref().is_some_and(fits) {
             return Ok(());
         }
         let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
         let slot = self.index;
+        let grid = BufferDesc::gpu(grid_bytes, usage).name(format!("light grid (slot {slot})"));
+        let indices = BufferDesc::gpu(index_bytes, usage).name(format!("light indices (slot {slot})"));
         // Dropped buffers are retired: destroyed once the frames that use them have finished.
         self.clusters = Some([
-            Buffer::new(
-                device,
-                BufferDesc::gpu(grid_bytes, usage).name(format!("light grid (slot {slot})")),
-            )?,
-            Buffer::new(
-                device,
-                BufferDesc::gpu(index_bytes, usage).name(format!("light indices (slot {slot})")),
-            )?,
+            TexelBuffer::new(device, grid, GRID_FORMAT.0, GRID_FORMAT.1)?,
+            TexelBuffer::new(device, indices, INDEX_FORMAT.0, INDEX_FORMAT.1)?,
         ]);
         Ok(())
     }
 
     /// The spheres, grid and index list as the culling pass binds them, once made.
     pub fn cull_buffers(&self) -> Option<[vk::Buffer; 3]> {
-        self.clusters.as_ref().map(|[grid, indices]| [self.spheres.raw, grid.raw, indices.raw])
+        self.clusters.as_ref().map(|[grid, indices]| [self.spheres.raw, grid.buffer.raw, indices.buffer.raw])
     }
 
-    /// The grid and index list the lit passes read; the light buffer stands in before the
-    /// first culled frame (a frame without culling never reads them).
+    /// The grid and index list the lit passes read, or their stand-ins before the first culled
+    /// frame.
+    fn cluster_texels(&self) -> &[TexelBuffer; 2] {
+        self.clusters.as_ref().unwrap_or(&self.unculled)
+    }
+
+    /// The grid's and the index list's buffers (the graph's barriers name them).
     pub fn cluster_buffers(&self) -> [vk::Buffer; 2] {
-        self.clusters.as_ref().map_or([self.lights.raw; 2], |[grid, indices]| [grid.raw, indices.raw])
+        self.cluster_texels().each_ref().map(|t| t.buffer.raw)
+    }
+
+    /// The grid's and the index list's views (the frame set binds them).
+    pub fn cluster_views(&self) -> [vk::BufferView; 2] {
+        self.cluster_texels().each_ref().map(|t| t.view)
     }
 }

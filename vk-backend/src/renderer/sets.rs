@@ -22,8 +22,8 @@ impl Renderer {
         let frame_slot = &self.slots[slot];
         let contents = FrameSetContents {
             uniforms: frame_slot.uniforms.raw,
-            lights: frame_slot.lights.lights.raw,
-            clusters: frame_slot.lights.cluster_buffers(),
+            lights: frame_slot.lights.lights.view,
+            clusters: frame_slot.lights.cluster_views(),
             shadow_views: frame_slot.lights.shadow_views.raw,
             shadow_maps: [view(plan.shadow_maps.sun), view(plan.shadow_maps.atlas)],
             fallback: self.dummy_depth.view,

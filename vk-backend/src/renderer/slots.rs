@@ -87,10 +87,12 @@ impl FrameSlot {
                 vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 8 },
                 vk::DescriptorPoolSize {
                     // The finite checks' counters, the instance set's two buffers, and a few
-                    // frame sets' and light-cull sets' three each.
+                    // light-cull sets' three each.
                     ty: vk::DescriptorType::STORAGE_BUFFER,
                     descriptor_count: coal_engine::plan::MAX_FINITE_CHECKS as u32 + 2 + 24,
                 },
+                // A few frame sets' lights, light grid and index list.
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_TEXEL_BUFFER, descriptor_count: 24 },
                 vk::DescriptorPoolSize {
                     ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
                     descriptor_count: SETS_PER_FRAME * 2,

@@ -1,8 +1,9 @@
-//! GPU resources described by `*Desc` values: buffers, images, samplers.
+//! GPU resources described by `*Desc` values: buffers, texel buffers, images, samplers.
 
 mod buffer;
 mod image;
 mod sampler;
+mod texel_buffer;
 
 pub use buffer::{Buffer, BufferDesc, MemoryLocation};
 pub use image::{
@@ -10,3 +11,4 @@ pub use image::{
     UnboundImage,
 };
 pub use sampler::{Sampler, SamplerDesc};
+pub use texel_buffer::TexelBuffer;
