@@ -28,10 +28,13 @@ layout(push_constant) uniform Cull {
     vec4 view;
 } cull;
 
-// Each point and spot light's bounding sphere in cluster space: xyz centre, w radius.
-layout(std430, set = 0, binding = 0) readonly buffer Spheres {
-    vec4 spheres[];
-};
+// Each point and spot light's bounding sphere in cluster space: xyz centre, w radius. A texel
+// buffer: CPU devices gather it in one vector load (vk-backend/src/resources/texel_buffer.rs).
+layout(set = 0, binding = 0) uniform samplerBuffer spheres;
+
+vec4 sphere(uint i) {
+    return texelFetch(spheres, int(i));
+}
 layout(std430, set = 0, binding = 1) buffer Grid {
     // x: index-list entries taken so far (zeroed before the pass).
     uvec4 header;
@@ -71,7 +74,7 @@ void main() {
     float z_near = cluster_slice_depth(0u, cull.depth);
     float z_far = cluster_slice_depth(cull.dims.z, cull.depth);
     for (uint i = t; i < count; i += GROUP) {
-        vec4 s = spheres[i];
+        vec4 s = sphere(i);
         bool outside = s.z + s.w < z_near || s.z - s.w > z_far;
         if (ortho) {
             outside = outside || any(lessThan(s.xy + s.w, lo)) || any(greaterThan(s.xy - s.w, hi));
@@ -103,7 +106,7 @@ void main() {
         while (bits != 0u) {
             uint i = w * 32u + uint(findLSB(bits));
             bits &= bits - 1u;
-            hits += touches_box(spheres[i], box_lo, box_hi) ? 1u : 0u;
+            hits += touches_box(sphere(i), box_lo, box_hi) ? 1u : 0u;
         }
     }
     uint offset = atomicAdd(grid.header.x, hits);
@@ -116,7 +119,7 @@ void main() {
         while (bits != 0u && n < stored) {
             uint i = w * 32u + uint(findLSB(bits));
             bits &= bits - 1u;
-            if (touches_box(spheres[i], box_lo, box_hi)) {
+            if (touches_box(sphere(i), box_lo, box_hi)) {
                 indices[offset + n] = cull.limits.y + i;
                 n += 1u;
                 // Ascending: the lights with a shadow view are the list's first ones.

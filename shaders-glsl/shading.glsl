@@ -40,6 +40,23 @@ uint cluster_index(vec2 pixel, vec3 world_pos) {
 #define LIGHT_MODEL_PBR 0
 #define LIGHT_MODEL_BLINN_PHONG 1
 
+// The light models the pass's surfaces use (vk-backend's lit variant): 1, PBR only; 2,
+// Blinn-Phong only; 3, either, per pixel. CPU devices run both sides of a branch: a pass that
+// shades one model should carry only its code.
+#ifndef COAL_LIGHT_MODELS
+#define COAL_LIGHT_MODELS 3
+#endif
+
+bool is_blinn_phong(int light_model) {
+#if COAL_LIGHT_MODELS == 1
+    return false;
+#elif COAL_LIGHT_MODELS == 2
+    return true;
+#else
+    return light_model == LIGHT_MODEL_BLINN_PHONG;
+#endif
+}
+
 // The debug view's colour for a pixel that loops over `lights` lights: dark blue for none,
 // then blue, cyan, green, yellow and red at 64 or more, dimmed by the surface's facing so
 // shapes stay readable.
@@ -64,7 +81,7 @@ struct ShadedPoint {
 
 // The light of `radiance` arriving along `l` that `p` reflects toward the eye.
 vec3 reflected(ShadedPoint p, vec3 l, vec3 radiance, vec3 compensation) {
-    if (p.light_model == LIGHT_MODEL_BLINN_PHONG) {
+    if (is_blinn_phong(p.light_model)) {
         return blinn_phong(p.albedo, p.roughness, p.n, p.v, l, radiance);
     }
     BrdfTerms t = brdf_terms(p.albedo, p.metallic, p.roughness, p.n, p.v, l);
@@ -166,7 +183,7 @@ vec3 shade_surface(vec3 albedo, float metallic, float roughness, int light_model
 #ifdef COAL_DEBUG_CLUSTERS
     return lights_heat(looped, n, v);
 #endif
-    if (light_model == LIGHT_MODEL_BLINN_PHONG) {
+    if (is_blinn_phong(light_model)) {
         return color + occlusion * hemisphere_ambient(albedo, n, frame.sky_ambient.rgb, frame.ground_ambient.rgb);
     }
     // Ambient for PBR: the diffuse part of the hemisphere light, which metals do not have, and

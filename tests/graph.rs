@@ -34,8 +34,10 @@ fn demo_graph_has_shadow_forward_post_and_output_passes() {
     for expected in ["forward", "bloom bright", "tonemap", "readback"] {
         assert!(passes.iter().any(|p| p == expected), "{expected} missing from {passes:?}");
     }
+    // The light lists and the shadow maps come before the pass that reads them.
     let forward = passes.iter().position(|p| p == "forward").unwrap();
-    assert!(passes.iter().take(forward).all(|p| p.starts_with("shadow")), "shadows come first: {passes:?}");
+    assert_eq!(passes[..2], ["clear light grid", "light culling"], "{passes:?}");
+    assert!(passes[2..forward].iter().all(|p| p.starts_with("shadow")), "then shadows: {passes:?}");
     assert_eq!(passes.last().map(String::as_str), Some("readback"));
 }
 
@@ -52,7 +54,7 @@ fn bloom_off_removes_the_bloom_chain() {
     assert!(!passes.iter().any(|p| p.starts_with("bloom")), "{passes:?}");
     assert_eq!(
         pass_names(&["--set", "bloom=off", "--set", "shadows=off"]),
-        ["forward", "tonemap", "readback"]
+        ["clear light grid", "light culling", "forward", "tonemap", "readback"]
     );
 }
 
@@ -85,13 +87,18 @@ fn a_frame_without_light_culling_says_why() {
         ),
         "{text}"
     );
-    // The demo's three point and spot lights are too few to cull.
-    let o = coal(&["graph"]);
+    // One spot light needs no lists.
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/scenes/shadow_spot.scene.ron");
+    let o = coal(&["graph", "--scene", scene.to_str().unwrap()]);
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(
-        text.contains("light culling [LightCull] culled: 3 point or spot lights in view, fewer than 8"),
+        text.contains(
+            "light culling [LightCull] culled: 1 point or spot light in view, fewer than 2: every pixel loops over it"
+        ),
         "{text}"
     );
+    // The demo's three point and spot lights are culled.
+    assert_eq!(pass_names(&["--set", "bloom=off"])[..2], ["clear light grid", "light culling"]);
     // Sixteen spot lights are culled into clusters before anything shades.
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/scenes/shadow_spots16.scene.ron");
     let passes = pass_names(&["--scene", scene.to_str().unwrap(), "--set", "bloom=off"]);

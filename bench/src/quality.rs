@@ -123,7 +123,7 @@ pub fn knobs() -> Vec<Knob> {
         ..knob(
             "light clusters (256 lights)",
             "light_clusters",
-            &["4x3x8", "8x5x12", "16x9x24", "32x18x48", "off"],
+            &["4x3x8", "8x5x12", "16x9x24", "32x18x48", "64x36x64", "off"],
             &["light_clusters=off"],
             "no culling (every light at every pixel)",
         )

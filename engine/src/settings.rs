@@ -138,8 +138,11 @@ impl Default for RenderSettings {
     }
 }
 
-/// The default froxel grid: 16x9 tiles (square at 16:9) and 24 exponential depth slices.
-pub const DEFAULT_LIGHT_CLUSTERS: [u32; 3] = [16, 9, 24];
+/// The default froxel grid: 32x18 tiles (square at 16:9, 40 pixels at 720p) and 48
+/// exponential depth slices. Finer than 16x9x24: on lavapipe at 720p with 1,024 lights the
+/// pixels' shorter lists save far more than the culling pass costs (`coal bench frame --set
+/// light_clusters=...`; `coal bench quality` shows each grid's time).
+pub const DEFAULT_LIGHT_CLUSTERS: [u32; 3] = [32, 18, 48];
 
 /// The most tiles a grid has along x or y, and the most depth slices (the culling pass gives
 /// each slice of a tile one invocation of a 64-wide workgroup).

@@ -213,8 +213,9 @@ pub(crate) fn render_settings(state: &mut EditorState, ui: &mut egui::Ui) {
         &[
             (None, "off (every light at every pixel)"),
             (Some([8, 5, 12]), "8x5x12"),
-            (Some(DEFAULT_LIGHT_CLUSTERS), "16x9x24"),
-            (Some([32, 18, 48]), "32x18x48"),
+            (Some([16, 9, 24]), "16x9x24"),
+            (Some(DEFAULT_LIGHT_CLUSTERS), "32x18x48"),
+            (Some([64, 36, 64]), "64x36x64"),
         ],
     );
     let mut heat = s.debug == DebugView::Clusters;

@@ -18,10 +18,12 @@ use glam::{Mat4, Vec3, Vec4};
 /// pass's per-tile bit mask (`MAX_LIGHTS` in shaders-glsl/frame.glsl).
 pub const MAX_LIGHTS: usize = 4096;
 
-/// Point and spot lights in view from which a frame culls them into clusters. With fewer, the
-/// loop over every light reads each light once for all pixels, while a cluster's list makes
-/// each pixel fetch its own: on lavapipe the demo's three lights took 1.5x as long clustered.
-pub const MIN_CULLED_LIGHTS: usize = 8;
+/// Point and spot lights in view from which a frame culls them into clusters. A single one
+/// needs no lists: the loop over every light is its own cluster list. From two, each pixel
+/// shades only those that reach its cluster (on lavapipe the demo's three lights take about
+/// 0.9x the time of the loop over every light, `coal bench frame --lights 4` against the same
+/// with `--set light_clusters=off`).
+pub const MIN_CULLED_LIGHTS: usize = 2;
 
 /// The largest range a light is shaded with: a light of infinite range reaches this far. Its
 /// square stays a finite float.
@@ -172,9 +174,10 @@ fn unculled_reason(
     }
     if local.len() < MIN_CULLED_LIGHTS {
         return Some(format!(
-            "{} point or spot light{} in view, fewer than {MIN_CULLED_LIGHTS}: every pixel loops over them",
+            "{} point or spot light{} in view, fewer than {MIN_CULLED_LIGHTS}: every pixel loops over {}",
             local.len(),
-            if local.len() == 1 { "" } else { "s" }
+            if local.len() == 1 { "" } else { "s" },
+            if local.len() == 1 { "it" } else { "them" }
         ));
     }
     let everywhere = local.iter().all(|&i| {
@@ -328,6 +331,38 @@ impl ClusterGrid {
         self.from_world.transform_point3(center).extend(radius)
     }
 
+    /// At most how many clusters the culling pass lists `sphere` (cluster space, see
+    /// [`Self::sphere`]) in: the tiles between its tangent planes through the eye times the
+    /// slices its depth spans, each widened by one against rounding. Summed over a frame's lights
+    /// it sizes the index list, which then never overflows.
+    pub fn reach(&self, sphere: Vec4) -> u64 {
+        let [z0, z1] = self.depth_range;
+        let (c, r) = (sphere.truncate(), sphere.w);
+        if !(c.is_finite() && r.is_finite()) {
+            return self.count() as u64;
+        }
+        if c.z + r < z0 || c.z - r > z1 {
+            return 0;
+        }
+        let slices = |lo: f32, hi: f32| {
+            let (a, b) = (self.slice_of(lo), self.slice_of(hi));
+            (b.saturating_add(1).min(self.dims[2] - 1) - a.saturating_sub(1) + 1) as u64
+        };
+        let tiles = |axis: usize| -> u64 {
+            let n = self.dims[axis];
+            let h = self.half_extent[axis];
+            let x = c[axis];
+            // The extent across the view, in the units tile edges are spaced in: slopes
+            // (perspective) or world units (orthographic).
+            let range = if self.orthographic { Some((x - r, x + r)) } else { tangent_slopes(x, c.z, r) };
+            let Some((lo, hi)) = range else { return n as u64 };
+            let tile = |v: f32| ((v / h + 1.0) * 0.5 * n as f32).floor().clamp(-1.0, n as f32) as i64;
+            let (a, b) = ((tile(lo) - 1).max(0), (tile(hi) + 1).min(n as i64 - 1));
+            (b - a + 1).max(0) as u64
+        };
+        tiles(0) * tiles(1) * slices(c.z - r, c.z + r)
+    }
+
     /// Whether the sphere contains the whole grid (every corner of its volume), so it touches
     /// every cluster.
     pub fn reaches_every_cluster(&self, center: Vec3, radius: f32) -> bool {
@@ -339,6 +374,19 @@ impl ClusterGrid {
         });
         corners.into_iter().all(|p| p.distance_squared(c) <= radius * radius)
     }
+}
+
+/// The least and greatest slope `s` of the planes `x = s z` through the eye that touch the
+/// circle at `(x, z)` of radius `r`: none when the circle holds the eye or reaches behind it
+/// (every slope touches it then).
+fn tangent_slopes(x: f32, z: f32, r: f32) -> Option<(f32, f32)> {
+    let a = z * z - r * r;
+    let d = x * x + a;
+    if z <= r || a <= 0.0 || d <= 0.0 {
+        return None;
+    }
+    let root = r * d.sqrt();
+    Some(((x * z - root) / a, (x * z + root) / a))
 }
 
 /// The least and greatest depth of `bounds`' corners in cluster space, if it has finite ones.

@@ -158,8 +158,7 @@ fn directional_lights_come_first_and_lights_out_of_view_are_left_out() {
     let selection = LightSelection::new(&frame(lights), &RenderSettings::default(), 1.0);
     assert_eq!(selection.order, vec![1, 0, 3, 5]);
     assert_eq!((selection.directional, selection.out_of_view, selection.invalid), (1, 1, 1));
-    // Three point lights: fewer than culling pays for.
-    assert_eq!(selection.shading, LightLoop::All);
+    assert!(matches!(selection.shading, LightLoop::Clustered(_)));
     assert_eq!(selection.position(3), Some(2));
     assert_eq!(selection.position(2), None);
 }
@@ -234,5 +233,81 @@ fn hostile_ranges_stay_finite_in_cluster_space() {
         let grid = ClusterGrid::new(&camera(false), 1.0, [16, 9, 24], &b);
         assert!(grid.depth_params().iter().all(|v| v.is_finite()), "{:?}", grid.depth_params());
         assert!(grid.slice_depth(24).is_finite() && grid.slice_depth(24) > grid.slice_depth(0));
+    }
+}
+
+/// The clusters light_cull.comp lists `s` in: its tile test (the tile's four side planes, or
+/// its rectangle when orthographic, and the grid's depth range) then its slice test (the box
+/// around the cluster, widened by the shader's margin).
+fn listed_clusters(grid: &ClusterGrid, s: Vec4) -> u64 {
+    let [nx, ny, nz] = grid.dims;
+    let (h, ortho) = (grid.half_extent, grid.orthographic);
+    let [z_near, z_far] = [grid.slice_depth(0), grid.slice_depth(nz)];
+    let outside_edge = |x: f32, z: f32, slope: f32, inside: f32| {
+        inside * (x - slope * z) * (1.0 + slope * slope).sqrt().recip() < -s.w
+    };
+    let mut listed = 0;
+    for ty in 0..ny {
+        for tx in 0..nx {
+            let lo = [2.0 * tx as f32 / nx as f32 - 1.0, 2.0 * ty as f32 / ny as f32 - 1.0];
+            let hi = [2.0 * (tx + 1) as f32 / nx as f32 - 1.0, 2.0 * (ty + 1) as f32 / ny as f32 - 1.0];
+            let (lo, hi) = ([lo[0] * h[0], lo[1] * h[1]], [hi[0] * h[0], hi[1] * h[1]]);
+            let mut outside = s.z + s.w < z_near || s.z - s.w > z_far;
+            outside |= if ortho {
+                s.x + s.w < lo[0] || s.y + s.w < lo[1] || s.x - s.w > hi[0] || s.y - s.w > hi[1]
+            } else {
+                outside_edge(s.x, s.z, lo[0], 1.0)
+                    || outside_edge(s.x, s.z, hi[0], -1.0)
+                    || outside_edge(s.y, s.z, lo[1], 1.0)
+                    || outside_edge(s.y, s.z, hi[1], -1.0)
+            };
+            if outside {
+                continue;
+            }
+            for k in 0..nz {
+                let (mut a, mut b) = grid.bounds([tx, ty, k]);
+                let margin = Vec3::splat(1e-4 * a.z.abs().max(b.z.abs()).max(1e-3));
+                (a, b) = (a - margin, b + margin);
+                let d = (a - s.truncate()).max(s.truncate() - b).max(Vec3::ZERO);
+                listed += u64::from(d.length_squared() <= s.w * s.w);
+            }
+        }
+    }
+    listed
+}
+
+#[test]
+fn a_lights_reach_bounds_the_clusters_it_is_listed_in() {
+    let mut rng = 0x2545_f491_u32;
+    let mut next = move || {
+        rng ^= rng << 13;
+        rng ^= rng >> 17;
+        rng ^= rng << 5;
+        rng as f32 / u32::MAX as f32
+    };
+    for ortho in [false, true] {
+        for dims in [[4, 3, 8], [16, 9, 24], [32, 18, 48]] {
+            let grid = ClusterGrid::new(&camera(ortho), 16.0 / 9.0, dims, &bounds());
+            let eye = camera(ortho).eye;
+            // Lights all over the scene, at the eye, behind it and straddling its plane, from a
+            // millimetre to past the whole grid.
+            let mut spheres: Vec<Vec4> = (0..400)
+                .map(|_| {
+                    let at = Vec3::new(next() * 24.0 - 12.0, next() * 6.0 - 1.0, next() * 30.0 - 21.0);
+                    grid.sphere(at, 10f32.powf(next() * 5.0 - 3.0))
+                })
+                .collect();
+            spheres.extend([eye, eye + Vec3::Z * 0.5, eye - Vec3::Z].map(|p| grid.sphere(p, 0.7)));
+            for s in spheres {
+                let (listed, reach) = (listed_clusters(&grid, s), grid.reach(s));
+                assert!(listed <= reach, "{dims:?} ortho {ortho}: {s} listed in {listed} > reach {reach}");
+                assert!(reach <= grid.count() as u64);
+            }
+            // A small light deep in the view reaches a few clusters (two across, each way, and
+            // the margins), not the grid.
+            let small = grid.sphere(Vec3::new(0.5, 0.5, -4.0), 0.2);
+            assert!(grid.reach(small) <= 64, "{dims:?} ortho {ortho}: {}", grid.reach(small));
+            assert!(listed_clusters(&grid, small) >= 1);
+        }
     }
 }

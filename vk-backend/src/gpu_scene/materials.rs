@@ -108,6 +108,8 @@ pub(crate) struct GpuMaterials {
     pub double_sided: Vec<bool>,
     /// Indexed like the sets: alpha-masked.
     pub masked: Vec<bool>,
+    /// Indexed like the sets: lit by the Blinn-Phong model (else PBR).
+    pub blinn_phong: Vec<bool>,
     /// The uniform block's buffer and the stride between materials.
     buffer: (Buffer, u64),
     _samplers: HashMap<SamplerState, Sampler>,
@@ -207,12 +209,15 @@ impl GpuMaterials {
         }
         let double_sided = assets.materials.iter().map(|m| m.material.double_sided).collect();
         let masked = assets.materials.iter().map(|m| m.material.alpha_cutoff().is_some()).collect();
+        let blinn_phong =
+            assets.materials.iter().map(|m| m.material.light_model == LightModel::BlinnPhong).collect();
         let materials = GpuMaterials {
             stale: vec![vec![false; bindings.len()]; FRAMES_IN_FLIGHT],
             sets,
             bindings,
             double_sided,
             masked,
+            blinn_phong,
             buffer: (buffer, stride as u64),
             _samplers: samplers,
             _pool: pool,

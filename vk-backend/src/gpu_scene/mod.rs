@@ -39,6 +39,8 @@ pub struct GpuScene {
     pub material_double_sided: Vec<bool>,
     /// Indexed like `SceneAssets::materials`: the material is alpha-masked (drawn through a discard).
     pub material_masked: Vec<bool>,
+    /// Indexed like `SceneAssets::materials`: the material is lit by the Blinn-Phong model.
+    pub material_blinn_phong: Vec<bool>,
     /// The skybox, RGBA16F equirectangular, when the scene has one.
     pub skybox: Option<Arc<Image>>,
     /// The sky's texels the image was made from (its identity across uploads), and the image.
@@ -119,6 +121,24 @@ impl GpuScene {
         })
     }
 
+    /// The light models of the materials `lists` bind: (PBR, Blinn-Phong).
+    pub fn light_models<'a>(
+        &self,
+        lists: impl IntoIterator<Item = &'a coal_engine::display_list::DisplayList>,
+    ) -> (bool, bool) {
+        let mut models = (false, false);
+        for command in lists.into_iter().flat_map(|l| &l.commands) {
+            if let coal_engine::display_list::DrawCommand::BindMaterial(m) = command {
+                match self.material_blinn_phong.get(m.0 as usize) {
+                    Some(true) => models.1 = true,
+                    Some(false) => models.0 = true,
+                    None => {}
+                }
+            }
+        }
+        models
+    }
+
     /// The bound `mesh`, when there is one, it exists, a frame has filled it and it has
     /// triangles: what a `DrawInstanced` command draws.
     pub fn drawable(&self, mesh: Option<MeshId>) -> Option<&GpuMesh> {
@@ -170,6 +190,7 @@ impl GpuScene {
             meshes,
             material_double_sided: materials.double_sided.clone(),
             material_masked: materials.masked.clone(),
+            material_blinn_phong: materials.blinn_phong.clone(),
             skybox: skybox.as_ref().map(|(_, image)| image.clone()),
             sky: skybox,
             textures,

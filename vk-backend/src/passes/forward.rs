@@ -11,6 +11,7 @@ use crate::shaders::{ShaderLibrary, ShaderModule};
 use crate::targets::DEPTH_FORMAT;
 use ash::vk;
 use coal_engine::display_list::{Chunk, DisplayList, DrawCommand};
+use coal_engine::material::LightModel;
 use coal_engine::mesh::Vertex;
 use coal_engine::plan::LightLoop;
 use coal_engine::settings::DebugView;
@@ -69,6 +70,24 @@ pub fn light_loop_bits(shading: &LightLoop) -> u32 {
     mode << LIGHT_LOOP_SHIFT
 }
 
+/// Lit shader variant bits: the light models the pass's surfaces use, when only one
+/// (`COAL_LIGHT_MODELS`; neither bit: both, each pixel picks). CPU devices run both sides of a
+/// branch, so a pass that shades only PBR materials should not pay for Blinn-Phong per light.
+pub const VARIANT_ONLY_PBR: u32 = 1 << 21;
+/// See [`VARIANT_ONLY_PBR`].
+pub const VARIANT_ONLY_BLINN_PHONG: u32 = 1 << 22;
+
+/// The light-model bits of a pass whose materials use PBR and Blinn-Phong as `used` says
+/// (see [`GpuScene::light_models`]), under the frame's `light_model` setting.
+pub fn light_model_bits(setting: Option<LightModel>, used: (bool, bool)) -> u32 {
+    match (setting, used) {
+        (Some(LightModel::Pbr), _) | (None, (true, false)) => VARIANT_ONLY_PBR,
+        (Some(LightModel::BlinnPhong), _) | (None, (false, true)) => VARIANT_ONLY_BLINN_PHONG,
+        // Both, or no material at all (nothing to shade): the shader that shades either.
+        (None, _) => 0,
+    }
+}
+
 /// A lit shader variant bit past the shadow ones: the alpha test of masked materials is compiled
 /// in (`COAL_ALPHA_MASK`), only for passes that draw a masked material, so other passes keep
 /// shaders without `discard` and with it the early depth test.
@@ -100,6 +119,11 @@ pub(crate) fn variant_module(
     }
     if variant & VARIANT_DEBUG_CLUSTERS != 0 {
         defines.push(("COAL_DEBUG_CLUSTERS", "1"));
+    }
+    if variant & VARIANT_ONLY_PBR != 0 {
+        defines.push(("COAL_LIGHT_MODELS", "1"));
+    } else if variant & VARIANT_ONLY_BLINN_PHONG != 0 {
+        defines.push(("COAL_LIGHT_MODELS", "2"));
     }
     // 0 in the variant is the loop over every light, so callers that know nothing of the frame
     // (`ALL_SHADOW_FILTERS`) get the shader that shades any frame.

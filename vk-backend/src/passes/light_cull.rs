@@ -41,7 +41,8 @@ impl CullConstants {
 
 /// The culling pipeline and its layouts.
 pub struct LightCull {
-    /// Set 0: the spheres (binding 0), the grid (1) and the index list (2), storage buffers.
+    /// Set 0: the spheres (binding 0, a `vec4` texel buffer), the grid (1) and the index list
+    /// (2), storage buffers.
     pub set_layout: DescriptorSetLayout,
     layout: PipelineLayout,
     pipeline: Pipeline,
@@ -50,11 +51,18 @@ pub struct LightCull {
 impl LightCull {
     /// Compiles light_cull.comp.
     pub fn new(device: &Arc<Device>, shaders: &ShaderLibrary, cache: &PipelineCache) -> VkResult<LightCull> {
-        let bindings: Vec<_> = (0..3)
-            .map(|b| {
+        // The spheres are a texel buffer: every invocation reads them, and CPU devices gather
+        // texels far faster than they load storage buffers (resources/texel_buffer.rs).
+        let types = [
+            vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
+            vk::DescriptorType::STORAGE_BUFFER,
+            vk::DescriptorType::STORAGE_BUFFER,
+        ];
+        let bindings: Vec<_> = (types.iter().enumerate())
+            .map(|(b, &ty)| {
                 vk::DescriptorSetLayoutBinding::default()
-                    .binding(b)
-                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                    .binding(b as u32)
+                    .descriptor_type(ty)
                     .descriptor_count(1)
                     .stage_flags(vk::ShaderStageFlags::COMPUTE)
             })

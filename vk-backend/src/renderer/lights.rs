@@ -12,11 +12,6 @@ use coal_engine::frame::FrameScene;
 use coal_engine::plan::{light_sphere, FramePlan, LightLoop, MAX_LIGHTS, MAX_SHADOW_VIEWS};
 use std::sync::Arc;
 
-/// Lights a cluster lists on average at most: the index list holds this many per cluster
-/// (fewer when the frame has fewer point and spot lights). A cluster past the list's end keeps
-/// the lights that fit.
-pub(super) const AVERAGE_CLUSTER_LIGHTS: usize = 256;
-
 /// How a frame's lights lie in the light buffer: the directional ones first (the one with the
 /// sun's shadow map first of all), then the point and spot lights, those with a shadow view
 /// before the others.
@@ -36,8 +31,8 @@ pub(super) struct LightLayout {
 pub(super) struct SlotLights {
     /// [`GpuLight`]s, [`MAX_LIGHTS`] of them, as `vec4` texels (four per light).
     pub lights: TexelBuffer,
-    /// The point and spot lights' spheres in cluster space (`vec4` each).
-    spheres: Buffer,
+    /// The point and spot lights' spheres in cluster space (`vec4` texels, one each).
+    spheres: TexelBuffer,
     /// [`GpuShadowView`]s, [`MAX_SHADOW_VIEWS`] of them.
     pub shadow_views: Buffer,
     /// The culling pass's grid (a counter, then offset and count per cluster, `uvec4` texels)
@@ -59,7 +54,7 @@ impl SlotLights {
         let lights =
             BufferDesc::upload((MAX_LIGHTS * std::mem::size_of::<GpuLight>()) as u64, Default::default())
                 .name(format!("lights (slot {index})"));
-        let spheres = BufferDesc::upload((MAX_LIGHTS * 16) as u64, vk::BufferUsageFlags::STORAGE_BUFFER)
+        let spheres = BufferDesc::upload((MAX_LIGHTS * 16) as u64, Default::default())
             .name(format!("light spheres (slot {index})"));
         let limit = u64::from(device.properties.limits.max_uniform_buffer_range);
         if limit < SHADOW_VIEWS_BYTES {
@@ -75,7 +70,7 @@ impl SlotLights {
         };
         Ok(SlotLights {
             lights: TexelBuffer::new(device, lights, vk::Format::R32G32B32A32_SFLOAT, 16)?,
-            spheres: Buffer::new(device, spheres)?,
+            spheres: TexelBuffer::new(device, spheres, vk::Format::R32G32B32A32_SFLOAT, 16)?,
             shadow_views: Buffer::new(device, views)?,
             clusters: None,
             unculled: [unculled(GRID_FORMAT, "light grid")?, unculled(INDEX_FORMAT, "light indices")?],
@@ -122,9 +117,13 @@ impl SlotLights {
         let spheres: Vec<[f32; 4]> = (local.iter())
             .map(|&i| light_sphere(&frame.lights[i]).map_or([0.0; 4], |(c, r)| grid.sphere(c, r).to_array()))
             .collect();
-        self.spheres.write(0, bytemuck::cast_slice(&spheres));
-        let texels = device.properties.limits.max_texel_buffer_elements as usize;
-        let capacity = (grid.count() * local.len().clamp(1, AVERAGE_CLUSTER_LIGHTS)).min(texels);
+        self.spheres.buffer.write(0, bytemuck::cast_slice(&spheres));
+        // Room for every cluster each light can be listed in: the list never overflows, and
+        // holds no more than the frame's lights can fill. (Past the device's limit on texels a
+        // cluster allocated past the end keeps the lights that fit.)
+        let reach: u64 = spheres.iter().map(|&s| grid.reach(s.into())).sum();
+        let texels = u64::from(device.properties.limits.max_texel_buffer_elements);
+        let capacity = reach.clamp(1, texels) as usize;
         self.reserve(device, grid.count(), capacity)?;
         let first = directional.len() as u32;
         let mut constants = CullConstants::new(grid, local.len() as u32, first, capacity as u32);
@@ -154,9 +153,12 @@ impl SlotLights {
         Ok(())
     }
 
-    /// The spheres, grid and index list as the culling pass binds them, once made.
-    pub fn cull_buffers(&self) -> Option<[vk::Buffer; 3]> {
-        self.clusters.as_ref().map(|[grid, indices]| [self.spheres.raw, grid.buffer.raw, indices.buffer.raw])
+    /// The spheres' view, and the grid and index list, as the culling pass binds them, once
+    /// made.
+    pub fn cull_bindings(&self) -> Option<(vk::BufferView, [vk::Buffer; 2])> {
+        self.clusters
+            .as_ref()
+            .map(|[grid, indices]| (self.spheres.view, [grid.buffer.raw, indices.buffer.raw]))
     }
 
     /// The grid and index list the lit passes read, or their stand-ins before the first culled

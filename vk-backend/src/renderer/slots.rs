@@ -87,12 +87,13 @@ impl FrameSlot {
                 vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 8 },
                 vk::DescriptorPoolSize {
                     // The finite checks' counters, the instance set's two buffers, and a few
-                    // light-cull sets' three each.
+                    // light-cull sets' two each.
                     ty: vk::DescriptorType::STORAGE_BUFFER,
                     descriptor_count: coal_engine::plan::MAX_FINITE_CHECKS as u32 + 2 + 24,
                 },
-                // A few frame sets' lights, light grid and index list.
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_TEXEL_BUFFER, descriptor_count: 24 },
+                // A few frame sets' lights, light grid and index list, and light-cull sets'
+                // spheres.
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_TEXEL_BUFFER, descriptor_count: 32 },
                 vk::DescriptorPoolSize {
                     ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
                     descriptor_count: SETS_PER_FRAME * 2,
@@ -153,19 +154,18 @@ impl FrameSlot {
         device: &Device,
         layout: vk::DescriptorSetLayout,
     ) -> VkResult<Option<vk::DescriptorSet>> {
-        let Some(buffers) = self.lights.cull_buffers() else { return Ok(None) };
+        let Some((spheres, buffers)) = self.lights.cull_bindings() else { return Ok(None) };
         let set = self.descriptors.take(layout, &format!("light cull set (slot {})", self.index))?;
+        let spheres = [spheres];
         let infos =
             buffers.map(|buffer| [vk::DescriptorBufferInfo { buffer, offset: 0, range: vk::WHOLE_SIZE }]);
-        let writes: Vec<_> = (infos.iter().enumerate())
-            .map(|(b, info)| {
-                vk::WriteDescriptorSet::default()
-                    .dst_set(set)
-                    .dst_binding(b as u32)
-                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                    .buffer_info(info)
-            })
-            .collect();
+        let write = |binding: u32, ty: vk::DescriptorType| {
+            vk::WriteDescriptorSet::default().dst_set(set).dst_binding(binding).descriptor_type(ty)
+        };
+        let mut writes = vec![write(0, vk::DescriptorType::UNIFORM_TEXEL_BUFFER).texel_buffer_view(&spheres)];
+        for (b, info) in infos.iter().enumerate() {
+            writes.push(write(1 + b as u32, vk::DescriptorType::STORAGE_BUFFER).buffer_info(info));
+        }
         // SAFETY: the set is new; the buffers are alive for the frame.
         unsafe { device.raw.update_descriptor_sets(&writes, &[]) };
         Ok(Some(set))

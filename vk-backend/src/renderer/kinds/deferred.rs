@@ -94,6 +94,12 @@ fn prepare_fullscreen(r: &mut Renderer, f: &PrepareFrame, index: usize, sky: boo
     // The lighting pass reads albedo, normal, depth, and the emission target when there is one.
     let emission = !sky && pass.reads.iter().filter(|(_, a)| *a == Access::Sampled).count() == 4;
     let mut variant = crate::passes::forward::lit_variant(f.plan);
+    // The light models of whatever the G-buffer passes drew.
+    let gbuffer_lists = (f.plan.graph.passes.iter().zip(&f.plan.lists))
+        .filter(|(pass, _)| pass.kind.is(&super::GBUFFER))
+        .map(|(_, list)| list);
+    let models = r.scene.as_ref().map_or((true, true), |gpu| gpu.light_models(gbuffer_lists));
+    variant |= crate::passes::forward::light_model_bits(f.plan.settings.light_model, models);
     if emission {
         variant |= crate::passes::forward::VARIANT_GBUFFER_EMISSION;
     }

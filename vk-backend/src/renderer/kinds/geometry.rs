@@ -184,7 +184,10 @@ impl FramePass for Transparent {
 fn prepare_lit(r: &mut Renderer, f: &PrepareFrame, index: usize, blended: bool) -> VkResult<Prepared> {
     let pass = &f.plan.graph.passes[index];
     let Some(&format) = attachment_formats(pass, f.images).0.first() else { return Ok(Prepared::default()) };
-    let variant = crate::passes::forward::lit_variant(f.plan) | mask_variant(r, f, index);
+    let models = r.scene.as_ref().map_or((true, true), |gpu| gpu.light_models([&f.plan.lists[index]]));
+    let variant = crate::passes::forward::lit_variant(f.plan)
+        | mask_variant(r, f, index)
+        | crate::passes::forward::light_model_bits(f.plan.settings.light_model, models);
     let (shaders, cache) = (&r.shaders, &r.pipeline_cache);
     let pipeline = match blended {
         true => r.forward.transparent_pipeline(shaders, cache, format, variant)?,
