@@ -79,6 +79,15 @@ float v_smith_ggx_correlated(float roughness, float n_dot_v, float n_dot_l) {
     return 0.5 / (lambda_v + lambda_l);
 }
 
+// v_smith_ggx_correlated with the view's half computed already: `a2` = alpha^2 and
+// `view_term` = sqrt((nv - a2 nv) nv + a2), both from the clamped values as above.
+float v_smith_ggx_correlated_view(float a2, float nv, float view_term, float n_dot_l) {
+    float nl = clamp(n_dot_l, 0.0, 1.0);
+    float lambda_v = nl * view_term;
+    float lambda_l = nv * sqrt((nl - a2 * nl) * nl + a2);
+    return 0.5 / (lambda_v + lambda_l);
+}
+
 // Schlick's Fresnel approximation (Schlick 1994) with f90 = 1; inside [f0, 1] for f0 in [0, 1].
 vec3 f_schlick(vec3 f0, float v_dot_h) {
     vec3 f0_c = clamp(f0, 0.0, 1.0);
@@ -114,42 +123,75 @@ struct BrdfTerms {
     float roughness;
 };
 
-// Evaluates every term for a surface with `base_color`, `metallic` and `perceptual_roughness`
-// (each clamped to [0, 1], roughness to MIN_PERCEPTUAL_ROUGHNESS) at normal `n`, toward the viewer
-// `v` and the light `l` (need not be unit length). A zero-length `v` falls back to +Z, a
-// zero-length `n` to `v` (a degenerate normal faces the viewer), a zero-length `l` to `n`, and
-// l = -v (no half vector) to h = n.
-BrdfTerms brdf_terms(vec3 base_color, float metallic, float perceptual_roughness, vec3 n, vec3 v, vec3 l) {
-    BrdfTerms t;
-    vec3 vn = brdf_safe_normalize(v, vec3(0.0, 0.0, 1.0));
-    vec3 nn = brdf_safe_normalize(n, vn);
-    vec3 ln = brdf_safe_normalize(l, nn);
-    vec3 h = brdf_safe_normalize(vn + ln, nn);
+// What the terms take from the surface and the viewer alone: computed once per pixel, so a
+// loop over lights pays only for what each light changes.
+struct BrdfSurface {
+    vec3 n;
+    vec3 v;
+    vec3 f0;
+    // base_color (1 - metallic) / pi: the Lambert lobe before Fresnel.
+    vec3 diffuse_albedo;
+    // GGX alpha after clamping, and its square clamped as the visibility term uses it.
+    float roughness;
+    float visibility_a2;
+    float n_dot_v;
+    // The view's half of the visibility term (see v_smith_ggx_correlated_view).
+    float visibility_view;
+};
 
+// The surface with `base_color`, `metallic` and `perceptual_roughness` (each clamped to [0, 1],
+// roughness to MIN_PERCEPTUAL_ROUGHNESS) at normal `n`, seen along `v` (need not be unit
+// length). A zero-length `v` falls back to +Z, a zero-length `n` to `v` (a degenerate normal
+// faces the viewer).
+BrdfSurface brdf_surface(vec3 base_color, float metallic, float perceptual_roughness, vec3 n, vec3 v) {
+    BrdfSurface s;
+    s.v = brdf_safe_normalize(v, vec3(0.0, 0.0, 1.0));
+    s.n = brdf_safe_normalize(n, s.v);
     float metal = clamp(metallic, 0.0, 1.0);
     vec3 albedo = clamp(base_color, 0.0, 1.0);
     // Dielectrics reflect 4% at normal incidence (Filament's default reflectance 0.5 gives
     // 0.16 * 0.5^2 = 0.04); metals reflect their base colour and have no diffuse lobe.
-    vec3 f0 = mix(vec3(0.04), albedo, metal);
+    s.f0 = mix(vec3(0.04), albedo, metal);
+    s.diffuse_albedo = albedo * ((1.0 - metal) / BRDF_PI);
     float perceptual = clamp(perceptual_roughness, MIN_PERCEPTUAL_ROUGHNESS, 1.0);
-    t.roughness = perceptual * perceptual;
+    s.roughness = perceptual * perceptual;
+    s.n_dot_v = clamp(dot(s.n, s.v), MIN_N_DOT_V, 1.0);
+    float alpha = clamp(s.roughness, MIN_ROUGHNESS, 1.0);
+    s.visibility_a2 = alpha * alpha;
+    float nv = s.n_dot_v;
+    s.visibility_view = sqrt((nv - s.visibility_a2 * nv) * nv + s.visibility_a2);
+    return s;
+}
 
-    t.n_dot_l_raw = dot(nn, ln);
-    t.n_dot_v = clamp(dot(nn, vn), MIN_N_DOT_V, 1.0);
+// Every term for surface `s` lit from `l` (need not be unit length; zero length falls back to
+// the normal, and l = -v, no half vector, to h = n).
+BrdfTerms brdf_terms_at(BrdfSurface s, vec3 l) {
+    BrdfTerms t;
+    vec3 ln = brdf_safe_normalize(l, s.n);
+    vec3 h = brdf_safe_normalize(s.v + ln, s.n);
+    t.roughness = s.roughness;
+    t.n_dot_l_raw = dot(s.n, ln);
+    t.n_dot_v = s.n_dot_v;
     t.n_dot_l = clamp(t.n_dot_l_raw, 0.0, 1.0);
-    t.n_dot_h = clamp(dot(nn, h), 0.0, 1.0);
-    t.v_dot_h = clamp(dot(vn, h), 0.0, 1.0);
-    vec3 nxh = cross(nn, h);
+    t.n_dot_h = clamp(dot(s.n, h), 0.0, 1.0);
+    t.v_dot_h = clamp(dot(s.v, h), 0.0, 1.0);
+    vec3 nxh = cross(s.n, h);
 
     t.d = d_ggx_sin2(t.roughness, t.n_dot_h, dot(nxh, nxh));
-    t.v = v_smith_ggx_correlated(t.roughness, t.n_dot_v, t.n_dot_l);
-    t.f = f_schlick(f0, t.v_dot_h);
+    t.v = v_smith_ggx_correlated_view(s.visibility_a2, s.n_dot_v, s.visibility_view, t.n_dot_l);
+    t.f = f_schlick(s.f0, t.v_dot_h);
     t.specular = t.d * t.v * t.f;
     // The light Fresnel reflects does not enter the diffuse lobe, and metals have none.
-    t.diffuse = albedo * ((1.0 - metal) / BRDF_PI) * (vec3(1.0) - t.f);
+    t.diffuse = s.diffuse_albedo * (vec3(1.0) - t.f);
     // Every factor is finite, so the clamp to N.L = 0 yields exactly 0 below the horizon.
     t.total = (t.specular + t.diffuse) * t.n_dot_l;
     return t;
+}
+
+// Every term for a surface with `base_color`, `metallic` and `perceptual_roughness` at normal
+// `n`, toward the viewer `v` and the light `l` (see brdf_surface and brdf_terms_at).
+BrdfTerms brdf_terms(vec3 base_color, float metallic, float perceptual_roughness, vec3 n, vec3 v, vec3 l) {
+    return brdf_terms_at(brdf_surface(base_color, metallic, perceptual_roughness, n, v), l);
 }
 
 // The BRDF times N.L for one light: multiply by the light's incoming radiance to get the

@@ -45,8 +45,8 @@ layout(set = 0, binding = 0) uniform FrameUniforms {
     // xy: the output's size in pixels.
     vec4 viewport;
     // x: shadow views in shadow_views (shadow.glsl), y: 1 when the first light has the sun's
-    // shadow map, z: point and spot lights with a shadow view (they come first after the
-    // directional lights).
+    // shadow map (through view 0), z: point and spot lights with a shadow view (they come first
+    // after the directional lights).
     uvec4 shadows;
     // The first HEAD_LIGHTS lights again: the loops over every light read them from here, which
     // CPU devices load far faster than frame_lights.

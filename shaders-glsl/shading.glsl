@@ -77,6 +77,8 @@ struct ShadedPoint {
     vec3 v;
     vec3 world_pos;
     bool receives_shadows;
+    // What the PBR terms take from the surface and the view, once for all lights.
+    BrdfSurface brdf;
 };
 
 // The light of `radiance` arriving along `l` that `p` reflects toward the eye.
@@ -84,7 +86,7 @@ vec3 reflected(ShadedPoint p, vec3 l, vec3 radiance, vec3 compensation) {
     if (is_blinn_phong(p.light_model)) {
         return blinn_phong(p.albedo, p.roughness, p.n, p.v, l, radiance);
     }
-    BrdfTerms t = brdf_terms(p.albedo, p.metallic, p.roughness, p.n, p.v, l);
+    BrdfTerms t = brdf_terms_at(p.brdf, l);
     return (t.specular * compensation + t.diffuse) * t.n_dot_l * radiance;
 }
 
@@ -97,14 +99,14 @@ vec3 light_unshadowed(Light light, ShadedPoint p, vec3 compensation) {
 
 #if COAL_SHADOW_FILTERS != 0
 // What the first light adds at `p` through the sun's shadow map (it is directional; its copy in
-// the frame uniforms is read).
+// the frame uniforms is read). Its view is the first (frame.shadows.y says so): a constant
+// index lets CPU devices load the view once for all pixels instead of gathering it per pixel.
 vec3 light_sun(ShadedPoint p, vec3 compensation) {
     Light light = frame.head[0];
     vec3 l;
     vec3 radiance = incoming_light(light, p.world_pos, l);
     if (p.receives_shadows) {
-        uint view = uint(max(light.cone.z, 0.0));
-        radiance *= shadow_visibility(sun_shadow_map, sun_shadow_depth, sun_shadow_nearest, view, false, p.world_pos, p.n, l);
+        radiance *= shadow_visibility(sun_shadow_map, sun_shadow_depth, sun_shadow_nearest, 0u, false, p.world_pos, p.n, l);
     }
     return reflected(p, l, radiance, compensation);
 }
@@ -135,7 +137,8 @@ vec3 shade_surface(vec3 albedo, float metallic, float roughness, int light_model
     vec2 dfg = textureLod(dfg_lut, dfg_lut_uv(n_dot_v, roughness, vec2(textureSize(dfg_lut, 0))), 0.0).rg;
     vec3 compensation = frame.light_count.y != 0u ? dfg_energy_compensation(f0, dfg) : vec3(1.0);
     vec3 color = vec3(0.0);
-    ShadedPoint surface = ShadedPoint(albedo, metallic, roughness, light_model, n, v, world_pos, receives_shadows);
+    ShadedPoint surface = ShadedPoint(albedo, metallic, roughness, light_model, n, v, world_pos, receives_shadows,
+                                      brdf_surface(albedo, metallic, roughness, n, v));
     uint looped = 0u;
 #if COAL_LIGHT_LOOP != 0
     uint count = min(frame.light_count.x, uint(MAX_LIGHTS));

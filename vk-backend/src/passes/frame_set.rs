@@ -81,7 +81,8 @@ pub struct FrameUniforms {
     /// The output's width and height in pixels.
     pub viewport: [f32; 4],
     /// x: shadow views in the views buffer, y: 1 when the first light has the sun's shadow
-    /// map, z: point and spot lights with a shadow view (the first ones after the directional).
+    /// map (through shadow view 0), z: point and spot lights with a shadow view (the first ones
+    /// after the directional).
     pub shadows: [u32; 4],
     /// The first [`HEAD_LIGHTS`] lights again: the loops over every light read them from here,
     /// uniform data CPU devices load far faster than the light buffer.

@@ -19,7 +19,7 @@ use std::sync::Arc;
 pub(super) struct LightLayout {
     /// Directional lights.
     pub directional: usize,
-    /// Whether the first directional light has the sun's shadow map.
+    /// Whether the first directional light has the sun's shadow map, as shadow view 0.
     pub sun_shadow: bool,
     /// Point and spot lights with a shadow view.
     pub local_shadowed: usize,
@@ -108,8 +108,9 @@ impl SlotLights {
         for (slot, light) in head.iter_mut().zip(&packed) {
             *slot = *light;
         }
-        let layout =
-            LightLayout { directional: directional.len(), sun_shadow: sun > 0, local_shadowed, head };
+        // The shaders read the sun's view as the first (the shadow kind declares it first).
+        let sun_shadow = sun > 0 && directional.first().and_then(|&i| view_of(i)) == Some(0);
+        let layout = LightLayout { directional: directional.len(), sun_shadow, local_shadowed, head };
         let views: Vec<GpuShadowView> =
             plan.shadow_views.iter().take(MAX_SHADOW_VIEWS).map(GpuShadowView::new).collect();
         self.shadow_views.write(0, bytemuck::cast_slice(&views));
