@@ -83,6 +83,11 @@ Light light_at(uint i) {
                  texelFetch(frame_lights, t + 3));
 }
 
+// Light i's position and range alone (its first texel).
+vec4 light_position_range(uint i) {
+    return texelFetch(frame_lights, 4 * int(i));
+}
+
 // Cluster c's offset, light count and shadowed light count (after the grid's counter).
 uvec4 cluster_cell(uint c) {
     return texelFetch(cluster_grid, int(c) + 1);

@@ -37,6 +37,28 @@ uint cluster_index(vec2 pixel, vec3 world_pos) {
         color += shade(light_at(i), surface, compensation);                \
     }
 
+// Adds what the lights at positions `begin` to `end` of cluster `cell`'s list bring through
+// `shade`, 32 at a time: first which of them reach the point at all (one texel each), then only
+// those, in list order. CPU devices run a loop body for every lane until the last lane is
+// done, so a light out of reach must not enter the shading loop; it would add exactly nothing
+// (distance_attenuation is 0 from its range on; the test keeps a hair more).
+#define SHADE_REACHING(cell, begin, end, shade)                                                  \
+    for (uint base = (begin); base < (end); base += 32u) {                                      \
+        uint n = min((end) - base, 32u);                                                        \
+        uint reaching = 0u;                                                                     \
+        for (uint k = 0u; k < n; ++k) {                                                         \
+            vec4 at = light_position_range(min(cluster_light((cell).x + base + k), count - 1u)); \
+            vec3 d = at.xyz - world_pos;                                                        \
+            reaching |= dot(d, d) < max(at.w * at.w, 1e-8) * 1.0001 ? 1u << k : 0u;             \
+        }                                                                                       \
+        while (reaching != 0u) {                                                                \
+            uint k = uint(findLSB(reaching));                                                   \
+            reaching &= reaching - 1u;                                                          \
+            Light light = light_at(min(cluster_light((cell).x + base + k), count - 1u));        \
+            color += shade(light, surface, compensation);                                       \
+        }                                                                                       \
+    }
+
 #define LIGHT_MODEL_PBR 0
 #define LIGHT_MODEL_BLINN_PHONG 1
 
@@ -160,6 +182,8 @@ vec3 shade_surface(vec3 albedo, float metallic, float roughness, int light_model
     // light.
     uvec4 cell = cluster_cell(cluster_index(pixel, world_pos));
 #if COAL_SHADOW_FILTERS != 0
+    // Not through SHADE_REACHING: on lavapipe the shadow lookups cost more inside its
+    // divergent loop than the pixels out of reach save.
     for (uint k = 0u; k < cell.z; ++k) {
         color += light_atlas(light_at(min(cluster_light(cell.x + k), count - 1u)), surface, compensation);
     }
@@ -167,9 +191,7 @@ vec3 shade_surface(vec3 albedo, float metallic, float roughness, int light_model
 #else
     uint unshadowed = 0u;
 #endif
-    for (uint k = unshadowed; k < cell.y; ++k) {
-        color += light_unshadowed(light_at(min(cluster_light(cell.x + k), count - 1u)), surface, compensation);
-    }
+    SHADE_REACHING(cell, unshadowed, cell.y, light_unshadowed)
     looped += cell.y;
 #else
     uint shadowed_end = min(directional + frame.shadows.z, count);
