@@ -41,7 +41,8 @@ uint cluster_index(vec2 pixel, vec3 world_pos) {
 // `shade`, 32 at a time: first which of them reach the point at all (one texel each), then only
 // those, in list order. CPU devices run a loop body for every lane until the last lane is
 // done, so a light out of reach must not enter the shading loop; it would add exactly nothing
-// (distance_attenuation is 0 from its range on; the test keeps a hair more).
+// (distance_attenuation is 0 from its range on; the test keeps a hair more). Like SHADE_LIGHTS
+// it adds to the enclosing `color` and reads `surface`, `compensation`, `count` and `world_pos`.
 #define SHADE_REACHING(cell, begin, end, shade)                                                  \
     for (uint base = (begin); base < (end); base += 32u) {                                      \
         uint n = min((end) - base, 32u);                                                        \

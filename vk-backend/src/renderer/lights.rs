@@ -144,6 +144,10 @@ impl SlotLights {
         }
         let usage = vk::BufferUsageFlags::STORAGE_BUFFER;
         let slot = self.index;
+        // Room to grow: a moving camera changes the lists' size every frame, and a buffer made
+        // per frame would churn the allocator.
+        let most = INDEX_FORMAT.1 * u64::from(device.properties.limits.max_texel_buffer_elements);
+        let index_bytes = index_bytes.next_power_of_two().min(most);
         let grid = BufferDesc::gpu(grid_bytes, usage).name(format!("light grid (slot {slot})"));
         let indices = BufferDesc::gpu(index_bytes, usage).name(format!("light indices (slot {slot})"));
         // Dropped buffers are retired: destroyed once the frames that use them have finished.
