@@ -32,6 +32,23 @@ pub struct GpuMesh {
     pub index_count: u32,
 }
 
+/// What the materials of a pass's display lists call for (see [`GpuScene::material_use`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct MaterialUse {
+    /// An alpha-masked material: the pass needs the shader variant with the alpha test.
+    pub masked: bool,
+    /// A material lit by the PBR model.
+    pub pbr: bool,
+    /// A material lit by the Blinn-Phong model.
+    pub blinn_phong: bool,
+}
+
+impl MaterialUse {
+    /// What a pass assumes without a scene: either light model (the shader that shades any
+    /// material), no alpha test.
+    pub const UNKNOWN: MaterialUse = MaterialUse { masked: false, pbr: true, blinn_phong: true };
+}
+
 /// Everything of a [`SceneAssets`] on the device: meshes, textures (resident or on their way),
 /// descriptor sets per material and frame slot.
 pub struct GpuScene {
@@ -110,33 +127,24 @@ impl GpuScene {
         self.materials.set(self.slot, material.0 as usize)
     }
 
-    /// Whether `list` binds an alpha-masked material: its pass then needs the shader variant
-    /// with the alpha test.
-    pub fn binds_masked_material(&self, list: &coal_engine::display_list::DisplayList) -> bool {
-        list.commands.iter().any(|c| match c {
-            coal_engine::display_list::DrawCommand::BindMaterial(m) => {
-                self.material_masked.get(m.0 as usize) == Some(&true)
-            }
-            _ => false,
-        })
-    }
-
-    /// The light models of the materials `lists` bind: (PBR, Blinn-Phong).
-    pub fn light_models<'a>(
+    /// What the materials `lists` bind call for, in one pass over their commands.
+    pub fn material_use<'a>(
         &self,
         lists: impl IntoIterator<Item = &'a coal_engine::display_list::DisplayList>,
-    ) -> (bool, bool) {
-        let mut models = (false, false);
+    ) -> MaterialUse {
+        let mut used = MaterialUse::default();
         for command in lists.into_iter().flat_map(|l| &l.commands) {
             if let coal_engine::display_list::DrawCommand::BindMaterial(m) = command {
-                match self.material_blinn_phong.get(m.0 as usize) {
-                    Some(true) => models.1 = true,
-                    Some(false) => models.0 = true,
+                let m = m.0 as usize;
+                used.masked |= self.material_masked.get(m) == Some(&true);
+                match self.material_blinn_phong.get(m) {
+                    Some(true) => used.blinn_phong = true,
+                    Some(false) => used.pbr = true,
                     None => {}
                 }
             }
         }
-        models
+        used
     }
 
     /// The bound `mesh`, when there is one, it exists, a frame has filled it and it has

@@ -3,7 +3,7 @@
 
 use crate::context::Device;
 use crate::error::VkResult;
-use crate::gpu_scene::GpuScene;
+use crate::gpu_scene::{GpuScene, MaterialUse};
 use crate::instances::InstanceBinding;
 use crate::passes::set_viewport;
 use crate::pipelines::{DescriptorSetLayout, GraphicsPipelineDesc, Pipeline, PipelineCache, PipelineLayout};
@@ -78,9 +78,9 @@ pub const VARIANT_ONLY_PBR: u32 = 1 << 21;
 pub const VARIANT_ONLY_BLINN_PHONG: u32 = 1 << 22;
 
 /// The light-model bits of a pass whose materials use PBR and Blinn-Phong as `used` says
-/// (see [`GpuScene::light_models`]), under the frame's `light_model` setting.
-pub fn light_model_bits(setting: Option<LightModel>, used: (bool, bool)) -> u32 {
-    match (setting, used) {
+/// (see [`GpuScene::material_use`]), under the frame's `light_model` setting.
+pub fn light_model_bits(setting: Option<LightModel>, used: MaterialUse) -> u32 {
+    match (setting, (used.pbr, used.blinn_phong)) {
         (Some(LightModel::Pbr), _) | (None, (true, false)) => VARIANT_ONLY_PBR,
         (Some(LightModel::BlinnPhong), _) | (None, (false, true)) => VARIANT_ONLY_BLINN_PHONG,
         // Both, or no material at all (nothing to shade): the shader that shades either.

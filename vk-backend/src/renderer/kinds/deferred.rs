@@ -4,6 +4,7 @@
 
 use super::{FramePass, PrepareFrame, Prepared};
 use crate::error::VkResult;
+use crate::gpu_scene::MaterialUse;
 use crate::renderer::record::{attachment_formats, Recorder};
 use crate::renderer::Renderer;
 use ash::vk;
@@ -98,8 +99,8 @@ fn prepare_fullscreen(r: &mut Renderer, f: &PrepareFrame, index: usize, sky: boo
     let gbuffer_lists = (f.plan.graph.passes.iter().zip(&f.plan.lists))
         .filter(|(pass, _)| pass.kind.is(&super::GBUFFER))
         .map(|(_, list)| list);
-    let models = r.scene.as_ref().map_or((true, true), |gpu| gpu.light_models(gbuffer_lists));
-    variant |= crate::passes::forward::light_model_bits(f.plan.settings.light_model, models);
+    let used = r.scene.as_ref().map_or(MaterialUse::UNKNOWN, |gpu| gpu.material_use(gbuffer_lists));
+    variant |= crate::passes::forward::light_model_bits(f.plan.settings.light_model, used);
     if emission {
         variant |= crate::passes::forward::VARIANT_GBUFFER_EMISSION;
     }

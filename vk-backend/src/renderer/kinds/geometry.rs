@@ -4,6 +4,7 @@
 
 use super::{FramePass, PrepareFrame, Prepared};
 use crate::error::VkResult;
+use crate::gpu_scene::MaterialUse;
 use crate::renderer::record::{attachment_formats, Recorder};
 use crate::renderer::Renderer;
 use ash::vk;
@@ -119,7 +120,7 @@ impl FramePass for GBuffer {
     fn prepare(&self, r: &mut Renderer, f: &PrepareFrame, index: usize) -> VkResult<Prepared> {
         let pass = &f.plan.graph.passes[index];
         let (colors, _) = attachment_formats(pass, f.images);
-        let variant = mask_variant(r, f, index);
+        let variant = mask_variant(material_use(r, f, index));
         let pipeline = r.forward.gbuffer_pipeline(&r.shaders, &r.pipeline_cache, &colors, variant)?;
         Ok(Prepared { pipeline: Some(pipeline), sets: vec![Some(f.frame_set)], constants: Vec::new() })
     }
@@ -184,10 +185,10 @@ impl FramePass for Transparent {
 fn prepare_lit(r: &mut Renderer, f: &PrepareFrame, index: usize, blended: bool) -> VkResult<Prepared> {
     let pass = &f.plan.graph.passes[index];
     let Some(&format) = attachment_formats(pass, f.images).0.first() else { return Ok(Prepared::default()) };
-    let models = r.scene.as_ref().map_or((true, true), |gpu| gpu.light_models([&f.plan.lists[index]]));
+    let used = material_use(r, f, index);
     let variant = crate::passes::forward::lit_variant(f.plan)
-        | mask_variant(r, f, index)
-        | crate::passes::forward::light_model_bits(f.plan.settings.light_model, models);
+        | mask_variant(used)
+        | crate::passes::forward::light_model_bits(f.plan.settings.light_model, used);
     let (shaders, cache) = (&r.shaders, &r.pipeline_cache);
     let pipeline = match blended {
         true => r.forward.transparent_pipeline(shaders, cache, format, variant)?,
@@ -196,11 +197,16 @@ fn prepare_lit(r: &mut Renderer, f: &PrepareFrame, index: usize, blended: bool) 
     Ok(Prepared { pipeline: Some(pipeline), sets: vec![Some(f.frame_set)], constants: Vec::new() })
 }
 
-/// [`VARIANT_ALPHA_MASK`](crate::passes::forward::VARIANT_ALPHA_MASK) when pass `index` draws
-/// an alpha-masked material, else 0.
-fn mask_variant(r: &Renderer, f: &PrepareFrame, index: usize) -> u32 {
-    let masked = r.scene.as_ref().is_some_and(|gpu| gpu.binds_masked_material(&f.plan.lists[index]));
-    if masked {
+/// What the materials pass `index` draws with call for ([`MaterialUse::UNKNOWN`] without a
+/// scene).
+fn material_use(r: &Renderer, f: &PrepareFrame, index: usize) -> MaterialUse {
+    r.scene.as_ref().map_or(MaterialUse::UNKNOWN, |gpu| gpu.material_use([&f.plan.lists[index]]))
+}
+
+/// [`VARIANT_ALPHA_MASK`](crate::passes::forward::VARIANT_ALPHA_MASK) when the pass draws an
+/// alpha-masked material, else 0.
+fn mask_variant(used: MaterialUse) -> u32 {
+    if used.masked {
         crate::passes::forward::VARIANT_ALPHA_MASK
     } else {
         0
