@@ -77,15 +77,15 @@ layout(set = 0, binding = 9) uniform usamplerBuffer cluster_grid;
 // The clusters' lights, as indices into frame_lights.
 layout(set = 0, binding = 10) uniform usamplerBuffer cluster_lights;
 
-Light light_at(uint i) {
-    int t = 4 * int(i);
-    return Light(texelFetch(frame_lights, t), texelFetch(frame_lights, t + 1), texelFetch(frame_lights, t + 2),
-                 texelFetch(frame_lights, t + 3));
-}
-
 // Light i's position and range alone (its first texel).
 vec4 light_position_range(uint i) {
     return texelFetch(frame_lights, 4 * int(i));
+}
+
+Light light_at(uint i) {
+    int t = 4 * int(i);
+    return Light(light_position_range(i), texelFetch(frame_lights, t + 1), texelFetch(frame_lights, t + 2),
+                 texelFetch(frame_lights, t + 3));
 }
 
 // Cluster c's offset, light count and shadowed light count (after the grid's counter).
