@@ -59,7 +59,8 @@ pub(super) struct Use {
     pub(super) read: Option<u32>,
     /// The version first written over and the version produced, if the pass writes.
     pub(super) write: Option<(u32, u32)>,
-    /// The clear the pass asked for, applied only if it is the first writer.
+    /// The clear the pass asked for, applied only if it is the first writer (or clears its
+    /// render area only: [`PassBuilder::render_area`]).
     pub(super) clear: Option<ClearValue>,
 }
 
@@ -71,6 +72,8 @@ pub(super) struct PassDecl {
     pub(super) pass_type: PassType,
     pub(super) side_effect: bool,
     pub(super) uses: Vec<Use>,
+    /// See [`PassBuilder::render_area`].
+    pub(super) render_area: Option<[u32; 4]>,
 }
 
 /// The two halves of a history image ([`RenderGraph::history_image`]).
@@ -244,6 +247,7 @@ impl RenderGraph {
             pass_type,
             side_effect: false,
             uses: Vec::new(),
+            render_area: None,
         });
         PassBuilder { graph: self, pass }
     }
@@ -327,6 +331,15 @@ impl PassBuilder<'_> {
                 u.clear = Some(value);
             }
         }
+        self
+    }
+
+    /// Confines this pass's rendering to `x, y, width, height` texels of its attachments. Its
+    /// clears then clear only that area, so it clears what it asked to even after an earlier
+    /// writer (regions of a shadow atlas, each pass its own): the rest of the image keeps what
+    /// the earlier passes wrote, and a pass never pays for texels it does not touch.
+    pub fn render_area(&mut self, area: [u32; 4]) -> &mut Self {
+        self.graph.passes[self.pass].render_area = Some(area);
         self
     }
 

@@ -56,6 +56,8 @@ pub struct CompiledPass {
     /// Its colour and depth attachments in declaration order, with the load and store
     /// operations the graph derived for them.
     pub attachments: Vec<Attachment>,
+    /// The part of the attachments it renders to, `x, y, width, height` (`None`: all of them).
+    pub render_area: Option<[u32; 4]>,
 }
 
 /// One attachment of a pass and what happens to its contents at the pass's start and end.
@@ -244,7 +246,7 @@ impl RenderGraph {
             .map(|(u, (first, produced))| Attachment {
                 resource: u.resource,
                 access: u.access,
-                load: self.load_op(u, first),
+                load: self.load_op(u, first, decl.render_area.is_some()),
                 store: self.store_op(u.resource, produced, kept),
             })
             .collect();
@@ -257,13 +259,16 @@ impl RenderGraph {
             writes: list(|u| u.write.is_some()),
             barriers,
             attachments,
+            render_area: decl.render_area,
         }
     }
 
     /// Load: the previous contents when an earlier pass wrote them (or this pass reads them, as
-    /// a blend does, or the resource came in with them); else the declared clear; else nothing.
-    fn load_op(&self, u: &Use, first: u32) -> LoadOp {
-        if first > 0 || u.read.is_some() {
+    /// a blend does, or the resource came in with them), unless the pass clears its own render
+    /// `area` of them; else the declared clear; else nothing.
+    fn load_op(&self, u: &Use, first: u32, area: bool) -> LoadOp {
+        let clears_area = area && u.clear.is_some();
+        if u.read.is_some() || (first > 0 && !clears_area) {
             LoadOp::Load
         } else {
             u.clear.map_or(LoadOp::DontCare, LoadOp::Clear)

@@ -115,3 +115,47 @@ fn only_colour_and_depth_attachments_get_operations() {
     assert_eq!(sky.attachments.len(), 1, "the sampled depth is not an attachment of the sky pass");
     assert!(frame.passes.iter().find(|p| p.name == "present").unwrap().attachments.is_empty());
 }
+
+/// Two shadow faces in regions of one atlas (the second with or without a render area), then
+/// a pass that samples it.
+fn atlas_frame(second_area: bool) -> (CompiledGraph, ResourceId) {
+    let mut graph = RenderGraph::new();
+    let mut out = graph.import_image(ImageDesc::output("swapchain", Format::Bgra8Srgb), Access::Present);
+    let mut atlas = graph.create_image(ImageDesc::fixed("atlas", 64, 64, Format::Depth32Float));
+    let lit = ClearValue::Depth(1.0);
+    (graph.add_pass("face 0", kinds::shadow(0, 0))).render_area([0, 0, 32, 32]).write_clear(
+        &mut atlas,
+        Access::DepthAttachment,
+        lit,
+    );
+    let mut second = graph.add_pass("face 1", kinds::shadow(0, 1));
+    if second_area {
+        second.render_area([32, 0, 32, 32]);
+    }
+    second.write_clear(&mut atlas, Access::DepthAttachment, lit);
+    graph
+        .add_pass("forward", kinds::FORWARD)
+        .read(&atlas, Access::DepthSampled)
+        .write(&mut out, Access::ColorAttachment);
+    graph.add_pass("present", kinds::PRESENT).read(&out, Access::Present).side_effect();
+    let id = atlas.id();
+    (graph.compile().unwrap(), id)
+}
+
+#[test]
+fn a_later_writer_with_a_render_area_clears_only_that_area() {
+    let (frame, atlas) = atlas_frame(true);
+    for face in ["face 0", "face 1"] {
+        assert_eq!(attachment(&frame, face, atlas).load, LoadOp::Clear(ClearValue::Depth(1.0)), "{face}");
+        assert_eq!(attachment(&frame, face, atlas).store, StoreOp::Store, "{face}");
+    }
+    let second = frame.passes.iter().find(|p| p.name == "face 1").unwrap();
+    assert_eq!(second.render_area, Some([32, 0, 32, 32]));
+    // The first face's texels survive the second's clear: its barrier keeps the layout.
+    let barrier = second.barriers.iter().find(|b| b.resource == atlas).unwrap();
+    assert_eq!(barrier.from, Some(Access::DepthAttachment));
+    assert!(frame.to_string().contains("ops: atlas: clear(1)/store in 32,0 32x32"), "{frame}");
+    // Without an area the second face would clear the first's region: it loads instead.
+    let (frame, atlas) = atlas_frame(false);
+    assert_eq!(attachment(&frame, "face 1", atlas).load, LoadOp::Load);
+}

@@ -18,7 +18,8 @@
 //! ```
 //! `kind` and `size` use serde's external tagging: unit variants are strings (`"GBuffer"`,
 //! `"Output"`), others one-key objects (`{"Shadow":{"light":0,"face":0}}`,
-//! `{"OutputScaled":{"num":1,"den":2}}`, `{"Fixed":{"width":2048,"height":2048}}`). `from` is
+//! `{"OutputScaled":{"num":1,"den":2}}`, `{"Fixed":{"width":2048,"height":2048}}`). A pass that
+//! renders to part of its attachments has `"render_area": [x, y, width, height]`. `from` is
 //! `null` for undefined contents; `final_access` is `null` for transients. `load` is `"Load"`,
 //! `"DontCare"` or `{"Clear":{"Color":[r,g,b,a]}}` / `{"Clear":{"Depth":d}}`; `store` is `"Store"`
 //! or `"DontCare"`.
@@ -46,6 +47,9 @@ struct JsonPass<'a> {
     writes: Vec<JsonUse<'a>>,
     barriers: Vec<JsonBarrier<'a>>,
     attachments: Vec<JsonAttachment<'a>>,
+    /// `[x, y, width, height]` when the pass renders to part of its attachments only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    render_area: Option<[u32; 4]>,
 }
 
 #[derive(Serialize)]
@@ -135,6 +139,7 @@ impl CompiledGraph {
                             store: a.store,
                         })
                         .collect(),
+                    render_area: p.render_area,
                 })
                 .collect(),
             culled: (self.culled.iter())
@@ -169,7 +174,8 @@ impl CompiledGraph {
 
 /// One line per kept pass in execution order, then one per culled pass:
 /// `name [kind] reads: a(Sampled), .. writes: b(ColorAttachment) barriers: b: undefined->ColorAttachment
-/// ops: b: clear(0, 0, 0, 1)/store` (each attachment's load and store operation)
+/// ops: b: clear(0, 0, 0, 1)/store` (each attachment's load and store operation, then
+/// ` in x,y WxH` for a pass with a render area)
 /// and `name [kind] culled: <reason>`; an empty list prints as `-`.
 impl fmt::Display for CompiledGraph {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -181,9 +187,12 @@ impl fmt::Display for CompiledGraph {
                 let from = b.from.map_or_else(|| "undefined".to_owned(), |a| a.to_string());
                 format!("{}: {from}->{}", self.name_of(b.resource), b.to)
             }));
-            let ops = join(
+            let mut ops = join(
                 p.attachments.iter().map(|a| format!("{}: {}/{}", self.name_of(a.resource), a.load, a.store)),
             );
+            if let Some([x, y, w, h]) = p.render_area {
+                ops += &format!(" in {x},{y} {w}x{h}");
+            }
             writeln!(
                 f,
                 "{} [{}] reads: {} writes: {} barriers: {barriers} ops: {ops}",
