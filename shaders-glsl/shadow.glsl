@@ -79,13 +79,15 @@ float shadow_visibility(sampler2DShadow map, sampler2D map_depth, sampler2DShado
     }
     vec3 ndc = clip.xyz / clip.w;
     vec2 face_uv = ndc.xy * 0.5 + 0.5;
-    // Outside the face (or beyond its far plane) nothing was rendered: lit.
-    if (any(lessThan(face_uv, vec2(0.0))) || any(greaterThan(face_uv, vec2(1.0))) || ndc.z > 1.0) {
+    vec4 rect = shadow_views.views[index].rects[face];
+    // Outside the face (or beyond its far plane) nothing was rendered: lit. So too in a face no
+    // pass drew (no caster in its sight; its region is empty).
+    if (any(lessThan(face_uv, vec2(0.0))) || any(greaterThan(face_uv, vec2(1.0))) || ndc.z > 1.0 ||
+        rect.z <= rect.x) {
         return 1.0;
     }
     vec2 size = vec2(textureSize(map, 0));
     vec2 texel = 1.0 / size;
-    vec4 rect = shadow_views.views[index].rects[face];
     vec2 uv = shadow_rect_uv(rect, face_uv);
     vec4 tile = shadow_rect_tile(rect, texel);
     int filter_mode = int(params.w + 0.5);

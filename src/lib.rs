@@ -43,6 +43,14 @@ pub fn graph_command(
          previous frame): {mib:.1} MiB in all, {:.1} MiB per slot\n",
         mib / slots as f64
     );
+    if plan.shadow_maps.sun.is_some() || plan.shadow_maps.atlas.is_some() {
+        out += if settings.shadow_cache {
+            "shadow maps: kept across frames (shadow_cache=on); a later frame records no pass for a face \
+             whose view and casters did not change\n"
+        } else {
+            "shadow maps: transient (shadow_cache=off); every frame renders every face\n"
+        };
+    }
     out += "display lists:\n";
     for list in &plan.lists {
         out += &format!(

@@ -77,6 +77,26 @@ fn every_shadow_view_has_a_line_naming_its_light() {
 }
 
 #[test]
+fn shadow_faces_render_their_regions_only_into_kept_or_transient_maps() {
+    let o = coal(&["graph"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    // Every face clears and draws its own region of the atlas, the sun its whole map.
+    let faces: Vec<&str> = text.lines().filter(|l| l.contains(" [Shadow(")).collect();
+    assert!(faces.len() >= 4, "{text}");
+    for line in &faces {
+        assert!(line.contains(": clear(1)/store in "), "{line}");
+    }
+    assert!(text.contains("sun shadow map: clear(1)/store in 0,0 2048x2048"), "{text}");
+    assert!(text.contains("shadow maps: kept across frames (shadow_cache=on)"), "{text}");
+    // Kept, a map comes in as the last frame left it; transient, with nothing in it.
+    assert!(text.contains("shadow atlas: DepthSampled->DepthAttachment"), "{text}");
+    let o = coal(&["graph", "--set", "shadow_cache=off"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("shadow maps: transient (shadow_cache=off)"), "{text}");
+    assert!(text.contains("shadow atlas: undefined->DepthAttachment"), "{text}");
+}
+
+#[test]
 fn a_frame_without_light_culling_says_why() {
     let o = coal(&["graph", "--set", "light_clusters=off"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

@@ -1,6 +1,7 @@
 //! Transient images placed by lifetime on a real device: images alive in a common pass never
 //! share memory, an image that reuses memory waits for the last use of the one before it, and
-//! the demo's transients take less memory aliased than not.
+//! the demo's transients take less memory aliased than not. The shadow maps are transients with
+//! `shadow_cache` off (on, the renderer keeps them across frames instead).
 
 mod common;
 
@@ -21,7 +22,8 @@ fn demo_plan() -> FramePlan {
         kind: OutputKind::Readback,
         uploads: Default::default(),
     };
-    let settings = coal::scenes::effective_settings(&loaded.settings, &Default::default());
+    let mut settings = coal::scenes::effective_settings(&loaded.settings, &Default::default());
+    settings.shadow_cache = false;
     plan_frame(&frame, &settings, output).expect("plan")
 }
 
@@ -105,9 +107,9 @@ fn without_aliasing_every_image_has_memory_of_its_own() {
     common::assert_clean(&log);
 }
 
-/// The demo's shadow maps as the editor's viewer captures them, from one frame at 256x144
-/// (with `shadows` off: none).
-fn captured_maps(alias: bool, shadows: bool) -> Vec<Vec<f32>> {
+/// The demo's shadow maps as the editor's viewer captures them, from the second of two frames
+/// at 256x144 (with `shadows` off: none), transient (`kept` false) or kept across frames.
+fn captured_maps(alias: bool, shadows: bool, kept: bool) -> Vec<Vec<f32>> {
     use coal_vk::renderer::Renderer;
     use coal_vk::targets::HeadlessTarget;
     let (device, log, shaders) = common::validated_compute_device();
@@ -118,12 +120,15 @@ fn captured_maps(alias: bool, shadows: bool) -> Vec<Vec<f32>> {
         renderer.alias_transients = alias;
         renderer.settings = coal::scenes::effective_settings(&loaded.settings, &Default::default());
         renderer.settings.shadows = shadows;
+        renderer.settings.shadow_cache = kept;
         renderer.upload(&loaded.scene.assets).expect("upload");
         let target =
             HeadlessTarget::new(&device, 256, 144, coal_vk::vk::Format::R8G8B8A8_SRGB).expect("target");
         let frame = loaded.frame(256.0 / 144.0);
-        renderer.capture_shadow_maps();
-        for _ in 0..2 {
+        for i in 0..2 {
+            if i == 1 {
+                renderer.capture_shadow_maps();
+            }
             renderer.begin_frame().expect("frame slot");
             renderer.render(&frame, &target.frame_target()).expect("render");
         }
@@ -141,18 +146,21 @@ fn captured_maps(alias: bool, shadows: bool) -> Vec<Vec<f32>> {
 fn captured_shadow_maps_are_read_before_their_memory_is_reused() {
     // The capture runs right after the maps' last use; the bloom chain takes a map's memory
     // after that. With aliasing the copies must still equal those of a frame without it.
-    let aliased = captured_maps(true, true);
-    let alone = captured_maps(false, true);
+    let aliased = captured_maps(true, true, false);
+    let alone = captured_maps(false, true, false);
     assert_eq!(aliased.len(), 2, "the sun's map and the atlas");
     for (k, (a, b)) in aliased.iter().zip(&alone).enumerate() {
         assert!(a.iter().any(|d| *d < 1.0), "map {k} has no caster in it");
         assert!(a == b, "map {k} differs with aliasing on");
     }
+    // Kept maps, whose second frame renders no face, hold what the transient ones do.
+    assert!(captured_maps(true, true, true) == alone, "kept maps differ from transient ones");
 }
 
 #[test]
 fn a_capture_of_a_frame_without_shadow_maps_is_empty_not_missing() {
     // The editor's viewer shows the latest capture: with shadows off it must be told there
     // are no maps, or it keeps showing the last ones.
-    assert!(captured_maps(true, false).is_empty());
+    assert!(captured_maps(true, false, false).is_empty());
+    assert!(captured_maps(true, false, true).is_empty());
 }

@@ -199,6 +199,10 @@ fn report(options: &FrameOptions, device: &str, rows: &[Row], seconds: f64) -> S
     if !options.set.is_empty() {
         let _ = writeln!(out, "every row with {}", options.set.join(" "));
     }
+    if settings(&options.set).is_ok_and(|s| s.shadow_cache) {
+        out += "shadow_cache=on: a shadow face is rendered only when its view or casters change (every \
+                frame with force_passes; --set shadow_cache=off renders them every frame, as moving casters do)\n";
+    }
     out += "frame ms: median wall time from one frame's start to the next. CPU ms: median per frame of each \
             stage (record: summed over the worker threads; begin: Renderer::begin_frame, the wait for a free \
             frame slot and the read-back of its timestamps). GPU ms: median per pass from timestamp queries \

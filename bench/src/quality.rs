@@ -292,8 +292,11 @@ pub fn quality(options: &QualityOptions) -> Result<String, CliError> {
     Ok(markdown)
 }
 
+/// A row's settings, on top of `shadow_cache=off`: every frame renders its shadow faces, as
+/// frames whose casters move do, so the shadow knobs' rows time their maps' rendering.
 fn settings(set: &[String]) -> Result<RenderSettings, CliError> {
-    RenderSettings::from_assignments(set).map_err(|e| CliError::Input(e.to_string()))
+    let all: Vec<&str> = std::iter::once("shadow_cache=off").chain(set.iter().map(String::as_str)).collect();
+    RenderSettings::from_assignments(&all).map_err(|e| CliError::Input(e.to_string()))
 }
 
 fn markdown(options: &QualityOptions, device: &str, knobs: &[Knob], rows: &[QualityRow]) -> String {
@@ -303,7 +306,8 @@ fn markdown(options: &QualityOptions, device: &str, knobs: &[Knob], rows: &[Qual
         out,
         "Made by `coal bench quality` on {device}, {}x{}, {}, from {scene}. Each row changes one setting \
          from the defaults; the light-cluster rows give the scene {MANY_LIGHTS} lights first (its own, then \
-         point lights spread over its ground, as `coal bench frame` does).\n",
+         point lights spread over its ground, as `coal bench frame` does). Every row has `shadow_cache=off`: \
+         each frame renders its shadow maps, as one whose casters move does.\n",
         options.size.0,
         options.size.1,
         today()

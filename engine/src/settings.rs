@@ -63,6 +63,10 @@ pub struct RenderSettings {
     /// The side in texels of the shadow atlas every spot and point light's shadow is a region
     /// of (a power of two): the budget those shadows share.
     pub shadow_atlas_size: u32,
+    /// Keep the shadow maps from frame to frame and render again only the faces whose view or
+    /// casters changed (on by default). Off: the maps are transient, their memory shared with
+    /// later passes, and every face is rendered every frame.
+    pub shadow_cache: bool,
     /// How far from the camera directional shadows reach, in metres: the sun's map covers what
     /// the camera sees up to here (or the whole scene, when that is smaller).
     pub shadow_distance: f32,
@@ -116,6 +120,7 @@ impl Default for RenderSettings {
             shadow_size: None,
             shadow_filter: None,
             shadow_atlas_size: crate::plan::atlas::DEFAULT_SHADOW_ATLAS,
+            shadow_cache: true,
             shadow_distance: 100.0,
             bloom: true,
             bloom_threshold: 1.0,
@@ -170,7 +175,7 @@ pub struct SettingError {
 
 /// The keys `--set` accepts, with their values, for error messages and `--help`.
 pub const SETTING_KEYS: &str = "path=forward|deferred, shadows=on|off, shadow_size=N, \
-    shadow_filter=off|hw2x2|pcf3x3|pcf5x5|poisson16|pcss, shadow_atlas_size=N, shadow_distance=X, bloom=on|off, bloom_threshold=X, \
+    shadow_filter=off|hw2x2|pcf3x3|pcf5x5|poisson16|pcss, shadow_atlas_size=N, shadow_cache=on|off, shadow_distance=X, bloom=on|off, bloom_threshold=X, \
     bloom_intensity=X, bloom_levels=N, exposure=X, tonemapper=aces|agx|reinhard|none, blur=SIGMA, \
     grayscale=on|off, grid=on|off, sky=auto|on|off, light_model=material|pbr|blinn_phong, energy_compensation=on|off, force_passes=on|off, \
     instancing=on|off, light_clusters=WxHxD|off, debug=none|clusters";
@@ -212,6 +217,7 @@ impl RenderSettings {
                 self.shadow_atlas_size =
                     n.filter(|n| n.is_power_of_two() && (256..=16384).contains(n)).ok_or_else(bad)?;
             }
+            "shadow_cache" => self.shadow_cache = parse_bool(value).ok_or_else(bad)?,
             "shadow_distance" => {
                 self.shadow_distance = positive(value).filter(|d| *d > 0.0).ok_or_else(bad)?
             }
@@ -289,6 +295,7 @@ impl RenderSettings {
         }
         out.extend([
             ("shadow_atlas_size", self.shadow_atlas_size.to_string()),
+            ("shadow_cache", on(self.shadow_cache)),
             ("shadow_distance", self.shadow_distance.to_string()),
             ("bloom", on(self.bloom)),
             ("bloom_threshold", self.bloom_threshold.to_string()),
@@ -377,6 +384,10 @@ mod tests {
         assert_eq!(s.light_model, Some(crate::material::LightModel::BlinnPhong));
         assert!(!s.energy_compensation && !s.force_passes);
         assert!(RenderSettings::from_assignments(&["light_model=phong"]).is_err());
+        assert!(RenderSettings::default().shadow_cache);
+        let s = RenderSettings::from_assignments(&["shadow_cache=off"]).unwrap();
+        assert!(!s.shadow_cache);
+        assert!(s.assignments().contains(&("shadow_cache".to_owned(), "off".to_owned())));
     }
 
     #[test]

@@ -34,7 +34,7 @@ impl PipelineKey {
 }
 
 /// One command of a display list.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum DrawCommand {
     /// Binds a pipeline (and the pass's per-frame resources).
     BindPipeline(PipelineKey),

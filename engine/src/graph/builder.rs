@@ -321,7 +321,8 @@ impl PassBuilder<'_> {
 
     /// [`write`](Self::write) an attachment, asking for it to be cleared to `value` first. The
     /// graph clears it only if this pass is its first writer this frame; after an earlier
-    /// writer the pass loads what that pass left (see [`LoadOp`](super::LoadOp)).
+    /// writer the pass loads what that pass left (see [`LoadOp`](super::LoadOp)), unless it
+    /// has a [render area](Self::render_area), which it clears.
     pub fn write_clear<T>(&mut self, handle: &mut Handle<T>, access: Access, value: ClearValue) -> &mut Self {
         let before = handle.version;
         self.write(handle, access);

@@ -27,6 +27,9 @@ pub struct ShadowFace {
     pub clip_from_world: Mat4,
     /// x, y, width, height of the viewport in the map, in texels.
     pub viewport: [u32; 4],
+    /// Whether a pass renders it: a cube face with no caster in its sight has none, its region
+    /// holds nothing, and the shaders take every point it would cover as lit.
+    pub drawn: bool,
 }
 
 /// Which image a shadow view renders into.
@@ -164,7 +167,8 @@ fn directional_face(
     let depth = zmax - zmin + 2.0 * margin;
     let view = Mat4::look_to_rh(eye, dir, up);
     let proj = Mat4::orthographic_rh(-radius, radius, -radius, radius, 0.0, depth);
-    let face = ShadowFace { clip_from_world: proj * view, viewport: [0, 0, resolution, resolution] };
+    let face =
+        ShadowFace { clip_from_world: proj * view, viewport: [0, 0, resolution, resolution], drawn: true };
     Some((face, texel, radius, depth))
 }
 
@@ -262,7 +266,7 @@ pub fn shadow_view(
             let proj = Mat4::perspective_rh(fov, 1.0, near, far);
             let tan_half = (fov * 0.5).tan();
             extra.y = size / (2.0 * tan_half);
-            let face = ShadowFace { clip_from_world: proj * view, viewport: viewport(&region) };
+            let face = ShadowFace { clip_from_world: proj * view, viewport: viewport(&region), drawn: true };
             (vec![face], 2.0 * tan_half / resolution as f32, 1.0)
         }
         LightKind::Point => {
@@ -279,6 +283,7 @@ pub fn shadow_view(
                     ShadowFace {
                         clip_from_world: proj * Mat4::look_to_rh(light.position, forward, up),
                         viewport: viewport(&regions[f]),
+                        drawn: true,
                     }
                 })
                 .collect();

@@ -102,7 +102,8 @@ pub const SHADOW_VIEWS_BYTES: u64 =
 pub struct GpuShadowView {
     /// Clip-from-world of each face (one for directional and spot lights).
     pub faces: [[[f32; 4]; 4]; CUBE_FACES],
-    /// Each face's region of its image in uv: min x, min y, max x, max y.
+    /// Each face's region of its image in uv: min x, min y, max x, max y (all 0 for a face no
+    /// pass draws).
     pub rects: [[f32; 4]; CUBE_FACES],
     /// Texel size, normal offset, perspective flag, filter.
     pub params: [f32; 4],
@@ -120,7 +121,8 @@ impl GpuShadowView {
         for (f, face) in view.faces.iter().enumerate().take(CUBE_FACES) {
             out.faces[f] = face.clip_from_world.to_cols_array_2d();
             let [x, y, fw, fh] = face.viewport.map(|v| v as f32);
-            out.rects[f] = [x / w, y / h, (x + fw) / w, (y + fh) / h];
+            // An undrawn face's region holds nothing: an empty rectangle tells the shaders so.
+            out.rects[f] = if face.drawn { [x / w, y / h, (x + fw) / w, (y + fh) / h] } else { [0.0; 4] };
         }
         out.params = view.params.to_array();
         out.extra = view.extra.to_array();

@@ -53,6 +53,32 @@ pub struct ShadowMapReadback {
     pub regions: Vec<ShadowRegion>,
 }
 
+impl ShadowMapReadback {
+    /// Sets every texel outside the regions to 1 (far, lit): each face clears and renders only
+    /// its region, so what lies between regions is whatever the memory held before.
+    pub fn clear_outside_regions(&mut self) {
+        let width = self.width as usize;
+        if width == 0 {
+            return;
+        }
+        for (y, row) in self.depth.chunks_mut(width).enumerate() {
+            let y = y as u32;
+            let mut spans: Vec<(usize, usize)> = (self.regions.iter())
+                .filter(|r| y >= r.rect[1] && y - r.rect[1] < r.rect[3])
+                .map(|r| (r.rect[0] as usize, (r.rect[0] as usize + r.rect[2] as usize).min(width)))
+                .collect();
+            spans.sort_unstable();
+            let mut x = 0;
+            for (start, end) in spans {
+                let from = x.min(width);
+                row[from..start.min(width).max(from)].fill(1.0);
+                x = x.max(end);
+            }
+            row[x.min(width)..].fill(1.0);
+        }
+    }
+}
+
 /// How the last pass of `plan` that touches `id` uses it: the state the frame leaves it in.
 fn last_access(plan: &FramePlan, id: ResourceId) -> Option<Access> {
     (plan.graph.passes.iter())
@@ -67,7 +93,7 @@ fn regions_of(plan: &FramePlan, id: ResourceId) -> Vec<ShadowRegion> {
     (plan.shadow_views.iter())
         .filter(|v| plan.shadow_maps.of(v) == Some(id))
         .flat_map(|v| {
-            v.faces.iter().enumerate().map(|(face, f)| ShadowRegion {
+            (v.faces.iter().enumerate()).filter(|(_, f)| f.drawn).map(|(face, f)| ShadowRegion {
                 light: v.light,
                 face,
                 faces: v.faces.len(),
@@ -146,4 +172,30 @@ pub(super) fn record_shadow_copies(
         };
     }
     Ok(copies)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn region(rect: [u32; 4]) -> ShadowRegion {
+        ShadowRegion { light: 0, face: 0, faces: 1, rect, perspective: false, near_far: (0.0, 1.0) }
+    }
+
+    #[test]
+    fn texels_outside_every_region_read_as_far() {
+        // 6x4, two regions: 2x2 at (1, 0) and 2x3 at (3, 1), overlapping columns nowhere.
+        let mut map = ShadowMapReadback {
+            name: "shadow atlas".to_owned(),
+            width: 6,
+            height: 4,
+            depth: vec![0.5; 24],
+            regions: vec![region([1, 0, 2, 2]), region([3, 1, 2, 3]), region([3, 1, 1, 1])],
+        };
+        map.clear_outside_regions();
+        let rows: Vec<String> = (map.depth.chunks(6))
+            .map(|r| r.iter().map(|&d| if d == 0.5 { 'r' } else { '.' }).collect())
+            .collect();
+        assert_eq!(rows, [".rr...", ".rrrr.", "...rr.", "...rr."]);
+    }
 }

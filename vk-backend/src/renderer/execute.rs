@@ -36,6 +36,8 @@ impl Renderer {
         let (meshes, textures) = uploads.indices();
         let result = self.record_and_submit(frame, plan, target, slot, uploads);
         if result.is_err() {
+            // Whatever the frame was to render into the kept shadow maps may not be there.
+            self.shadow_cache.forget();
             // Nothing of the frame ran: what it was to upload waits again.
             if let Some(scene) = self.scene.as_mut() {
                 scene.give_back(&meshes, &textures);
@@ -54,8 +56,14 @@ impl Renderer {
         uploads: Staged,
     ) -> VkResult<u64> {
         let size = (target.color.extent.width, target.color.extent.height);
+        if !uploads.meshes.is_empty() || !uploads.textures.is_empty() {
+            // A caster's mesh or alpha mask resident from now on draws what its face lacks.
+            self.shadow_cache.forget();
+        }
         let ui = self.prepare_ui(slot, plan, target)?;
         let (images, imported_before) = self.resolve_images(slot, plan, target, &uploads)?;
+        // After resolve_images, which makes the kept maps (a new one holds nothing).
+        let shadow_faces = self.shadow_cache.faces(plan, frame);
         let aspect = size.0 as f32 / size.1.max(1) as f32;
         let skybox = self.scene.as_ref().is_some_and(|s| s.skybox.is_some());
         let (layout, cull) = self.slots[slot].lights.write(&self.device, frame, plan)?;
@@ -79,6 +87,7 @@ impl Renderer {
             buffers: &buffers,
             prepared: &prepared,
             instances: (instance_set, &instance_first),
+            skipped: &shadow_faces.skipped,
             forward: &self.forward,
             shadow: &self.shadow,
             post: &self.post,
@@ -98,6 +107,7 @@ impl Renderer {
             instance_time,
             uploads: batch_of(&uploads),
             pending: self.pending_uploads(),
+            shadow_faces_cached: shadow_faces.skipped_count(),
             ..FrameStats::default()
         };
         let mut workers: Vec<usize> = recorded.iter().map(|r| r.2).collect();
@@ -123,6 +133,7 @@ impl Renderer {
         self.stream.submitted(value);
         self.ui_submitted(value, target);
         self.histories_submitted(plan);
+        self.shadow_cache.submitted(plan, shadow_faces, capture);
         self.frame += 1;
         self.stats = stats;
         self.last_finite =
@@ -209,6 +220,7 @@ impl Renderer {
         let mut outside = self.ui_images(plan, target);
         outside.extend(upload_images(plan, uploads));
         outside.extend(self.history_images(plan, output)?);
+        outside.extend(self.shadow_images(plan)?);
         let (set, owner) = self.transient_set(slot_index);
         if self.share_transients {
             // Per-slot sets left from before sharing was switched on go (retired once unused).
@@ -349,6 +361,9 @@ fn record_secondaries(
     let plan = recorder.plan;
     let mut jobs: Vec<(usize, Chunk)> = Vec::new();
     for (i, (pass, list)) in plan.graph.passes.iter().zip(&plan.lists).enumerate() {
+        if recorder.skipped.get(i).copied().unwrap_or(false) {
+            continue;
+        }
         match recording(pass) {
             Recording::Chunked => {
                 let chunks = list.chunks(list.chunk_count(workers.current_num_threads()));
@@ -406,15 +421,18 @@ fn batch_of(staged: &Staged) -> Uploads {
 type ImagesAndAccesses = (HashMap<ResourceId, FrameImage>, HashMap<ResourceId, ImageAccess>);
 
 /// The graph's imported output: the imported image that is neither the UI's, nor a history,
-/// nor a scene texture being uploaded.
+/// nor a scene texture being uploaded, nor a kept shadow map.
 fn output_image(plan: &FramePlan) -> Option<ResourceId> {
     let ui = plan.ui.as_ref();
     let is_ui = |id: &ResourceId| ui.is_some_and(|u| u.window == *id || u.textures.contains(id));
     let is_history =
         |id: &ResourceId| plan.graph.histories.iter().any(|h| h.previous == *id || h.current == *id);
     let is_upload = |id: &ResourceId| plan.uploads.textures.contains(id);
+    let is_kept = |id: &ResourceId| plan.shadow_maps.contains(id);
     (plan.graph.images.iter())
-        .find(|(id, _, imported)| *imported && !is_ui(id) && !is_history(id) && !is_upload(id))
+        .find(|(id, _, imported)| {
+            *imported && !is_ui(id) && !is_history(id) && !is_upload(id) && !is_kept(id)
+        })
         .map(|(id, _, _)| *id)
 }
 

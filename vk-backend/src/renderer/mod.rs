@@ -15,6 +15,7 @@ mod record;
 mod reload;
 mod set_cache;
 mod sets;
+mod shadow_cache;
 mod slots;
 mod ui;
 mod uniforms;
@@ -69,6 +70,9 @@ pub struct FrameStats {
     pub uploads: Uploads,
     /// Scene meshes and textures still waiting for an upload after this frame.
     pub pending: Uploads,
+    /// Shadow faces not recorded: their regions of the kept shadow maps already held them
+    /// (`shadow_cache`).
+    pub shadow_faces_cached: usize,
 }
 
 /// Renders [`FrameScene`]s of one uploaded [`SceneAssets`] into colour targets.
@@ -136,6 +140,8 @@ pub struct Renderer {
     ui: ui::UiState,
     /// The images the graph's histories keep across frames.
     histories: history::Histories,
+    /// The shadow maps kept across frames and what their regions hold.
+    shadow_cache: shadow_cache::ShadowCache,
     /// The staging of the frames' scene uploads.
     stream: crate::streaming::UploadStream,
     /// Bytes of meshes and texels (first levels) a frame uploads at most, always at least one
@@ -245,6 +251,7 @@ impl Renderer {
             captured: None,
             ui: ui::UiState::default(),
             histories: history::Histories::default(),
+            shadow_cache: shadow_cache::ShadowCache::default(),
             stream: Default::default(),
             upload_budget: None,
         })
@@ -323,6 +330,8 @@ impl Renderer {
     pub fn upload(&mut self, assets: &SceneAssets) -> VkResult<()> {
         let _span = self.profiler.span("upload scene");
         let layout = self.forward.material_layout.raw;
+        // Mesh and material indices now name the new scene's: no kept shadow face is valid.
+        self.shadow_cache.forget();
         self.scene = Some(GpuScene::upload_after(&self.device, assets, layout, self.scene.as_ref())?);
         Ok(())
     }
@@ -371,6 +380,7 @@ impl Renderer {
                             .chunks_exact(4)
                             .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
                             .collect();
+                        info.clear_outside_regions();
                         Some(info)
                     })
                     .collect(),

@@ -69,7 +69,8 @@ impl Primary<'_> {
             }
             let secondaries: Vec<vk::CommandBuffer> =
                 self.recorded.iter().filter(|r| r.0 == i).map(|r| r.1).collect();
-            if has_attachments(pass) {
+            let skipped = self.recorder.skipped.get(i).copied().unwrap_or(false);
+            if has_attachments(pass) && !skipped {
                 begin_rendering(device, cmd, pass, images);
                 // SAFETY: the secondaries were recorded for this pass's attachment formats and
                 // are executed inside its rendering scope, begun with SECONDARY contents.

@@ -112,7 +112,7 @@ pub(super) fn begin_rendering(
     }
     let mut info = vk::RenderingInfo::default()
         .flags(vk::RenderingFlags::CONTENTS_SECONDARY_COMMAND_BUFFERS)
-        .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent })
+        .render_area(render_area(pass.render_area, extent))
         .layer_count(1)
         .color_attachments(&colors);
     if let Some(depth) = depth.as_ref() {
@@ -120,6 +120,19 @@ pub(super) fn begin_rendering(
     }
     // SAFETY: the attachments were transitioned by the pass's barriers.
     unsafe { device.raw.cmd_begin_rendering(cmd, &info) };
+}
+
+/// The pass's render area within attachments of `extent` (all of them without one): loads,
+/// clears and stores touch only it.
+fn render_area(area: Option<[u32; 4]>, extent: vk::Extent2D) -> vk::Rect2D {
+    let Some([x, y, w, h]) = area else {
+        return vk::Rect2D { offset: vk::Offset2D::default(), extent };
+    };
+    let (x, y) = (x.min(extent.width), y.min(extent.height));
+    vk::Rect2D {
+        offset: vk::Offset2D { x: x as i32, y: y as i32 },
+        extent: vk::Extent2D { width: w.min(extent.width - x), height: h.min(extent.height - y) },
+    }
 }
 
 /// Begins a secondary that continues a rendering scope with these attachment formats.
@@ -154,6 +167,8 @@ pub(super) struct Recorder<'a> {
     pub(super) prepared: &'a [Prepared],
     /// The frame's instance set, and where each pass's instances start in it.
     pub(super) instances: (vk::DescriptorSet, &'a [u32]),
+    /// Per pass: not recorded at all (a shadow face its kept region already holds).
+    pub(super) skipped: &'a [bool],
     pub(super) forward: &'a ForwardPass,
     pub(super) shadow: &'a ShadowPass,
     pub(super) post: &'a PostPass,

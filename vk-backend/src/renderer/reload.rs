@@ -78,6 +78,7 @@ impl Renderer {
             // The pass is only its pipelines and layout: make it again whole.
             let layouts = (self.forward.instance_layout.raw, self.forward.material_layout.raw);
             self.shadow = ShadowPass::new(&self.device, shaders, cache, layouts)?;
+            self.shadow_cache.forget();
             rebuilt += 2;
         }
         Ok(rebuilt)

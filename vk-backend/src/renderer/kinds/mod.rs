@@ -26,7 +26,7 @@ mod output;
 mod post;
 mod shadow;
 #[cfg(test)]
-mod tests;
+pub(super) mod tests;
 mod transfer;
 mod ui;
 mod uploads;

@@ -1,7 +1,9 @@
 //! Shadow views: the sun's map of its own, and one shadow atlas every spot and point light's
 //! faces are regions of (`coal_engine::plan::atlas`); a depth-only pass per face that sees a
-//! caster (the images are cleared to "lit" anyway), chunked over the workers. A shadow-casting
-//! light that gets no view is in the graph's culled list, naming the light and why.
+//! caster, confined to its region and chunked over the workers (a face without one is marked
+//! undrawn, and read as lit). With `shadow_cache` the images are the renderer's, kept across
+//! frames. A shadow-casting light that gets no view is in the graph's culled list, naming the
+//! light and why.
 
 use super::{FramePass, Prepared};
 use crate::renderer::record::Recorder;
@@ -55,12 +57,8 @@ impl FramePass for ShadowMaps {
             if let Some(view) =
                 shadow_view(sun.light, light, &bounds, camera, p.aspect, settings, (&regions, (size, size)))
             {
-                let mut map = p.graph.create_image(ImageDesc::fixed(
-                    "sun shadow map",
-                    size,
-                    size,
-                    Format::Depth32Float,
-                ));
+                let mut map =
+                    shadow_image(p, ImageDesc::fixed("sun shadow map", size, size, Format::Depth32Float));
                 declare_faces(p, view, &sun.faces, &mut map);
                 p.res.sun_map = Some(map);
             }
@@ -95,7 +93,7 @@ impl FramePass for ShadowMaps {
                 continue;
             };
             let mut map = p.res.shadow_atlas.take().unwrap_or_else(|| {
-                p.graph.create_image(ImageDesc::fixed("shadow atlas", atlas, atlas, Format::Depth32Float))
+                shadow_image(p, ImageDesc::fixed("shadow atlas", atlas, atlas, Format::Depth32Float))
             });
             declare_faces(p, view, &candidate.faces, &mut map);
             p.res.shadow_atlas = Some(map);
@@ -114,6 +112,17 @@ impl FramePass for ShadowMaps {
         if let Some((view, face)) = view.and_then(|v| Some((v, v.faces.get(face)?))) {
             cx.shadow.record_chunk(cmd, gpu, view, face, cx.instances(index), &cx.plan.lists[index], chunk);
         }
+    }
+}
+
+/// A shadow image: kept by the renderer from frame to frame (imported, last sampled by the
+/// previous frame) when `shadow_cache` is on, so a face whose view and casters did not change
+/// keeps what an earlier frame rendered; a transient otherwise.
+fn shadow_image(p: &mut Planner, desc: ImageDesc) -> Handle<Image> {
+    if p.settings.shadow_cache {
+        p.graph.import_image(desc, Access::DepthSampled)
+    } else {
+        p.graph.create_image(desc)
     }
 }
 
@@ -172,8 +181,12 @@ fn sees_caster(frame: &FrameScene, view: &ShadowView, face: usize) -> bool {
     frame.draws.iter().any(|d| d.casts_shadows && frustum.intersects(&d.world_aabb))
 }
 
-/// A pass for each of `faces` of `view`, into `map`; the view joins `p.res.shadow_views`.
-fn declare_faces(p: &mut Planner, view: ShadowView, faces: &[usize], map: &mut Handle<Image>) {
+/// A pass for each of `faces` of `view`, into `map`; the view joins `p.res.shadow_views`, its
+/// other faces marked as not drawn.
+fn declare_faces(p: &mut Planner, mut view: ShadowView, faces: &[usize], map: &mut Handle<Image>) {
+    for (f, face) in view.faces.iter_mut().enumerate() {
+        face.drawn = faces.contains(&f);
+    }
     let k = p.res.shadow_views.len();
     for &face in faces {
         let name = if view.faces.len() == 1 {
@@ -190,8 +203,11 @@ fn declare_faces(p: &mut Planner, view: ShadowView, faces: &[usize], map: &mut H
         };
         p.graph
             .pass(name, PassKind::with(&SHADOW, [view.light as u32, face as u32]), spec)
-            // Standard Z: 1 is the far plane, "lit" for regions no caster reaches. Only the
-            // image's first writer clears it; the others load.
+            // Standard Z: 1 is the far plane, "lit" for texels no caster reaches. Each face
+            // clears and renders its own region only: no pass pays for the whole atlas (on a
+            // CPU device a 4096^2 clear cost more than the faces drawn into it), and the
+            // texels outside every region are never sampled.
+            .render_area(view.faces[face].viewport)
             .write_clear(map, Access::DepthAttachment, ClearValue::Depth(1.0));
     }
     debug_assert!(view.map == ShadowMap::Sun || view.extent.0 == p.settings.shadow_atlas_size);

@@ -13,7 +13,7 @@ use coal_engine::scene::{LightKind, ShadowFilter};
 use coal_engine::settings::RenderPath;
 use glam::{Mat4, Vec2, Vec3, Vec4};
 
-fn draw(at: Vec3, casts: bool) -> DrawItem {
+pub(in crate::renderer) fn draw(at: Vec3, casts: bool) -> DrawItem {
     DrawItem {
         mesh: MeshId(0),
         material: MaterialId(0),
@@ -28,7 +28,7 @@ fn draw(at: Vec3, casts: bool) -> DrawItem {
     }
 }
 
-fn sun(casts: bool) -> FrameLight {
+pub(in crate::renderer) fn sun(casts: bool) -> FrameLight {
     FrameLight { casts_shadows: casts, ..FrameLight::directional(Vec3::new(0.3, -1.0, 0.2), Vec3::ONE, 2.0) }
 }
 
@@ -45,7 +45,7 @@ fn spot_at(position: Vec3, direction: Vec3) -> FrameLight {
     }
 }
 
-fn scene(lights: Vec<FrameLight>, draws: Vec<DrawItem>) -> FrameScene {
+pub(in crate::renderer) fn scene(lights: Vec<FrameLight>, draws: Vec<DrawItem>) -> FrameScene {
     FrameScene {
         camera: Camera {
             eye: Vec3::new(0.0, 2.0, 8.0),
@@ -64,7 +64,7 @@ fn scene(lights: Vec<FrameLight>, draws: Vec<DrawItem>) -> FrameScene {
     }
 }
 
-const HEADLESS: OutputDesc = OutputDesc {
+pub(in crate::renderer) const HEADLESS: OutputDesc = OutputDesc {
     width: 256,
     height: 256,
     format: Format::Rgba8Srgb,
