@@ -40,8 +40,8 @@ struct Shown {
 }
 
 /// The demo's frames: still, still, the pillar (and the box on it) moved, still, the warm lamp
-/// moved, a smaller atlas, still; rendered with `shadow_cache` as given, all in flight before
-/// any is read back.
+/// moved, a smaller atlas, still, shadows off, on again; rendered with `shadow_cache` as given,
+/// all in flight before any is read back.
 fn frames(device: &std::sync::Arc<coal_vk::Device>, cache: bool) -> Vec<Shown> {
     let shaders = coal_vk::ShaderLibrary::builtin().with_cache_dir(None);
     let mut scene = demo_scene().expect("demo scene");
@@ -51,11 +51,13 @@ fn frames(device: &std::sync::Arc<coal_vk::Device>, cache: bool) -> Vec<Shown> {
     renderer.settings.shadow_cache = cache;
     renderer.upload(&scene.scene.assets).expect("upload");
     let mut rendered = Vec::new();
-    for step in 0..7 {
+    for step in 0..9 {
         match step {
             2 => nudge(&mut scene, "Pillar", Vec3::new(0.4, 0.0, -0.3)),
             4 => nudge(&mut scene, "Warm lamp", Vec3::new(0.0, 0.3, 0.2)),
             5 => renderer.settings.shadow_atlas_size = 2048,
+            7 => renderer.settings.shadows = false,
+            8 => renderer.settings.shadows = true,
             _ => {}
         }
         let target = HeadlessTarget::new(device, SIZE.0, SIZE.1, vk::Format::R8G8B8A8_SRGB).expect("target");
@@ -102,6 +104,8 @@ fn kept_shadow_faces_give_the_images_of_faces_rendered_every_frame() {
     // A new atlas holds nothing: only the sun's map, an image of its own, is kept.
     assert_eq!(cached[5], 1, "{cached:?}");
     assert_eq!(cached[6], faces, "{cached:?}");
+    // Shadows off let the kept maps go: back on, every face renders into new ones.
+    assert_eq!((kept[7].faces, kept[8].faces, cached[8]), (0, faces, 0), "{cached:?}");
     // The images themselves moved (the test would prove nothing on a scene it did not change).
     assert!(kept[1].pixels == kept[0].pixels, "still frames are identical");
     assert!(kept[2].pixels != kept[1].pixels && kept[4].pixels != kept[3].pixels);

@@ -152,13 +152,20 @@ fn face_key(plan: &FramePlan, index: usize, frame: &FrameScene) -> Option<Held> 
 
 impl Renderer {
     /// The kept images of `plan`'s imported shadow maps, each with its last use (made, or made
-    /// again at a new size, on first use: their regions then hold nothing).
+    /// again at a new size, on first use: their regions then hold nothing). A kept image the
+    /// plan does not render into (shadows off, no light of that kind, the cache off) is let go,
+    /// so turning shadows off gives its memory back.
     pub(super) fn shadow_images(
         &mut self,
         plan: &FramePlan,
     ) -> VkResult<Vec<(ResourceId, FrameImage, ImageAccess)>> {
         let mut out = Vec::new();
         let cache = &mut self.shadow_cache;
+        for map in [ShadowMap::Sun, ShadowMap::Atlas] {
+            if !kept_in(plan, map) && cache.images[slot(map)].take().is_some() {
+                cache.held.retain(|h| h.map != map);
+            }
+        }
         for (map, id) in maps(plan) {
             let Some((_, desc, true)) = plan.graph.images.iter().find(|(i, _, _)| *i == id) else { continue };
             let (width, height) = desc.size.resolve((1, 1));
