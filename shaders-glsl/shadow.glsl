@@ -50,6 +50,33 @@ float shadow_poisson(sampler2DShadow map, vec2 uv, float depth, float radius, ve
     return sum / 16.0;
 }
 
+// PCF 3x3: the nine bilinear compares at whole-texel offsets around `uv`, as four compare
+// gathers. Together the nine taps weigh a 4x4 block of texels by (1 - f, 1, 1, f) along each
+// axis (f: where `uv` falls between texel centres), 9 in all; one gather reads 2x2 of them, so
+// four read the block in 16 fetches where the taps take 36. Each gather sits on the corner of
+// its 2x2 texels, clamped a hair inside `tile` so that none reads past the region.
+float shadow_pcf3x3(sampler2DShadow map, vec2 uv, float depth, vec2 size, vec4 tile) {
+    vec2 t = uv * size - 0.5;
+    vec2 b = floor(t);
+    vec2 f = t - b;
+    vec2 texel = 1.0 / size;
+    vec4 inside = tile + vec4(0.01, 0.01, -0.01, -0.01) * texel.xyxy;
+    vec2 lo = clamp(b * texel, inside.xy, inside.zw);
+    vec2 hi = clamp((b + 2.0) * texel, inside.xy, inside.zw);
+    // A gather returns (x, y, z, w) = texels (i0, j1), (i1, j1), (i1, j0), (i0, j0).
+    vec4 g00 = textureGather(map, lo, depth);
+    vec4 g10 = textureGather(map, vec2(hi.x, lo.y), depth);
+    vec4 g01 = textureGather(map, vec2(lo.x, hi.y), depth);
+    vec4 g11 = textureGather(map, hi, depth);
+    vec2 w0 = 1.0 - f;
+    vec2 w3 = f;
+    float sum = dot(vec4(w0.x, 1.0, 1.0, w0.x) * vec4(1.0, 1.0, w0.y, w0.y), g00);
+    sum += dot(vec4(1.0, w3.x, w3.x, 1.0) * vec4(1.0, 1.0, w0.y, w0.y), g10);
+    sum += dot(vec4(w0.x, 1.0, 1.0, w0.x) * vec4(w3.y, w3.y, 1.0, 1.0), g01);
+    sum += dot(vec4(1.0, w3.x, w3.x, 1.0) * vec4(w3.y, w3.y, 1.0, 1.0), g11);
+    return sum / 9.0;
+}
+
 // Fraction of light reaching `world_pos` (1 lit, 0 shadowed) in shadow view `index`, whose image
 // `map` is bound through three samplers: comparing bilinearly, raw depth, comparing the nearest
 // texel (the sun's map or the atlas: each call site names its image, so no lookup branches
@@ -148,12 +175,7 @@ float shadow_visibility(sampler2DShadow map, sampler2D map_depth, sampler2DShado
     }
 #endif
 #if SHADOW_HAS(SHADOW_FILTER_PCF3X3)
-    for (int y = -1; y <= 1; ++y) {
-        for (int x = -1; x <= 1; ++x) {
-            sum += texture(map, vec3(clamp(uv + vec2(x, y) * texel, tile.xy, tile.zw), ndc.z));
-        }
-    }
-    return sum / 9.0;
+    return shadow_pcf3x3(map, uv, ndc.z, size, tile);
 #else
     // A filter this variant was not built for: the nearest variant would be a bug upstream.
     return texture(map, vec3(clamp(uv, tile.xy, tile.zw), ndc.z));
