@@ -184,7 +184,7 @@ mod tests {
 
     #[test]
     fn texels_outside_every_region_read_as_far() {
-        // 6x4, two regions: 2x2 at (1, 0) and 2x3 at (3, 1), overlapping columns nowhere.
+        // 6x4: 2x2 at (1, 0), 2x3 at (3, 1), and 1x1 inside that one (overlapping spans count once).
         let mut map = ShadowMapReadback {
             name: "shadow atlas".to_owned(),
             width: 6,
