@@ -80,11 +80,7 @@ fn frames(device: &std::sync::Arc<coal_vk::Device>, cache: bool) -> Vec<Shown> {
 #[test]
 fn kept_shadow_faces_give_the_images_of_faces_rendered_every_frame() {
     // The only test of this binary: nothing else reads the environment meanwhile.
-    std::env::set_var("COAL_TEST_SLOW_GPU", "1");
-    std::env::set_var(
-        "VK_LAYER_ENABLES",
-        "VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT:VALIDATION_CHECK_ENABLE_SYNCHRONIZATION_VALIDATION_QUEUE_SUBMIT",
-    );
+    common::check_sync_across_submissions();
     let (device, log, _) = common::validated_compute_device();
     let kept = frames(&device, true);
     let every = frames(&device, false);

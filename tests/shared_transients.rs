@@ -53,11 +53,7 @@ fn clear_and_sample(settings: &RenderSettings, shade: f32) -> FramePlan {
 #[test]
 fn frames_in_flight_on_one_shared_transient_set_are_synchronized_and_each_renders_its_own() {
     // The only test of this binary: nothing else reads the environment meanwhile.
-    std::env::set_var("COAL_TEST_SLOW_GPU", "1");
-    std::env::set_var(
-        "VK_LAYER_ENABLES",
-        "VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT:VALIDATION_CHECK_ENABLE_SYNCHRONIZATION_VALIDATION_QUEUE_SUBMIT",
-    );
+    common::check_sync_across_submissions();
     let (device, log, shaders) = common::validated_compute_device();
     {
         let cache = coal_vk::pipelines::PipelineCache::new(&device, None).expect("pipeline cache");

@@ -54,6 +54,18 @@ pub fn validated_compute_device(
     (device, log, coal_vk::ShaderLibrary::builtin().with_cache_dir(None))
 }
 
+/// Turns on, for devices made from now on, the layer's synchronization checks across queue
+/// submissions (off by default in the layer: they compare command buffers of different
+/// submissions) and the slow-GPU hook, so that a frame counts as finished only once waited
+/// for. It sets the environment: only for a test binary with this one test.
+pub fn check_sync_across_submissions() {
+    std::env::set_var("COAL_TEST_SLOW_GPU", "1");
+    std::env::set_var(
+        "VK_LAYER_ENABLES",
+        "VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT:VALIDATION_CHECK_ENABLE_SYNCHRONIZATION_VALIDATION_QUEUE_SUBMIT",
+    );
+}
+
 /// Fails with every message if the layer reported any warning or error.
 pub fn assert_clean(log: &MessageLog) {
     let messages = log.messages();

@@ -56,7 +56,7 @@ impl Renderer {
         uploads: Staged,
     ) -> VkResult<u64> {
         let size = (target.color.extent.width, target.color.extent.height);
-        if !uploads.meshes.is_empty() || !uploads.textures.is_empty() {
+        if !batch_of(&uploads).is_empty() {
             // A caster's mesh or alpha mask resident from now on draws what its face lacks.
             self.shadow_cache.forget();
         }
@@ -361,7 +361,7 @@ fn record_secondaries(
     let plan = recorder.plan;
     let mut jobs: Vec<(usize, Chunk)> = Vec::new();
     for (i, (pass, list)) in plan.graph.passes.iter().zip(&plan.lists).enumerate() {
-        if recorder.skipped.get(i).copied().unwrap_or(false) {
+        if recorder.is_skipped(i) {
             continue;
         }
         match recording(pass) {

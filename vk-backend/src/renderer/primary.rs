@@ -69,8 +69,7 @@ impl Primary<'_> {
             }
             let secondaries: Vec<vk::CommandBuffer> =
                 self.recorded.iter().filter(|r| r.0 == i).map(|r| r.1).collect();
-            let skipped = self.recorder.skipped.get(i).copied().unwrap_or(false);
-            if has_attachments(pass) && !skipped {
+            if has_attachments(pass) && !self.recorder.is_skipped(i) {
                 begin_rendering(device, cmd, pass, images);
                 // SAFETY: the secondaries were recorded for this pass's attachment formats and
                 // are executed inside its rendering scope, begun with SECONDARY contents.

@@ -191,6 +191,11 @@ impl Recorder<'_> {
         crate::instances::InstanceBinding { set: self.instances.0, first }
     }
 
+    /// Whether pass `index` is not recorded at all (see [`Recorder::skipped`](Self::skipped)).
+    pub(super) fn is_skipped(&self, index: usize) -> bool {
+        self.skipped.get(index).copied().unwrap_or(false)
+    }
+
     /// The size pass `index` renders at: its first written image's.
     pub(super) fn extent(&self, index: usize) -> vk::Extent2D {
         let pass = &self.plan.graph.passes[index];

@@ -6,6 +6,7 @@
 //! new scene, meshes or textures made resident, reloaded shadow shaders) forgets every region.
 //! Godot's shadow atlas and Unreal's cached shadow maps skip static lights the same way.
 
+use super::kinds::shadow_face;
 use super::record::FrameImage;
 use super::Renderer;
 use crate::error::VkResult;
@@ -15,7 +16,7 @@ use crate::sync::ImageAccess;
 use ash::vk;
 use coal_engine::frame::FrameScene;
 use coal_engine::graph::ResourceId;
-use coal_engine::plan::{FramePlan, ShadowMap};
+use coal_engine::plan::{FramePlan, ShadowFace, ShadowMap, ShadowView};
 use std::collections::hash_map::DefaultHasher;
 use std::hash::{Hash, Hasher};
 
@@ -84,11 +85,13 @@ impl ShadowCache {
     /// their key (none with `force_passes`, which measures every pass).
     pub(super) fn faces(&self, plan: &FramePlan, frame: &FrameScene) -> CachedFaces {
         let mut out = CachedFaces { skipped: vec![false; plan.graph.passes.len()], rendered: Vec::new() };
+        let kept = [ShadowMap::Sun, ShadowMap::Atlas].map(|map| kept_in(plan, map));
         for index in 0..plan.graph.passes.len() {
-            let Some(held) = face_key(plan, index, frame) else { continue };
-            if !kept_in(plan, held.map) {
+            // Faces into transient maps are neither kept nor keyed.
+            let Some((view, face)) = shadow_face(plan, index).filter(|(v, _)| kept[slot(v.map)]) else {
                 continue;
-            }
+            };
+            let held = face_key(plan, index, frame, (view, face));
             if !plan.settings.force_passes && self.held.contains(&held) {
                 out.skipped[index] = true;
             } else {
@@ -128,16 +131,14 @@ fn kept_in(plan: &FramePlan, map: ShadowMap) -> bool {
         .any(|(m, id)| m == map && plan.graph.images.iter().any(|(i, _, imported)| *i == id && *imported))
 }
 
-/// Pass `index`'s region and the key of what it draws, if it is a shadow face.
-fn face_key(plan: &FramePlan, index: usize, frame: &FrameScene) -> Option<Held> {
-    let kind = plan.graph.passes[index].kind;
-    if !kind.is(&super::kinds::SHADOW) {
-        return None;
-    }
-    let (light, face) = (kind.param(0) as usize, kind.param(1) as usize);
-    let view = plan.shadow_views.iter().find(|v| v.light == light)?;
-    let shadow_face = view.faces.get(face)?;
-    let list = plan.lists.get(index)?;
+/// The region of shadow pass `index` (rendering `face` of `view`) and the key of what it draws.
+fn face_key(
+    plan: &FramePlan,
+    index: usize,
+    frame: &FrameScene,
+    (view, shadow_face): (&ShadowView, &ShadowFace),
+) -> Held {
+    let list = &plan.lists[index];
     let mut h = DefaultHasher::new();
     (view.extent, shadow_face.viewport, view.cull_front_faces).hash(&mut h);
     let floats = shadow_face.clip_from_world.to_cols_array();
@@ -147,7 +148,7 @@ fn face_key(plan: &FramePlan, index: usize, frame: &FrameScene) -> Option<Held> 
         let world = frame.draws.get(draw as usize).map(|d| d.world.to_cols_array());
         world.map(|m| m.map(f32::to_bits)).hash(&mut h);
     }
-    Some(Held { map: view.map, rect: shadow_face.viewport, key: h.finish() })
+    Held { map: view.map, rect: shadow_face.viewport, key: h.finish() }
 }
 
 impl Renderer {

@@ -39,6 +39,7 @@ pub use geometry::{FORWARD, GBUFFER, TRANSPARENT};
 pub use grayscale::GRAYSCALE;
 pub use output::{PRESENT, READBACK};
 pub use post::{BLUR, TONEMAP};
+pub(super) use shadow::shadow_face;
 pub use shadow::SHADOW;
 pub use transfer::{CLEAR_BUFFER, COPY_TO_BUFFER};
 pub use ui::{UI, UI_UPLOAD};

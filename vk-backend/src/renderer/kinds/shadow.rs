@@ -14,8 +14,8 @@ use coal_engine::frustum::Frustum;
 use coal_engine::graph::{Access, ClearValue, Format, Handle, Image, ImageDesc, PassDef, PassKind};
 use coal_engine::plan::atlas::{pack, Region};
 use coal_engine::plan::{
-    requested_faces, screen_coverage, shadow_view, shadow_view_alone, ListSpec, Planner, ShadowMap,
-    ShadowView, MAX_SHADOW_VIEWS,
+    requested_faces, screen_coverage, shadow_view, shadow_view_alone, FramePlan, ListSpec, Planner,
+    ShadowFace, ShadowMap, ShadowView, MAX_SHADOW_VIEWS,
 };
 use coal_engine::scene::LightKind;
 
@@ -105,14 +105,22 @@ impl FramePass for ShadowMaps {
     }
 
     fn record(&self, cx: &Recorder, cmd: vk::CommandBuffer, index: usize, _: &Prepared, chunk: &Chunk) {
-        let kind = cx.plan.graph.passes[index].kind;
-        let (light, face) = (kind.param(0) as usize, kind.param(1) as usize);
         let Some(gpu) = cx.gpu else { return };
-        let view = cx.plan.shadow_views.iter().find(|v| v.light == light);
-        if let Some((view, face)) = view.and_then(|v| Some((v, v.faces.get(face)?))) {
+        if let Some((view, face)) = shadow_face(cx.plan, index) {
             cx.shadow.record_chunk(cmd, gpu, view, face, cx.instances(index), &cx.plan.lists[index], chunk);
         }
     }
+}
+
+/// The view and face pass `index` of `plan` renders, if it is a shadow pass.
+pub(in crate::renderer) fn shadow_face(plan: &FramePlan, index: usize) -> Option<(&ShadowView, &ShadowFace)> {
+    let kind = plan.graph.passes[index].kind;
+    if !kind.is(&SHADOW) {
+        return None;
+    }
+    let (light, face) = (kind.param(0) as usize, kind.param(1) as usize);
+    let view = plan.shadow_views.iter().find(|v| v.light == light)?;
+    Some((view, view.faces.get(face)?))
 }
 
 /// A shadow image: kept by the renderer from frame to frame (imported, last sampled by the
